@@ -1,0 +1,432 @@
+//! `hri pomdp bench`: the solver on every model of a folder, side by side with SARSOP's reference values
+//! (`REFERENCE.md` in that folder), and POMCP's speed and returns on RockSample(7,8).
+//!
+//! Each solve and simulation runs in a child process (`hri pomdp solve --json`, `hri pomdp simulate --json`),
+//! so that every model's peak memory is its own.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use serde::Serialize;
+use serde_json::Value;
+
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// Folder of `.pomdp` files with a REFERENCE.md (default: ../shared/pomdp-models beside the project).
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// Seconds per model for the solver.
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout: f64,
+    /// Episodes to simulate each policy (default: ten times the count SARSOP's reference used, at least
+    /// 4000, so that our interval is much narrower than the reference's).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Only these models (file stems, comma separated).
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
+    /// Skip the solver part.
+    #[arg(long)]
+    pub no_solver: bool,
+    /// Also run the POMCP part on RockSample_7_8.
+    #[arg(long)]
+    pub pomcp: bool,
+    /// POMCP: episodes per configuration.
+    #[arg(long, default_value_t = 20)]
+    pub pomcp_episodes: usize,
+    /// Where to write results.csv and results.json.
+    #[arg(long, default_value = "bench-results")]
+    pub out: PathBuf,
+}
+
+/// One row of REFERENCE.md.
+#[derive(Clone, Debug, Default, Serialize)]
+struct Reference {
+    stop_precision: bool,
+    lb: f64,
+    ub: f64,
+    alpha: usize,
+    sim_mean: f64,
+    sim_low: f64,
+    sim_high: f64,
+    sim_n: usize,
+    rss_mb: f64,
+    wall_s: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+struct Row {
+    model: String,
+    sizes: String,
+    time_s: f64,
+    lower: f64,
+    upper: f64,
+    gap: f64,
+    alphas: usize,
+    rss_mb: f64,
+    sim_mean: f64,
+    sim_low: f64,
+    sim_high: f64,
+    sim_n: usize,
+    reference: Option<Reference>,
+    lb_ok: Option<bool>,
+    ub_ok: Option<bool>,
+    closed_ok: Option<bool>,
+    sim_ok: Option<bool>,
+}
+
+fn default_models() -> PathBuf {
+    for base in [".", "..", "../.."] {
+        let p = Path::new(base).join("../shared/pomdp-models");
+        if p.join("REFERENCE.md").exists() {
+            return p;
+        }
+    }
+    PathBuf::from("../shared/pomdp-models")
+}
+
+fn num(s: &str) -> Option<f64> {
+    let t = s.trim().replace('−', "-").replace('<', "");
+    t.parse::<f64>().ok()
+}
+
+/// Reads both tables of REFERENCE.md into a map from model name (as written there) to values.
+fn read_reference(path: &Path) -> Result<BTreeMap<String, Reference>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read `{}`", path.display()))?;
+    let mut out: BTreeMap<String, Reference> = BTreeMap::new();
+    for line in text.lines() {
+        let cells: Vec<&str> = line.trim().trim_matches('|').split('|').map(str::trim).collect();
+        if cells.len() == 9 && num(cells[3]).is_some() {
+            // | model | stop | cpu | lb | ub | gap | alphas | sim mean [lo, hi] (N) | rss |
+            let (mean, lo, hi, n) = parse_sim(cells[7]).unwrap_or((f64::NAN, f64::NAN, f64::NAN, 0));
+            out.insert(
+                cells[0].to_string(),
+                Reference {
+                    stop_precision: cells[1].starts_with("precision"),
+                    lb: num(cells[3]).unwrap_or(f64::NAN),
+                    ub: num(cells[4]).unwrap_or(f64::NAN),
+                    alpha: cells[6].parse().unwrap_or(0),
+                    sim_mean: mean,
+                    sim_low: lo,
+                    sim_high: hi,
+                    sim_n: n,
+                    rss_mb: num(cells[8]).unwrap_or(f64::NAN),
+                    wall_s: None,
+                },
+            );
+        } else if cells.len() >= 16 {
+            // The "bounds over time" table: the wall time is the 14th column.
+            let name = cells[0].split_whitespace().next().unwrap_or("");
+            if let Some(r) = out.get_mut(name) {
+                let w = cells[13];
+                r.wall_s = if w.starts_with('<') { Some(0.01) } else { num(w) };
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// `19.34 [19.14, 19.54] (2000, pomdpeval; see note)` -> (mean, low, high, n).
+fn parse_sim(s: &str) -> Option<(f64, f64, f64, usize)> {
+    let (mean, rest) = s.split_once('[')?;
+    let (ci, rest) = rest.split_once(']')?;
+    let (lo, hi) = ci.split_once(',')?;
+    let n = rest.trim().trim_start_matches('(').split(|c: char| !c.is_ascii_digit()).next()?.parse().ok()?;
+    Some((num(mean)?, num(lo)?, num(hi)?, n))
+}
+
+fn reference_for<'a>(refs: &'a BTreeMap<String, Reference>, stem: &str) -> Option<&'a Reference> {
+    refs.get(stem).or_else(|| {
+        let lower = stem.to_lowercase();
+        refs.iter().find(|(k, _)| k.to_lowercase() == lower).map(|(_, v)| v)
+    })
+}
+
+fn run_json(args: &[String]) -> Result<Value> {
+    let exe = std::env::current_exe().context("cannot find the hri executable")?;
+    let out = Command::new(exe).args(args).output().context("cannot start a child hri process")?;
+    if !out.status.success() {
+        bail!("`hri {}` failed: {}", args.join(" "), String::from_utf8_lossy(&out.stderr).trim());
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let last = stdout.lines().rev().find(|l| l.trim_start().starts_with('{')).unwrap_or("{}");
+    Ok(serde_json::from_str(last)?)
+}
+
+fn f(v: &Value, key: &str) -> f64 {
+    v.get(key).and_then(Value::as_f64).unwrap_or(f64::NAN)
+}
+
+pub fn run(args: &BenchArgs) -> Result<()> {
+    let dir = args.models.clone().unwrap_or_else(default_models);
+    let refs = read_reference(&dir.join("REFERENCE.md")).unwrap_or_default();
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create `{}`", args.out.display()))?;
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| format!("cannot list `{}`", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("pomdp")))
+        .collect();
+    files.sort();
+    let mut rows = Vec::new();
+    if !args.no_solver {
+        println!(
+            "{:<16} {:>15} {:>7} {:>7} {:>11} {:>11} {:>11} {:>11} {:>9} {:>6} {:>6} {:>22} {:>22} {:>6} {:>6}  verdict",
+            "model",
+            "S/A/O",
+            "time_s",
+            "ref_s",
+            "lower",
+            "ref_lower",
+            "upper",
+            "ref_upper",
+            "gap",
+            "alphas",
+            "ref_a",
+            "sim [95% CI]",
+            "ref sim [95% CI]",
+            "MB",
+            "ref_MB"
+        );
+    }
+    for file in files.iter().filter(|_| !args.no_solver) {
+        let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        if !args.only.is_empty() && !args.only.iter().any(|o| o.eq_ignore_ascii_case(&stem)) {
+            continue;
+        }
+        let reference = reference_for(&refs, &stem).cloned();
+        let info = run_json(&["pomdp".into(), "info".into(), file.display().to_string(), "--json".into()])?;
+        let sizes = format!("{}/{}/{}", f(&info, "states"), f(&info, "actions"), f(&info, "observations"));
+        let policy = args.out.join(format!("{stem}.policy"));
+        let solved = run_json(&[
+            "pomdp".into(),
+            "solve".into(),
+            file.display().to_string(),
+            "--timeout".into(),
+            args.timeout.to_string(),
+            "--quiet".into(),
+            "--json".into(),
+            "-o".into(),
+            policy.display().to_string(),
+        ])?;
+        let episodes =
+            args.episodes.unwrap_or_else(|| reference.as_ref().map_or(4000, |r| (10 * r.sim_n).max(4000)));
+        let sim = run_json(&[
+            "pomdp".into(),
+            "simulate".into(),
+            file.display().to_string(),
+            "--policy".into(),
+            policy.display().to_string(),
+            "--episodes".into(),
+            episodes.to_string(),
+            "--seed".into(),
+            "1".into(),
+            "--json".into(),
+        ])?;
+        let (lower, upper) = (f(&solved, "lower_bound"), f(&solved, "upper_bound"));
+        let time_s = f(&solved, "time_s") + f(&solved, "load_time_s");
+        let gap = upper - lower;
+        let (lb_ok, ub_ok, closed_ok, sim_ok) = match &reference {
+            Some(r) => (
+                Some(lower >= r.lb - 0.005 * r.lb.abs()),
+                Some(upper <= r.ub + 1e-9),
+                r.stop_precision.then(|| gap <= 1e-3 && r.wall_s.is_none_or(|w| time_s <= w.max(0.01))),
+                Some(f(&sim, "mean") >= r.sim_low),
+            ),
+            None => (None, None, None, None),
+        };
+        let row = Row {
+            model: stem.clone(),
+            sizes,
+            time_s,
+            lower,
+            upper,
+            gap,
+            alphas: f(&solved, "alpha_vectors") as usize,
+            rss_mb: f(&solved, "peak_rss_mb"),
+            sim_mean: f(&sim, "mean"),
+            sim_low: f(&sim, "ci_low"),
+            sim_high: f(&sim, "ci_high"),
+            sim_n: episodes,
+            reference,
+            lb_ok,
+            ub_ok,
+            closed_ok,
+            sim_ok,
+        };
+        print_row(&row);
+        rows.push(row);
+    }
+    if !rows.is_empty() {
+        write_results(&args.out, &rows)?;
+        let fails: Vec<String> = rows
+            .iter()
+            .flat_map(|r| {
+                let mut v = Vec::new();
+                if r.lb_ok == Some(false) {
+                    v.push(format!("{}: lower bound", r.model));
+                }
+                if r.ub_ok == Some(false) {
+                    v.push(format!("{}: upper bound", r.model));
+                }
+                if r.closed_ok == Some(false) {
+                    v.push(format!("{}: not closed to 1e-3 within SARSOP's time", r.model));
+                }
+                if r.sim_ok == Some(false) {
+                    v.push(format!("{}: simulated return below the reference interval", r.model));
+                }
+                v
+            })
+            .collect();
+        if fails.is_empty() {
+            println!("all targets met on {} models", rows.len());
+        } else {
+            println!("targets missed: {}", fails.join("; "));
+        }
+        println!("results: {}", args.out.join("results.csv").display());
+    }
+    if args.pomcp {
+        pomcp_bench(&dir, args)?;
+    }
+    Ok(())
+}
+
+fn verdict(r: &Row) -> String {
+    let mark = |x: Option<bool>, name: &str| match x {
+        Some(true) => format!("{name}:ok"),
+        Some(false) => format!("{name}:MISS"),
+        None => String::new(),
+    };
+    [mark(r.lb_ok, "lb"), mark(r.ub_ok, "ub"), mark(r.closed_ok, "closed"), mark(r.sim_ok, "sim")]
+        .into_iter()
+        .filter(|s| !s.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn print_row(r: &Row) {
+    let rf = r.reference.as_ref();
+    let opt = |x: Option<f64>, prec: usize| {
+        x.filter(|v| v.is_finite()).map_or("-".to_string(), |v| format!("{v:.prec$}"))
+    };
+    println!(
+        "{:<16} {:>15} {:>7.2} {:>7} {:>11.5} {:>11} {:>11.5} {:>11} {:>9.5} {:>6} {:>6} {:>22} {:>22} {:>6.0} {:>6}  {}",
+        r.model,
+        r.sizes,
+        r.time_s,
+        opt(rf.and_then(|x| x.wall_s), 2),
+        r.lower,
+        opt(rf.map(|x| x.lb), 5),
+        r.upper,
+        opt(rf.map(|x| x.ub), 5),
+        r.gap,
+        r.alphas,
+        rf.map_or("-".into(), |x| x.alpha.to_string()),
+        format!("{:.3} [{:.3},{:.3}]", r.sim_mean, r.sim_low, r.sim_high),
+        rf.map_or("-".into(), |x| format!("{:.3} [{:.3},{:.3}]", x.sim_mean, x.sim_low, x.sim_high)),
+        r.rss_mb,
+        opt(rf.map(|x| x.rss_mb), 0),
+        verdict(r)
+    );
+}
+
+fn write_results(out: &Path, rows: &[Row]) -> Result<()> {
+    let mut csv = std::fs::File::create(out.join("results.csv"))?;
+    writeln!(
+        csv,
+        "model,sizes,time_s,lower,upper,gap,alphas,rss_mb,sim_mean,sim_ci_low,sim_ci_high,sim_n,ref_wall_s,ref_lower,ref_upper,ref_sim_mean,ref_sim_ci_low,ref_sim_ci_high,ref_rss_mb,lb_ok,ub_ok,closed_ok,sim_ok"
+    )?;
+    for r in rows {
+        let rf = r.reference.clone().unwrap_or_default();
+        let b = |x: Option<bool>| x.map_or(String::new(), |v| v.to_string());
+        writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.model,
+            r.sizes,
+            r.time_s,
+            r.lower,
+            r.upper,
+            r.gap,
+            r.alphas,
+            r.rss_mb,
+            r.sim_mean,
+            r.sim_low,
+            r.sim_high,
+            r.sim_n,
+            rf.wall_s.map_or(String::new(), |w| w.to_string()),
+            rf.lb,
+            rf.ub,
+            rf.sim_mean,
+            rf.sim_low,
+            rf.sim_high,
+            rf.rss_mb,
+            b(r.lb_ok),
+            b(r.ub_ok),
+            b(r.closed_ok),
+            b(r.sim_ok)
+        )?;
+    }
+    std::fs::write(out.join("results.json"), serde_json::to_string_pretty(rows)?)?;
+    Ok(())
+}
+
+fn pomcp_bench(dir: &Path, args: &BenchArgs) -> Result<()> {
+    let model = dir.join("RockSample_7_8.pomdp");
+    if !model.exists() {
+        bail!("POMCP benchmark: `{}` not found", model.display());
+    }
+    println!();
+    println!(
+        "POMCP on RockSample_7_8 (MDP rollouts, 1000 particles), {} episodes per row",
+        args.pomcp_episodes
+    );
+    println!(
+        "{:<22} {:>14} {:>26} {:>10}",
+        "budget per step", "simulations/s", "discounted return [95% CI]", "time_s"
+    );
+    let mut csv = String::from("budget,simulations_per_s,mean,ci_low,ci_high,episodes\n");
+    let configs: [(&str, Vec<String>); 4] = [
+        ("1k simulations", vec!["--sims".into(), "1000".into()]),
+        ("10k simulations", vec!["--sims".into(), "10000".into()]),
+        ("100k simulations", vec!["--sims".into(), "100000".into()]),
+        ("1 s", vec!["--time-per-step".into(), "1".into()]),
+    ];
+    for (name, extra) in configs {
+        let mut a: Vec<String> = vec![
+            "pomdp".into(),
+            "simulate".into(),
+            model.display().to_string(),
+            "--planner".into(),
+            "pomcp".into(),
+            "--episodes".into(),
+            args.pomcp_episodes.to_string(),
+            "--seed".into(),
+            "1".into(),
+            "--json".into(),
+        ];
+        a.extend(extra);
+        let v = run_json(&a)?;
+        println!(
+            "{:<22} {:>14.0} {:>26} {:>10.1}",
+            name,
+            f(&v, "simulations_per_s"),
+            format!("{:.2} [{:.2}, {:.2}]", f(&v, "mean"), f(&v, "ci_low"), f(&v, "ci_high")),
+            f(&v, "time_s")
+        );
+        csv.push_str(&format!(
+            "{name},{},{},{},{},{}\n",
+            f(&v, "simulations_per_s"),
+            f(&v, "mean"),
+            f(&v, "ci_low"),
+            f(&v, "ci_high"),
+            args.pomcp_episodes
+        ));
+    }
+    println!("reference: pomdp_py POMCP about 2,200 simulations/s, return about 8.8; SARSOP's policy 20.8");
+    std::fs::write(args.out.join("pomcp.csv"), csv)?;
+    Ok(())
+}

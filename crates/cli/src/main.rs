@@ -1,0 +1,35 @@
+//! The `hri` command line. Thin: it parses arguments, calls library code and prints.
+
+mod bench;
+mod pomdp_cmd;
+mod sys;
+
+use clap::{Parser, Subcommand};
+
+/// The HRI framework: plan with POMDPs, learn from humans, run the robot.
+#[derive(Parser, Debug)]
+#[command(name = "hri", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// POMDP models: inspect, solve, simulate, benchmark.
+    Pomdp {
+        #[command(subcommand)]
+        command: pomdp_cmd::PomdpCommand,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Pomdp { command } => pomdp_cmd::run(command),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

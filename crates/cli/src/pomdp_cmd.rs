@@ -1,0 +1,458 @@
+//! `hri pomdp ...`: info, solve, simulate, bench.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand, ValueEnum};
+use hri_pomdp::{
+    AlphaVectorPolicy, BlindSolver, FibSolver, MdpRollout, ParticleUpdater, PolicyAgent, Pomcp, PomcpAgent,
+    PomcpParams, Pomdp, QmdpSolver, RandomRollout, Sarsop, SarsopParams, Simulation, Solver,
+};
+use serde_json::json;
+
+use crate::sys::peak_rss_mb;
+
+#[derive(Subcommand, Debug)]
+pub enum PomdpCommand {
+    /// Print a model's sizes, discount, memory and conformance findings.
+    Info {
+        /// A `.pomdp` file.
+        model: PathBuf,
+        /// Print one JSON object on the last line.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Solve a model offline and write the policy.
+    Solve(SolveArgs),
+    /// Simulate a policy file or an online planner and report the discounted return with a 95% interval.
+    Simulate(SimulateArgs),
+    /// Run the solver on every model of a folder and compare with SARSOP's reference values.
+    Bench(crate::bench::BenchArgs),
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum SolverKind {
+    /// Point-based, both bounds (SARSOP class).
+    Sarsop,
+    /// QMDP upper bound.
+    Qmdp,
+    /// Fast informed bound (upper bound).
+    Fib,
+    /// Blind policies (lower bound).
+    Blind,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct SolveArgs {
+    /// A `.pomdp` file.
+    pub model: PathBuf,
+    /// Which solver.
+    #[arg(long, value_enum, default_value = "sarsop")]
+    pub solver: SolverKind,
+    /// Stop after this many seconds (default: no limit).
+    #[arg(long)]
+    pub timeout: Option<f64>,
+    /// Stop when the gap between the bounds at the initial belief is at most this.
+    #[arg(long, default_value_t = 1e-3)]
+    pub precision: f64,
+    /// Where to write the policy (`.policy` XML, or JSON when it ends in `.json`).
+    /// Default: the model's file name with `.policy`.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Seconds between progress lines.
+    #[arg(long, default_value_t = 1.0)]
+    pub progress_every: f64,
+    /// Print one JSON object on the last line.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress lines.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum PlannerKind {
+    /// Online Monte-Carlo tree search.
+    Pomcp,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum RolloutKind {
+    /// The underlying MDP's optimal policy.
+    Mdp,
+    /// Uniformly random actions.
+    Random,
+    /// Per state, the best action to repeat forever (pessimistic, safe).
+    Blind,
+    /// The MDP policy acting on a shadow particle drawn from the belief (acts on what it could believe).
+    Shadow,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct SimulateArgs {
+    /// A `.pomdp` file.
+    pub model: PathBuf,
+    /// A policy file (SARSOP `.policy` XML or our JSON).
+    #[arg(long, conflicts_with = "planner", required_unless_present = "planner")]
+    pub policy: Option<PathBuf>,
+    /// An online planner instead of a policy file.
+    #[arg(long, value_enum)]
+    pub planner: Option<PlannerKind>,
+    /// Number of episodes.
+    #[arg(long, default_value_t = 1000)]
+    pub episodes: usize,
+    /// Seed of the first episode's RNG stream (episode i uses stream i).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Steps per episode (default: long enough that the rest is worth < 1e-3).
+    #[arg(long)]
+    pub max_steps: Option<usize>,
+    /// POMCP: simulations per step.
+    #[arg(long, default_value_t = 1000)]
+    pub sims: usize,
+    /// POMCP: seconds per step (the search stops at `--sims` or this, whichever comes first).
+    #[arg(long)]
+    pub time_per_step: Option<f64>,
+    /// POMCP: UCB exploration constant (default: the model's reward range).
+    #[arg(long)]
+    pub exploration: Option<f64>,
+    /// POMCP: rollout policy.
+    #[arg(long, value_enum, default_value = "mdp")]
+    pub rollout: RolloutKind,
+    /// POMCP: particles in the belief.
+    #[arg(long, default_value_t = 1000)]
+    pub particles: usize,
+    /// POMCP: deepest simulation step.
+    #[arg(long, default_value_t = 100)]
+    pub max_depth: usize,
+    /// Run episodes one after another instead of in parallel (same result).
+    #[arg(long)]
+    pub serial: bool,
+    /// Print one JSON object on the last line.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(cmd: PomdpCommand) -> Result<()> {
+    match cmd {
+        PomdpCommand::Info { model, json } => info(&model, json),
+        PomdpCommand::Solve(args) => solve(&args),
+        PomdpCommand::Simulate(args) => simulate(&args),
+        PomdpCommand::Bench(args) => crate::bench::run(&args),
+    }
+}
+
+pub fn load(path: &Path) -> Result<(Pomdp, f64)> {
+    let t0 = Instant::now();
+    let model =
+        Pomdp::from_path(path).with_context(|| format!("cannot load the model `{}`", path.display()))?;
+    Ok((model, t0.elapsed().as_secs_f64()))
+}
+
+fn info(path: &Path, json: bool) -> Result<()> {
+    let (model, load_s) = load(path)?;
+    let report = hri_pomdp::check_model(&model);
+    let (rlo, rhi) = model.reward_range();
+    let terminal = (0..model.n_states()).filter(|&s| model.is_terminal_state(s)).count();
+    let rss = peak_rss_mb();
+    println!("model        {}", path.display());
+    println!("states       {}", model.n_states());
+    println!("actions      {}", model.n_actions());
+    println!("observations {}", model.n_observations());
+    println!("discount     {}", model.discount());
+    println!("non-zeros    {} (T and O)", model.nnz());
+    println!("rewards      [{rlo}, {rhi}]");
+    println!("start        {} states with non-zero probability", model.initial_belief().support().len());
+    println!("terminal     {terminal} absorbing zero-reward states");
+    println!(
+        "loaded in    {load_s:.3} s, model {:.1} MB, peak RSS {}",
+        model.heap_bytes() as f64 / 1e6,
+        fmt_mb(rss)
+    );
+    for f in &report.findings {
+        println!("{f}");
+    }
+    if json {
+        println!(
+            "{}",
+            json!({
+                "states": model.n_states(), "actions": model.n_actions(), "observations": model.n_observations(),
+                "discount": model.discount(), "nnz": model.nnz(), "load_time_s": load_s, "peak_rss_mb": rss,
+                "warnings": report.warnings().count(),
+            })
+        );
+    }
+    Ok(())
+}
+
+fn fmt_mb(x: Option<f64>) -> String {
+    x.map_or_else(|| "unknown".into(), |v| format!("{v:.0} MB"))
+}
+
+pub fn solve(args: &SolveArgs) -> Result<()> {
+    let (model, load_s) = load(&args.model)?;
+    let output = args.output.clone().unwrap_or_else(|| {
+        let stem = args
+            .model
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "model".into());
+        PathBuf::from(format!("{stem}.policy"))
+    });
+    let t0 = Instant::now();
+    let (policy, lb, ub, extra) = match args.solver {
+        SolverKind::Sarsop => {
+            let params = SarsopParams {
+                precision: args.precision,
+                timeout: args.timeout.map(Duration::from_secs_f64),
+                progress_interval: Duration::from_secs_f64(args.progress_every.max(0.01)),
+                ..SarsopParams::default()
+            };
+            let quiet = args.quiet;
+            if !quiet {
+                eprintln!(
+                    "{:>8} {:>9} {:>12} {:>12} {:>10} {:>8} {:>8} {:>9}",
+                    "time_s", "trials", "lower", "upper", "gap", "alphas", "points", "beliefs"
+                );
+            }
+            let mut print = |p: &hri_pomdp::solvers::Progress| {
+                if !quiet {
+                    eprintln!(
+                        "{:>8.2} {:>9} {:>12.6} {:>12.6} {:>10.6} {:>8} {:>8} {:>9}",
+                        p.time_s,
+                        p.trials,
+                        p.lower_bound,
+                        p.upper_bound,
+                        p.gap,
+                        p.alpha_vectors,
+                        p.upper_points,
+                        p.beliefs
+                    );
+                }
+            };
+            let solved = Sarsop::new(params).solve_with_progress(&model, &mut print)?;
+            let i = &solved.info;
+            let stop = serde_json::to_value(i.stop)?;
+            (
+                solved.policy,
+                i.last.lower_bound,
+                Some(i.last.upper_bound),
+                json!({"stop": stop, "trials": i.last.trials, "backups": i.last.backups, "beliefs": i.last.beliefs, "upper_points": i.last.upper_points, "init_time_s": i.init_time_s}),
+            )
+        }
+        SolverKind::Qmdp => {
+            let s = QmdpSolver::default().solve(&model)?;
+            (s.policy, f64::NAN, Some(s.info.value), json!({}))
+        }
+        SolverKind::Fib => {
+            let s = FibSolver::default().solve(&model)?;
+            (s.policy, f64::NAN, Some(s.info.value), json!({}))
+        }
+        SolverKind::Blind => {
+            let s = BlindSolver::default().solve(&model)?;
+            (s.policy, s.info.value, None, json!({}))
+        }
+    };
+    let time_s = t0.elapsed().as_secs_f64();
+    let mut policy = policy;
+    policy.model = args.model.file_name().map(|s| s.to_string_lossy().into_owned());
+    policy
+        .write_path(&output)
+        .with_context(|| format!("cannot write the policy to `{}`", output.display()))?;
+    let gap = ub.map(|u| u - lb);
+    if !args.quiet || !args.json {
+        println!(
+            "solved {} in {time_s:.2} s (load {load_s:.2} s): lower {lb:.6}, upper {}, gap {}, {} alpha vectors -> {}",
+            args.model.display(),
+            ub.map_or("-".into(), |u| format!("{u:.6}")),
+            gap.map_or("-".into(), |g| format!("{g:.6}")),
+            policy.len(),
+            output.display()
+        );
+    }
+    if args.json {
+        let mut obj = json!({
+            "lower_bound": if lb.is_nan() { serde_json::Value::Null } else { json!(lb) },
+            "upper_bound": ub, "gap": gap, "time_s": time_s, "load_time_s": load_s,
+            "alpha_vectors": policy.len(), "policy": output, "peak_rss_mb": peak_rss_mb(),
+        });
+        if let (Some(o), Some(e)) = (obj.as_object_mut(), extra.as_object()) {
+            for (k, v) in e {
+                o.insert(k.clone(), v.clone());
+            }
+        }
+        println!("{obj}");
+    }
+    Ok(())
+}
+
+pub fn simulate(args: &SimulateArgs) -> Result<()> {
+    let (model, _) = load(&args.model)?;
+    let sim = match args.max_steps {
+        Some(n) => Simulation { max_steps: n, record_history: false },
+        None => Simulation::for_model(&model, 1e-3),
+    };
+    let bar = indicatif::ProgressBar::new(args.episodes as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({eta} left)",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let tick = |_done: usize| bar.inc(1);
+    let parallel = !args.serial;
+    let t0 = Instant::now();
+    let mut sims_per_s = None;
+    let eval = if let Some(path) = &args.policy {
+        let policy = AlphaVectorPolicy::from_path(path)
+            .with_context(|| format!("cannot read the policy `{}`", path.display()))?
+            .with_n_actions(model.n_actions())?;
+        policy
+            .check_against(&model)
+            .with_context(|| format!("the policy `{}` does not fit the model", path.display()))?;
+        sim.evaluate_with_progress(
+            &model,
+            || PolicyAgent::new(&policy),
+            args.episodes,
+            args.seed,
+            parallel,
+            tick,
+        )?
+    } else {
+        let (lo, hi) = model.reward_range();
+        let params = PomcpParams {
+            simulations: if args.time_per_step.is_some() && args.sims == 1000 {
+                usize::MAX
+            } else {
+                args.sims
+            },
+            time_per_step: args.time_per_step.map(Duration::from_secs_f64),
+            exploration: args.exploration.unwrap_or((hi - lo).max(1e-6)),
+            max_depth: args.max_depth,
+            ..PomcpParams::default()
+        };
+        params.check()?;
+        let updater = ParticleUpdater {
+            n_particles: args.particles,
+            max_attempts: args.particles.saturating_mul(1000),
+        };
+        updater.check()?;
+        let counter = std::sync::atomic::AtomicU64::new(0);
+        let plan_time = std::sync::Mutex::new(0.0f64);
+        let eval = match args.rollout {
+            RolloutKind::Mdp => {
+                let rollout = MdpRollout::new(&model)?;
+                run_pomcp(
+                    &sim, &model, params, rollout, updater, args, parallel, &tick, &counter, &plan_time,
+                )?
+            }
+            RolloutKind::Blind => {
+                let rollout = hri_pomdp::BlindRollout::new(&model)?;
+                run_pomcp(
+                    &sim, &model, params, rollout, updater, args, parallel, &tick, &counter, &plan_time,
+                )?
+            }
+            RolloutKind::Shadow => {
+                let rollout = hri_pomdp::ShadowMdpRollout::new(&model)?;
+                run_pomcp(
+                    &sim, &model, params, rollout, updater, args, parallel, &tick, &counter, &plan_time,
+                )?
+            }
+            RolloutKind::Random => run_pomcp(
+                &sim,
+                &model,
+                params,
+                RandomRollout,
+                updater,
+                args,
+                parallel,
+                &tick,
+                &counter,
+                &plan_time,
+            )?,
+        };
+        let secs = plan_time.lock().map(|t| *t).unwrap_or(0.0);
+        if secs > 0.0 {
+            sims_per_s = Some(counter.load(std::sync::atomic::Ordering::Relaxed) as f64 / secs);
+        }
+        eval
+    };
+    bar.finish_and_clear();
+    let r = &eval.discounted_return;
+    println!(
+        "{} episodes in {:.1} s: discounted return {:.4} [95% CI {:.4}, {:.4}], mean {:.1} steps{}",
+        r.n,
+        t0.elapsed().as_secs_f64(),
+        r.mean,
+        r.ci_low,
+        r.ci_high,
+        eval.mean_steps,
+        sims_per_s.map_or(String::new(), |s| format!(", {s:.0} simulations/s per thread"))
+    );
+    if args.json {
+        println!(
+            "{}",
+            json!({"mean": r.mean, "ci_low": r.ci_low, "ci_high": r.ci_high, "episodes": r.n, "std_dev": r.std_dev,
+                   "mean_steps": eval.mean_steps, "simulations_per_s": sims_per_s, "time_s": t0.elapsed().as_secs_f64()})
+        );
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_pomcp<P>(
+    sim: &Simulation,
+    model: &Pomdp,
+    params: PomcpParams,
+    rollout: P,
+    updater: ParticleUpdater,
+    args: &SimulateArgs,
+    parallel: bool,
+    tick: &(dyn Fn(usize) + Sync),
+    counter: &std::sync::atomic::AtomicU64,
+    plan_time: &std::sync::Mutex<f64>,
+) -> Result<hri_pomdp::Evaluation>
+where
+    P: hri_pomdp::Rollout<Pomdp> + Clone + Sync,
+{
+    // The agent records its decisions; an adapter sums them when the episode is dropped.
+    struct Counting<'a, P: hri_pomdp::Rollout<Pomdp>> {
+        inner: PomcpAgent<Pomdp, P>,
+        counter: &'a std::sync::atomic::AtomicU64,
+        plan_time: &'a std::sync::Mutex<f64>,
+    }
+    impl<P: hri_pomdp::Rollout<Pomdp>> Drop for Counting<'_, P> {
+        fn drop(&mut self) {
+            let sims: usize = self.inner.decisions.iter().map(|d| d.simulations).sum();
+            let t: f64 = self.inner.decisions.iter().map(|d| d.time_s).sum();
+            self.counter.fetch_add(sims as u64, std::sync::atomic::Ordering::Relaxed);
+            if let Ok(mut x) = self.plan_time.lock() {
+                *x += t;
+            }
+        }
+    }
+    impl<P: hri_pomdp::Rollout<Pomdp>> hri_pomdp::Agent<Pomdp> for Counting<'_, P> {
+        fn reset<R: rand::Rng + ?Sized>(&mut self, m: &Pomdp, rng: &mut R) -> hri_pomdp::Result<()> {
+            self.inner.reset(m, rng)
+        }
+        fn act<R: rand::Rng + ?Sized>(&mut self, m: &Pomdp, rng: &mut R) -> hri_pomdp::Result<usize> {
+            self.inner.act(m, rng)
+        }
+        fn observe<R: rand::Rng + ?Sized>(
+            &mut self,
+            m: &Pomdp,
+            a: usize,
+            o: &usize,
+            rng: &mut R,
+        ) -> hri_pomdp::Result<()> {
+            self.inner.observe(m, a, o, rng)
+        }
+    }
+    let template = PomcpAgent::new(Pomcp::new(model, params, rollout)?, updater)?;
+    let make = || Counting { inner: template.clone(), counter, plan_time };
+    if args.episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    Ok(sim.evaluate_with_progress(model, make, args.episodes, args.seed, parallel, tick)?)
+}

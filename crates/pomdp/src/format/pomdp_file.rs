@@ -1,0 +1,1162 @@
+//! Reader and writer of Cassandra's `.pomdp` format (the input format of pomdp-solve, APPL/SARSOP, ZMDP).
+//!
+//! The reader takes the whole format:
+//! - preamble, in any order: `discount:`, `values: reward|cost`, `states:` / `actions:` / `observations:`
+//!   as a count or a list of names;
+//! - `start:` as a probability vector, `uniform`, a state name, or `start include:` / `start exclude:` a list
+//!   of states (uniform over them); uniform when absent;
+//! - `T:`, `O:` and `R:` in all their forms: single entries, rows and whole matrices, `*` wildcards,
+//!   `identity` and `uniform` keywords, `reset` rows (the row is the start belief), states, actions and
+//!   observations by name or index;
+//! - comments (`#` to end of line) and any whitespace layout;
+//! - rewards that depend on the next state and the observation, reduced to the expected `R(s,a)`.
+//!
+//! Later entries override earlier ones, as the format specifies. Errors name the file, line and column,
+//! what was found and what was expected; limits in [`ParseOptions`] bound the memory any input can make
+//! the reader allocate.
+
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::Path;
+use std::rc::Rc;
+
+use crate::belief::Belief;
+use crate::check::{Finding, FindingKind, ModelReport, Severity, Table, check_model_with, row_name};
+use crate::error::{Error, Location, ParseError, Result};
+use crate::format::lexer::{Lexer, Tok, Token};
+use crate::model::Pomdp;
+use crate::space::{Space, is_identifier};
+use crate::sparse::SparseRows;
+
+/// Limits and tolerances of the reader.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParseOptions {
+    /// Most states a file may declare.
+    pub max_states: usize,
+    /// Most actions a file may declare.
+    pub max_actions: usize,
+    /// Most observations a file may declare.
+    pub max_observations: usize,
+    /// Most table entries the reader may hold at once (T and O together, before and after resolution).
+    pub max_entries: usize,
+    /// Tolerance on row sums (T rows, O rows, the start vector).
+    pub tolerance: f64,
+}
+
+impl Default for ParseOptions {
+    fn default() -> Self {
+        ParseOptions {
+            max_states: 10_000_000,
+            max_actions: 100_000,
+            max_observations: 1_000_000,
+            max_entries: 400_000_000,
+            tolerance: crate::check::ROW_SUM_TOLERANCE,
+        }
+    }
+}
+
+impl ParseOptions {
+    /// Small limits, for fuzzing and untrusted input.
+    pub fn small() -> Self {
+        ParseOptions {
+            max_states: 10_000,
+            max_actions: 1_000,
+            max_observations: 10_000,
+            max_entries: 5_000_000,
+            ..Self::default()
+        }
+    }
+}
+
+const STAR: u32 = u32::MAX;
+
+/// Reads a model from a `.pomdp` file.
+pub fn read_pomdp_path(path: &Path, opts: &ParseOptions) -> Result<Pomdp> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io_read(path, e))?;
+    let name = path.display().to_string();
+    let text = String::from_utf8_lossy(&bytes);
+    read_pomdp_str(&text, Some(&name), opts)
+}
+
+/// Reads a model from the text of a `.pomdp` file; `file` names it in error messages.
+pub fn read_pomdp_str(src: &str, file: Option<&str>, opts: &ParseOptions) -> Result<Pomdp> {
+    let mut p = Parser::new(src, file, opts);
+    p.parse()?;
+    p.finish()
+}
+
+struct Decl {
+    n: usize,
+    names: Option<Vec<String>>,
+    lookup: HashMap<String, u32>,
+}
+
+impl Decl {
+    fn space(&self) -> Space {
+        match &self.names {
+            Some(names) => Space::named(names.iter().cloned()).unwrap_or_else(|_| Space::indexed(self.n)),
+            None => Space::indexed(self.n),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Base {
+    Zero,
+    Const(f64),
+    Start,
+}
+
+#[derive(Clone, Debug)]
+struct Row {
+    base: Base,
+    entries: Vec<(u32, f64)>,
+    line: u32,
+}
+
+impl Row {
+    fn new() -> Self {
+        Row { base: Base::Zero, entries: Vec::new(), line: 0 }
+    }
+}
+
+#[derive(Clone, Debug)]
+enum Body {
+    Value(f64),
+    /// One value per observation.
+    Row(Rc<[f64]>),
+    /// `|S| x |O|` values, by next state then observation.
+    Matrix(Rc<[f64]>),
+}
+
+#[derive(Clone, Debug)]
+struct Rule {
+    seq: u32,
+    obs: u32,
+    body: Body,
+}
+
+#[derive(Default, Debug)]
+struct Bucket {
+    by_next: HashMap<u32, Vec<Rule>>,
+    any_next: Vec<Rule>,
+    last_seq: u32,
+}
+
+#[derive(Clone, Debug)]
+enum Start {
+    Vector(Vec<f64>),
+    Uniform,
+    Include(Vec<u32>),
+    Exclude(Vec<u32>),
+}
+
+struct Parser<'a> {
+    lx: Lexer<'a>,
+    opts: &'a ParseOptions,
+    discount: Option<f64>,
+    sign: f64,
+    states: Option<Decl>,
+    actions: Option<Decl>,
+    observations: Option<Decl>,
+    start: Option<(Start, Token<'a>)>,
+    trans: Vec<Row>,
+    obs: Vec<Row>,
+    rewards: HashMap<(u32, u32), Bucket>,
+    seq: u32,
+    entries: usize,
+    tables_started: bool,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Which {
+    States,
+    Actions,
+    Observations,
+}
+
+impl Which {
+    fn word(self) -> &'static str {
+        match self {
+            Which::States => "states",
+            Which::Actions => "actions",
+            Which::Observations => "observations",
+        }
+    }
+    fn singular(self) -> &'static str {
+        match self {
+            Which::States => "state",
+            Which::Actions => "action",
+            Which::Observations => "observation",
+        }
+    }
+    /// "a state", "an action", "an observation".
+    fn a(self) -> &'static str {
+        match self {
+            Which::States => "a state",
+            Which::Actions => "an action",
+            Which::Observations => "an observation",
+        }
+    }
+}
+
+fn is_statement_keyword(w: &str) -> bool {
+    matches!(w, "discount" | "values" | "states" | "actions" | "observations" | "T" | "O" | "R")
+}
+
+impl<'a> Parser<'a> {
+    fn new(src: &'a str, file: Option<&'a str>, opts: &'a ParseOptions) -> Self {
+        Parser {
+            lx: Lexer::new(src, file),
+            opts,
+            discount: None,
+            sign: 1.0,
+            states: None,
+            actions: None,
+            observations: None,
+            start: None,
+            trans: Vec::new(),
+            obs: Vec::new(),
+            rewards: HashMap::new(),
+            seq: 0,
+            entries: 0,
+            tables_started: false,
+        }
+    }
+
+    fn err<T>(&self, t: &Token<'_>, expected: impl Into<String>) -> Result<T> {
+        Err(self.lx.error(t, expected, None).into())
+    }
+
+    fn err_hint<T>(&self, t: &Token<'_>, expected: impl Into<String>, hint: impl Into<String>) -> Result<T> {
+        Err(self.lx.error(t, expected, Some(hint.into())).into())
+    }
+
+    fn expect_colon(&mut self) -> Result<()> {
+        let t = self.lx.next();
+        if t.tok == Tok::Colon { Ok(()) } else { self.err(&t, "`:`") }
+    }
+
+    /// True when the next tokens begin a statement (a keyword followed by `:`, or `start` ...).
+    fn at_statement(&mut self) -> bool {
+        let t0 = self.lx.peek(0);
+        match t0.tok {
+            Tok::Eof => true,
+            Tok::Word("start") => {
+                matches!(self.lx.peek(1).tok, Tok::Colon | Tok::Word("include") | Tok::Word("exclude"))
+            }
+            Tok::Word(w) if is_statement_keyword(w) => self.lx.peek(1).tok == Tok::Colon,
+            _ => false,
+        }
+    }
+
+    fn parse(&mut self) -> Result<()> {
+        loop {
+            let t = self.lx.next();
+            match t.tok {
+                Tok::Eof => return Ok(()),
+                Tok::Word("discount") => {
+                    self.expect_colon()?;
+                    let v = self.lx.next();
+                    match v.tok {
+                        Tok::Num { value, .. } if (0.0..=1.0).contains(&value) => self.discount = Some(value),
+                        _ => return self.err(&v, "a discount factor in [0, 1]"),
+                    }
+                }
+                Tok::Word("values") => {
+                    self.expect_colon()?;
+                    let v = self.lx.next();
+                    self.sign = match v.tok {
+                        Tok::Word("reward") => 1.0,
+                        Tok::Word("cost") => -1.0,
+                        _ => return self.err(&v, "`reward` or `cost`"),
+                    };
+                }
+                Tok::Word("states") => self.declaration(t, Which::States)?,
+                Tok::Word("actions") => self.declaration(t, Which::Actions)?,
+                Tok::Word("observations") => self.declaration(t, Which::Observations)?,
+                Tok::Word("start") => self.start_statement(t)?,
+                Tok::Word("T") => {
+                    self.expect_colon()?;
+                    self.ensure_tables(&t)?;
+                    self.transition_statement()?;
+                }
+                Tok::Word("O") => {
+                    self.expect_colon()?;
+                    self.ensure_tables(&t)?;
+                    self.observation_statement()?;
+                }
+                Tok::Word("R") => {
+                    self.expect_colon()?;
+                    self.ensure_tables(&t)?;
+                    self.reward_statement()?;
+                }
+                Tok::Num { .. } => {
+                    return self.err_hint(
+                        &t,
+                        "a statement (`T:`, `O:`, `R:`, `start:`, ...)",
+                        "a row or matrix above has more numbers than the model's sizes allow",
+                    );
+                }
+                _ => {
+                    return self.err(
+                        &t,
+                        "a statement (`discount:`, `values:`, `states:`, `actions:`, `observations:`, \
+                         `start:`, `T:`, `O:` or `R:`)",
+                    );
+                }
+            }
+        }
+    }
+
+    fn declaration(&mut self, kw: Token<'a>, which: Which) -> Result<()> {
+        self.expect_colon()?;
+        if self.tables_started {
+            return self.err_hint(
+                &kw,
+                "`T:`, `O:` or `R:`",
+                format!("`{}:` must come before the first T, O or R entry", which.word()),
+            );
+        }
+        let already = match which {
+            Which::States => self.states.is_some(),
+            Which::Actions => self.actions.is_some(),
+            Which::Observations => self.observations.is_some(),
+        };
+        if already {
+            return self.err_hint(
+                &kw,
+                "each of `states:`, `actions:`, `observations:` once",
+                "declared twice",
+            );
+        }
+        let limit = match which {
+            Which::States => self.opts.max_states,
+            Which::Actions => self.opts.max_actions,
+            Which::Observations => self.opts.max_observations,
+        };
+        let first = self.lx.peek(0);
+        let decl = match first.tok {
+            Tok::Num { int: Some(n), .. } => {
+                self.lx.next();
+                let n = n as usize;
+                if n == 0 || n > limit {
+                    return self.err_hint(
+                        &first,
+                        format!("a number of {} between 1 and {limit}", which.word()),
+                        "the limit is ParseOptions::max_".to_string() + which.word(),
+                    );
+                }
+                Decl { n, names: None, lookup: HashMap::new() }
+            }
+            Tok::Word(_) => {
+                let mut names = Vec::new();
+                let mut lookup = HashMap::new();
+                while !self.at_statement() {
+                    let t = self.lx.next();
+                    let Tok::Word(w) = t.tok else {
+                        return self.err(&t, format!("{} name", which.a()));
+                    };
+                    if !is_identifier(w) {
+                        return self.err_hint(
+                            &t,
+                            format!("{} name", which.a()),
+                            "names start with a letter and hold letters, digits, `_` or `-`",
+                        );
+                    }
+                    if lookup.insert(w.to_string(), names.len() as u32).is_some() {
+                        return self.err_hint(
+                            &t,
+                            format!("a new {} name", which.singular()),
+                            "declared twice",
+                        );
+                    }
+                    if names.len() >= limit {
+                        return self.err(&t, format!("at most {limit} {}", which.word()));
+                    }
+                    names.push(w.to_string());
+                }
+                Decl { n: names.len(), names: Some(names), lookup }
+            }
+            _ => return self.err(&first, format!("a number of {} or a list of names", which.word())),
+        };
+        match which {
+            Which::States => self.states = Some(decl),
+            Which::Actions => self.actions = Some(decl),
+            Which::Observations => self.observations = Some(decl),
+        }
+        Ok(())
+    }
+
+    fn n(&self, which: Which) -> usize {
+        let d = match which {
+            Which::States => &self.states,
+            Which::Actions => &self.actions,
+            Which::Observations => &self.observations,
+        };
+        d.as_ref().map_or(0, |d| d.n)
+    }
+
+    fn ensure_tables(&mut self, t: &Token<'a>) -> Result<()> {
+        if self.tables_started {
+            return Ok(());
+        }
+        for which in [Which::States, Which::Actions, Which::Observations] {
+            if self.n(which) == 0 {
+                return self.err_hint(
+                    t,
+                    format!("`{}:` before the first T, O or R entry", which.word()),
+                    "declare states, actions and observations in the preamble",
+                );
+            }
+        }
+        let rows = self.n(Which::States).saturating_mul(self.n(Which::Actions));
+        if rows > self.opts.max_entries {
+            return self.err_hint(
+                t,
+                "a model within the reader's limits",
+                format!("{rows} rows exceed ParseOptions::max_entries = {}", self.opts.max_entries),
+            );
+        }
+        self.trans = vec![Row::new(); rows];
+        self.obs = vec![Row::new(); rows];
+        self.tables_started = true;
+        Ok(())
+    }
+
+    /// A state, action or observation reference: `*`, an index or a name.
+    fn reference(&mut self, which: Which) -> Result<u32> {
+        let t = self.lx.next();
+        let n = self.n(which);
+        match t.tok {
+            Tok::Star => Ok(STAR),
+            Tok::Num { int: Some(i), .. } if (i as usize) < n => Ok(i as u32),
+            Tok::Num { int: Some(i), .. } => self.err_hint(
+                &t,
+                format!("{} index below {n}", which.a()),
+                format!("{} {i} does not exist; indices start at 0", which.singular()),
+            ),
+            Tok::Word(w) => {
+                let decl = match which {
+                    Which::States => &self.states,
+                    Which::Actions => &self.actions,
+                    Which::Observations => &self.observations,
+                };
+                match decl.as_ref().and_then(|d| d.lookup.get(w)) {
+                    Some(&i) => Ok(i),
+                    None => self.err_hint(
+                        &t,
+                        format!("{} (name, index or `*`)", which.a()),
+                        format!("no {} is named `{w}`", which.singular()),
+                    ),
+                }
+            }
+            _ => self.err(&t, format!("{} (name, index or `*`)", which.a())),
+        }
+    }
+
+    fn prob(&mut self) -> Result<f64> {
+        let t = self.lx.next();
+        match t.tok {
+            Tok::Num { value, .. } if (0.0..=1.0).contains(&value) => Ok(value),
+            _ => self.err(&t, "a probability (a number in [0, 1])"),
+        }
+    }
+
+    fn number(&mut self) -> Result<f64> {
+        let t = self.lx.next();
+        match t.tok {
+            Tok::Num { value, .. } => Ok(value),
+            _ => self.err(&t, "a number"),
+        }
+    }
+
+    fn probs(&mut self, count: usize, what: &str) -> Result<Vec<f64>> {
+        self.check_alloc(count)?;
+        let mut v = Vec::with_capacity(count);
+        for k in 0..count {
+            let t = self.lx.peek(0);
+            match t.tok {
+                Tok::Num { value, .. } if (0.0..=1.0).contains(&value) => {
+                    self.lx.next();
+                    v.push(value);
+                }
+                Tok::Num { .. } => return self.err(&t, "a probability (a number in [0, 1])"),
+                _ => {
+                    return self.err_hint(
+                        &t,
+                        format!("{count} probabilities ({what})"),
+                        format!("only {k} were given"),
+                    );
+                }
+            }
+        }
+        Ok(v)
+    }
+
+    fn numbers(&mut self, count: usize, what: &str) -> Result<Vec<f64>> {
+        self.check_alloc(count)?;
+        let mut v = Vec::with_capacity(count);
+        for k in 0..count {
+            let t = self.lx.peek(0);
+            match t.tok {
+                Tok::Num { value, .. } => {
+                    self.lx.next();
+                    v.push(value);
+                }
+                _ => {
+                    return self.err_hint(
+                        &t,
+                        format!("{count} numbers ({what})"),
+                        format!("only {k} were given"),
+                    );
+                }
+            }
+        }
+        Ok(v)
+    }
+
+    fn check_alloc(&self, more: usize) -> Result<()> {
+        if self.entries.saturating_add(more) > self.opts.max_entries {
+            let t = self.lx.last();
+            return self.err_hint(
+                &t,
+                "a model within the reader's limits",
+                format!("more than ParseOptions::max_entries = {} table entries", self.opts.max_entries),
+            );
+        }
+        Ok(())
+    }
+
+    fn start_statement(&mut self, kw: Token<'a>) -> Result<()> {
+        if self.start.is_some() {
+            return self.err_hint(&kw, "a single `start` statement", "the start belief is given twice");
+        }
+        let ns = self.n(Which::States);
+        if ns == 0 {
+            return self.err_hint(&kw, "`states:` before `start:`", "declare the states first");
+        }
+        let next = self.lx.next();
+        let spec = match next.tok {
+            Tok::Colon => {
+                let t = self.lx.peek(0);
+                match t.tok {
+                    Tok::Word("uniform") => {
+                        self.lx.next();
+                        Start::Uniform
+                    }
+                    Tok::Num { int, .. } => {
+                        if ns > 1
+                            && let Some(i) = int
+                            && !matches!(self.lx.peek(1).tok, Tok::Num { .. })
+                        {
+                            // `start: 3`: a single state by index.
+                            self.lx.next();
+                            if i as usize >= ns {
+                                return self.err(&t, format!("a state index below {ns}"));
+                            }
+                            Start::Include(vec![i as u32])
+                        } else {
+                            Start::Vector(self.probs(ns, "one per state")?)
+                        }
+                    }
+                    Tok::Word(_) => Start::Include(vec![self.reference(Which::States)?]),
+                    _ => return self.err(&t, "a start vector, `uniform` or a state"),
+                }
+            }
+            Tok::Word(w @ ("include" | "exclude")) => {
+                self.expect_colon()?;
+                let mut list = Vec::new();
+                while !self.at_statement() {
+                    let r = self.reference(Which::States)?;
+                    if r == STAR {
+                        list.extend(0..ns as u32);
+                    } else {
+                        list.push(r);
+                    }
+                    if list.len() > 2 * ns + 16 {
+                        list.sort_unstable();
+                        list.dedup();
+                    }
+                }
+                if list.is_empty() {
+                    let t = self.lx.peek(0);
+                    return self.err(&t, "at least one state");
+                }
+                if w == "include" { Start::Include(list) } else { Start::Exclude(list) }
+            }
+            _ => return self.err(&next, "`:`, `include:` or `exclude:` after `start`"),
+        };
+        self.start = Some((spec, kw));
+        Ok(())
+    }
+
+    fn each(n: usize, r: u32) -> std::ops::Range<usize> {
+        if r == STAR { 0..n } else { r as usize..r as usize + 1 }
+    }
+
+    fn touch(&mut self, table: Table, a: usize, s: usize, line: u32) -> &mut Row {
+        let ns = self.n(Which::States);
+        let rows = if table == Table::Transition { &mut self.trans } else { &mut self.obs };
+        let row = &mut rows[a * ns + s];
+        row.line = line;
+        row
+    }
+
+    fn set_entry(&mut self, table: Table, a: u32, s: u32, col: u32, p: f64, line: u32) -> Result<()> {
+        let (na, ns) = (self.n(Which::Actions), self.n(Which::States));
+        let width = if table == Table::Transition { ns } else { self.n(Which::Observations) };
+        let mut added = 0usize;
+        for a in Self::each(na, a) {
+            for s in Self::each(ns, s) {
+                let row = self.touch(table, a, s, line);
+                if col == STAR {
+                    added = added.saturating_sub(row.entries.len());
+                    row.base = Base::Const(p);
+                    row.entries.clear();
+                } else {
+                    row.entries.push((col, p));
+                    added += 1;
+                    if row.entries.len() > 2 * width + 16 {
+                        let before = row.entries.len();
+                        compact(&mut row.entries);
+                        added = added.saturating_sub(before - row.entries.len());
+                    }
+                }
+            }
+        }
+        self.entries = self.entries.saturating_add(added);
+        self.check_alloc(0)
+    }
+
+    fn set_row(
+        &mut self,
+        table: Table,
+        a: u32,
+        s: u32,
+        base: Base,
+        values: Option<&[f64]>,
+        line: u32,
+    ) -> Result<()> {
+        let (na, ns) = (self.n(Which::Actions), self.n(Which::States));
+        let mut added = 0usize;
+        for a in Self::each(na, a) {
+            for s in Self::each(ns, s) {
+                let row = self.touch(table, a, s, line);
+                added = added.saturating_sub(row.entries.len());
+                row.base = base;
+                row.entries.clear();
+                if let Some(values) = values {
+                    row.entries.extend(
+                        values.iter().enumerate().filter(|&(_, &p)| p != 0.0).map(|(c, &p)| (c as u32, p)),
+                    );
+                    added += row.entries.len();
+                }
+            }
+            self.entries = self.entries.saturating_add(added);
+            added = 0;
+            self.check_alloc(0)?;
+        }
+        Ok(())
+    }
+
+    fn transition_statement(&mut self) -> Result<()> {
+        let ns = self.n(Which::States);
+        let a = self.reference(Which::Actions)?;
+        let line = self.lx.peek(0).line;
+        if self.lx.peek(0).tok == Tok::Colon {
+            self.lx.next();
+            let s = self.reference(Which::States)?;
+            if self.lx.peek(0).tok == Tok::Colon {
+                self.lx.next();
+                let next = self.reference(Which::States)?;
+                let p = self.prob()?;
+                return self.set_entry(Table::Transition, a, s, next, p, line);
+            }
+            let t = self.lx.peek(0);
+            return match t.tok {
+                Tok::Word("uniform") => {
+                    self.lx.next();
+                    self.set_row(Table::Transition, a, s, Base::Const(1.0 / ns as f64), None, line)
+                }
+                Tok::Word("reset") => {
+                    self.lx.next();
+                    self.set_row(Table::Transition, a, s, Base::Start, None, line)
+                }
+                Tok::Num { .. } => {
+                    let row = self.probs(ns, "a transition row: one per next state")?;
+                    self.set_row(Table::Transition, a, s, Base::Zero, Some(&row), line)
+                }
+                _ => self.err(&t, "`:` and a next state, `uniform`, `reset` or a row of probabilities"),
+            };
+        }
+        let t = self.lx.peek(0);
+        match t.tok {
+            Tok::Word("uniform") => {
+                self.lx.next();
+                self.set_row(Table::Transition, a, STAR, Base::Const(1.0 / ns as f64), None, line)
+            }
+            Tok::Word("identity") => {
+                self.lx.next();
+                for s in 0..ns {
+                    self.set_row(Table::Transition, a, s as u32, Base::Zero, None, line)?;
+                    self.set_entry(Table::Transition, a, s as u32, s as u32, 1.0, line)?;
+                }
+                Ok(())
+            }
+            Tok::Num { .. } => self.matrix(Table::Transition, a, ns, line),
+            _ => self.err(&t, "`:` and a state, `uniform`, `identity` or a matrix of probabilities"),
+        }
+    }
+
+    /// A whole matrix, one row per state, for one action (or all).
+    fn matrix(&mut self, table: Table, a: u32, width: usize, line: u32) -> Result<()> {
+        let ns = self.n(Which::States);
+        let what = if table == Table::Transition { "one per next state" } else { "one per observation" };
+        for s in 0..ns {
+            let row = self.probs(width, &format!("row {s} of the matrix, {what}"))?;
+            self.set_row(table, a, s as u32, Base::Zero, Some(&row), line)?;
+        }
+        Ok(())
+    }
+
+    fn observation_statement(&mut self) -> Result<()> {
+        let (ns, no) = (self.n(Which::States), self.n(Which::Observations));
+        let a = self.reference(Which::Actions)?;
+        let line = self.lx.peek(0).line;
+        if self.lx.peek(0).tok == Tok::Colon {
+            self.lx.next();
+            let s = self.reference(Which::States)?;
+            if self.lx.peek(0).tok == Tok::Colon {
+                self.lx.next();
+                let o = self.reference(Which::Observations)?;
+                let p = self.prob()?;
+                return self.set_entry(Table::Observation, a, s, o, p, line);
+            }
+            let t = self.lx.peek(0);
+            return match t.tok {
+                Tok::Word("uniform") => {
+                    self.lx.next();
+                    self.set_row(Table::Observation, a, s, Base::Const(1.0 / no as f64), None, line)
+                }
+                Tok::Num { .. } => {
+                    let row = self.probs(no, "an observation row: one per observation")?;
+                    self.set_row(Table::Observation, a, s, Base::Zero, Some(&row), line)
+                }
+                _ => self.err(&t, "`:` and an observation, `uniform` or a row of probabilities"),
+            };
+        }
+        let t = self.lx.peek(0);
+        match t.tok {
+            Tok::Word("uniform") => {
+                self.lx.next();
+                self.set_row(Table::Observation, a, STAR, Base::Const(1.0 / no as f64), None, line)
+            }
+            Tok::Word("identity") if ns == no => {
+                self.lx.next();
+                for s in 0..ns {
+                    self.set_row(Table::Observation, a, s as u32, Base::Zero, None, line)?;
+                    self.set_entry(Table::Observation, a, s as u32, s as u32, 1.0, line)?;
+                }
+                Ok(())
+            }
+            Tok::Num { .. } => self.matrix(Table::Observation, a, no, line),
+            _ => self.err(&t, "`:` and a state, `uniform` or a matrix of probabilities"),
+        }
+    }
+
+    fn reward_statement(&mut self) -> Result<()> {
+        let (ns, no) = (self.n(Which::States), self.n(Which::Observations));
+        let a = self.reference(Which::Actions)?;
+        self.expect_colon()?;
+        let s = self.reference(Which::States)?;
+        self.seq += 1;
+        let seq = self.seq;
+        let (next, rule) = if self.lx.peek(0).tok == Tok::Colon {
+            self.lx.next();
+            let next = self.reference(Which::States)?;
+            if self.lx.peek(0).tok == Tok::Colon {
+                self.lx.next();
+                let o = self.reference(Which::Observations)?;
+                let v = self.number()?;
+                (next, Rule { seq, obs: o, body: Body::Value(v) })
+            } else {
+                let row = self.numbers(no, "rewards, one per observation")?;
+                self.entries = self.entries.saturating_add(row.len());
+                (next, Rule { seq, obs: STAR, body: Body::Row(row.into()) })
+            }
+        } else {
+            let m = self.numbers(
+                ns.saturating_mul(no),
+                "a reward matrix: a row per next state, a column per observation",
+            )?;
+            self.entries = self.entries.saturating_add(m.len());
+            (STAR, Rule { seq, obs: STAR, body: Body::Matrix(m.into()) })
+        };
+        let bucket = self.rewards.entry((a, s)).or_default();
+        bucket.last_seq = seq;
+        if next == STAR {
+            bucket.any_next.push(rule)
+        } else {
+            bucket.by_next.entry(next).or_default().push(rule)
+        }
+        self.entries = self.entries.saturating_add(1);
+        self.check_alloc(0)
+    }
+
+    fn finish(self) -> Result<Pomdp> {
+        for which in [Which::States, Which::Actions, Which::Observations] {
+            if self.n(which) == 0 {
+                return Err(Error::Parse(ParseError {
+                    location: self.end_location(),
+                    found: "end of file".into(),
+                    expected: format!("a `{}:` declaration", which.word()),
+                    hint: None,
+                }));
+            }
+        }
+        let (ns, na, no) = (self.n(Which::States), self.n(Which::Actions), self.n(Which::Observations));
+        let mut findings = Vec::new();
+
+        // The start belief.
+        let start_dense: Vec<f64> = match self.start.as_ref().map(|(s, _)| s) {
+            None | Some(Start::Uniform) => vec![1.0 / ns as f64; ns],
+            Some(Start::Vector(v)) => v.clone(),
+            Some(Start::Include(list)) => {
+                let mut v = vec![0.0; ns];
+                for &s in list {
+                    v[s as usize] = 1.0;
+                }
+                normalise(&mut v);
+                v
+            }
+            Some(Start::Exclude(list)) => {
+                let mut v = vec![1.0; ns];
+                for &s in list {
+                    v[s as usize] = 0.0;
+                }
+                normalise(&mut v);
+                v
+            }
+        };
+        let start_sum: f64 = start_dense.iter().sum();
+        if (start_sum - 1.0).abs() > self.opts.tolerance + 1e-12 {
+            findings.push(Finding {
+                severity: Severity::Error,
+                kind: FindingKind::RowSum { table: Table::Start, action: 0, state: 0, sum: start_sum },
+                message: format!(
+                    "start belief sums to {} (expected 1 within {:e})",
+                    crate::check::round_sum(start_sum),
+                    self.opts.tolerance
+                ),
+                location: self.start.as_ref().map(|(_, t)| self.lx.location(t)),
+            });
+        }
+        let pairs: Vec<(u32, f64)> =
+            start_dense.iter().enumerate().filter(|&(_, &p)| p > 0.0).map(|(s, &p)| (s as u32, p)).collect();
+        let initial = if (start_sum - 1.0).abs() <= 1e-12 {
+            Belief::from_sorted_unchecked(
+                ns,
+                pairs.iter().map(|p| p.0).collect(),
+                pairs.iter().map(|p| p.1).collect(),
+            )
+        } else {
+            Belief::from_unnormalized(ns, pairs).unwrap_or_else(|| Belief::uniform(ns))
+        };
+
+        // Resolve the tables.
+        let mut total = 0usize;
+        let resolve = |rows: &[Row], width: usize, total: &mut usize| -> Result<Vec<SparseRows>> {
+            let mut out = Vec::with_capacity(na);
+            for a in 0..na {
+                let mut resolved = Vec::with_capacity(ns);
+                for row in &rows[a * ns..(a + 1) * ns] {
+                    let r = resolve_row(row, width, &start_dense);
+                    *total = total.saturating_add(r.len());
+                    if *total > self.opts.max_entries {
+                        return Err(Error::Parse(ParseError {
+                            location: self.end_location(),
+                            found: format!("more than {} table entries", self.opts.max_entries),
+                            expected: "a model within the reader's limits".into(),
+                            hint: Some("raise ParseOptions::max_entries".into()),
+                        }));
+                    }
+                    resolved.push(r);
+                }
+                out.push(SparseRows::from_sorted_rows(width, resolved));
+            }
+            Ok(out)
+        };
+        let (trans, obs) = if self.tables_started {
+            (resolve(&self.trans, ns, &mut total)?, resolve(&self.obs, no, &mut total)?)
+        } else {
+            let empty =
+                || (0..na).map(|_| SparseRows::from_sorted_rows(0, (0..ns).map(|_| Vec::new()))).collect();
+            (empty(), empty())
+        };
+
+        let reward = expected_rewards(&self.rewards, &trans, &obs, ns, na, no, self.sign);
+        let model = Pomdp::from_parts(
+            self.states.as_ref().map(Decl::space).unwrap_or_else(|| Space::indexed(ns)),
+            self.actions.as_ref().map(Decl::space).unwrap_or_else(|| Space::indexed(na)),
+            self.observations.as_ref().map(Decl::space).unwrap_or_else(|| Space::indexed(no)),
+            self.discount.unwrap_or(1.0),
+            trans,
+            obs,
+            reward,
+            initial,
+        );
+        let mut report = check_model_with(&model, self.opts.tolerance);
+        for f in &mut report.findings {
+            if let FindingKind::RowSum { table, action, state, .. } = f.kind {
+                let rows = if table == Table::Transition { &self.trans } else { &self.obs };
+                if let Some(row) = rows.get(action * ns + state)
+                    && row.line > 0
+                {
+                    f.location =
+                        Some(Location { file: self.file_name(), line: row.line as usize, column: 1 });
+                } else if table != Table::Start {
+                    f.message = format!(
+                        "{} is never set; give it with `{}: {} : {} ...`",
+                        row_name(&model, table, action, state),
+                        if table == Table::Transition { "T" } else { "O" },
+                        model.actions().name(action),
+                        model.states().name(state)
+                    );
+                }
+            }
+        }
+        if self.discount.is_none() {
+            report.findings.push(Finding {
+                severity: Severity::Warning,
+                kind: FindingKind::Discount { value: 1.0 },
+                message: "no `discount:` line; the discount is taken as 1".into(),
+                location: None,
+            });
+        }
+        findings.extend(report.findings);
+        let report = ModelReport { findings };
+        if report.has_errors() {
+            return Err(Error::InvalidModel { report });
+        }
+        Ok(model)
+    }
+
+    fn file_name(&self) -> Option<String> {
+        self.lx.file().map(str::to_string)
+    }
+
+    fn end_location(&self) -> Location {
+        Location { file: self.file_name(), line: self.lx.line_count(), column: 1 }
+    }
+}
+
+fn normalise(v: &mut [f64]) {
+    let total: f64 = v.iter().sum();
+    if total > 0.0 {
+        for x in v {
+            *x /= total;
+        }
+    }
+}
+
+/// Sorts entries by column, keeping the last value given for each column.
+fn compact(entries: &mut Vec<(u32, f64)>) {
+    // A stable sort keeps equal columns in the order they were given; keep the last of each run.
+    entries.sort_by_key(|&(c, _)| c);
+    let mut out: Vec<(u32, f64)> = Vec::with_capacity(entries.len());
+    for &(c, p) in entries.iter() {
+        match out.last_mut() {
+            Some(last) if last.0 == c => last.1 = p,
+            _ => out.push((c, p)),
+        }
+    }
+    *entries = out;
+}
+
+fn resolve_row(row: &Row, width: usize, start: &[f64]) -> Vec<(u32, f64)> {
+    let mut entries = row.entries.clone();
+    compact(&mut entries);
+    let base_value = |c: usize| match row.base {
+        Base::Zero => 0.0,
+        Base::Const(p) => p,
+        Base::Start => start.get(c).copied().unwrap_or(0.0),
+    };
+    if row.base == Base::Zero {
+        entries.retain(|&(_, p)| p != 0.0);
+        return entries;
+    }
+    let mut out = Vec::with_capacity(width);
+    let mut k = 0;
+    for c in 0..width {
+        let v = if k < entries.len() && entries[k].0 as usize == c {
+            k += 1;
+            entries[k - 1].1
+        } else {
+            base_value(c)
+        };
+        if v != 0.0 {
+            out.push((c as u32, v));
+        }
+    }
+    out
+}
+
+fn body_value(body: &Body, next: usize, o: usize, no: usize) -> f64 {
+    match body {
+        Body::Value(v) => *v,
+        Body::Row(r) => r.get(o).copied().unwrap_or(0.0),
+        Body::Matrix(m) => m.get(next * no + o).copied().unwrap_or(0.0),
+    }
+}
+
+/// The latest rule of a list that applies to observation `o`: `(seq, value)`.
+fn latest(list: &[Rule], next: usize, o: usize, no: usize) -> Option<(u32, f64)> {
+    list.iter()
+        .rev()
+        .find(|r| r.obs == STAR || r.obs as usize == o)
+        .map(|r| (r.seq, body_value(&r.body, next, o, no)))
+}
+
+/// `R(s,a) = Σ_s' T(s'|s,a) Σ_o O(o|s',a) R(a,s,s',o)` where `R(a,s,s',o)` is given by the latest rule that
+/// matches.
+fn expected_rewards(
+    rules: &HashMap<(u32, u32), Bucket>,
+    trans: &[SparseRows],
+    obs: &[SparseRows],
+    ns: usize,
+    na: usize,
+    no: usize,
+    sign: f64,
+) -> Vec<f64> {
+    let mut out = vec![0.0; na * ns];
+    if rules.is_empty() {
+        return out;
+    }
+    let star_star = rules.get(&(STAR, STAR));
+    for a in 0..na {
+        let star_a = rules.get(&(a as u32, STAR));
+        for s in 0..ns {
+            let buckets = [rules.get(&(a as u32, s as u32)), star_a, rules.get(&(STAR, s as u32)), star_star];
+            if buckets.iter().all(Option::is_none) {
+                continue;
+            }
+            // Fast path: the latest rule overall covers every next state and observation with one value.
+            let last_seq = buckets.iter().flatten().map(|b| b.last_seq).max().unwrap_or(0);
+            let cover = buckets.iter().flatten().find_map(|b| {
+                b.any_next
+                    .last()
+                    .filter(|r| r.seq == last_seq && r.obs == STAR)
+                    .and_then(|r| if let Body::Value(v) = r.body { Some(v) } else { None })
+            });
+            if let Some(v) = cover {
+                out[a * ns + s] = sign * v;
+                continue;
+            }
+            let mut total = 0.0;
+            for (next, t) in trans[a].row(s).iter() {
+                for (o, q) in obs[a].row(next).iter() {
+                    let mut best: Option<(u32, f64)> = None;
+                    for b in buckets.iter().flatten() {
+                        let cands = [
+                            b.by_next.get(&(next as u32)).and_then(|l| latest(l, next, o, no)),
+                            latest(&b.any_next, next, o, no),
+                        ];
+                        for c in cands.into_iter().flatten() {
+                            if best.is_none_or(|(seq, _)| c.0 > seq) {
+                                best = Some(c);
+                            }
+                        }
+                    }
+                    if let Some((_, v)) = best {
+                        total += t * q * v;
+                    }
+                }
+            }
+            out[a * ns + s] = sign * total;
+        }
+    }
+    out
+}
+
+/// Writes `model` in `.pomdp` format (names where the model has them, one entry per non-zero).
+pub fn write_pomdp<W: Write>(model: &Pomdp, mut w: W) -> std::io::Result<()> {
+    let ns = model.n_states();
+    writeln!(w, "# written by hri-pomdp")?;
+    writeln!(w, "discount: {:?}", model.discount())?;
+    writeln!(w, "values: reward")?;
+    for (kw, space) in
+        [("states", model.states()), ("actions", model.actions()), ("observations", model.observations())]
+    {
+        match space.names() {
+            Some(names) => writeln!(w, "{kw}: {}", names.join(" "))?,
+            None => writeln!(w, "{kw}: {}", space.len())?,
+        }
+    }
+    write!(w, "start:")?;
+    let start = model.initial_belief().to_dense();
+    for (k, p) in start.iter().enumerate() {
+        if k % 16 == 0 {
+            writeln!(w)?;
+        } else {
+            write!(w, " ")?;
+        }
+        write!(w, "{p:?}")?;
+    }
+    writeln!(w)?;
+    let (sn, an, on) = (model.states(), model.actions(), model.observations());
+    for a in 0..model.n_actions() {
+        let an = an.name(a);
+        for s in 0..ns {
+            let sname = sn.name(s);
+            for (next, p) in model.transition_row(a, s).iter() {
+                writeln!(w, "T: {an} : {sname} : {} {p:?}", sn.name(next))?;
+            }
+        }
+        for next in 0..ns {
+            let sname = sn.name(next);
+            for (o, p) in model.observation_row(a, next).iter() {
+                writeln!(w, "O: {an} : {sname} : {} {p:?}", on.name(o))?;
+            }
+        }
+        for s in 0..ns {
+            let r = model.reward(a, s);
+            if r != 0.0 {
+                writeln!(w, "R: {an} : {} : * : * {r:?}", sn.name(s))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+impl std::str::FromStr for Pomdp {
+    type Err = Error;
+
+    /// Reads a model from `.pomdp` text with the default [`ParseOptions`].
+    fn from_str(src: &str) -> Result<Self> {
+        read_pomdp_str(src, None, &ParseOptions::default())
+    }
+}
+
+impl Pomdp {
+    /// Reads a `.pomdp` file with the default [`ParseOptions`].
+    pub fn from_path(path: impl AsRef<Path>) -> Result<Self> {
+        read_pomdp_path(path.as_ref(), &ParseOptions::default())
+    }
+
+    /// The model as `.pomdp` text.
+    pub fn to_pomdp_string(&self) -> String {
+        let mut buf = Vec::new();
+        // Writing to a Vec cannot fail.
+        let _ = write_pomdp(self, &mut buf);
+        String::from_utf8_lossy(&buf).into_owned()
+    }
+
+    /// Writes the model to a `.pomdp` file.
+    pub fn write_path(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let f = std::fs::File::create(path).map_err(|e| Error::io_write(path, e))?;
+        let mut w = std::io::BufWriter::new(f);
+        write_pomdp(self, &mut w).and_then(|_| w.flush()).map_err(|e| Error::io_write(path, e))
+    }
+}

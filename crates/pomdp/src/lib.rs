@@ -1,0 +1,80 @@
+//! # hri-pomdp: POMDP models, beliefs, solvers, policies and simulation
+//!
+//! The planning engine of the HRI framework, usable on its own by anyone who works with POMDPs.
+//!
+//! - Models: [`Pomdp`], an explicit finite model with sparse tables, read from Cassandra's `.pomdp` format
+//!   ([`Pomdp::from_path`]) or built with [`PomdpBuilder`]; checked by [`check_model`]. Any model that can
+//!   only be simulated implements [`Generative`]; every [`Pomdp`] is generative too.
+//! - Beliefs: [`Belief`] (sparse) with the exact [`DiscreteUpdater`]; [`ParticleBelief`] with the
+//!   rejection-sampling [`ParticleUpdater`]. An impossible observation is an error, never a NaN.
+//! - Offline solvers ([`Solver`]): [`Sarsop`] (point-based, both bounds), [`QmdpSolver`], [`FibSolver`],
+//!   [`BlindSolver`]; they return an [`AlphaVectorPolicy`], which reads and writes SARSOP's `.policy` XML and
+//!   a JSON form.
+//! - Online planner: [`Pomcp`] (Monte-Carlo tree search over a [`Generative`] model), one decision per call
+//!   with [`SearchStats`].
+//! - [`Simulation`]: seeded episodes, and evaluation with a 95% interval, serial or parallel with the same
+//!   result.
+//!
+//! ```
+//! use hri_pomdp::{Pomdp, Sarsop, SarsopParams, Simulation, PolicyAgent, Solver};
+//!
+//! let model: Pomdp = "discount: 0.95
+//! values: reward
+//! states: tiger-left tiger-right
+//! actions: listen open-left open-right
+//! observations: tiger-left tiger-right
+//! start: uniform
+//! T: listen identity
+//! T: open-left uniform
+//! T: open-right uniform
+//! O: listen
+//! 0.85 0.15
+//! 0.15 0.85
+//! O: open-left uniform
+//! O: open-right uniform
+//! R: listen : * : * : * -1
+//! R: open-left : tiger-left : * : * -100
+//! R: open-left : tiger-right : * : * 10
+//! R: open-right : tiger-left : * : * 10
+//! R: open-right : tiger-right : * : * -100
+//! ".parse()?;
+//!
+//! let solved = Sarsop::new(SarsopParams { precision: 1e-3, ..Default::default() }).solve(&model)?;
+//! assert!(solved.info.last.gap <= 1e-3);
+//!
+//! let sim = Simulation { max_steps: 100, record_history: false };
+//! let eval = sim.evaluate(&model, || PolicyAgent::new(&solved.policy), 200, 7, true)?;
+//! assert!(eval.discounted_return.mean > 0.0);
+//! # Ok::<(), hri_pomdp::Error>(())
+//! ```
+
+pub mod belief;
+pub mod check;
+pub mod error;
+pub mod examples;
+pub mod format;
+pub mod generative;
+pub mod model;
+pub mod policy;
+pub mod simulation;
+pub mod solvers;
+pub mod space;
+pub mod sparse;
+pub mod stats;
+
+pub use belief::{Belief, Branch, DiscreteUpdater, ParticleBelief, ParticleUpdater, Propagator, Updater};
+pub use check::{Finding, FindingKind, ModelReport, Severity, check_model, check_model_with};
+pub use error::{Error, Location, ParseError, Result};
+pub use format::{ParseOptions, read_pomdp_str};
+pub use generative::{Generative, Step};
+pub use model::{Pomdp, PomdpBuilder};
+pub use policy::{AlphaVector, AlphaVectorPolicy, Policy};
+pub use simulation::{Agent, EpisodeResult, Evaluation, PolicyAgent, Simulation, StepRecord, episode_rng};
+pub use solvers::pomcp::{Decision, Planner};
+pub use solvers::{
+    BlindRollout, BlindSolver, BoundParams, FibSolver, MdpRollout, Pomcp, PomcpAgent, PomcpParams,
+    QmdpSolver, RandomRollout, Rollout, Sarsop, SarsopInfo, SarsopParams, SearchStats, ShadowMdpRollout,
+    Solved, Solver, StopReason,
+};
+pub use space::Space;
+pub use stats::MeanCi;

@@ -1,0 +1,862 @@
+//! A point-based solver of the SARSOP class (Kurniawati, Hsu & Lee, RSS 2008), with both bounds.
+//!
+//! - **Lower bound**: a set of alpha vectors, started from the blind policies, improved by point-based
+//!   backups at sampled beliefs, and pruned to the vectors that are best at some belief of the part of the
+//!   belief tree that an optimal policy can reach (SARSOP's "optimally reachable" region).
+//! - **Upper bound**: the fast informed bound (one vector per action) and a sawtooth interpolation over
+//!   belief/value points, improved by backups at the same beliefs.
+//! - **Sampling**: trials from the initial belief follow the action with the best upper bound and the
+//!   observation with the largest weighted gap, and stop at a belief whose bounds already meet the targets
+//!   that would close the gap at the root (SARSOP's selective deep sampling, with the lower/upper targets
+//!   propagated down the path). Every belief of a trial is then backed up, leaf first.
+//!
+//! Beliefs reached twice are merged (a belief DAG), so repeated beliefs share their bounds.
+
+use std::collections::HashMap;
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+use crate::belief::{Belief, Branch, Propagator, dot_sparse};
+use crate::error::{Error, Result};
+use crate::model::Pomdp;
+use crate::policy::{AlphaVector, AlphaVectorPolicy};
+use crate::solvers::bounds::{BoundParams, blind_lower_bound, fast_informed_bound, mdp_value_iteration};
+use crate::solvers::{Solved, Solver};
+
+/// Parameters of [`Sarsop`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SarsopParams {
+    /// Stop when the gap between the bounds at the initial belief is at most this.
+    pub precision: f64,
+    /// Stop after this much wall time (the bounds stay valid).
+    pub timeout: Option<Duration>,
+    /// Stop after this many trials.
+    pub max_trials: Option<usize>,
+    /// Time between progress reports.
+    pub progress_interval: Duration,
+    /// Prune the lower bound when its vectors have grown by this factor since the last pruning.
+    pub prune_growth: f64,
+    /// Stopping rule of the initial bounds (MDP, FIB, blind).
+    pub init: BoundParams,
+    /// Deepest belief a trial may reach.
+    pub max_depth: usize,
+    /// Each trial aims to shrink the gap at the initial belief by this factor (SARSOP's trial improvement
+    /// factor): its target width is `max(precision, factor * gap)`, so early trials stay shallow.
+    pub trial_improvement: f64,
+}
+
+impl Default for SarsopParams {
+    fn default() -> Self {
+        SarsopParams {
+            precision: 1e-3,
+            timeout: None,
+            max_trials: None,
+            progress_interval: Duration::from_secs(1),
+            prune_growth: 1.1,
+            init: BoundParams { tolerance: 1e-9, max_iterations: 100_000, time_limit: None },
+            max_depth: 20_000,
+            trial_improvement: 0.5,
+        }
+    }
+}
+
+impl SarsopParams {
+    /// Validates, naming the bad field.
+    pub fn check(&self) -> Result<()> {
+        if !(self.precision > 0.0 && self.precision.is_finite()) {
+            return Err(Error::param("precision", format!("{} is not a positive number", self.precision)));
+        }
+        if self.prune_growth.is_nan() || self.prune_growth <= 1.0 {
+            return Err(Error::param("prune_growth", "must be above 1"));
+        }
+        if !(self.trial_improvement > 0.0 && self.trial_improvement < 1.0) {
+            return Err(Error::param("trial_improvement", "must be in (0, 1)"));
+        }
+        if self.max_depth == 0 {
+            return Err(Error::param("max_depth", "must be at least 1"));
+        }
+        self.init.check()
+    }
+}
+
+/// Why the solver stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The gap at the initial belief reached the precision.
+    Precision,
+    /// The timeout passed.
+    Timeout,
+    /// The trial limit was reached.
+    TrialLimit,
+}
+
+/// A progress report (also the rows of [`SarsopInfo::history`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Seconds since the solver started (initial bounds included).
+    pub time_s: f64,
+    /// Trials run.
+    pub trials: usize,
+    /// Backups done.
+    pub backups: usize,
+    /// Lower bound at the initial belief.
+    pub lower_bound: f64,
+    /// Upper bound at the initial belief.
+    pub upper_bound: f64,
+    /// `upper_bound - lower_bound`.
+    pub gap: f64,
+    /// Alpha vectors in the lower bound.
+    pub alpha_vectors: usize,
+    /// Belief/value points in the upper bound.
+    pub upper_points: usize,
+    /// Beliefs in the tree.
+    pub beliefs: usize,
+}
+
+/// Diagnostics of a [`Sarsop`] run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SarsopInfo {
+    /// The final report.
+    pub last: Progress,
+    /// Why it stopped.
+    pub stop: StopReason,
+    /// Seconds spent on the initial bounds.
+    pub init_time_s: f64,
+    /// One report per progress interval.
+    pub history: Vec<Progress>,
+}
+
+/// The point-based solver. See the [module docs](self).
+#[derive(Clone, Debug, Default)]
+pub struct Sarsop {
+    /// Its parameters.
+    pub params: SarsopParams,
+}
+
+impl Sarsop {
+    /// A solver with these parameters.
+    pub fn new(params: SarsopParams) -> Self {
+        Sarsop { params }
+    }
+
+    /// Solves `model`, calling `progress` about every [`SarsopParams::progress_interval`].
+    pub fn solve_with_progress(
+        &self,
+        model: &Pomdp,
+        progress: &mut dyn FnMut(&Progress),
+    ) -> Result<Solved<AlphaVectorPolicy, SarsopInfo>> {
+        self.params.check()?;
+        let start = Instant::now();
+        let mut state = State::new(model, &self.params, start)?;
+        let init_time_s = start.elapsed().as_secs_f64();
+        let stop = state.run(progress);
+        let last = state.report();
+        progress(&last);
+        state.history.push(last);
+        let mut policy =
+            AlphaVectorPolicy::new(model.n_states(), model.n_actions(), state.alphas.to_vectors())?;
+        policy.model = None;
+        Ok(Solved { policy, info: SarsopInfo { last, stop, init_time_s, history: state.history } })
+    }
+}
+
+impl Solver for Sarsop {
+    type Policy = AlphaVectorPolicy;
+    type Info = SarsopInfo;
+    fn solve(&self, model: &Pomdp) -> Result<Solved<AlphaVectorPolicy, SarsopInfo>> {
+        self.solve_with_progress(model, &mut |_| {})
+    }
+}
+
+const NONE: u32 = u32::MAX;
+
+struct Node {
+    idx: Box<[u32]>,
+    val: Box<[f64]>,
+    lb: f64,
+    /// Serial of the best alpha vector at this belief.
+    lb_alpha: u32,
+    /// Alpha vectors with a serial below this have been evaluated here.
+    lb_seen: u32,
+    ub: f64,
+    /// Upper-bound points with a serial below this have been evaluated here.
+    ub_seen: u32,
+    /// `V_corner · b`, the sawtooth's base.
+    corner: f64,
+    /// Index of this belief's own upper-bound point, if any.
+    point: u32,
+    /// First action edge, or NONE before expansion.
+    edges: u32,
+}
+
+#[derive(Clone, Copy)]
+struct ActionEdge {
+    reward: f64,
+    q_lb: f64,
+    q_ub: f64,
+    first: u32,
+    count: u32,
+}
+
+#[derive(Clone, Copy)]
+struct ObsEdge {
+    obs: u32,
+    prob: f64,
+    child: u32,
+}
+
+/// The alpha vectors of the lower bound, each with a serial number that only grows.
+struct Alphas {
+    n: usize,
+    values: Vec<f64>,
+    action: Vec<u32>,
+    serial: Vec<u32>,
+    next_serial: u32,
+}
+
+impl Alphas {
+    fn len(&self) -> usize {
+        self.action.len()
+    }
+    fn push(&mut self, action: usize, values: &[f64]) -> u32 {
+        self.values.extend_from_slice(values);
+        self.action.push(action as u32);
+        let s = self.next_serial;
+        self.serial.push(s);
+        self.next_serial += 1;
+        s
+    }
+    fn get(&self, k: usize) -> &[f64] {
+        &self.values[k * self.n..(k + 1) * self.n]
+    }
+    fn index_of(&self, serial: u32) -> Option<usize> {
+        self.serial.binary_search(&serial).ok()
+    }
+    fn first_from(&self, serial: u32) -> usize {
+        self.serial.partition_point(|&s| s < serial)
+    }
+    fn retain(&mut self, keep: impl Fn(u32) -> bool) {
+        let n = self.n;
+        let mut w = 0;
+        for r in 0..self.len() {
+            if keep(self.serial[r]) {
+                if w != r {
+                    self.values.copy_within(r * n..(r + 1) * n, w * n);
+                    self.action[w] = self.action[r];
+                    self.serial[w] = self.serial[r];
+                }
+                w += 1;
+            }
+        }
+        self.values.truncate(w * n);
+        self.action.truncate(w);
+        self.serial.truncate(w);
+    }
+    fn to_vectors(&self) -> Vec<AlphaVector> {
+        (0..self.len())
+            .map(|k| AlphaVector { action: self.action[k] as usize, values: self.get(k).to_vec() })
+            .collect()
+    }
+}
+
+/// Upper-bound points: the belief of a tree node and a value, with `V_corner · b` cached. Each point's
+/// support and the inverse of its probabilities are kept in flat arrays for the sawtooth's inner loop.
+struct Points {
+    node: Vec<u32>,
+    start: Vec<u32>,
+    support: Vec<u32>,
+    inv: Vec<f64>,
+    value: Vec<f64>,
+    corner: Vec<f64>,
+    alive: Vec<bool>,
+    serial: Vec<u32>,
+    next_serial: u32,
+    n_alive: usize,
+}
+
+impl Points {
+    fn first_from(&self, serial: u32) -> usize {
+        self.serial.partition_point(|&s| s < serial)
+    }
+}
+
+struct State<'m> {
+    model: &'m Pomdp,
+    params: &'m SarsopParams,
+    start: Instant,
+    gamma: f64,
+    /// FIB vectors, state-major `[s * na + a]`.
+    fib: Vec<f64>,
+    /// Blind-policy vectors, state-major: the cheap lower bound of beliefs not yet evaluated.
+    blind: Vec<f64>,
+    /// Sawtooth corner values `V(s) = max_a FIB(s,a)`.
+    corner: Vec<f64>,
+    nodes: Vec<Node>,
+    actions: Vec<ActionEdge>,
+    obs_edges: Vec<ObsEdge>,
+    cache: HashMap<u64, Vec<u32>>,
+    alphas: Alphas,
+    points: Points,
+    prop: Propagator,
+    branches: Vec<Branch>,
+    dense: Vec<f64>,
+    trials: usize,
+    backups: usize,
+    last_prune: usize,
+    history: Vec<Progress>,
+    scratch_alpha: Vec<f64>,
+    scratch_g: Vec<f64>,
+    obs_alpha: Vec<u32>,
+    visit_mark: Vec<u32>,
+    visit_epoch: u32,
+}
+
+fn belief_hash(idx: &[u32], val: &[f64]) -> u64 {
+    // FNV-1a over the support and the probabilities rounded to 1e-9.
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut mix = |x: u64| {
+        h ^= x;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    };
+    for (&i, &v) in idx.iter().zip(val) {
+        mix(i as u64);
+        mix((v * 1e9).round() as i64 as u64);
+    }
+    h
+}
+
+fn same_belief(a_idx: &[u32], a_val: &[f64], b_idx: &[u32], b_val: &[f64]) -> bool {
+    a_idx == b_idx && a_val.iter().zip(b_val).all(|(x, y)| (x - y).abs() <= 1e-12)
+}
+
+impl<'m> State<'m> {
+    fn new(model: &'m Pomdp, params: &'m SarsopParams, start: Instant) -> Result<Self> {
+        let (ns, na) = (model.n_states(), model.n_actions());
+        let mut init = params.init;
+        if let Some(t) = params.timeout {
+            // Leave most of the time to the main loop.
+            init.time_limit = Some(init.time_limit.map_or(t / 4, |x| x.min(t / 4)));
+        }
+        let mdp = mdp_value_iteration(model, &init)?;
+        let fib = fast_informed_bound(model, &mdp, &init)?;
+        let blind = blind_lower_bound(model, &init)?;
+        let mut fib_sm = vec![0.0; ns * na];
+        let mut corner = vec![f64::NEG_INFINITY; ns];
+        for a in 0..na {
+            for s in 0..ns {
+                let q = fib.q[a * ns + s];
+                fib_sm[s * na + a] = q;
+                corner[s] = corner[s].max(q);
+            }
+        }
+        let mut alphas =
+            Alphas { n: ns, values: Vec::new(), action: Vec::new(), serial: Vec::new(), next_serial: 0 };
+        let mut blind_sm = vec![0.0; ns * na];
+        for v in &blind {
+            alphas.push(v.action, &v.values);
+            for s in 0..ns {
+                blind_sm[s * na + v.action] = v.values[s];
+            }
+        }
+        let mut st = State {
+            model,
+            params,
+            start,
+            gamma: model.discount(),
+            fib: fib_sm,
+            blind: blind_sm,
+            corner,
+            nodes: Vec::new(),
+            actions: Vec::new(),
+            obs_edges: Vec::new(),
+            cache: HashMap::new(),
+            last_prune: alphas.len(),
+            alphas,
+            points: Points {
+                node: Vec::new(),
+                start: vec![0],
+                support: Vec::new(),
+                inv: Vec::new(),
+                value: Vec::new(),
+                corner: Vec::new(),
+                alive: Vec::new(),
+                serial: Vec::new(),
+                next_serial: 0,
+                n_alive: 0,
+            },
+            prop: Propagator::new(model),
+            branches: Vec::new(),
+            dense: vec![0.0; ns],
+            trials: 0,
+            backups: 0,
+            history: Vec::new(),
+            scratch_alpha: vec![0.0; ns],
+            scratch_g: vec![0.0; ns],
+            obs_alpha: vec![0; model.n_observations()],
+            visit_mark: Vec::new(),
+            visit_epoch: 0,
+        };
+        let b0 = model.initial_belief().clone();
+        let (idx, val) = b0.into_parts();
+        let root = st.node_for(idx, val);
+        st.refresh(root);
+        Ok(st)
+    }
+
+    fn elapsed(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    fn report(&self) -> Progress {
+        let root = &self.nodes[0];
+        Progress {
+            time_s: self.elapsed(),
+            trials: self.trials,
+            backups: self.backups,
+            lower_bound: root.lb,
+            upper_bound: root.ub,
+            gap: root.ub - root.lb,
+            alpha_vectors: self.alphas.len(),
+            upper_points: self.points.n_alive,
+            beliefs: self.nodes.len(),
+        }
+    }
+
+    fn timed_out(&self) -> bool {
+        self.params.timeout.is_some_and(|t| self.start.elapsed() >= t)
+    }
+
+    fn run(&mut self, progress: &mut dyn FnMut(&Progress)) -> StopReason {
+        let mut next_report = self.params.progress_interval.as_secs_f64();
+        let first = self.report();
+        progress(&first);
+        self.history.push(first);
+        loop {
+            self.refresh(0);
+            let root = &self.nodes[0];
+            if root.ub - root.lb <= self.params.precision {
+                return StopReason::Precision;
+            }
+            if self.timed_out() {
+                return StopReason::Timeout;
+            }
+            if self.params.max_trials.is_some_and(|m| self.trials >= m) {
+                return StopReason::TrialLimit;
+            }
+            self.trial();
+            self.trials += 1;
+            if std::env::var("NOPRUNE").is_err()
+                && self.alphas.len() as f64 > self.last_prune as f64 * self.params.prune_growth + 8.0
+            {
+                self.prune();
+            }
+            if self.elapsed() >= next_report {
+                let r = self.report();
+                progress(&r);
+                self.history.push(r);
+                next_report = self.elapsed() + self.params.progress_interval.as_secs_f64();
+            }
+        }
+    }
+
+    /// Finds or creates the node of a belief.
+    fn node_for(&mut self, idx: Vec<u32>, val: Vec<f64>) -> u32 {
+        let h = belief_hash(&idx, &val);
+        if let Some(list) = self.cache.get(&h) {
+            for &id in list {
+                let n = &self.nodes[id as usize];
+                if same_belief(&n.idx, &n.val, &idx, &val) {
+                    return id;
+                }
+            }
+        }
+        let na = self.model.n_actions();
+        // Cheap bounds until the belief is first evaluated in full (`refresh`): the FIB bound
+        // max_a Σ_s b(s) Q(s,a) with the corner interpolation above, the blind policies below.
+        let (mut fib_acc, mut blind_acc) = (vec![0.0; na], vec![0.0; na]);
+        for (&s, &p) in idx.iter().zip(&val) {
+            let s = s as usize;
+            for a in 0..na {
+                fib_acc[a] += p * self.fib[s * na + a];
+                blind_acc[a] += p * self.blind[s * na + a];
+            }
+        }
+        let fib_best = fib_acc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let blind_best = blind_acc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let corner = dot_sparse(&idx, &val, &self.corner);
+        let id = self.nodes.len() as u32;
+        self.nodes.push(Node {
+            idx: idx.into_boxed_slice(),
+            val: val.into_boxed_slice(),
+            lb: blind_best,
+            lb_alpha: NONE,
+            lb_seen: 0,
+            ub: fib_best.min(corner),
+            ub_seen: 0,
+            corner,
+            point: NONE,
+            edges: NONE,
+        });
+        self.cache.entry(h).or_default().push(id);
+        id
+    }
+
+    /// Brings a node's bounds up to date with the vectors and points added since it was last evaluated.
+    fn refresh(&mut self, id: u32) {
+        let node = &self.nodes[id as usize];
+        // Lower bound: the new alpha vectors, or all of them when the best one was pruned.
+        // A node never evaluated (no vector yet) or whose vector was pruned is evaluated against all vectors.
+        let (mut lb, mut lb_alpha, from) =
+            if node.lb_alpha == NONE || self.alphas.index_of(node.lb_alpha).is_none() {
+                (f64::NEG_INFINITY, NONE, 0)
+            } else {
+                (node.lb, node.lb_alpha, self.alphas.first_from(node.lb_seen))
+            };
+        for k in from..self.alphas.len() {
+            let v = dot_sparse(&node.idx, &node.val, self.alphas.get(k));
+            if v > lb {
+                lb = v;
+                lb_alpha = self.alphas.serial[k];
+            }
+        }
+        // Upper bound: the sawtooth over the new points.
+        let mut ub = node.ub;
+        let from = self.points.first_from(node.ub_seen);
+        if from < self.points.node.len() {
+            for (&s, &p) in node.idx.iter().zip(node.val.iter()) {
+                self.dense[s as usize] = p;
+            }
+            let pts = &self.points;
+            for k in from..pts.node.len() {
+                // The point's sawtooth value is corner + ratio * drop, with drop < 0 and ratio the smallest
+                // b(s) / b_k(s); it beats `ub` only while ratio stays above `need`, so stop scanning below it.
+                let drop = pts.value[k] - pts.corner[k];
+                if !pts.alive[k] || drop >= 0.0 {
+                    continue;
+                }
+                let need = (ub - node.corner) / drop;
+                let (a, b) = (pts.start[k] as usize, pts.start[k + 1] as usize);
+                let mut ratio = f64::INFINITY;
+                for (&s, &inv) in pts.support[a..b].iter().zip(&pts.inv[a..b]) {
+                    ratio = ratio.min(self.dense[s as usize] * inv);
+                    if ratio <= need {
+                        break;
+                    }
+                }
+                if ratio > need {
+                    ub = node.corner + ratio * drop;
+                }
+            }
+            for &s in node.idx.iter() {
+                self.dense[s as usize] = 0.0;
+            }
+        }
+        let node = &mut self.nodes[id as usize];
+        node.lb = lb;
+        node.lb_alpha = lb_alpha;
+        node.lb_seen = self.alphas.next_serial;
+        node.ub = ub.max(lb);
+        node.ub_seen = self.points.next_serial;
+    }
+
+    fn expand(&mut self, id: u32) {
+        if self.nodes[id as usize].edges != NONE {
+            return;
+        }
+        let na = self.model.n_actions();
+        let first_action = self.actions.len() as u32;
+        let mut branches = std::mem::take(&mut self.branches);
+        for a in 0..na {
+            let node = &self.nodes[id as usize];
+            let reward = self.prop.branches_raw(self.model, &node.idx, &node.val, a, &mut branches);
+            let first = self.obs_edges.len() as u32;
+            let count = branches.len() as u32;
+            for br in branches.drain(..) {
+                let (idx, val) = br.belief.into_parts();
+                let child = self.node_for(idx, val);
+                self.obs_edges.push(ObsEdge { obs: br.obs as u32, prob: br.prob, child });
+            }
+            self.actions.push(ActionEdge {
+                reward,
+                q_lb: f64::NEG_INFINITY,
+                q_ub: f64::INFINITY,
+                first,
+                count,
+            });
+        }
+        self.branches = branches;
+        self.nodes[id as usize].edges = first_action;
+    }
+
+    /// Recomputes the action values of an expanded node. Children of an action are brought up to date only
+    /// while the action can still be optimal: its upper value (from the children's bounds, which only fall)
+    /// is at least the node's lower bound. A dominated action keeps valid, cheaper values.
+    fn update_q(&mut self, id: u32) {
+        let na = self.model.n_actions();
+        let first = self.nodes[id as usize].edges as usize;
+        let lb = self.nodes[id as usize].lb;
+        let sums = |st: &Self, e: ActionEdge| {
+            let (mut ql, mut qu) = (0.0, 0.0);
+            for k in e.first..e.first + e.count {
+                let oe = st.obs_edges[k as usize];
+                let c = &st.nodes[oe.child as usize];
+                ql += oe.prob * c.lb;
+                qu += oe.prob * c.ub;
+            }
+            (e.reward + st.gamma * ql, e.reward + st.gamma * qu)
+        };
+        let mut any = false;
+        for a in 0..na {
+            let e = self.actions[first + a];
+            let (_, qu) = sums(self, e);
+            if qu >= lb {
+                any = true;
+                for k in e.first..e.first + e.count {
+                    let child = self.obs_edges[k as usize].child;
+                    self.refresh(child);
+                }
+            }
+            let (ql, qu) = sums(self, e);
+            let edge = &mut self.actions[first + a];
+            edge.q_lb = ql;
+            edge.q_ub = qu;
+        }
+        if !any {
+            // Only rounding can make every action look dominated; evaluate them all.
+            for a in 0..na {
+                let e = self.actions[first + a];
+                for k in e.first..e.first + e.count {
+                    let child = self.obs_edges[k as usize].child;
+                    self.refresh(child);
+                }
+                let (ql, qu) = sums(self, e);
+                let edge = &mut self.actions[first + a];
+                edge.q_lb = ql;
+                edge.q_ub = qu;
+            }
+        }
+    }
+
+    /// The point-based backup of both bounds at a node.
+    fn backup(&mut self, id: u32) {
+        self.expand(id);
+        self.update_q(id);
+        self.backups += 1;
+        let na = self.model.n_actions();
+        let first = self.nodes[id as usize].edges as usize;
+        let (mut best_lb, mut best_a, mut best_ub) = (f64::NEG_INFINITY, 0, f64::NEG_INFINITY);
+        for a in 0..na {
+            let e = &self.actions[first + a];
+            if e.q_lb > best_lb {
+                best_lb = e.q_lb;
+                best_a = a;
+            }
+            best_ub = best_ub.max(e.q_ub);
+        }
+        self.refresh(id);
+        // Upper bound: a new point if the backup improves on the interpolation.
+        let node = &self.nodes[id as usize];
+        if best_ub < node.ub - 1e-12 * node.ub.abs().max(1.0) {
+            let old = node.point;
+            if old != NONE {
+                self.points.alive[old as usize] = false;
+                self.points.n_alive -= 1;
+            }
+            let corner = node.corner;
+            let k = self.points.node.len() as u32;
+            // Largest probabilities first: they give the smallest ratios, so scans stop sooner.
+            let mut order: Vec<(u32, f64)> = node.idx.iter().copied().zip(node.val.iter().copied()).collect();
+            order.sort_unstable_by(|x, y| y.1.total_cmp(&x.1));
+            for (s, p) in order {
+                self.points.support.push(s);
+                self.points.inv.push(1.0 / p);
+            }
+            self.points.start.push(self.points.support.len() as u32);
+            self.points.node.push(id);
+            self.points.value.push(best_ub);
+            self.points.corner.push(corner);
+            self.points.alive.push(true);
+            self.points.serial.push(self.points.next_serial);
+            self.points.next_serial += 1;
+            self.points.n_alive += 1;
+            let node = &mut self.nodes[id as usize];
+            node.point = k;
+            node.ub = best_ub;
+            node.ub_seen = self.points.next_serial;
+        }
+        // Lower bound: a new alpha vector if the backup improves on the current set.
+        let node = &self.nodes[id as usize];
+        if best_lb > node.lb + 1e-12 * node.lb.abs().max(1.0) {
+            self.make_alpha(id, first + best_a, best_a);
+            let serial = self.alphas.push(best_a, &self.scratch_alpha);
+            let node = &mut self.nodes[id as usize];
+            node.lb = best_lb;
+            node.lb_alpha = serial;
+            node.ub = node.ub.max(best_lb);
+        }
+    }
+
+    /// Builds in `scratch_alpha` the alpha vector of action `a` at node `id` from its children's best vectors:
+    /// `α(s) = R(s,a) + γ Σ_s' T(s'|s,a) Σ_o O(o|s',a) α_o(s')`.
+    fn make_alpha(&mut self, id: u32, edge: usize, a: usize) {
+        let _ = id;
+        let e = self.actions[edge];
+        // The best vector of each observation's child; unobserved observations take the likeliest child's.
+        let mut fallback = 0usize;
+        let mut best_p = -1.0;
+        for k in e.first..e.first + e.count {
+            let oe = self.obs_edges[k as usize];
+            let c = &self.nodes[oe.child as usize];
+            let idx = self.alphas.index_of(c.lb_alpha).unwrap_or(0);
+            if oe.prob > best_p {
+                best_p = oe.prob;
+                fallback = idx;
+            }
+        }
+        self.obs_alpha.fill(fallback as u32);
+        for k in e.first..e.first + e.count {
+            let oe = self.obs_edges[k as usize];
+            let c = &self.nodes[oe.child as usize];
+            self.obs_alpha[oe.obs as usize] = self.alphas.index_of(c.lb_alpha).unwrap_or(fallback) as u32;
+        }
+        let ns = self.model.n_states();
+        let obs = self.model.observations_of(a);
+        for n in 0..ns {
+            let row = obs.row(n);
+            let mut acc = 0.0;
+            for (&o, &p) in row.idx.iter().zip(row.val) {
+                acc += p * self.alphas.values[self.obs_alpha[o as usize] as usize * ns + n];
+            }
+            self.scratch_g[n] = acc;
+        }
+        let rewards = self.model.rewards(a);
+        let t = self.model.transitions(a);
+        for s in 0..ns {
+            let row = t.row(s);
+            let mut acc = 0.0;
+            for (&n, &p) in row.idx.iter().zip(row.val) {
+                acc += p * self.scratch_g[n as usize];
+            }
+            self.scratch_alpha[s] = rewards[s] + self.gamma * acc;
+        }
+    }
+
+    /// One trial of selective deep sampling from the root, then backups along its path.
+    fn trial(&mut self) {
+        let mut path: Vec<u32> = Vec::new();
+        let mut id = 0u32;
+        self.refresh(id);
+        let root_gap = self.nodes[0].ub - self.nodes[0].lb;
+        let eps = self.params.precision.max(self.params.trial_improvement * root_gap);
+        let mut l_t = self.nodes[0].lb;
+        let mut u_t = l_t + eps;
+        let mut width = eps;
+        for depth in 0..self.params.max_depth {
+            self.refresh(id);
+            let node = &self.nodes[id as usize];
+            if node.ub <= u_t.max(node.lb + width) || (depth > 0 && self.timed_out()) {
+                break;
+            }
+            self.expand(id);
+            self.update_q(id);
+            let na = self.model.n_actions();
+            let first = self.nodes[id as usize].edges as usize;
+            let mut q_lower = f64::NEG_INFINITY;
+            let mut best_a = 0;
+            let mut best_ub = f64::NEG_INFINITY;
+            for a in 0..na {
+                let e = &self.actions[first + a];
+                q_lower = q_lower.max(e.q_lb);
+                if e.q_ub > best_ub {
+                    best_ub = e.q_ub;
+                    best_a = a;
+                }
+            }
+            let l_prime = l_t.max(q_lower);
+            let u_prime = u_t.max(q_lower + width);
+            let e = self.actions[first + best_a];
+            // The observation of largest weighted excess uncertainty: the gap beyond what depth t+1 allows.
+            let child_width = width / self.gamma;
+            let mut best_o = None;
+            let mut best_score = 0.0;
+            for k in e.first..e.first + e.count {
+                let oe = self.obs_edges[k as usize];
+                let c = &self.nodes[oe.child as usize];
+                let score = oe.prob * (c.ub - c.lb - child_width);
+                if score > best_score {
+                    best_score = score;
+                    best_o = Some(k);
+                }
+            }
+            let Some(k) = best_o else { break };
+            let chosen = self.obs_edges[k as usize];
+            let (mut sum_l, mut sum_u) = (0.0, 0.0);
+            for j in e.first..e.first + e.count {
+                if j == k {
+                    continue;
+                }
+                let oe = self.obs_edges[j as usize];
+                let c = &self.nodes[oe.child as usize];
+                sum_l += oe.prob * c.lb;
+                sum_u += oe.prob * c.ub;
+            }
+            l_t = ((l_prime - e.reward) / self.gamma - sum_l) / chosen.prob;
+            u_t = ((u_prime - e.reward) / self.gamma - sum_u) / chosen.prob;
+            width /= self.gamma;
+            path.push(id);
+            id = chosen.child;
+        }
+        path.push(id);
+        for &n in path.iter().rev() {
+            self.backup(n);
+        }
+    }
+
+    /// Keeps the alpha vectors that are best at some belief reachable under an action not yet ruled out
+    /// (`Q_upper(b,a) >= V_lower(b)`).
+    fn prune(&mut self) {
+        self.visit_epoch = self.visit_epoch.wrapping_add(1);
+        if self.visit_mark.len() < self.nodes.len() {
+            self.visit_mark.resize(self.nodes.len(), 0);
+        }
+        let mut keep: Vec<u32> = Vec::new();
+        let mut stack = vec![0u32];
+        self.visit_mark[0] = self.visit_epoch;
+        let na = self.model.n_actions();
+        while let Some(id) = stack.pop() {
+            self.refresh(id);
+            let node = &self.nodes[id as usize];
+            if node.lb_alpha != NONE {
+                keep.push(node.lb_alpha);
+            }
+            if node.edges == NONE {
+                continue;
+            }
+            let (first, lb) = (node.edges as usize, node.lb);
+            for a in 0..na {
+                let e = self.actions[first + a];
+                if e.q_ub < lb {
+                    continue;
+                }
+                for k in e.first..e.first + e.count {
+                    let c = self.obs_edges[k as usize].child;
+                    if self.visit_mark[c as usize] != self.visit_epoch {
+                        self.visit_mark[c as usize] = self.visit_epoch;
+                        stack.push(c);
+                    }
+                }
+            }
+        }
+        keep.sort_unstable();
+        keep.dedup();
+        self.alphas.retain(|s| keep.binary_search(&s).is_ok());
+        self.last_prune = self.alphas.len();
+    }
+}
+
+/// The lower-bound value of a belief under a policy's vectors (for callers that want both bounds).
+pub fn lower_bound_at(policy: &AlphaVectorPolicy, b: &Belief) -> f64 {
+    policy.best(b).value
+}
