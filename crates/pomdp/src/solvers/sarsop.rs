@@ -447,9 +447,7 @@ impl<'m> State<'m> {
             }
             self.trial();
             self.trials += 1;
-            if std::env::var("NOPRUNE").is_err()
-                && self.alphas.len() as f64 > self.last_prune as f64 * self.params.prune_growth + 8.0
-            {
+            if self.alphas.len() as f64 > self.last_prune as f64 * self.params.prune_growth + 8.0 {
                 self.prune();
             }
             if self.elapsed() >= next_report {
