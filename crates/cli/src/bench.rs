@@ -22,8 +22,8 @@ pub struct BenchArgs {
     /// Seconds per model for the solver.
     #[arg(long, default_value_t = 60.0)]
     pub timeout: f64,
-    /// Episodes to simulate each policy (default: ten times the count SARSOP's reference used, at least
-    /// 4000, so that our interval is much narrower than the reference's).
+    /// Episodes to simulate each policy (default: twenty times the count SARSOP's reference used, at least
+    /// 4000, so that our interval is under a quarter of the reference's width).
     #[arg(long)]
     pub episodes: Option<usize>,
     /// Only these models (file stems, comma separated).
@@ -49,6 +49,8 @@ struct Reference {
     stop_precision: bool,
     lb: f64,
     ub: f64,
+    /// Half a unit of the last digit REFERENCE.md prints for `ub`.
+    ub_print_tolerance: f64,
     alpha: usize,
     sim_mean: f64,
     sim_low: f64,
@@ -109,6 +111,7 @@ fn read_reference(path: &Path) -> Result<BTreeMap<String, Reference>> {
                     stop_precision: cells[1].starts_with("precision"),
                     lb: num(cells[3]).unwrap_or(f64::NAN),
                     ub: num(cells[4]).unwrap_or(f64::NAN),
+                    ub_print_tolerance: print_tolerance(cells[4]),
                     alpha: cells[6].parse().unwrap_or(0),
                     sim_mean: mean,
                     sim_low: lo,
@@ -128,6 +131,13 @@ fn read_reference(path: &Path) -> Result<BTreeMap<String, Reference>> {
         }
     }
     Ok(out)
+}
+
+/// Half a unit of the last printed digit: `32.8897` -> 5e-5.
+fn print_tolerance(s: &str) -> f64 {
+    let t = s.trim();
+    let decimals = t.split_once('.').map_or(0, |(_, d)| d.chars().take_while(char::is_ascii_digit).count());
+    0.5 * 10f64.powi(-(decimals as i32))
 }
 
 /// `19.34 [19.14, 19.54] (2000, pomdpeval; see note)` -> (mean, low, high, n).
@@ -213,7 +223,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             policy.display().to_string(),
         ])?;
         let episodes =
-            args.episodes.unwrap_or_else(|| reference.as_ref().map_or(4000, |r| (10 * r.sim_n).max(4000)));
+            args.episodes.unwrap_or_else(|| reference.as_ref().map_or(4000, |r| (20 * r.sim_n).max(4000)));
         let sim = run_json(&[
             "pomdp".into(),
             "simulate".into(),
@@ -232,7 +242,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let (lb_ok, ub_ok, closed_ok, sim_ok) = match &reference {
             Some(r) => (
                 Some(lower >= r.lb - 0.005 * r.lb.abs()),
-                Some(upper <= r.ub + 1e-9),
+                // REFERENCE.md prints six significant digits: compare within half a unit of the last one.
+                Some(upper <= r.ub + r.ub_print_tolerance),
                 r.stop_precision.then(|| gap <= 1e-3 && r.wall_s.is_none_or(|w| time_s <= w.max(0.01))),
                 Some(f(&sim, "mean") >= r.sim_low),
             ),

@@ -53,7 +53,8 @@ pub struct SolveArgs {
     /// Stop after this many seconds (default: no limit).
     #[arg(long)]
     pub timeout: Option<f64>,
-    /// Stop when the gap between the bounds at the initial belief is at most this.
+    /// Stop when the gap between the bounds at the initial belief is at most this (the solver then refines
+    /// a little further, to half of it, for at most as long again).
     #[arg(long, default_value_t = 1e-3)]
     pub precision: f64,
     /// Where to write the policy (`.policy` XML, or JSON when it ends in `.json`).
@@ -87,6 +88,8 @@ pub enum RolloutKind {
     Blind,
     /// The MDP policy acting on a shadow particle drawn from the belief (acts on what it could believe).
     Shadow,
+    /// QMDP over a few particles that follow the simulated history (acts on what the history supports).
+    Qmdp,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -123,6 +126,9 @@ pub struct SimulateArgs {
     /// POMCP: particles in the belief.
     #[arg(long, default_value_t = 1000)]
     pub particles: usize,
+    /// POMCP with `--rollout qmdp`: particles that follow each simulation.
+    #[arg(long, default_value_t = 8)]
+    pub rollout_particles: usize,
     /// POMCP: deepest simulation step.
     #[arg(long, default_value_t = 100)]
     pub max_depth: usize,
@@ -355,6 +361,12 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
             }
             RolloutKind::Shadow => {
                 let rollout = hri_pomdp::ShadowMdpRollout::new(&model)?;
+                run_pomcp(
+                    &sim, &model, params, rollout, updater, args, parallel, &tick, &counter, &plan_time,
+                )?
+            }
+            RolloutKind::Qmdp => {
+                let rollout = hri_pomdp::QmdpRollout::new(&model, args.rollout_particles)?;
                 run_pomcp(
                     &sim, &model, params, rollout, updater, args, parallel, &tick, &counter, &plan_time,
                 )?

@@ -94,7 +94,7 @@ impl fmt::Display for Finding {
 }
 
 /// All findings of a check.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Default, PartialEq)]
 pub struct ModelReport {
     /// The findings, errors and warnings, in table order.
     pub findings: Vec<Finding>,
@@ -112,6 +112,20 @@ impl ModelReport {
     /// The warnings only.
     pub fn warnings(&self) -> impl Iterator<Item = &Finding> {
         self.findings.iter().filter(|f| f.severity == Severity::Warning)
+    }
+}
+
+impl fmt::Debug for ModelReport {
+    /// The count and the first few findings: a broken model can have millions.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "ModelReport({} findings", self.findings.len())?;
+        for finding in self.findings.iter().take(5) {
+            write!(f, "; {finding}")?;
+        }
+        if self.findings.len() > 5 {
+            write!(f, "; ...")?;
+        }
+        write!(f, ")")
     }
 }
 

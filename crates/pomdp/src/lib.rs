@@ -56,6 +56,7 @@ pub mod format;
 pub mod generative;
 pub mod model;
 pub mod policy;
+pub mod problems;
 pub mod simulation;
 pub mod solvers;
 pub mod space;
@@ -73,8 +74,8 @@ pub use simulation::{Agent, EpisodeResult, Evaluation, PolicyAgent, Simulation, 
 pub use solvers::pomcp::{Decision, Planner};
 pub use solvers::{
     BlindRollout, BlindSolver, BoundParams, FibSolver, MdpRollout, Pomcp, PomcpAgent, PomcpParams,
-    QmdpSolver, RandomRollout, Rollout, Sarsop, SarsopInfo, SarsopParams, SearchStats, ShadowMdpRollout,
-    Solved, Solver, StopReason,
+    QmdpRollout, QmdpSolver, RandomRollout, Rollout, Sarsop, SarsopInfo, SarsopParams, SearchStats,
+    ShadowMdpRollout, Solved, Solver, StopReason,
 };
 pub use space::Space;
 pub use stats::MeanCi;

@@ -98,6 +98,7 @@ fn params_name_the_bad_field() {
         (SarsopParams { prune_growth: 1.0, ..SarsopParams::default() }, "prune_growth"),
         (SarsopParams { trial_improvement: 1.5, ..SarsopParams::default() }, "trial_improvement"),
         (SarsopParams { max_depth: 0, ..SarsopParams::default() }, "max_depth"),
+        (SarsopParams { margin: 0.0, ..SarsopParams::default() }, "margin"),
     ] {
         let err = params.check().unwrap_err().to_string();
         assert!(err.contains(&format!("`{field}`")), "{err}");

@@ -19,8 +19,8 @@ pub use bounds::{
     BoundParams, FibSolution, MdpSolution, blind_lower_bound, fast_informed_bound, mdp_value_iteration,
 };
 pub use pomcp::{
-    Backup, BlindRollout, MdpRollout, Pomcp, PomcpAgent, PomcpParams, RandomRollout, Rollout, SearchStats,
-    ShadowMdpRollout,
+    Backup, BlindRollout, Choice, MdpRollout, Pomcp, PomcpAgent, PomcpParams, QmdpRollout, RandomRollout,
+    Rollout, SearchStats, ShadowMdpRollout,
 };
 pub use sarsop::{Progress, Sarsop, SarsopInfo, SarsopParams, StopReason};
 

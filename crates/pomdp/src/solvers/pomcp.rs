@@ -60,6 +60,19 @@ pub struct PomcpParams {
     pub reuse_tree: bool,
     /// Most history nodes the tree may hold; the search stops growing it there (memory bound).
     pub max_nodes: usize,
+    /// Which root action is taken.
+    pub choice: Choice,
+}
+
+/// How the action is chosen at the end of a search.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Choice {
+    /// The action with the best mean value (POMCP's).
+    BestValue,
+    /// The action the search visited most (ties: better value): robust to a lucky value estimate.
+    #[default]
+    MostVisited,
 }
 
 /// How action values are updated after a simulation.
@@ -86,6 +99,7 @@ impl Default for PomcpParams {
             backup: Backup::Max,
             reuse_tree: true,
             max_nodes: 2_000_000,
+            choice: Choice::MostVisited,
         }
     }
 }
@@ -140,8 +154,18 @@ pub trait Rollout<M: Generative> {
     -> Self::Memory;
     /// The action to take in state `s`.
     fn action<R: Rng + ?Sized>(&self, model: &M, s: &M::State, memory: &Self::Memory, rng: &mut R) -> usize;
-    /// Sees action `a` taken (in the tree or in the rollout).
-    fn advance<R: Rng + ?Sized>(&self, _model: &M, _memory: &mut Self::Memory, _a: usize, _rng: &mut R) {}
+    /// Sees action `a` taken, leading to state `next` with observation `o` (in the tree or in the rollout).
+    /// The state is the simulation's: use only what the agent could observe of it.
+    fn advance<R: Rng + ?Sized>(
+        &self,
+        _model: &M,
+        _memory: &mut Self::Memory,
+        _a: usize,
+        _next: &M::State,
+        _o: &M::Obs,
+        _rng: &mut R,
+    ) {
+    }
 }
 
 /// Uniformly random actions.
@@ -184,8 +208,116 @@ impl Rollout<Pomdp> for ShadowMdpRollout {
         self.policy[*shadow]
     }
     #[inline]
-    fn advance<R: Rng + ?Sized>(&self, model: &Pomdp, shadow: &mut usize, a: usize, rng: &mut R) {
+    fn advance<R: Rng + ?Sized>(
+        &self,
+        model: &Pomdp,
+        shadow: &mut usize,
+        a: usize,
+        _: &usize,
+        _o: &usize,
+        rng: &mut R,
+    ) {
         *shadow = model.step(shadow, a, rng).next_state;
+    }
+}
+
+/// QMDP on a small weighted particle set that follows the simulation: `k` particles drawn from the root
+/// belief at the start of each simulation, moved by every action and weighted by the likelihood of every
+/// observation (tree part and rollout part alike). The rollout acts on the belief the history supports,
+/// `argmax_a Σ_i w_i Q_MDP(s_i, a)`, so new nodes are valued as an agent that believes, not one that knows,
+/// would do. Costs about `k` model steps per simulation step.
+#[derive(Clone, Debug)]
+pub struct QmdpRollout {
+    /// `Q_MDP(s, a)` at `[s * n_actions + a]`.
+    q: Vec<f64>,
+    n_actions: usize,
+    /// Particles per simulation.
+    pub particles: usize,
+}
+
+/// The weighted particles of a [`QmdpRollout`].
+#[derive(Clone, Debug, Default)]
+pub struct WeightedParticles {
+    states: Vec<usize>,
+    weights: Vec<f64>,
+}
+
+impl QmdpRollout {
+    /// Solves the model's MDP; `particles` per simulation (8 to 32 is typical).
+    pub fn new(model: &Pomdp, particles: usize) -> Result<Self> {
+        if particles == 0 {
+            return Err(Error::param("particles", "the QMDP rollout needs at least one particle"));
+        }
+        let mdp = mdp_value_iteration(model, &BoundParams { tolerance: 1e-6, ..BoundParams::default() })?;
+        let (ns, na) = (model.n_states(), model.n_actions());
+        let mut q = vec![0.0; ns * na];
+        for a in 0..na {
+            for s in 0..ns {
+                q[s * na + a] = mdp.q[a * ns + s];
+            }
+        }
+        Ok(QmdpRollout { q, n_actions: na, particles })
+    }
+}
+
+impl Rollout<Pomdp> for QmdpRollout {
+    type Memory = WeightedParticles;
+
+    fn begin<R: Rng + ?Sized>(
+        &self,
+        _: &Pomdp,
+        root: &ParticleBelief<usize>,
+        rng: &mut R,
+    ) -> WeightedParticles {
+        WeightedParticles {
+            states: (0..self.particles).map(|_| *root.sample(rng)).collect(),
+            weights: vec![1.0; self.particles],
+        }
+    }
+
+    fn action<R: Rng + ?Sized>(&self, _: &Pomdp, s: &usize, mem: &WeightedParticles, _: &mut R) -> usize {
+        let na = self.n_actions;
+        let mut best = (0, f64::NEG_INFINITY);
+        let total: f64 = mem.weights.iter().sum();
+        for a in 0..na {
+            let v = if total > 0.0 {
+                mem.states.iter().zip(&mem.weights).map(|(&p, &w)| w * self.q[p * na + a]).sum::<f64>()
+            } else {
+                // Every particle contradicts the history: fall back on the simulated state.
+                self.q[s * na + a]
+            };
+            if v > best.1 {
+                best = (a, v);
+            }
+        }
+        best.0
+    }
+
+    fn advance<R: Rng + ?Sized>(
+        &self,
+        model: &Pomdp,
+        mem: &mut WeightedParticles,
+        a: usize,
+        _: &usize,
+        o: &usize,
+        rng: &mut R,
+    ) {
+        let mut total = 0.0;
+        for (p, w) in mem.states.iter_mut().zip(mem.weights.iter_mut()) {
+            if *w == 0.0 {
+                continue;
+            }
+            let next = model.step(p, a, rng).next_state;
+            *p = next;
+            *w *= model.observation_row(a, next).get(*o);
+            total += *w;
+        }
+        // Keep the weights in a sane range over long simulations.
+        if total > 0.0 && total < 1e-100 {
+            for w in &mut mem.weights {
+                *w /= total;
+            }
+        }
     }
 }
 
@@ -465,8 +597,8 @@ impl<M: Generative, P: Rollout<M>> Pomcp<M, P> {
                 break;
             }
             let a = self.rollout.action(model, &s, mem, rng);
-            self.rollout.advance(model, mem, a, rng);
             let step = model.step(&s, a, rng);
+            self.rollout.advance(model, mem, a, &step.next_state, &step.obs, rng);
             total += w * step.reward;
             w *= g;
             s = step.next_state;
@@ -489,8 +621,8 @@ impl<M: Generative, P: Rollout<M>> Pomcp<M, P> {
         self.max_depth_seen = self.max_depth_seen.max(depth);
         let na = model.n_actions();
         let a = self.select(model, &s, mem, v, na, rng);
-        self.rollout.advance(model, mem, a, rng);
         let step = model.step(&s, a, rng);
+        self.rollout.advance(model, mem, a, &step.next_state, &step.obs, rng);
         let qi = self.vnodes[v as usize].first_q as usize + a;
         let found = self.find_child(self.qnodes[qi].first_edge, &step.obs);
         let ret = match found {
@@ -557,14 +689,28 @@ impl<M: Generative, P: Rollout<M>> Planner<M> for Pomcp<M, P> {
         let first = self.vnodes[root as usize].first_q as usize;
         let root_stats: Vec<(u32, f64)> =
             (0..na).map(|a| (self.qnodes[first + a].visits, self.qnodes[first + a].value)).collect();
-        let mut best = (0usize, f64::NEG_INFINITY);
-        for (a, &(n, v)) in root_stats.iter().enumerate() {
-            if n > 0 && v > best.1 {
-                best = (a, v);
+        let action = match self.params.choice {
+            Choice::BestValue => {
+                let mut best = (0usize, f64::NEG_INFINITY);
+                for (a, &(n, v)) in root_stats.iter().enumerate() {
+                    if n > 0 && v > best.1 {
+                        best = (a, v);
+                    }
+                }
+                best.0
             }
-        }
+            Choice::MostVisited => {
+                let mut best = (0usize, 0u32, f64::NEG_INFINITY);
+                for (a, &(n, v)) in root_stats.iter().enumerate() {
+                    if n > best.1 || (n == best.1 && v > best.2) {
+                        best = (a, n, v);
+                    }
+                }
+                best.0
+            }
+        };
         Ok(Decision {
-            action: best.0,
+            action,
             stats: SearchStats {
                 simulations: sims,
                 time_s: t0.elapsed().as_secs_f64(),

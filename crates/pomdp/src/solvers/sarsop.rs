@@ -42,8 +42,11 @@ pub struct SarsopParams {
     /// Deepest belief a trial may reach.
     pub max_depth: usize,
     /// Each trial aims to shrink the gap at the initial belief by this factor (SARSOP's trial improvement
-    /// factor): its target width is `max(precision, factor * gap)`, so early trials stay shallow.
+    /// factor): its target width is `max(precision / 2, factor * gap)`, so early trials stay shallow.
     pub trial_improvement: f64,
+    /// Once the gap reaches `precision`, keep refining until it is at most `margin * precision`, for at
+    /// most as long again as reaching the precision took (or until the timeout). 1 stops at once.
+    pub margin: f64,
 }
 
 impl Default for SarsopParams {
@@ -57,6 +60,7 @@ impl Default for SarsopParams {
             init: BoundParams { tolerance: 1e-9, max_iterations: 100_000, time_limit: None },
             max_depth: 20_000,
             trial_improvement: 0.5,
+            margin: 0.5,
         }
     }
 }
@@ -69,6 +73,9 @@ impl SarsopParams {
         }
         if self.prune_growth.is_nan() || self.prune_growth <= 1.0 {
             return Err(Error::param("prune_growth", "must be above 1"));
+        }
+        if !(self.margin > 0.0 && self.margin <= 1.0) {
+            return Err(Error::param("margin", "must be in (0, 1]"));
         }
         if !(self.trial_improvement > 0.0 && self.trial_improvement < 1.0) {
             return Err(Error::param("trial_improvement", "must be in (0, 1)"));
@@ -172,9 +179,12 @@ impl Solver for Sarsop {
 
 const NONE: u32 = u32::MAX;
 
+/// A belief of the tree. Its states and probabilities live in the solver's flat belief arena.
 struct Node {
-    idx: Box<[u32]>,
-    val: Box<[f64]>,
+    start: usize,
+    len: u32,
+    /// The next node with the same belief hash (the cache's chain), or NONE.
+    next_same: u32,
     lb: f64,
     /// Serial of the best alpha vector at this belief.
     lb_alpha: u32,
@@ -207,7 +217,9 @@ struct ObsEdge {
     child: u32,
 }
 
-/// The alpha vectors of the lower bound, each with a serial number that only grows.
+/// The alpha vectors of the lower bound, each with a serial number that only grows. (Single precision was
+/// tried to halve their memory: its rounding puts a floor of about `ulp(V) / (1 - γ)` under the gap, which
+/// a solver asked for 1e-3 on values of 100 with γ = 0.99 would hit. Double it is.)
 struct Alphas {
     n: usize,
     values: Vec<f64>,
@@ -294,9 +306,13 @@ struct State<'m> {
     /// Sawtooth corner values `V(s) = max_a FIB(s,a)`.
     corner: Vec<f64>,
     nodes: Vec<Node>,
+    /// The beliefs of all nodes, back to back: states and probabilities.
+    bidx: Vec<u32>,
+    bval: Vec<f64>,
     actions: Vec<ActionEdge>,
     obs_edges: Vec<ObsEdge>,
-    cache: HashMap<u64, Vec<u32>>,
+    /// Belief hash -> first node with that hash (the rest chain through `Node::next_same`).
+    cache: HashMap<u64, u32>,
     alphas: Alphas,
     points: Points,
     prop: Propagator,
@@ -369,6 +385,8 @@ impl<'m> State<'m> {
             blind: blind_sm,
             corner,
             nodes: Vec::new(),
+            bidx: Vec::new(),
+            bval: Vec::new(),
             actions: Vec::new(),
             obs_edges: Vec::new(),
             cache: HashMap::new(),
@@ -433,11 +451,19 @@ impl<'m> State<'m> {
         let first = self.report();
         progress(&first);
         self.history.push(first);
+        // When the gap first reaches the precision: the time, to bound the margin phase below.
+        let mut reached: Option<f64> = None;
         loop {
             self.refresh(0);
             let root = &self.nodes[0];
-            if root.ub - root.lb <= self.params.precision {
-                return StopReason::Precision;
+            let gap = root.ub - root.lb;
+            if gap <= self.params.precision {
+                // Keep a margin: refine on to `margin * precision`, for at most as long again as it took.
+                let t = self.elapsed();
+                let t_reached = *reached.get_or_insert(t);
+                if gap <= self.params.margin * self.params.precision || t >= 2.0 * t_reached {
+                    return StopReason::Precision;
+                }
             }
             if self.timed_out() {
                 return StopReason::Timeout;
@@ -459,16 +485,23 @@ impl<'m> State<'m> {
         }
     }
 
+    /// The range of a node's belief in the arena.
+    fn range(&self, id: u32) -> std::ops::Range<usize> {
+        let n = &self.nodes[id as usize];
+        n.start..n.start + n.len as usize
+    }
+
     /// Finds or creates the node of a belief.
     fn node_for(&mut self, idx: Vec<u32>, val: Vec<f64>) -> u32 {
         let h = belief_hash(&idx, &val);
-        if let Some(list) = self.cache.get(&h) {
-            for &id in list {
-                let n = &self.nodes[id as usize];
-                if same_belief(&n.idx, &n.val, &idx, &val) {
-                    return id;
-                }
+        let head = self.cache.get(&h).copied().unwrap_or(NONE);
+        let mut id = head;
+        while id != NONE {
+            let r = self.range(id);
+            if same_belief(&self.bidx[r.clone()], &self.bval[r], &idx, &val) {
+                return id;
             }
+            id = self.nodes[id as usize].next_same;
         }
         let na = self.model.n_actions();
         // Cheap bounds until the belief is first evaluated in full (`refresh`): the FIB bound
@@ -485,9 +518,13 @@ impl<'m> State<'m> {
         let blind_best = blind_acc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let corner = dot_sparse(&idx, &val, &self.corner);
         let id = self.nodes.len() as u32;
+        let start = self.bidx.len();
+        self.bidx.extend_from_slice(&idx);
+        self.bval.extend_from_slice(&val);
         self.nodes.push(Node {
-            idx: idx.into_boxed_slice(),
-            val: val.into_boxed_slice(),
+            start,
+            len: idx.len() as u32,
+            next_same: head,
             lb: blind_best,
             lb_alpha: NONE,
             lb_seen: 0,
@@ -497,12 +534,14 @@ impl<'m> State<'m> {
             point: NONE,
             edges: NONE,
         });
-        self.cache.entry(h).or_default().push(id);
+        self.cache.insert(h, id);
         id
     }
 
     /// Brings a node's bounds up to date with the vectors and points added since it was last evaluated.
     fn refresh(&mut self, id: u32) {
+        let r = self.range(id);
+        let (idx, val) = (&self.bidx[r.clone()], &self.bval[r]);
         let node = &self.nodes[id as usize];
         // Lower bound: the new alpha vectors, or all of them when the best one was pruned.
         // A node never evaluated (no vector yet) or whose vector was pruned is evaluated against all vectors.
@@ -513,7 +552,7 @@ impl<'m> State<'m> {
                 (node.lb, node.lb_alpha, self.alphas.first_from(node.lb_seen))
             };
         for k in from..self.alphas.len() {
-            let v = dot_sparse(&node.idx, &node.val, self.alphas.get(k));
+            let v = dot_sparse(idx, val, self.alphas.get(k));
             if v > lb {
                 lb = v;
                 lb_alpha = self.alphas.serial[k];
@@ -523,7 +562,7 @@ impl<'m> State<'m> {
         let mut ub = node.ub;
         let from = self.points.first_from(node.ub_seen);
         if from < self.points.node.len() {
-            for (&s, &p) in node.idx.iter().zip(node.val.iter()) {
+            for (&s, &p) in idx.iter().zip(val) {
                 self.dense[s as usize] = p;
             }
             let pts = &self.points;
@@ -547,7 +586,7 @@ impl<'m> State<'m> {
                     ub = node.corner + ratio * drop;
                 }
             }
-            for &s in node.idx.iter() {
+            for &s in idx {
                 self.dense[s as usize] = 0.0;
             }
         }
@@ -567,8 +606,9 @@ impl<'m> State<'m> {
         let first_action = self.actions.len() as u32;
         let mut branches = std::mem::take(&mut self.branches);
         for a in 0..na {
-            let node = &self.nodes[id as usize];
-            let reward = self.prop.branches_raw(self.model, &node.idx, &node.val, a, &mut branches);
+            let r = self.range(id);
+            let reward =
+                self.prop.branches_raw(self.model, &self.bidx[r.clone()], &self.bval[r], a, &mut branches);
             let first = self.obs_edges.len() as u32;
             let count = branches.len() as u32;
             for br in branches.drain(..) {
@@ -665,7 +705,9 @@ impl<'m> State<'m> {
             let corner = node.corner;
             let k = self.points.node.len() as u32;
             // Largest probabilities first: they give the smallest ratios, so scans stop sooner.
-            let mut order: Vec<(u32, f64)> = node.idx.iter().copied().zip(node.val.iter().copied()).collect();
+            let r = self.range(id);
+            let mut order: Vec<(u32, f64)> =
+                self.bidx[r.clone()].iter().copied().zip(self.bval[r].iter().copied()).collect();
             order.sort_unstable_by(|x, y| y.1.total_cmp(&x.1));
             for (s, p) in order {
                 self.points.support.push(s);
@@ -689,10 +731,16 @@ impl<'m> State<'m> {
         if best_lb > node.lb + 1e-12 * node.lb.abs().max(1.0) {
             self.make_alpha(id, first + best_a, best_a);
             let serial = self.alphas.push(best_a, &self.scratch_alpha);
+            // The stored vector's value at the belief, so that the node's bound is exactly a vector's.
+            let r = self.range(id);
+            let k = self.alphas.len() - 1;
+            let value = dot_sparse(&self.bidx[r.clone()], &self.bval[r], self.alphas.get(k));
             let node = &mut self.nodes[id as usize];
-            node.lb = best_lb;
-            node.lb_alpha = serial;
-            node.ub = node.ub.max(best_lb);
+            if value > node.lb {
+                node.lb = value;
+                node.lb_alpha = serial;
+            }
+            node.ub = node.ub.max(node.lb);
         }
     }
 
@@ -747,7 +795,8 @@ impl<'m> State<'m> {
         let mut id = 0u32;
         self.refresh(id);
         let root_gap = self.nodes[0].ub - self.nodes[0].lb;
-        let eps = self.params.precision.max(self.params.trial_improvement * root_gap);
+        // Trials aim below the precision, so the run ends with some margin rather than just at it.
+        let eps = (0.5 * self.params.precision).max(self.params.trial_improvement * root_gap);
         let mut l_t = self.nodes[0].lb;
         let mut u_t = l_t + eps;
         let mut width = eps;
