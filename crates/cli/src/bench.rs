@@ -392,27 +392,35 @@ fn pomcp_bench(dir: &Path, args: &BenchArgs) -> Result<()> {
     }
     println!();
     println!(
-        "POMCP on RockSample_7_8 (MDP rollouts, 1000 particles), {} episodes per row",
+        "POMCP on RockSample_7_8 (1000 particles, exploration 20, tree reuse), {} episodes per row",
         args.pomcp_episodes
     );
     println!(
-        "{:<22} {:>14} {:>26} {:>10}",
-        "budget per step", "simulations/s", "discounted return [95% CI]", "time_s"
+        "{:<34} {:>14} {:>12} {:>26} {:>10}",
+        "rollout, budget per step", "simulations/s", "vs pomdp_py", "discounted return [95% CI]", "time_s"
     );
-    let mut csv = String::from("budget,simulations_per_s,mean,ci_low,ci_high,episodes\n");
-    let configs: [(&str, Vec<String>); 4] = [
-        ("1k simulations", vec!["--sims".into(), "1000".into()]),
-        ("10k simulations", vec!["--sims".into(), "10000".into()]),
-        ("100k simulations", vec!["--sims".into(), "100000".into()]),
-        ("1 s", vec!["--time-per-step".into(), "1".into()]),
+    let mut csv = String::from("rollout,budget,simulations_per_s,ratio_to_pomdp_py,mean,ci_low,ci_high,episodes\n");
+    let sims = |n: &str| vec!["--sims".to_string(), n.to_string()];
+    let configs: [(&str, &str, Vec<String>); 5] = [
+        ("random", "1k simulations", sims("1000")),
+        ("blind", "1k simulations", sims("1000")),
+        ("blind", "10k simulations", sims("10000")),
+        ("blind", "100k simulations", sims("100000")),
+        ("blind", "1 s", vec!["--time-per-step".into(), "1".into()]),
     ];
-    for (name, extra) in configs {
+    // pomdp_py's POMCP (Cython) on this machine kind: about 2,200 simulations per second (REFERENCE.md).
+    const POMDP_PY_SIMS_PER_S: f64 = 2200.0;
+    for (rollout, budget, extra) in configs {
         let mut a: Vec<String> = vec![
             "pomdp".into(),
             "simulate".into(),
             model.display().to_string(),
             "--planner".into(),
             "pomcp".into(),
+            "--rollout".into(),
+            rollout.into(),
+            "--exploration".into(),
+            "20".into(),
             "--episodes".into(),
             args.pomcp_episodes.to_string(),
             "--seed".into(),
@@ -421,23 +429,25 @@ fn pomcp_bench(dir: &Path, args: &BenchArgs) -> Result<()> {
         ];
         a.extend(extra);
         let v = run_json(&a)?;
+        let sps = f(&v, "simulations_per_s");
         println!(
-            "{:<22} {:>14.0} {:>26} {:>10.1}",
-            name,
-            f(&v, "simulations_per_s"),
+            "{:<34} {:>14.0} {:>11.0}x {:>26} {:>10.1}",
+            format!("{rollout}, {budget}"),
+            sps,
+            sps / POMDP_PY_SIMS_PER_S,
             format!("{:.2} [{:.2}, {:.2}]", f(&v, "mean"), f(&v, "ci_low"), f(&v, "ci_high")),
             f(&v, "time_s")
         );
         csv.push_str(&format!(
-            "{name},{},{},{},{},{}\n",
-            f(&v, "simulations_per_s"),
+            "{rollout},{budget},{sps},{},{},{},{},{}\n",
+            sps / POMDP_PY_SIMS_PER_S,
             f(&v, "mean"),
             f(&v, "ci_low"),
             f(&v, "ci_high"),
             args.pomcp_episodes
         ));
     }
-    println!("reference: pomdp_py POMCP about 2,200 simulations/s, return about 8.8; SARSOP's policy 20.8");
+    println!("reference: pomdp_py POMCP about 2,200 simulations/s and a return of about 8.8; SARSOP's policy 20.8");
     std::fs::write(args.out.join("pomcp.csv"), csv)?;
     Ok(())
 }

@@ -121,7 +121,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub exploration: Option<f64>,
     /// POMCP: rollout policy.
-    #[arg(long, value_enum, default_value = "mdp")]
+    #[arg(long, value_enum, default_value = "blind")]
     pub rollout: RolloutKind,
     /// POMCP: particles in the belief.
     #[arg(long, default_value_t = 1000)]
