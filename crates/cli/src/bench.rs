@@ -399,7 +399,8 @@ fn pomcp_bench(dir: &Path, args: &BenchArgs) -> Result<()> {
         "{:<34} {:>14} {:>12} {:>26} {:>10}",
         "rollout, budget per step", "simulations/s", "vs pomdp_py", "discounted return [95% CI]", "time_s"
     );
-    let mut csv = String::from("rollout,budget,simulations_per_s,ratio_to_pomdp_py,mean,ci_low,ci_high,episodes\n");
+    let mut csv =
+        String::from("rollout,budget,simulations_per_s,ratio_to_pomdp_py,mean,ci_low,ci_high,episodes\n");
     let sims = |n: &str| vec!["--sims".to_string(), n.to_string()];
     let configs: [(&str, &str, Vec<String>); 5] = [
         ("random", "1k simulations", sims("1000")),
@@ -447,7 +448,9 @@ fn pomcp_bench(dir: &Path, args: &BenchArgs) -> Result<()> {
             args.pomcp_episodes
         ));
     }
-    println!("reference: pomdp_py POMCP about 2,200 simulations/s and a return of about 8.8; SARSOP's policy 20.8");
+    println!(
+        "reference: pomdp_py POMCP about 2,200 simulations/s and a return of about 8.8; SARSOP's policy 20.8"
+    );
     std::fs::write(args.out.join("pomcp.csv"), csv)?;
     Ok(())
 }

@@ -244,7 +244,7 @@ pub fn solve(args: &SolveArgs) -> Result<()> {
                 solved.policy,
                 i.last.lower_bound,
                 Some(i.last.upper_bound),
-                json!({"stop": stop, "trials": i.last.trials, "backups": i.last.backups, "beliefs": i.last.beliefs, "upper_points": i.last.upper_points, "init_time_s": i.init_time_s}),
+                json!({"stop": stop, "trials": i.last.trials, "backups": i.last.backups, "beliefs": i.last.beliefs, "upper_points": i.last.upper_points, "init_time_s": i.init_time_s, "memory_bytes": serde_json::to_value(i.memory)?}),
             )
         }
         SolverKind::Qmdp => {

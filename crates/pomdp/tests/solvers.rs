@@ -122,3 +122,22 @@ fn bound_functions_agree_on_rocksample() {
         (best(&mdp.alpha_vectors(m.n_states())), best(&fib.alpha_vectors(m.n_states())), best(&blind));
     assert!(l <= 17.9245 && 17.9245 <= f && f <= q, "{l} {f} {q}");
 }
+
+#[test]
+fn dropping_small_probabilities_keeps_the_bounds_valid() {
+    // Bounds from different runs must bracket each other: each run's bounds are valid for the same model.
+    let m = load("Hallway2.pomdp");
+    let run = |floor: f64| {
+        let params = SarsopParams {
+            timeout: Some(std::time::Duration::from_millis(1500)),
+            belief_floor: floor,
+            ..SarsopParams::default()
+        };
+        let s = Sarsop::new(params).solve(&m).unwrap();
+        (s.info.last.lower_bound, s.info.last.upper_bound)
+    };
+    let (exact_lb, exact_ub) = run(0.0);
+    let (coarse_lb, coarse_ub) = run(1e-4);
+    assert!(coarse_lb <= exact_ub + 1e-9 && exact_lb <= coarse_ub + 1e-9, "{exact_lb} {exact_ub} {coarse_lb} {coarse_ub}");
+    assert!(SarsopParams { belief_floor: 0.5, ..SarsopParams::default() }.check().is_err());
+}

@@ -22,7 +22,7 @@ pub use pomcp::{
     Backup, BlindRollout, Choice, MdpRollout, Pomcp, PomcpAgent, PomcpParams, QmdpRollout, RandomRollout,
     Rollout, SearchStats, ShadowMdpRollout,
 };
-pub use sarsop::{Progress, Sarsop, SarsopInfo, SarsopParams, StopReason};
+pub use sarsop::{MemoryUse, Progress, Sarsop, SarsopInfo, SarsopParams, StopReason};
 
 use crate::error::Result;
 use crate::model::Pomdp;

@@ -47,6 +47,11 @@ pub struct SarsopParams {
     /// Once the gap reaches `precision`, keep refining until it is at most `margin * precision`, for at
     /// most as long again as reaching the precision took (or until the timeout). 1 stops at once.
     pub margin: f64,
+    /// Probabilities below this are dropped from the beliefs of the tree (and the rest renormalised): long
+    /// horizons spread beliefs over states of negligible mass (75% of mit's entries are below 1e-12). The
+    /// upper bound stays valid: each edge carries the slack that the dropped mass can account for. 0 keeps
+    /// every entry.
+    pub belief_floor: f64,
 }
 
 impl Default for SarsopParams {
@@ -61,6 +66,7 @@ impl Default for SarsopParams {
             max_depth: 20_000,
             trial_improvement: 0.5,
             margin: 0.5,
+            belief_floor: 1e-12,
         }
     }
 }
@@ -73,6 +79,9 @@ impl SarsopParams {
         }
         if self.prune_growth.is_nan() || self.prune_growth <= 1.0 {
             return Err(Error::param("prune_growth", "must be above 1"));
+        }
+        if !(self.belief_floor >= 0.0 && self.belief_floor < 1e-3) {
+            return Err(Error::param("belief_floor", "must be in [0, 1e-3)"));
         }
         if !(self.margin > 0.0 && self.margin <= 1.0) {
             return Err(Error::param("margin", "must be in (0, 1]"));
@@ -133,6 +142,23 @@ pub struct SarsopInfo {
     pub init_time_s: f64,
     /// One report per progress interval.
     pub history: Vec<Progress>,
+    /// Where the solver's memory went at the end.
+    pub memory: MemoryUse,
+}
+
+/// Bytes held by the solver's main structures (capacity, not just length).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MemoryUse {
+    /// Belief nodes and their edges.
+    pub tree: usize,
+    /// The beliefs' states and probabilities.
+    pub beliefs: usize,
+    /// Lower-bound alpha vectors.
+    pub alpha_vectors: usize,
+    /// Upper-bound points.
+    pub upper_points: usize,
+    /// The belief cache.
+    pub cache: usize,
 }
 
 /// The point-based solver. See the [module docs](self).
@@ -165,7 +191,8 @@ impl Sarsop {
         let mut policy =
             AlphaVectorPolicy::new(model.n_states(), model.n_actions(), state.alphas.to_vectors())?;
         policy.model = None;
-        Ok(Solved { policy, info: SarsopInfo { last, stop, init_time_s, history: state.history } })
+        let memory = state.memory_use();
+        Ok(Solved { policy, info: SarsopInfo { last, stop, init_time_s, history: state.history, memory } })
     }
 }
 
@@ -181,8 +208,7 @@ const NONE: u32 = u32::MAX;
 
 /// A belief of the tree. Its states and probabilities live in the solver's flat belief arena.
 struct Node {
-    start: usize,
-    len: u32,
+    slot: Slot,
     /// The next node with the same belief hash (the cache's chain), or NONE.
     next_same: u32,
     lb: f64,
@@ -215,14 +241,17 @@ struct ObsEdge {
     obs: u32,
     prob: f64,
     child: u32,
+    /// How much the child's stored belief can understate the exact posterior's value (dropped mass and
+    /// cache merging): added to the child's upper bound in this edge's backups.
+    slack: f64,
 }
 
-/// The alpha vectors of the lower bound, each with a serial number that only grows. (Single precision was
-/// tried to halve their memory: its rounding puts a floor of about `ulp(V) / (1 - γ)` under the gap, which
-/// a solver asked for 1e-3 on values of 100 with γ = 0.99 would hit. Double it is.)
+/// The alpha vectors of the lower bound, each with a serial number that only grows. Each vector is its own
+/// allocation, so pruning returns memory at once and growth never copies the whole set. (Single precision
+/// was tried to halve their memory: its rounding puts a floor of about `ulp(V) / (1 - γ)` under the gap,
+/// which a solver asked for 1e-3 on values of 100 with γ = 0.99 would hit. Double it is.)
 struct Alphas {
-    n: usize,
-    values: Vec<f64>,
+    values: Vec<Box<[f64]>>,
     action: Vec<u32>,
     serial: Vec<u32>,
     next_serial: u32,
@@ -233,7 +262,7 @@ impl Alphas {
         self.action.len()
     }
     fn push(&mut self, action: usize, values: &[f64]) -> u32 {
-        self.values.extend_from_slice(values);
+        self.values.push(values.into());
         self.action.push(action as u32);
         let s = self.next_serial;
         self.serial.push(s);
@@ -241,7 +270,7 @@ impl Alphas {
         s
     }
     fn get(&self, k: usize) -> &[f64] {
-        &self.values[k * self.n..(k + 1) * self.n]
+        &self.values[k]
     }
     fn index_of(&self, serial: u32) -> Option<usize> {
         self.serial.binary_search(&serial).ok()
@@ -250,27 +279,101 @@ impl Alphas {
         self.serial.partition_point(|&s| s < serial)
     }
     fn retain(&mut self, keep: impl Fn(u32) -> bool) {
-        let n = self.n;
-        let mut w = 0;
-        for r in 0..self.len() {
-            if keep(self.serial[r]) {
-                if w != r {
-                    self.values.copy_within(r * n..(r + 1) * n, w * n);
-                    self.action[w] = self.action[r];
-                    self.serial[w] = self.serial[r];
-                }
-                w += 1;
-            }
-        }
-        self.values.truncate(w * n);
-        self.action.truncate(w);
-        self.serial.truncate(w);
+        let kept: Vec<bool> = self.serial.iter().map(|&s| keep(s)).collect();
+        let mut k = 0;
+        self.values.retain(|_| {
+            k += 1;
+            kept[k - 1]
+        });
+        let mut k = 0;
+        self.action.retain(|_| {
+            k += 1;
+            kept[k - 1]
+        });
+        let mut k = 0;
+        self.serial.retain(|_| {
+            k += 1;
+            kept[k - 1]
+        });
+    }
+    fn bytes(&self) -> usize {
+        self.values.iter().map(|v| v.len() * 8).sum::<usize>() + self.action.capacity() * 8
     }
     fn to_vectors(&self) -> Vec<AlphaVector> {
         (0..self.len())
             .map(|k| AlphaVector { action: self.action[k] as usize, values: self.get(k).to_vec() })
             .collect()
     }
+}
+
+/// The beliefs of the tree, back to back in chunks of fixed size (a belief never spans two), so that growth
+/// never reallocates and copies everything already stored.
+struct BeliefArena {
+    idx: Vec<Vec<u32>>,
+    val: Vec<Vec<f64>>,
+}
+
+/// Where a belief lives in the arena.
+#[derive(Clone, Copy)]
+struct Slot {
+    chunk: u32,
+    offset: u32,
+    len: u32,
+}
+
+const CHUNK: usize = 1 << 20;
+
+impl BeliefArena {
+    fn push(&mut self, idx: &[u32], val: &[f64]) -> Slot {
+        let need = idx.len();
+        let fits = self.idx.last().is_some_and(|c| c.capacity() - c.len() >= need);
+        if !fits {
+            let cap = CHUNK.max(need);
+            self.idx.push(Vec::with_capacity(cap));
+            self.val.push(Vec::with_capacity(cap));
+        }
+        let chunk = self.idx.len() - 1;
+        let offset = self.idx[chunk].len();
+        self.idx[chunk].extend_from_slice(idx);
+        self.val[chunk].extend_from_slice(val);
+        Slot { chunk: chunk as u32, offset: offset as u32, len: need as u32 }
+    }
+    #[inline]
+    fn get(&self, s: Slot) -> (&[u32], &[f64]) {
+        let (c, a, b) = (s.chunk as usize, s.offset as usize, s.offset as usize + s.len as usize);
+        (&self.idx[c][a..b], &self.val[c][a..b])
+    }
+    fn bytes(&self) -> usize {
+        self.idx.iter().map(|c| c.capacity() * 4).sum::<usize>()
+            + self.val.iter().map(|c| c.capacity() * 8).sum::<usize>()
+    }
+}
+
+/// Drops the entries below `floor` and renormalises; returns the mass dropped.
+fn drop_below(idx: &mut Vec<u32>, val: &mut Vec<f64>, floor: f64) -> f64 {
+    if floor <= 0.0 || !val.iter().any(|&p| p < floor) {
+        return 0.0;
+    }
+    let mut dropped = 0.0;
+    let mut w = 0;
+    for r in 0..val.len() {
+        if val[r] < floor {
+            dropped += val[r];
+        } else {
+            idx[w] = idx[r];
+            val[w] = val[r];
+            w += 1;
+        }
+    }
+    idx.truncate(w);
+    val.truncate(w);
+    let kept = 1.0 - dropped;
+    if kept > 0.0 {
+        for p in val.iter_mut() {
+            *p /= kept;
+        }
+    }
+    dropped
 }
 
 /// Upper-bound points: the belief of a tree node and a value, with `V_corner · b` cached. Each point's
@@ -305,10 +408,11 @@ struct State<'m> {
     blind: Vec<f64>,
     /// Sawtooth corner values `V(s) = max_a FIB(s,a)`.
     corner: Vec<f64>,
+    /// An upper bound of `max V* - min V*` over beliefs (FIB's largest value minus `R_min / (1 - γ)`).
+    value_span: f64,
     nodes: Vec<Node>,
-    /// The beliefs of all nodes, back to back: states and probabilities.
-    bidx: Vec<u32>,
-    bval: Vec<f64>,
+    /// The beliefs of all nodes.
+    beliefs: BeliefArena,
     actions: Vec<ActionEdge>,
     obs_edges: Vec<ObsEdge>,
     /// Belief hash -> first node with that hash (the rest chain through `Node::next_same`).
@@ -343,8 +447,20 @@ fn belief_hash(idx: &[u32], val: &[f64]) -> u64 {
     h
 }
 
-fn same_belief(a_idx: &[u32], a_val: &[f64], b_idx: &[u32], b_val: &[f64]) -> bool {
-    a_idx == b_idx && a_val.iter().zip(b_val).all(|(x, y)| (x - y).abs() <= 1e-12)
+/// The L1 distance of two beliefs on the same support when every entry is within 1e-12, else `None`.
+fn same_belief(a_idx: &[u32], a_val: &[f64], b_idx: &[u32], b_val: &[f64]) -> Option<f64> {
+    if a_idx != b_idx {
+        return None;
+    }
+    let mut l1 = 0.0;
+    for (x, y) in a_val.iter().zip(b_val) {
+        let d = (x - y).abs();
+        if d > 1e-12 {
+            return None;
+        }
+        l1 += d;
+    }
+    Some(l1)
 }
 
 impl<'m> State<'m> {
@@ -368,7 +484,7 @@ impl<'m> State<'m> {
             }
         }
         let mut alphas =
-            Alphas { n: ns, values: Vec::new(), action: Vec::new(), serial: Vec::new(), next_serial: 0 };
+            Alphas { values: Vec::new(), action: Vec::new(), serial: Vec::new(), next_serial: 0 };
         let mut blind_sm = vec![0.0; ns * na];
         for v in &blind {
             alphas.push(v.action, &v.values);
@@ -383,10 +499,11 @@ impl<'m> State<'m> {
             gamma: model.discount(),
             fib: fib_sm,
             blind: blind_sm,
+            value_span: corner.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - model.reward_range().0 / (1.0 - model.discount()),
             corner,
             nodes: Vec::new(),
-            bidx: Vec::new(),
-            bval: Vec::new(),
+            beliefs: BeliefArena { idx: Vec::new(), val: Vec::new() },
             actions: Vec::new(),
             obs_edges: Vec::new(),
             cache: HashMap::new(),
@@ -418,9 +535,24 @@ impl<'m> State<'m> {
         };
         let b0 = model.initial_belief().clone();
         let (idx, val) = b0.into_parts();
-        let root = st.node_for(idx, val);
+        let (root, _) = st.node_for(idx, val);
         st.refresh(root);
         Ok(st)
+    }
+
+    fn memory_use(&self) -> MemoryUse {
+        use std::mem::size_of;
+        MemoryUse {
+            tree: self.nodes.capacity() * size_of::<Node>()
+                + self.actions.capacity() * size_of::<ActionEdge>()
+                + self.obs_edges.capacity() * size_of::<ObsEdge>(),
+            beliefs: self.beliefs.bytes(),
+            alpha_vectors: self.alphas.bytes(),
+            upper_points: self.points.support.capacity() * 4
+                + self.points.inv.capacity() * 8
+                + self.points.node.capacity() * 29,
+            cache: self.cache.capacity() * 16,
+        }
     }
 
     fn elapsed(&self) -> f64 {
@@ -485,21 +617,22 @@ impl<'m> State<'m> {
         }
     }
 
-    /// The range of a node's belief in the arena.
-    fn range(&self, id: u32) -> std::ops::Range<usize> {
-        let n = &self.nodes[id as usize];
-        n.start..n.start + n.len as usize
+    /// A node's belief: states and probabilities.
+    #[inline]
+    fn belief(&self, id: u32) -> (&[u32], &[f64]) {
+        self.beliefs.get(self.nodes[id as usize].slot)
     }
 
-    /// Finds or creates the node of a belief.
-    fn node_for(&mut self, idx: Vec<u32>, val: Vec<f64>) -> u32 {
+    /// Finds or creates the node of a belief; also returns the L1 distance between the belief given and the
+    /// node's (0 for a new node).
+    fn node_for(&mut self, idx: Vec<u32>, val: Vec<f64>) -> (u32, f64) {
         let h = belief_hash(&idx, &val);
         let head = self.cache.get(&h).copied().unwrap_or(NONE);
         let mut id = head;
         while id != NONE {
-            let r = self.range(id);
-            if same_belief(&self.bidx[r.clone()], &self.bval[r], &idx, &val) {
-                return id;
+            let (bi, bv) = self.belief(id);
+            if let Some(l1) = same_belief(bi, bv, &idx, &val) {
+                return (id, l1);
             }
             id = self.nodes[id as usize].next_same;
         }
@@ -518,12 +651,9 @@ impl<'m> State<'m> {
         let blind_best = blind_acc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let corner = dot_sparse(&idx, &val, &self.corner);
         let id = self.nodes.len() as u32;
-        let start = self.bidx.len();
-        self.bidx.extend_from_slice(&idx);
-        self.bval.extend_from_slice(&val);
+        let slot = self.beliefs.push(&idx, &val);
         self.nodes.push(Node {
-            start,
-            len: idx.len() as u32,
+            slot,
             next_same: head,
             lb: blind_best,
             lb_alpha: NONE,
@@ -535,14 +665,13 @@ impl<'m> State<'m> {
             edges: NONE,
         });
         self.cache.insert(h, id);
-        id
+        (id, 0.0)
     }
 
     /// Brings a node's bounds up to date with the vectors and points added since it was last evaluated.
     fn refresh(&mut self, id: u32) {
-        let r = self.range(id);
-        let (idx, val) = (&self.bidx[r.clone()], &self.bval[r]);
         let node = &self.nodes[id as usize];
+        let (idx, val) = self.beliefs.get(node.slot);
         // Lower bound: the new alpha vectors, or all of them when the best one was pruned.
         // A node never evaluated (no vector yet) or whose vector was pruned is evaluated against all vectors.
         let (mut lb, mut lb_alpha, from) =
@@ -606,15 +735,18 @@ impl<'m> State<'m> {
         let first_action = self.actions.len() as u32;
         let mut branches = std::mem::take(&mut self.branches);
         for a in 0..na {
-            let r = self.range(id);
-            let reward =
-                self.prop.branches_raw(self.model, &self.bidx[r.clone()], &self.bval[r], a, &mut branches);
+            let (bi, bv) = self.beliefs.get(self.nodes[id as usize].slot);
+            let reward = self.prop.branches_raw(self.model, bi, bv, a, &mut branches);
             let first = self.obs_edges.len() as u32;
             let count = branches.len() as u32;
             for br in branches.drain(..) {
-                let (idx, val) = br.belief.into_parts();
-                let child = self.node_for(idx, val);
-                self.obs_edges.push(ObsEdge { obs: br.obs as u32, prob: br.prob, child });
+                let (mut idx, mut val) = br.belief.into_parts();
+                let dropped = drop_below(&mut idx, &mut val, self.params.belief_floor);
+                let (child, merged) = self.node_for(idx, val);
+                // V* is convex with values in [v_min, v_max]: |V*(b) - V*(b')| <= span / 2 * |b - b'|_1, and
+                // |exact - stored|_1 <= 2 * dropped + merged.
+                let slack = self.value_span * (dropped + merged / 2.0);
+                self.obs_edges.push(ObsEdge { obs: br.obs as u32, prob: br.prob, child, slack });
             }
             self.actions.push(ActionEdge {
                 reward,
@@ -641,7 +773,7 @@ impl<'m> State<'m> {
                 let oe = st.obs_edges[k as usize];
                 let c = &st.nodes[oe.child as usize];
                 ql += oe.prob * c.lb;
-                qu += oe.prob * c.ub;
+                qu += oe.prob * (c.ub + oe.slack);
             }
             (e.reward + st.gamma * ql, e.reward + st.gamma * qu)
         };
@@ -705,9 +837,8 @@ impl<'m> State<'m> {
             let corner = node.corner;
             let k = self.points.node.len() as u32;
             // Largest probabilities first: they give the smallest ratios, so scans stop sooner.
-            let r = self.range(id);
-            let mut order: Vec<(u32, f64)> =
-                self.bidx[r.clone()].iter().copied().zip(self.bval[r].iter().copied()).collect();
+            let (bi, bv) = self.belief(id);
+            let mut order: Vec<(u32, f64)> = bi.iter().copied().zip(bv.iter().copied()).collect();
             order.sort_unstable_by(|x, y| y.1.total_cmp(&x.1));
             for (s, p) in order {
                 self.points.support.push(s);
@@ -732,9 +863,9 @@ impl<'m> State<'m> {
             self.make_alpha(id, first + best_a, best_a);
             let serial = self.alphas.push(best_a, &self.scratch_alpha);
             // The stored vector's value at the belief, so that the node's bound is exactly a vector's.
-            let r = self.range(id);
             let k = self.alphas.len() - 1;
-            let value = dot_sparse(&self.bidx[r.clone()], &self.bval[r], self.alphas.get(k));
+            let (bi, bv) = self.belief(id);
+            let value = dot_sparse(bi, bv, self.alphas.get(k));
             let node = &mut self.nodes[id as usize];
             if value > node.lb {
                 node.lb = value;
@@ -773,7 +904,7 @@ impl<'m> State<'m> {
             let row = obs.row(n);
             let mut acc = 0.0;
             for (&o, &p) in row.idx.iter().zip(row.val) {
-                acc += p * self.alphas.values[self.obs_alpha[o as usize] as usize * ns + n];
+                acc += p * self.alphas.values[self.obs_alpha[o as usize] as usize][n];
             }
             self.scratch_g[n] = acc;
         }
