@@ -74,6 +74,8 @@ struct Row {
     sim_low: f64,
     sim_high: f64,
     sim_n: usize,
+    load_s: f64,
+    load_rss_mb: f64,
     reference: Option<Reference>,
     lb_ok: Option<bool>,
     ub_ok: Option<bool>,
@@ -184,7 +186,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let mut rows = Vec::new();
     if !args.no_solver {
         println!(
-            "{:<16} {:>15} {:>7} {:>7} {:>11} {:>11} {:>11} {:>11} {:>9} {:>6} {:>6} {:>22} {:>22} {:>6} {:>6}  verdict",
+            "{:<16} {:>15} {:>7} {:>7} {:>11} {:>11} {:>11} {:>11} {:>9} {:>6} {:>6} {:>22} {:>22} {:>6} {:>6} {:>7} {:>7}  verdict",
             "model",
             "S/A/O",
             "time_s",
@@ -199,7 +201,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             "sim [95% CI]",
             "ref sim [95% CI]",
             "MB",
-            "ref_MB"
+            "ref_MB",
+            "load_s",
+            "load_MB"
         );
     }
     for file in files.iter().filter(|_| !args.no_solver) {
@@ -262,6 +266,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             sim_low: f(&sim, "ci_low"),
             sim_high: f(&sim, "ci_high"),
             sim_n: episodes,
+            load_s: f(&info, "load_time_s"),
+            load_rss_mb: f(&info, "peak_rss_mb"),
             reference,
             lb_ok,
             ub_ok,
@@ -324,7 +330,7 @@ fn print_row(r: &Row) {
         x.filter(|v| v.is_finite()).map_or("-".to_string(), |v| format!("{v:.prec$}"))
     };
     println!(
-        "{:<16} {:>15} {:>7.2} {:>7} {:>11.5} {:>11} {:>11.5} {:>11} {:>9.5} {:>6} {:>6} {:>22} {:>22} {:>6.0} {:>6}  {}",
+        "{:<16} {:>15} {:>7.2} {:>7} {:>11.5} {:>11} {:>11.5} {:>11} {:>9.5} {:>6} {:>6} {:>22} {:>22} {:>6.0} {:>6} {:>7.3} {:>7.0}  {}",
         r.model,
         r.sizes,
         r.time_s,
@@ -340,6 +346,8 @@ fn print_row(r: &Row) {
         rf.map_or("-".into(), |x| format!("{:.3} [{:.3},{:.3}]", x.sim_mean, x.sim_low, x.sim_high)),
         r.rss_mb,
         opt(rf.map(|x| x.rss_mb), 0),
+        r.load_s,
+        r.load_rss_mb,
         verdict(r)
     );
 }
@@ -348,16 +356,18 @@ fn write_results(out: &Path, rows: &[Row]) -> Result<()> {
     let mut csv = std::fs::File::create(out.join("results.csv"))?;
     writeln!(
         csv,
-        "model,sizes,time_s,lower,upper,gap,alphas,rss_mb,sim_mean,sim_ci_low,sim_ci_high,sim_n,ref_wall_s,ref_lower,ref_upper,ref_sim_mean,ref_sim_ci_low,ref_sim_ci_high,ref_rss_mb,lb_ok,ub_ok,closed_ok,sim_ok"
+        "model,sizes,load_s,load_rss_mb,time_s,lower,upper,gap,alphas,rss_mb,sim_mean,sim_ci_low,sim_ci_high,sim_n,ref_wall_s,ref_lower,ref_upper,ref_sim_mean,ref_sim_ci_low,ref_sim_ci_high,ref_rss_mb,lb_ok,ub_ok,closed_ok,sim_ok"
     )?;
     for r in rows {
         let rf = r.reference.clone().unwrap_or_default();
         let b = |x: Option<bool>| x.map_or(String::new(), |v| v.to_string());
         writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.model,
             r.sizes,
+            r.load_s,
+            r.load_rss_mb,
             r.time_s,
             r.lower,
             r.upper,

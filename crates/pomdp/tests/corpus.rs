@@ -136,3 +136,17 @@ fn sarsop_policies_read_back_with_the_reference_lower_bound() {
     }
     assert!(checked >= 9);
 }
+
+#[test]
+fn sarsop_policy_simulates_inside_the_reference_interval() {
+    // REFERENCE.md: cheese.95, SARSOP's policy under pomdpsim: 3.48333 [3.46214, 3.50452] (1000 runs).
+    let model = Pomdp::from_path(common::model_path("cheese.95.POMDP")).unwrap();
+    let policy = AlphaVectorPolicy::from_path(common::models_dir().join("sarsop-policies/cheese.95.policy"))
+        .unwrap()
+        .with_n_actions(model.n_actions())
+        .unwrap();
+    let sim = hri_pomdp::Simulation::for_model(&model, 1e-3);
+    let eval = sim.evaluate(&model, || hri_pomdp::PolicyAgent::new(&policy), 4000, 1, true).unwrap();
+    let mean = eval.discounted_return.mean;
+    assert!((3.46214..=3.50452).contains(&mean), "{:?}", eval.discounted_return);
+}

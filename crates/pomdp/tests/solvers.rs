@@ -138,6 +138,9 @@ fn dropping_small_probabilities_keeps_the_bounds_valid() {
     };
     let (exact_lb, exact_ub) = run(0.0);
     let (coarse_lb, coarse_ub) = run(1e-4);
-    assert!(coarse_lb <= exact_ub + 1e-9 && exact_lb <= coarse_ub + 1e-9, "{exact_lb} {exact_ub} {coarse_lb} {coarse_ub}");
+    assert!(
+        coarse_lb <= exact_ub + 1e-9 && exact_lb <= coarse_ub + 1e-9,
+        "{exact_lb} {exact_ub} {coarse_lb} {coarse_ub}"
+    );
     assert!(SarsopParams { belief_floor: 0.5, ..SarsopParams::default() }.check().is_err());
 }
