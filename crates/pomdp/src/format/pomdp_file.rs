@@ -279,12 +279,12 @@ impl<'a> Parser<'a> {
                 Tok::Word("T") => {
                     self.expect_colon()?;
                     self.ensure_tables(&t)?;
-                    self.transition_statement()?;
+                    self.table_statement(Table::Transition)?;
                 }
                 Tok::Word("O") => {
                     self.expect_colon()?;
                     self.ensure_tables(&t)?;
-                    self.observation_statement()?;
+                    self.table_statement(Table::Observation)?;
                 }
                 Tok::Word("R") => {
                     self.expect_colon()?;
@@ -660,8 +660,13 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
-    fn transition_statement(&mut self) -> Result<()> {
+    /// `T:` or `O:`: an entry, a row (`uniform`, `reset` for T, or numbers) or a whole matrix (`uniform`,
+    /// `identity`, or numbers). O rows are indexed by the next state and run over observations.
+    fn table_statement(&mut self, table: Table) -> Result<()> {
         let ns = self.n(Which::States);
+        let transition = table == Table::Transition;
+        let (cols, width) =
+            if transition { (Which::States, ns) } else { (Which::Observations, self.n(Which::Observations)) };
         let a = self.reference(Which::Actions)?;
         let line = self.lx.peek(0).line;
         if self.lx.peek(0).tok == Tok::Colon {
@@ -669,43 +674,55 @@ impl<'a> Parser<'a> {
             let s = self.reference(Which::States)?;
             if self.lx.peek(0).tok == Tok::Colon {
                 self.lx.next();
-                let next = self.reference(Which::States)?;
+                let c = self.reference(cols)?;
                 let p = self.prob()?;
-                return self.set_entry(Table::Transition, a, s, next, p, line);
+                return self.set_entry(table, a, s, c, p, line);
             }
             let t = self.lx.peek(0);
             return match t.tok {
                 Tok::Word("uniform") => {
                     self.lx.next();
-                    self.set_row(Table::Transition, a, s, Base::Const(1.0 / ns as f64), None, line)
+                    self.set_row(table, a, s, Base::Const(1.0 / width as f64), None, line)
                 }
-                Tok::Word("reset") => {
+                Tok::Word("reset") if transition => {
                     self.lx.next();
-                    self.set_row(Table::Transition, a, s, Base::Start, None, line)
+                    self.set_row(table, a, s, Base::Start, None, line)
                 }
                 Tok::Num { .. } => {
-                    let row = self.probs(ns, "a transition row: one per next state")?;
-                    self.set_row(Table::Transition, a, s, Base::Zero, Some(&row), line)
+                    let what = if transition {
+                        "a transition row: one per next state"
+                    } else {
+                        "an observation row: one per observation"
+                    };
+                    let row = self.probs(width, what)?;
+                    self.set_row(table, a, s, Base::Zero, Some(&row), line)
                 }
-                _ => self.err(&t, "`:` and a next state, `uniform`, `reset` or a row of probabilities"),
+                _ if transition => {
+                    self.err(&t, "`:` and a next state, `uniform`, `reset` or a row of probabilities")
+                }
+                _ => self.err(&t, "`:` and an observation, `uniform` or a row of probabilities"),
             };
         }
         let t = self.lx.peek(0);
         match t.tok {
             Tok::Word("uniform") => {
                 self.lx.next();
-                self.set_row(Table::Transition, a, STAR, Base::Const(1.0 / ns as f64), None, line)
+                self.set_row(table, a, STAR, Base::Const(1.0 / width as f64), None, line)
             }
-            Tok::Word("identity") => {
+            // `identity` is for T; O takes it too when there are as many observations as states.
+            Tok::Word("identity") if transition || width == ns => {
                 self.lx.next();
                 for s in 0..ns {
-                    self.set_row(Table::Transition, a, s as u32, Base::Zero, None, line)?;
-                    self.set_entry(Table::Transition, a, s as u32, s as u32, 1.0, line)?;
+                    self.set_row(table, a, s as u32, Base::Zero, None, line)?;
+                    self.set_entry(table, a, s as u32, s as u32, 1.0, line)?;
                 }
                 Ok(())
             }
-            Tok::Num { .. } => self.matrix(Table::Transition, a, ns, line),
-            _ => self.err(&t, "`:` and a state, `uniform`, `identity` or a matrix of probabilities"),
+            Tok::Num { .. } => self.matrix(table, a, width, line),
+            _ if transition => {
+                self.err(&t, "`:` and a state, `uniform`, `identity` or a matrix of probabilities")
+            }
+            _ => self.err(&t, "`:` and a state, `uniform` or a matrix of probabilities"),
         }
     }
 
@@ -718,51 +735,6 @@ impl<'a> Parser<'a> {
             self.set_row(table, a, s as u32, Base::Zero, Some(&row), line)?;
         }
         Ok(())
-    }
-
-    fn observation_statement(&mut self) -> Result<()> {
-        let (ns, no) = (self.n(Which::States), self.n(Which::Observations));
-        let a = self.reference(Which::Actions)?;
-        let line = self.lx.peek(0).line;
-        if self.lx.peek(0).tok == Tok::Colon {
-            self.lx.next();
-            let s = self.reference(Which::States)?;
-            if self.lx.peek(0).tok == Tok::Colon {
-                self.lx.next();
-                let o = self.reference(Which::Observations)?;
-                let p = self.prob()?;
-                return self.set_entry(Table::Observation, a, s, o, p, line);
-            }
-            let t = self.lx.peek(0);
-            return match t.tok {
-                Tok::Word("uniform") => {
-                    self.lx.next();
-                    self.set_row(Table::Observation, a, s, Base::Const(1.0 / no as f64), None, line)
-                }
-                Tok::Num { .. } => {
-                    let row = self.probs(no, "an observation row: one per observation")?;
-                    self.set_row(Table::Observation, a, s, Base::Zero, Some(&row), line)
-                }
-                _ => self.err(&t, "`:` and an observation, `uniform` or a row of probabilities"),
-            };
-        }
-        let t = self.lx.peek(0);
-        match t.tok {
-            Tok::Word("uniform") => {
-                self.lx.next();
-                self.set_row(Table::Observation, a, STAR, Base::Const(1.0 / no as f64), None, line)
-            }
-            Tok::Word("identity") if ns == no => {
-                self.lx.next();
-                for s in 0..ns {
-                    self.set_row(Table::Observation, a, s as u32, Base::Zero, None, line)?;
-                    self.set_entry(Table::Observation, a, s as u32, s as u32, 1.0, line)?;
-                }
-                Ok(())
-            }
-            Tok::Num { .. } => self.matrix(Table::Observation, a, no, line),
-            _ => self.err(&t, "`:` and a state, `uniform` or a matrix of probabilities"),
-        }
     }
 
     fn reward_statement(&mut self) -> Result<()> {

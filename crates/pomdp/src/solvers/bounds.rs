@@ -74,12 +74,13 @@ pub struct MdpSolution {
 impl MdpSolution {
     /// The QMDP alpha vectors: one per action, `α_a(s) = Q(s,a)`; `max_a α_a·b` bounds the POMDP value from above.
     pub fn alpha_vectors(&self, n_states: usize) -> Vec<AlphaVector> {
-        self.q
-            .chunks(n_states)
-            .enumerate()
-            .map(|(a, q)| AlphaVector { action: a, values: q.to_vec() })
-            .collect()
+        q_alpha_vectors(&self.q, n_states)
     }
+}
+
+/// One alpha vector per action from Q-values laid out `[a * n_states + s]`.
+fn q_alpha_vectors(q: &[f64], n_states: usize) -> Vec<AlphaVector> {
+    q.chunks(n_states).enumerate().map(|(a, q)| AlphaVector { action: a, values: q.to_vec() }).collect()
 }
 
 /// Value iteration on the underlying MDP (`T` and `R`, states fully observed).
@@ -147,11 +148,7 @@ pub struct FibSolution {
 impl FibSolution {
     /// One alpha vector per action; `max_a α_a·b` bounds the POMDP value from above.
     pub fn alpha_vectors(&self, n_states: usize) -> Vec<AlphaVector> {
-        self.q
-            .chunks(n_states)
-            .enumerate()
-            .map(|(a, q)| AlphaVector { action: a, values: q.to_vec() })
-            .collect()
+        q_alpha_vectors(&self.q, n_states)
     }
 }
 

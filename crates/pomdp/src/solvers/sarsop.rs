@@ -767,46 +767,45 @@ impl<'m> State<'m> {
         let na = self.model.n_actions();
         let first = self.nodes[id as usize].edges as usize;
         let lb = self.nodes[id as usize].lb;
-        let sums = |st: &Self, e: ActionEdge| {
-            let (mut ql, mut qu) = (0.0, 0.0);
-            for k in e.first..e.first + e.count {
-                let oe = st.obs_edges[k as usize];
-                let c = &st.nodes[oe.child as usize];
-                ql += oe.prob * c.lb;
-                qu += oe.prob * (c.ub + oe.slack);
-            }
-            (e.reward + st.gamma * ql, e.reward + st.gamma * qu)
-        };
         let mut any = false;
         for a in 0..na {
-            let e = self.actions[first + a];
-            let (_, qu) = sums(self, e);
-            if qu >= lb {
-                any = true;
-                for k in e.first..e.first + e.count {
-                    let child = self.obs_edges[k as usize].child;
-                    self.refresh(child);
-                }
-            }
-            let (ql, qu) = sums(self, e);
-            let edge = &mut self.actions[first + a];
-            edge.q_lb = ql;
-            edge.q_ub = qu;
+            let live = self.action_values(self.actions[first + a]).1 >= lb;
+            any |= live;
+            self.set_action_values(first + a, live);
         }
         if !any {
             // Only rounding can make every action look dominated; evaluate them all.
             for a in 0..na {
-                let e = self.actions[first + a];
-                for k in e.first..e.first + e.count {
-                    let child = self.obs_edges[k as usize].child;
-                    self.refresh(child);
-                }
-                let (ql, qu) = sums(self, e);
-                let edge = &mut self.actions[first + a];
-                edge.q_lb = ql;
-                edge.q_ub = qu;
+                self.set_action_values(first + a, true);
             }
         }
+    }
+
+    /// `(Q_lower, Q_upper)` of an action from its children's current bounds.
+    fn action_values(&self, e: ActionEdge) -> (f64, f64) {
+        let (mut ql, mut qu) = (0.0, 0.0);
+        for k in e.first..e.first + e.count {
+            let oe = self.obs_edges[k as usize];
+            let c = &self.nodes[oe.child as usize];
+            ql += oe.prob * c.lb;
+            qu += oe.prob * (c.ub + oe.slack);
+        }
+        (e.reward + self.gamma * ql, e.reward + self.gamma * qu)
+    }
+
+    /// Recomputes an action's values, first bringing its children up to date when `refresh` is set.
+    fn set_action_values(&mut self, edge: usize, refresh: bool) {
+        let e = self.actions[edge];
+        if refresh {
+            for k in e.first..e.first + e.count {
+                let child = self.obs_edges[k as usize].child;
+                self.refresh(child);
+            }
+        }
+        let (ql, qu) = self.action_values(e);
+        let edge = &mut self.actions[edge];
+        edge.q_lb = ql;
+        edge.q_ub = qu;
     }
 
     /// The point-based backup of both bounds at a node.
