@@ -117,7 +117,8 @@ pub struct SimulateArgs {
     /// POMCP: seconds per step (the search stops at `--sims` or this, whichever comes first).
     #[arg(long)]
     pub time_per_step: Option<f64>,
-    /// POMCP: UCB exploration constant (default: the model's reward range).
+    /// POMCP: UCB exploration constant (default: the model's reward range, R_max - R_min, as POMCP
+    /// recommends; RockSample does better near 20, the value of pomdp_py's example).
     #[arg(long)]
     pub exploration: Option<f64>,
     /// POMCP: rollout policy.
