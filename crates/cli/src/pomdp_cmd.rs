@@ -111,9 +111,9 @@ pub struct SimulateArgs {
     /// Steps per episode (default: long enough that the rest is worth < 1e-3).
     #[arg(long)]
     pub max_steps: Option<usize>,
-    /// POMCP: simulations per step.
-    #[arg(long, default_value_t = 1000)]
-    pub sims: usize,
+    /// POMCP: simulations per step (default 1000, or no limit when `--time-per-step` is given).
+    #[arg(long)]
+    pub sims: Option<usize>,
     /// POMCP: seconds per step (the search stops at `--sims` or this, whichever comes first).
     #[arg(long)]
     pub time_per_step: Option<f64>,
@@ -148,6 +148,12 @@ pub fn run(cmd: PomdpCommand) -> Result<()> {
         PomdpCommand::Simulate(args) => simulate(&args),
         PomdpCommand::Bench(args) => crate::bench::run(&args),
     }
+}
+
+/// A duration from a command-line number of seconds, with an error naming the option.
+fn seconds(option: &str, s: f64) -> Result<Duration> {
+    Duration::try_from_secs_f64(s)
+        .map_err(|_| anyhow::anyhow!("{option} {s}: expected a number of seconds >= 0"))
 }
 
 pub fn load(path: &Path) -> Result<(Pomdp, f64)> {
@@ -212,8 +218,8 @@ pub fn solve(args: &SolveArgs) -> Result<()> {
         SolverKind::Sarsop => {
             let params = SarsopParams {
                 precision: args.precision,
-                timeout: args.timeout.map(Duration::from_secs_f64),
-                progress_interval: Duration::from_secs_f64(args.progress_every.max(0.01)),
+                timeout: args.timeout.map(|t| seconds("--timeout", t)).transpose()?,
+                progress_interval: seconds("--progress-every", args.progress_every.max(0.01))?,
                 ..SarsopParams::default()
             };
             let quiet = args.quiet;
@@ -298,7 +304,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
     let (model, _) = load(&args.model)?;
     let sim = match args.max_steps {
         Some(n) => Simulation { max_steps: n, record_history: false },
-        None => Simulation::for_model(&model, 1e-3),
+        None => Simulation::for_model(&model, 1e-3)?,
     };
     let bar = indicatif::ProgressBar::new(args.episodes as u64);
     bar.set_style(
@@ -329,12 +335,8 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
     } else {
         let (lo, hi) = model.reward_range();
         let params = PomcpParams {
-            simulations: if args.time_per_step.is_some() && args.sims == 1000 {
-                usize::MAX
-            } else {
-                args.sims
-            },
-            time_per_step: args.time_per_step.map(Duration::from_secs_f64),
+            simulations: args.sims.unwrap_or(if args.time_per_step.is_some() { usize::MAX } else { 1000 }),
+            time_per_step: args.time_per_step.map(|t| seconds("--time-per-step", t)).transpose()?,
             exploration: args.exploration.unwrap_or((hi - lo).max(1e-6)),
             max_depth: args.max_depth,
             ..PomcpParams::default()

@@ -4,14 +4,15 @@
 //! ever produced.
 
 use rand::{Rng, RngExt};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::generative::Generative;
 use crate::model::Pomdp;
 
 /// A probability distribution over the states `0..n`, stored sparsely (increasing state indices, no zero).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// (Serialisable; not deserialisable, since its invariants are checked by its constructors.)
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Belief {
     n: usize,
     idx: Vec<u32>,

@@ -96,14 +96,43 @@ impl fmt::Display for Finding {
 /// All findings of a check.
 #[derive(Clone, Default, PartialEq)]
 pub struct ModelReport {
-    /// The findings, errors and warnings, in table order.
+    /// The findings, errors and warnings, in table order (at most [`MAX_FINDINGS`]).
     pub findings: Vec<Finding>,
+    /// Findings past [`MAX_FINDINGS`], counted but not kept.
+    pub omitted: usize,
+    /// How many of the omitted findings are errors.
+    pub omitted_errors: usize,
+}
+
+/// Findings kept in a report; a broken model can have millions, the rest are counted.
+pub const MAX_FINDINGS: usize = 1000;
+
+/// Collects findings up to [`MAX_FINDINGS`], building the message only for those it keeps.
+#[derive(Default)]
+pub(crate) struct Collector {
+    report: ModelReport,
+}
+
+impl Collector {
+    pub(crate) fn add(&mut self, severity: Severity, make: impl FnOnce() -> Finding) {
+        if self.report.findings.len() < MAX_FINDINGS {
+            self.report.findings.push(make());
+        } else {
+            self.report.omitted += 1;
+            if severity == Severity::Error {
+                self.report.omitted_errors += 1;
+            }
+        }
+    }
+    pub(crate) fn finish(self) -> ModelReport {
+        self.report
+    }
 }
 
 impl ModelReport {
     /// True if any finding is an error.
     pub fn has_errors(&self) -> bool {
-        self.findings.iter().any(|f| f.severity == Severity::Error)
+        self.omitted_errors > 0 || self.findings.iter().any(|f| f.severity == Severity::Error)
     }
     /// The errors only.
     pub fn errors(&self) -> impl Iterator<Item = &Finding> {
@@ -118,7 +147,7 @@ impl ModelReport {
 impl fmt::Debug for ModelReport {
     /// The count and the first few findings: a broken model can have millions.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "ModelReport({} findings", self.findings.len())?;
+        write!(f, "ModelReport({} findings", self.findings.len() + self.omitted)?;
         for finding in self.findings.iter().take(5) {
             write!(f, "; {finding}")?;
         }
@@ -135,8 +164,9 @@ impl fmt::Display for ModelReport {
         for finding in self.findings.iter().take(SHOWN) {
             writeln!(f, "  {finding}")?;
         }
-        if self.findings.len() > SHOWN {
-            writeln!(f, "  ... and {} more", self.findings.len() - SHOWN)?;
+        let rest = self.findings.len().saturating_sub(SHOWN) + self.omitted;
+        if rest > 0 {
+            writeln!(f, "  ... and {rest} more")?;
         }
         Ok(())
     }
@@ -159,17 +189,17 @@ pub fn check_model(model: &Pomdp) -> ModelReport {
 
 /// [`check_model`] with another tolerance on row sums.
 pub fn check_model_with(model: &Pomdp, tolerance: f64) -> ModelReport {
-    let mut findings = Vec::new();
+    let mut findings = Collector::default();
     let d = model.discount();
     if !(0.0..=1.0).contains(&d) {
-        findings.push(Finding {
+        findings.add(Severity::Error, || Finding {
             severity: Severity::Error,
             kind: FindingKind::Discount { value: d },
-            message: format!("discount is {d}; it must be in [0, 1)"),
+            message: format!("discount is {d}; it must be in [0, 1] (1 only for solvers that take it)"),
             location: None,
         });
     } else if d == 1.0 {
-        findings.push(Finding {
+        findings.add(Severity::Warning, || Finding {
             severity: Severity::Warning,
             kind: FindingKind::Discount { value: d },
             message: "discount is 1: infinite-horizon solvers need a discount below 1".into(),
@@ -185,7 +215,7 @@ pub fn check_model_with(model: &Pomdp, tolerance: f64) -> ModelReport {
         }
         for s in 0..model.n_states() {
             if !model.reward(a, s).is_finite() {
-                findings.push(Finding {
+                findings.add(Severity::Error, || Finding {
                     severity: Severity::Error,
                     kind: FindingKind::BadReward { action: a, state: s },
                     message: format!(
@@ -199,7 +229,7 @@ pub fn check_model_with(model: &Pomdp, tolerance: f64) -> ModelReport {
             }
         }
     }
-    ModelReport { findings }
+    findings.finish()
 }
 
 /// Describes the row of a table for messages: "T row for action `a`, state `s`".
@@ -231,11 +261,11 @@ fn check_row(
     s: usize,
     row: crate::sparse::RowView<'_>,
     tolerance: f64,
-    findings: &mut Vec<Finding>,
+    findings: &mut Collector,
 ) {
     for (c, v) in row.iter() {
         if !v.is_finite() || v < 0.0 {
-            findings.push(Finding {
+            findings.add(Severity::Error, || Finding {
                 severity: Severity::Error,
                 kind: FindingKind::BadProbability { table, action: a, state: s, column: c, value: v },
                 message: format!("{} has probability {v} in column {c}", row_name(model, table, a, s)),
@@ -246,22 +276,21 @@ fn check_row(
     let sum = row.sum();
     // The slack absorbs the rounding of sums of decimal inputs (six-digit rows that sum to 1.000001).
     if (sum - 1.0).abs() > tolerance + 1e-12 || !sum.is_finite() {
-        let message = if row.is_empty() {
-            format!(
-                "{} is missing (sums to 0); every row must be a distribution",
-                row_name(model, table, a, s)
-            )
-        } else {
-            format!(
-                "{} sums to {} (expected 1 within {tolerance:e})",
-                row_name(model, table, a, s),
-                round_sum(sum)
-            )
-        };
-        findings.push(Finding {
+        findings.add(Severity::Error, || Finding {
             severity: Severity::Error,
             kind: FindingKind::RowSum { table, action: a, state: s, sum },
-            message,
+            message: if row.is_empty() {
+                format!(
+                    "{} is missing (sums to 0); every row must be a distribution",
+                    row_name(model, table, a, s)
+                )
+            } else {
+                format!(
+                    "{} sums to {} (expected 1 within {tolerance:e})",
+                    row_name(model, table, a, s),
+                    round_sum(sum)
+                )
+            },
             location: None,
         });
     }

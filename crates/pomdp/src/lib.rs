@@ -64,14 +64,14 @@ pub mod sparse;
 pub mod stats;
 
 pub use belief::{Belief, Branch, DiscreteUpdater, ParticleBelief, ParticleUpdater, Propagator, Updater};
-pub use check::{Finding, FindingKind, ModelReport, Severity, check_model, check_model_with};
+pub use check::{Finding, FindingKind, MAX_FINDINGS, ModelReport, Severity, check_model, check_model_with};
 pub use error::{Error, Location, ParseError, Result};
 pub use format::{ParseOptions, read_pomdp_str};
 pub use generative::{Generative, Step};
 pub use model::{Pomdp, PomdpBuilder};
 pub use policy::{AlphaVector, AlphaVectorPolicy, Policy};
 pub use simulation::{Agent, EpisodeResult, Evaluation, PolicyAgent, Simulation, StepRecord, episode_rng};
-pub use solvers::pomcp::{Decision, Planner};
+pub use solvers::pomcp::{Backup, Choice, Decision, Planner};
 pub use solvers::{
     BlindRollout, BlindSolver, BoundParams, FibSolver, MdpRollout, Pomcp, PomcpAgent, PomcpParams,
     QmdpRollout, QmdpSolver, RandomRollout, Rollout, Sarsop, SarsopInfo, SarsopParams, SearchStats,

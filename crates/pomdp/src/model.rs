@@ -113,7 +113,7 @@ impl Pomdp {
         self.trans.iter().chain(&self.obs).map(SparseRows::heap_bytes).sum::<usize>() + self.reward.len() * 8
     }
 
-    /// Checks that `a`, `s` and `o` are inside their spaces.
+    /// Checks that action `a` is inside the action space.
     pub fn check_action(&self, a: usize) -> Result<()> {
         if a < self.n_actions() {
             Ok(())
@@ -185,6 +185,8 @@ pub struct PomdpBuilder {
     obs: Vec<std::collections::BTreeMap<u32, f64>>,
     reward: Vec<f64>,
     initial: Option<Belief>,
+    /// The first out-of-range index given, reported by `build`.
+    bad: Option<(&'static str, usize, usize)>,
 }
 
 impl PomdpBuilder {
@@ -200,7 +202,25 @@ impl PomdpBuilder {
             observations,
             discount: 0.95,
             initial: None,
+            bad: None,
         }
+    }
+
+    /// The flat row of `(a, s)`, or `None` (remembering the bad index for `build`).
+    fn slot(&mut self, a: usize, s: usize) -> Option<usize> {
+        let (na, ns) = (self.actions.len(), self.states.len());
+        let bad = if a >= na {
+            Some(("action", a, na))
+        } else if s >= ns {
+            Some(("state", s, ns))
+        } else {
+            None
+        };
+        if let Some(b) = bad {
+            self.bad.get_or_insert(b);
+            return None;
+        }
+        Some(a * ns + s)
     }
     /// Sets the discount factor.
     pub fn discount(&mut self, discount: f64) -> &mut Self {
@@ -209,22 +229,22 @@ impl PomdpBuilder {
     }
     /// Sets `T(next|s,a) = p`. Out-of-range indices are reported by [`build`](Self::build).
     pub fn transition(&mut self, a: usize, s: usize, next: usize, p: f64) -> &mut Self {
-        if let Some(row) = self.trans.get_mut(a * self.states.len() + s) {
-            row.insert(next as u32, p);
+        if let Some(k) = self.slot(a, s) {
+            self.trans[k].insert(next as u32, p);
         }
         self
     }
     /// Sets `O(o|next,a) = p`.
     pub fn observation(&mut self, a: usize, next: usize, o: usize, p: f64) -> &mut Self {
-        if let Some(row) = self.obs.get_mut(a * self.states.len() + next) {
-            row.insert(o as u32, p);
+        if let Some(k) = self.slot(a, next) {
+            self.obs[k].insert(o as u32, p);
         }
         self
     }
     /// Sets `R(s,a) = r`.
     pub fn reward(&mut self, a: usize, s: usize, r: f64) -> &mut Self {
-        if let Some(x) = self.reward.get_mut(a * self.states.len() + s) {
-            *x = r;
+        if let Some(k) = self.slot(a, s) {
+            self.reward[k] = r;
         }
         self
     }
@@ -237,6 +257,9 @@ impl PomdpBuilder {
     /// Checks every index and the model ([`check_model`]), and returns it.
     pub fn build(&self) -> Result<Pomdp> {
         let (ns, na, no) = (self.states.len(), self.actions.len(), self.observations.len());
+        if let Some((space, index, len)) = self.bad {
+            return Err(Error::OutOfRange { space, index, len });
+        }
         if ns == 0 || na == 0 || no == 0 {
             return Err(Error::param(
                 "spaces",

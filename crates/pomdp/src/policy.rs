@@ -14,6 +14,10 @@ pub trait Policy {
     fn value(&self, _b: &Belief) -> Option<f64> {
         None
     }
+    /// Checks that the policy fits `model` (sizes), before it is run on it.
+    fn check_model(&self, _model: &Pomdp) -> Result<()> {
+        Ok(())
+    }
 }
 
 /// One alpha vector: the value, state by state, of a conditional plan that starts with `action`.
@@ -28,14 +32,14 @@ pub struct AlphaVector {
 /// A policy given by a set of alpha vectors: at `b`, take the action of the vector that maximises `α·b`.
 ///
 /// Its value `max_α α·b` is a lower bound on the optimal value when the vectors come from a lower-bound
-/// solver (blind, point-based), and an upper bound for QMDP and FIB vectors.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// solver (blind, point-based), and an upper bound for QMDP and FIB vectors. Read one with
+/// [`AlphaVectorPolicy::from_path`] (validated), not by deserialising.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AlphaVectorPolicy {
     n_states: usize,
     n_actions: usize,
     vectors: Vec<AlphaVector>,
     /// The model file the policy was computed for, when known.
-    #[serde(default)]
     pub model: Option<String>,
 }
 
@@ -95,9 +99,14 @@ impl AlphaVectorPolicy {
         self.vectors.is_empty()
     }
 
-    /// The vector maximising `α·b` (the first on ties).
+    /// The vector maximising `α·b` (the first on ties). A belief over another number of states than the
+    /// vectors matches none: the result is vector 0 with value `-inf` ([`check_against`](Self::check_against)
+    /// finds the mismatch up front).
     pub fn best(&self, b: &Belief) -> BestVector {
-        let mut best = BestVector { index: 0, action: 0, value: f64::NEG_INFINITY };
+        let mut best = BestVector { index: 0, action: self.vectors[0].action, value: f64::NEG_INFINITY };
+        if b.n_states() != self.n_states {
+            return best;
+        }
         for (k, v) in self.vectors.iter().enumerate() {
             let x = b.dot(&v.values);
             if x > best.value {
@@ -134,5 +143,8 @@ impl Policy for AlphaVectorPolicy {
     }
     fn value(&self, b: &Belief) -> Option<f64> {
         Some(self.best(b).value)
+    }
+    fn check_model(&self, model: &Pomdp) -> Result<()> {
+        self.check_against(model)
     }
 }

@@ -43,6 +43,7 @@ impl<'p, P: Policy> PolicyAgent<'p, P> {
 
 impl<P: Policy> Agent<Pomdp> for PolicyAgent<'_, P> {
     fn reset<R: Rng + ?Sized>(&mut self, model: &Pomdp, _rng: &mut R) -> Result<()> {
+        self.policy.check_model(model)?;
         self.belief = Some(model.initial_belief().clone());
         Ok(())
     }
@@ -133,12 +134,15 @@ fn splitmix(mut z: u64) -> u64 {
 impl Simulation {
     /// A simulation long enough that the rewards it cuts off are worth less than `epsilon`:
     /// `γ^T · max|R| / (1 - γ) < epsilon` (at most 100,000 steps).
-    pub fn for_model(model: &Pomdp, epsilon: f64) -> Self {
+    pub fn for_model(model: &Pomdp, epsilon: f64) -> Result<Self> {
+        if !(epsilon > 0.0 && epsilon.is_finite()) {
+            return Err(Error::param("epsilon", format!("{epsilon} is not a positive number")));
+        }
         let (lo, hi) = model.reward_range();
-        Simulation {
+        Ok(Simulation {
             max_steps: horizon(model.discount(), lo.abs().max(hi.abs()), epsilon),
             record_history: false,
-        }
+        })
     }
 
     /// Validates the parameters.
@@ -207,7 +211,9 @@ impl Simulation {
     }
 
     /// Runs `episodes` episodes, episode `i` with [`episode_rng`]`(seed, i)` and a fresh agent from
-    /// `make_agent`; in parallel when `parallel` is set, with exactly the serial result.
+    /// `make_agent`; in parallel when `parallel` is set, with exactly the serial result (for agents that are
+    /// deterministic given their RNG: a planner with a wall-clock budget, such as POMCP with
+    /// `time_per_step`, is not).
     pub fn evaluate<M, A, F>(
         &self,
         model: &M,
@@ -251,11 +257,13 @@ impl Simulation {
             progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
             Ok((r.discounted_return, r.steps, r.terminated, r.truncated))
         };
-        let results: Vec<(f64, usize, bool, bool)> = if parallel {
-            (0..episodes).into_par_iter().map(one).collect::<Result<_>>()?
+        // Collect every outcome, then report the first failing episode: the same error serial or parallel.
+        let outcomes: Vec<Result<(f64, usize, bool, bool)>> = if parallel {
+            (0..episodes).into_par_iter().map(one).collect()
         } else {
-            (0..episodes).map(one).collect::<Result<_>>()?
+            (0..episodes).map(one).collect()
         };
+        let results: Vec<(f64, usize, bool, bool)> = outcomes.into_iter().collect::<Result<_>>()?;
         let returns: Vec<f64> = results.iter().map(|r| r.0).collect();
         Ok(Evaluation {
             discounted_return: MeanCi::of(&returns),
@@ -267,8 +275,12 @@ impl Simulation {
     }
 }
 
-/// Steps after which discounted rewards of magnitude `max_abs_reward` sum to less than `epsilon`.
+/// Steps after which discounted rewards of magnitude `max_abs_reward` sum to less than `epsilon` (a
+/// non-positive `epsilon` gives the cap, 100,000).
 pub fn horizon(discount: f64, max_abs_reward: f64, epsilon: f64) -> usize {
+    if epsilon.is_nan() || epsilon <= 0.0 {
+        return 100_000;
+    }
     if discount <= 0.0 {
         return 1;
     }

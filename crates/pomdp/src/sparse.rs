@@ -1,10 +1,10 @@
 //! Compressed sparse rows, the storage of transition and observation tables.
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// A row-major sparse matrix of probabilities (CSR): row `r` holds the pairs `(column, value)` with columns
 /// strictly increasing and values non-zero.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SparseRows {
     n_cols: usize,
     ptr: Vec<usize>,

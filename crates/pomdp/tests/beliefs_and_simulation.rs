@@ -124,7 +124,7 @@ fn episodes_stop_at_terminal_states() {
             Ok(())
         }
     }
-    let r = Simulation::for_model(&m, 1e-3).run(&m, &mut East, &mut episode_rng(0, 0)).unwrap();
+    let r = Simulation::for_model(&m, 1e-3).unwrap().run(&m, &mut East, &mut episode_rng(0, 0)).unwrap();
     assert!(r.terminated && !r.truncated, "{r:?}");
     assert!(r.steps <= 5);
     assert!(!m.is_terminal(&m.initial_state(&mut episode_rng(0, 1))));

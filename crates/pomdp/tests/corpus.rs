@@ -145,7 +145,7 @@ fn sarsop_policy_simulates_inside_the_reference_interval() {
         .unwrap()
         .with_n_actions(model.n_actions())
         .unwrap();
-    let sim = hri_pomdp::Simulation::for_model(&model, 1e-3);
+    let sim = hri_pomdp::Simulation::for_model(&model, 1e-3).unwrap();
     let eval = sim.evaluate(&model, || hri_pomdp::PolicyAgent::new(&policy), 4000, 1, true).unwrap();
     let mean = eval.discounted_return.mean;
     assert!((3.46214..=3.50452).contains(&mean), "{:?}", eval.discounted_return);

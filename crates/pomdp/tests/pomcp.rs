@@ -80,7 +80,7 @@ fn blind_rollout_on_rocksample_collects_and_exits() {
     let make = || {
         PomcpAgent::new(Pomcp::new(&m, params, rollout.clone()).unwrap(), ParticleUpdater::default()).unwrap()
     };
-    let eval = Simulation::for_model(&m, 1e-3).evaluate(&m, make, 20, 1, true).unwrap();
+    let eval = Simulation::for_model(&m, 1e-3).unwrap().evaluate(&m, make, 20, 1, true).unwrap();
     // Exiting at once is worth 10 * 0.95^3 = 8.57; the optimum is 17.92.
     assert!(eval.discounted_return.mean > 12.0, "{:?}", eval.discounted_return);
     assert_eq!(eval.truncated, 0);

@@ -67,7 +67,7 @@ fn closes_the_small_models_to_the_reference_value() {
 fn sarsop_policy_simulates_to_its_value() {
     let m = load("cheese.95.POMDP");
     let s = Sarsop::default().solve(&m).unwrap();
-    let sim = Simulation::for_model(&m, 1e-3);
+    let sim = Simulation::for_model(&m, 1e-3).unwrap();
     let eval = sim.evaluate(&m, || PolicyAgent::new(&s.policy), 2000, 1, true).unwrap();
     let r = eval.discounted_return;
     assert!(r.ci_low <= s.info.last.upper_bound && s.info.last.lower_bound - 0.05 <= r.ci_high, "{r:?}");
@@ -137,7 +137,7 @@ fn dropping_small_probabilities_keeps_the_bounds_valid() {
         (s.info.last.lower_bound, s.info.last.upper_bound)
     };
     let (exact_lb, exact_ub) = run(0.0);
-    let (coarse_lb, coarse_ub) = run(1e-4);
+    let (coarse_lb, coarse_ub) = run(1e-6);
     assert!(
         coarse_lb <= exact_ub + 1e-9 && exact_lb <= coarse_ub + 1e-9,
         "{exact_lb} {exact_ub} {coarse_lb} {coarse_ub}"

@@ -61,6 +61,9 @@ fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
+/// Most values the reader allocates for sparse vectors (8 bytes each).
+const MAX_POLICY_VALUES: usize = 64_000_000;
+
 struct XmlPolicyReader<'a> {
     src: &'a str,
     file: Option<&'a str>,
@@ -118,6 +121,7 @@ impl XmlPolicyReader<'_> {
         // The vector being read: (action, values, sparse?, offset).
         let mut current: Option<(usize, Vec<f64>, bool, u64)> = None;
         let mut in_entry = false;
+        let mut allocated = 0usize;
         let mut saw_policy = false;
         let mut text = String::new();
         loop {
@@ -137,6 +141,16 @@ impl XmlPolicyReader<'_> {
                         "AlphaVector" => {
                             length = self.usize_attr(e, "vectorLength", offset)?;
                             declared = self.usize_attr(e, "numVectors", offset)?;
+                            if let Some(n) = self.usize_attr(e, "numObsValue", offset)?
+                                && n != 1
+                            {
+                                return Err(self.error(
+                                    offset,
+                                    format!("numObsValue=\"{n}\""),
+                                    "numObsValue=\"1\" (policies of factored models with observed state variables \
+                                     are not supported)",
+                                ));
+                            }
                             if let Some(n) = length
                                 && n > 50_000_000
                             {
@@ -171,9 +185,19 @@ impl XmlPolicyReader<'_> {
                                         "<AlphaVector vectorLength=...>",
                                     )
                                 })?;
+                                // Dense values of sparse vectors are bounded in total: a tiny file must not
+                                // make the reader allocate gigabytes.
+                                allocated = allocated.saturating_add(n);
+                                if allocated > MAX_POLICY_VALUES {
+                                    return Err(self.error(
+                                        offset,
+                                        format!("more than {MAX_POLICY_VALUES} values"),
+                                        "a policy within the reader's limit",
+                                    ));
+                                }
                                 vec![0.0; n]
                             } else {
-                                Vec::with_capacity(length.unwrap_or(0))
+                                Vec::new()
                             };
                             if is_empty {
                                 // `<Vector .../>` holds no values: only valid for a model without states.

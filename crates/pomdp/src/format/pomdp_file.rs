@@ -37,8 +37,11 @@ pub struct ParseOptions {
     pub max_actions: usize,
     /// Most observations a file may declare.
     pub max_observations: usize,
-    /// Most table entries the reader may hold at once (T and O together, before and after resolution).
+    /// Most table entries the reader may hold at once (T and O together, before and after resolution);
+    /// about 12 bytes each.
     pub max_entries: usize,
+    /// Most rows, `states x actions`, per table (T and O each); about 100 bytes each while reading.
+    pub max_rows: usize,
     /// Tolerance on row sums (T rows, O rows, the start vector).
     pub tolerance: f64,
 }
@@ -49,7 +52,8 @@ impl Default for ParseOptions {
             max_states: 10_000_000,
             max_actions: 100_000,
             max_observations: 1_000_000,
-            max_entries: 400_000_000,
+            max_entries: 200_000_000,
+            max_rows: 20_000_000,
             tolerance: crate::check::ROW_SUM_TOLERANCE,
         }
     }
@@ -63,6 +67,7 @@ impl ParseOptions {
             max_actions: 1_000,
             max_observations: 10_000,
             max_entries: 5_000_000,
+            max_rows: 1_000_000,
             ..Self::default()
         }
     }
@@ -411,11 +416,16 @@ impl<'a> Parser<'a> {
             }
         }
         let rows = self.n(Which::States).saturating_mul(self.n(Which::Actions));
-        if rows > self.opts.max_entries {
+        if rows > self.opts.max_rows {
             return self.err_hint(
                 t,
                 "a model within the reader's limits",
-                format!("{rows} rows exceed ParseOptions::max_entries = {}", self.opts.max_entries),
+                format!(
+                    "{} states x {} actions = {rows} rows exceed ParseOptions::max_rows = {}",
+                    self.n(Which::States),
+                    self.n(Which::Actions),
+                    self.opts.max_rows
+                ),
             );
         }
         self.trans = vec![Row::new(); rows];
@@ -603,15 +613,17 @@ impl<'a> Parser<'a> {
         row
     }
 
+    /// Sets one entry (`col` may be `*`: the whole row) in every row the wildcards select. Keeps
+    /// `self.entries`, the live entry count the limits apply to, exact.
     fn set_entry(&mut self, table: Table, a: u32, s: u32, col: u32, p: f64, line: u32) -> Result<()> {
         let (na, ns) = (self.n(Which::Actions), self.n(Which::States));
         let width = if table == Table::Transition { ns } else { self.n(Which::Observations) };
-        let mut added = 0usize;
+        let (mut added, mut removed) = (0usize, 0usize);
         for a in Self::each(na, a) {
             for s in Self::each(ns, s) {
                 let row = self.touch(table, a, s, line);
                 if col == STAR {
-                    added = added.saturating_sub(row.entries.len());
+                    removed += row.entries.len();
                     row.base = Base::Const(p);
                     row.entries.clear();
                 } else {
@@ -620,15 +632,18 @@ impl<'a> Parser<'a> {
                     if row.entries.len() > 2 * width + 16 {
                         let before = row.entries.len();
                         compact(&mut row.entries);
-                        added = added.saturating_sub(before - row.entries.len());
+                        removed += before - row.entries.len();
                     }
                 }
             }
+            self.entries = (self.entries + added).saturating_sub(removed);
+            (added, removed) = (0, 0);
+            self.check_alloc(0)?;
         }
-        self.entries = self.entries.saturating_add(added);
-        self.check_alloc(0)
+        Ok(())
     }
 
+    /// Replaces whole rows (a base and optional explicit values) in every row the wildcards select.
     fn set_row(
         &mut self,
         table: Table,
@@ -639,11 +654,11 @@ impl<'a> Parser<'a> {
         line: u32,
     ) -> Result<()> {
         let (na, ns) = (self.n(Which::Actions), self.n(Which::States));
-        let mut added = 0usize;
+        let (mut added, mut removed) = (0usize, 0usize);
         for a in Self::each(na, a) {
             for s in Self::each(ns, s) {
                 let row = self.touch(table, a, s, line);
-                added = added.saturating_sub(row.entries.len());
+                removed += row.entries.len();
                 row.base = base;
                 row.entries.clear();
                 if let Some(values) = values {
@@ -653,8 +668,8 @@ impl<'a> Parser<'a> {
                     added += row.entries.len();
                 }
             }
-            self.entries = self.entries.saturating_add(added);
-            added = 0;
+            self.entries = (self.entries + added).saturating_sub(removed);
+            (added, removed) = (0, 0);
             self.check_alloc(0)?;
         }
         Ok(())
@@ -907,7 +922,7 @@ impl<'a> Parser<'a> {
             });
         }
         findings.extend(report.findings);
-        let report = ModelReport { findings };
+        let report = ModelReport { findings, omitted: report.omitted, omitted_errors: report.omitted_errors };
         if report.has_errors() {
             return Err(Error::InvalidModel { report });
         }

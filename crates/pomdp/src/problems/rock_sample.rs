@@ -125,6 +125,14 @@ impl RockSample {
         {
             return Err(Error::param("rocks", "every rock and the start must lie on the grid"));
         }
+        for (i, r) in self.rocks.iter().enumerate() {
+            if self.rocks[..i].contains(r) {
+                return Err(Error::param(
+                    "rocks",
+                    format!("two rocks at {r:?}; each cell holds at most one"),
+                ));
+            }
+        }
         if !(0.0..1.0).contains(&self.discount) {
             return Err(Error::param("discount", "must be in [0, 1)"));
         }

@@ -40,6 +40,8 @@ impl BoundParams {
         Ok(())
     }
 
+    /// True once the time limit has passed. Every computation runs at least one iteration regardless, so
+    /// that its result is finite.
     fn out_of_time(&self, start: Instant) -> bool {
         self.time_limit.is_some_and(|t| start.elapsed() >= t)
     }
@@ -93,7 +95,10 @@ pub fn mdp_value_iteration(model: &Pomdp, params: &BoundParams) -> Result<MdpSol
     let mut iterations = 0;
     let mut residual = f64::INFINITY;
     let start = Instant::now();
-    while iterations < params.max_iterations && residual > params.tolerance && !params.out_of_time(start) {
+    while iterations < params.max_iterations
+        && residual > params.tolerance
+        && (iterations == 0 || !params.out_of_time(start))
+    {
         iterations += 1;
         for a in 0..na {
             let rewards = model.rewards(a);
@@ -171,7 +176,10 @@ pub fn fast_informed_bound(model: &Pomdp, start: &MdpSolution, params: &BoundPar
     let mut iterations = 0;
     let mut residual = f64::INFINITY;
     let t0 = Instant::now();
-    while iterations < params.max_iterations && residual > params.tolerance && !params.out_of_time(t0) {
+    while iterations < params.max_iterations
+        && residual > params.tolerance
+        && (iterations == 0 || !params.out_of_time(t0))
+    {
         iterations += 1;
         residual = 0.0;
         for a in 0..na {
@@ -242,7 +250,10 @@ pub fn blind_lower_bound(model: &Pomdp, params: &BoundParams) -> Result<Vec<Alph
         let t = model.transitions(a);
         let mut residual = f64::INFINITY;
         let mut it = 0;
-        while it < params.max_iterations && residual > params.tolerance && !params.out_of_time(t0) {
+        while it < params.max_iterations
+            && residual > params.tolerance
+            && (it == 0 || !params.out_of_time(t0))
+        {
             it += 1;
             residual = 0.0;
             for s in 0..ns {

@@ -426,6 +426,7 @@ pub struct Pomcp<M: Generative, P> {
     qnodes: Vec<QNode>,
     edges: Vec<Edge<M::Obs>>,
     root: u32,
+    n_actions: usize,
     depth_limit: usize,
     max_depth_seen: usize,
 }
@@ -434,8 +435,14 @@ impl<M: Generative, P: Rollout<M>> Pomcp<M, P> {
     /// A planner for `model` with a rollout policy.
     pub fn new(model: &M, params: PomcpParams, rollout: P) -> Result<Self> {
         params.check()?;
+        if model.n_actions() == 0 {
+            return Err(Error::param("n_actions", "the model has no action to plan with"));
+        }
         let g = model.discount();
-        let by_discount = if g > 0.0 && g < 1.0 {
+        // γ = 0: only the first reward counts; γ = 1: no discount horizon.
+        let by_discount = if g <= 0.0 {
+            1
+        } else if g < 1.0 {
             (params.discount_horizon.ln() / g.ln()).ceil() as usize
         } else {
             params.max_depth
@@ -447,6 +454,7 @@ impl<M: Generative, P: Rollout<M>> Pomcp<M, P> {
             qnodes: Vec::new(),
             edges: Vec::new(),
             root: NO_NODE,
+            n_actions: model.n_actions(),
             depth_limit: params.max_depth.min(by_discount.max(1)),
             max_depth_seen: 0,
         })
@@ -455,7 +463,7 @@ impl<M: Generative, P: Rollout<M>> Pomcp<M, P> {
     /// Moves the root to the node reached by the real action and observation (when tree reuse is on and
     /// the node exists); otherwise the next decision starts a new tree.
     pub fn advance(&mut self, a: usize, o: &M::Obs) {
-        if !self.params.reuse_tree || self.root == NO_NODE {
+        if !self.params.reuse_tree || self.root == NO_NODE || a >= self.n_actions {
             self.root = NO_NODE;
             return;
         }
@@ -596,7 +604,8 @@ impl<M: Generative, P: Rollout<M>> Pomcp<M, P> {
             if model.is_terminal(&s) {
                 break;
             }
-            let a = self.rollout.action(model, &s, mem, rng);
+            // A rollout policy's action is clamped into range, as in `select`.
+            let a = self.rollout.action(model, &s, mem, rng).min(self.n_actions - 1);
             let step = model.step(&s, a, rng);
             self.rollout.advance(model, mem, a, &step.next_state, &step.obs, rng);
             total += w * step.reward;

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
-use crate::belief::{Belief, Branch, Propagator, dot_sparse};
+use crate::belief::{Branch, Propagator, dot_sparse};
 use crate::error::{Error, Result};
 use crate::model::Pomdp;
 use crate::policy::{AlphaVector, AlphaVectorPolicy};
@@ -80,8 +80,8 @@ impl SarsopParams {
         if self.prune_growth.is_nan() || self.prune_growth <= 1.0 {
             return Err(Error::param("prune_growth", "must be above 1"));
         }
-        if !(self.belief_floor >= 0.0 && self.belief_floor < 1e-3) {
-            return Err(Error::param("belief_floor", "must be in [0, 1e-3)"));
+        if !(self.belief_floor >= 0.0 && self.belief_floor <= 1e-6) {
+            return Err(Error::param("belief_floor", "must be in [0, 1e-6]"));
         }
         if !(self.margin > 0.0 && self.margin <= 1.0) {
             return Err(Error::param("margin", "must be in (0, 1]"));
@@ -350,7 +350,10 @@ impl BeliefArena {
 }
 
 /// Drops the entries below `floor` and renormalises; returns the mass dropped.
+/// The largest entry is always kept, so the belief never becomes empty.
 fn drop_below(idx: &mut Vec<u32>, val: &mut Vec<f64>, floor: f64) -> f64 {
+    let largest = val.iter().copied().fold(0.0, f64::max);
+    let floor = floor.min(largest);
     if floor <= 0.0 || !val.iter().any(|&p| p < floor) {
         return 0.0;
     }
@@ -379,7 +382,6 @@ fn drop_below(idx: &mut Vec<u32>, val: &mut Vec<f64>, floor: f64) -> f64 {
 /// Upper-bound points: the belief of a tree node and a value, with `V_corner · b` cached. Each point's
 /// support and the inverse of its probabilities are kept in flat arrays for the sawtooth's inner loop.
 struct Points {
-    node: Vec<u32>,
     start: Vec<u32>,
     support: Vec<u32>,
     inv: Vec<f64>,
@@ -392,6 +394,9 @@ struct Points {
 }
 
 impl Points {
+    fn len(&self) -> usize {
+        self.value.len()
+    }
     fn first_from(&self, serial: u32) -> usize {
         self.serial.partition_point(|&s| s < serial)
     }
@@ -510,7 +515,6 @@ impl<'m> State<'m> {
             last_prune: alphas.len(),
             alphas,
             points: Points {
-                node: Vec::new(),
                 start: vec![0],
                 support: Vec::new(),
                 inv: Vec::new(),
@@ -548,9 +552,10 @@ impl<'m> State<'m> {
                 + self.obs_edges.capacity() * size_of::<ObsEdge>(),
             beliefs: self.beliefs.bytes(),
             alpha_vectors: self.alphas.bytes(),
+            // Per point: start (4), value, corner (8 each), alive (1), serial (4).
             upper_points: self.points.support.capacity() * 4
                 + self.points.inv.capacity() * 8
-                + self.points.node.capacity() * 29,
+                + self.points.value.capacity() * (4 + 8 + 8 + 1 + 4),
             cache: self.cache.capacity() * 16,
         }
     }
@@ -690,12 +695,12 @@ impl<'m> State<'m> {
         // Upper bound: the sawtooth over the new points.
         let mut ub = node.ub;
         let from = self.points.first_from(node.ub_seen);
-        if from < self.points.node.len() {
+        if from < self.points.len() {
             for (&s, &p) in idx.iter().zip(val) {
                 self.dense[s as usize] = p;
             }
             let pts = &self.points;
-            for k in from..pts.node.len() {
+            for k in from..pts.len() {
                 // The point's sawtooth value is corner + ratio * drop, with drop < 0 and ratio the smallest
                 // b(s) / b_k(s); it beats `ub` only while ratio stays above `need`, so stop scanning below it.
                 let drop = pts.value[k] - pts.corner[k];
@@ -834,7 +839,7 @@ impl<'m> State<'m> {
                 self.points.n_alive -= 1;
             }
             let corner = node.corner;
-            let k = self.points.node.len() as u32;
+            let k = self.points.len() as u32;
             // Largest probabilities first: they give the smallest ratios, so scans stop sooner.
             let (bi, bv) = self.belief(id);
             let mut order: Vec<(u32, f64)> = bi.iter().copied().zip(bv.iter().copied()).collect();
@@ -844,7 +849,6 @@ impl<'m> State<'m> {
                 self.points.inv.push(1.0 / p);
             }
             self.points.start.push(self.points.support.len() as u32);
-            self.points.node.push(id);
             self.points.value.push(best_ub);
             self.points.corner.push(corner);
             self.points.alive.push(true);
@@ -859,7 +863,7 @@ impl<'m> State<'m> {
         // Lower bound: a new alpha vector if the backup improves on the current set.
         let node = &self.nodes[id as usize];
         if best_lb > node.lb + 1e-12 * node.lb.abs().max(1.0) {
-            self.make_alpha(id, first + best_a, best_a);
+            self.make_alpha(first + best_a, best_a);
             let serial = self.alphas.push(best_a, &self.scratch_alpha);
             // The stored vector's value at the belief, so that the node's bound is exactly a vector's.
             let k = self.alphas.len() - 1;
@@ -876,8 +880,7 @@ impl<'m> State<'m> {
 
     /// Builds in `scratch_alpha` the alpha vector of action `a` at node `id` from its children's best vectors:
     /// `α(s) = R(s,a) + γ Σ_s' T(s'|s,a) Σ_o O(o|s',a) α_o(s')`.
-    fn make_alpha(&mut self, id: u32, edge: usize, a: usize) {
-        let _ = id;
+    fn make_alpha(&mut self, edge: usize, a: usize) {
         let e = self.actions[edge];
         // The best vector of each observation's child; unobserved observations take the likeliest child's.
         let mut fallback = 0usize;
@@ -1033,7 +1036,18 @@ impl<'m> State<'m> {
     }
 }
 
-/// The lower-bound value of a belief under a policy's vectors (for callers that want both bounds).
-pub fn lower_bound_at(policy: &AlphaVectorPolicy, b: &Belief) -> f64 {
-    policy.best(b).value
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dropping_never_empties_a_belief() {
+        let (mut idx, mut val) = (vec![0, 1, 2], vec![0.4, 0.35, 0.25]);
+        let dropped = drop_below(&mut idx, &mut val, 0.5);
+        assert_eq!(idx, vec![0]);
+        assert!((dropped - 0.6).abs() < 1e-12 && (val[0] - 1.0).abs() < 1e-12);
+        let (mut idx, mut val) = (vec![3, 4], vec![1.0 - 1e-13, 1e-13]);
+        assert!((drop_below(&mut idx, &mut val, 1e-12) - 1e-13).abs() < 1e-20);
+        assert_eq!(idx, vec![3]);
+    }
 }
