@@ -133,7 +133,8 @@ pub struct SimulateArgs {
     /// POMCP: deepest simulation step.
     #[arg(long, default_value_t = 100)]
     pub max_depth: usize,
-    /// Run episodes one after another instead of in parallel (same result).
+    /// Run episodes one after another instead of in parallel (the same result, except with
+    /// `--time-per-step`, where the number of simulations depends on the clock).
     #[arg(long)]
     pub serial: bool,
     /// Print one JSON object on the last line.
