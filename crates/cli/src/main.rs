@@ -1,7 +1,9 @@
 //! The `hri` command line. Thin: it parses arguments, calls library code and prints.
 
 mod bench;
+mod plot;
 mod pomdp_cmd;
+mod search_cmd;
 mod sys;
 
 use clap::{Parser, Subcommand};
@@ -21,12 +23,18 @@ enum Command {
         #[command(subcommand)]
         command: pomdp_cmd::PomdpCommand,
     },
+    /// Visual search with the HL/IL/LL hierarchy: experiments.
+    Search {
+        #[command(subcommand)]
+        command: search_cmd::SearchCommand,
+    },
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Pomdp { command } => pomdp_cmd::run(command),
+        Command::Search { command } => search_cmd::run(command),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

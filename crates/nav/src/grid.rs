@@ -13,7 +13,7 @@ pub const OCCUPIED: i8 = 100;
 pub const OBSTACLE_AT: i8 = 50;
 
 /// A planar pose: position in metres and heading (yaw) in radians.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pose2 {
     /// x, metres.
     pub x: f64,
@@ -24,7 +24,7 @@ pub struct Pose2 {
 }
 
 /// A grid cell: column `x` (0 at the left) and row `y` (0 at the bottom, as in ROS maps).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 pub struct Cell {
     /// Column.
     pub x: usize,

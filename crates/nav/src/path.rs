@@ -129,4 +129,22 @@ impl DistanceField {
     pub fn reachable(&self, cell: Cell) -> bool {
         self.distance(cell).is_some()
     }
+
+    /// The field on a coarser grid (blocks of `factor` x `factor` cells, as [`OccupancyGrid::coarsen`]):
+    /// each block's distance is the shortest distance to any of its cells, in coarse cells. Paths stay
+    /// the fine grid's, so a thin wall or a closed door that vanishes when coarsened still blocks.
+    pub fn coarsen(&self, factor: usize) -> DistanceField {
+        let factor = factor.max(1);
+        let height = self.cost.len() / self.width.max(1);
+        let (w, h) = (self.width.div_ceil(factor), height.div_ceil(factor));
+        let mut cost = vec![u64::MAX; w * h];
+        for (i, &c) in self.cost.iter().enumerate() {
+            if c != u64::MAX {
+                let j = (i / self.width / factor) * w + (i % self.width) / factor;
+                cost[j] = cost[j].min(c / factor as u64);
+            }
+        }
+        let source = Cell::new(self.source.x / factor, self.source.y / factor);
+        DistanceField { source, width: w, cost }
+    }
 }

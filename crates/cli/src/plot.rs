@@ -1,0 +1,140 @@
+//! Plots of experiment tables (PNG), with plotters. The font is embedded (DejaVu Sans, licence beside it in
+//! `assets/`) so that plots render the same on machines without fonts installed.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, anyhow};
+use hri_search::experiments::Row;
+use plotters::coord::combinators::IntoLogRange;
+use plotters::prelude::*;
+
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// One panel: several series over the same x axis.
+pub struct Panel<'a> {
+    /// Panel caption.
+    pub title: String,
+    /// Y axis label.
+    pub y_label: String,
+    /// (legend label, rows in x order).
+    pub series: Vec<(String, Vec<&'a Row>)>,
+    /// Logarithmic y axis.
+    pub log_y: bool,
+}
+
+fn register_font() -> Result<()> {
+    static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok =
+        *ONCE.get_or_init(|| plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok());
+    if ok { Ok(()) } else { Err(anyhow!("the embedded plot font did not load")) }
+}
+
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+];
+
+/// Draws the panels side by side into a PNG: each series as a line with its 95% intervals as error bars.
+pub fn write_plot(path: &Path, title: &str, x_label: &str, panels: &[Panel<'_>]) -> Result<()> {
+    register_font()?;
+    let width = 640 * panels.len().max(1) as u32;
+    let root = BitMapBackend::new(path, (width, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let root = root.titled(title, ("sans-serif", 24)).map_err(|e| anyhow!("{e}"))?;
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    for (panel, area) in panels.iter().zip(areas.iter()) {
+        let points: Vec<&Row> = panel.series.iter().flat_map(|(_, rows)| rows.iter().copied()).collect();
+        let finite = |v: f64| v.is_finite();
+        let xs: Vec<f64> = points.iter().map(|r| r.x).filter(|v| finite(*v)).collect();
+        let ys: Vec<f64> =
+            points.iter().flat_map(|r| [r.ci_low, r.ci_high, r.mean]).filter(|v| finite(*v)).collect();
+        if xs.is_empty() || ys.is_empty() {
+            continue;
+        }
+        let (x0, x1) = (
+            xs.iter().cloned().fold(f64::INFINITY, f64::min),
+            xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        );
+        let pad_x = ((x1 - x0) * 0.05).max(1e-3);
+        let (mut y0, mut y1) = (
+            ys.iter().cloned().fold(f64::INFINITY, f64::min),
+            ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        );
+        let mut builder = ChartBuilder::on(area);
+        builder
+            .caption(&panel.title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(64);
+        let draw_err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc(x_label)
+                    .y_desc(&panel.y_label)
+                    .label_style(("sans-serif", 13))
+                    .draw()
+                    .map_err(|e| draw_err(&e))?;
+                for (k, (label, rows)) in panel.series.iter().enumerate() {
+                    let colour = COLOURS[k % COLOURS.len()];
+                    let line: Vec<(f64, f64)> =
+                        rows.iter().filter(|r| r.mean.is_finite()).map(|r| (r.x, r.mean)).collect();
+                    chart
+                        .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))
+                        .map_err(|e| draw_err(&e))?
+                        .label(label.as_str())
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                        });
+                    chart
+                        .draw_series(line.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+                        .map_err(|e| draw_err(&e))?;
+                    chart
+                        .draw_series(
+                            rows.iter().filter(|r| r.ci_low.is_finite() && r.ci_high.is_finite()).map(|r| {
+                                ErrorBar::new_vertical(
+                                    r.x,
+                                    r.ci_low,
+                                    r.mean,
+                                    r.ci_high,
+                                    colour.stroke_width(1),
+                                    8,
+                                )
+                            }),
+                        )
+                        .map_err(|e| draw_err(&e))?;
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 13))
+                    .position(SeriesLabelPosition::UpperLeft)
+                    .draw()
+                    .map_err(|e| draw_err(&e))?;
+            }};
+        }
+        if panel.log_y {
+            y0 = ys.iter().cloned().filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min).max(1e-9);
+            y1 = y1.max(y0 * 10.0);
+            draw!(
+                builder
+                    .build_cartesian_2d((x0 - pad_x)..(x1 + pad_x), (y0 / 2.0..y1 * 2.0).log_scale())
+                    .map_err(|e| draw_err(&e))?
+            );
+        } else {
+            let pad_y = ((y1 - y0) * 0.08).max(1e-6);
+            y0 -= pad_y;
+            y1 += pad_y;
+            draw!(builder.build_cartesian_2d((x0 - pad_x)..(x1 + pad_x), y0..y1).map_err(|e| draw_err(&e))?);
+        }
+    }
+    root.present().with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}

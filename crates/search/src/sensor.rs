@@ -1,0 +1,120 @@
+//! The scene sensor: what the robot learns by moving to a cell and analysing the scene there.
+
+use hri_nav::{Cell, OccupancyGrid};
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, param};
+
+/// What one scene analysis reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum SceneObservation {
+    /// The target was not seen.
+    Nothing,
+    /// The target was reported in this cell (a true detection or a false positive).
+    Detected(Cell),
+}
+
+/// Detection model of a scene analysis from a viewpoint cell.
+///
+/// The robot pans its camera at the viewpoint, so the field of view is the square window of Chebyshev radius
+/// [`range`](Self::range) around it, less the cells hidden behind obstacles (line of sight on the grid).
+/// If the target is in a visible cell at distance `d`, it is detected there with probability
+/// `detection[d]`; otherwise, with probability `false_positive`, a detection is reported at a visible cell
+/// drawn uniformly. The hierarchy's lower levels supply `detection` and `false_positive` when they exist
+/// ([`SensorModel::with_rates`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SensorModel {
+    /// Chebyshev radius of the field of view, in cells.
+    pub range: usize,
+    /// Probability of detecting the target at each Chebyshev distance `0..=range`.
+    pub detection: Vec<f64>,
+    /// Probability of a false detection when the target is not detected.
+    pub false_positive: f64,
+}
+
+impl Default for SensorModel {
+    fn default() -> Self {
+        SensorModel { range: 2, detection: vec![0.9, 0.7, 0.4], false_positive: 0.05 }
+    }
+}
+
+impl SensorModel {
+    /// The default geometry with detection rates scaled so that the rate in the viewpoint cell is
+    /// `true_positive` (for example the IL policy's measured accuracy), and the given false-positive rate.
+    pub fn with_rates(true_positive: f64, false_positive: f64) -> Self {
+        let base = SensorModel::default();
+        let scale = true_positive / base.detection[0];
+        SensorModel {
+            detection: base.detection.iter().map(|d| (d * scale).min(1.0)).collect(),
+            false_positive,
+            ..base
+        }
+    }
+
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        if self.detection.len() != self.range + 1 {
+            return Err(param(
+                "detection",
+                format!("{} rates for range {}; give range + 1", self.detection.len(), self.range),
+            ));
+        }
+        if let Some(d) = self.detection.iter().find(|d| !(0.0..=1.0).contains(*d)) {
+            return Err(param("detection", format!("{d} is not a probability")));
+        }
+        if !(0.0..1.0).contains(&self.false_positive) {
+            return Err(param("false_positive", format!("{} must be in [0, 1)", self.false_positive)));
+        }
+        Ok(())
+    }
+
+    /// The free cells visible from `from` (the viewpoint itself first), by index.
+    pub fn visible(&self, grid: &OccupancyGrid, from: Cell) -> Vec<usize> {
+        let mut out = Vec::with_capacity((2 * self.range + 1).pow(2));
+        if grid.is_free(from) {
+            out.push(grid.index(from));
+        }
+        let r = self.range as i64;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                if dx == 0 && dy == 0 {
+                    continue;
+                }
+                if let Some(c) = grid.checked_cell(from.x as i64 + dx, from.y as i64 + dy)
+                    && grid.is_free(c)
+                    && grid.line_of_sight(from, c)
+                {
+                    out.push(grid.index(c));
+                }
+            }
+        }
+        out
+    }
+
+    /// Detection probability of the target in `target` seen from `from` (0 outside the range).
+    pub fn detection_at(&self, from: Cell, target: Cell) -> f64 {
+        self.detection.get(from.chebyshev(target)).copied().unwrap_or(0.0)
+    }
+
+    /// Draws the observation of a scene analysis at `from` when the target is at `target`.
+    pub fn sample<R: Rng + ?Sized>(
+        &self,
+        grid: &OccupancyGrid,
+        from: Cell,
+        target: Cell,
+        rng: &mut R,
+    ) -> SceneObservation {
+        let view = self.visible(grid, from);
+        let target_i = grid.index(target);
+        let p = if view.contains(&target_i) { self.detection_at(from, target) } else { 0.0 };
+        if rng.random::<f64>() < p {
+            return SceneObservation::Detected(target);
+        }
+        if !view.is_empty() && rng.random::<f64>() < self.false_positive {
+            let k = rng.random_range(0..view.len());
+            return SceneObservation::Detected(grid.cell(view[k]));
+        }
+        SceneObservation::Nothing
+    }
+}
