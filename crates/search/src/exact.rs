@@ -4,7 +4,7 @@
 //! States: one per free cell (where the target is) plus an absorbing `done`. Actions: `look-i` (move to
 //! free cell `i` and analyse the scene; cost [`SceneProblem::look_cost`]) and `declare-i` (say the target
 //! is in cell `i`: reward [`SceneProblem::reward_right`] or minus [`SceneProblem::penalty_wrong`], then
-//! `done`). Observations: `nothing` and `seen-j` for each free cell `j`, with the [`SensorModel`]'s
+//! `done`). Observations: `nothing` and `seen-j` for each free cell `j`, with the [`SensorModel`](crate::SensorModel)'s
 //! probabilities.
 
 use std::time::Duration;
