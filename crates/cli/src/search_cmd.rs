@@ -4,8 +4,11 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
+use hri_search::OperatorModels;
 use hri_search::experiments::ExperimentOutput;
+use hri_search::experiments::hierarchy::HierarchyExperiment;
 use hri_search::experiments::kernel::KernelExperiment;
+use hri_search::experiments::team::TeamExperiment;
 
 use crate::plot::{Panel, write_plot};
 
@@ -21,6 +24,10 @@ pub enum SearchCommand {
 pub enum ExperimentName {
     /// Convolutional vs greedy scene policies: actions and distance to reach each accuracy (15x15 grid).
     Kernel,
+    /// Hierarchical (IL over LL) vs joint POMDP: planning time and accuracy for 1..6 ROIs.
+    Hierarchy,
+    /// Belief sharing vs ad-hoc collaboration: team travel to localise the target, 2 and 3 robots, lossy links.
+    Team,
 }
 
 /// Arguments of `hri search experiment`.
@@ -37,9 +44,16 @@ pub struct ExperimentArgs {
     /// A small configuration that finishes in about a minute (for smoke tests).
     #[arg(long)]
     pub quick: bool,
-    /// Trials per point (default: 1000, or 60 with --quick).
+    /// Trials (kernel) or simulated images (hierarchy) per point (default: 1000; fewer with --quick).
     #[arg(long)]
     pub trials: Option<usize>,
+    /// hierarchy: operator models (JSON: hypotheses, target, operators with cost_s, outcomes, confusion);
+    /// default: the built-in colour / keypoints / segments models.
+    #[arg(long)]
+    pub operators: Option<PathBuf>,
+    /// hierarchy: time limit of each joint-POMDP solve, seconds (default 120, 10 with --quick).
+    #[arg(long)]
+    pub joint_timeout: Option<f64>,
 }
 
 pub fn run(command: SearchCommand) -> Result<()> {
@@ -62,10 +76,14 @@ fn progress_bar(total: usize, what: &str) -> indicatif::ProgressBar {
 fn experiment(args: ExperimentArgs) -> Result<()> {
     let name = match args.name {
         ExperimentName::Kernel => "kernel",
+        ExperimentName::Hierarchy => "hierarchy",
+        ExperimentName::Team => "team",
     };
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/search-{name}")));
     let output = match args.name {
         ExperimentName::Kernel => kernel(&args)?,
+        ExperimentName::Hierarchy => hierarchy(&args)?,
+        ExperimentName::Team => team(&args)?,
     };
     output.write(&out).with_context(|| format!("writing the results into {}", out.display()))?;
     plot(&output, &out.join("plot.png"))?;
@@ -144,6 +162,117 @@ fn kernel(args: &ExperimentArgs) -> Result<ExperimentOutput> {
     Ok(out)
 }
 
+fn hierarchy(args: &ExperimentArgs) -> Result<ExperimentOutput> {
+    let mut config = if args.quick { HierarchyExperiment::quick() } else { HierarchyExperiment::default() };
+    config.seed = args.seed;
+    if let Some(n) = args.trials {
+        config.episodes = n;
+    }
+    if let Some(t) = args.joint_timeout {
+        config.joint_timeout_s = t;
+    }
+    if let Some(path) = &args.operators {
+        config.models = OperatorModels::read(path)
+            .with_context(|| format!("reading the operator models {}", path.display()))?;
+        let h = config.models.hypotheses.len();
+        config.others = (0..h).map(|x| if x == config.models.target { 0.0 } else { 1.0 }).collect();
+    }
+    config.check()?;
+    println!(
+        "{} operators over {} hypotheses; ROIs {:?}; {} simulated images per point; joint solves stop after {:.0} s",
+        config.models.operators.len(),
+        config.models.hypotheses.len(),
+        config.rois,
+        config.episodes,
+        config.joint_timeout_s
+    );
+    let bar = progress_bar(config.rois.len(), "ROI counts");
+    let out = config.run(&|done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    println!(
+        "{:>4} {:>8} {:>24} {:>24} {:>8} {:>24} {:>24}",
+        "ROIs",
+        "states",
+        "hierarchical time s",
+        "joint time s",
+        "speedup",
+        "hierarchical accuracy",
+        "joint accuracy"
+    );
+    let get = |s: &str| out.series(s);
+    let (ht, jt, ha, ja, js) = (
+        get("hierarchical_time"),
+        get("joint_time"),
+        get("hierarchical_accuracy"),
+        get("joint_accuracy"),
+        get("joint_states"),
+    );
+    let fmt = |r: &hri_search::experiments::Row| format!("{:.4} [{:.4}, {:.4}]", r.mean, r.ci_low, r.ci_high);
+    for i in 0..ht.len() {
+        println!(
+            "{:>4} {:>8} {:>24} {:>24} {:>7.1}x {:>24} {:>24}",
+            ht[i].x,
+            js[i].mean,
+            fmt(ht[i]),
+            fmt(jt[i]),
+            jt[i].mean / ht[i].mean.max(1e-12),
+            fmt(ha[i]),
+            fmt(ja[i])
+        );
+    }
+    if let Some(i) = ht.iter().position(|r| r.x == 3.0) {
+        let converged = out.series("joint_converged").get(i).is_some_and(|r| r.mean == 1.0);
+        let speed = jt[i].mean / ht[i].mean.max(1e-12);
+        let gap = (ha[i].mean - ja[i].mean).abs();
+        println!(
+            "target at 3 ROIs (at least 100x faster, accuracy within 2 points of a converged joint policy): {:.0}x, {:.1} points{} -> {}",
+            speed,
+            100.0 * gap,
+            if converged { "" } else { " (the joint solve did not converge)" },
+            if speed >= 100.0 && gap <= 0.02 { "met" } else { "NOT met" }
+        );
+    }
+    Ok(out)
+}
+
+fn team(args: &ExperimentArgs) -> Result<ExperimentOutput> {
+    let mut config = if args.quick { TeamExperiment::quick() } else { TeamExperiment::default() };
+    config.seed = args.seed;
+    if let Some(n) = args.trials {
+        config.trials = n;
+    }
+    config.check()?;
+    println!(
+        "{}x{} grid; teams of {:?}; message loss {:?}; {} trials per point; found at accuracy {}",
+        config.size, config.size, config.robots, config.losses, config.trials, config.accuracy
+    );
+    let bar = progress_bar(config.robots.len() * config.losses.len(), "settings");
+    let out = config.run(&|done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    println!(
+        "{:>6} {:>5} {:>24} {:>24} {:>26}",
+        "robots", "loss", "belief sharing (cells)", "ad hoc (cells)", "sharing − ad hoc"
+    );
+    let fmt = |r: &hri_search::experiments::Row| format!("{:.1} [{:.1}, {:.1}]", r.mean, r.ci_low, r.ci_high);
+    let mut all_less = true;
+    for &g in &config.robots {
+        let (s, a, d) = (
+            out.series_in("belief_sharing", g),
+            out.series_in("ad_hoc", g),
+            out.series_in("sharing_minus_ad_hoc", g),
+        );
+        for ((s, a), d) in s.iter().zip(&a).zip(&d) {
+            println!("{:>6} {:>5.2} {:>24} {:>24} {:>26}", g, s.x, fmt(s), fmt(a), fmt(d));
+            all_less &= s.mean < a.mean;
+        }
+    }
+    println!(
+        "target (belief sharing travels less at every loss level): {}",
+        if all_less { "met" } else { "NOT met" }
+    );
+    Ok(out)
+}
+
 fn plot(output: &ExperimentOutput, path: &std::path::Path) -> Result<()> {
     let pick = |names: &[(&str, &str)]| -> Vec<(String, Vec<&hri_search::experiments::Row>)> {
         names
@@ -180,6 +309,51 @@ fn plot(output: &ExperimentOutput, path: &std::path::Path) -> Result<()> {
                 },
             ],
         ),
+        "hierarchy" => write_plot(
+            path,
+            "Hierarchical (IL + LL) vs joint POMDP over all ROIs",
+            "number of ROIs",
+            &[
+                Panel {
+                    title: "planning time (log scale)".into(),
+                    y_label: "seconds".into(),
+                    series: pick(&[("hierarchical_time", "hierarchical"), ("joint_time", "joint")]),
+                    log_y: true,
+                },
+                Panel {
+                    title: "decision accuracy".into(),
+                    y_label: "fraction right".into(),
+                    series: pick(&[("hierarchical_accuracy", "hierarchical"), ("joint_accuracy", "joint")]),
+                    log_y: false,
+                },
+            ],
+        ),
+        "team" => {
+            let groups: Vec<usize> = {
+                let mut g: Vec<usize> = output.rows.iter().filter_map(|r| r.group).collect();
+                g.sort_unstable();
+                g.dedup();
+                g
+            };
+            let panels: Vec<Panel<'_>> = groups
+                .iter()
+                .map(|&g| Panel {
+                    title: format!("{g} robots"),
+                    y_label: "team distance travelled (cells)".into(),
+                    series: vec![
+                        ("belief sharing".to_string(), output.series_in("belief_sharing", g)),
+                        ("ad hoc".to_string(), output.series_in("ad_hoc", g)),
+                    ],
+                    log_y: false,
+                })
+                .collect();
+            write_plot(
+                path,
+                "Belief sharing vs ad-hoc collaboration under message loss",
+                "message loss fraction",
+                &panels,
+            )
+        }
         other => anyhow::bail!("no plot for experiment {other}"),
     }
 }

@@ -122,34 +122,9 @@ impl GridBelief {
         view: &[u32],
         obs: SceneObservation,
     ) -> Result<()> {
-        let n = view.len() as f64;
-        let fp = if view.is_empty() { 0.0 } else { sensor.false_positive };
-        let mut next = self.p.clone();
-        let detected = match obs {
-            SceneObservation::Nothing => None,
-            SceneObservation::Detected(c) => {
-                let i = grid.index(c);
-                if c.x >= grid.width() || !view.contains(&(i as u32)) {
-                    return Err(Error::ImpossibleObservation {
-                        observation: format!("{obs:?} (not in view from {from:?})"),
-                    });
-                }
-                Some(i)
-            }
-        };
-        let outside = match detected {
-            None => 1.0 - fp,
-            Some(_) => fp / n,
-        };
-        next.iter_mut().for_each(|x| *x *= outside);
-        for &s in view {
-            let s = s as usize;
-            let ps = sensor.detection_at(from, grid.cell(s));
-            let l = match detected {
-                None => (1.0 - ps) * (1.0 - fp),
-                Some(c) if c == s => ps + (1.0 - ps) * fp / n,
-                Some(_) => (1.0 - ps) * fp / n,
-            };
+        let likelihood = sensor.likelihood(grid, from, view, obs)?;
+        let mut next: Vec<f64> = self.p.iter().map(|x| x * likelihood.outside).collect();
+        for &(s, l) in &likelihood.inside {
             next[s] = self.p[s] * l;
         }
         let z: f64 = next.iter().sum();

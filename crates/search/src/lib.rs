@@ -30,17 +30,25 @@ pub mod belief;
 pub mod error;
 pub mod exact;
 pub mod experiments;
+pub mod image;
+pub mod joint;
 pub mod kernel;
 pub mod policy;
+pub mod roi;
 pub mod scene;
 pub mod sensor;
+pub mod team;
 
 pub use belief::GridBelief;
 pub use error::{Error, Result};
 pub use exact::{ExactScenePolicy, ScenePomdp, SceneProblem};
+pub use image::{ImageAction, ImagePolicy, ImagePomdp};
+pub use joint::{JointAction, JointPolicy, JointPomdp};
 pub use kernel::{FitMethod, KernelFitInfo, KernelFitParams, LearnedKernel};
 pub use policy::{
     ConvolutionalPolicy, GreedyInfoGain, MostLikely, PolicyKernel, SceneContext, ScenePolicy, TravelWeighting,
 };
+pub use roi::{DecisionRewards, Operator, OperatorModels, RoiPolicy, RoiPolicyStats, RoiPomdp};
 pub use scene::SceneMap;
-pub use sensor::{SceneObservation, SensorModel};
+pub use sensor::{Likelihood, SceneObservation, SensorModel};
+pub use team::{BeliefExchange, EvidenceMessage};

@@ -15,6 +15,16 @@ pub enum SceneObservation {
     Detected(Cell),
 }
 
+/// `P(observation | target in cell)` of one scene analysis: `outside` for every cell out of view, and the
+/// value of each visible cell.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Likelihood {
+    /// The likelihood of cells out of view.
+    pub outside: f64,
+    /// `(cell index, likelihood)` of the visible cells.
+    pub inside: Vec<(usize, f64)>,
+}
+
 /// Detection model of a scene analysis from a viewpoint cell.
 ///
 /// The robot pans its camera at the viewpoint, so the field of view is the square window of Chebyshev radius
@@ -95,6 +105,49 @@ impl SensorModel {
     /// Detection probability of the target in `target` seen from `from` (0 outside the range).
     pub fn detection_at(&self, from: Cell, target: Cell) -> f64 {
         self.detection.get(from.chebyshev(target)).copied().unwrap_or(0.0)
+    }
+
+    /// The likelihood of an observation from `from` (whose visible cells are `view`) for every target cell.
+    /// A detection in a cell out of view is an error.
+    pub fn likelihood(
+        &self,
+        grid: &OccupancyGrid,
+        from: Cell,
+        view: &[u32],
+        obs: SceneObservation,
+    ) -> Result<Likelihood> {
+        let n = view.len() as f64;
+        let fp = if view.is_empty() { 0.0 } else { self.false_positive };
+        let detected = match obs {
+            SceneObservation::Nothing => None,
+            SceneObservation::Detected(c) => {
+                let i = grid.index(c);
+                if c.x >= grid.width() || !view.contains(&(i as u32)) {
+                    return Err(crate::Error::ImpossibleObservation {
+                        observation: format!("{obs:?} (not in view from {from:?})"),
+                    });
+                }
+                Some(i)
+            }
+        };
+        let outside = match detected {
+            None => 1.0 - fp,
+            Some(_) => fp / n,
+        };
+        let inside = view
+            .iter()
+            .map(|&s| {
+                let s = s as usize;
+                let ps = self.detection_at(from, grid.cell(s));
+                let l = match detected {
+                    None => (1.0 - ps) * (1.0 - fp),
+                    Some(c) if c == s => ps + (1.0 - ps) * fp / n,
+                    Some(_) => (1.0 - ps) * fp / n,
+                };
+                (s, l)
+            })
+            .collect();
+        Ok(Likelihood { outside, inside })
     }
 
     /// Draws the observation of a scene analysis at `from` when the target is at `target`.

@@ -231,6 +231,7 @@ impl KernelExperiment {
             rows,
             config: serde_json::to_value(self).unwrap_or_default(),
             notes,
+            group_column: None,
         };
         Ok(KernelOutcome {
             output,

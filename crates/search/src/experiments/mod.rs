@@ -2,7 +2,9 @@
 //! DESIGN.md's long form (`series,x,mean,ci_low,ci_high,n`) with the configuration that produced it; the
 //! CLI writes `results.csv`, `config.json` and the plot.
 
+pub mod hierarchy;
 pub mod kernel;
+pub mod team;
 
 use std::io::Write;
 use std::path::Path;
@@ -27,13 +29,30 @@ pub struct Row {
     pub ci_high: f64,
     /// Number of trials.
     pub n: usize,
+    /// The value of the output's group column (e.g. the team size), when it has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub group: Option<usize>,
 }
 
 impl Row {
     /// A row summarising a sample.
     pub fn of(series: impl Into<String>, x: f64, sample: &[f64]) -> Self {
         let m = MeanCi::of(sample);
-        Row { series: series.into(), x, mean: m.mean, ci_low: m.ci_low, ci_high: m.ci_high, n: m.n }
+        Row {
+            series: series.into(),
+            x,
+            mean: m.mean,
+            ci_low: m.ci_low,
+            ci_high: m.ci_high,
+            n: m.n,
+            group: None,
+        }
+    }
+
+    /// The same row in a group.
+    pub fn in_group(mut self, group: usize) -> Self {
+        self.group = Some(group);
+        self
     }
 }
 
@@ -48,6 +67,9 @@ pub struct ExperimentOutput {
     pub config: serde_json::Value,
     /// Findings worth printing (fit quality, targets met or missed).
     pub notes: Vec<String>,
+    /// Name of the extra CSV column holding [`Row::group`] (e.g. `robots`), if the rows are grouped.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub group_column: Option<String>,
 }
 
 impl ExperimentOutput {
@@ -58,11 +80,25 @@ impl ExperimentOutput {
         rows
     }
 
+    /// The rows of one series in one group, in x order.
+    pub fn series_in(&self, name: &str, group: usize) -> Vec<&Row> {
+        self.series(name).into_iter().filter(|r| r.group == Some(group)).collect()
+    }
+
     /// The CSV text (`series,x,mean,ci_low,ci_high,n`).
     pub fn csv(&self) -> String {
-        let mut out = String::from("series,x,mean,ci_low,ci_high,n\n");
+        let mut out = String::from("series,x,mean,ci_low,ci_high,n");
+        if let Some(g) = &self.group_column {
+            out.push(',');
+            out.push_str(g);
+        }
+        out.push('\n');
         for r in &self.rows {
-            out.push_str(&format!("{},{},{},{},{},{}\n", r.series, r.x, r.mean, r.ci_low, r.ci_high, r.n));
+            out.push_str(&format!("{},{},{},{},{},{}", r.series, r.x, r.mean, r.ci_low, r.ci_high, r.n));
+            if self.group_column.is_some() {
+                out.push_str(&format!(",{}", r.group.map(|g| g.to_string()).unwrap_or_default()));
+            }
+            out.push('\n');
         }
         out
     }

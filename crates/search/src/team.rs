@@ -1,0 +1,146 @@
+//! The communication layer (CL): teammates share HL evidence over an unreliable channel.
+//!
+//! A [`BeliefExchange`] keeps a robot's own evidence (the log-likelihood, per cell, of everything it has
+//! observed) apart from the latest evidence received from each teammate. Messages ([`EvidenceMessage`])
+//! carry the sender's *cumulative own* evidence with a sequence number, so a lost message is made good by
+//! the next one, duplicates and late arrivals are ignored (lower or equal sequence), and nothing is counted
+//! twice: the belief is `prior · exp(own + Σ_teammates latest)`.
+
+use hri_nav::{Cell, OccupancyGrid};
+use serde::{Deserialize, Serialize};
+
+use crate::belief::GridBelief;
+use crate::error::{Error, Result};
+use crate::sensor::{SceneObservation, SensorModel};
+
+/// What a robot sends its teammates.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvidenceMessage {
+    /// Sender id.
+    pub sender: usize,
+    /// Increases with each message of that sender.
+    pub sequence: u64,
+    /// Stamp (the sender's clock, e.g. its decision round).
+    pub stamp: f64,
+    /// The sender's cumulative log-likelihood per cell (its own observations only).
+    pub evidence: Vec<f64>,
+    /// The sender's scene cell when it sent the message (teammates use it to split the work).
+    pub position: Option<Cell>,
+}
+
+/// One robot's side of the belief exchange.
+#[derive(Clone, Debug)]
+pub struct BeliefExchange {
+    id: usize,
+    prior: Vec<f64>,
+    own: Vec<f64>,
+    received: Vec<Option<(u64, Vec<f64>)>>,
+    positions: Vec<Option<Cell>>,
+    sequence: u64,
+}
+
+impl BeliefExchange {
+    /// Robot `id` of a team of `team` robots, with a common prior.
+    pub fn new(id: usize, team: usize, prior: &GridBelief) -> Self {
+        let n = prior.probs().len();
+        Self {
+            id,
+            prior: prior.probs().to_vec(),
+            own: vec![0.0; n],
+            received: vec![None; team],
+            positions: vec![None; team],
+            sequence: 0,
+        }
+    }
+
+    /// This robot's id.
+    pub fn id(&self) -> usize {
+        self.id
+    }
+
+    /// Adds one of this robot's own observations.
+    pub fn observe(
+        &mut self,
+        grid: &OccupancyGrid,
+        sensor: &SensorModel,
+        from: Cell,
+        view: &[u32],
+        obs: SceneObservation,
+    ) -> Result<()> {
+        let l = sensor.likelihood(grid, from, view, obs)?;
+        let outside = l.outside.ln();
+        let mut next = self.own.clone();
+        next.iter_mut().for_each(|e| *e += outside);
+        for (s, v) in l.inside {
+            next[s] = self.own[s] + v.ln();
+        }
+        self.own = next;
+        Ok(())
+    }
+
+    /// The message to send now (cumulative own evidence, next sequence number, where the robot is).
+    pub fn message(&mut self, stamp: f64, position: Option<Cell>) -> EvidenceMessage {
+        self.sequence += 1;
+        EvidenceMessage {
+            sender: self.id,
+            sequence: self.sequence,
+            stamp,
+            evidence: self.own.clone(),
+            position,
+        }
+    }
+
+    /// The last position each teammate reported (`None` for itself and for teammates not heard from).
+    pub fn teammate_positions(&self) -> impl Iterator<Item = Cell> + '_ {
+        self.positions.iter().flatten().copied()
+    }
+
+    /// Takes a teammate's message; returns whether it was new (a higher sequence than any seen from that
+    /// sender). Messages from itself, of the wrong size or from unknown senders are ignored.
+    pub fn receive(&mut self, message: &EvidenceMessage) -> bool {
+        if message.sender == self.id || message.evidence.len() != self.own.len() {
+            return false;
+        }
+        let Some(slot) = self.received.get_mut(message.sender) else { return false };
+        if slot.as_ref().is_some_and(|(seq, _)| *seq >= message.sequence) {
+            return false;
+        }
+        *slot = Some((message.sequence, message.evidence.clone()));
+        if let Some(p) = self.positions.get_mut(message.sender) {
+            *p = message.position;
+        }
+        true
+    }
+
+    /// The merged belief: the prior times the own and the latest received evidence.
+    pub fn belief(&self, grid: &OccupancyGrid) -> Result<GridBelief> {
+        self.combine(grid, true)
+    }
+
+    /// The belief from this robot's own evidence only.
+    pub fn own_belief(&self, grid: &OccupancyGrid) -> Result<GridBelief> {
+        self.combine(grid, false)
+    }
+
+    fn combine(&self, grid: &OccupancyGrid, with_team: bool) -> Result<GridBelief> {
+        let mut log: Vec<f64> = self.own.clone();
+        if with_team {
+            for (_, e) in self.received.iter().flatten() {
+                log.iter_mut().zip(e).for_each(|(a, b)| *a += b);
+            }
+        }
+        let top = log
+            .iter()
+            .zip(&self.prior)
+            .filter(|(_, p)| **p > 0.0)
+            .map(|(l, _)| *l)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if !top.is_finite() {
+            return Err(Error::EmptyBelief(
+                "the team's evidence rules out every cell; reset the exchange".into(),
+            ));
+        }
+        let weights: Vec<f64> = log.iter().zip(&self.prior).map(|(l, p)| p * (l - top).exp()).collect();
+        GridBelief::from_weights(grid, &weights)
+    }
+}

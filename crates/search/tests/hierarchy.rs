@@ -1,0 +1,217 @@
+//! IL and LL levels, the joint baseline and the communication layer.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use hri_nav::{Cell, OccupancyGrid};
+use hri_pomdp::check_model;
+use hri_search::experiments::hierarchy::HierarchyExperiment;
+use hri_search::experiments::team::TeamExperiment;
+use hri_search::joint::content_prior;
+use hri_search::*;
+use proptest::prelude::*;
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+fn rewards() -> DecisionRewards {
+    DecisionRewards::default()
+}
+
+#[test]
+fn operator_models_check_name_the_bad_row_and_round_trip_through_json() {
+    let models = OperatorModels::default();
+    models.check().unwrap();
+    let mut bad = models.clone();
+    bad.operators[1].confusion[2] = vec![0.5, 0.2, 0.2];
+    let msg = bad.check().unwrap_err().to_string();
+    assert!(msg.contains("keypoints") && msg.contains("nothing") && msg.contains("0.9"), "{msg}");
+    let dir = std::env::temp_dir().join(format!("hri-search-ops-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ops.json");
+    models.write(&path).unwrap();
+    assert_eq!(OperatorModels::read(&path).unwrap(), models);
+    std::fs::write(&path, "{\"hypotheses\": [\"a\"], ").unwrap();
+    let msg = OperatorModels::read(&path).unwrap_err().to_string();
+    assert!(msg.contains("ops.json:1:"), "{msg}");
+}
+
+#[test]
+fn the_ll_policy_evaluation_matches_simulation() {
+    let models = OperatorModels::default();
+    let prior = [0.2, 0.4, 0.4];
+    let ll = RoiPolicy::solve(&models, &rewards(), &prior, 0.01).unwrap();
+    assert!(!check_model(&RoiPomdp::build(&models, &rewards(), &prior).unwrap().model).has_errors());
+    let stats = &ll.stats;
+    for (h, row) in stats.declared.iter().enumerate() {
+        let sum: f64 = row.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-6, "declarations for content {h} sum to {sum}");
+    }
+    // Simulate the policy on each content and compare with the exact expansion.
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let n = 20_000;
+    for content in 0..3 {
+        let (mut right, mut cost) = (0usize, 0.0);
+        for _ in 0..n {
+            let mut b = prior.to_vec();
+            loop {
+                match ll.decide(&b).unwrap() {
+                    Ok(d) => {
+                        right += usize::from(d == content);
+                        break;
+                    }
+                    Err(k) => {
+                        let op = &models.operators[k];
+                        cost += op.cost_s;
+                        let u: f64 = rng.random();
+                        let mut acc = 0.0;
+                        let o = op.confusion[content].iter().position(|p| {
+                            acc += p;
+                            u < acc
+                        });
+                        let o = o.unwrap_or(op.outcomes.len() - 1);
+                        b.iter_mut().enumerate().for_each(|(s, p)| *p *= op.confusion[s][o]);
+                        let z: f64 = b.iter().sum();
+                        b.iter_mut().for_each(|p| *p /= z);
+                    }
+                }
+            }
+        }
+        let simulated = right as f64 / n as f64;
+        let exact = stats.declared[content][content];
+        assert!((simulated - exact).abs() < 0.01, "content {content}: simulated {simulated}, exact {exact}");
+        assert!((cost / n as f64 - stats.cost_s[content]).abs() < 0.002);
+    }
+    let (tp, fp) = ll.detection_rates();
+    assert!(tp > 0.9 && fp < 0.1, "tp {tp}, fp {fp}");
+}
+
+#[test]
+fn a_perfect_free_operator_makes_the_ll_policy_exact() {
+    let mut models = OperatorModels::default();
+    models.operators = vec![Operator {
+        name: "oracle".into(),
+        cost_s: 0.001,
+        outcomes: models.hypotheses.clone(),
+        confusion: vec![vec![1.0, 0.0, 0.0], vec![0.0, 1.0, 0.0], vec![0.0, 0.0, 1.0]],
+    }];
+    let ll = RoiPolicy::solve(&models, &rewards(), &[0.3, 0.3, 0.4], 0.001).unwrap();
+    for h in 0..3 {
+        assert!((ll.stats.declared[h][h] - 1.0).abs() < 1e-9);
+        assert!((ll.stats.cost_s[h] - 0.001).abs() < 1e-12, "one look is enough");
+    }
+}
+
+#[test]
+fn il_and_joint_models_are_valid_and_sized_as_documented() {
+    let models = OperatorModels::default();
+    let ll = RoiPolicy::solve(&models, &rewards(), &[0.25, 0.375, 0.375], 0.05).unwrap();
+    for n in 1..=4 {
+        let il = ImagePomdp::build(n, &ll, &rewards(), 0.7).unwrap();
+        assert_eq!(il.model.n_states(), n + 2);
+        assert!(!check_model(&il.model).has_errors());
+        assert_eq!(JointPomdp::state_count(&models, n), 3usize.pow(n as u32) + 1);
+        let prior = content_prior(&models, n, 0.7, &[0.0, 0.5, 0.5]);
+        assert!((prior.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        if n <= 3 {
+            let joint = JointPomdp::build(&models, &rewards(), n, 0.7, &[0.0, 0.5, 0.5]).unwrap();
+            assert!(!check_model(&joint.model).has_errors());
+            assert_eq!(joint.model.n_actions(), 3 * n + n + 1);
+        }
+    }
+    assert!(
+        JointPomdp::build(&models, &rewards(), 20, 0.7, &[0.0, 0.5, 0.5])
+            .unwrap_err()
+            .to_string()
+            .contains("joint states")
+    );
+    let il = ImagePolicy::solve(
+        ImagePomdp::build(3, &ll, &rewards(), 0.7).unwrap(),
+        0.05,
+        std::time::Duration::from_secs(10),
+    )
+    .unwrap();
+    let mut b = il.initial_belief();
+    il.update(&mut b, 1, true).unwrap();
+    assert!((b.iter().sum::<f64>() - 1.0).abs() < 1e-12 && b[1] > 0.9);
+}
+
+#[test]
+fn the_hierarchy_experiment_reports_every_series_and_its_hierarchical_half_is_deterministic() {
+    let config = HierarchyExperiment {
+        rois: vec![1, 2],
+        episodes: 60,
+        joint_timeout_s: 1.0,
+        timing_repeats: 1,
+        ..HierarchyExperiment::quick()
+    };
+    let a = config.run(&|_, _| {}).unwrap();
+    let b = config.run(&|_, _| {}).unwrap();
+    for s in ["hierarchical_time", "joint_time", "hierarchical_accuracy", "joint_accuracy", "joint_states"] {
+        assert_eq!(a.series(s).len(), 2, "{s}");
+    }
+    assert_eq!(a.series("hierarchical_accuracy"), b.series("hierarchical_accuracy"));
+    assert_eq!(a.series("joint_states")[1].mean, 10.0);
+    assert!(a.series("hierarchical_accuracy").iter().all(|r| r.mean > 0.8));
+}
+
+fn observe_all(ex: &mut BeliefExchange, scene: &SceneMap, looks: &[(Cell, SceneObservation)]) {
+    for &(c, o) in looks {
+        ex.observe(scene.grid(), scene.sensor(), c, scene.view(c), o).unwrap();
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// Merging a teammate's evidence gives exactly the belief of one robot that made both robots'
+    /// observations, however often and in whatever order the messages arrive.
+    #[test]
+    fn belief_sharing_counts_each_observation_once(seed in 0u64..1000, drops in proptest::collection::vec(any::<bool>(), 8)) {
+        let scene = SceneMap::new(OccupancyGrid::free(7, 7, 1.0).unwrap(), SensorModel::default()).unwrap();
+        let prior = GridBelief::uniform(scene.grid()).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let target = Cell::new(rng.random_range(0..7), rng.random_range(0..7));
+        let look = |rng: &mut Xoshiro256PlusPlus| {
+            let c = Cell::new(rng.random_range(0..7), rng.random_range(0..7));
+            (c, scene.sensor().sample(scene.grid(), c, target, rng))
+        };
+        let a_looks: Vec<_> = (0..8).map(|_| look(&mut rng)).collect();
+        let b_looks: Vec<_> = (0..8).map(|_| look(&mut rng)).collect();
+        let mut a = BeliefExchange::new(0, 2, &prior);
+        let mut b = BeliefExchange::new(1, 2, &prior);
+        let mut sent = Vec::new();
+        for (k, &l) in b_looks.iter().enumerate() {
+            observe_all(&mut b, &scene, &[l]);
+            let m = b.message(k as f64, Some(l.0));
+            if !drops[k] {
+                sent.push(m);
+            }
+        }
+        sent.push(b.message(99.0, None));
+        // Deliver in reverse order, each twice.
+        for m in sent.iter().rev() {
+            a.receive(m);
+            a.receive(m);
+        }
+        observe_all(&mut a, &scene, &a_looks);
+        let mut single = GridBelief::uniform(scene.grid()).unwrap();
+        for &(c, o) in a_looks.iter().chain(&b_looks) {
+            single.update(scene.grid(), scene.sensor(), c, o).unwrap();
+        }
+        let merged = a.belief(scene.grid()).unwrap();
+        for (x, y) in merged.probs().iter().zip(single.probs()) {
+            prop_assert!((x - y).abs() < 1e-9, "merged {} vs single robot {}", x, y);
+        }
+    }
+}
+
+#[test]
+fn the_team_experiment_is_deterministic_and_grouped_by_team_size() {
+    let config = TeamExperiment { trials: 12, losses: vec![0.0, 0.5], ..TeamExperiment::quick() };
+    let a = config.run(&|_, _| {}).unwrap();
+    let b = config.run(&|_, _| {}).unwrap();
+    assert_eq!(a.rows, b.rows);
+    assert!(a.csv().starts_with("series,x,mean,ci_low,ci_high,n,robots\n"));
+    for robots in [2, 3] {
+        assert_eq!(a.series_in("belief_sharing", robots).len(), 2);
+        assert_eq!(a.series_in("ad_hoc", robots).len(), 2);
+    }
+}
