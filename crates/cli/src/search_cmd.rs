@@ -315,7 +315,13 @@ fn plot(output: &ExperimentOutput, path: &std::path::Path) -> Result<()> {
             "number of ROIs",
             &[
                 Panel {
-                    title: "planning time (log scale)".into(),
+                    title: match output.series("joint_converged").iter().find(|r| r.mean < 1.0) {
+                        Some(r) => format!(
+                            "planning time (log scale); joint stopped at its time limit from {} ROIs",
+                            r.x
+                        ),
+                        None => "planning time (log scale)".into(),
+                    },
                     y_label: "seconds".into(),
                     series: pick(&[("hierarchical_time", "hierarchical"), ("joint_time", "joint")]),
                     log_y: true,

@@ -199,7 +199,7 @@ impl HierarchyExperiment {
             rows.push(Row::of("joint_converged", x, &[f64::from(u8::from(joint.converged))]));
             let (tp, fp) = ll.detection_rates();
             notes.push(format!(
-                "{n} ROI(s): LL answers target with p {tp:.3} (true) / {fp:.3} (false); joint model {states} states, {} (gap {:.4}); hierarchy {:.4} s, joint {:.4} s ({:.0}x)",
+                "{n} ROI(s): LL answers target with p {tp:.3} (true) / {fp:.3} (false); joint model {states} states, {} (gap {:.4}); hierarchy {:.4} s, joint {:.4} s ({:.1}x)",
                 if joint.converged { "converged" } else { "stopped at its time limit" },
                 joint.gap,
                 mean(&h_times),
