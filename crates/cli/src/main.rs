@@ -1,6 +1,7 @@
 //! The `hri` command line. Thin: it parses arguments, calls library code and prints.
 
 mod bench;
+mod feedback_cmd;
 mod plot;
 mod pomdp_cmd;
 mod search_cmd;
@@ -23,6 +24,11 @@ enum Command {
         #[command(subcommand)]
         command: pomdp_cmd::PomdpCommand,
     },
+    /// Reinforcement learning with human feedback: environments and baselines.
+    Feedback {
+        #[command(subcommand)]
+        command: feedback_cmd::FeedbackCommand,
+    },
     /// Visual search with the HL/IL/LL hierarchy: experiments.
     Search {
         #[command(subcommand)]
@@ -35,6 +41,7 @@ fn main() {
     let result = match cli.command {
         Command::Pomdp { command } => pomdp_cmd::run(command),
         Command::Search { command } => search_cmd::run(command),
+        Command::Feedback { command } => feedback_cmd::run(command),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

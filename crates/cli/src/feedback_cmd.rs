@@ -1,0 +1,101 @@
+//! `hri feedback ...`: environments and (as issue 4 grows) the ARL experiments.
+
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand, ValueEnum};
+use hri_feedback::{Dellacherie, RandomPlayer, Tetris, TetrisPlayer, play};
+use hri_pomdp::MeanCi;
+use rayon::prelude::*;
+
+/// Reinforcement learning with human feedback: environments and baselines.
+#[derive(Subcommand, Debug)]
+pub enum FeedbackCommand {
+    /// Measure an environment's baselines and speed: prints a table.
+    Bench(BenchArgs),
+}
+
+/// Which environment.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum EnvName {
+    /// Tetris (placement level).
+    Tetris,
+}
+
+/// Arguments of `hri feedback bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// The environment.
+    pub env: EnvName,
+    /// Board as WIDTHxHEIGHT.
+    #[arg(long, default_value = "10x20")]
+    pub board: String,
+    /// Games per player (run in parallel; game i uses seed SEED + i for every player).
+    #[arg(long, default_value_t = 20)]
+    pub games: usize,
+    /// Cut each game after this many placements (reported as truncated); none by default.
+    #[arg(long)]
+    pub max_placements: Option<u64>,
+    /// First seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+pub fn run(command: FeedbackCommand) -> Result<()> {
+    match command {
+        FeedbackCommand::Bench(args) => match args.env {
+            EnvName::Tetris => bench_tetris(&args),
+        },
+    }
+}
+
+fn bench_tetris(args: &BenchArgs) -> Result<()> {
+    let (w, h) = args
+        .board
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse::<usize>().ok()?, h.parse::<usize>().ok()?)))
+        .with_context(|| format!("--board `{}`: write WIDTHxHEIGHT, e.g. 10x20", args.board))?;
+    Tetris::new(w, h)?;
+    if args.games == 0 {
+        bail!("--games must be at least 1");
+    }
+    println!(
+        "Tetris {w}x{h}, {} games per player (seeds {}..), placement limit {:?}",
+        args.games, args.seed, args.max_placements
+    );
+    println!(
+        "{:<12} {:>30} {:>16} {:>10} {:>16} {:>8}",
+        "player", "lines per game [95% CI]", "placements", "truncated", "placements/s", "time s"
+    );
+    for name in ["random", "dellacherie"] {
+        let t0 = Instant::now();
+        let results: Vec<_> = (0..args.games)
+            .into_par_iter()
+            .map(|i| {
+                let seed = args.seed + i as u64;
+                let mut game = Tetris::new(w, h)?;
+                game.max_placements = args.max_placements;
+                let mut player: Box<dyn TetrisPlayer> =
+                    if name == "random" { Box::new(RandomPlayer::new(seed)) } else { Box::new(Dellacherie) };
+                play(&mut game, player.as_mut(), seed)
+            })
+            .collect::<Result<_, _>>()?;
+        let secs = t0.elapsed().as_secs_f64();
+        let lines: Vec<f64> = results.iter().map(|r| r.lines as f64).collect();
+        let placements: u64 = results.iter().map(|r| r.placements).sum();
+        let truncated = results.iter().filter(|r| r.truncated).count();
+        let m = MeanCi::of(&lines);
+        let threads = rayon::current_num_threads() as f64;
+        println!(
+            "{:<12} {:>30} {:>16.0} {:>10} {:>16.0} {:>8.1}",
+            name,
+            format!("{:.1} [{:.1}, {:.1}]", m.mean, m.ci_low, m.ci_high),
+            placements as f64 / args.games as f64,
+            truncated,
+            placements as f64 / secs / threads,
+            secs
+        );
+    }
+    println!("(placements/s is per thread; {} threads)", rayon::current_num_threads());
+    Ok(())
+}

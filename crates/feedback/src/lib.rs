@@ -1,0 +1,27 @@
+//! # hri-feedback: environments, learners and human feedback for augmented reinforcement learning
+//!
+//! So far: the [`Env`] interface (Gymnasium-style `reset(seed)` / `step` returning a [`Transition`] with
+//! separate `terminated` and `truncated`), its conformance checker [`check_env`], and [`Tetris`]
+//! (placement-level, 10x20 or 10x10) with the Dellacherie and Bertsekas-Ioffe features and the hand-tuned
+//! [`Dellacherie`] player. Keepaway, the learners, teachers and the ARL merge come next (issue 4).
+//!
+//! ```
+//! use hri_feedback::{Dellacherie, Env, Tetris, check_env, play};
+//!
+//! let mut game = Tetris::new(10, 10)?;
+//! assert!(check_env(&mut game, &[1, 2], 200).ok());
+//! let result = play(&mut game, &mut Dellacherie, 7)?;
+//! assert!(result.lines > 0);
+//! # Ok::<(), hri_feedback::Error>(())
+//! ```
+
+pub mod env;
+pub mod error;
+pub mod tetris;
+
+pub use env::{Env, EnvFinding, EnvReport, Transition, check_env};
+pub use error::{Error, Result};
+pub use tetris::{
+    Afterstate, Board, DELLACHERIE_WEIGHTS, Dellacherie, GameResult, Piece, RandomPlayer, Tetris, TetrisObs,
+    TetrisPlayer, bertsekas_ioffe_features, dellacherie_features, place, play,
+};
