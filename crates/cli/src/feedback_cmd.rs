@@ -4,7 +4,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use hri_feedback::{Dellacherie, RandomPlayer, Tetris, TetrisPlayer, play};
+use hri_feedback::{
+    Dellacherie, Keepaway, RandomPlayer, Tetris, TetrisPlayer, hand_coded, play, play_keepaway,
+};
 use hri_pomdp::MeanCi;
 use rayon::prelude::*;
 
@@ -20,6 +22,8 @@ pub enum FeedbackCommand {
 pub enum EnvName {
     /// Tetris (placement level).
     Tetris,
+    /// 3 vs 2 Keepaway.
+    Keepaway,
 }
 
 /// Arguments of `hri feedback bench`.
@@ -30,7 +34,7 @@ pub struct BenchArgs {
     /// Board as WIDTHxHEIGHT.
     #[arg(long, default_value = "10x20")]
     pub board: String,
-    /// Games per player (run in parallel; game i uses seed SEED + i for every player).
+    /// Games (episodes) per player (run in parallel; game i uses seed SEED + i for every player).
     #[arg(long, default_value_t = 20)]
     pub games: usize,
     /// Cut each game after this many placements (reported as truncated); none by default.
@@ -45,8 +49,52 @@ pub fn run(command: FeedbackCommand) -> Result<()> {
     match command {
         FeedbackCommand::Bench(args) => match args.env {
             EnvName::Tetris => bench_tetris(&args),
+            EnvName::Keepaway => bench_keepaway(&args),
         },
     }
+}
+
+fn bench_keepaway(args: &BenchArgs) -> Result<()> {
+    if args.games == 0 {
+        bail!("--games must be at least 1");
+    }
+    println!("Keepaway 3v2, 20 m square, {} episodes per policy (seeds {}..)", args.games, args.seed);
+    println!("{:<12} {:>30} {:>16} {:>8}", "policy", "episode seconds [95% CI]", "cycles/s", "time s");
+    for name in ["random", "hold", "hand-coded"] {
+        let t0 = Instant::now();
+        let results: Vec<(f64, u64)> = (0..args.games)
+            .into_par_iter()
+            .map(|i| {
+                let seed = args.seed + i as u64;
+                let mut env = Keepaway::new();
+                let mut rng = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+                let secs = play_keepaway(&mut env, seed, |obs| match name {
+                    "random" => {
+                        rng ^= rng << 13;
+                        rng ^= rng >> 7;
+                        rng ^= rng << 17;
+                        (rng % 3) as usize
+                    }
+                    "hold" => 0,
+                    _ => hand_coded(obs),
+                })?;
+                Ok((secs, env.cycles()))
+            })
+            .collect::<Result<_, hri_feedback::Error>>()?;
+        let secs = t0.elapsed().as_secs_f64();
+        let durations: Vec<f64> = results.iter().map(|r| r.0).collect();
+        let cycles: u64 = results.iter().map(|r| r.1).sum();
+        let m = MeanCi::of(&durations);
+        println!(
+            "{:<12} {:>30} {:>16.0} {:>8.1}",
+            name,
+            format!("{:.2} [{:.2}, {:.2}]", m.mean, m.ci_low, m.ci_high),
+            cycles as f64 / secs / rayon::current_num_threads() as f64,
+            secs
+        );
+    }
+    println!("(cycles/s is per thread; {} threads)", rayon::current_num_threads());
+    Ok(())
 }
 
 fn bench_tetris(args: &BenchArgs) -> Result<()> {

@@ -1,8 +1,12 @@
-//! Criterion benchmarks: Tetris placements per second (random and Dellacherie players), feature extraction.
+//! Criterion benchmarks: Tetris placements (random and Dellacherie players), feature extraction, and a
+//! hand-coded Keepaway episode (divide its cycles by the time for cycles per second).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use hri_feedback::{Dellacherie, Env, RandomPlayer, Tetris, TetrisPlayer, dellacherie_features};
+use hri_feedback::{
+    Dellacherie, Env, Keepaway, RandomPlayer, Tetris, TetrisPlayer, dellacherie_features, hand_coded,
+    play_keepaway,
+};
 
 fn tetris(c: &mut Criterion) {
     let mut g = c.benchmark_group("tetris 10x20");
@@ -32,5 +36,18 @@ fn tetris(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, tetris);
+fn keepaway(c: &mut Criterion) {
+    let mut g = c.benchmark_group("keepaway 3v2");
+    g.bench_function("hand-coded episode", |b| {
+        let mut env = Keepaway::new();
+        let mut seed = 0;
+        b.iter(|| {
+            seed += 1;
+            play_keepaway(&mut env, seed, hand_coded).unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, tetris, keepaway);
 criterion_main!(benches);

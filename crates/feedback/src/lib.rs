@@ -3,7 +3,8 @@
 //! So far: the [`Env`] interface (Gymnasium-style `reset(seed)` / `step` returning a [`Transition`] with
 //! separate `terminated` and `truncated`), its conformance checker [`check_env`], and [`Tetris`]
 //! (placement-level, 10x20 or 10x10) with the Dellacherie and Bertsekas-Ioffe features and the hand-tuned
-//! [`Dellacherie`] player. Keepaway, the learners, teachers and the ARL merge come next (issue 4).
+//! [`Dellacherie`] player; 3 vs 2 [`Keepaway`] with the benchmark's 13 state variables, SMDP steps and the
+//! [`hand_coded`] keeper. The learners, teachers and the ARL merge come next (issue 4).
 //!
 //! ```
 //! use hri_feedback::{Dellacherie, Env, Tetris, check_env, play};
@@ -17,10 +18,12 @@
 
 pub mod env;
 pub mod error;
+pub mod keepaway;
 pub mod tetris;
 
 pub use env::{Env, EnvFinding, EnvReport, Transition, check_env};
 pub use error::{Error, Result};
+pub use keepaway::{Field, Keepaway, KeepawayObs, Vec2, hand_coded, play_keepaway};
 pub use tetris::{
     Afterstate, Board, DELLACHERIE_WEIGHTS, Dellacherie, GameResult, Piece, RandomPlayer, Tetris, TetrisObs,
     TetrisPlayer, bertsekas_ioffe_features, dellacherie_features, place, play,
