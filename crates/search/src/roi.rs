@@ -312,6 +312,26 @@ impl RoiPolicy {
         Ok(if a < k { Err(a) } else { Ok(a - k) })
     }
 
+    /// Bayes' rule on a belief over the hypotheses after operator `operator` gave `outcome`.
+    pub fn update(&self, belief: &mut [f64], operator: usize, outcome: usize) -> Result<()> {
+        let op = self
+            .models
+            .operators
+            .get(operator)
+            .ok_or_else(|| param("operator", format!("no operator {operator}")))?;
+        for (s, p) in belief.iter_mut().enumerate() {
+            *p *= op.confusion.get(s).and_then(|row| row.get(outcome)).copied().unwrap_or(0.0);
+        }
+        let z: f64 = belief.iter().sum();
+        if z.is_nan() || z <= 0.0 {
+            return Err(Error::ImpossibleObservation {
+                observation: format!("outcome {outcome} of `{}`", op.name),
+            });
+        }
+        belief.iter_mut().for_each(|p| *p /= z);
+        Ok(())
+    }
+
     /// The prior it was solved for.
     pub fn prior(&self) -> &[f64] {
         &self.prior

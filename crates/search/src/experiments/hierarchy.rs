@@ -219,30 +219,11 @@ impl HierarchyExperiment {
 
     fn draw_contents<R: Rng + ?Sized>(&self, rois: usize, rng: &mut R) -> Vec<usize> {
         let prior = content_prior(&self.models, rois, self.p_present, &self.others);
-        let u: f64 = rng.random();
-        let mut acc = 0.0;
-        let mut state = prior.len() - 1;
-        for (s, p) in prior.iter().enumerate() {
-            acc += p;
-            if u < acc {
-                state = s;
-                break;
-            }
-        }
-        decode(state, self.models.hypotheses.len(), rois)
+        decode(sample_index(&prior, rng), self.models.hypotheses.len(), rois)
     }
 
     fn outcome<R: Rng + ?Sized>(&self, operator: usize, content: usize, rng: &mut R) -> usize {
-        let row = &self.models.operators[operator].confusion[content];
-        let u: f64 = rng.random();
-        let mut acc = 0.0;
-        for (o, p) in row.iter().enumerate() {
-            acc += p;
-            if u < acc {
-                return o;
-            }
-        }
-        row.len() - 1
+        sample_index(&self.models.operators[operator].confusion[content], rng)
     }
 
     fn judge(&self, declared: Option<usize>, contents: &[usize]) -> bool {
@@ -273,11 +254,8 @@ impl HierarchyExperiment {
                             }
                             Err(k) => {
                                 let o = self.outcome(k, contents[i], rng);
-                                let op = &self.models.operators[k];
-                                cost_s += op.cost_s;
-                                b.iter_mut().enumerate().for_each(|(s, p)| *p *= op.confusion[s][o]);
-                                let z: f64 = b.iter().sum();
-                                b.iter_mut().for_each(|p| *p /= z.max(1e-300));
+                                cost_s += self.models.operators[k].cost_s;
+                                ll.update(&mut b, k, o)?;
                             }
                         }
                     }
@@ -314,6 +292,19 @@ impl HierarchyExperiment {
         }
         Ok(Outcome { correct: false, cost_s })
     }
+}
+
+/// An index drawn from a distribution (the last one if rounding leaves the sum short of 1).
+fn sample_index<R: Rng + ?Sized>(p: &[f64], rng: &mut R) -> usize {
+    let u: f64 = rng.random();
+    let mut acc = 0.0;
+    for (i, x) in p.iter().enumerate() {
+        acc += x;
+        if u < acc {
+            return i;
+        }
+    }
+    p.len().saturating_sub(1)
 }
 
 fn mean(xs: &[f64]) -> f64 {
