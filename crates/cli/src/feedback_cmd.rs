@@ -1,9 +1,12 @@
 //! `hri feedback ...`: environments and (as issue 4 grows) the ARL experiments.
 
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
+use hri_feedback::experiments::Row;
+use hri_feedback::experiments::keepaway::KeepawayExperiment;
 use hri_feedback::{
     Dellacherie, Keepaway, RandomPlayer, Tetris, TetrisPlayer, hand_coded, play, play_keepaway,
 };
@@ -15,6 +18,37 @@ use rayon::prelude::*;
 pub enum FeedbackCommand {
     /// Measure an environment's baselines and speed: prints a table.
     Bench(BenchArgs),
+    /// Reproduce a learning result: writes results.csv, plot.png and config.json.
+    Experiment(ExperimentArgs),
+}
+
+/// Which experiment.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ExperimentName {
+    /// Keepaway 3v2: the Sarsa(lambda) keeper's learning curve beside random, hold and hand-coded keepers.
+    Keepaway,
+}
+
+/// Arguments of `hri feedback experiment`.
+#[derive(Args, Debug)]
+pub struct ExperimentArgs {
+    /// The experiment.
+    pub name: ExperimentName,
+    /// Output folder (default: results/feedback-NAME).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// First seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// A small configuration that finishes in seconds (for smoke tests).
+    #[arg(long)]
+    pub quick: bool,
+    /// Independent learners (default 10, 4 with --quick).
+    #[arg(long)]
+    pub seeds: Option<usize>,
+    /// Training episodes per learner (default 10000, 2000 with --quick).
+    #[arg(long)]
+    pub episodes: Option<usize>,
 }
 
 /// Which environment.
@@ -51,7 +85,67 @@ pub fn run(command: FeedbackCommand) -> Result<()> {
             EnvName::Tetris => bench_tetris(&args),
             EnvName::Keepaway => bench_keepaway(&args),
         },
+        FeedbackCommand::Experiment(args) => experiment(&args),
     }
+}
+
+fn experiment(args: &ExperimentArgs) -> Result<()> {
+    let ExperimentName::Keepaway = args.name;
+    let mut config = if args.quick { KeepawayExperiment::quick() } else { KeepawayExperiment::default() };
+    config.seed = args.seed;
+    if let Some(n) = args.seeds {
+        config.seeds = n;
+    }
+    if let Some(n) = args.episodes {
+        config.episodes = n;
+        config.block = config.block.min(n);
+    }
+    config.check()?;
+    println!("training {} Sarsa(lambda) keepers for {} episodes each...", config.seeds, config.episodes);
+    let bar = indicatif::ProgressBar::new(config.seeds as u64);
+    let out = config.run(&|done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/feedback-keepaway"));
+    out.write(&dir).with_context(|| format!("writing the results into {}", dir.display()))?;
+    println!("{:>9} {:>24}", "episodes", "r_only seconds [95% CI]");
+    for r in out.series("r_only") {
+        println!("{:>9} {:>24}", r.x, format!("{:.2} [{:.2}, {:.2}]", r.mean, r.ci_low, r.ci_high));
+    }
+    for name in ["random", "hold", "hand_coded"] {
+        if let Some(r) = out.series(name).first() {
+            println!("{name:>10}: {:.2} s [{:.2}, {:.2}] over {} episodes", r.mean, r.ci_low, r.ci_high, r.n);
+        }
+    }
+    for note in &out.notes {
+        println!("{note}");
+    }
+    let series: Vec<(String, Vec<&Row>)> = [
+        ("r_only", "Sarsa(lambda), R only"),
+        ("hand_coded", "hand-coded"),
+        ("random", "random"),
+        ("hold", "always hold"),
+    ]
+    .iter()
+    .map(|(s, l)| (l.to_string(), out.series(s)))
+    .collect();
+    crate::plot::write_plot(
+        &dir.join("plot.png"),
+        "Keepaway 3v2: learning from the environment's reward",
+        "training episode",
+        &[crate::plot::Panel {
+            title: format!("mean over {} learners, 95% intervals", config.seeds),
+            y_label: "episode seconds".into(),
+            series,
+            log_y: false,
+        }],
+    )?;
+    println!(
+        "results: {}/results.csv, plot: {}/plot.png, config: {}/config.json",
+        dir.display(),
+        dir.display(),
+        dir.display()
+    );
+    Ok(())
 }
 
 fn bench_keepaway(args: &BenchArgs) -> Result<()> {

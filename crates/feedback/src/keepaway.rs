@@ -532,3 +532,33 @@ pub fn play_keepaway(
         obs = t.obs;
     }
 }
+
+/// Trains an SMDP Sarsa(λ) keeper (one learner shared by the three keepers, tile-coded 13 variables) for
+/// `episodes` episodes from `seed`; returns each episode's length in seconds.
+pub fn train_keepaway(
+    learner: &mut crate::learn::SarsaLambda,
+    episodes: usize,
+    seed: u64,
+) -> Result<Vec<f64>> {
+    let mut env = Keepaway::new();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5eed);
+    let mut out = Vec::with_capacity(episodes);
+    for e in 0..episodes {
+        let obs = env.reset(seed.wrapping_mul(1_000_003).wrapping_add(e as u64));
+        if env.legal_actions().is_empty() {
+            out.push(env.seconds());
+            continue;
+        }
+        let mut a = learner.start(&obs.vars, &mut rng);
+        loop {
+            let t = env.step(a)?;
+            if t.terminated || t.truncated {
+                learner.end(t.reward);
+                break;
+            }
+            a = learner.step(t.reward, t.duration, &t.obs.vars, &mut rng);
+        }
+        out.push(env.seconds());
+    }
+    Ok(out)
+}

@@ -18,12 +18,15 @@
 
 pub mod env;
 pub mod error;
+pub mod experiments;
 pub mod keepaway;
+pub mod learn;
 pub mod tetris;
 
 pub use env::{Env, EnvFinding, EnvReport, Transition, check_env};
 pub use error::{Error, Result};
-pub use keepaway::{Field, Keepaway, KeepawayObs, Vec2, hand_coded, play_keepaway};
+pub use keepaway::{Field, Keepaway, KeepawayObs, Vec2, hand_coded, play_keepaway, train_keepaway};
+pub use learn::{SarsaLambda, SarsaParams, TileCoder};
 pub use tetris::{
     Afterstate, Board, DELLACHERIE_WEIGHTS, Dellacherie, GameResult, Piece, RandomPlayer, Tetris, TetrisObs,
     TetrisPlayer, bertsekas_ioffe_features, dellacherie_features, place, play,

@@ -57,6 +57,7 @@ pub mod generative;
 pub mod model;
 pub mod policy;
 pub mod problems;
+pub mod report;
 pub mod simulation;
 pub mod solvers;
 pub mod space;
