@@ -25,7 +25,7 @@ pub enum FeedbackCommand {
 /// Which experiment.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum ExperimentName {
-    /// Keepaway 3v2: the Sarsa(lambda) keeper's learning curve beside random, hold and hand-coded keepers.
+    /// Keepaway 3v2: R only, H only, ARL and ARL with gamma credit assignment, beside the fixed keepers.
     Keepaway,
 }
 
@@ -43,10 +43,10 @@ pub struct ExperimentArgs {
     /// A small configuration that finishes in seconds (for smoke tests).
     #[arg(long)]
     pub quick: bool,
-    /// Independent learners (default 10, 4 with --quick).
+    /// Independent learners per method (default 10, 3 with --quick).
     #[arg(long)]
     pub seeds: Option<usize>,
-    /// Training episodes per learner (default 10000, 2000 with --quick).
+    /// Training episodes per learner (default 3000, 600 with --quick).
     #[arg(long)]
     pub episodes: Option<usize>,
 }
@@ -101,15 +101,28 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
         config.block = config.block.min(n);
     }
     config.check()?;
-    println!("training {} Sarsa(lambda) keepers for {} episodes each...", config.seeds, config.episodes);
-    let bar = indicatif::ProgressBar::new(config.seeds as u64);
+    println!(
+        "training the oracle ({} episodes), then {} keepers per method (R only, H only, ARL, ARL + gamma credit) for {} episodes each...",
+        config.oracle_episodes, config.seeds, config.episodes
+    );
+    let bar = indicatif::ProgressBar::new(4 * config.seeds as u64);
     let out = config.run(&|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/feedback-keepaway"));
     out.write(&dir).with_context(|| format!("writing the results into {}", dir.display()))?;
-    println!("{:>9} {:>24}", "episodes", "r_only seconds [95% CI]");
-    for r in out.series("r_only") {
-        println!("{:>9} {:>24}", r.x, format!("{:.2} [{:.2}, {:.2}]", r.mean, r.ci_low, r.ci_high));
+    let names = ["r_only", "h_only", "arl", "arl_gamma", "w_h"];
+    print!("{:>9}", "episodes");
+    for n in names {
+        print!(" {n:>20}");
+    }
+    println!();
+    let columns: Vec<Vec<&Row>> = names.iter().map(|n| out.series(n)).collect();
+    for i in 0..columns[0].len() {
+        print!("{:>9}", columns[0][i].x);
+        for c in &columns {
+            print!(" {:>20}", format!("{:.2} [{:.2}, {:.2}]", c[i].mean, c[i].ci_low, c[i].ci_high));
+        }
+        println!();
     }
     for name in ["random", "hold", "hand_coded"] {
         if let Some(r) = out.series(name).first() {
@@ -130,7 +143,7 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
     .collect();
     crate::plot::write_plot(
         &dir.join("plot.png"),
-        "Keepaway 3v2: learning from the environment's reward",
+        "Keepaway 3v2: reward, human feedback and their merge",
         "training episode",
         &[crate::plot::Panel {
             title: format!("mean over {} learners, 95% intervals", config.seeds),

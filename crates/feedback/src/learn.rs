@@ -184,13 +184,39 @@ impl SarsaLambda {
 
     /// The first decision of an episode.
     pub fn start<R: Rng + ?Sized>(&mut self, x: &[f64], rng: &mut R) -> usize {
-        self.clear_traces();
         let mut tiles = Vec::new();
         self.coder.active(x, &mut tiles);
         let a = self.choose(&tiles, rng);
-        self.mark(&tiles, a);
-        self.last = Some((tiles, a));
+        self.start_with(x, a);
         a
+    }
+
+    /// The first decision of an episode, taken by someone else (a merge of this learner with others).
+    pub fn start_with(&mut self, x: &[f64], action: usize) {
+        self.clear_traces();
+        let mut tiles = Vec::new();
+        self.coder.active(x, &mut tiles);
+        self.mark(&tiles, action);
+        self.last = Some((tiles, action));
+    }
+
+    /// Sarsa's update after a decision that lasted `duration` and earned `reward`, when the next action at
+    /// `x` was chosen by someone else.
+    pub fn step_with(&mut self, reward: f64, duration: f64, x: &[f64], next: usize) {
+        let Some((tiles, a)) = self.last.take() else { return self.start_with(x, next) };
+        let discount = self.params.gamma.powf(duration);
+        let mut next_tiles = Vec::new();
+        self.coder.active(x, &mut next_tiles);
+        let delta = reward + discount * self.q(&next_tiles, next) - self.q(&tiles, a);
+        self.update(delta);
+        self.decay(discount * self.params.lambda);
+        self.mark(&next_tiles, next);
+        self.last = Some((next_tiles, next));
+    }
+
+    /// The exploration rate.
+    pub fn epsilon(&self) -> f64 {
+        self.params.epsilon
     }
 
     fn clear_traces(&mut self) {
@@ -243,16 +269,13 @@ impl SarsaLambda {
     /// After a decision that lasted `duration` and earned `reward`, at the next state: learns and returns
     /// the next action.
     pub fn step<R: Rng + ?Sized>(&mut self, reward: f64, duration: f64, x: &[f64], rng: &mut R) -> usize {
-        let Some((tiles, a)) = self.last.take() else { return self.start(x, rng) };
-        let discount = self.params.gamma.powf(duration);
+        if self.last.is_none() {
+            return self.start(x, rng);
+        }
         let mut next_tiles = Vec::new();
         self.coder.active(x, &mut next_tiles);
         let next = self.choose(&next_tiles, rng);
-        let delta = reward + discount * self.q(&next_tiles, next) - self.q(&tiles, a);
-        self.update(delta);
-        self.decay(discount * self.params.lambda);
-        self.mark(&next_tiles, next);
-        self.last = Some((next_tiles, next));
+        self.step_with(reward, duration, x, next);
         next
     }
 
@@ -269,5 +292,43 @@ impl SarsaLambda {
     pub fn greedy(&mut self, x: &[f64]) -> usize {
         let q = self.values(x);
         (0..self.n_actions).fold(0, |b, a| if q[a] > q[b] { a } else { b })
+    }
+}
+
+/// A learned model of human feedback `Ĥ(s, a)` (TAMER's): a tile-coded linear regression onto the
+/// feedback values (+1 yes, −1 no), each example weighted by the credit it gets.
+#[derive(Clone, Debug)]
+pub struct FeedbackModel {
+    coder: TileCoder,
+    n_actions: usize,
+    step: f64,
+    weights: Vec<f64>,
+}
+
+impl FeedbackModel {
+    /// A model with all predictions 0; `step` is the learning rate (split over the active tiles).
+    pub fn new(coder: TileCoder, n_actions: usize, step: f64) -> Self {
+        let n = coder.len() * n_actions;
+        Self { coder, n_actions, step, weights: vec![0.0; n] }
+    }
+
+    /// Predicted feedback for each action at a state.
+    pub fn predict(&self, x: &[f64]) -> Vec<f64> {
+        let mut tiles = Vec::new();
+        self.coder.active(x, &mut tiles);
+        let len = self.coder.len();
+        (0..self.n_actions).map(|a| tiles.iter().map(|&t| self.weights[a * len + t]).sum()).collect()
+    }
+
+    /// Learns from one feedback value about action `a` at `x`, with credit `weight` in [0, 1].
+    pub fn learn(&mut self, x: &[f64], a: usize, value: f64, weight: f64) {
+        let mut tiles = Vec::new();
+        self.coder.active(x, &mut tiles);
+        let len = self.coder.len();
+        let predicted: f64 = tiles.iter().map(|&t| self.weights[a * len + t]).sum();
+        let step = self.step * weight / tiles.len().max(1) as f64;
+        for &t in &tiles {
+            self.weights[a * len + t] += step * (value - predicted);
+        }
     }
 }

@@ -16,17 +16,21 @@
 //! # Ok::<(), hri_feedback::Error>(())
 //! ```
 
+pub mod arl;
 pub mod env;
 pub mod error;
 pub mod experiments;
 pub mod keepaway;
 pub mod learn;
+pub mod teacher;
 pub mod tetris;
 
+pub use arl::{ArlParams, ArlRun, Merge, Method, train_keepaway_arl};
 pub use env::{Env, EnvFinding, EnvReport, Transition, check_env};
 pub use error::{Error, Result};
 pub use keepaway::{Field, Keepaway, KeepawayObs, Vec2, hand_coded, play_keepaway, train_keepaway};
-pub use learn::{SarsaLambda, SarsaParams, TileCoder};
+pub use learn::{FeedbackModel, SarsaLambda, SarsaParams, TileCoder};
+pub use teacher::{Feedback, GammaDelay, SimulatedTeacher, TeacherParams, credit};
 pub use tetris::{
     Afterstate, Board, DELLACHERIE_WEIGHTS, Dellacherie, GameResult, Piece, RandomPlayer, Tetris, TetrisObs,
     TetrisPlayer, bertsekas_ioffe_features, dellacherie_features, place, play,

@@ -62,15 +62,16 @@ fn the_keepaway_learner_beats_always_hold_and_random_and_is_seeded() {
 fn the_keepaway_experiment_reports_its_series_deterministically() {
     let config = KeepawayExperiment {
         seeds: 2,
-        episodes: 300,
+        episodes: 200,
         block: 100,
+        oracle_episodes: 300,
         baseline_episodes: 50,
         ..KeepawayExperiment::quick()
     };
     let a = config.run(&|_, _| {}).unwrap();
     let b = config.run(&|_, _| {}).unwrap();
     assert_eq!(a.rows, b.rows);
-    for s in ["r_only", "random", "hold", "hand_coded"] {
-        assert_eq!(a.series(s).len(), 3, "{s}");
+    for s in ["r_only", "h_only", "arl", "arl_gamma", "w_h", "w_r", "random", "hold", "hand_coded"] {
+        assert_eq!(a.series(s).len(), config.episodes / config.block, "{s}");
     }
 }

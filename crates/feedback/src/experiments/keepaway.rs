@@ -1,7 +1,10 @@
 //! `hri feedback experiment keepaway`: episode duration vs training episodes for the SMDP Sarsa(λ) keeper
-//! learning from the environment's reward alone (`r_only`), over several seeds, beside the random,
-//! always-hold and hand-coded keepers (`random`, `hold`, `hand_coded`, measured once and drawn flat).
-//! The human-feedback series (`h_only`, `arl`, `arl_gamma`) come with the teachers and the merge.
+//! learning from the environment's reward alone (`r_only`), from a simulated teacher's feedback alone
+//! (`h_only`, TAMER-style), and from both through the ARL merge without (`arl`) and with (`arl_gamma`)
+//! gamma credit assignment, over several seeds, beside the random, always-hold and hand-coded keepers
+//! (`random`, `hold`, `hand_coded`, measured once and drawn flat). `w_h` and `w_r` are `arl_gamma`'s merge
+//! weights. The teacher judges against a Sarsa keeper trained beforehand (the oracle), right with
+//! probability C = 0.9, on 30% of the decisions, after a gamma(2, 0.28 s) delay.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -9,21 +12,24 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{ExperimentOutput, Progress, Row};
+use crate::arl::{ArlParams, ArlRun, Method, train_keepaway_arl};
 use crate::error::{Result, param};
-use crate::keepaway::{Keepaway, hand_coded, play_keepaway, train_keepaway};
-use crate::learn::{SarsaLambda, SarsaParams, TileCoder};
+use crate::keepaway::{Keepaway, KeepawayObs, hand_coded, play_keepaway, train_keepaway};
+use crate::learn::{SarsaLambda, TileCoder};
 
 /// Configuration of the Keepaway experiment.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct KeepawayExperiment {
-    /// Independent learners (seeds).
+    /// Independent learners (seeds) per method.
     pub seeds: usize,
     /// Training episodes per learner.
     pub episodes: usize,
     /// Episodes averaged into one point of the curve.
     pub block: usize,
-    /// Learner parameters.
-    pub sarsa: SarsaParams,
+    /// Learner, teacher and merge parameters (the method is set per series).
+    pub arl: ArlParams,
+    /// Training episodes of the oracle the teacher judges against.
+    pub oracle_episodes: usize,
     /// Episodes for each fixed policy's baseline.
     pub baseline_episodes: usize,
     /// First seed.
@@ -34,9 +40,10 @@ impl Default for KeepawayExperiment {
     fn default() -> Self {
         KeepawayExperiment {
             seeds: 10,
-            episodes: 10_000,
-            block: 500,
-            sarsa: SarsaParams::default(),
+            episodes: 3000,
+            block: 300,
+            arl: ArlParams::default(),
+            oracle_episodes: 20_000,
             baseline_episodes: 2000,
             seed: 1,
         }
@@ -46,7 +53,14 @@ impl Default for KeepawayExperiment {
 impl KeepawayExperiment {
     /// A small configuration for smoke tests.
     pub fn quick() -> Self {
-        KeepawayExperiment { seeds: 4, episodes: 2000, block: 250, baseline_episodes: 300, ..Self::default() }
+        KeepawayExperiment {
+            seeds: 3,
+            episodes: 600,
+            block: 100,
+            oracle_episodes: 3000,
+            baseline_episodes: 300,
+            ..Self::default()
+        }
     }
 
     /// Checks the fields; the error names the bad one.
@@ -57,68 +71,101 @@ impl KeepawayExperiment {
         if self.block == 0 || self.block > self.episodes {
             return Err(param("block", format!("{} must be in 1..=episodes", self.block)));
         }
-        self.sarsa.check()
+        self.arl.check()
     }
 
-    /// Runs the learners (in parallel over seeds; the result does not depend on the thread count).
+    fn baseline(&self, policy: &(dyn Fn(&KeepawayObs, u64) -> usize + Sync)) -> Result<Vec<f64>> {
+        (0..self.baseline_episodes)
+            .into_par_iter()
+            .map(|e| {
+                let mut env = Keepaway::new();
+                let seed = self.seed.wrapping_mul(7_919).wrapping_add(e as u64);
+                let mut step = 0u64;
+                play_keepaway(&mut env, seed, |obs| {
+                    step += 1;
+                    policy(obs, seed ^ step)
+                })
+            })
+            .collect()
+    }
+
+    /// Trains the oracle, then every method on every seed (in parallel; the result does not depend on the
+    /// thread count).
     pub fn run(&self, progress: Progress<'_>) -> Result<ExperimentOutput> {
         self.check()?;
+        let mut oracle = SarsaLambda::new(TileCoder::keepaway(), 3, self.arl.sarsa.clone())?;
+        train_keepaway(&mut oracle, self.oracle_episodes, self.seed.wrapping_add(12_345))?;
+        let methods = [Method::ROnly, Method::HOnly, Method::Arl, Method::ArlGamma];
         let done = AtomicUsize::new(0);
-        let curves: Vec<Vec<f64>> = (0..self.seeds)
-            .into_par_iter()
-            .map(|k| {
-                let mut learner = SarsaLambda::new(TileCoder::keepaway(), 3, self.sarsa.clone())?;
-                let curve = train_keepaway(&mut learner, self.episodes, self.seed + k as u64)?;
-                progress(done.fetch_add(1, Ordering::Relaxed) + 1, self.seeds);
-                Ok(curve)
+        let jobs: Vec<(usize, usize)> =
+            (0..methods.len()).flat_map(|m| (0..self.seeds).map(move |k| (m, k))).collect();
+        let runs: Vec<ArlRun> = jobs
+            .par_iter()
+            .map(|&(m, k)| {
+                let params = ArlParams { method: methods[m], ..self.arl.clone() };
+                let run =
+                    train_keepaway_arl(&params, &mut oracle.clone(), self.episodes, self.seed + k as u64)?;
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, jobs.len());
+                Ok(run)
             })
             .collect::<Result<_>>()?;
-        let baseline =
-            |policy: &(dyn Fn(&crate::keepaway::KeepawayObs, u64) -> usize + Sync)| -> Result<Vec<f64>> {
-                (0..self.baseline_episodes)
-                    .into_par_iter()
-                    .map(|e| {
-                        let mut env = Keepaway::new();
-                        let seed = self.seed.wrapping_mul(7_919).wrapping_add(e as u64);
-                        let mut step = 0u64;
-                        play_keepaway(&mut env, seed, |obs| {
-                            step += 1;
-                            policy(obs, seed ^ step)
-                        })
-                    })
-                    .collect()
-            };
-        let random = baseline(&|_, s| (s.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 33) as usize % 3)?;
-        let hold = baseline(&|_, _| 0)?;
-        let hand = baseline(&|obs, _| hand_coded(obs))?;
+        let random = self.baseline(&|_, s| (s.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 33) as usize % 3)?;
+        let hold = self.baseline(&|_, _| 0)?;
+        let hand = self.baseline(&|obs, _| hand_coded(obs))?;
         let mut rows = Vec::new();
         let blocks = self.episodes / self.block;
+        let block_mean = |v: &[f64], b: usize| {
+            v[b * self.block..(b + 1) * self.block].iter().sum::<f64>() / self.block as f64
+        };
         for b in 0..blocks {
             let x = ((b + 1) * self.block) as f64;
-            let per_seed: Vec<f64> = curves
-                .iter()
-                .map(|c| c[b * self.block..(b + 1) * self.block].iter().sum::<f64>() / self.block as f64)
-                .collect();
-            rows.push(Row::of("r_only", x, &per_seed));
+            for (m, method) in methods.iter().enumerate() {
+                let per_seed: Vec<f64> = runs[m * self.seeds..(m + 1) * self.seeds]
+                    .iter()
+                    .map(|r| block_mean(&r.durations, b))
+                    .collect();
+                rows.push(Row::of(method.name(), x, &per_seed));
+            }
+            let gamma_runs = &runs[3 * self.seeds..4 * self.seeds];
+            rows.push(Row::of(
+                "w_h",
+                x,
+                &gamma_runs.iter().map(|r| block_mean(&r.w_h, b)).collect::<Vec<_>>(),
+            ));
+            rows.push(Row::of(
+                "w_r",
+                x,
+                &gamma_runs.iter().map(|r| block_mean(&r.w_r, b)).collect::<Vec<_>>(),
+            ));
             rows.push(Row::of("random", x, &random));
             rows.push(Row::of("hold", x, &hold));
             rows.push(Row::of("hand_coded", x, &hand));
         }
-        let last = rows.iter().rev().find(|r| r.series == "r_only").cloned();
-        let hand_mean = hand.iter().sum::<f64>() / hand.len() as f64;
-        let notes = last
-            .map(|r| {
-                vec![format!(
-                    "after {} episodes the learner keeps the ball {:.2} s [{:.2}, {:.2}] per episode; hand-coded {:.2} s; {}",
-                    self.episodes,
-                    r.mean,
-                    r.ci_low,
-                    r.ci_high,
-                    hand_mean,
-                    "the human-feedback series (h_only, arl, arl_gamma) are not built yet"
-                )]
-            })
-            .unwrap_or_default();
+        let x_end = (blocks * self.block) as f64;
+        let end = |name: &str| rows.iter().find(|r| r.series == name && r.x == x_end).cloned();
+        let mut notes = Vec::new();
+        if let (Some(r), Some(h), Some(a), Some(g), Some(hc)) =
+            (end("r_only"), end("h_only"), end("arl"), end("arl_gamma"), end("hand_coded"))
+        {
+            let fmt = |r: &Row| format!("{:.2} [{:.2}, {:.2}]", r.mean, r.ci_low, r.ci_high);
+            notes.push(format!(
+                "last {} episodes: r_only {}, h_only {}, arl {}, arl_gamma {}; hand-coded {}",
+                self.block,
+                fmt(&r),
+                fmt(&h),
+                fmt(&a),
+                fmt(&g),
+                fmt(&hc)
+            ));
+            let above = |x: &Row, y: &Row| x.ci_low > y.ci_high;
+            let best = if g.mean >= a.mean { &g } else { &a };
+            notes.push(format!(
+                "targets (non-overlapping 95% intervals at the end): ARL above R only: {}; above H only: {}; gamma credit above none: {}",
+                if above(best, &r) { "met" } else { "NOT met" },
+                if above(best, &h) { "met" } else { "NOT met" },
+                if above(&g, &a) { "met" } else { "NOT met" }
+            ));
+        }
         Ok(ExperimentOutput {
             name: "keepaway".into(),
             rows,

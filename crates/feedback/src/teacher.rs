@@ -1,0 +1,176 @@
+//! Simulated human teachers and the delay model used for credit assignment.
+//!
+//! A [`SimulatedTeacher`] watches the agent's decisions and, for a fraction of them, says yes (+1) when the
+//! action is the oracle's and no (−1) otherwise, right with probability `consistency` (C), after a delay
+//! drawn from a [`GammaDelay`] (the response-time model of Knox and Stone: shape 2, scale 0.28 s).
+
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, param};
+
+/// A gamma distribution of response delays with integer shape (sums of exponentials).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GammaDelay {
+    /// Shape k (an integer ≥ 1).
+    pub shape: u32,
+    /// Scale θ, seconds.
+    pub scale: f64,
+}
+
+impl Default for GammaDelay {
+    fn default() -> Self {
+        GammaDelay { shape: 2, scale: 0.28 }
+    }
+}
+
+impl GammaDelay {
+    /// Checks the fields.
+    pub fn check(&self) -> Result<()> {
+        if self.shape == 0 || self.shape > 50 {
+            return Err(param("delay.shape", format!("{}: use an integer from 1 to 50", self.shape)));
+        }
+        if !(self.scale > 0.0 && self.scale.is_finite()) {
+            return Err(param("delay.scale", format!("{} must be a positive number of seconds", self.scale)));
+        }
+        Ok(())
+    }
+
+    /// Draws a delay.
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        (0..self.shape).map(|_| -(1.0 - rng.random::<f64>()).ln() * self.scale).sum()
+    }
+
+    /// `P(delay <= x)`.
+    pub fn cdf(&self, x: f64) -> f64 {
+        if x <= 0.0 {
+            return 0.0;
+        }
+        let z = x / self.scale;
+        let (mut term, mut sum) = (1.0, 1.0);
+        for n in 1..self.shape {
+            term *= z / n as f64;
+            sum += term;
+        }
+        (1.0 - (-z).exp() * sum).clamp(0.0, 1.0)
+    }
+
+    /// The maximum-likelihood scale for observed delays at this shape (`mean / shape`).
+    pub fn fit_scale(&self, delays: &[f64]) -> Option<GammaDelay> {
+        let n = delays.iter().filter(|d| d.is_finite() && **d > 0.0).count();
+        if n == 0 {
+            return None;
+        }
+        let mean = delays.iter().filter(|d| d.is_finite() && **d > 0.0).sum::<f64>() / n as f64;
+        Some(GammaDelay { shape: self.shape, scale: mean / self.shape as f64 })
+    }
+}
+
+/// How a simulated teacher behaves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TeacherParams {
+    /// Probability that a given piece of feedback is right (C).
+    pub consistency: f64,
+    /// Probability of giving feedback on a decision (L).
+    pub rate: f64,
+    /// Response delay.
+    pub delay: GammaDelay,
+    /// From this episode on, the teacher is intentionally wrong (says the opposite), until `wrong_until`.
+    pub wrong_from: Option<usize>,
+    /// End (exclusive) of the wrong period.
+    pub wrong_until: Option<usize>,
+}
+
+impl Default for TeacherParams {
+    fn default() -> Self {
+        TeacherParams {
+            consistency: 0.9,
+            rate: 0.3,
+            delay: GammaDelay::default(),
+            wrong_from: None,
+            wrong_until: None,
+        }
+    }
+}
+
+impl TeacherParams {
+    /// Checks the fields.
+    pub fn check(&self) -> Result<()> {
+        if !(0.0..=1.0).contains(&self.consistency) {
+            return Err(param("consistency", format!("{} is not a probability", self.consistency)));
+        }
+        if !(0.0..=1.0).contains(&self.rate) {
+            return Err(param("rate", format!("{} is not a probability", self.rate)));
+        }
+        self.delay.check()
+    }
+}
+
+/// One piece of feedback: about the decision made at `decided_at`, arriving at `arrives_at` (seconds).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Feedback {
+    /// +1 yes, −1 no.
+    pub value: f64,
+    /// When the judged decision was made.
+    pub decided_at: f64,
+    /// When the feedback arrives.
+    pub arrives_at: f64,
+}
+
+/// A simulated teacher judging actions against an oracle's.
+#[derive(Clone, Debug)]
+pub struct SimulatedTeacher {
+    /// Its behaviour.
+    pub params: TeacherParams,
+}
+
+impl SimulatedTeacher {
+    /// Watches a decision at time `now` in episode `episode`: the agent took `action`, the oracle would take
+    /// `oracle`. Returns the feedback it will give, if any.
+    pub fn watch<R: Rng + ?Sized>(
+        &self,
+        episode: usize,
+        now: f64,
+        action: usize,
+        oracle: usize,
+        rng: &mut R,
+    ) -> Option<Feedback> {
+        if rng.random::<f64>() >= self.params.rate {
+            return None;
+        }
+        let truth = if action == oracle { 1.0 } else { -1.0 };
+        let right = rng.random::<f64>() < self.params.consistency;
+        let adversarial = self.params.wrong_from.is_some_and(|f| episode >= f)
+            && self.params.wrong_until.is_none_or(|u| episode < u);
+        let value = if right != adversarial { truth } else { -truth };
+        Some(Feedback { value, decided_at: now, arrives_at: now + self.params.delay.sample(rng) })
+    }
+}
+
+/// Spreads one piece of feedback over the decisions made at `times` (ascending; the last one still current
+/// when it arrives): decision `i` gets the probability that the delay falls while it was the current one,
+/// `F(t_arrive − t_i) − F(t_arrive − t_{i+1})`, normalised. Without a delay model, the current decision gets
+/// all of it.
+pub fn credit(times: &[f64], arrives_at: f64, delay: Option<&GammaDelay>) -> Vec<f64> {
+    let n = times.iter().take_while(|&&t| t <= arrives_at).count();
+    let mut out = vec![0.0; times.len()];
+    if n == 0 {
+        return out;
+    }
+    let Some(delay) = delay else {
+        out[n - 1] = 1.0;
+        return out;
+    };
+    for i in 0..n {
+        let start = times[i];
+        let end = if i + 1 < n { times[i + 1] } else { arrives_at };
+        out[i] = delay.cdf(arrives_at - start) - delay.cdf(arrives_at - end);
+    }
+    let z: f64 = out.iter().sum();
+    if z > 0.0 {
+        out.iter_mut().for_each(|c| *c /= z);
+    } else {
+        out[n - 1] = 1.0;
+    }
+    out
+}

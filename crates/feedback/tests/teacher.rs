@@ -1,0 +1,79 @@
+//! Simulated teachers, the gamma delay model, credit assignment and the merge.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use hri_feedback::*;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+#[test]
+fn the_gamma_delay_samples_match_its_cdf_and_its_scale_is_recovered() {
+    let d = GammaDelay::default();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    let samples: Vec<f64> = (0..50_000).map(|_| d.sample(&mut rng)).collect();
+    for x in [0.2, 0.56, 1.0, 2.0] {
+        let empirical = samples.iter().filter(|&&s| s <= x).count() as f64 / samples.len() as f64;
+        assert!((empirical - d.cdf(x)).abs() < 0.01, "F({x}): {empirical} vs {}", d.cdf(x));
+    }
+    let fit = d.fit_scale(&samples).unwrap();
+    assert!((fit.scale - 0.28).abs() < 0.005, "{}", fit.scale);
+    assert!(GammaDelay { shape: 0, scale: 1.0 }.check().unwrap_err().to_string().contains("delay.shape"));
+}
+
+#[test]
+fn credit_goes_to_the_current_decision_or_spreads_by_the_delay() {
+    let times = [0.0, 0.1, 0.2, 0.3, 1.5];
+    let none = credit(&times, 0.45, None);
+    assert_eq!(none, vec![0.0, 0.0, 0.0, 1.0, 0.0]);
+    let d = GammaDelay::default();
+    let spread = credit(&times, 0.45, Some(&d));
+    assert!((spread.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    assert_eq!(spread[4], 0.0, "a later decision gets nothing");
+    assert!(spread[0] > 0.0 && spread[3] > 0.0);
+    // The delays peak at 0.28 s: the decisions made 0.15 to 0.35 s before the arrival get the most.
+    let best = (0..5).fold(0, |b, i| if spread[i] > spread[b] { i } else { b });
+    assert!(best == 1 || best == 2, "{spread:?}");
+    assert!(spread[3] < spread[best], "the current decision, 0.15 s old, gets less than the peak");
+}
+
+#[test]
+fn teachers_are_right_with_their_consistency_and_wrong_on_purpose_when_told() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+    let teacher = SimulatedTeacher {
+        params: TeacherParams { consistency: 0.8, rate: 1.0, ..TeacherParams::default() },
+    };
+    let n = 20_000;
+    let yes = (0..n).filter(|_| teacher.watch(0, 0.0, 1, 1, &mut rng).unwrap().value > 0.0).count();
+    assert!(((yes as f64 / n as f64) - 0.8).abs() < 0.01);
+    let liar = SimulatedTeacher {
+        params: TeacherParams {
+            consistency: 1.0,
+            rate: 1.0,
+            wrong_from: Some(5),
+            wrong_until: Some(10),
+            ..TeacherParams::default()
+        },
+    };
+    assert_eq!(liar.watch(4, 0.0, 2, 2, &mut rng).unwrap().value, 1.0);
+    assert_eq!(liar.watch(7, 0.0, 2, 2, &mut rng).unwrap().value, -1.0);
+    assert_eq!(liar.watch(10, 0.0, 2, 2, &mut rng).unwrap().value, 1.0);
+    let f = liar.watch(0, 3.0, 0, 1, &mut rng).unwrap();
+    assert!(f.arrives_at > f.decided_at && f.value == -1.0);
+    let quiet = SimulatedTeacher { params: TeacherParams { rate: 0.0, ..TeacherParams::default() } };
+    assert!(quiet.watch(0, 0.0, 0, 0, &mut rng).is_none());
+}
+
+#[test]
+fn the_merge_normalises_both_signals_and_moves_its_weights() {
+    let mut merge = Merge::default();
+    // R's values are large, H's small; normalised, H's strong preference for action 2 wins at equal weights.
+    assert_eq!(merge.choose(&[100.0, 101.0, 100.5], &[-0.01, -0.01, 0.02]), 2);
+    merge.revise(0.9, 1.0 / 3.0, 0.0, 0.5, 0.5);
+    assert!(merge.w_h > 0.5 && (merge.w_h + merge.w_r - 1.0).abs() < 1e-12, "agreement raises w_h");
+    let mut merge = Merge::default();
+    merge.revise(1.0 / 3.0, 1.0 / 3.0, -0.5, 0.2, 0.9);
+    assert!(merge.w_h < 0.5, "short episodes that followed H lower w_h");
+    for _ in 0..1000 {
+        merge.revise(0.0, 1.0 / 3.0, -1.0, 0.0, 1.0);
+    }
+    assert!(merge.w_h >= 0.05);
+}
