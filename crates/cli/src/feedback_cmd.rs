@@ -27,6 +27,8 @@ pub enum FeedbackCommand {
 pub enum ExperimentName {
     /// Keepaway 3v2: R only, H only, ARL and ARL with gamma credit assignment, beside the fixed keepers.
     Keepaway,
+    /// The same with a teacher that is intentionally wrong for the middle third of training.
+    WrongTeacher,
 }
 
 /// Arguments of `hri feedback experiment`.
@@ -90,7 +92,6 @@ pub fn run(command: FeedbackCommand) -> Result<()> {
 }
 
 fn experiment(args: &ExperimentArgs) -> Result<()> {
-    let ExperimentName::Keepaway = args.name;
     let mut config = if args.quick { KeepawayExperiment::quick() } else { KeepawayExperiment::default() };
     config.seed = args.seed;
     if let Some(n) = args.seeds {
@@ -100,6 +101,14 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
         config.episodes = n;
         config.block = config.block.min(n);
     }
+    let name = match args.name {
+        ExperimentName::Keepaway => "keepaway",
+        ExperimentName::WrongTeacher => {
+            config.arl.teacher.wrong_from = Some(config.episodes / 3);
+            config.arl.teacher.wrong_until = Some(2 * config.episodes / 3);
+            "wrong-teacher"
+        }
+    };
     config.check()?;
     println!(
         "training the oracle ({} episodes), then {} keepers per method (R only, H only, ARL, ARL + gamma credit) for {} episodes each...",
@@ -108,7 +117,7 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
     let bar = indicatif::ProgressBar::new(4 * config.seeds as u64);
     let out = config.run(&|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
-    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/feedback-keepaway"));
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/feedback-{name}")));
     out.write(&dir).with_context(|| format!("writing the results into {}", dir.display()))?;
     let names = ["r_only", "h_only", "arl", "arl_gamma", "w_h"];
     print!("{:>9}", "episodes");
@@ -132,25 +141,40 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
     for note in &out.notes {
         println!("{note}");
     }
-    let series: Vec<(String, Vec<&Row>)> = [
-        ("r_only", "Sarsa(lambda), R only"),
+    let pick = |names: &[(&str, &str)]| -> Vec<(String, Vec<&Row>)> {
+        names.iter().map(|(s, l)| (l.to_string(), out.series(s))).collect()
+    };
+    let series = pick(&[
+        ("r_only", "R only (Sarsa)"),
+        ("h_only", "H only (TAMER-style)"),
+        ("arl", "ARL"),
+        ("arl_gamma", "ARL + gamma credit"),
         ("hand_coded", "hand-coded"),
         ("random", "random"),
-        ("hold", "always hold"),
-    ]
-    .iter()
-    .map(|(s, l)| (l.to_string(), out.series(s)))
-    .collect();
+    ]);
+    let weights = pick(&[("w_h", "w_h"), ("w_r", "w_r")]);
+    let title = match (config.arl.teacher.wrong_from, config.arl.teacher.wrong_until) {
+        (Some(a), Some(b)) => format!("Keepaway 3v2: the teacher is wrong on purpose in episodes {a}..{b}"),
+        _ => "Keepaway 3v2: reward, human feedback and their merge".to_string(),
+    };
     crate::plot::write_plot(
         &dir.join("plot.png"),
-        "Keepaway 3v2: reward, human feedback and their merge",
+        &title,
         "training episode",
-        &[crate::plot::Panel {
-            title: format!("mean over {} learners, 95% intervals", config.seeds),
-            y_label: "episode seconds".into(),
-            series,
-            log_y: false,
-        }],
+        &[
+            crate::plot::Panel {
+                title: format!("mean over {} learners, 95% intervals", config.seeds),
+                y_label: "episode seconds".into(),
+                series,
+                log_y: false,
+            },
+            crate::plot::Panel {
+                title: "merge weights of ARL + gamma credit".into(),
+                y_label: "weight".into(),
+                series: weights,
+                log_y: false,
+            },
+        ],
     )?;
     println!(
         "results: {}/results.csv, plot: {}/plot.png, config: {}/config.json",
