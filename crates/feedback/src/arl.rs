@@ -30,6 +30,9 @@ pub enum Method {
     Arl,
     /// The ARL merge with gamma-distributed credit over past decisions.
     ArlGamma,
+    /// TAMER+RL's action biasing (Knox and Stone 2010): `argmax n(Q_R) + β n(Ĥ)` with β annealed from 1 by
+    /// a factor per episode ([`ArlParams::bias_decay`]), no weight revision, gamma credit for Ĥ.
+    TamerRl,
 }
 
 impl Method {
@@ -40,6 +43,7 @@ impl Method {
             Method::HOnly => "h_only",
             Method::Arl => "arl",
             Method::ArlGamma => "arl_gamma",
+            Method::TamerRl => "tamer_rl",
         }
     }
 }
@@ -103,6 +107,8 @@ pub struct ArlParams {
     pub h_step: f64,
     /// Initial merge weights and their step.
     pub merge: Merge,
+    /// TAMER+RL: β is multiplied by this after each episode.
+    pub bias_decay: f64,
 }
 
 impl Default for ArlParams {
@@ -113,6 +119,7 @@ impl Default for ArlParams {
             teacher: TeacherParams::default(),
             h_step: 0.2,
             merge: Merge::default(),
+            bias_decay: 0.999,
         }
     }
 }
@@ -122,6 +129,9 @@ impl ArlParams {
     pub fn check(&self) -> Result<()> {
         self.sarsa.check()?;
         self.teacher.check()?;
+        if !(self.bias_decay > 0.0 && self.bias_decay <= 1.0) {
+            return Err(param("bias_decay", format!("{} must be in (0, 1]", self.bias_decay)));
+        }
         if !(self.h_step > 0.0 && self.h_step <= 1.0) {
             return Err(param("h_step", format!("{} must be in (0, 1]", self.h_step)));
         }
@@ -166,7 +176,7 @@ fn decide(
     let greedy = match params.method {
         Method::ROnly => best_r,
         Method::HOnly => best_h,
-        Method::Arl | Method::ArlGamma => merge.choose(&q, &h),
+        Method::Arl | Method::ArlGamma | Method::TamerRl => merge.choose(&q, &h),
     };
     let a = if rng.random::<f64>() < params.sarsa.epsilon { rng.random_range(0..3) } else { greedy };
     counts.agree += usize::from(best_r == best_h);
@@ -191,7 +201,13 @@ pub fn train_keepaway_arl(
     let teacher = SimulatedTeacher { params: params.teacher.clone() };
     let mut merge = params.merge.clone();
     let uses_r = params.method != Method::HOnly;
-    let gamma = (params.method == Method::ArlGamma).then_some(params.teacher.delay);
+    let gamma = matches!(params.method, Method::ArlGamma | Method::TamerRl).then_some(params.teacher.delay);
+    if params.method == Method::TamerRl {
+        // Action biasing as a merge with fixed relative weights: w_r = 1/(1+β), w_h = β/(1+β), β from 1.
+        merge.w_r = 0.5;
+        merge.w_h = 0.5;
+    }
+    let mut beta = 1.0;
     let mut run = ArlRun::default();
     let mut mean_len: Option<f64> = None;
     for e in 0..episodes {
@@ -257,6 +273,11 @@ pub fn train_keepaway_arl(
         let decisions = times.len().max(1) as f64;
         let gain = mean_len.map_or(0.0, |m| (len - m) / m.max(1e-9));
         mean_len = Some(mean_len.map_or(len, |m| 0.95 * m + 0.05 * len));
+        if params.method == Method::TamerRl {
+            beta *= params.bias_decay;
+            merge.w_r = 1.0 / (1.0 + beta);
+            merge.w_h = beta / (1.0 + beta);
+        }
         if matches!(params.method, Method::Arl | Method::ArlGamma) {
             merge.revise(
                 agree as f64 / decisions,
