@@ -111,15 +111,15 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
     };
     config.check()?;
     println!(
-        "training the oracle ({} episodes), then {} keepers per method (R only, H only, ARL, ARL + gamma credit, TAMER+RL) for {} episodes each...",
+        "training the oracle ({} episodes), then {} keepers per method (R only, H only, ARL, ARL + gamma credit, TAMER+RL, Policy Shaping) for {} episodes each...",
         config.oracle_episodes, config.seeds, config.episodes
     );
-    let bar = indicatif::ProgressBar::new(5 * config.seeds as u64);
+    let bar = indicatif::ProgressBar::new(6 * config.seeds as u64);
     let out = config.run(&|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/feedback-{name}")));
     out.write(&dir).with_context(|| format!("writing the results into {}", dir.display()))?;
-    let names = ["r_only", "h_only", "arl", "arl_gamma", "tamer_rl", "w_h"];
+    let names = ["r_only", "h_only", "arl", "arl_gamma", "tamer_rl", "policy_shaping", "w_h"];
     print!("{:>9}", "episodes");
     for n in names {
         print!(" {n:>20}");
@@ -150,6 +150,7 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
         ("arl", "ARL"),
         ("arl_gamma", "ARL + gamma credit"),
         ("tamer_rl", "TAMER+RL"),
+        ("policy_shaping", "Policy Shaping"),
         ("hand_coded", "hand-coded"),
         ("random", "random"),
     ]);

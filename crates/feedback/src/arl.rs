@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::env::Env;
 use crate::error::{Result, param};
 use crate::keepaway::Keepaway;
-use crate::learn::{FeedbackModel, SarsaLambda, SarsaParams, TileCoder};
+use crate::learn::{FeedbackCounts, FeedbackModel, SarsaLambda, SarsaParams, TileCoder};
 use crate::teacher::{Feedback, SimulatedTeacher, TeacherParams, credit};
 
 /// Which signals drive the agent.
@@ -33,6 +33,9 @@ pub enum Method {
     /// TAMER+RL's action biasing (Knox and Stone 2010): `argmax n(Q_R) + β n(Ĥ)` with β annealed from 1 by
     /// a factor per episode ([`ArlParams::bias_decay`]), no weight revision, gamma credit for Ĥ.
     TamerRl,
+    /// Policy Shaping (Advise; Griffith et al. 2013): `argmax softmax(Q_R / τ) · π_h` with the feedback
+    /// policy from credited yes/no counts and the teacher's consistency, gamma credit.
+    PolicyShaping,
 }
 
 impl Method {
@@ -44,6 +47,7 @@ impl Method {
             Method::Arl => "arl",
             Method::ArlGamma => "arl_gamma",
             Method::TamerRl => "tamer_rl",
+            Method::PolicyShaping => "policy_shaping",
         }
     }
 }
@@ -165,18 +169,29 @@ fn decide(
     params: &ArlParams,
     learner: &mut SarsaLambda,
     hmodel: &FeedbackModel,
+    counts_h: &FeedbackCounts,
     merge: &Merge,
     rng: &mut Xoshiro256PlusPlus,
     x: &[f64],
     counts: &mut Counts,
 ) -> usize {
     let q = learner.values(x);
-    let h = hmodel.predict(x);
+    let h = if params.method == Method::PolicyShaping {
+        counts_h.policy(x, params.teacher.consistency)
+    } else {
+        hmodel.predict(x)
+    };
     let (best_r, best_h) = (argmax(&q), argmax(&h));
     let greedy = match params.method {
         Method::ROnly => best_r,
         Method::HOnly => best_h,
         Method::Arl | Method::ArlGamma | Method::TamerRl => merge.choose(&q, &h),
+        Method::PolicyShaping => {
+            // Boltzmann over Q (temperature 0.2 s) times the feedback policy.
+            let top = q.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let pr: Vec<f64> = q.iter().map(|v| ((v - top) / 0.2).exp()).collect();
+            argmax(&pr.iter().zip(&h).map(|(a, b)| a * b).collect::<Vec<_>>())
+        }
     };
     let a = if rng.random::<f64>() < params.sarsa.epsilon { rng.random_range(0..3) } else { greedy };
     counts.agree += usize::from(best_r == best_h);
@@ -198,10 +213,12 @@ pub fn train_keepaway_arl(
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0xa71);
     let mut learner = SarsaLambda::new(TileCoder::keepaway(), 3, params.sarsa.clone())?;
     let mut hmodel = FeedbackModel::new(TileCoder::keepaway(), 3, params.h_step);
+    let mut counts_h = FeedbackCounts::new(TileCoder::keepaway(), 3);
     let teacher = SimulatedTeacher { params: params.teacher.clone() };
     let mut merge = params.merge.clone();
     let uses_r = params.method != Method::HOnly;
-    let gamma = matches!(params.method, Method::ArlGamma | Method::TamerRl).then_some(params.teacher.delay);
+    let gamma = matches!(params.method, Method::ArlGamma | Method::TamerRl | Method::PolicyShaping)
+        .then_some(params.teacher.delay);
     if params.method == Method::TamerRl {
         // Action biasing as a merge with fixed relative weights: w_r = 1/(1+β), w_h = β/(1+β), β from 1.
         merge.w_r = 0.5;
@@ -220,7 +237,8 @@ pub fn train_keepaway_arl(
                            times: &[f64],
                            xs: &[[f64; 13]],
                            acts: &[usize],
-                           hmodel: &mut FeedbackModel| {
+                           hmodel: &mut FeedbackModel,
+                           counts_h: &mut FeedbackCounts| {
             let mut left = Vec::new();
             for f in pending.drain(..) {
                 if f.arrives_at > now {
@@ -230,6 +248,7 @@ pub fn train_keepaway_arl(
                 for (i, c) in credit(times, f.arrives_at, gamma.as_ref()).into_iter().enumerate() {
                     if c > 1e-6 {
                         hmodel.learn(&xs[i], acts[i], f.value, c);
+                        counts_h.add(&xs[i], acts[i], f.value, c);
                     }
                 }
                 run.feedback += 1;
@@ -239,7 +258,7 @@ pub fn train_keepaway_arl(
         if !env.legal_actions().is_empty() {
             let mut counts = Counts::default();
             let mut x = obs.vars;
-            let mut a = decide(params, &mut learner, &hmodel, &merge, &mut rng, &x, &mut counts);
+            let mut a = decide(params, &mut learner, &hmodel, &counts_h, &merge, &mut rng, &x, &mut counts);
             if uses_r {
                 learner.start_with(&x, a);
             }
@@ -252,7 +271,7 @@ pub fn train_keepaway_arl(
                 xs.push(x);
                 acts.push(a);
                 let t = env.step(a)?;
-                deliver(&mut pending, env.seconds(), &times, &xs, &acts, &mut hmodel);
+                deliver(&mut pending, env.seconds(), &times, &xs, &acts, &mut hmodel, &mut counts_h);
                 if t.terminated || t.truncated {
                     if uses_r {
                         learner.end(t.reward);
@@ -260,7 +279,7 @@ pub fn train_keepaway_arl(
                     break;
                 }
                 x = t.obs.vars;
-                a = decide(params, &mut learner, &hmodel, &merge, &mut rng, &x, &mut counts);
+                a = decide(params, &mut learner, &hmodel, &counts_h, &merge, &mut rng, &x, &mut counts);
                 if uses_r {
                     learner.step_with(t.reward, t.duration, &x, a);
                 }
@@ -268,7 +287,7 @@ pub fn train_keepaway_arl(
             (agree, follow_r, follow_h) = (counts.agree, counts.follow_r, counts.follow_h);
         }
         // Feedback still on its way refers to this episode's decisions.
-        deliver(&mut pending, f64::INFINITY, &times, &xs, &acts, &mut hmodel);
+        deliver(&mut pending, f64::INFINITY, &times, &xs, &acts, &mut hmodel, &mut counts_h);
         let len = env.seconds();
         let decisions = times.len().max(1) as f64;
         let gain = mean_len.map_or(0.0, |m| (len - m) / m.max(1e-9));

@@ -332,3 +332,49 @@ impl FeedbackModel {
         }
     }
 }
+
+/// Policy Shaping's feedback counts (Advise, Griffith et al. 2013) over tile-coded states: for each tile and
+/// action the credited sum of yes (+1) and no (−1); `Δ(s, a)` is their mean over the state's active tiles,
+/// and the feedback policy is `π_h(a) ∝ C^Δ / (C^Δ + (1 − C)^Δ)` for a teacher of consistency `C`.
+#[derive(Clone, Debug)]
+pub struct FeedbackCounts {
+    coder: TileCoder,
+    n_actions: usize,
+    delta: Vec<f64>,
+}
+
+impl FeedbackCounts {
+    /// Empty counts.
+    pub fn new(coder: TileCoder, n_actions: usize) -> Self {
+        let n = coder.len() * n_actions;
+        Self { coder, n_actions, delta: vec![0.0; n] }
+    }
+
+    /// Adds one credited feedback value about action `a` at `x`.
+    pub fn add(&mut self, x: &[f64], a: usize, value: f64, weight: f64) {
+        let mut tiles = Vec::new();
+        self.coder.active(x, &mut tiles);
+        let len = self.coder.len();
+        for &t in &tiles {
+            self.delta[a * len + t] += value * weight;
+        }
+    }
+
+    /// The feedback policy at `x` for consistency `c` (uniform where nothing was said).
+    pub fn policy(&self, x: &[f64], c: f64) -> Vec<f64> {
+        let mut tiles = Vec::new();
+        self.coder.active(x, &mut tiles);
+        let len = self.coder.len();
+        let c = c.clamp(1e-6, 1.0 - 1e-6);
+        let p: Vec<f64> = (0..self.n_actions)
+            .map(|a| {
+                let d =
+                    tiles.iter().map(|&t| self.delta[a * len + t]).sum::<f64>() / tiles.len().max(1) as f64;
+                let (yes, no) = (c.powf(d), (1.0 - c).powf(d));
+                yes / (yes + no)
+            })
+            .collect();
+        let z: f64 = p.iter().sum();
+        p.iter().map(|x| x / z.max(1e-300)).collect()
+    }
+}

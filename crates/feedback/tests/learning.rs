@@ -71,9 +71,19 @@ fn the_keepaway_experiment_reports_its_series_deterministically() {
     let a = config.run(&|_, _| {}).unwrap();
     let b = config.run(&|_, _| {}).unwrap();
     assert_eq!(a.rows, b.rows);
-    for s in
-        ["r_only", "h_only", "arl", "arl_gamma", "tamer_rl", "w_h", "w_r", "random", "hold", "hand_coded"]
-    {
+    for s in [
+        "r_only",
+        "h_only",
+        "arl",
+        "arl_gamma",
+        "tamer_rl",
+        "policy_shaping",
+        "w_h",
+        "w_r",
+        "random",
+        "hold",
+        "hand_coded",
+    ] {
         assert_eq!(a.series(s).len(), config.episodes / config.block, "{s}");
     }
 }

@@ -3,8 +3,9 @@
 //! (`h_only`, TAMER-style), and from both through the ARL merge without (`arl`) and with (`arl_gamma`)
 //! gamma credit assignment, over several seeds, beside the random, always-hold and hand-coded keepers
 //! (`random`, `hold`, `hand_coded`, measured once and drawn flat). `w_h` and `w_r` are `arl_gamma`'s merge
-//! weights. `tamer_rl` is TAMER+RL's action biasing with the same feedback model and gamma credit. Policy
-//! Shaping (Advise) is not built yet. The teacher judges against a Sarsa keeper trained beforehand (the oracle), right with
+//! weights. `tamer_rl` is TAMER+RL's action biasing with the same feedback model and gamma credit;
+//! `policy_shaping` is Advise's feedback policy from credited counts, multiplied with a Boltzmann policy over
+//! Q_R. The teacher judges against a Sarsa keeper trained beforehand (the oracle), right with
 //! probability C = 0.9, on 30% of the decisions, after a gamma(2, 0.28 s) delay.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -96,7 +97,14 @@ impl KeepawayExperiment {
         self.check()?;
         let mut oracle = SarsaLambda::new(TileCoder::keepaway(), 3, self.arl.sarsa.clone())?;
         train_keepaway(&mut oracle, self.oracle_episodes, self.seed.wrapping_add(12_345))?;
-        let methods = [Method::ROnly, Method::HOnly, Method::Arl, Method::ArlGamma, Method::TamerRl];
+        let methods = [
+            Method::ROnly,
+            Method::HOnly,
+            Method::Arl,
+            Method::ArlGamma,
+            Method::TamerRl,
+            Method::PolicyShaping,
+        ];
         let done = AtomicUsize::new(0);
         let jobs: Vec<(usize, usize)> =
             (0..methods.len()).flat_map(|m| (0..self.seeds).map(move |k| (m, k))).collect();
@@ -145,28 +153,36 @@ impl KeepawayExperiment {
         let x_end = (blocks * self.block) as f64;
         let end = |name: &str| rows.iter().find(|r| r.series == name && r.x == x_end).cloned();
         let mut notes = Vec::new();
-        if let (Some(r), Some(h), Some(a), Some(g), Some(tr), Some(hc)) =
-            (end("r_only"), end("h_only"), end("arl"), end("arl_gamma"), end("tamer_rl"), end("hand_coded"))
-        {
+        if let (Some(r), Some(h), Some(a), Some(g), Some(tr), Some(ps), Some(hc)) = (
+            end("r_only"),
+            end("h_only"),
+            end("arl"),
+            end("arl_gamma"),
+            end("tamer_rl"),
+            end("policy_shaping"),
+            end("hand_coded"),
+        ) {
             let fmt = |r: &Row| format!("{:.2} [{:.2}, {:.2}]", r.mean, r.ci_low, r.ci_high);
             notes.push(format!(
-                "last {} episodes: r_only {}, h_only {}, arl {}, arl_gamma {}, tamer_rl {}; hand-coded {}",
+                "last {} episodes: r_only {}, h_only {}, arl {}, arl_gamma {}, tamer_rl {}, policy_shaping {}; hand-coded {}",
                 self.block,
                 fmt(&r),
                 fmt(&h),
                 fmt(&a),
                 fmt(&g),
                 fmt(&tr),
+                fmt(&ps),
                 fmt(&hc)
             ));
             let above = |x: &Row, y: &Row| x.ci_low > y.ci_high;
             let best = if g.mean >= a.mean { &g } else { &a };
             notes.push(format!(
-                "targets (non-overlapping 95% intervals at the end): ARL above R only: {}; above H only: {}; gamma credit above none: {}; ARL at least TAMER+RL: {}",
+                "targets (non-overlapping 95% intervals at the end): ARL above R only: {}; above H only: {}; gamma credit above none: {}; ARL at least TAMER+RL: {}; at least Policy Shaping: {}",
                 if above(best, &r) { "met" } else { "NOT met" },
                 if above(best, &h) { "met" } else { "NOT met" },
                 if above(&g, &a) { "met" } else { "NOT met" },
-                if best.mean >= tr.mean { "met" } else { "NOT met" }
+                if best.mean >= tr.mean { "met" } else { "NOT met" },
+                if best.mean >= ps.mean { "met" } else { "NOT met" }
             ));
         }
         Ok(ExperimentOutput {
