@@ -4,7 +4,9 @@
 //! separate `terminated` and `truncated`), its conformance checker [`check_env`], and [`Tetris`]
 //! (placement-level, 10x20 or 10x10) with the Dellacherie and Bertsekas-Ioffe features and the hand-tuned
 //! [`Dellacherie`] player; 3 vs 2 [`Keepaway`] with the benchmark's 13 state variables, SMDP steps and the
-//! [`hand_coded`] keeper. The learners, teachers and the ARL merge come next (issue 4).
+//! [`hand_coded`] keeper; tile-coded SMDP [`SarsaLambda`], [`SimulatedTeacher`]s with gamma delays and
+[`credit`] assignment, the ARL [`Merge`] with TAMER+RL and Policy Shaping baselines ([`train_keepaway_arl`]),
+and [`HumanQuery`] for deciding when to ask a person.
 //!
 //! ```
 //! use hri_feedback::{Dellacherie, Env, Tetris, check_env, play};
@@ -22,6 +24,7 @@ pub mod error;
 pub mod experiments;
 pub mod keepaway;
 pub mod learn;
+pub mod query;
 pub mod teacher;
 pub mod tetris;
 
@@ -30,6 +33,7 @@ pub use env::{Env, EnvFinding, EnvReport, Transition, check_env};
 pub use error::{Error, Result};
 pub use keepaway::{Field, Keepaway, KeepawayObs, Vec2, hand_coded, play_keepaway, train_keepaway};
 pub use learn::{FeedbackModel, SarsaLambda, SarsaParams, TileCoder};
+pub use query::{HumanQuery, QueryDecision, Question};
 pub use teacher::{Feedback, GammaDelay, SimulatedTeacher, TeacherParams, credit};
 pub use tetris::{
     Afterstate, Board, DELLACHERIE_WEIGHTS, Dellacherie, GameResult, Piece, RandomPlayer, Tetris, TetrisObs,

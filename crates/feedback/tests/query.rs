@@ -1,0 +1,61 @@
+//! Asking for help: information gain of questions, asking only when worth it, merging answers, learning
+//! the person's reliability. The beliefs are HL-search-like: a target's cell over rooms of a grid.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use hri_feedback::*;
+
+/// A 4-room world of 10 cells each; the belief puts `room_mass[r]` uniformly over room r.
+fn belief(room_mass: [f64; 4]) -> Vec<f64> {
+    (0..40).map(|i| room_mass[i / 10] / 10.0).collect()
+}
+
+fn room(r: usize) -> Question {
+    Question::YesNo { text: format!("is the target in room {r}?"), states: (r * 10..r * 10 + 10).collect() }
+}
+
+#[test]
+fn the_best_question_splits_the_mass_and_a_useless_person_is_never_asked() {
+    let person = HumanQuery::new(0.05, 0.9, 10.0).unwrap();
+    let b = belief([0.5, 0.2, 0.2, 0.1]);
+    let candidates: Vec<Question> = (0..4).map(room).collect();
+    let d = person.best_question(&b, &candidates).unwrap().unwrap();
+    assert_eq!(d.question, 0, "room 0 holds half the mass");
+    assert!(d.ask && d.gain > 0.05);
+    let which = Question::Choice {
+        text: "which room?".into(),
+        options: (0..4).map(|r| (r * 10..r * 10 + 10).collect()).collect(),
+    };
+    assert!(
+        person.information_gain(&b, &which).unwrap() > d.gain,
+        "a choice among rooms tells more than yes/no"
+    );
+    let coin = HumanQuery::new(0.05, 0.5, 10.0).unwrap();
+    assert!(coin.information_gain(&b, &room(0)).unwrap() < 1e-12);
+    assert!(!coin.best_question(&b, &candidates).unwrap().unwrap().ask);
+    let sure = belief([1.0, 0.0, 0.0, 0.0]);
+    assert!(
+        !person.best_question(&sure, &candidates).unwrap().unwrap().ask,
+        "nothing to learn from a certain belief"
+    );
+}
+
+#[test]
+fn answers_update_the_belief_by_the_reliability() {
+    let person = HumanQuery::new(0.0, 0.8, 100.0).unwrap();
+    let mut b = belief([0.25; 4]);
+    person.update(&mut b, &room(2), 1).unwrap();
+    assert!((b.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    let in_room: f64 = b[20..30].iter().sum();
+    assert!((in_room - 0.25 * 0.8 / (0.25 * 0.8 + 0.75 * 0.2)).abs() < 1e-9, "{in_room}");
+    assert!(person.update(&mut b, &room(2), 5).is_err());
+    assert!(person.information_gain(&[0.5, 0.6], &room(0)).is_err(), "not a distribution");
+}
+
+#[test]
+fn the_reliability_is_learned_from_outcomes() {
+    let mut person = HumanQuery::new(0.05, 0.5, 2.0).unwrap();
+    for k in 0..1000 {
+        person.record_outcome(k % 5 != 0);
+    }
+    assert!((person.reliability() - 0.8).abs() < 0.01, "{}", person.reliability());
+}
