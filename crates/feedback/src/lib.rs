@@ -5,8 +5,8 @@
 //! (placement-level, 10x20 or 10x10) with the Dellacherie and Bertsekas-Ioffe features and the hand-tuned
 //! [`Dellacherie`] player; 3 vs 2 [`Keepaway`] with the benchmark's 13 state variables, SMDP steps and the
 //! [`hand_coded`] keeper; tile-coded SMDP [`SarsaLambda`], [`SimulatedTeacher`]s with gamma delays and
-[`credit`] assignment, the ARL [`Merge`] with TAMER+RL and Policy Shaping baselines ([`train_keepaway_arl`]),
-and [`HumanQuery`] for deciding when to ask a person.
+//! [`credit`] assignment, the ARL [`Merge`] with TAMER+RL and Policy Shaping baselines ([`train_keepaway_arl`]),
+//! and [`HumanQuery`] for deciding when to ask a person.
 //!
 //! ```
 //! use hri_feedback::{Dellacherie, Env, Tetris, check_env, play};
