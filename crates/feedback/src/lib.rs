@@ -37,5 +37,5 @@ pub use query::{HumanQuery, QueryDecision, Question};
 pub use teacher::{Feedback, GammaDelay, SimulatedTeacher, TeacherParams, credit};
 pub use tetris::{
     Afterstate, Board, DELLACHERIE_WEIGHTS, Dellacherie, GameResult, Piece, RandomPlayer, Tetris, TetrisObs,
-    TetrisPlayer, bertsekas_ioffe_features, dellacherie_features, place, play,
+    TetrisPlayer, bertsekas_ioffe_features, dellacherie_features, place, place_on, play,
 };

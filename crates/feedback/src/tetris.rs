@@ -124,13 +124,27 @@ pub struct Afterstate {
 
 /// Places `piece` in `rotation` at `column` on `board`. `None` when the placement does not fit the walls.
 pub fn place(board: &Board, piece: Piece, rotation: usize, column: usize) -> Option<Afterstate> {
+    place_on(board, &board.heights(), piece, rotation, column)
+}
+
+/// [`place`] with the board's column heights already computed ([`Board::heights`]): a player scoring every
+/// placement of a piece computes them once, not once per placement.
+pub fn place_on(
+    board: &Board,
+    heights: &[usize],
+    piece: Piece,
+    rotation: usize,
+    column: usize,
+) -> Option<Afterstate> {
     let cells = piece.rotations().get(rotation)?;
     let pw = cells.iter().map(|c| c.0 as usize).max().unwrap_or(0) + 1;
     let ph = cells.iter().map(|c| c.1 as usize).max().unwrap_or(0) + 1;
     if column + pw > board.width {
         return None;
     }
-    let heights = board.heights();
+    if heights.len() != board.width {
+        return None;
+    }
     // The piece rests where its lowest cell in some column meets that column's stack.
     let mut landing = 0usize;
     for dx in 0..pw {
@@ -241,6 +255,8 @@ pub struct TetrisObs {
 #[derive(Clone, Debug)]
 pub struct Tetris {
     board: Board,
+    /// Column heights of `board`, kept with it.
+    heights: Vec<usize>,
     piece: Piece,
     rng: Xoshiro256PlusPlus,
     started: bool,
@@ -271,6 +287,7 @@ impl Tetris {
     fn sized(width: usize, height: usize) -> Self {
         Self {
             board: Board::empty(width, height),
+            heights: vec![0; width],
             piece: Piece::O,
             rng: Xoshiro256PlusPlus::seed_from_u64(0),
             started: false,
@@ -304,7 +321,7 @@ impl Tetris {
     /// The afterstate of a legal action (None when illegal).
     pub fn afterstate(&self, action: usize) -> Option<Afterstate> {
         let w = self.board.width;
-        place(&self.board, self.piece, action / w, action % w)
+        place_on(&self.board, &self.heights, self.piece, action / w, action % w)
     }
 
     fn observe(&self) -> TetrisObs {
@@ -321,6 +338,7 @@ impl Env for Tetris {
 
     fn reset(&mut self, seed: u64) -> TetrisObs {
         self.board = Board::empty(self.board.width, self.board.height);
+        self.heights = vec![0; self.board.width];
         self.rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         self.started = true;
         self.over = false;
@@ -345,6 +363,7 @@ impl Env for Tetris {
         let reward = if terminated { 0.0 } else { after.lines as f64 };
         if !terminated {
             self.board = after.board;
+            self.heights = self.board.heights();
             self.lines += after.lines as u64;
             self.draw();
         }

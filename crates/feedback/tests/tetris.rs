@@ -126,6 +126,8 @@ proptest! {
             let a = legal[m % legal.len()];
             let before: u32 = game.board().rows.iter().map(|r| r.count_ones()).sum();
             let after = game.afterstate(a).unwrap();
+            // The game's cached column heights give the same afterstate as computing them afresh.
+            prop_assert_eq!(Some(after.clone()), place(game.board(), game.piece(), a / 10, a % 10));
             let t = game.step(a).unwrap();
             if t.terminated { break; }
             let now: u32 = game.board().rows.iter().map(|r| r.count_ones()).sum();
