@@ -6,6 +6,23 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::sensor::{SceneObservation, SensorModel};
 
+/// Bayes' rule on a dense distribution: multiplies each probability by `likelihood(state)` and
+/// renormalises. When nothing is left (the observation is impossible under the distribution) the
+/// distribution is left unchanged and the error names `observation()`.
+pub fn bayes(
+    p: &mut [f64],
+    likelihood: impl Fn(usize) -> f64,
+    observation: impl FnOnce() -> String,
+) -> Result<()> {
+    let next: Vec<f64> = p.iter().enumerate().map(|(s, x)| x * likelihood(s)).collect();
+    let z: f64 = next.iter().sum();
+    if z.is_nan() || z <= 0.0 || !z.is_finite() {
+        return Err(Error::ImpossibleObservation { observation: observation() });
+    }
+    p.iter_mut().zip(next).for_each(|(x, n)| *x = n / z);
+    Ok(())
+}
+
 /// A distribution over the cells of a grid where the target may be; non-free cells hold zero.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GridBelief {

@@ -9,6 +9,7 @@ use std::time::Duration;
 
 use hri_pomdp::{AlphaVectorPolicy, Belief, Pomdp, PomdpBuilder, Space};
 
+use crate::belief::bayes;
 use crate::error::{Result, param};
 use crate::roi::{DecisionRewards, RoiPolicy, act, solve};
 
@@ -116,17 +117,13 @@ impl ImagePolicy {
     /// evidence: the posterior's `absent` mass is the probability that the target is not in this view.
     pub fn update(&self, belief: &mut [f64], roi: usize, said_target: bool) -> Result<()> {
         let (tp, fp) = self.pomdp.rates;
-        for (s, p) in belief.iter_mut().enumerate() {
-            let yes = if s == roi { tp } else { fp };
-            *p *= if said_target { yes } else { 1.0 - yes };
-        }
-        let z: f64 = belief.iter().sum();
-        if z.is_nan() || z <= 0.0 {
-            return Err(crate::Error::ImpossibleObservation {
-                observation: format!("LL answer {said_target} on ROI {roi}"),
-            });
-        }
-        belief.iter_mut().for_each(|p| *p /= z);
-        Ok(())
+        bayes(
+            belief,
+            |s| {
+                let yes = if s == roi { tp } else { fp };
+                if said_target { yes } else { 1.0 - yes }
+            },
+            || format!("LL answer {said_target} on ROI {roi}"),
+        )
     }
 }

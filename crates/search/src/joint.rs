@@ -6,6 +6,7 @@ use std::time::Duration;
 
 use hri_pomdp::{AlphaVectorPolicy, Belief, Pomdp, PomdpBuilder, Space};
 
+use crate::belief::bayes;
 use crate::error::{Result, param};
 use crate::image::ImageAction;
 use crate::roi::{DecisionRewards, OperatorModels, act, solve};
@@ -185,18 +186,20 @@ impl JointPolicy {
     /// Bayes' rule after operator `operator` on ROI `roi` gave `outcome`.
     pub fn update(&self, belief: &mut [f64], roi: usize, operator: usize, outcome: usize) -> Result<()> {
         let h = self.pomdp.models.hypotheses.len();
-        let op = &self.pomdp.models.operators[operator];
-        for (s, p) in belief.iter_mut().enumerate() {
-            let c = (s / h.pow(roi as u32)) % h;
-            *p *= op.confusion[c].get(outcome).copied().unwrap_or(0.0);
-        }
-        let z: f64 = belief.iter().sum();
-        if z.is_nan() || z <= 0.0 {
-            return Err(crate::Error::ImpossibleObservation {
-                observation: format!("outcome {outcome} of {} on ROI {roi}", op.name),
-            });
-        }
-        belief.iter_mut().for_each(|p| *p /= z);
-        Ok(())
+        let op = self
+            .pomdp
+            .models
+            .operators
+            .get(operator)
+            .ok_or_else(|| param("operator", format!("no operator {operator}")))?;
+        let place = h
+            .checked_pow(roi as u32)
+            .filter(|_| roi < self.pomdp.rois)
+            .ok_or_else(|| param("roi", format!("no ROI {roi}")))?;
+        bayes(
+            belief,
+            |s| op.confusion[(s / place) % h].get(outcome).copied().unwrap_or(0.0),
+            || format!("outcome {outcome} of {} on ROI {roi}", op.name),
+        )
     }
 }

@@ -18,6 +18,7 @@ use std::time::Duration;
 use hri_pomdp::{AlphaVectorPolicy, Belief, Pomdp, PomdpBuilder, Sarsop, SarsopParams, Solver, Space};
 use serde::{Deserialize, Serialize};
 
+use crate::belief::bayes;
 use crate::error::{Error, Result, param};
 
 /// One visual operator.
@@ -319,17 +320,11 @@ impl RoiPolicy {
             .operators
             .get(operator)
             .ok_or_else(|| param("operator", format!("no operator {operator}")))?;
-        for (s, p) in belief.iter_mut().enumerate() {
-            *p *= op.confusion.get(s).and_then(|row| row.get(outcome)).copied().unwrap_or(0.0);
-        }
-        let z: f64 = belief.iter().sum();
-        if z.is_nan() || z <= 0.0 {
-            return Err(Error::ImpossibleObservation {
-                observation: format!("outcome {outcome} of `{}`", op.name),
-            });
-        }
-        belief.iter_mut().for_each(|p| *p /= z);
-        Ok(())
+        bayes(
+            belief,
+            |s| op.confusion.get(s).and_then(|row| row.get(outcome)).copied().unwrap_or(0.0),
+            || format!("outcome {outcome} of `{}`", op.name),
+        )
     }
 
     /// The prior it was solved for.

@@ -97,6 +97,11 @@ fn a_perfect_free_operator_makes_the_ll_policy_exact() {
         assert!((ll.stats.declared[h][h] - 1.0).abs() < 1e-9);
         assert!((ll.stats.cost_s[h] - 0.001).abs() < 1e-12, "one look is enough");
     }
+    // A perfect operator cannot report `other` for a surely-`target` ROI: an error, the belief unchanged.
+    let mut sure = vec![1.0, 0.0, 0.0];
+    assert!(matches!(ll.update(&mut sure, 0, 1), Err(Error::ImpossibleObservation { .. })));
+    assert_eq!(sure, vec![1.0, 0.0, 0.0]);
+    assert!(ll.update(&mut sure, 7, 0).unwrap_err().to_string().contains("operator"));
 }
 
 #[test]
