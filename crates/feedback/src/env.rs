@@ -48,6 +48,43 @@ pub trait Env {
     }
 }
 
+/// How one episode went.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Episode {
+    /// Steps taken.
+    pub steps: usize,
+    /// Sum of the rewards.
+    pub total_reward: f64,
+    /// Sum of the steps' durations.
+    pub duration: f64,
+    /// Whether it was cut short (`truncated`) rather than ended.
+    pub truncated: bool,
+}
+
+/// Plays one episode from `seed`: `choose` sees the environment and the observation and returns the
+/// action, or `None` to stop. The episode also stops when no action is legal.
+pub fn run_episode<E: Env>(
+    env: &mut E,
+    seed: u64,
+    mut choose: impl FnMut(&E, &E::Obs) -> Option<usize>,
+) -> Result<Episode> {
+    let mut obs = env.reset(seed);
+    let mut episode = Episode::default();
+    while !env.legal_actions().is_empty() {
+        let Some(a) = choose(env, &obs) else { break };
+        let t = env.step(a)?;
+        episode.steps += 1;
+        episode.total_reward += t.reward;
+        episode.duration += t.duration;
+        if t.terminated || t.truncated {
+            episode.truncated = t.truncated;
+            break;
+        }
+        obs = t.obs;
+    }
+    Ok(episode)
+}
+
 /// One finding of [`check_env`].
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct EnvFinding {

@@ -520,17 +520,8 @@ pub fn play_keepaway(
     seed: u64,
     mut policy: impl FnMut(&KeepawayObs) -> usize,
 ) -> Result<f64> {
-    let mut obs = env.reset(seed);
-    if env.legal_actions().is_empty() {
-        return Ok(env.seconds());
-    }
-    loop {
-        let t = env.step(policy(&obs))?;
-        if t.terminated || t.truncated {
-            return Ok(env.seconds());
-        }
-        obs = t.obs;
-    }
+    crate::env::run_episode(env, seed, |_, obs| Some(policy(obs)))?;
+    Ok(env.seconds())
 }
 
 /// Trains an SMDP Sarsa(λ) keeper (one learner shared by the three keepers, tile-coded 13 variables) for

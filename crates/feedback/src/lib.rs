@@ -29,7 +29,7 @@ pub mod teacher;
 pub mod tetris;
 
 pub use arl::{ArlParams, ArlRun, Merge, Method, train_keepaway_arl};
-pub use env::{Env, EnvFinding, EnvReport, Transition, check_env};
+pub use env::{Env, EnvFinding, EnvReport, Episode, Transition, check_env, run_episode};
 pub use error::{Error, Result};
 pub use keepaway::{Field, Keepaway, KeepawayObs, Vec2, hand_coded, play_keepaway, train_keepaway};
 pub use learn::{FeedbackModel, SarsaLambda, SarsaParams, TileCoder};

@@ -453,18 +453,6 @@ pub struct GameResult {
 
 /// Plays one game from `seed` to its end.
 pub fn play(game: &mut Tetris, player: &mut dyn TetrisPlayer, seed: u64) -> Result<GameResult> {
-    game.reset(seed);
-    loop {
-        let Some(a) = player.choose(game) else {
-            return Ok(GameResult { lines: game.lines(), placements: game.placements(), truncated: false });
-        };
-        let t = game.step(a)?;
-        if t.terminated || t.truncated {
-            return Ok(GameResult {
-                lines: game.lines(),
-                placements: game.placements(),
-                truncated: t.truncated,
-            });
-        }
-    }
+    let episode = crate::env::run_episode(game, seed, |g, _| player.choose(g))?;
+    Ok(GameResult { lines: game.lines(), placements: game.placements(), truncated: episode.truncated })
 }
