@@ -1,12 +1,14 @@
 //! `hri feedback ...`: environments and (as issue 4 grows) the ARL experiments.
 
-use std::path::PathBuf;
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+
+use crate::experiment::{OutputArgs, finish, progress_bar};
 use clap::{Args, Subcommand, ValueEnum};
-use hri_feedback::experiments::Row;
 use hri_feedback::experiments::keepaway::KeepawayExperiment;
+use hri_feedback::experiments::{ExperimentOutput, Row};
 use hri_feedback::{
     Dellacherie, Keepaway, RandomPlayer, Tetris, TetrisPlayer, hand_coded, play, play_keepaway,
 };
@@ -36,15 +38,8 @@ pub enum ExperimentName {
 pub struct ExperimentArgs {
     /// The experiment.
     pub name: ExperimentName,
-    /// Output folder (default: results/feedback-NAME).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// First seed.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// A small configuration that finishes in seconds (for smoke tests).
-    #[arg(long)]
-    pub quick: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// Independent learners per method (default 10, 3 with --quick).
     #[arg(long)]
     pub seeds: Option<usize>,
@@ -92,8 +87,9 @@ pub fn run(command: FeedbackCommand) -> Result<()> {
 }
 
 fn experiment(args: &ExperimentArgs) -> Result<()> {
-    let mut config = if args.quick { KeepawayExperiment::quick() } else { KeepawayExperiment::default() };
-    config.seed = args.seed;
+    let mut config =
+        if args.output.quick { KeepawayExperiment::quick() } else { KeepawayExperiment::default() };
+    config.seed = args.output.seed;
     if let Some(n) = args.seeds {
         config.seeds = n;
     }
@@ -114,11 +110,9 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
         "training the oracle ({} episodes), then {} keepers per method (R only, H only, ARL, ARL + gamma credit, TAMER+RL, Policy Shaping) for {} episodes each...",
         config.oracle_episodes, config.seeds, config.episodes
     );
-    let bar = indicatif::ProgressBar::new(6 * config.seeds as u64);
+    let bar = progress_bar(6 * config.seeds, "learners");
     let out = config.run(&|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
-    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/feedback-{name}")));
-    out.write(&dir).with_context(|| format!("writing the results into {}", dir.display()))?;
     let names = ["r_only", "h_only", "arl", "arl_gamma", "tamer_rl", "policy_shaping", "w_h"];
     print!("{:>9}", "episodes");
     for n in names {
@@ -138,9 +132,10 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
             println!("{name:>10}: {:.2} s [{:.2}, {:.2}] over {} episodes", r.mean, r.ci_low, r.ci_high, r.n);
         }
     }
-    for note in &out.notes {
-        println!("{note}");
-    }
+    finish(&out, &args.output.dir("feedback", name), |out, path| plot_keepaway(out, path, &config))
+}
+
+fn plot_keepaway(out: &ExperimentOutput, path: &Path, config: &KeepawayExperiment) -> Result<()> {
     let pick = |names: &[(&str, &str)]| -> Vec<(String, Vec<&Row>)> {
         names.iter().map(|(s, l)| (l.to_string(), out.series(s))).collect()
     };
@@ -160,7 +155,7 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
         _ => "Keepaway 3v2: reward, human feedback and their merge".to_string(),
     };
     crate::plot::write_plot(
-        &dir.join("plot.png"),
+        path,
         &title,
         "training episode",
         &[
@@ -177,14 +172,7 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
                 log_y: false,
             },
         ],
-    )?;
-    println!(
-        "results: {}/results.csv, plot: {}/plot.png, config: {}/config.json",
-        dir.display(),
-        dir.display(),
-        dir.display()
-    );
-    Ok(())
+    )
 }
 
 fn bench_keepaway(args: &BenchArgs) -> Result<()> {

@@ -10,6 +10,7 @@ use hri_search::experiments::hierarchy::HierarchyExperiment;
 use hri_search::experiments::kernel::KernelExperiment;
 use hri_search::experiments::team::TeamExperiment;
 
+use crate::experiment::{OutputArgs, finish, progress_bar};
 use crate::plot::{Panel, write_plot};
 
 /// Visual search: the HL/IL/LL planner.
@@ -35,15 +36,8 @@ pub enum ExperimentName {
 pub struct ExperimentArgs {
     /// The experiment.
     pub name: ExperimentName,
-    /// Output folder (default: results/search-NAME).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Seed of every random draw.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// A small configuration that finishes in about a minute (for smoke tests).
-    #[arg(long)]
-    pub quick: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// Trials (kernel) or simulated images (hierarchy) per point (default: 1000; fewer with --quick).
     #[arg(long)]
     pub trials: Option<usize>,
@@ -62,46 +56,23 @@ pub fn run(command: SearchCommand) -> Result<()> {
     }
 }
 
-fn progress_bar(total: usize, what: &str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(total as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(&format!(
-            "{what} {{bar:40}} {{pos}}/{{len}} [{{elapsed}} < {{eta}}]"
-        ))
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar
-}
-
 fn experiment(args: ExperimentArgs) -> Result<()> {
     let name = match args.name {
         ExperimentName::Kernel => "kernel",
         ExperimentName::Hierarchy => "hierarchy",
         ExperimentName::Team => "team",
     };
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("results/search-{name}")));
     let output = match args.name {
         ExperimentName::Kernel => kernel(&args)?,
         ExperimentName::Hierarchy => hierarchy(&args)?,
         ExperimentName::Team => team(&args)?,
     };
-    output.write(&out).with_context(|| format!("writing the results into {}", out.display()))?;
-    plot(&output, &out.join("plot.png"))?;
-    for note in &output.notes {
-        println!("{note}");
-    }
-    println!(
-        "results: {}/results.csv, plot: {}/plot.png, config: {}/config.json",
-        out.display(),
-        out.display(),
-        out.display()
-    );
-    Ok(())
+    finish(&output, &args.output.dir("search", name), plot)
 }
 
 fn kernel(args: &ExperimentArgs) -> Result<ExperimentOutput> {
-    let mut config = if args.quick { KernelExperiment::quick() } else { KernelExperiment::default() };
-    config.seed = args.seed;
+    let mut config = if args.output.quick { KernelExperiment::quick() } else { KernelExperiment::default() };
+    config.seed = args.output.seed;
     if let Some(t) = args.trials {
         config.trials = t;
     }
@@ -163,8 +134,9 @@ fn kernel(args: &ExperimentArgs) -> Result<ExperimentOutput> {
 }
 
 fn hierarchy(args: &ExperimentArgs) -> Result<ExperimentOutput> {
-    let mut config = if args.quick { HierarchyExperiment::quick() } else { HierarchyExperiment::default() };
-    config.seed = args.seed;
+    let mut config =
+        if args.output.quick { HierarchyExperiment::quick() } else { HierarchyExperiment::default() };
+    config.seed = args.output.seed;
     if let Some(n) = args.trials {
         config.episodes = n;
     }
@@ -236,8 +208,8 @@ fn hierarchy(args: &ExperimentArgs) -> Result<ExperimentOutput> {
 }
 
 fn team(args: &ExperimentArgs) -> Result<ExperimentOutput> {
-    let mut config = if args.quick { TeamExperiment::quick() } else { TeamExperiment::default() };
-    config.seed = args.seed;
+    let mut config = if args.output.quick { TeamExperiment::quick() } else { TeamExperiment::default() };
+    config.seed = args.output.seed;
     if let Some(n) = args.trials {
         config.trials = n;
     }
