@@ -139,11 +139,8 @@ impl GridBelief {
         view: &[u32],
         obs: SceneObservation,
     ) -> Result<()> {
-        let likelihood = sensor.likelihood(grid, from, view, obs)?;
-        let mut next: Vec<f64> = self.p.iter().map(|x| x * likelihood.outside).collect();
-        for &(s, l) in &likelihood.inside {
-            next[s] = self.p[s] * l;
-        }
+        let mut next = self.p.clone();
+        sensor.likelihood(grid, from, view, obs)?.multiply(&mut next);
         let z: f64 = next.iter().sum();
         if !(z > 0.0 && z.is_finite()) {
             return Err(Error::ImpossibleObservation { observation: format!("{obs:?} from {from:?}") });

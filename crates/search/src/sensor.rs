@@ -25,6 +25,29 @@ pub struct Likelihood {
     pub inside: Vec<(usize, f64)>,
 }
 
+impl Likelihood {
+    /// Multiplies a distribution (one value per cell) by the likelihood, without normalising.
+    pub fn multiply(&self, p: &mut [f64]) {
+        let inside: Vec<(usize, f64)> =
+            self.inside.iter().filter_map(|&(s, l)| p.get(s).map(|x| (s, x * l))).collect();
+        p.iter_mut().for_each(|x| *x *= self.outside);
+        for (s, v) in inside {
+            p[s] = v;
+        }
+    }
+
+    /// Adds the log-likelihood to log-evidence (one value per cell).
+    pub fn add_log(&self, e: &mut [f64]) {
+        let inside: Vec<(usize, f64)> =
+            self.inside.iter().filter_map(|&(s, l)| e.get(s).map(|x| (s, x + l.ln()))).collect();
+        let outside = self.outside.ln();
+        e.iter_mut().for_each(|x| *x += outside);
+        for (s, v) in inside {
+            e[s] = v;
+        }
+    }
+}
+
 /// Detection model of a scene analysis from a viewpoint cell.
 ///
 /// The robot pans its camera at the viewpoint, so the field of view is the square window of Chebyshev radius

@@ -67,14 +67,7 @@ impl BeliefExchange {
         view: &[u32],
         obs: SceneObservation,
     ) -> Result<()> {
-        let l = sensor.likelihood(grid, from, view, obs)?;
-        let outside = l.outside.ln();
-        let mut next = self.own.clone();
-        next.iter_mut().for_each(|e| *e += outside);
-        for (s, v) in l.inside {
-            next[s] = self.own[s] + v.ln();
-        }
-        self.own = next;
+        sensor.likelihood(grid, from, view, obs)?.add_log(&mut self.own);
         Ok(())
     }
 
