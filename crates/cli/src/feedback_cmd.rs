@@ -8,6 +8,7 @@ use anyhow::{Context, Result, bail};
 use crate::experiment::{OutputArgs, finish, progress_bar};
 use clap::{Args, Subcommand, ValueEnum};
 use hri_feedback::experiments::keepaway::KeepawayExperiment;
+use hri_feedback::experiments::tetris::TetrisExperiment;
 use hri_feedback::experiments::{ExperimentOutput, Row};
 use hri_feedback::{
     Dellacherie, Keepaway, RandomPlayer, Tetris, TetrisPlayer, hand_coded, play, play_keepaway,
@@ -22,6 +23,16 @@ pub enum FeedbackCommand {
     Bench(BenchArgs),
     /// Reproduce a learning result: writes results.csv, plot.png and config.json.
     Experiment(ExperimentArgs),
+    /// Teach a learner yourself, in the terminal, with y/n after each of its moves.
+    #[command(subcommand)]
+    Teach(TeachCommand),
+}
+
+/// What to teach.
+#[derive(Subcommand, Debug)]
+pub enum TeachCommand {
+    /// The Tetris player: each placement is drawn; answer y, n, Enter (nothing) or q.
+    Tetris(crate::teach::TeachArgs),
 }
 
 /// Which experiment.
@@ -31,6 +42,8 @@ pub enum ExperimentName {
     Keepaway,
     /// The same with a teacher that is intentionally wrong for the middle third of training.
     WrongTeacher,
+    /// Tetris 10x10: lines per game for R only, H only, ARL and the baselines, beside random and Dellacherie.
+    Tetris,
 }
 
 /// Arguments of `hri feedback experiment`.
@@ -40,10 +53,10 @@ pub struct ExperimentArgs {
     pub name: ExperimentName,
     #[command(flatten)]
     pub output: OutputArgs,
-    /// Independent learners per method (default 10, 3 with --quick).
+    /// Independent learners per method (default 10 for Keepaway, 40 for Tetris; 3 with --quick).
     #[arg(long)]
     pub seeds: Option<usize>,
-    /// Training episodes per learner (default 3000, 600 with --quick).
+    /// Training episodes (games) per learner (Keepaway 3000, Tetris 400; fewer with --quick).
     #[arg(long)]
     pub episodes: Option<usize>,
 }
@@ -83,10 +96,14 @@ pub fn run(command: FeedbackCommand) -> Result<()> {
             EnvName::Keepaway => bench_keepaway(&args),
         },
         FeedbackCommand::Experiment(args) => experiment(&args),
+        FeedbackCommand::Teach(TeachCommand::Tetris(args)) => crate::teach::teach_tetris(&args),
     }
 }
 
 fn experiment(args: &ExperimentArgs) -> Result<()> {
+    if matches!(args.name, ExperimentName::Tetris) {
+        return experiment_tetris(args);
+    }
     let mut config =
         if args.output.quick { KeepawayExperiment::quick() } else { KeepawayExperiment::default() };
     config.seed = args.output.seed;
@@ -98,7 +115,7 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
         config.block = config.block.min(n);
     }
     let name = match args.name {
-        ExperimentName::Keepaway => "keepaway",
+        ExperimentName::Keepaway | ExperimentName::Tetris => "keepaway",
         ExperimentName::WrongTeacher => {
             config.arl.teacher.wrong_from = Some(config.episodes / 3);
             config.arl.teacher.wrong_until = Some(2 * config.episodes / 3);
@@ -113,8 +130,68 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
     let bar = progress_bar(6 * config.seeds, "learners");
     let out = config.run(&|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
+    print_curves(&out, "episodes", &["random", "hold", "hand_coded"], "s");
+    let title = match (config.arl.teacher.wrong_from, config.arl.teacher.wrong_until) {
+        (Some(a), Some(b)) => format!("Keepaway 3v2: the teacher is wrong on purpose in episodes {a}..{b}"),
+        _ => "Keepaway 3v2: reward, human feedback and their merge".to_string(),
+    };
+    let series = [
+        ("r_only", "R only (Sarsa)"),
+        ("h_only", "H only (TAMER-style)"),
+        ("arl", "ARL"),
+        ("arl_gamma", "ARL + gamma credit"),
+        ("tamer_rl", "TAMER+RL"),
+        ("policy_shaping", "Policy Shaping"),
+        ("hand_coded", "hand-coded"),
+        ("random", "random"),
+    ];
+    let panel = format!("mean over {} learners, 95% intervals", config.seeds);
+    finish(&out, &args.output.dir("feedback", name), |out, path| {
+        plot_curves(out, path, &title, "training episode", &panel, "episode seconds", &series)
+    })
+}
+
+fn experiment_tetris(args: &ExperimentArgs) -> Result<()> {
+    let mut config = if args.output.quick { TetrisExperiment::quick() } else { TetrisExperiment::default() };
+    config.seed = args.output.seed;
+    if let Some(n) = args.seeds {
+        config.seeds = n;
+    }
+    if let Some(n) = args.episodes {
+        config.games = n;
+        config.block = config.block.min(n);
+    }
+    config.check()?;
+    println!(
+        "Tetris {}x{}: {} players per method (R only, H only, ARL, ARL + gamma credit, TAMER+RL, Policy Shaping) for {} games each, games cut at {} placements...",
+        config.arl.width, config.arl.height, config.seeds, config.games, config.arl.max_placements
+    );
+    let bar = progress_bar(6 * config.seeds, "learners");
+    let out = config.run(&|done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    print_curves(&out, "games", &["random", "dellacherie"], "lines");
+    let series = [
+        ("r_only", "R only (policy gradient)"),
+        ("h_only", "H only (TAMER)"),
+        ("arl", "ARL"),
+        ("arl_gamma", "ARL + gamma credit"),
+        ("tamer_rl", "TAMER+RL"),
+        ("policy_shaping", "Policy Shaping"),
+        ("dellacherie", "Dellacherie"),
+        ("random", "random"),
+    ];
+    let title =
+        format!("Tetris {}x{}: reward, human feedback and their merge", config.arl.width, config.arl.height);
+    let panel = format!("mean over {} learners, 95% intervals", config.seeds);
+    finish(&out, &args.output.dir("feedback", "tetris"), |out, path| {
+        plot_curves(out, path, &title, "training game", &panel, "lines per game", &series)
+    })
+}
+
+/// Prints the learning curves of every method and `w_h` as a table, then the flat baselines.
+fn print_curves(out: &ExperimentOutput, x_name: &str, baselines: &[&str], unit: &str) {
     let names = ["r_only", "h_only", "arl", "arl_gamma", "tamer_rl", "policy_shaping", "w_h"];
-    print!("{:>9}", "episodes");
+    print!("{x_name:>9}");
     for n in names {
         print!(" {n:>20}");
     }
@@ -127,44 +204,37 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
         }
         println!();
     }
-    for name in ["random", "hold", "hand_coded"] {
+    for name in baselines {
         if let Some(r) = out.series(name).first() {
-            println!("{name:>10}: {:.2} s [{:.2}, {:.2}] over {} episodes", r.mean, r.ci_low, r.ci_high, r.n);
+            println!(
+                "{name:>12}: {:.2} {unit} [{:.2}, {:.2}] over {} episodes",
+                r.mean, r.ci_low, r.ci_high, r.n
+            );
         }
     }
-    finish(&out, &args.output.dir("feedback", name), |out, path| plot_keepaway(out, path, &config))
 }
 
-fn plot_keepaway(out: &ExperimentOutput, path: &Path, config: &KeepawayExperiment) -> Result<()> {
+/// Two panels: the methods' curves, and `arl_gamma`'s merge weights.
+fn plot_curves(
+    out: &ExperimentOutput,
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    panel: &str,
+    y_label: &str,
+    names: &[(&str, &str)],
+) -> Result<()> {
     let pick = |names: &[(&str, &str)]| -> Vec<(String, Vec<&Row>)> {
         names.iter().map(|(s, l)| (l.to_string(), out.series(s))).collect()
     };
-    let series = pick(&[
-        ("r_only", "R only (Sarsa)"),
-        ("h_only", "H only (TAMER-style)"),
-        ("arl", "ARL"),
-        ("arl_gamma", "ARL + gamma credit"),
-        ("tamer_rl", "TAMER+RL"),
-        ("policy_shaping", "Policy Shaping"),
-        ("hand_coded", "hand-coded"),
-        ("random", "random"),
-    ]);
+    let series = pick(names);
     let weights = pick(&[("w_h", "w_h"), ("w_r", "w_r")]);
-    let title = match (config.arl.teacher.wrong_from, config.arl.teacher.wrong_until) {
-        (Some(a), Some(b)) => format!("Keepaway 3v2: the teacher is wrong on purpose in episodes {a}..{b}"),
-        _ => "Keepaway 3v2: reward, human feedback and their merge".to_string(),
-    };
     crate::plot::write_plot(
         path,
-        &title,
-        "training episode",
+        title,
+        x_label,
         &[
-            crate::plot::Panel {
-                title: format!("mean over {} learners, 95% intervals", config.seeds),
-                y_label: "episode seconds".into(),
-                series,
-                log_y: false,
-            },
+            crate::plot::Panel { title: panel.into(), y_label: y_label.into(), series, log_y: false },
             crate::plot::Panel {
                 title: "merge weights of ARL + gamma credit".into(),
                 y_label: "weight".into(),

@@ -7,6 +7,7 @@ mod plot;
 mod pomdp_cmd;
 mod search_cmd;
 mod sys;
+mod teach;
 
 use clap::{Parser, Subcommand};
 

@@ -29,13 +29,17 @@ fn register_font() -> Result<()> {
     if ok { Ok(()) } else { Err(anyhow!("the embedded plot font did not load")) }
 }
 
-const COLOURS: [RGBColor; 6] = [
+const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(227, 119, 194),
 ];
 
 /// Draws the panels side by side into a PNG: each series as a line with its 95% intervals as error bars.

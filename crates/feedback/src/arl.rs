@@ -16,7 +16,7 @@ use crate::env::Env;
 use crate::error::{Result, param};
 use crate::keepaway::Keepaway;
 use crate::learn::{FeedbackCounts, FeedbackModel, SarsaLambda, SarsaParams, TileCoder};
-use crate::teacher::{Feedback, SimulatedTeacher, TeacherParams, credit};
+use crate::teacher::{Feedback, GammaDelay, SimulatedTeacher, Teacher, TeacherParams, credit};
 
 /// Which signals drive the agent.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -96,6 +96,17 @@ impl Merge {
         self.w_h = (self.w_h + self.eta * push).clamp(0.05, 0.95);
         self.w_r = 1.0 - self.w_h;
     }
+
+    /// Revises the weights of a merge whose policy is differentiable in `log(w_h / w_r)`: `contribution`
+    /// is the policy-gradient estimate of the performance's slope along it (scale-free, clamped to ±1);
+    /// `agreement` is how well H agreed with R this episode and `expected` the level it is compared with.
+    pub fn revise_by_gradient(&mut self, agreement: f64, expected: f64, contribution: f64) {
+        let push = (agreement - expected) + contribution.clamp(-1.0, 1.0);
+        let log_ratio = (self.w_h / self.w_r).ln() + self.eta * push;
+        let ratio = log_ratio.exp();
+        self.w_h = (ratio / (1.0 + ratio)).clamp(0.05, 0.95);
+        self.w_r = 1.0 - self.w_h;
+    }
 }
 
 /// Parameters of an ARL run.
@@ -113,6 +124,11 @@ pub struct ArlParams {
     pub merge: Merge,
     /// TAMER+RL: β is multiplied by this after each episode.
     pub bias_decay: f64,
+    /// Calibration trials before training: the methods with gamma credit fit their delay model by maximum
+    /// likelihood to the teacher's reaction times ([`GammaDelay::calibrate`]).
+    pub calibration_trials: usize,
+    /// The delay model used for credit when calibration gives nothing.
+    pub delay_prior: GammaDelay,
 }
 
 impl Default for ArlParams {
@@ -124,6 +140,8 @@ impl Default for ArlParams {
             h_step: 0.2,
             merge: Merge::default(),
             bias_decay: 0.999,
+            calibration_trials: 30,
+            delay_prior: GammaDelay { shape: 2, scale: 0.5 },
         }
     }
 }
@@ -139,7 +157,7 @@ impl ArlParams {
         if !(self.h_step > 0.0 && self.h_step <= 1.0) {
             return Err(param("h_step", format!("{} must be in (0, 1]", self.h_step)));
         }
-        Ok(())
+        self.delay_prior.check()
     }
 }
 
@@ -154,6 +172,8 @@ pub struct ArlRun {
     pub w_h: Vec<f64>,
     /// Feedback signals received.
     pub feedback: usize,
+    /// The delay model used for credit (fitted in calibration; `None` for methods without gamma credit).
+    pub delay: Option<GammaDelay>,
 }
 
 #[derive(Default)]
@@ -217,15 +237,21 @@ pub fn train_keepaway_arl(
     let teacher = SimulatedTeacher { params: params.teacher.clone() };
     let mut merge = params.merge.clone();
     let uses_r = params.method != Method::HOnly;
-    let gamma = matches!(params.method, Method::ArlGamma | Method::TamerRl | Method::PolicyShaping)
-        .then_some(params.teacher.delay);
+    let mut calibrating = teacher.clone();
+    let gamma =
+        matches!(params.method, Method::ArlGamma | Method::TamerRl | Method::PolicyShaping).then(|| {
+            let times: Vec<f64> = (0..params.calibration_trials)
+                .filter_map(|_| Teacher::reaction_time(&mut calibrating, &mut rng))
+                .collect();
+            GammaDelay::calibrate(params.delay_prior, &times)
+        });
     if params.method == Method::TamerRl {
         // Action biasing as a merge with fixed relative weights: w_r = 1/(1+β), w_h = β/(1+β), β from 1.
         merge.w_r = 0.5;
         merge.w_h = 0.5;
     }
     let mut beta = 1.0;
-    let mut run = ArlRun::default();
+    let mut run = ArlRun { delay: gamma, ..ArlRun::default() };
     let mut mean_len: Option<f64> = None;
     for e in 0..episodes {
         let obs = env.reset(seed.wrapping_mul(1_000_003).wrapping_add(e as u64));

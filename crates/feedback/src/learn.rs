@@ -360,20 +360,26 @@ impl FeedbackCounts {
         }
     }
 
+    /// Advise's factor for action `a` at `x`: `C^Δ / (C^Δ + (1 − C)^Δ)`, 1/2 where nothing was said.
+    pub fn factor(&self, x: &[f64], a: usize, c: f64) -> f64 {
+        let mut tiles = Vec::new();
+        self.coder.active(x, &mut tiles);
+        self.factor_on(&tiles, a, c)
+    }
+
+    fn factor_on(&self, tiles: &[usize], a: usize, c: f64) -> f64 {
+        let len = self.coder.len();
+        let c = c.clamp(1e-6, 1.0 - 1e-6);
+        let d = tiles.iter().map(|&t| self.delta[a * len + t]).sum::<f64>() / tiles.len().max(1) as f64;
+        let (yes, no) = (c.powf(d), (1.0 - c).powf(d));
+        yes / (yes + no)
+    }
+
     /// The feedback policy at `x` for consistency `c` (uniform where nothing was said).
     pub fn policy(&self, x: &[f64], c: f64) -> Vec<f64> {
         let mut tiles = Vec::new();
         self.coder.active(x, &mut tiles);
-        let len = self.coder.len();
-        let c = c.clamp(1e-6, 1.0 - 1e-6);
-        let p: Vec<f64> = (0..self.n_actions)
-            .map(|a| {
-                let d =
-                    tiles.iter().map(|&t| self.delta[a * len + t]).sum::<f64>() / tiles.len().max(1) as f64;
-                let (yes, no) = (c.powf(d), (1.0 - c).powf(d));
-                yes / (yes + no)
-            })
-            .collect();
+        let p: Vec<f64> = (0..self.n_actions).map(|a| self.factor_on(&tiles, a, c)).collect();
         let z: f64 = p.iter().sum();
         p.iter().map(|x| x / z.max(1e-300)).collect()
     }

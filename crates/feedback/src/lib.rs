@@ -5,7 +5,9 @@
 //! (placement-level, 10x20 or 10x10) with the Dellacherie and Bertsekas-Ioffe features and the hand-tuned
 //! [`Dellacherie`] player; 3 vs 2 [`Keepaway`] with the benchmark's 13 state variables, SMDP steps and the
 //! [`hand_coded`] keeper; tile-coded SMDP [`SarsaLambda`], [`SimulatedTeacher`]s with gamma delays and
-//! [`credit`] assignment, the ARL [`Merge`] with TAMER+RL and Policy Shaping baselines ([`train_keepaway_arl`]),
+//! [`credit`] assignment with a delay model fitted to the teacher's reaction times, the ARL [`Merge`] with TAMER+RL and
+//! Policy Shaping baselines on Keepaway ([`train_keepaway_arl`]) and on Tetris with a policy-gradient player
+//! ([`train_tetris_arl`]; any [`Teacher`], a person at a terminal included, through [`train_tetris_with`]),
 //! and [`HumanQuery`] for deciding when to ask a person.
 //!
 //! ```
@@ -27,6 +29,7 @@ pub mod learn;
 pub mod query;
 pub mod teacher;
 pub mod tetris;
+pub mod tetris_arl;
 
 pub use arl::{ArlParams, ArlRun, Merge, Method, train_keepaway_arl};
 pub use env::{Env, EnvFinding, EnvReport, Episode, Transition, check_env, run_episode};
@@ -34,8 +37,14 @@ pub use error::{Error, Result};
 pub use keepaway::{Field, Keepaway, KeepawayObs, Vec2, hand_coded, play_keepaway, train_keepaway};
 pub use learn::{FeedbackModel, SarsaLambda, SarsaParams, TileCoder};
 pub use query::{HumanQuery, QueryDecision, Question};
-pub use teacher::{Feedback, GammaDelay, SimulatedTeacher, TeacherParams, credit};
+pub use teacher::{
+    Decision, Feedback, GammaDelay, SimulatedTeacher, Teacher, TeacherAction, TeacherParams, credit,
+};
 pub use tetris::{
     Afterstate, Board, DELLACHERIE_WEIGHTS, Dellacherie, GameResult, Piece, RandomPlayer, Tetris, TetrisObs,
-    TetrisPlayer, bertsekas_ioffe_features, dellacherie_features, place, place_on, play,
+    TetrisPlayer, bertsekas_ioffe_features, dellacherie_features, place, place_on, play, render_placement,
+};
+pub use tetris_arl::{
+    LinearFeedback, PgParams, PolicyGradient, TetrisArlParams, TetrisRun, placement_features,
+    train_tetris_arl, train_tetris_with,
 };

@@ -41,6 +41,11 @@ impl GammaDelay {
         (0..self.shape).map(|_| -(1.0 - rng.random::<f64>()).ln() * self.scale).sum()
     }
 
+    /// The mean delay, `shape · scale`.
+    pub fn mean(&self) -> f64 {
+        f64::from(self.shape) * self.scale
+    }
+
     /// `P(delay <= x)`.
     pub fn cdf(&self, x: f64) -> f64 {
         if x <= 0.0 {
@@ -53,6 +58,35 @@ impl GammaDelay {
             sum += term;
         }
         (1.0 - (-z).exp() * sum).clamp(0.0, 1.0)
+    }
+
+    /// The maximum-likelihood gamma for measured response times, over integer shapes 1..=20 (at each shape
+    /// the best scale is `mean / shape`). `None` without a positive finite delay.
+    pub fn fit(delays: &[f64]) -> Option<GammaDelay> {
+        let d: Vec<f64> = delays.iter().copied().filter(|d| d.is_finite() && *d > 0.0).collect();
+        if d.is_empty() {
+            return None;
+        }
+        let n = d.len() as f64;
+        let mean = d.iter().sum::<f64>() / n;
+        let mean_log = d.iter().map(|x| x.ln()).sum::<f64>() / n;
+        let loglik = |k: u32| {
+            let k = f64::from(k);
+            let theta = mean / k;
+            // Per sample: (k − 1) ln x − x / θ − k ln θ − ln Γ(k), with ln Γ(k) = ln (k − 1)!.
+            let ln_gamma: f64 = (1..k as u32).map(|i| f64::from(i).ln()).sum();
+            (k - 1.0) * mean_log - mean / theta - k * theta.ln() - ln_gamma
+        };
+        let shape = (1..=20).max_by(|a, b| loglik(*a).total_cmp(&loglik(*b)))?;
+        Some(GammaDelay { shape, scale: mean / f64::from(shape) })
+    }
+
+    /// The delay model after calibration: [`GammaDelay::fit`] from 10 reaction times on, the prior's shape
+    /// with the fitted scale from fewer (one or two trials cannot tell the shape), the prior from none.
+    pub fn calibrate(prior: GammaDelay, times: &[f64]) -> GammaDelay {
+        let usable = times.iter().filter(|d| d.is_finite() && **d > 0.0).count();
+        let fitted = if usable >= 10 { GammaDelay::fit(times) } else { prior.fit_scale(times) };
+        fitted.unwrap_or(prior)
     }
 
     /// The maximum-likelihood scale for observed delays at this shape (`mean / shape`).
@@ -115,6 +149,63 @@ pub struct Feedback {
     pub decided_at: f64,
     /// When the feedback arrives.
     pub arrives_at: f64,
+}
+
+/// What a teacher is shown: one decision of the agent.
+#[derive(Clone, Copy)]
+pub struct Decision<'a> {
+    /// Training episode.
+    pub episode: usize,
+    /// When the decision was made (seconds of the episode).
+    pub time: f64,
+    /// Whether the oracle calls the action right (simulated teachers judge by it; people judge by `view`).
+    pub right: bool,
+    /// What a person sees: the state and the action, drawn as text (drawn only when asked for).
+    pub view: &'a dyn Fn() -> String,
+}
+
+/// Someone who watches decisions and sometimes says yes or no: a [`SimulatedTeacher`] or a person at a
+/// terminal (the `hri feedback teach` command). `None` when they say nothing; [`TeacherAction::Quit`] ends
+/// the session.
+pub trait Teacher {
+    /// Watches one decision.
+    fn watch(&mut self, decision: &Decision<'_>, rng: &mut dyn rand::Rng) -> TeacherAction;
+
+    /// One calibration trial: the seconds from a cue to the teacher's response, which the learner fits its
+    /// delay model to ([`GammaDelay::fit`]). `None`: no measurement (the learner keeps its prior).
+    fn reaction_time(&mut self, _rng: &mut dyn rand::Rng) -> Option<f64> {
+        None
+    }
+
+    /// Whether the game waits for this teacher's answer before going on (a person at a terminal): then every
+    /// answer is about the decision on screen and the learner gives it all the credit, whatever the delay.
+    fn turn_based(&self) -> bool {
+        false
+    }
+}
+
+/// A teacher's response to one decision.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TeacherAction {
+    /// Feedback, arriving later.
+    Say(Feedback),
+    /// Nothing this time.
+    Silent,
+    /// The teacher ends the session.
+    Quit,
+}
+
+impl Teacher for SimulatedTeacher {
+    fn watch(&mut self, d: &Decision<'_>, rng: &mut dyn rand::Rng) -> TeacherAction {
+        match SimulatedTeacher::watch(self, d.episode, d.time, 0, usize::from(!d.right), rng) {
+            Some(f) => TeacherAction::Say(f),
+            None => TeacherAction::Silent,
+        }
+    }
+
+    fn reaction_time(&mut self, rng: &mut dyn rand::Rng) -> Option<f64> {
+        Some(self.params.delay.sample(rng))
+    }
 }
 
 /// A simulated teacher judging actions against an oracle's.

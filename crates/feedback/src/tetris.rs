@@ -180,6 +180,43 @@ pub fn place_on(
     })
 }
 
+/// Draws `board` as text with a placement's cells marked `@` (filled cells `#`, empty `.`), the piece of
+/// `rotation` at `column` resting with its lowest row at `landing_row` (rows above the top are drawn too).
+pub fn render_placement(
+    board: &Board,
+    piece: Piece,
+    rotation: usize,
+    column: usize,
+    landing_row: usize,
+) -> String {
+    let cells = piece.rotations().get(rotation).copied().unwrap_or_default();
+    let marked = |x: usize, y: usize| {
+        cells.iter().any(|c| column + c.0 as usize == x && landing_row + c.1 as usize == y)
+    };
+    let top = cells.iter().map(|c| landing_row + c.1 as usize + 1).max().unwrap_or(0).max(board.height);
+    let mut out = String::new();
+    for y in (0..top).rev() {
+        out.push(if y >= board.height { ' ' } else { '|' });
+        for x in 0..board.width {
+            out.push(if marked(x, y) {
+                '@'
+            } else if y < board.height && board.filled(x, y) {
+                '#'
+            } else if y < board.height {
+                '.'
+            } else {
+                ' '
+            });
+        }
+        out.push(if y >= board.height { ' ' } else { '|' });
+        out.push('\n');
+    }
+    out.push('+');
+    out.push_str(&"-".repeat(board.width));
+    out.push_str("+\n");
+    out
+}
+
 /// Dellacherie's six features of an afterstate: landing height, eroded piece cells, row transitions,
 /// column transitions, holes, cumulative wells.
 pub fn dellacherie_features(a: &Afterstate) -> [f64; 6] {

@@ -77,3 +77,52 @@ fn the_merge_normalises_both_signals_and_moves_its_weights() {
     }
     assert!(merge.w_h >= 0.05);
 }
+
+#[test]
+fn the_delay_model_is_fitted_by_maximum_likelihood_to_reaction_times() {
+    let truth = GammaDelay { shape: 2, scale: 0.28 };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let times: Vec<f64> = (0..4000).map(|_| truth.sample(&mut rng)).collect();
+    let fit = GammaDelay::fit(&times).unwrap();
+    assert_eq!(fit.shape, 2);
+    assert!((fit.scale - 0.28).abs() < 0.01, "scale {}", fit.scale);
+    let slow = GammaDelay { shape: 5, scale: 0.1 };
+    let times: Vec<f64> = (0..4000).map(|_| slow.sample(&mut rng)).collect();
+    assert_eq!(GammaDelay::fit(&times).unwrap().shape, 5);
+    assert_eq!(GammaDelay::fit(&[f64::NAN, -1.0]), None);
+}
+
+#[test]
+fn tetris_learning_takes_any_teacher_and_stops_when_it_quits() {
+    struct Quitter(usize);
+    impl Teacher for Quitter {
+        fn watch(&mut self, d: &Decision<'_>, _: &mut dyn rand::Rng) -> TeacherAction {
+            assert!((d.view)().contains('@'), "the view marks the placement");
+            self.0 += 1;
+            if self.0 > 300 {
+                TeacherAction::Quit
+            } else {
+                TeacherAction::Say(Feedback { value: 1.0, decided_at: d.time, arrives_at: d.time + 0.3 })
+            }
+        }
+    }
+    let params = TetrisArlParams { method: Method::ArlGamma, ..TetrisArlParams::default() };
+    let mut games = 0;
+    let run = train_tetris_with(&params, 100, 1, &mut Quitter(0), &mut |_, _| games += 1).unwrap();
+    assert!(run.quit);
+    assert_eq!(run.lines.len(), games);
+    assert!(run.feedback >= 200);
+    // This teacher gives no reaction times: the prior is kept.
+    assert_eq!(run.delay, Some(params.delay_prior));
+}
+
+#[test]
+fn the_gamma_methods_fit_the_simulated_teachers_delay() {
+    let params =
+        TetrisArlParams { method: Method::ArlGamma, calibration_trials: 400, ..TetrisArlParams::default() };
+    let run = train_tetris_arl(&params, 1, 2).unwrap();
+    let fit = run.delay.unwrap();
+    assert!((fit.mean() - 0.56).abs() < 0.08, "{fit:?}");
+    let plain = train_tetris_arl(&TetrisArlParams { method: Method::Arl, ..params }, 1, 2).unwrap();
+    assert_eq!(plain.delay, None);
+}

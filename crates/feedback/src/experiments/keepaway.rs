@@ -13,8 +13,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{ExperimentOutput, Progress, Row};
-use crate::arl::{ArlParams, ArlRun, Method, train_keepaway_arl};
+use super::{Curve, ExperimentOutput, METHODS, Progress, curve_rows, target_notes};
+use crate::arl::{ArlParams, ArlRun, train_keepaway_arl};
 use crate::error::{Result, param};
 use crate::keepaway::{Keepaway, KeepawayObs, hand_coded, play_keepaway, train_keepaway};
 use crate::learn::{SarsaLambda, TileCoder};
@@ -97,14 +97,7 @@ impl KeepawayExperiment {
         self.check()?;
         let mut oracle = SarsaLambda::new(TileCoder::keepaway(), 3, self.arl.sarsa.clone())?;
         train_keepaway(&mut oracle, self.oracle_episodes, self.seed.wrapping_add(12_345))?;
-        let methods = [
-            Method::ROnly,
-            Method::HOnly,
-            Method::Arl,
-            Method::ArlGamma,
-            Method::TamerRl,
-            Method::PolicyShaping,
-        ];
+        let methods = METHODS;
         let done = AtomicUsize::new(0);
         let jobs: Vec<(usize, usize)> =
             (0..methods.len()).flat_map(|m| (0..self.seeds).map(move |k| (m, k))).collect();
@@ -121,70 +114,16 @@ impl KeepawayExperiment {
         let random = self.baseline(&|_, s| (s.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 33) as usize % 3)?;
         let hold = self.baseline(&|_, _| 0)?;
         let hand = self.baseline(&|obs, _| hand_coded(obs))?;
-        let mut rows = Vec::new();
-        let blocks = self.episodes / self.block;
-        let block_mean = |v: &[f64], b: usize| {
-            v[b * self.block..(b + 1) * self.block].iter().sum::<f64>() / self.block as f64
-        };
-        for b in 0..blocks {
-            let x = ((b + 1) * self.block) as f64;
-            for (m, method) in methods.iter().enumerate() {
-                let per_seed: Vec<f64> = runs[m * self.seeds..(m + 1) * self.seeds]
-                    .iter()
-                    .map(|r| block_mean(&r.durations, b))
-                    .collect();
-                rows.push(Row::of(method.name(), x, &per_seed));
-            }
-            let gamma_runs = &runs[3 * self.seeds..4 * self.seeds];
-            rows.push(Row::of(
-                "w_h",
-                x,
-                &gamma_runs.iter().map(|r| block_mean(&r.w_h, b)).collect::<Vec<_>>(),
-            ));
-            rows.push(Row::of(
-                "w_r",
-                x,
-                &gamma_runs.iter().map(|r| block_mean(&r.w_r, b)).collect::<Vec<_>>(),
-            ));
-            rows.push(Row::of("random", x, &random));
-            rows.push(Row::of("hold", x, &hold));
-            rows.push(Row::of("hand_coded", x, &hand));
-        }
-        let x_end = (blocks * self.block) as f64;
-        let end = |name: &str| rows.iter().find(|r| r.series == name && r.x == x_end).cloned();
-        let mut notes = Vec::new();
-        if let (Some(r), Some(h), Some(a), Some(g), Some(tr), Some(ps), Some(hc)) = (
-            end("r_only"),
-            end("h_only"),
-            end("arl"),
-            end("arl_gamma"),
-            end("tamer_rl"),
-            end("policy_shaping"),
-            end("hand_coded"),
-        ) {
-            let fmt = |r: &Row| format!("{:.2} [{:.2}, {:.2}]", r.mean, r.ci_low, r.ci_high);
-            notes.push(format!(
-                "last {} episodes: r_only {}, h_only {}, arl {}, arl_gamma {}, tamer_rl {}, policy_shaping {}; hand-coded {}",
-                self.block,
-                fmt(&r),
-                fmt(&h),
-                fmt(&a),
-                fmt(&g),
-                fmt(&tr),
-                fmt(&ps),
-                fmt(&hc)
-            ));
-            let above = |x: &Row, y: &Row| x.ci_low > y.ci_high;
-            let best = if g.mean >= a.mean { &g } else { &a };
-            notes.push(format!(
-                "targets (non-overlapping 95% intervals at the end): ARL above R only: {}; above H only: {}; gamma credit above none: {}; ARL at least TAMER+RL: {}; at least Policy Shaping: {}",
-                if above(best, &r) { "met" } else { "NOT met" },
-                if above(best, &h) { "met" } else { "NOT met" },
-                if above(&g, &a) { "met" } else { "NOT met" },
-                if best.mean >= tr.mean { "met" } else { "NOT met" },
-                if best.mean >= ps.mean { "met" } else { "NOT met" }
-            ));
-        }
+        let curves: Vec<Curve<'_>> =
+            runs.iter().map(|r| Curve { length: &r.durations, w_h: &r.w_h, w_r: &r.w_r }).collect();
+        let rows = curve_rows(
+            &curves,
+            self.seeds,
+            self.episodes,
+            self.block,
+            &[("random", &random), ("hold", &hold), ("hand_coded", &hand)],
+        );
+        let notes = target_notes(&rows, self.block, "hand_coded");
         Ok(ExperimentOutput {
             name: "keepaway".into(),
             rows,

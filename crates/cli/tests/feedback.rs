@@ -1,0 +1,63 @@
+//! The `hri feedback` commands as a user runs them.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn tempdir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("hri-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn hri() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hri"))
+}
+
+#[test]
+fn a_person_teaches_tetris_from_the_terminal_and_the_session_is_kept() {
+    let dir = tempdir("teach");
+    let mut child = hri()
+        .args(["feedback", "teach", "tetris", "--games", "2", "--out"])
+        .arg(&dir)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        let stdin = child.stdin.as_mut().unwrap();
+        // A typo is asked again; then yes, no and silence; q ends the session before the second game ends.
+        let mut answers = String::from("maybe\n");
+        for _ in 0..12 {
+            answers.push_str("y\nn\n\n");
+        }
+        answers.push_str("q\n");
+        stdin.write_all(answers.as_bytes()).unwrap();
+    }
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("`maybe`: type y, n, q or just Enter"), "{text}");
+    assert!(text.contains('@') && text.contains("good placement?"), "{text}");
+    let session: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("session.json")).unwrap()).unwrap();
+    assert!(session["run"]["feedback"].as_u64().unwrap() >= 10, "{session}");
+}
+
+#[test]
+fn the_tetris_experiment_writes_its_table_plot_and_config() {
+    let dir = tempdir("tetris");
+    let out = hri()
+        .args(["feedback", "experiment", "tetris", "--quick", "--seeds", "2", "--episodes", "20", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    for series in ["r_only", "h_only", "arl", "arl_gamma", "tamer_rl", "policy_shaping", "w_h", "dellacherie"]
+    {
+        assert!(csv.lines().any(|l| l.starts_with(&format!("{series},"))), "{series} missing");
+    }
+    assert!(dir.join("plot.png").exists() && dir.join("config.json").exists());
+}
