@@ -8,6 +8,7 @@ mod pomdp_cmd;
 mod search_cmd;
 mod sys;
 mod teach;
+mod vision_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -36,6 +37,11 @@ enum Command {
         #[command(subcommand)]
         command: search_cmd::SearchCommand,
     },
+    /// Bootstrap visual learning: colour models, illumination, evaluations.
+    Vision {
+        #[command(subcommand)]
+        command: vision_cmd::VisionCommand,
+    },
 }
 
 fn main() {
@@ -44,6 +50,7 @@ fn main() {
         Command::Pomdp { command } => pomdp_cmd::run(command),
         Command::Search { command } => search_cmd::run(command),
         Command::Feedback { command } => feedback_cmd::run(command),
+        Command::Vision { command } => vision_cmd::run(command),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -46,6 +46,11 @@ impl Row {
         }
     }
 
+    /// A single measurement (no interval: `ci_low = ci_high = value`, `n = 1`).
+    pub fn point(series: impl Into<String>, x: f64, value: f64) -> Self {
+        Row { series: series.into(), x, mean: value, ci_low: value, ci_high: value, n: 1, group: None }
+    }
+
     /// The same row in a group.
     pub fn in_group(mut self, group: usize) -> Self {
         self.group = Some(group);

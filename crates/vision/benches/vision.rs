@@ -1,0 +1,45 @@
+//! Colour-layer speed: labelling a 640x480 frame with the look-up table (target: under 2 ms), building the
+//! table, and EM on 17k pixels (VISION.md: scikit-learn's GaussianMixture k=3 takes 0.2-0.7 s there).
+#![allow(missing_docs, clippy::unwrap_used)]
+
+use std::path::PathBuf;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use hri_vision::t2::ALL_LABELS;
+use hri_vision::*;
+
+fn bench(c: &mut Criterion) {
+    let dir =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/vision-data/mls-colorchecker-illum");
+    let data = MlsDataset::read(&dir).unwrap();
+    let tile = data.tile("2HAL_DESK").unwrap();
+    let samples = tile.samples(&ALL_LABELS, Columns::Even);
+    let models =
+        LabelModels::fit(ColourSpace::Chromaticity, &samples, &Selection::Fixed(ModelKind::Gmm { k: 1 }))
+            .unwrap();
+    let lut = LookupTable::build(&models, 7).unwrap();
+    // A 640x480 frame made of the tile's pixels.
+    let frame: Vec<u8> =
+        (0..640 * 480).flat_map(|i| tile.frame.pixels[i % tile.frame.pixels.len()]).collect();
+    let mut out = Vec::with_capacity(640 * 480);
+    c.bench_function("lut_label_640x480", |b| {
+        b.iter(|| lut.label_into(std::hint::black_box(&frame), &mut out))
+    });
+    c.bench_function("models_label_640x480", |b| {
+        b.iter(|| {
+            frame.chunks_exact(3).map(|p| models.classify([p[0], p[1], p[2]]).0 as usize).sum::<usize>()
+        })
+    });
+    let mut g = c.benchmark_group("slow");
+    g.sample_size(10);
+    g.bench_function("lut_build_7bit_20_labels", |b| b.iter(|| LookupTable::build(&models, 7).unwrap()));
+    let pts: Vec<[f64; 3]> =
+        tile.frame.pixels.iter().take(17_000).map(|p| ColourSpace::Rgb.convert(*p)).collect();
+    g.bench_function("gmm_k3_17k_pixels", |b| {
+        b.iter(|| Gmm::fit(&pts, &GmmParams { k: 3, ..GmmParams::default() }).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

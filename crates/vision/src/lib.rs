@@ -1,0 +1,47 @@
+//! # hri-vision: bootstrap visual learning
+//!
+//! So far the colour layer: [`ColourSpace`]s (sRGB, HSV, Lab, chromaticity), per-label colour models
+//! ([`Gmm`] fitted by EM with full covariances, or a 3-D [`Histogram`]) chosen with their number of components
+//! by a bootstrap test ([`choose_model`]), a pixel → label [`LookupTable`], and illuminations
+//! ([`Illumination`], [`IlluminationSet`]): change detection by the distance of a frame's chromaticity
+//! distribution to each known light against the distances expected under it, and adaptation of the colour
+//! models to a new light from the objects still recognised ([`adapt`]). [`t2::T2`] is VISION.md's protocol T2.
+//!
+//! ```
+//! use hri_vision::{ColourSpace, LabelModels, LookupTable, ModelKind, Selection};
+//!
+//! // Two labels: reddish and bluish pixels.
+//! let red: Vec<[u8; 3]> = (0..50).map(|i| [200 + (i % 20) as u8, 30, 40]).collect();
+//! let blue: Vec<[u8; 3]> = (0..50).map(|i| [20, 40 + (i % 9) as u8, 190]).collect();
+//! let models = LabelModels::fit(
+//!     ColourSpace::Chromaticity,
+//!     &[(1, red), (2, blue)],
+//!     &Selection::Fixed(ModelKind::Gmm { k: 1 }),
+//! )?;
+//! assert_eq!(models.classify([210, 35, 35]).0, 1);
+//! let lut = LookupTable::build(&models, 5)?;
+//! assert_eq!(lut.label([25, 45, 200]), 2);
+//! # Ok::<(), hri_vision::Error>(())
+//! ```
+
+pub mod colour;
+pub mod data;
+pub mod error;
+pub mod gmm;
+pub mod histogram;
+pub mod illumination;
+pub mod model;
+pub mod t2;
+
+pub use colour::ColourSpace;
+pub use data::{Columns, Frame, LabelMap, MlsDataset, Tile};
+pub use error::{Error, Result};
+pub use gmm::{Gaussian, Gmm, GmmParams};
+pub use histogram::{Distance, Histogram};
+pub use illumination::{
+    AdaptParams, Adaptation, ColourMap, DetectorParams, Illumination, IlluminationSet, Judgement, adapt,
+};
+pub use model::{
+    CandidateScore, ChoiceParams, ColourModel, LabelModels, LookupTable, ModelChoice, ModelKind, Selection,
+    choose_model,
+};

@@ -1,0 +1,142 @@
+//! Colour models, the look-up table, illumination judgement and adaptation on the real MLS tiles in
+//! `../shared/vision-data` (small: 161x132 and 268x220 pixels).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::PathBuf;
+
+use hri_vision::t2::{ALL_LABELS, KNOWN, PATCHES, balanced_accuracy};
+use hri_vision::*;
+use proptest::prelude::*;
+
+fn mls() -> MlsDataset {
+    let dir =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/vision-data/mls-colorchecker-illum");
+    MlsDataset::read(&dir).unwrap()
+}
+
+#[test]
+fn the_mls_tiles_load_with_their_label_maps() {
+    let data = mls();
+    assert_eq!(data.tiles.len(), 12);
+    let t = data.tile("R025").unwrap();
+    assert_eq!((t.frame.width, t.frame.height), (161, 132));
+    assert_eq!(data.tile("2HAL_DESK").unwrap().frame.width, 268);
+    let labelled: std::collections::BTreeSet<u8> = t.labels.labels.iter().copied().collect();
+    assert!(ALL_LABELS.iter().all(|l| labelled.contains(l)));
+}
+
+#[test]
+fn a_bad_dataset_folder_is_an_error_naming_the_file() {
+    let dir = std::env::temp_dir().join(format!("hri-vision-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("illuminations.csv"), "file,illumination\nimages/x.png,X\n").unwrap();
+    let e = MlsDataset::read(&dir).unwrap_err().to_string();
+    assert!(e.contains("illuminations.csv:1") && e.contains("led_family"), "{e}");
+    std::fs::write(
+        dir.join("illuminations.csv"),
+        "file,illumination,led_family,led_power_percent,label_map\nimages/x.png,X,R,many,labels/l.png\n",
+    )
+    .unwrap();
+    let e = MlsDataset::read(&dir).unwrap_err().to_string();
+    assert!(e.contains(":2") && e.contains("many"), "{e}");
+}
+
+#[test]
+fn models_learned_under_a_light_label_it_and_the_bootstrap_reports_its_choice() {
+    let data = mls();
+    let t = data.tile("2HAL_DESK").unwrap();
+    let samples = t.samples(&ALL_LABELS, Columns::Even);
+    let choice = ChoiceParams { resamples: 4, ..ChoiceParams::default() };
+    let models =
+        LabelModels::fit(ColourSpace::Chromaticity, &samples, &Selection::Bootstrap(choice)).unwrap();
+    assert_eq!(models.choices.len(), 20);
+    for c in &models.choices {
+        assert_eq!(c.scores.len(), 4);
+        assert!(c.scores.iter().any(|s| s.kind == c.chosen));
+    }
+    // VISION.md's anchor: one Gaussian per label in chromaticity gives 0.979 under the same light.
+    assert!(balanced_accuracy(&models, t, &ALL_LABELS) > 0.97);
+    // The look-up table labels the labelled pixels nearly as well as the models themselves (it quantises
+    // sRGB to 7 bits per channel).
+    let lut = LookupTable::build(&models, 7).unwrap();
+    let labelled: Vec<(u8, [u8; 3])> =
+        t.labels.labels.iter().zip(&t.frame.pixels).filter(|(l, _)| **l > 0).map(|(l, p)| (*l, *p)).collect();
+    let right = |f: &dyn Fn([u8; 3]) -> u8| labelled.iter().filter(|(l, p)| f(*p) == *l).count() as f64;
+    let (by_lut, by_models) = (right(&|p| lut.label(p)), right(&|p| models.classify(p).0));
+    assert!(by_lut > 0.97 * by_models, "{by_lut} vs {by_models}");
+}
+
+#[test]
+fn the_known_lights_are_recognised_and_others_flagged_new() {
+    let data = mls();
+    let params = DetectorParams::default();
+    let mut set = IlluminationSet::new(params.clone()).unwrap();
+    for name in ["2HAL_DESK", "R025"] {
+        let t = data.tile(name).unwrap();
+        set.lights.push(Illumination::learn(&t.name, &t.frame, None, vec![], &params).unwrap());
+    }
+    assert!(matches!(
+        set.judge(&data.tile("R025").unwrap().frame).unwrap(),
+        Judgement::Known { index: 1, .. }
+    ));
+    assert!(matches!(
+        set.judge(&data.tile("R050").unwrap().frame).unwrap(),
+        Judgement::Known { index: 1, .. }
+    ));
+    assert!(matches!(set.judge(&data.tile("RG075").unwrap().frame).unwrap(), Judgement::New { .. }));
+    assert!(matches!(IlluminationSet::default().judge(&data.tiles[0].frame).unwrap(), Judgement::New { .. }));
+}
+
+#[test]
+fn adapting_from_the_known_objects_beats_keeping_the_old_models() {
+    let data = mls();
+    let from = data.tile("2HAL_DESK").unwrap();
+    let stored = Illumination::learn(
+        &from.name,
+        &from.frame,
+        None,
+        from.samples(&ALL_LABELS, Columns::Even),
+        &DetectorParams::default(),
+    )
+    .unwrap();
+    let to = data.tile("RG050").unwrap();
+    let known = to.samples(&KNOWN, Columns::Even);
+    let unlabelled = to.pixels_except(&KNOWN, Columns::Even);
+    let acc = |method| {
+        let params = AdaptParams { method, ..AdaptParams::default() };
+        let m = adapt(&stored, &known, &unlabelled, &PATCHES, ColourSpace::Chromaticity, &params).unwrap();
+        balanced_accuracy(&m, to, &PATCHES)
+    };
+    let none = acc(Adaptation::None);
+    assert!(acc(Adaptation::ChannelGain) > none + 0.2);
+    assert!(acc(Adaptation::CrossValidatedEm) > none + 0.3);
+    // Too few known objects is an error, not a guess.
+    let one = &known[..1];
+    let e = adapt(&stored, one, &unlabelled, &PATCHES, ColourSpace::Chromaticity, &AdaptParams::default());
+    assert!(e.unwrap_err().to_string().contains("two known objects"));
+}
+
+proptest! {
+    #[test]
+    fn colour_conversions_are_finite_and_in_range(r in 0u8..=255, g in 0u8..=255, b in 0u8..=255) {
+        for space in ColourSpace::ALL {
+            let c = space.convert([r, g, b]);
+            prop_assert!(c.iter().all(|v| v.is_finite()));
+            let bounds = hri_vision::histogram::space_bounds(space);
+            for a in 0..3 {
+                prop_assert!(c[a] >= bounds[a].0 - 1e-9 && c[a] <= bounds[a].1 + 1e-9, "{space:?} {c:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn gmm_fits_never_panic_and_give_finite_likelihoods(
+        pts in proptest::collection::vec((0u8..=255, 0u8..=255, 0u8..=255), 2..80), k in 1usize..4,
+    ) {
+        let x: Vec<[f64; 3]> = pts.iter().map(|p| ColourSpace::Rgb.convert([p.0, p.1, p.2])).collect();
+        if let Ok(g) = Gmm::fit(&x, &GmmParams { k, ..GmmParams::default() }) {
+            prop_assert!(g.mean_log_likelihood(&x).is_finite());
+            prop_assert!((g.weights.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        }
+    }
+}
