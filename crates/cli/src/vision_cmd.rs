@@ -19,6 +19,22 @@ pub enum VisionCommand {
 pub enum EvalCommand {
     /// T2: colour-model choice, illumination change detection, adaptation and false alarms (MLS tiles).
     T2(T2Args),
+    /// T3: tracking parity and speed against OpenCV (run scripts/vision-reference first), moving clusters on vtest.
+    T3(T3Args),
+}
+
+/// Arguments of `hri vision eval t3`.
+#[derive(Args, Debug)]
+pub struct T3Args {
+    /// What scripts/vision-reference wrote (opencv.json and the grey images).
+    #[arg(long, default_value = "results/vision-reference")]
+    pub reference: PathBuf,
+    /// The shared data folder (for the vtest frames).
+    #[arg(long, default_value = "../shared")]
+    pub shared: PathBuf,
+    /// Output folder (default results/vision-t3).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `hri vision eval t2`.
@@ -38,6 +54,7 @@ pub struct T2Args {
 pub fn run(command: VisionCommand) -> Result<()> {
     match command {
         VisionCommand::Eval(EvalCommand::T2(args)) => eval_t2(&args),
+        VisionCommand::Eval(EvalCommand::T3(args)) => eval_t3(&args),
     }
 }
 
@@ -92,6 +109,69 @@ fn eval_t2(args: &T2Args) -> Result<()> {
                 title: "model choice under the same light".into(),
                 y_label: "class-balanced accuracy".into(),
                 series: pick(&["model_choice", "anchor_one_gaussian"]),
+                log_y: false,
+            },
+        ],
+    )?;
+    for note in &output.notes {
+        println!("{note}");
+    }
+    println!(
+        "results: {0}/results.csv, summary: {0}/summary.json, plot: {0}/plot.png, config: {0}/config.json",
+        dir.display()
+    );
+    Ok(())
+}
+
+fn eval_t3(args: &T3Args) -> Result<()> {
+    let config = hri_vision::t3::T3::standard(&args.shared, &args.reference);
+    println!(
+        "T3: parity with OpenCV from {}, clusters on {} ...",
+        config.reference.display(),
+        config.frames.display()
+    );
+    let (summary, output) = config.run()?;
+    println!(
+        "{:<12} {:>7} {:>12} {:>10} {:>10} {:>12} {:>12}",
+        "pair", "points", "median EPE", "<=0.5 px", "corners", "LK ms", "OpenCV ms"
+    );
+    for p in &summary.pairs {
+        println!(
+            "{:<12} {:>7} {:>12.4} {:>9.1}% {:>9.1}% {:>12.2} {:>12.2}",
+            p.name,
+            p.points,
+            p.median_epe_px,
+            100.0 * p.within_half_px,
+            100.0 * p.corner_agreement,
+            1e3 * p.seconds_lk,
+            1e3 * p.opencv_seconds_lk
+        );
+    }
+    println!("\n{:>6} {:>8} {:>8} {:>9}", "frame", "tracks", "moving", "clusters");
+    for (f, n, m, c) in &summary.windows {
+        println!("{f:>6} {n:>8} {:>7.1}% {c:>9}", 100.0 * m);
+    }
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/vision-t3"));
+    output.write(&dir).with_context(|| format!("writing {}", dir.display()))?;
+    write_json(&dir.join("summary.json"), &summary)?;
+    let pick = |names: &[&str]| -> Vec<(String, Vec<&hri_pomdp::report::Row>)> {
+        names.iter().map(|n| (n.to_string(), output.series(n))).collect()
+    };
+    crate::plot::write_plot(
+        &dir.join("plot.png"),
+        "T3: motion candidates on vtest (x: first frame of the 10-frame window)",
+        "frame",
+        &[
+            crate::plot::Panel {
+                title: "fraction of tracked points moving".into(),
+                y_label: "fraction".into(),
+                series: pick(&["moving_fraction"]),
+                log_y: false,
+            },
+            crate::plot::Panel {
+                title: "moving clusters".into(),
+                y_label: "clusters".into(),
+                series: pick(&["clusters"]),
                 log_y: false,
             },
         ],

@@ -39,6 +39,19 @@ fn bench(c: &mut Criterion) {
         b.iter(|| Gmm::fit(&pts, &GmmParams { k: 3, ..GmmParams::default() }).unwrap())
     });
     g.finish();
+    // Motion: a 640x480 pair (OpenCV's basketball frames, as the reference script decoded them when present).
+    let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/vision-data/opencv-samples");
+    let a = Grey::read(&shared.join("basketball1.png")).unwrap();
+    let b = Grey::read(&shared.join("basketball2.png")).unwrap();
+    let params = LkParams { fb_max_error: None, ..LkParams::default() };
+    let corners = good_features(&a, &CornerParams::default());
+    let (pa, pb) = (Pyramid::new(&a, &params), Pyramid::new(&b, &params));
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    c.bench_function("pyramid_640x480", |bch| bch.iter(|| Pyramid::new(&a, &params)));
+    c.bench_function("lk_300_points_prebuilt_pyramids_1_thread", |bch| {
+        bch.iter(|| one.install(|| track_pyramids(&pa, &pb, &corners, &params)))
+    });
+    c.bench_function("good_features_640x480", |bch| bch.iter(|| good_features(&a, &CornerParams::default())));
 }
 
 criterion_group!(benches, bench);

@@ -31,7 +31,9 @@ pub mod gmm;
 pub mod histogram;
 pub mod illumination;
 pub mod model;
+pub mod motion;
 pub mod t2;
+pub mod t3;
 
 pub use colour::ColourSpace;
 pub use data::{Columns, Frame, LabelMap, MlsDataset, Tile};
@@ -44,4 +46,8 @@ pub use illumination::{
 pub use model::{
     CandidateScore, ChoiceParams, ColourModel, LabelModels, LookupTable, ModelChoice, ModelKind, Selection,
     choose_model,
+};
+pub use motion::{
+    ClusterParams, CornerParams, Grey, LkParams, MovingCluster, Pyramid, Tracked, good_features,
+    moving_clusters, track, track_pyramids,
 };

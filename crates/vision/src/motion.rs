@@ -1,0 +1,700 @@
+//! Candidates from motion: Shi-Tomasi corners ([`good_features`]), pyramidal Lucas-Kanade tracking with a
+//! forward-backward check ([`LkParams`], [`track`]), and clustering of tracks by relative velocity into
+//! candidate moving objects with their image regions ([`moving_clusters`]).
+//!
+//! The tracker follows Bouguet's pyramidal formulation as OpenCV implements it (Gaussian 5-tap pyramid,
+//! Scharr derivatives of the previous image, a fixed window, Newton steps on the bilinearly interpolated
+//! next image until the step is below `epsilon`, and a minimum-eigenvalue test), so that its output can be
+//! compared point by point with `cv2.calcOpticalFlowPyrLK`. It is written here because no maintained crate
+//! offers it with the forward-backward check and OpenCV's conventions.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::data::Frame;
+use crate::error::{Result, param};
+
+/// A grey image with `f32` samples (0..=255).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grey {
+    /// Width.
+    pub width: usize,
+    /// Height.
+    pub height: usize,
+    /// Samples, row-major.
+    pub data: Vec<f32>,
+}
+
+/// Reflect-101 index (`gfedcb|abcdefgh|gfedcba`), as OpenCV's default border.
+fn reflect(i: isize, n: usize) -> usize {
+    let n = n as isize;
+    if n == 1 {
+        return 0;
+    }
+    let mut i = i;
+    while i < 0 || i >= n {
+        i = if i < 0 { -i } else { 2 * n - 2 - i };
+    }
+    i as usize
+}
+
+impl Grey {
+    /// The grey image of an sRGB frame with OpenCV's weights (`0.299 R + 0.587 G + 0.114 B`, rounded).
+    pub fn from_frame(f: &Frame) -> Grey {
+        let data = f
+            .pixels
+            .iter()
+            .map(|p| (0.299 * f32::from(p[0]) + 0.587 * f32::from(p[1]) + 0.114 * f32::from(p[2])).round())
+            .collect();
+        Grey { width: f.width, height: f.height, data }
+    }
+
+    /// Reads an image file as grey (an RGB file through [`Grey::from_frame`], a grey one as it is).
+    pub fn read(path: &std::path::Path) -> Result<Grey> {
+        let img = image::open(path)
+            .map_err(|e| crate::error::Error::Image { path: path.to_path_buf(), message: e.to_string() })?;
+        if img.color().has_color() {
+            Ok(Grey::from_frame(&Frame::read(path)?))
+        } else {
+            let g = img.to_luma8();
+            let (w, h) = g.dimensions();
+            Ok(Grey {
+                width: w as usize,
+                height: h as usize,
+                data: g.into_raw().into_iter().map(f32::from).collect(),
+            })
+        }
+    }
+
+    #[inline]
+    fn at(&self, x: isize, y: isize) -> f32 {
+        self.data[reflect(y, self.height) * self.width + reflect(x, self.width)]
+    }
+
+    /// Bilinear sample at `(x, y)` (reflect-101 outside).
+    #[inline]
+    pub fn sample(&self, x: f32, y: f32) -> f32 {
+        let (x0, y0) = (x.floor(), y.floor());
+        let (ax, ay) = (x - x0, y - y0);
+        let (xi, yi) = (x0 as isize, y0 as isize);
+        let a = self.at(xi, yi);
+        let b = self.at(xi + 1, yi);
+        let c = self.at(xi, yi + 1);
+        let d = self.at(xi + 1, yi + 1);
+        (1.0 - ay) * ((1.0 - ax) * a + ax * b) + ay * ((1.0 - ax) * c + ax * d)
+    }
+
+    /// Samples the `n` x `n` window whose top-left sample is at `(x0, y0)` into `out` (row-major). Every
+    /// sample of the window has the same sub-pixel offset, so the four bilinear weights are computed once and,
+    /// away from the border, the samples are read without bounds arithmetic (OpenCV does the same).
+    pub fn window_into(&self, x0: f32, y0: f32, n: usize, out: &mut Vec<f32>) {
+        out.clear();
+        let (fx, fy) = (x0.floor(), y0.floor());
+        let (ax, ay) = (x0 - fx, y0 - fy);
+        let (ix, iy) = (fx as isize, fy as isize);
+        let w = self.width;
+        if ix >= 0 && iy >= 0 && (ix as usize) + n < w && (iy as usize) + n < self.height {
+            let (w00, w01, w10, w11) = ((1.0 - ax) * (1.0 - ay), ax * (1.0 - ay), (1.0 - ax) * ay, ax * ay);
+            out.resize(n * n, 0.0);
+            for (j, dst) in out.chunks_exact_mut(n).enumerate() {
+                let r0 = &self.data[(iy as usize + j) * w + ix as usize..][..n + 1];
+                let r1 = &self.data[(iy as usize + j + 1) * w + ix as usize..][..n + 1];
+                for i in 0..n {
+                    dst[i] = w00 * r0[i] + w01 * r0[i + 1] + w10 * r1[i] + w11 * r1[i + 1];
+                }
+            }
+        } else {
+            for j in 0..n {
+                for i in 0..n {
+                    out.push(self.sample(x0 + i as f32, y0 + j as f32));
+                }
+            }
+        }
+    }
+
+    /// Scharr derivatives of an image that already carries a border (from [`Grey::padded`]): computed for every
+    /// sample but the outermost ring (left 0), row by row over slices so that the compiler vectorises it.
+    fn scharr_of_padded(&self) -> (Grey, Grey) {
+        let (w, h) = (self.width, self.height);
+        let mut dx = vec![0.0f32; w * h];
+        let mut dy = vec![0.0f32; w * h];
+        if w >= 3 && h >= 3 {
+            for y in 1..h - 1 {
+                let u = &self.data[(y - 1) * w..y * w];
+                let c = &self.data[y * w..(y + 1) * w];
+                let d = &self.data[(y + 1) * w..(y + 2) * w];
+                let ox = &mut dx[y * w + 1..(y + 1) * w - 1];
+                for (k, o) in ox.iter_mut().enumerate() {
+                    *o =
+                        (3.0 * (u[k + 2] - u[k]) + 10.0 * (c[k + 2] - c[k]) + 3.0 * (d[k + 2] - d[k])) / 32.0;
+                }
+                let oy = &mut dy[y * w + 1..(y + 1) * w - 1];
+                for (k, o) in oy.iter_mut().enumerate() {
+                    *o = (3.0 * (d[k] - u[k]) + 10.0 * (d[k + 1] - u[k + 1]) + 3.0 * (d[k + 2] - u[k + 2]))
+                        / 32.0;
+                }
+            }
+        }
+        (Grey { width: w, height: h, data: dx }, Grey { width: w, height: h, data: dy })
+    }
+
+    /// The image with a reflect-101 border of `pad` samples on every side.
+    pub fn padded(&self, pad: usize) -> Grey {
+        let (w, h) = (self.width + 2 * pad, self.height + 2 * pad);
+        let p = pad as isize;
+        let left: Vec<usize> = (0..pad as isize).map(|x| reflect(x - p, self.width)).collect();
+        let right: Vec<usize> =
+            (0..pad as isize).map(|x| reflect(self.width as isize + x, self.width)).collect();
+        let mut data = Vec::with_capacity(w * h);
+        for y in 0..h as isize {
+            let row = &self.data[reflect(y - p, self.height) * self.width..][..self.width];
+            data.extend(left.iter().map(|&x| row[x]));
+            data.extend_from_slice(row);
+            data.extend(right.iter().map(|&x| row[x]));
+        }
+        Grey { width: w, height: h, data }
+    }
+
+    /// One pyramid level down: 5-tap Gaussian `[1 4 6 4 1] / 16` each way, every second sample (OpenCV's
+    /// `pyrDown`, size `(w + 1) / 2`).
+    pub fn pyr_down(&self) -> Grey {
+        let (w, h) = (self.width.div_ceil(2), self.height.div_ceil(2));
+        let k = [1.0f32, 4.0, 6.0, 4.0, 1.0];
+        // Horizontal pass at the kept columns, then vertical at the kept rows.
+        let sw = self.width;
+        let mut tmp = vec![0.0f32; w * self.height];
+        for y in 0..self.height {
+            let row = &self.data[y * sw..(y + 1) * sw];
+            for x in 0..w {
+                let cx = 2 * x;
+                tmp[y * w + x] = if cx >= 2 && cx + 2 < sw {
+                    row[cx - 2] + 4.0 * row[cx - 1] + 6.0 * row[cx] + 4.0 * row[cx + 1] + row[cx + 2]
+                } else {
+                    (0..5).map(|i| k[i] * self.at(cx as isize + i as isize - 2, y as isize)).sum::<f32>()
+                };
+            }
+        }
+        let mut out = vec![0.0f32; w * h];
+        for y in 0..h {
+            let cy = 2 * y as isize;
+            let rows: [usize; 5] = std::array::from_fn(|i| reflect(cy + i as isize - 2, self.height) * w);
+            for x in 0..w {
+                let s = tmp[rows[0] + x]
+                    + 4.0 * tmp[rows[1] + x]
+                    + 6.0 * tmp[rows[2] + x]
+                    + 4.0 * tmp[rows[3] + x]
+                    + tmp[rows[4] + x];
+                // The sum is a whole number: round half up by integer shift, as OpenCV's fixed point does.
+                out[y * w + x] = (((s as i32) + 128) >> 8) as f32;
+            }
+        }
+        Grey { width: w, height: h, data: out }
+    }
+
+    /// Scharr derivatives `(d/dx, d/dy)` in intensity per pixel (the kernel divided by 32; reflect-101 edges).
+    pub fn scharr(&self) -> (Grey, Grey) {
+        let (dx, dy) = self.padded(1).scharr_of_padded();
+        let crop = |g: Grey| {
+            let data = (1..=self.height)
+                .flat_map(|y| g.data[y * g.width + 1..y * g.width + 1 + self.width].iter().copied())
+                .collect();
+            Grey { width: self.width, height: self.height, data }
+        };
+        (crop(dx), crop(dy))
+    }
+}
+
+/// Parameters of Shi-Tomasi corner detection (OpenCV's `goodFeaturesToTrack` with `blockSize` 3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CornerParams {
+    /// At most this many corners, strongest first.
+    pub max_corners: usize,
+    /// Corners weaker than this fraction of the strongest are dropped.
+    pub quality: f64,
+    /// Corners closer than this to a stronger one are dropped (pixels).
+    pub min_distance: f64,
+}
+
+impl Default for CornerParams {
+    fn default() -> Self {
+        CornerParams { max_corners: 300, quality: 0.01, min_distance: 5.0 }
+    }
+}
+
+/// Shi-Tomasi corners: the smaller eigenvalue of the 3x3-summed structure tensor of Sobel derivatives,
+/// local maxima above `quality` times the strongest, strongest first, at least `min_distance` apart.
+pub fn good_features(img: &Grey, params: &CornerParams) -> Vec<[f32; 2]> {
+    let (w, h) = (img.width, img.height);
+    let mut gxx = vec![0.0f32; w * h];
+    let mut gxy = vec![0.0f32; w * h];
+    let mut gyy = vec![0.0f32; w * h];
+    for y in 0..h as isize {
+        for x in 0..w as isize {
+            let p = |i: isize, j: isize| img.at(x + i, y + j);
+            let sx = (p(1, -1) + 2.0 * p(1, 0) + p(1, 1)) - (p(-1, -1) + 2.0 * p(-1, 0) + p(-1, 1));
+            let sy = (p(-1, 1) + 2.0 * p(0, 1) + p(1, 1)) - (p(-1, -1) + 2.0 * p(0, -1) + p(1, -1));
+            let i = y as usize * w + x as usize;
+            gxx[i] = sx * sx;
+            gxy[i] = sx * sy;
+            gyy[i] = sy * sy;
+        }
+    }
+    let boxed = |g: &[f32], x: isize, y: isize| -> f32 {
+        let mut s = 0.0;
+        for j in -1..=1 {
+            for i in -1..=1 {
+                s += g[reflect(y + j, h) * w + reflect(x + i, w)];
+            }
+        }
+        s
+    };
+    let mut eig = vec![0.0f32; w * h];
+    for y in 0..h as isize {
+        for x in 0..w as isize {
+            let (a, b, c) = (boxed(&gxx, x, y), boxed(&gxy, x, y), boxed(&gyy, x, y));
+            eig[y as usize * w + x as usize] = 0.5 * ((a + c) - ((a - c) * (a - c) + 4.0 * b * b).sqrt());
+        }
+    }
+    let top = eig.iter().cloned().fold(0.0f32, f32::max);
+    let thresh = top * params.quality as f32;
+    let mut cands: Vec<(f32, usize, usize)> = Vec::new();
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w.saturating_sub(1) {
+            let v = eig[y * w + x];
+            if v <= thresh || v <= 0.0 {
+                continue;
+            }
+            let is_max = (-1..=1isize).all(|j| {
+                (-1..=1isize).all(|i| eig[(y as isize + j) as usize * w + (x as isize + i) as usize] <= v)
+            });
+            if is_max {
+                cands.push((v, x, y));
+            }
+        }
+    }
+    cands.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.2.cmp(&b.2)).then(a.1.cmp(&b.1)));
+    let d2 = params.min_distance * params.min_distance;
+    let mut out: Vec<[f32; 2]> = Vec::new();
+    for (_, x, y) in cands {
+        let p = [x as f32, y as f32];
+        if out.iter().all(|q| f64::from((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)) >= d2) {
+            out.push(p);
+            if out.len() == params.max_corners {
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// Parameters of the pyramidal Lucas-Kanade tracker (defaults as VISION.md's OpenCV reference call).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LkParams {
+    /// Window side (odd), pixels.
+    pub window: usize,
+    /// Pyramid levels above the image (0: no pyramid).
+    pub max_level: usize,
+    /// Newton steps per level at most.
+    pub iterations: usize,
+    /// Stop when a step is shorter than this (pixels).
+    pub epsilon: f32,
+    /// A point is lost when the window's smaller structure-tensor eigenvalue per pixel (OpenCV's units) is
+    /// below this.
+    pub min_eigen: f32,
+    /// Forward-backward check: a track whose backward track misses its start by more than this (pixels) is
+    /// dropped. `None` skips the check.
+    pub fb_max_error: Option<f32>,
+}
+
+impl Default for LkParams {
+    fn default() -> Self {
+        LkParams {
+            window: 21,
+            max_level: 3,
+            iterations: 30,
+            epsilon: 0.01,
+            min_eigen: 1e-4,
+            fb_max_error: Some(1.0),
+        }
+    }
+}
+
+impl LkParams {
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        if self.window < 3 || self.window % 2 == 0 || self.window > 101 {
+            return Err(param("window", format!("{}: use an odd size from 3 to 101", self.window)));
+        }
+        if self.max_level > 8 {
+            return Err(param("max_level", format!("{}: use 0 to 8 levels", self.max_level)));
+        }
+        if self.iterations == 0 {
+            return Err(param("iterations", "must be at least 1"));
+        }
+        if !(self.epsilon > 0.0 && self.epsilon.is_finite()) {
+            return Err(param("epsilon", format!("{} must be positive", self.epsilon)));
+        }
+        Ok(())
+    }
+}
+
+/// A pyramid of an image with its derivatives, each level stored with a reflect-101 border one window
+/// wide (as OpenCV's), so that windows near the edge are read without bounds arithmetic.
+pub struct Pyramid {
+    levels: Vec<Grey>,
+    dx: Vec<Grey>,
+    dy: Vec<Grey>,
+    pad: usize,
+    sizes: Vec<(usize, usize)>,
+}
+
+impl Pyramid {
+    /// Builds `max_level + 1` levels (stopping early when a level would be smaller than the window).
+    pub fn new(img: &Grey, params: &LkParams) -> Pyramid {
+        let mut levels = vec![img.clone()];
+        while levels.len() <= params.max_level {
+            let next = levels[levels.len() - 1].pyr_down();
+            if next.width < params.window || next.height < params.window {
+                break;
+            }
+            levels.push(next);
+        }
+        let pad = params.window + 2;
+        let sizes = levels.iter().map(|l| (l.width, l.height)).collect();
+        let levels: Vec<Grey> = levels.iter().map(|l| l.padded(pad)).collect();
+        // Inside the border these equal the derivatives of the unpadded level with reflect-101 edges.
+        let (dx, dy): (Vec<Grey>, Vec<Grey>) = levels.iter().map(Grey::scharr_of_padded).unzip();
+        Pyramid { levels, dx, dy, pad, sizes }
+    }
+}
+
+/// One tracked point.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tracked {
+    /// Where it is in the next image.
+    pub next: [f32; 2],
+    /// Whether it was tracked (not lost, and it passed the forward-backward check when asked).
+    pub found: bool,
+    /// Forward-backward error (pixels; NaN when not checked or lost).
+    pub fb_error: f32,
+}
+
+fn track_one(prev: &Pyramid, next: &Pyramid, p: [f32; 2], params: &LkParams) -> Option<[f32; 2]> {
+    let half = (params.window / 2) as isize;
+    let levels = prev.levels.len().min(next.levels.len());
+    // Window corners in padded coordinates.
+    let pad = prev.pad as f32;
+    let mut guess = [0.0f32; 2];
+    let area = (params.window * params.window) as f32;
+    for level in (0..levels).rev() {
+        let scale = 1.0 / (1u32 << level) as f32;
+        let (px, py) = (p[0] * scale, p[1] * scale);
+        let (img_i, img_j) = (&prev.levels[level], &next.levels[level]);
+        let (ix, iy) = (&prev.dx[level], &prev.dy[level]);
+        // The previous image's window and its structure tensor, fixed for this level.
+        let n = params.window;
+        let (mut wi, mut wx, mut wy, mut wj) = (
+            Vec::with_capacity(n * n),
+            Vec::with_capacity(n * n),
+            Vec::with_capacity(n * n),
+            Vec::with_capacity(n * n),
+        );
+        let (x0, y0) = (px - half as f32 + pad, py - half as f32 + pad);
+        img_i.window_into(x0, y0, n, &mut wi);
+        ix.window_into(x0, y0, n, &mut wx);
+        iy.window_into(x0, y0, n, &mut wy);
+        let (mut a11, mut a12, mut a22) = (0.0f64, 0.0f64, 0.0f64);
+        for (gx, gy) in wx.iter().zip(&wy) {
+            a11 += f64::from(gx * gx);
+            a12 += f64::from(gx * gy);
+            a22 += f64::from(gy * gy);
+        }
+        let det = a11 * a22 - a12 * a12;
+        // OpenCV's test is on derivatives 32 times ours, scaled by 2^-20, per window pixel.
+        let min_eig =
+            (a22 + a11 - ((a11 - a22).powi(2) + 4.0 * a12 * a12).sqrt()) / 2.0 * 1024.0 / 1_048_576.0;
+        if min_eig / f64::from(area) < f64::from(params.min_eigen) || det < 1e-9 {
+            // OpenCV loses the point only at the finest level; a coarser level is skipped.
+            if level == 0 {
+                return None;
+            }
+            guess = [guess[0] * 2.0, guess[1] * 2.0];
+            continue;
+        }
+        let mut q = [px + guess[0], py + guess[1]];
+        let mut last = [0.0f32; 2];
+        for it in 0..params.iterations {
+            img_j.window_into(q[0] - half as f32 + pad, q[1] - half as f32 + pad, n, &mut wj);
+            // Eight partial sums, so that the loop vectorises.
+            let (mut s1, mut s2) = ([0.0f32; 8], [0.0f32; 8]);
+            let chunks = wj.len() / 8 * 8;
+            for (((j8, i8), x8), y8) in wj[..chunks]
+                .chunks_exact(8)
+                .zip(wi[..chunks].chunks_exact(8))
+                .zip(wx[..chunks].chunks_exact(8))
+                .zip(wy[..chunks].chunks_exact(8))
+            {
+                for l in 0..8 {
+                    let diff = j8[l] - i8[l];
+                    s1[l] += diff * x8[l];
+                    s2[l] += diff * y8[l];
+                }
+            }
+            let (mut b1, mut b2) = (s1.iter().sum::<f32>(), s2.iter().sum::<f32>());
+            for k in chunks..wj.len() {
+                let diff = wj[k] - wi[k];
+                b1 += diff * wx[k];
+                b2 += diff * wy[k];
+            }
+            let (b1, b2) = (f64::from(b1), f64::from(b2));
+            let dxs = ((a12 * b2 - a22 * b1) / det) as f32;
+            let dys = ((a12 * b1 - a11 * b2) / det) as f32;
+            q = [q[0] + dxs, q[1] + dys];
+            if !(q[0].is_finite() && q[1].is_finite()) {
+                return None;
+            }
+            if dxs * dxs + dys * dys <= params.epsilon * params.epsilon {
+                break;
+            }
+            // An oscillating step: settle half way, as OpenCV does.
+            if it > 0 && (dxs + last[0]).abs() < 0.01 && (dys + last[1]).abs() < 0.01 {
+                q = [q[0] - 0.5 * dxs, q[1] - 0.5 * dys];
+                break;
+            }
+            last = [dxs, dys];
+        }
+        let out_of_image = |v: f32, n: usize| v < -(half as f32) || v > (n as f32) + half as f32;
+        let (lw, lh) = next.sizes[level];
+        if out_of_image(q[0], lw) || out_of_image(q[1], lh) {
+            return None;
+        }
+        guess = [q[0] - px, q[1] - py];
+        if level > 0 {
+            guess = [guess[0] * 2.0, guess[1] * 2.0];
+        }
+    }
+    Some([p[0] + guess[0], p[1] + guess[1]])
+}
+
+/// Tracks `points` from `prev` to `next` (in parallel over points), with the forward-backward check when
+/// `params.fb_max_error` is set.
+pub fn track_pyramids(
+    prev: &Pyramid,
+    next: &Pyramid,
+    points: &[[f32; 2]],
+    params: &LkParams,
+) -> Vec<Tracked> {
+    points
+        .par_iter()
+        .map(|&p| match track_one(prev, next, p, params) {
+            None => Tracked { next: p, found: false, fb_error: f32::NAN },
+            Some(q) => match params.fb_max_error {
+                None => Tracked { next: q, found: true, fb_error: f32::NAN },
+                Some(max) => {
+                    let back = track_one(next, prev, q, params);
+                    let err = back
+                        .map_or(f32::INFINITY, |b| ((b[0] - p[0]).powi(2) + (b[1] - p[1]).powi(2)).sqrt());
+                    Tracked { next: q, found: err <= max, fb_error: err }
+                }
+            },
+        })
+        .collect()
+}
+
+/// [`track_pyramids`] from two images.
+pub fn track(prev: &Grey, next: &Grey, points: &[[f32; 2]], params: &LkParams) -> Result<Vec<Tracked>> {
+    params.check()?;
+    if (prev.width, prev.height) != (next.width, next.height) {
+        return Err(param(
+            "next",
+            format!(
+                "{}x{} differs from the previous image's {}x{}",
+                next.width, next.height, prev.width, prev.height
+            ),
+        ));
+    }
+    Ok(track_pyramids(&Pyramid::new(prev, params), &Pyramid::new(next, params), points, params))
+}
+
+/// A candidate moving object: tracks that moved together.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MovingCluster {
+    /// Indices of its tracks.
+    pub tracks: Vec<usize>,
+    /// Mean velocity, pixels per frame.
+    pub velocity: [f32; 2],
+    /// Image region: `[x_min, y_min, x_max, y_max]` of its tracks' last positions.
+    pub region: [f32; 4],
+}
+
+/// Parameters of [`moving_clusters`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClusterParams {
+    /// A track moves when its mean speed over the window exceeds this (pixels per frame).
+    pub min_speed: f32,
+    /// Two moving tracks belong together when their positions are closer than this (pixels) ...
+    pub max_gap: f32,
+    /// ... and their velocities differ by less than this (pixels per frame).
+    pub max_velocity_difference: f32,
+    /// Clusters with fewer tracks are dropped.
+    pub min_tracks: usize,
+}
+
+impl Default for ClusterParams {
+    fn default() -> Self {
+        ClusterParams { min_speed: 0.5, max_gap: 40.0, max_velocity_difference: 0.8, min_tracks: 3 }
+    }
+}
+
+/// Groups tracks (`start` and `end` positions over `frames` frames) into moving clusters: tracks slower than
+/// `min_speed` are background; moving tracks are linked when near each other and moving alike (relative
+/// velocity), and each connected group is a candidate object.
+pub fn moving_clusters(
+    start: &[[f32; 2]],
+    end: &[[f32; 2]],
+    frames: usize,
+    params: &ClusterParams,
+) -> Vec<MovingCluster> {
+    let frames = frames.max(1) as f32;
+    let vel: Vec<[f32; 2]> =
+        start.iter().zip(end).map(|(a, b)| [(b[0] - a[0]) / frames, (b[1] - a[1]) / frames]).collect();
+    let moving: Vec<usize> = (0..start.len())
+        .filter(|&i| (vel[i][0].powi(2) + vel[i][1].powi(2)).sqrt() > params.min_speed)
+        .collect();
+    // Union-find over the moving tracks.
+    let mut parent: Vec<usize> = (0..moving.len()).collect();
+    fn find(p: &mut [usize], i: usize) -> usize {
+        let mut r = i;
+        while p[r] != r {
+            r = p[r];
+        }
+        let mut i = i;
+        while p[i] != r {
+            let next = p[i];
+            p[i] = r;
+            i = next;
+        }
+        r
+    }
+    for a in 0..moving.len() {
+        for b in a + 1..moving.len() {
+            let (i, j) = (moving[a], moving[b]);
+            let gap = ((end[i][0] - end[j][0]).powi(2) + (end[i][1] - end[j][1]).powi(2)).sqrt();
+            let dv = ((vel[i][0] - vel[j][0]).powi(2) + (vel[i][1] - vel[j][1]).powi(2)).sqrt();
+            if gap < params.max_gap && dv < params.max_velocity_difference {
+                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+                parent[ra] = rb;
+            }
+        }
+    }
+    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+    for a in 0..moving.len() {
+        let r = find(&mut parent, a);
+        groups.entry(r).or_default().push(moving[a]);
+    }
+    groups
+        .into_values()
+        .filter(|g| g.len() >= params.min_tracks)
+        .map(|tracks| {
+            let n = tracks.len() as f32;
+            let velocity = [
+                tracks.iter().map(|&i| vel[i][0]).sum::<f32>() / n,
+                tracks.iter().map(|&i| vel[i][1]).sum::<f32>() / n,
+            ];
+            let mut region = [f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY];
+            for &i in &tracks {
+                region[0] = region[0].min(end[i][0]);
+                region[1] = region[1].min(end[i][1]);
+                region[2] = region[2].max(end[i][0]);
+                region[3] = region[3].max(end[i][1]);
+            }
+            MovingCluster { tracks, velocity, region }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn blob(w: usize, h: usize, cx: f32, cy: f32) -> Grey {
+        let data = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                let r2 = (x - cx).powi(2) + (y - cy).powi(2);
+                let stripes = 40.0 * ((x * 0.35).sin() * (y * 0.27).cos());
+                (100.0 + 120.0 * (-r2 / 60.0).exp() + stripes).clamp(0.0, 255.0)
+            })
+            .collect();
+        Grey { width: w, height: h, data }
+    }
+
+    #[test]
+    fn a_known_shift_is_recovered() {
+        let a = blob(120, 100, 60.0, 50.0);
+        // The same texture moved by (2.5, -1.25).
+        let b = Grey {
+            width: 120,
+            height: 100,
+            data: (0..120 * 100).map(|i| a.sample((i % 120) as f32 - 2.5, (i / 120) as f32 + 1.25)).collect(),
+        };
+        let pts = good_features(&a, &CornerParams { max_corners: 40, ..CornerParams::default() });
+        assert!(pts.len() >= 10);
+        let t = track(&a, &b, &pts, &LkParams::default()).unwrap();
+        let inner: Vec<_> = pts
+            .iter()
+            .zip(&t)
+            .filter(|(p, r)| r.found && p[0] > 15.0 && p[0] < 105.0 && p[1] > 15.0 && p[1] < 85.0)
+            .collect();
+        assert!(inner.len() >= 5);
+        for (p, r) in inner {
+            assert!(
+                (r.next[0] - p[0] - 2.5).abs() < 0.15 && (r.next[1] - p[1] + 1.25).abs() < 0.15,
+                "{p:?} {r:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn scharr_matches_the_kernel_with_reflected_edges() {
+        let g = Grey { width: 7, height: 5, data: (0..35).map(|i| ((i * 37) % 23) as f32).collect() };
+        let (dx, dy) = g.scharr();
+        for y in 0..5isize {
+            for x in 0..7isize {
+                let p = |i: isize, j: isize| g.at(x + i, y + j);
+                let gx =
+                    3.0 * (p(1, -1) - p(-1, -1)) + 10.0 * (p(1, 0) - p(-1, 0)) + 3.0 * (p(1, 1) - p(-1, 1));
+                let gy =
+                    3.0 * (p(-1, 1) - p(-1, -1)) + 10.0 * (p(0, 1) - p(0, -1)) + 3.0 * (p(1, 1) - p(1, -1));
+                let i = (y * 7 + x) as usize;
+                assert!(
+                    (dx.data[i] - gx / 32.0).abs() < 1e-5 && (dy.data[i] - gy / 32.0).abs() < 1e-5,
+                    "{x},{y}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn clusters_group_tracks_that_move_together() {
+        let start = vec![
+            [10.0, 10.0],
+            [12.0, 11.0],
+            [14.0, 9.0],
+            [100.0, 100.0],
+            [102.0, 101.0],
+            [104.0, 99.0],
+            [50.0, 50.0],
+        ];
+        let mut end = start.clone();
+        for e in end.iter_mut().take(3) {
+            e[0] += 10.0;
+        }
+        for e in end.iter_mut().skip(3).take(3) {
+            e[1] -= 10.0;
+        }
+        let c = moving_clusters(&start, &end, 10, &ClusterParams::default());
+        assert_eq!(c.len(), 2);
+        assert!(c.iter().all(|c| c.tracks.len() == 3 && !c.tracks.contains(&6)));
+    }
+}

@@ -1,0 +1,305 @@
+//! Protocol T3 of VISION.md ([`T3::run`]): tracking parity with OpenCV's pyramidal Lucas-Kanade on the same
+//! points and pixels, corner agreement with `goodFeaturesToTrack`, speed side by side, and moving clusters on
+//! the vtest frames.
+//!
+//! OpenCV's side comes from `scripts/vision-reference` (a JSON file and the grey images OpenCV decoded), so
+//! that both trackers see identical pixels.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::motion::{
+    ClusterParams, CornerParams, Grey, LkParams, Pyramid, good_features, moving_clusters, track_pyramids,
+};
+use hri_pomdp::report::{ExperimentOutput, Row};
+
+/// OpenCV's outputs for one image pair.
+#[derive(Clone, Debug, Deserialize)]
+pub struct ReferencePair {
+    /// The first grey image (file in the reference folder).
+    pub a: String,
+    /// The second.
+    pub b: String,
+    /// `goodFeaturesToTrack(a, 300, 0.01, 5)`.
+    pub corners: Vec<[f32; 2]>,
+    /// `calcOpticalFlowPyrLK` of those corners into `b` (window 21, 3 levels).
+    pub next: Vec<[f32; 2]>,
+    /// Its status per point.
+    pub status: Vec<u8>,
+    /// Best-of-7 seconds of `goodFeaturesToTrack`, one thread.
+    pub seconds_good_features: f64,
+    /// Best-of-7 seconds of the tracking, one thread.
+    pub seconds_lk: f64,
+}
+
+/// The reference file.
+#[derive(Clone, Debug, Deserialize)]
+pub struct Reference {
+    /// OpenCV's version.
+    pub opencv_version: String,
+    /// Pairs by name.
+    pub pairs: std::collections::BTreeMap<String, ReferencePair>,
+}
+
+/// Configuration of T3.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct T3 {
+    /// The folder `scripts/vision-reference` wrote.
+    pub reference: PathBuf,
+    /// The vtest frames (`frame_0000.jpg` ...).
+    pub frames: PathBuf,
+    /// Frames per clustering window.
+    pub window: usize,
+    /// Frames used (from 0).
+    pub frame_count: usize,
+    /// Tracker.
+    pub lk: LkParams,
+    /// Corners for the clustering.
+    pub corners: CornerParams,
+    /// Clustering.
+    pub clusters: ClusterParams,
+}
+
+impl T3 {
+    /// The protocol on the shared data folder, with the reference in `reference`.
+    pub fn standard(shared: &Path, reference: &Path) -> Self {
+        T3 {
+            reference: reference.to_path_buf(),
+            frames: shared.join("vision-data/opencv-samples/vtest_frames"),
+            window: 10,
+            frame_count: 100,
+            lk: LkParams::default(),
+            corners: CornerParams { max_corners: 1000, quality: 0.01, min_distance: 5.0 },
+            clusters: ClusterParams::default(),
+        }
+    }
+}
+
+/// Per-pair parity figures.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairParity {
+    /// Pair name.
+    pub name: String,
+    /// Points both trackers found.
+    pub points: usize,
+    /// Median end-point difference to OpenCV, pixels.
+    pub median_epe_px: f64,
+    /// Fraction within 0.5 px of OpenCV.
+    pub within_half_px: f64,
+    /// OpenCV corners with one of ours within 1 px.
+    pub corner_agreement: f64,
+    /// Our tracking time / OpenCV's (one thread each).
+    pub lk_time_ratio: f64,
+    /// Our corner time / OpenCV's.
+    pub corner_time_ratio: f64,
+    /// Our seconds for the tracking.
+    pub seconds_lk: f64,
+    /// OpenCV's.
+    pub opencv_seconds_lk: f64,
+}
+
+/// What T3 measured (`summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct T3Summary {
+    /// Median end-point difference over all pairs' points (target < 0.1 px).
+    pub lk_median_epe_px: f64,
+    /// Fraction within 0.5 px over all points (target >= 0.95).
+    pub lk_within_half_px: f64,
+    /// Per pair.
+    pub pairs: Vec<PairParity>,
+    /// OpenCV's version.
+    pub opencv_version: String,
+    /// Per vtest window: (first frame, tracks kept, fraction moving, clusters).
+    pub windows: Vec<(usize, usize, f64, usize)>,
+    /// Mean fraction of tracked points that move (VISION.md: about 11%).
+    pub moving_fraction: f64,
+    /// Mean clusters per window.
+    pub clusters_per_window: f64,
+    /// Moving clusters whose region is mostly in the frame's top tenth (sky and building tops, where nobody
+    /// walks: a sign of static background taken for motion).
+    pub clusters_in_top_tenth: usize,
+}
+
+fn best_of<T>(repeats: usize, mut f: impl FnMut() -> T) -> (T, f64) {
+    let mut best = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..repeats {
+        let t = Instant::now();
+        out = Some(f());
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    (out.unwrap_or_else(f), best)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+impl T3 {
+    fn read_reference(&self) -> Result<Reference> {
+        let path = self.reference.join("opencv.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::Data {
+            path: path.clone(),
+            line: 0,
+            message: format!(
+                "{e}; run scripts/vision-reference first (it makes the Python venv and writes this file)"
+            ),
+        })?;
+        serde_json::from_str(&text).map_err(|e| Error::Data { path, line: e.line(), message: e.to_string() })
+    }
+
+    /// Runs the protocol (timings on one thread, as OpenCV's).
+    pub fn run(&self) -> Result<(T3Summary, ExperimentOutput)> {
+        let reference = self.read_reference()?;
+        let single = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .map_err(|e| crate::error::param("threads", e.to_string()))?;
+        let parity_lk = LkParams { fb_max_error: None, ..self.lk.clone() };
+        let mut pairs = Vec::new();
+        let mut all_epe = Vec::new();
+        for (name, pair) in &reference.pairs {
+            let a = Grey::read(&self.reference.join(&pair.a))?;
+            let b = Grey::read(&self.reference.join(&pair.b))?;
+            let (ours, t_lk) = single.install(|| {
+                best_of(7, || {
+                    let (pa, pb) = (Pyramid::new(&a, &parity_lk), Pyramid::new(&b, &parity_lk));
+                    track_pyramids(&pa, &pb, &pair.corners, &parity_lk)
+                })
+            });
+            let (corners, t_gf) =
+                single.install(|| best_of(7, || good_features(&a, &CornerParams::default())));
+            let mut epe: Vec<f64> = ours
+                .iter()
+                .zip(&pair.next)
+                .zip(&pair.status)
+                .filter(|((o, _), s)| o.found && **s == 1)
+                .map(|((o, c), _)| {
+                    f64::from(((o.next[0] - c[0]).powi(2) + (o.next[1] - c[1]).powi(2)).sqrt())
+                })
+                .collect();
+            let within = epe.iter().filter(|e| **e <= 0.5).count() as f64 / epe.len().max(1) as f64;
+            all_epe.extend(epe.iter().copied());
+            let agree = pair
+                .corners
+                .iter()
+                .filter(|c| corners.iter().any(|o| (o[0] - c[0]).powi(2) + (o[1] - c[1]).powi(2) <= 1.0))
+                .count() as f64
+                / pair.corners.len().max(1) as f64;
+            pairs.push(PairParity {
+                name: name.clone(),
+                points: epe.len(),
+                median_epe_px: median(&mut epe),
+                within_half_px: within,
+                corner_agreement: agree,
+                lk_time_ratio: t_lk / pair.seconds_lk,
+                corner_time_ratio: t_gf / pair.seconds_good_features,
+                seconds_lk: t_lk,
+                opencv_seconds_lk: pair.seconds_lk,
+            });
+        }
+        let within = all_epe.iter().filter(|e| **e <= 0.5).count() as f64 / all_epe.len().max(1) as f64;
+        let lk_median_epe_px = median(&mut all_epe);
+
+        // Moving clusters on the vtest frames, 10-frame windows.
+        let mut windows = Vec::new();
+        let mut rows = Vec::new();
+        let mut in_top = 0;
+        let mut start = 0;
+        while start + self.window < self.frame_count {
+            let frame = |i: usize| Grey::read(&self.frames.join(format!("frame_{i:04}.jpg")));
+            let first = frame(start)?;
+            let pts0 = good_features(&first, &self.corners);
+            let mut pts = pts0.clone();
+            let mut alive = vec![true; pts.len()];
+            let mut prev = Pyramid::new(&first, &self.lk);
+            for i in start + 1..=start + self.window {
+                let img = frame(i)?;
+                let next = Pyramid::new(&img, &self.lk);
+                let t = track_pyramids(&prev, &next, &pts, &self.lk);
+                for (k, r) in t.iter().enumerate() {
+                    alive[k] &= r.found;
+                    pts[k] = r.next;
+                }
+                prev = next;
+            }
+            let keep: Vec<usize> = (0..pts.len()).filter(|&k| alive[k]).collect();
+            let s: Vec<[f32; 2]> = keep.iter().map(|&k| pts0[k]).collect();
+            let e: Vec<[f32; 2]> = keep.iter().map(|&k| pts[k]).collect();
+            let clusters = moving_clusters(&s, &e, self.window, &self.clusters);
+            let speed = |k: usize| {
+                ((e[k][0] - s[k][0]).powi(2) + (e[k][1] - s[k][1]).powi(2)).sqrt() / self.window as f32
+            };
+            let moving = (0..s.len()).filter(|&k| speed(k) > self.clusters.min_speed).count() as f64
+                / s.len().max(1) as f64;
+            in_top += clusters.iter().filter(|c| c.region[3] < first.height as f32 * 0.1).count();
+            rows.push(Row::point("moving_fraction", start as f64, moving));
+            rows.push(Row::point("clusters", start as f64, clusters.len() as f64));
+            windows.push((start, s.len(), moving, clusters.len()));
+            start += self.window;
+        }
+        for (i, p) in pairs.iter().enumerate() {
+            rows.push(Row::point("median_epe_px", i as f64, p.median_epe_px));
+            rows.push(Row::point("within_half_px", i as f64, p.within_half_px));
+            rows.push(Row::point("lk_time_ratio", i as f64, p.lk_time_ratio));
+        }
+        let nw = windows.len().max(1) as f64;
+        let summary = T3Summary {
+            lk_median_epe_px,
+            lk_within_half_px: within,
+            opencv_version: reference.opencv_version.clone(),
+            moving_fraction: windows.iter().map(|w| w.2).sum::<f64>() / nw,
+            clusters_per_window: windows.iter().map(|w| w.3 as f64).sum::<f64>() / nw,
+            clusters_in_top_tenth: in_top,
+            windows,
+            pairs,
+        };
+        let notes = vec![
+            format!(
+                "LK parity with OpenCV {} on the same points and pixels: median end-point difference {:.4} px (target < 0.1), {:.1}% within 0.5 px (target >= 95%)",
+                summary.opencv_version,
+                summary.lk_median_epe_px,
+                100.0 * summary.lk_within_half_px
+            ),
+            format!(
+                "speed, ours / OpenCV's, one thread: tracking {}; corners {}",
+                summary
+                    .pairs
+                    .iter()
+                    .map(|p| format!("{} {:.2}", p.name, p.lk_time_ratio))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                summary
+                    .pairs
+                    .iter()
+                    .map(|p| format!("{} {:.2}", p.name, p.corner_time_ratio))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            format!(
+                "vtest: {:.1}% of tracked points move > {} px/frame (VISION.md: about 11%), {:.1} moving clusters per {}-frame window, {} in the frame's top tenth",
+                100.0 * summary.moving_fraction,
+                self.clusters.min_speed,
+                summary.clusters_per_window,
+                self.window,
+                summary.clusters_in_top_tenth
+            ),
+        ];
+        let output = ExperimentOutput {
+            name: "t3".into(),
+            rows,
+            config: serde_json::to_value(self).unwrap_or_default(),
+            notes,
+            group_column: None,
+        };
+        Ok((summary, output))
+    }
+}
