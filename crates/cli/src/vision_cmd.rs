@@ -2,16 +2,93 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use hri_vision::t2::T2;
+use hri_vision::{
+    ChoiceParams, ClusterParams, ColourSpace, CornerParams, DetectorParams, Frame, Grey, Illumination,
+    IlluminationSet, Judgement, LabelMap, LabelModels, LkParams, LookupTable, Pyramid, Selection,
+    good_features, moving_clusters, track_pyramids,
+};
 
 /// Bootstrap visual learning.
 #[derive(Subcommand, Debug)]
 pub enum VisionCommand {
+    /// Colour models: learn them from a labelled image, label images with them, judge the light.
+    #[command(subcommand)]
+    Colors(ColorsCommand),
+    /// Track corners through a sequence of frames and report the moving clusters (candidate objects).
+    Track(TrackArgs),
     /// Run an evaluation protocol of VISION.md: writes results.csv, summary.json, plot.png, config.json.
     #[command(subcommand)]
     Eval(EvalCommand),
+}
+
+/// What to do with colour models.
+#[derive(Subcommand, Debug)]
+pub enum ColorsCommand {
+    /// Learn one model per label (bootstrap choice among 1-3 Gaussians and a histogram) and save them.
+    Learn(LearnArgs),
+    /// Label an image with learned models through the look-up table; writes a grey label PNG.
+    Label(LabelArgs),
+    /// Judge an image's light against stored ones: the same as one of them, or new.
+    Illum(IllumArgs),
+}
+
+/// Arguments of `hri vision colors learn`.
+#[derive(Args, Debug)]
+pub struct LearnArgs {
+    /// The image.
+    pub image: PathBuf,
+    /// Its label map: a grey PNG of the same size, 0 = unlabelled.
+    #[arg(long)]
+    pub labels: PathBuf,
+    /// Colour space: rgb, hsv, lab or chromaticity.
+    #[arg(long, default_value = "chromaticity")]
+    pub space: String,
+    /// Where the models go.
+    #[arg(long, default_value = "models.json")]
+    pub out: PathBuf,
+}
+
+/// Arguments of `hri vision colors label`.
+#[derive(Args, Debug)]
+pub struct LabelArgs {
+    /// The models (from `colors learn`).
+    #[arg(long)]
+    pub models: PathBuf,
+    /// The image to label.
+    pub image: PathBuf,
+    /// Where the label PNG goes (grey value = label).
+    #[arg(long, default_value = "labels.png")]
+    pub out: PathBuf,
+    /// Bits per channel of the look-up table (7: 2 MB, 6: 256 kB).
+    #[arg(long, default_value_t = 7)]
+    pub bits: u32,
+}
+
+/// Arguments of `hri vision colors illum`.
+#[derive(Args, Debug)]
+pub struct IllumArgs {
+    /// Images under the lights already known (one per light).
+    #[arg(long = "known", required = true)]
+    pub known: Vec<PathBuf>,
+    /// The image to judge.
+    pub image: PathBuf,
+}
+
+/// Arguments of `hri vision track`.
+#[derive(Args, Debug)]
+pub struct TrackArgs {
+    /// Frames in order (at least two).
+    #[arg(required = true, num_args = 2..)]
+    pub frames: Vec<PathBuf>,
+    /// Corners to track.
+    #[arg(long, default_value_t = 1000)]
+    pub corners: usize,
+    /// Where the last frame with the clusters' boxes drawn goes.
+    #[arg(long, default_value = "tracks.png")]
+    pub out: PathBuf,
 }
 
 /// Which protocol.
@@ -53,9 +130,192 @@ pub struct T2Args {
 
 pub fn run(command: VisionCommand) -> Result<()> {
     match command {
+        VisionCommand::Colors(ColorsCommand::Learn(args)) => colors_learn(&args),
+        VisionCommand::Colors(ColorsCommand::Label(args)) => colors_label(&args),
+        VisionCommand::Colors(ColorsCommand::Illum(args)) => colors_illum(&args),
+        VisionCommand::Track(args) => track(&args),
         VisionCommand::Eval(EvalCommand::T2(args)) => eval_t2(&args),
         VisionCommand::Eval(EvalCommand::T3(args)) => eval_t3(&args),
     }
+}
+
+fn parse_space(name: &str) -> Result<ColourSpace> {
+    ColourSpace::ALL
+        .into_iter()
+        .find(|s| s.name() == name)
+        .ok_or_else(|| anyhow::anyhow!("--space `{name}`: use rgb, hsv, lab or chromaticity"))
+}
+
+fn colors_learn(args: &LearnArgs) -> Result<()> {
+    let space = parse_space(&args.space)?;
+    let frame = Frame::read(&args.image)?;
+    let labels = LabelMap::read(&args.labels)?;
+    if (labels.width, labels.height) != (frame.width, frame.height) {
+        bail!(
+            "{}: the label map is {}x{} but the image is {}x{}; they must be the same size",
+            args.labels.display(),
+            labels.width,
+            labels.height,
+            frame.width,
+            frame.height
+        );
+    }
+    let mut samples: Vec<(u8, Vec<[u8; 3]>)> = Vec::new();
+    for (l, p) in labels.labels.iter().zip(&frame.pixels) {
+        if *l == 0 {
+            continue;
+        }
+        match samples.iter_mut().find(|s| s.0 == *l) {
+            Some(s) => s.1.push(*p),
+            None => samples.push((*l, vec![*p])),
+        }
+    }
+    samples.sort_by_key(|s| s.0);
+    if samples.is_empty() {
+        bail!("{}: no labelled pixels (every value is 0)", args.labels.display());
+    }
+    println!(
+        "learning {} labels in {} space ({} pixels)...",
+        samples.len(),
+        space.name(),
+        frame.pixels.len()
+    );
+    let models = LabelModels::fit(space, &samples, &Selection::Bootstrap(ChoiceParams::default()))?;
+    println!(
+        "{:>6} {:>8} {:>16}  out-of-bag log-likelihood per candidate (mean ± sd)",
+        "label", "pixels", "chosen"
+    );
+    for ((label, px), choice) in samples.iter().zip(&models.choices) {
+        let scores: Vec<String> =
+            choice.scores.iter().map(|c| format!("{} {:.2}±{:.2}", c.kind.name(), c.mean, c.sd)).collect();
+        println!("{label:>6} {:>8} {:>16}  {}", px.len(), choice.chosen.name(), scores.join(", "));
+    }
+    models.write(&args.out)?;
+    println!("models: {}", args.out.display());
+    Ok(())
+}
+
+fn colors_label(args: &LabelArgs) -> Result<()> {
+    let models = LabelModels::read(&args.models)?;
+    let frame = Frame::read(&args.image)?;
+    let t0 = std::time::Instant::now();
+    let lut = LookupTable::build(&models, args.bits)?;
+    let built = t0.elapsed();
+    let rgb: Vec<u8> = frame.pixels.iter().flatten().copied().collect();
+    let mut out = Vec::new();
+    let t1 = std::time::Instant::now();
+    lut.label_into(&rgb, &mut out);
+    let labelled = t1.elapsed();
+    LabelMap { width: frame.width, height: frame.height, labels: out.clone() }.write(&args.out)?;
+    println!(
+        "{}x{} labelled in {:.3} ms (table of {} bits per channel built in {:.0} ms)",
+        frame.width,
+        frame.height,
+        labelled.as_secs_f64() * 1e3,
+        args.bits,
+        built.as_secs_f64() * 1e3
+    );
+    for l in &models.labels {
+        let n = out.iter().filter(|x| *x == l).count();
+        println!("label {l:>3}: {:>5.1}%", 100.0 * n as f64 / out.len().max(1) as f64);
+    }
+    println!("labels: {}", args.out.display());
+    Ok(())
+}
+
+fn colors_illum(args: &IllumArgs) -> Result<()> {
+    let params = DetectorParams::default();
+    let mut set = IlluminationSet::new(params.clone())?;
+    for path in &args.known {
+        let frame = Frame::read(path)?;
+        set.lights.push(Illumination::learn(&path.display().to_string(), &frame, None, Vec::new(), &params)?);
+    }
+    let frame = Frame::read(&args.image)?;
+    let distances = set.distances(&frame)?;
+    println!("{:<50} {:>10} {:>10}", "known light", params.distance.name(), "threshold");
+    for (l, d) in set.lights.iter().zip(&distances) {
+        println!("{:<50} {d:>10.4} {:>10.4}", l.name, l.threshold);
+    }
+    match set.judge(&frame)? {
+        Judgement::Known { index, distance } => {
+            println!(
+                "{}: known light, {} (distance {distance:.4})",
+                args.image.display(),
+                set.lights[index].name
+            )
+        }
+        Judgement::New { nearest, distance } => println!(
+            "{}: a new light (nearest {}, distance {distance:.4} above its threshold)",
+            args.image.display(),
+            set.lights[nearest].name
+        ),
+    }
+    Ok(())
+}
+
+fn track(args: &TrackArgs) -> Result<()> {
+    let params = LkParams::default();
+    let first = Grey::read(&args.frames[0])?;
+    let start = good_features(&first, &CornerParams { max_corners: args.corners, ..CornerParams::default() });
+    let mut pts = start.clone();
+    let mut alive = vec![true; pts.len()];
+    let mut prev = Pyramid::new(&first, &params);
+    let bar = crate::experiment::progress_bar(args.frames.len() - 1, "frames");
+    for path in &args.frames[1..] {
+        let img = Grey::read(path)?;
+        if (img.width, img.height) != (first.width, first.height) {
+            bail!(
+                "{}: {}x{}, but the first frame is {}x{}",
+                path.display(),
+                img.width,
+                img.height,
+                first.width,
+                first.height
+            );
+        }
+        let next = Pyramid::new(&img, &params);
+        for (k, t) in track_pyramids(&prev, &next, &pts, &params).into_iter().enumerate() {
+            alive[k] &= t.found;
+            pts[k] = t.next;
+        }
+        prev = next;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let keep: Vec<usize> = (0..pts.len()).filter(|&k| alive[k]).collect();
+    let s: Vec<[f32; 2]> = keep.iter().map(|&k| start[k]).collect();
+    let e: Vec<[f32; 2]> = keep.iter().map(|&k| pts[k]).collect();
+    let clusters = moving_clusters(&s, &e, args.frames.len() - 1, &ClusterParams::default());
+    println!(
+        "{} corners, {} tracked through {} frames, {} moving clusters",
+        start.len(),
+        s.len(),
+        args.frames.len(),
+        clusters.len()
+    );
+    for (i, c) in clusters.iter().enumerate() {
+        println!(
+            "cluster {i}: {} tracks, velocity ({:.2}, {:.2}) px/frame, region x {:.0}..{:.0}, y {:.0}..{:.0}",
+            c.tracks.len(),
+            c.velocity[0],
+            c.velocity[1],
+            c.region[0],
+            c.region[2],
+            c.region[1],
+            c.region[3]
+        );
+    }
+    // The last frame with the tracked points (green) and each cluster's box (red).
+    let mut last = Frame::read(args.frames.last().context("no frames")?)?;
+    for p in &e {
+        last.put(p[0], p[1], [0, 255, 0]);
+    }
+    for c in &clusters {
+        last.draw_box(c.region, [255, 0, 0]);
+    }
+    last.write(&args.out)?;
+    println!("tracks and clusters drawn on the last frame: {}", args.out.display());
+    Ok(())
 }
 
 fn eval_t2(args: &T2Args) -> Result<()> {

@@ -33,6 +33,36 @@ impl Frame {
         self.pixels[y * self.width + x]
     }
 
+    /// Writes the frame (the format follows the extension: PNG, JPEG, PNM).
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let raw: Vec<u8> = self.pixels.iter().flatten().copied().collect();
+        let img = image::RgbImage::from_raw(self.width as u32, self.height as u32, raw).ok_or_else(|| {
+            Error::Image { path: path.to_path_buf(), message: "pixel count does not match the size".into() }
+        })?;
+        img.save(path).map_err(|e| Error::Image { path: path.to_path_buf(), message: e.to_string() })
+    }
+
+    /// Sets one pixel (ignored outside the frame).
+    pub fn put(&mut self, x: f32, y: f32, colour: [u8; 3]) {
+        if x >= 0.0 && y >= 0.0 && (x as usize) < self.width && (y as usize) < self.height {
+            let i = y as usize * self.width + x as usize;
+            self.pixels[i] = colour;
+        }
+    }
+
+    /// Draws the outline of `[x_min, y_min, x_max, y_max]`.
+    pub fn draw_box(&mut self, region: [f32; 4], colour: [u8; 3]) {
+        let [x0, y0, x1, y1] = region;
+        for x in x0.max(0.0) as usize..=x1.max(0.0) as usize {
+            self.put(x as f32, y0, colour);
+            self.put(x as f32, y1, colour);
+        }
+        for y in y0.max(0.0) as usize..=y1.max(0.0) as usize {
+            self.put(x0, y as f32, colour);
+            self.put(x1, y as f32, colour);
+        }
+    }
+
     /// The pixels in the window `[x0, x0 + w) x [y0, y0 + h)` (clipped to the frame).
     pub fn window(&self, x0: usize, y0: usize, w: usize, h: usize) -> Vec<[u8; 3]> {
         let (x1, y1) = ((x0 + w).min(self.width), (y0 + h).min(self.height));
@@ -62,6 +92,16 @@ impl LabelMap {
             .to_luma8();
         let (w, h) = img.dimensions();
         Ok(LabelMap { width: w as usize, height: h as usize, labels: img.into_raw() })
+    }
+
+    /// Writes the map as an 8-bit grey PNG (grey value = label).
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let img = image::GrayImage::from_raw(self.width as u32, self.height as u32, self.labels.clone())
+            .ok_or_else(|| Error::Image {
+                path: path.to_path_buf(),
+                message: "label count does not match the size".into(),
+            })?;
+        img.save(path).map_err(|e| Error::Image { path: path.to_path_buf(), message: e.to_string() })
     }
 }
 

@@ -292,6 +292,112 @@ impl LabelModels {
     }
 }
 
+/// The file format of learned colour models: JSON with a format tag and version, written by
+/// [`LabelModels::write`] and read back by [`LabelModels::read`] / [`LabelModels::from_json`].
+#[derive(Serialize, Deserialize)]
+struct ModelsFile {
+    format: String,
+    version: u32,
+    models: LabelModels,
+}
+
+const MODELS_FORMAT: &str = "hri-vision colour models";
+
+impl LabelModels {
+    /// The models as the JSON of their file format.
+    pub fn to_json(&self) -> String {
+        let file = ModelsFile { format: MODELS_FORMAT.into(), version: 1, models: self.clone() };
+        serde_json::to_string_pretty(&file).unwrap_or_default()
+    }
+
+    /// Parses the file format; `origin` names the source in errors (line and column of what was wrong).
+    pub fn from_json(text: &str, origin: &std::path::Path) -> Result<Self> {
+        let file: ModelsFile = serde_json::from_str(text).map_err(|e| Error::Data {
+            path: origin.to_path_buf(),
+            line: e.line(),
+            message: format!(
+                "column {}: {e}; expected a colour-models file written by `hri vision colors learn`",
+                e.column()
+            ),
+        })?;
+        if file.format != MODELS_FORMAT || file.version != 1 {
+            return Err(Error::Data {
+                path: origin.to_path_buf(),
+                line: 1,
+                message: format!(
+                    "format `{}` version {}; expected `{MODELS_FORMAT}` version 1",
+                    file.format, file.version
+                ),
+            });
+        }
+        let m = file.models;
+        if m.labels.len() != m.models.len() || m.labels.is_empty() {
+            return Err(Error::Data {
+                path: origin.to_path_buf(),
+                line: 0,
+                message: format!(
+                    "{} labels but {} models; expected one model per label",
+                    m.labels.len(),
+                    m.models.len()
+                ),
+            });
+        }
+        for model in &m.models {
+            let bad = match model {
+                ColourModel::Gmm(g) => {
+                    g.components.is_empty()
+                        || g.components.len() > 16
+                        || g.weights.len() != g.components.len()
+                        || g.components.iter().any(|c| crate::gmm::Gaussian::new(c.mean, c.cov).is_none())
+                }
+                ColourModel::Histogram(h) => {
+                    h.bins.iter().any(|&b| b == 0 || b > 256)
+                        || h.counts.len() != h.bins.iter().product::<usize>()
+                }
+            };
+            if bad {
+                return Err(Error::Data {
+                    path: origin.to_path_buf(),
+                    line: 0,
+                    message: format!(
+                        "a model is malformed ({}); expected positive-definite covariances and matching sizes",
+                        model.describe()
+                    ),
+                });
+            }
+        }
+        // Rebuild the Gaussians so that their cached inverses match the stored covariances.
+        let models = m
+            .models
+            .into_iter()
+            .map(|model| match model {
+                ColourModel::Gmm(g) => ColourModel::Gmm(crate::gmm::Gmm {
+                    weights: g.weights,
+                    components: g
+                        .components
+                        .iter()
+                        .filter_map(|c| crate::gmm::Gaussian::new(c.mean, c.cov))
+                        .collect(),
+                }),
+                h => h,
+            })
+            .collect();
+        Ok(LabelModels { models, ..m })
+    }
+
+    /// Writes the models to `path`.
+    pub fn write(&self, path: &std::path::Path) -> Result<()> {
+        std::fs::write(path, self.to_json()).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
+    }
+
+    /// Reads models from `path`.
+    pub fn read(path: &std::path::Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })?;
+        Self::from_json(&text, path)
+    }
+}
+
 /// A pixel → label table over sRGB quantised to `bits` bits per channel, built from [`LabelModels`] at each
 /// cell's centre: labelling is one shift-and-read per pixel.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -140,3 +140,56 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_models_file_round_trips_and_bad_files_say_where_and_what() {
+    let data = mls();
+    let t = data.tile("R025").unwrap();
+    let samples = t.samples(&[7, 8, 19], Columns::Even);
+    let models =
+        LabelModels::fit(ColourSpace::Lab, &samples, &Selection::Fixed(ModelKind::Gmm { k: 2 })).unwrap();
+    let path = std::env::temp_dir().join(format!("hri-vision-models-{}.json", std::process::id()));
+    models.write(&path).unwrap();
+    let back = LabelModels::read(&path).unwrap();
+    assert_eq!(back.labels, models.labels);
+    for p in &t.frame.pixels[..500] {
+        assert_eq!(back.classify(*p).0, models.classify(*p).0);
+    }
+    let e = LabelModels::from_json("{\n  \"format\": 3\n}", &path).unwrap_err().to_string();
+    assert!(e.contains(":2:") && e.contains("column"), "{e}");
+    let wrong = models.to_json().replace("hri-vision colour models", "something else");
+    assert!(
+        LabelModels::from_json(&wrong, &path)
+            .unwrap_err()
+            .to_string()
+            .contains("expected `hri-vision colour models`")
+    );
+}
+
+proptest! {
+    #[test]
+    fn random_models_round_trip_through_their_file(
+        means in proptest::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0), 1..5),
+        var in 1e-4f64..0.1,
+    ) {
+        let models = LabelModels {
+            space: ColourSpace::Chromaticity,
+            labels: (1..=means.len() as u8).collect(),
+            models: means
+                .iter()
+                .map(|m| ColourModel::Gmm(Gmm {
+                    weights: vec![1.0],
+                    components: vec![Gaussian::new([m.0, m.1, m.2], [[var, 0.0, 0.0], [0.0, var, 0.0], [0.0, 0.0, var]]).unwrap()],
+                }))
+                .collect(),
+            choices: vec![],
+        };
+        let back = LabelModels::from_json(&models.to_json(), std::path::Path::new("x.json")).unwrap();
+        prop_assert_eq!(back, models);
+    }
+
+    #[test]
+    fn no_input_makes_the_models_reader_panic(text in ".{0,300}") {
+        let _ = LabelModels::from_json(&text, std::path::Path::new("x.json"));
+    }
+}

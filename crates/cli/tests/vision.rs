@@ -1,0 +1,109 @@
+//! The `hri vision` commands as a user runs them, on the shared data.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn shared() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
+}
+
+fn tempdir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hri-cli-vision-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn hri(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hri")).args(args).output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.success(), text)
+}
+
+#[test]
+fn colour_models_are_learned_saved_used_and_the_light_judged() {
+    let dir = tempdir("colors");
+    let mls = shared().join("vision-data/mls-colorchecker-illum");
+    let s = |p: PathBuf| p.display().to_string();
+    let models = s(dir.join("m.json"));
+    let (ok, text) = hri(&[
+        "vision",
+        "colors",
+        "learn",
+        &s(mls.join("images/2HAL_DESK_LED-R025.png")),
+        "--labels",
+        &s(mls.join("labels/labels_small.png")),
+        "--out",
+        &models,
+    ]);
+    assert!(ok, "{text}");
+    assert!(text.contains("gmm1") && text.contains("out-of-bag"), "{text}");
+    let labels = s(dir.join("labels.png"));
+    let (ok, text) = hri(&[
+        "vision",
+        "colors",
+        "label",
+        "--models",
+        &models,
+        &s(mls.join("images/2HAL_DESK_LED-R025.png")),
+        "--out",
+        &labels,
+    ]);
+    assert!(ok && text.contains("labelled in"), "{text}");
+    let map = hri_vision::LabelMap::read(std::path::Path::new(&labels)).unwrap();
+    assert_eq!((map.width, map.height), (161, 132));
+    let (ok, text) = hri(&[
+        "vision",
+        "colors",
+        "illum",
+        "--known",
+        &s(mls.join("images/2HAL_DESK_LED-R025.png")),
+        &s(mls.join("images/2HAL_DESK_LED-RG100.png")),
+    ]);
+    assert!(ok && text.contains("a new light"), "{text}");
+    // A label map of the wrong size is refused with both sizes named.
+    let (ok, text) = hri(&[
+        "vision",
+        "colors",
+        "learn",
+        &s(mls.join("images/2HAL_DESK.png")),
+        "--labels",
+        &s(mls.join("labels/labels_small.png")),
+    ]);
+    assert!(!ok && text.contains("161x132") && text.contains("268x220"), "{text}");
+}
+
+#[test]
+fn tracking_vtest_frames_finds_moving_clusters_and_t2_writes_its_summary() {
+    let dir = tempdir("track");
+    let frames: Vec<String> = (0..=5)
+        .map(|i| {
+            shared()
+                .join(format!("vision-data/opencv-samples/vtest_frames/frame_{i:04}.jpg"))
+                .display()
+                .to_string()
+        })
+        .collect();
+    let out = dir.join("tracks.png").display().to_string();
+    let mut args = vec!["vision", "track", "--out", out.as_str()];
+    args.extend(frames.iter().map(String::as_str));
+    let (ok, text) = hri(&args);
+    assert!(ok && text.contains("moving clusters"), "{text}");
+    assert!(dir.join("tracks.png").exists());
+    let t2 = dir.join("t2").display().to_string();
+    let (ok, text) =
+        hri(&["vision", "eval", "t2", "--shared", &shared().display().to_string(), "--out", &t2]);
+    assert!(ok, "{text}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("t2/summary.json")).unwrap()).unwrap();
+    for key in
+        ["model_choice_accuracy", "detection_correct", "detection_total", "adaptation", "baseline_gain"]
+    {
+        assert!(summary.get(key).is_some(), "{key} missing");
+    }
+    assert_eq!(summary["false_alarms"], 0);
+    // Without the reference, t3 says what to run.
+    let (ok, text) = hri(&["vision", "eval", "t3", "--reference", &dir.join("none").display().to_string()]);
+    assert!(!ok && text.contains("scripts/vision-reference"), "{text}");
+}
