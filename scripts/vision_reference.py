@@ -58,6 +58,28 @@ def main():
             "seconds_good_features": t_gftt,
             "seconds_lk": t_lk,
         }
+    # scikit-image's Felzenszwalb on colour stills (decoded once, written as PNG for both sides).
+    from skimage.segmentation import felzenszwalb
+    report["felzenszwalb"] = {}
+    for name in ["smarties.png", "fruits.jpg", "baboon.jpg"]:
+        rgb = cv2.cvtColor(cv2.imread(str(samples / name)), cv2.COLOR_BGR2RGB)
+        stem = name.split(".")[0]
+        cv2.imwrite(str(out / f"{stem}_rgb.png"), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+        for scale, sigma, min_size in [(100, 0.8, 50), (300, 0.8, 100)]:
+            labels, t = best_of(lambda: felzenszwalb(rgb, scale=scale, sigma=sigma, min_size=min_size), 3)
+            key = f"{stem}_s{scale}_m{min_size}"
+            cv2.imwrite(str(out / f"{key}_labels.png"), labels.astype(np.uint16))
+            report["felzenszwalb"][key] = {
+                "image": f"{stem}_rgb.png", "labels": f"{key}_labels.png", "scale": scale, "sigma": sigma,
+                "min_size": min_size, "segments": int(labels.max()) + 1, "seconds": t,
+            }
+    # scikit-learn's GaussianMixture (k = 3, full covariances) on fruits' pixels: even ones fit, odd ones scored.
+    from sklearn.mixture import GaussianMixture
+    rgb = cv2.cvtColor(cv2.imread(str(out / "fruits_rgb.png")), cv2.COLOR_BGR2RGB).reshape(-1, 3)[:34000] / 255.0
+    train, test = rgb[0::2], rgb[1::2]
+    gm, t = best_of(lambda: GaussianMixture(3, covariance_type="full", reg_covar=1e-6, random_state=0).fit(train), 3)
+    report["gmm"] = {"image": "fruits_rgb.png", "pixels": 34000, "k": 3, "train_pixels": len(train),
+                     "test_mean_log_likelihood": float(gm.score(test)), "seconds": t}
     (out / "opencv.json").write_text(json.dumps(report))
     print(f"wrote {out / 'opencv.json'} (OpenCV {cv2.__version__})")
 

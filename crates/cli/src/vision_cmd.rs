@@ -17,6 +17,9 @@ pub enum VisionCommand {
     /// Colour models: learn them from a labelled image, label images with them, judge the light.
     #[command(subcommand)]
     Colors(ColorsCommand),
+    /// Each step against its Python reference on the same pixels (run scripts/vision-reference first): parity
+    /// and speed side by side, one thread each.
+    Bench(BenchArgs),
     /// Track corners through a sequence of frames and report the moving clusters (candidate objects).
     Track(TrackArgs),
     /// Run an evaluation protocol of VISION.md: writes results.csv, summary.json, plot.png, config.json.
@@ -77,6 +80,14 @@ pub struct IllumArgs {
     pub image: PathBuf,
 }
 
+/// Arguments of `hri vision bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// What scripts/vision-reference wrote.
+    #[arg(long, default_value = "results/vision-reference")]
+    pub reference: PathBuf,
+}
+
 /// Arguments of `hri vision track`.
 #[derive(Args, Debug)]
 pub struct TrackArgs {
@@ -134,6 +145,7 @@ pub fn run(command: VisionCommand) -> Result<()> {
         VisionCommand::Colors(ColorsCommand::Label(args)) => colors_label(&args),
         VisionCommand::Colors(ColorsCommand::Illum(args)) => colors_illum(&args),
         VisionCommand::Track(args) => track(&args),
+        VisionCommand::Bench(args) => bench(&args),
         VisionCommand::Eval(EvalCommand::T2(args)) => eval_t2(&args),
         VisionCommand::Eval(EvalCommand::T3(args)) => eval_t3(&args),
     }
@@ -250,6 +262,29 @@ fn colors_illum(args: &IllumArgs) -> Result<()> {
             set.lights[nearest].name
         ),
     }
+    Ok(())
+}
+
+fn bench(args: &BenchArgs) -> Result<()> {
+    let rows = hri_vision::bench::reference_bench(&args.reference)?;
+    println!(
+        "{:<13} {:<44} {:>10} {:>11} {:>11} {:>8}  parity metric",
+        "step", "case", "parity", "ours ms", "ref ms", "ratio"
+    );
+    for r in &rows {
+        println!(
+            "{:<13} {:<44} {:>10.4} {:>11.2} {:>11.2} {:>8.2}  {} vs {}",
+            r.step,
+            r.case,
+            r.value,
+            r.ours_s * 1e3,
+            r.reference_s * 1e3,
+            r.ratio(),
+            r.metric,
+            r.reference
+        );
+    }
+    println!("(ratio = our time / the reference's, one thread each; below 1 we are faster)");
     Ok(())
 }
 

@@ -24,6 +24,7 @@
 //! # Ok::<(), hri_vision::Error>(())
 //! ```
 
+pub mod bench;
 pub mod colour;
 pub mod data;
 pub mod error;
@@ -32,6 +33,7 @@ pub mod histogram;
 pub mod illumination;
 pub mod model;
 pub mod motion;
+pub mod segment;
 pub mod t2;
 pub mod t3;
 
@@ -51,3 +53,4 @@ pub use motion::{
     ClusterParams, CornerParams, Grey, LkParams, MovingCluster, Pyramid, Tracked, good_features,
     moving_clusters, track, track_pyramids,
 };
+pub use segment::{SegmentParams, Segmentation, adjusted_rand_index, felzenszwalb};

@@ -225,36 +225,61 @@ impl Default for CornerParams {
 /// local maxima above `quality` times the strongest, strongest first, at least `min_distance` apart.
 pub fn good_features(img: &Grey, params: &CornerParams) -> Vec<[f32; 2]> {
     let (w, h) = (img.width, img.height);
-    let mut gxx = vec![0.0f32; w * h];
-    let mut gxy = vec![0.0f32; w * h];
-    let mut gyy = vec![0.0f32; w * h];
-    for y in 0..h as isize {
-        for x in 0..w as isize {
-            let p = |i: isize, j: isize| img.at(x + i, y + j);
-            let sx = (p(1, -1) + 2.0 * p(1, 0) + p(1, 1)) - (p(-1, -1) + 2.0 * p(-1, 0) + p(-1, 1));
-            let sy = (p(-1, 1) + 2.0 * p(0, 1) + p(1, 1)) - (p(-1, -1) + 2.0 * p(0, -1) + p(1, -1));
-            let i = y as usize * w + x as usize;
+    // Sobel products on a copy with a 2-sample reflect-101 border, so that the loops are plain slices; the ring
+    // just outside the image is then set to the products reflected at the edge, as OpenCV's box filter sees them.
+    let pad = 2;
+    let p = img.padded(pad);
+    let pw = p.width;
+    let n = pw * p.height;
+    let (mut gxx, mut gxy, mut gyy) = (vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]);
+    for y in 1..p.height - 1 {
+        let (u, c, d) = (
+            &p.data[(y - 1) * pw..y * pw],
+            &p.data[y * pw..(y + 1) * pw],
+            &p.data[(y + 1) * pw..(y + 2) * pw],
+        );
+        for x in 1..pw - 1 {
+            let sx = (u[x + 1] + 2.0 * c[x + 1] + d[x + 1]) - (u[x - 1] + 2.0 * c[x - 1] + d[x - 1]);
+            let sy = (d[x - 1] + 2.0 * d[x] + d[x + 1]) - (u[x - 1] + 2.0 * u[x] + u[x + 1]);
+            let i = y * pw + x;
             gxx[i] = sx * sx;
             gxy[i] = sx * sy;
             gyy[i] = sy * sy;
         }
     }
-    let boxed = |g: &[f32], x: isize, y: isize| -> f32 {
-        let mut s = 0.0;
-        for j in -1..=1 {
-            for i in -1..=1 {
-                s += g[reflect(y + j, h) * w + reflect(x + i, w)];
+    for g in [&mut gxx, &mut gxy, &mut gyy] {
+        for y in pad..pad + h {
+            g[y * pw + pad - 1] = g[y * pw + pad + 1.min(w - 1)];
+            g[y * pw + pad + w] = g[y * pw + pad + w - 1 - 1.min(w - 1)];
+        }
+        let (above, below) = (pad + 1.min(h - 1), pad + h - 1 - 1.min(h - 1));
+        g.copy_within(above * pw..(above + 1) * pw, (pad - 1) * pw);
+        g.copy_within(below * pw..(below + 1) * pw, (pad + h) * pw);
+    }
+    // 3x3 box sums, separably: rows, then columns, at the image's samples.
+    let box3 = |g: &[f32]| -> Vec<f32> {
+        let mut rows = vec![0.0f32; n];
+        for y in 0..p.height {
+            let r = &g[y * pw..(y + 1) * pw];
+            for x in 1..pw - 1 {
+                rows[y * pw + x] = r[x - 1] + r[x] + r[x + 1];
             }
         }
-        s
-    };
-    let mut eig = vec![0.0f32; w * h];
-    for y in 0..h as isize {
-        for x in 0..w as isize {
-            let (a, b, c) = (boxed(&gxx, x, y), boxed(&gxy, x, y), boxed(&gyy, x, y));
-            eig[y as usize * w + x as usize] = 0.5 * ((a + c) - ((a - c) * (a - c) + 4.0 * b * b).sqrt());
+        let mut out = vec![0.0f32; w * h];
+        for y in 0..h {
+            let (yy, o) = (y + pad, &mut out[y * w..(y + 1) * w]);
+            let (a, b, c) =
+                (&rows[(yy - 1) * pw + pad..], &rows[yy * pw + pad..], &rows[(yy + 1) * pw + pad..]);
+            for x in 0..w {
+                o[x] = a[x] + b[x] + c[x];
+            }
         }
-    }
+        out
+    };
+    let (a, b, c) = (box3(&gxx), box3(&gxy), box3(&gyy));
+    let eig: Vec<f32> = (0..w * h)
+        .map(|i| 0.5 * ((a[i] + c[i]) - ((a[i] - c[i]) * (a[i] - c[i]) + 4.0 * b[i] * b[i]).sqrt()))
+        .collect();
     let top = eig.iter().cloned().fold(0.0f32, f32::max);
     let thresh = top * params.quality as f32;
     let mut cands: Vec<(f32, usize, usize)> = Vec::new();

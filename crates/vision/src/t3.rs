@@ -35,6 +35,40 @@ pub struct ReferencePair {
     pub seconds_lk: f64,
 }
 
+/// scikit-image's Felzenszwalb on one image and parameter set.
+#[derive(Clone, Debug, Deserialize)]
+pub struct ReferenceSegmentation {
+    /// The RGB image (file in the reference folder).
+    pub image: String,
+    /// Its labels, a 16-bit PNG.
+    pub labels: String,
+    /// Parameters.
+    pub scale: f64,
+    /// Parameters.
+    pub sigma: f64,
+    /// Parameters.
+    pub min_size: usize,
+    /// Segments found.
+    pub segments: usize,
+    /// Best-of-3 seconds.
+    pub seconds: f64,
+}
+
+/// scikit-learn's GaussianMixture on the first `pixels` pixels of an image, even ones fitted, odd ones scored.
+#[derive(Clone, Debug, Deserialize)]
+pub struct ReferenceGmm {
+    /// The RGB image.
+    pub image: String,
+    /// Pixels used.
+    pub pixels: usize,
+    /// Components.
+    pub k: usize,
+    /// Mean log-likelihood of the odd pixels (RGB in [0, 1]).
+    pub test_mean_log_likelihood: f64,
+    /// Best-of-3 seconds of the fit.
+    pub seconds: f64,
+}
+
 /// The reference file.
 #[derive(Clone, Debug, Deserialize)]
 pub struct Reference {
@@ -42,6 +76,64 @@ pub struct Reference {
     pub opencv_version: String,
     /// Pairs by name.
     pub pairs: std::collections::BTreeMap<String, ReferencePair>,
+    /// Segmentations by name.
+    #[serde(default)]
+    pub felzenszwalb: std::collections::BTreeMap<String, ReferenceSegmentation>,
+    /// The mixture fit.
+    #[serde(default)]
+    pub gmm: Option<ReferenceGmm>,
+}
+
+/// Reads `opencv.json` of a reference folder, saying how to make it when it is missing.
+pub fn read_reference(dir: &Path) -> Result<Reference> {
+    let path = dir.join("opencv.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::Data {
+        path: path.clone(),
+        line: 0,
+        message: format!(
+            "{e}; run scripts/vision-reference first (it makes the Python venv and writes this file)"
+        ),
+    })?;
+    serde_json::from_str(&text).map_err(|e| Error::Data { path, line: e.line(), message: e.to_string() })
+}
+
+/// Our corners and tracks on one reference pair against OpenCV's (timings on the calling thread's pool).
+pub fn pair_parity(dir: &Path, name: &str, pair: &ReferencePair, lk: &LkParams) -> Result<PairParity> {
+    let parity_lk = LkParams { fb_max_error: None, ..lk.clone() };
+    let a = Grey::read(&dir.join(&pair.a))?;
+    let b = Grey::read(&dir.join(&pair.b))?;
+    let (ours, t_lk) = best_of(7, || {
+        let (pa, pb) = (Pyramid::new(&a, &parity_lk), Pyramid::new(&b, &parity_lk));
+        track_pyramids(&pa, &pb, &pair.corners, &parity_lk)
+    });
+    let (corners, t_gf) = best_of(7, || good_features(&a, &CornerParams::default()));
+    let epe: Vec<f64> = ours
+        .iter()
+        .zip(&pair.next)
+        .zip(&pair.status)
+        .filter(|((o, _), s)| o.found && **s == 1)
+        .map(|((o, c), _)| f64::from(((o.next[0] - c[0]).powi(2) + (o.next[1] - c[1]).powi(2)).sqrt()))
+        .collect();
+    let within = epe.iter().filter(|e| **e <= 0.5).count() as f64 / epe.len().max(1) as f64;
+    let agree = pair
+        .corners
+        .iter()
+        .filter(|c| corners.iter().any(|o| (o[0] - c[0]).powi(2) + (o[1] - c[1]).powi(2) <= 1.0))
+        .count() as f64
+        / pair.corners.len().max(1) as f64;
+    let mut sorted = epe.clone();
+    Ok(PairParity {
+        name: name.to_string(),
+        points: epe.len(),
+        median_epe_px: median(&mut sorted),
+        within_half_px: within,
+        corner_agreement: agree,
+        lk_time_ratio: t_lk / pair.seconds_lk,
+        corner_time_ratio: t_gf / pair.seconds_good_features,
+        seconds_lk: t_lk,
+        opencv_seconds_lk: pair.seconds_lk,
+        epe,
+    })
 }
 
 /// Configuration of T3.
@@ -99,6 +191,9 @@ pub struct PairParity {
     pub seconds_lk: f64,
     /// OpenCV's.
     pub opencv_seconds_lk: f64,
+    /// Every point's end-point difference, pixels.
+    #[serde(skip)]
+    pub epe: Vec<f64>,
 }
 
 /// What T3 measured (`summary.json`).
@@ -123,7 +218,7 @@ pub struct T3Summary {
     pub clusters_in_top_tenth: usize,
 }
 
-fn best_of<T>(repeats: usize, mut f: impl FnMut() -> T) -> (T, f64) {
+pub(crate) fn best_of<T>(repeats: usize, mut f: impl FnMut() -> T) -> (T, f64) {
     let mut best = f64::INFINITY;
     let mut out = None;
     for _ in 0..repeats {
@@ -144,67 +239,19 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 impl T3 {
-    fn read_reference(&self) -> Result<Reference> {
-        let path = self.reference.join("opencv.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| Error::Data {
-            path: path.clone(),
-            line: 0,
-            message: format!(
-                "{e}; run scripts/vision-reference first (it makes the Python venv and writes this file)"
-            ),
-        })?;
-        serde_json::from_str(&text).map_err(|e| Error::Data { path, line: e.line(), message: e.to_string() })
-    }
-
     /// Runs the protocol (timings on one thread, as OpenCV's).
     pub fn run(&self) -> Result<(T3Summary, ExperimentOutput)> {
-        let reference = self.read_reference()?;
+        let reference = read_reference(&self.reference)?;
         let single = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()
             .map_err(|e| crate::error::param("threads", e.to_string()))?;
-        let parity_lk = LkParams { fb_max_error: None, ..self.lk.clone() };
         let mut pairs = Vec::new();
         let mut all_epe = Vec::new();
         for (name, pair) in &reference.pairs {
-            let a = Grey::read(&self.reference.join(&pair.a))?;
-            let b = Grey::read(&self.reference.join(&pair.b))?;
-            let (ours, t_lk) = single.install(|| {
-                best_of(7, || {
-                    let (pa, pb) = (Pyramid::new(&a, &parity_lk), Pyramid::new(&b, &parity_lk));
-                    track_pyramids(&pa, &pb, &pair.corners, &parity_lk)
-                })
-            });
-            let (corners, t_gf) =
-                single.install(|| best_of(7, || good_features(&a, &CornerParams::default())));
-            let mut epe: Vec<f64> = ours
-                .iter()
-                .zip(&pair.next)
-                .zip(&pair.status)
-                .filter(|((o, _), s)| o.found && **s == 1)
-                .map(|((o, c), _)| {
-                    f64::from(((o.next[0] - c[0]).powi(2) + (o.next[1] - c[1]).powi(2)).sqrt())
-                })
-                .collect();
-            let within = epe.iter().filter(|e| **e <= 0.5).count() as f64 / epe.len().max(1) as f64;
-            all_epe.extend(epe.iter().copied());
-            let agree = pair
-                .corners
-                .iter()
-                .filter(|c| corners.iter().any(|o| (o[0] - c[0]).powi(2) + (o[1] - c[1]).powi(2) <= 1.0))
-                .count() as f64
-                / pair.corners.len().max(1) as f64;
-            pairs.push(PairParity {
-                name: name.clone(),
-                points: epe.len(),
-                median_epe_px: median(&mut epe),
-                within_half_px: within,
-                corner_agreement: agree,
-                lk_time_ratio: t_lk / pair.seconds_lk,
-                corner_time_ratio: t_gf / pair.seconds_good_features,
-                seconds_lk: t_lk,
-                opencv_seconds_lk: pair.seconds_lk,
-            });
+            let p = single.install(|| pair_parity(&self.reference, name, pair, &self.lk))?;
+            all_epe.extend(p.epe.iter().copied());
+            pairs.push(p);
         }
         let within = all_epe.iter().filter(|e| **e <= 0.5).count() as f64 / all_epe.len().max(1) as f64;
         let lk_median_epe_px = median(&mut all_epe);
