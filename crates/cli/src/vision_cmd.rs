@@ -105,10 +105,32 @@ pub struct TrackArgs {
 /// Which protocol.
 #[derive(Subcommand, Debug)]
 pub enum EvalCommand {
+    /// T1: layered object models on caltech101-10 (train on train, measure on val): accuracy, components, bootstrap learning.
+    T1(T1Args),
     /// T2: colour-model choice, illumination change detection, adaptation and false alarms (MLS tiles).
     T2(T2Args),
     /// T3: tracking parity and speed against OpenCV (run scripts/vision-reference first), moving clusters on vtest.
     T3(T3Args),
+}
+
+/// Arguments of `hri vision eval t1`.
+#[derive(Args, Debug)]
+pub struct T1Args {
+    /// The dataset folder (`labels.csv` with `path,label,split`); default ../shared/vision-data/caltech101-10.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// The shared data folder.
+    #[arg(long, default_value = "../shared")]
+    pub shared: PathBuf,
+    /// Comma-separated splits to train on.
+    #[arg(long, default_value = "train")]
+    pub train_split: String,
+    /// Comma-separated splits to measure on.
+    #[arg(long, default_value = "val")]
+    pub eval_split: String,
+    /// Output folder (default results/vision-t1).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `hri vision eval t3`.
@@ -146,6 +168,7 @@ pub fn run(command: VisionCommand) -> Result<()> {
         VisionCommand::Colors(ColorsCommand::Illum(args)) => colors_illum(&args),
         VisionCommand::Track(args) => track(&args),
         VisionCommand::Bench(args) => bench(&args),
+        VisionCommand::Eval(EvalCommand::T1(args)) => eval_t1(&args),
         VisionCommand::Eval(EvalCommand::T2(args)) => eval_t2(&args),
         VisionCommand::Eval(EvalCommand::T3(args)) => eval_t3(&args),
     }
@@ -350,6 +373,60 @@ fn track(args: &TrackArgs) -> Result<()> {
     }
     last.write(&args.out)?;
     println!("tracks and clusters drawn on the last frame: {}", args.out.display());
+    Ok(())
+}
+
+fn eval_t1(args: &T1Args) -> Result<()> {
+    let mut config = hri_vision::t1::T1::standard(&args.shared);
+    if let Some(d) = &args.data {
+        config.data = d.clone();
+    }
+    let split =
+        |s: &str| s.split(',').map(|x| x.trim().to_string()).filter(|x| !x.is_empty()).collect::<Vec<_>>();
+    config.train_splits = split(&args.train_split);
+    config.eval_splits = split(&args.eval_split);
+    let t0 = std::time::Instant::now();
+    let (summary, output) =
+        config.run(&|stage| println!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64()))?;
+    println!("\n{:<14} {:>7} {:>8}", "class", "images", "recall");
+    for (c, n, r) in &summary.per_class {
+        println!("{c:<14} {n:>7} {r:>8.3}");
+    }
+    println!("\nconfusion (rows: truth, columns: predicted, in the order above)");
+    for row in &summary.confusion {
+        println!("{}", row.iter().map(|v| format!("{v:>4}")).collect::<String>());
+    }
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/vision-t1"));
+    output.write(&dir).with_context(|| format!("writing {}", dir.display()))?;
+    write_json(&dir.join("summary.json"), &summary)?;
+    let pick = |names: &[&str]| -> Vec<(String, Vec<&hri_pomdp::report::Row>)> {
+        names.iter().map(|n| (n.to_string(), output.series(n))).collect()
+    };
+    let mut names: Vec<&str> = vec!["merged", "majority_vote"];
+    names.extend(hri_vision::objects::COMPONENTS);
+    crate::plot::write_plot(
+        &dir.join("plot.png"),
+        "T1 on caltech101-10 (val)",
+        "component (0: merged and vote; 1..: each alone) / labels in use",
+        &[
+            crate::plot::Panel {
+                title: "accuracy".into(),
+                y_label: "accuracy".into(),
+                series: pick(&names),
+                log_y: false,
+            },
+            crate::plot::Panel {
+                title: "bootstrap learning".into(),
+                y_label: "accuracy".into(),
+                series: pick(&["bootstrap_learning"]),
+                log_y: false,
+            },
+        ],
+    )?;
+    for note in &output.notes {
+        println!("{note}");
+    }
+    println!("results: {0}/results.csv, summary: {0}/summary.json, plot: {0}/plot.png", dir.display());
     Ok(())
 }
 

@@ -33,7 +33,9 @@ pub mod histogram;
 pub mod illumination;
 pub mod model;
 pub mod motion;
+pub mod objects;
 pub mod segment;
+pub mod t1;
 pub mod t2;
 pub mod t3;
 
