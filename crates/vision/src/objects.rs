@@ -1,5 +1,5 @@
 //! Layered object models for recognition ([`ObjectModels`]) and VISION.md's protocol T1 on caltech101-10
-//! ([`T1::run`]).
+//! ([`crate::t1::T1::run`]).
 //!
 //! Layer 1 components describe an image on their own: `keypoints` (dense RootSIFT-like gradient descriptors
 //! quantised against a learned vocabulary), `colour` (an HSV histogram) and `segments` (Felzenszwalb
