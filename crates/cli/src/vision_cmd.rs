@@ -20,6 +20,10 @@ pub enum VisionCommand {
     /// Each step against its Python reference on the same pixels (run scripts/vision-reference first): parity
     /// and speed side by side, one thread each.
     Bench(BenchArgs),
+    /// Measure each recognition operator (every component alone and the merge) on validation images: its
+    /// confusion matrix over the classes and its run time, written as the operator models the planner's
+    /// LL-POMDPs read (`hri search experiment hierarchy --operators FILE`).
+    Operators(OperatorsArgs),
     /// Track corners through a sequence of frames and report the moving clusters (candidate objects).
     Track(TrackArgs),
     /// Run an evaluation protocol of VISION.md: writes results.csv, summary.json, plot.png, config.json.
@@ -78,6 +82,26 @@ pub struct IllumArgs {
     pub known: Vec<PathBuf>,
     /// The image to judge.
     pub image: PathBuf,
+}
+
+/// Arguments of `hri vision operators`.
+#[derive(Args, Debug)]
+pub struct OperatorsArgs {
+    /// The class being searched for (the LL-POMDP's target hypothesis).
+    #[arg(long, default_value = "cup")]
+    pub target: String,
+    /// The dataset folder; default ../shared/vision-data/caltech101-10.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// The shared data folder.
+    #[arg(long, default_value = "../shared")]
+    pub shared: PathBuf,
+    /// Pseudo-count added to every confusion cell before normalising (few validation images per class).
+    #[arg(long, default_value_t = 0.1)]
+    pub pseudo_count: f64,
+    /// Where the operator models go.
+    #[arg(long, default_value = "results/vision-operators/operators.json")]
+    pub out: PathBuf,
 }
 
 /// Arguments of `hri vision bench`.
@@ -168,6 +192,7 @@ pub fn run(command: VisionCommand) -> Result<()> {
         VisionCommand::Colors(ColorsCommand::Illum(args)) => colors_illum(&args),
         VisionCommand::Track(args) => track(&args),
         VisionCommand::Bench(args) => bench(&args),
+        VisionCommand::Operators(args) => operators(&args),
         VisionCommand::Eval(EvalCommand::T1(args)) => eval_t1(&args),
         VisionCommand::Eval(EvalCommand::T2(args)) => eval_t2(&args),
         VisionCommand::Eval(EvalCommand::T3(args)) => eval_t3(&args),
@@ -285,6 +310,83 @@ fn colors_illum(args: &IllumArgs) -> Result<()> {
             set.lights[nearest].name
         ),
     }
+    Ok(())
+}
+
+fn operators(args: &OperatorsArgs) -> Result<()> {
+    use hri_search::{DecisionRewards, Operator, OperatorModels, RoiPolicy};
+    let mut config = hri_vision::t1::T1::standard(&args.shared);
+    if let Some(d) = &args.data {
+        config.data = d.clone();
+    }
+    config.bootstrap_rounds = 0;
+    let t0 = std::time::Instant::now();
+    let (summary, _) = config.run(&|stage| println!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64()))?;
+    let target = summary.classes.iter().position(|c| *c == args.target).with_context(|| {
+        format!("--target `{}` is not a class; the classes are {}", args.target, summary.classes.join(", "))
+    })?;
+    if !(args.pseudo_count >= 0.0 && args.pseudo_count.is_finite()) {
+        bail!("--pseudo-count {} must be a non-negative number", args.pseudo_count);
+    }
+    let normalise = |m: &[Vec<usize>]| -> Vec<Vec<f64>> {
+        m.iter()
+            .map(|row| {
+                let z: f64 = row.iter().map(|&v| v as f64 + args.pseudo_count).sum();
+                row.iter().map(|&v| (v as f64 + args.pseudo_count) / z.max(1e-12)).collect()
+            })
+            .collect()
+    };
+    let mut ops: Vec<Operator> = summary
+        .component_confusions
+        .iter()
+        .zip(&summary.component_seconds)
+        .map(|((name, m), (_, secs))| Operator {
+            name: name.clone(),
+            cost_s: *secs,
+            outcomes: summary.classes.clone(),
+            confusion: normalise(m),
+        })
+        .collect();
+    ops.push(Operator {
+        name: "merged".into(),
+        cost_s: summary.merged_seconds,
+        outcomes: summary.classes.clone(),
+        confusion: normalise(&summary.confusion),
+    });
+    let models = OperatorModels { hypotheses: summary.classes.clone(), target, operators: ops };
+    models.check()?;
+    if let Some(dir) = args.out.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    models.write(&args.out)?;
+    println!("\n{:<18} {:>10} {:>12} {:>14}", "operator", "ms/image", "accuracy", "P(target|target)");
+    for (op, m) in models
+        .operators
+        .iter()
+        .zip(summary.component_confusions.iter().map(|c| &c.1).chain([&summary.confusion]))
+    {
+        let right: usize = (0..m.len()).map(|i| m[i][i]).sum();
+        let total: usize = m.iter().flatten().sum();
+        println!(
+            "{:<18} {:>10.2} {:>12.3} {:>14.3}",
+            op.name,
+            op.cost_s * 1e3,
+            right as f64 / total.max(1) as f64,
+            op.confusion[target][target]
+        );
+    }
+    // The planner's LL-POMDP over these operators, with a uniform prior: what it would do.
+    let prior = vec![1.0 / models.hypotheses.len() as f64; models.hypotheses.len()];
+    let policy = RoiPolicy::solve(&models, &DecisionRewards::default(), &prior, 0.05)?;
+    let (tp, fp) = policy.detection_rates();
+    let (ct, co) = policy.expected_costs();
+    println!(
+        "\nLL-POMDP (uniform prior, target `{}`): declares the target with probability {tp:.3} when it is there and {fp:.3} when not; expected operator time {:.1} ms (target) / {:.1} ms (other)",
+        args.target,
+        ct * 1e3,
+        co * 1e3
+    );
+    println!("operator models: {}", args.out.display());
     Ok(())
 }
 

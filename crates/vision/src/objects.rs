@@ -190,46 +190,95 @@ fn dense_descriptors(frame: &Frame, step: usize, patch: usize) -> Vec<(Vec<f32>,
     out
 }
 
-/// Computes what every component needs from one image.
-pub fn raw_features(path: &Path, params: &ObjectParams) -> Result<RawFeatures> {
-    let frame = resize(&Frame::read(path)?, params.long_side);
-    let descriptors = dense_descriptors(&frame, params.step, params.patch);
+fn hsv_histogram(frame: &Frame) -> Vec<f64> {
     let mut hsv = vec![0.0f64; 128];
-    let lab: Vec<[f64; 3]> = frame.pixels.iter().map(|p| ColourSpace::Lab.convert(*p)).collect();
     for p in &frame.pixels {
         let [hh, s, v] = ColourSpace::Hsv.convert(*p);
         let bin =
             ((hh * 8.0) as usize).min(7) * 16 + ((s * 4.0) as usize).min(3) * 4 + ((v * 4.0) as usize).min(3);
         hsv[bin] += 1.0;
     }
-    let n = frame.pixels.len() as f64;
+    let n = frame.pixels.len().max(1) as f64;
     hsv.iter_mut().for_each(|v| *v /= n);
+    hsv
+}
+
+fn lab_of(frame: &Frame) -> Vec<[f64; 3]> {
+    frame.pixels.iter().map(|p| ColourSpace::Lab.convert(*p)).collect()
+}
+
+fn colour_statistics(lab: &[[f64; 3]]) -> Vec<f64> {
+    let n = lab.len().max(1) as f64;
     let mean: [f64; 3] = [0, 1, 2].map(|c| lab.iter().map(|p| p[c]).sum::<f64>() / n);
     let mut cov = [0.0f64; 6];
-    for p in &lab {
+    for p in lab {
         let d = [p[0] - mean[0], p[1] - mean[1], p[2] - mean[2]];
         for (k, (i, j)) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)].into_iter().enumerate() {
             cov[k] += d[i] * d[j] / n;
         }
     }
     // A non-negative vector for the χ² kernel: means shifted into [0, 2], covariances split by sign.
-    let mut colour_stats = vec![mean[0], mean[1] + 1.0, mean[2] + 1.0];
+    let mut stats = vec![mean[0], mean[1] + 1.0, mean[2] + 1.0];
     for c in cov {
-        colour_stats.push(10.0 * c.max(0.0));
-        colour_stats.push(10.0 * (-c).max(0.0));
+        stats.push(10.0 * c.max(0.0));
+        stats.push(10.0 * (-c).max(0.0));
     }
-    let seg = felzenszwalb(&frame, &SegmentParams { scale: 200.0, sigma: 0.8, min_size: 30 })?;
+    stats
+}
+
+fn segment_colours(frame: &Frame, lab: &[[f64; 3]]) -> Result<Vec<([f64; 3], f64)>> {
+    let seg = felzenszwalb(frame, &SegmentParams { scale: 200.0, sigma: 0.8, min_size: 30 })?;
+    let n = lab.len().max(1) as f64;
     let mut sums = vec![([0.0f64; 3], 0usize); seg.count];
-    for (l, p) in seg.labels.iter().zip(&lab) {
+    for (l, p) in seg.labels.iter().zip(lab) {
         let s = &mut sums[*l as usize];
         for c in 0..3 {
             s.0[c] += p[c];
         }
         s.1 += 1;
     }
-    let segments =
-        sums.into_iter().filter(|s| s.1 > 0).map(|(m, k)| (m.map(|v| v / k as f64), k as f64 / n)).collect();
-    Ok(RawFeatures { descriptors, hsv, colour_stats, segments })
+    Ok(sums.into_iter().filter(|s| s.1 > 0).map(|(m, k)| (m.map(|v| v / k as f64), k as f64 / n)).collect())
+}
+
+/// Reads an image and brings it to the models' fixed long side.
+pub fn prepare(path: &Path, params: &ObjectParams) -> Result<Frame> {
+    Ok(resize(&Frame::read(path)?, params.long_side))
+}
+
+/// Computes what every component needs from one image.
+pub fn raw_features(path: &Path, params: &ObjectParams) -> Result<RawFeatures> {
+    let frame = prepare(path, params)?;
+    let lab = lab_of(&frame);
+    Ok(RawFeatures {
+        descriptors: dense_descriptors(&frame, params.step, params.patch),
+        hsv: hsv_histogram(&frame),
+        colour_stats: colour_statistics(&lab),
+        segments: segment_colours(&frame, &lab)?,
+    })
+}
+
+/// Seconds to compute component `c`'s own input from a prepared frame (what running that operator alone
+/// costs before its classifier; the two keypoint components share their descriptors).
+pub fn component_extraction_seconds(frame: &Frame, c: usize, params: &ObjectParams) -> Result<f64> {
+    let t = std::time::Instant::now();
+    match COMPONENTS.get(c).copied() {
+        Some("keypoints" | "keypoint_layout") => {
+            std::hint::black_box(dense_descriptors(frame, params.step, params.patch));
+        }
+        Some("colour") => {
+            std::hint::black_box(hsv_histogram(frame));
+        }
+        Some("colour_covariance") => {
+            std::hint::black_box(colour_statistics(&lab_of(frame)));
+        }
+        Some("segments") => {
+            std::hint::black_box(segment_colours(frame, &lab_of(frame))?);
+        }
+        _ => {
+            return Err(param("component", format!("{c} is not one of the {} components", COMPONENTS.len())));
+        }
+    }
+    Ok(t.elapsed().as_secs_f64())
 }
 
 fn kmeans(points: &[Vec<f32>], k: usize, iterations: usize, seed: u64) -> Vec<Vec<f32>> {

@@ -79,6 +79,13 @@ pub struct T1Summary {
     pub bootstrap: Vec<(usize, usize, f64)>,
     /// Images trained on and measured on.
     pub images: (usize, usize),
+    /// Per component, `confusion[truth][predicted]` counts of the component alone on the evaluation images
+    /// (the operator models of the planner's LL).
+    pub component_confusions: Vec<(String, Vec<Vec<usize>>)>,
+    /// Per component, mean seconds per image to extract its input and classify it (one thread).
+    pub component_seconds: Vec<(String, f64)>,
+    /// Mean seconds per image for all components and the merge.
+    pub merged_seconds: f64,
 }
 
 fn accuracy(pred: &[usize], truth: &[usize]) -> f64 {
@@ -143,6 +150,51 @@ impl T1 {
             })
             .collect();
         let vote = accuracy(&rec.iter().map(|r| r.vote).collect::<Vec<_>>(), &yev);
+        let component_confusions: Vec<(String, Vec<Vec<usize>>)> = COMPONENTS
+            .iter()
+            .enumerate()
+            .map(|(c, name)| {
+                let mut m = vec![vec![0usize; classes.len()]; classes.len()];
+                for (r, t) in rec.iter().zip(&yev) {
+                    m[*t][argmax(&r.components[c])] += 1;
+                }
+                (name.to_string(), m)
+            })
+            .collect();
+        // Operator costs: extraction plus classification per image, one thread, over (up to) 20 images.
+        progress("operator costs");
+        let timed: Vec<usize> = (0..eval.len()).step_by((eval.len() / 20).max(1)).take(20).collect();
+        let single = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .map_err(|e| param("threads", e.to_string()))?;
+        let mut component_seconds = Vec::new();
+        let mut merged_seconds = 0.0;
+        single.install(|| -> Result<()> {
+            let frames: Vec<crate::data::Frame> = timed
+                .iter()
+                .map(|&i| crate::objects::prepare(&eval[i].path, &self.params))
+                .collect::<Result<_>>()?;
+            let feats: Vec<Features> = timed.iter().map(|&i| fev[i].clone()).collect();
+            for (c, name) in COMPONENTS.iter().enumerate() {
+                let mut total = 0.0;
+                for f in &frames {
+                    total += crate::objects::component_extraction_seconds(f, c, &self.params)?;
+                }
+                let t = std::time::Instant::now();
+                std::hint::black_box(models.recognise(&feats, &[c]));
+                // recognise runs every component's classifier; charge this one its share.
+                total += t.elapsed().as_secs_f64() / COMPONENTS.len() as f64;
+                component_seconds.push((name.to_string(), total / frames.len().max(1) as f64));
+            }
+            let t = std::time::Instant::now();
+            for &i in &timed {
+                let raw = raw_features(&eval[i].path, &self.params)?;
+                std::hint::black_box(models.recognise(&[vocab.encode(&raw)], &all_components));
+            }
+            merged_seconds = t.elapsed().as_secs_f64() / timed.len().max(1) as f64;
+            Ok(())
+        })?;
         // The same merge with equal weights: an ablation of the learned weights.
         let equal = ObjectModels { weights: vec![1.0; COMPONENTS.len()], ..models.clone() };
         let equal_weight_merge = accuracy(
@@ -246,6 +298,9 @@ impl T1 {
             confusion,
             bootstrap,
             images: (train.len(), eval.len()),
+            component_confusions,
+            component_seconds,
+            merged_seconds,
         };
         let notes = vec![
             format!(
