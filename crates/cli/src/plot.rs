@@ -142,3 +142,64 @@ pub fn write_plot(path: &Path, title: &str, x_label: &str, panels: &[Panel<'_>])
     root.present().with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
+
+/// Grouped bars: for each category on the x axis, one bar per series (e.g. each component's and the merged
+/// probability of each class, as in a recognition's evidence chart).
+pub fn write_bars(
+    path: &Path,
+    title: &str,
+    categories: &[String],
+    series: &[(String, Vec<f64>)],
+) -> Result<()> {
+    register_font()?;
+    let root = BitMapBackend::new(path, (1100, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let draw_err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
+    let n = categories.len().max(1);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(14)
+        .x_label_area_size(60)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0..n as f64, 0.0..1.05)
+        .map_err(|e| draw_err(&e))?;
+    let cats = categories.to_vec();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(n * 2 + 1)
+        .x_label_formatter(&move |x| {
+            let i = (x - 0.5).round();
+            if (x - 0.5 - i).abs() < 1e-6 && i >= 0.0 {
+                cats.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc("probability")
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(|e| draw_err(&e))?;
+    let width = 0.8 / series.len().max(1) as f64;
+    for (k, (label, values)) in series.iter().enumerate() {
+        let colour = COLOURS[k % COLOURS.len()];
+        chart
+            .draw_series(values.iter().enumerate().map(|(i, v)| {
+                let x0 = i as f64 + 0.1 + k as f64 * width;
+                Rectangle::new([(x0, 0.0), (x0 + width * 0.9, *v)], colour.filled())
+            }))
+            .map_err(|e| draw_err(&e))?
+            .label(label.as_str())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| draw_err(&e))?;
+    root.present().with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}

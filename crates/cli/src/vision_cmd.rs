@@ -24,6 +24,11 @@ pub enum VisionCommand {
     /// confusion matrix over the classes and its run time, written as the operator models the planner's
     /// LL-POMDPs read (`hri search experiment hierarchy --operators FILE`).
     Operators(OperatorsArgs),
+    /// Learn layered object models from labelled images (`labels.csv` with `path,label,split`) and save them.
+    Learn(LearnObjectsArgs),
+    /// Recognise an image with learned object models: each component's and the merged class probabilities,
+    /// printed and drawn as a bar chart.
+    Recognize(RecognizeArgs),
     /// Track corners through a sequence of frames and report the moving clusters (candidate objects).
     Track(TrackArgs),
     /// Run an evaluation protocol of VISION.md: writes results.csv, summary.json, plot.png, config.json.
@@ -82,6 +87,36 @@ pub struct IllumArgs {
     pub known: Vec<PathBuf>,
     /// The image to judge.
     pub image: PathBuf,
+}
+
+/// Arguments of `hri vision learn`.
+#[derive(Args, Debug)]
+pub struct LearnObjectsArgs {
+    /// The dataset folder; default ../shared/vision-data/caltech101-10.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// The shared data folder.
+    #[arg(long, default_value = "../shared")]
+    pub shared: PathBuf,
+    /// Comma-separated splits to learn from.
+    #[arg(long, default_value = "train")]
+    pub split: String,
+    /// Where the models go.
+    #[arg(long, default_value = "object-models.json")]
+    pub out: PathBuf,
+}
+
+/// Arguments of `hri vision recognize`.
+#[derive(Args, Debug)]
+pub struct RecognizeArgs {
+    /// The image.
+    pub image: PathBuf,
+    /// The models (from `hri vision learn`).
+    #[arg(long, default_value = "object-models.json")]
+    pub models: PathBuf,
+    /// Where the evidence chart goes.
+    #[arg(long, default_value = "recognition.png")]
+    pub plot: PathBuf,
 }
 
 /// Arguments of `hri vision operators`.
@@ -193,6 +228,8 @@ pub fn run(command: VisionCommand) -> Result<()> {
         VisionCommand::Track(args) => track(&args),
         VisionCommand::Bench(args) => bench(&args),
         VisionCommand::Operators(args) => operators(&args),
+        VisionCommand::Learn(args) => learn_objects(&args),
+        VisionCommand::Recognize(args) => recognize(&args),
         VisionCommand::Eval(EvalCommand::T1(args)) => eval_t1(&args),
         VisionCommand::Eval(EvalCommand::T2(args)) => eval_t2(&args),
         VisionCommand::Eval(EvalCommand::T3(args)) => eval_t3(&args),
@@ -310,6 +347,65 @@ fn colors_illum(args: &IllumArgs) -> Result<()> {
             set.lights[nearest].name
         ),
     }
+    Ok(())
+}
+
+fn learn_objects(args: &LearnObjectsArgs) -> Result<()> {
+    let data = args.data.clone().unwrap_or_else(|| args.shared.join("vision-data/caltech101-10"));
+    let splits: Vec<&str> = args.split.split(',').map(str::trim).collect();
+    let images: Vec<_> = hri_vision::objects::read_labels(&data)?
+        .into_iter()
+        .filter(|i| splits.contains(&i.split.as_str()))
+        .collect();
+    if images.is_empty() {
+        bail!("no image of split `{}` in {}/labels.csv", args.split, data.display());
+    }
+    let t0 = std::time::Instant::now();
+    let params = hri_vision::objects::ObjectParams::default();
+    let (models, _, _) = hri_vision::t1::learn_models(&images, &params, &|stage| {
+        println!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64())
+    })?;
+    println!("{} images, {} classes: {}", images.len(), models.classes.len(), models.classes.join(", "));
+    for (name, (c, w)) in
+        hri_vision::objects::COMPONENTS.iter().zip(models.components.iter().zip(&models.weights))
+    {
+        println!("{name:<18} leave-one-out accuracy {:.3}, merge weight {w}", c.loo_accuracy);
+    }
+    models.write(&args.out)?;
+    println!("object models: {}", args.out.display());
+    Ok(())
+}
+
+fn recognize(args: &RecognizeArgs) -> Result<()> {
+    let models = hri_vision::ObjectModels::read(&args.models)?;
+    let r = models.recognise_file(&args.image)?;
+    let best = (0..models.classes.len()).max_by(|&a, &b| r.merged[a].total_cmp(&r.merged[b])).unwrap_or(0);
+    print!("{:<14}", "class");
+    for name in hri_vision::objects::COMPONENTS {
+        print!(" {name:>17}");
+    }
+    println!(" {:>10}", "merged");
+    for (i, class) in models.classes.iter().enumerate() {
+        print!("{class:<14}");
+        for c in &r.components {
+            print!(" {:>17.3}", c[i]);
+        }
+        println!(" {:>10.3}{}", r.merged[i], if i == best { "  <-" } else { "" });
+    }
+    println!("{}: {} (merged probability {:.3})", args.image.display(), models.classes[best], r.merged[best]);
+    let mut series: Vec<(String, Vec<f64>)> = hri_vision::objects::COMPONENTS
+        .iter()
+        .zip(&r.components)
+        .map(|(n, p)| (n.to_string(), p.clone()))
+        .collect();
+    series.push(("merged".into(), r.merged.clone()));
+    crate::plot::write_bars(
+        &args.plot,
+        &format!("{}: per-component and merged evidence", args.image.display()),
+        &models.classes,
+        &series,
+    )?;
+    println!("evidence chart: {}", args.plot.display());
     Ok(())
 }
 

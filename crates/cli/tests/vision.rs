@@ -107,3 +107,35 @@ fn tracking_vtest_frames_finds_moving_clusters_and_t2_writes_its_summary() {
     let (ok, text) = hri(&["vision", "eval", "t3", "--reference", &dir.join("none").display().to_string()]);
     assert!(!ok && text.contains("scripts/vision-reference"), "{text}");
 }
+
+#[test]
+fn object_models_are_learned_saved_and_recognise_an_image_with_their_evidence_chart() {
+    let dir = tempdir("objects");
+    let data = shared().join("vision-data/caltech101-10");
+    let all = hri_vision::objects::read_labels(&data).unwrap();
+    let mut csv = String::from("path,label,split\n");
+    for class in ["Motorbikes", "stop_sign"] {
+        for img in all.iter().filter(|i| i.label == class && i.split == "train").take(8) {
+            csv.push_str(&format!("{},{},train\n", img.path.display(), img.label));
+        }
+    }
+    std::fs::write(dir.join("labels.csv"), csv).unwrap();
+    let models = dir.join("models.json").display().to_string();
+    let (ok, text) = hri(&["vision", "learn", "--data", &dir.display().to_string(), "--out", &models]);
+    assert!(ok && text.contains("merge weight"), "{text}");
+    let probe = all.iter().find(|i| i.label == "stop_sign" && i.split == "val").unwrap();
+    let chart = dir.join("chart.png").display().to_string();
+    let (ok, text) = hri(&[
+        "vision",
+        "recognize",
+        "--models",
+        &models,
+        &probe.path.display().to_string(),
+        "--plot",
+        &chart,
+    ]);
+    assert!(ok && text.contains("merged probability"), "{text}");
+    assert!(dir.join("chart.png").exists());
+    let (ok, text) = hri(&["vision", "recognize", "--models", &chart, &probe.path.display().to_string()]);
+    assert!(!ok && text.contains("expected object models"), "{text}");
+}

@@ -7,6 +7,19 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
+/// Reads a text file; a binary one is an error saying what was `expected`.
+pub(crate) fn read_text(path: &Path, expected: &str) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })?;
+    String::from_utf8(bytes).map_err(|e| Error::Data {
+        path: path.to_path_buf(),
+        line: 0,
+        message: format!(
+            "not text (invalid UTF-8 at byte {}); expected {expected}",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}
+
 /// An 8-bit sRGB image, row-major.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Frame {

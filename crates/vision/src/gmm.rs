@@ -78,6 +78,11 @@ impl Gaussian {
         self.log_norm - 0.5 * q
     }
 
+    /// Squared Mahalanobis distance of `x` from the mean.
+    pub fn mahalanobis2(&self, x: &[f64; 3]) -> f64 {
+        2.0 * (self.log_norm - self.log_pdf(x))
+    }
+
     /// The Gaussian of `A x + b` for `x` from this one.
     pub fn transformed(&self, a: &[[f64; 3]; 3], b: &[f64; 3], reg: f64) -> Option<Self> {
         let mut mean = *b;

@@ -55,4 +55,5 @@ pub use motion::{
     ClusterParams, CornerParams, Grey, LkParams, MovingCluster, Pyramid, Tracked, good_features,
     moving_clusters, track, track_pyramids,
 };
+pub use objects::{ObjectModels, Recognition};
 pub use segment::{SegmentParams, Segmentation, adjusted_rand_index, felzenszwalb};

@@ -280,6 +280,89 @@ impl LabelModels {
         (self.labels.get(best).copied().unwrap_or(0), (lp[best] - z).exp())
     }
 
+    /// Revises the models incrementally (minor drift of the light) from the pixels of objects recognised in the
+    /// new frame, given as `(label, pixels of its region)`: a pixel counts when the models still give it that
+    /// label with posterior at least `min_posterior` and it is typical of the label (for a mixture: within the
+    /// 99% ellipsoid of a component, squared Mahalanobis distance at most 11.34 = χ²₃(0.99); for a histogram:
+    /// in a bin already seen); it then moves its label's model towards it. Gaussian components move by
+    /// exponential forgetting with weight `rate` per revision (mean and covariance blended with those of the
+    /// confident pixels, each pixel credited to its most responsible component); histograms add the pixels
+    /// with weight `rate` relative to their current total. Returns how many pixels were used.
+    pub fn revise(&mut self, objects: &[(u8, Vec<[u8; 3]>)], min_posterior: f64, rate: f64) -> Result<usize> {
+        if !(0.0..=1.0).contains(&min_posterior) {
+            return Err(param("min_posterior", format!("{min_posterior} is not a probability")));
+        }
+        if !(rate > 0.0 && rate < 1.0) {
+            return Err(param("rate", format!("{rate} must be in (0, 1)")));
+        }
+        let mut per_label: Vec<Vec<[f64; 3]>> = vec![Vec::new(); self.models.len()];
+        for (object, p) in objects.iter().flat_map(|(l, px)| px.iter().map(move |p| (*l, p))) {
+            let x = self.space.convert(*p);
+            let (label, post) = self.classify_point(&x);
+            if post < min_posterior || label != object {
+                continue;
+            }
+            let Some(i) = self.labels.iter().position(|l| *l == label) else { continue };
+            let typical = match &self.models[i] {
+                ColourModel::Gmm(g) => g.components.iter().any(|c| c.mahalanobis2(&x) <= 11.34),
+                ColourModel::Histogram(h) => h.counts[h.bin(&x)] > 0.0,
+            };
+            if typical {
+                per_label[i].push(x);
+            }
+        }
+        let mut used = 0;
+        for (model, pts) in self.models.iter_mut().zip(&per_label) {
+            if pts.len() < MIN_PIXELS {
+                continue;
+            }
+            used += pts.len();
+            match model {
+                ColourModel::Histogram(h) => {
+                    let w = rate * h.total.max(1.0) / pts.len() as f64 / (1.0 - rate);
+                    for p in pts {
+                        h.add(p, w);
+                    }
+                }
+                ColourModel::Gmm(g) => {
+                    let k = g.components.len();
+                    let mut groups: Vec<Vec<[f64; 3]>> = vec![Vec::new(); k];
+                    for p in pts {
+                        let c = (0..k)
+                            .max_by(|&a, &b| {
+                                (g.weights[a].ln() + g.components[a].log_pdf(p))
+                                    .total_cmp(&(g.weights[b].ln() + g.components[b].log_pdf(p)))
+                            })
+                            .unwrap_or(0);
+                        groups[c].push(*p);
+                    }
+                    for (comp, grp) in g.components.iter_mut().zip(&groups) {
+                        if grp.len() < 3 {
+                            continue;
+                        }
+                        let n = grp.len() as f64;
+                        let m: [f64; 3] = [0, 1, 2].map(|i| grp.iter().map(|p| p[i]).sum::<f64>() / n);
+                        let mean: [f64; 3] = [0, 1, 2].map(|i| (1.0 - rate) * comp.mean[i] + rate * m[i]);
+                        let mut cov = [[0.0; 3]; 3];
+                        for i in 0..3 {
+                            for j in 0..3 {
+                                let new: f64 =
+                                    grp.iter().map(|p| (p[i] - mean[i]) * (p[j] - mean[j])).sum::<f64>() / n;
+                                let old =
+                                    comp.cov[i][j] + (comp.mean[i] - mean[i]) * (comp.mean[j] - mean[j]);
+                                cov[i][j] = (1.0 - rate) * old + rate * new;
+                            }
+                        }
+                        if let Some(updated) = crate::gmm::Gaussian::new(mean, cov) {
+                            *comp = updated;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(used)
+    }
+
     /// The models restricted to `keep` (in that order; labels not modelled are skipped).
     pub fn subset(&self, keep: &[u8]) -> LabelModels {
         let idx: Vec<usize> = keep.iter().filter_map(|l| self.labels.iter().position(|x| x == l)).collect();
@@ -392,8 +475,7 @@ impl LabelModels {
 
     /// Reads models from `path`.
     pub fn read(path: &std::path::Path) -> Result<Self> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })?;
+        let text = crate::data::read_text(path, "a colour-models file written by `hri vision colors learn`")?;
         Self::from_json(&text, path)
     }
 }

@@ -111,6 +111,8 @@ impl Default for ObjectParams {
     }
 }
 
+const OBJECT_MODELS_FORMAT: &str = "hri-vision object models";
+
 /// The components, in the order of [`Features::components`].
 pub const COMPONENTS: [&str; 5] = ["keypoints", "keypoint_layout", "colour", "colour_covariance", "segments"];
 
@@ -326,7 +328,7 @@ pub struct Features {
 }
 
 /// The vocabularies learned from the training images.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Vocabulary {
     keypoints: Vec<Vec<f32>>,
     segments: Vec<Vec<f32>>,
@@ -430,7 +432,7 @@ fn spd_inverse(m: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
 }
 
 /// One component's classifier: kernel ridge regression onto ±1 per class.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ComponentClassifier {
     train: Vec<Vec<f64>>,
     gamma: f64,
@@ -529,7 +531,7 @@ impl ComponentClassifier {
 }
 
 /// The learned object models: vocabularies and one classifier per component.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ObjectModels {
     /// Class names.
     pub classes: Vec<String>,
@@ -537,6 +539,8 @@ pub struct ObjectModels {
     pub vocabulary: Vocabulary,
     /// One classifier per component of [`COMPONENTS`].
     pub components: Vec<ComponentClassifier>,
+    /// The parameters the models were learned with (images must be prepared the same way).
+    pub params: ObjectParams,
     /// Weight of each component's log-probability in the merge, learned from the leave-one-out
     /// probabilities of the training images (the components are not independent: equal weights would count
     /// shared evidence several times).
@@ -609,7 +613,71 @@ impl ObjectModels {
             })
             .collect::<Result<Vec<ComponentClassifier>>>()?;
         let weights = merge_weights(&components, y);
-        Ok(ObjectModels { classes, vocabulary, components, weights })
+        Ok(ObjectModels { classes, vocabulary, components, params: params.clone(), weights })
+    }
+
+    /// Recognises one image file with every component.
+    pub fn recognise_file(&self, path: &Path) -> Result<Recognition> {
+        let raw = raw_features(path, &self.params)?;
+        let all: Vec<usize> = (0..COMPONENTS.len()).collect();
+        self.recognise(&[self.vocabulary.encode(&raw)], &all)
+            .pop()
+            .ok_or_else(|| param("image", "nothing was recognised"))
+    }
+
+    /// Writes the models as JSON (format tag and version first).
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let file = serde_json::json!({ "format": OBJECT_MODELS_FORMAT, "version": 1, "models": self });
+        std::fs::write(path, file.to_string()).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
+    }
+
+    /// Reads models written by [`ObjectModels::write`]; errors give the line and column of what is wrong.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = crate::data::read_text(path, "object models written by `hri vision learn`")?;
+        #[derive(Deserialize)]
+        struct File {
+            format: String,
+            version: u32,
+            models: ObjectModels,
+        }
+        let file: File = serde_json::from_str(&text).map_err(|e| Error::Data {
+            path: path.to_path_buf(),
+            line: e.line(),
+            message: format!(
+                "column {}: {e}; expected object models written by `hri vision learn`",
+                e.column()
+            ),
+        })?;
+        if file.format != OBJECT_MODELS_FORMAT || file.version != 1 {
+            return Err(Error::Data {
+                path: path.to_path_buf(),
+                line: 1,
+                message: format!(
+                    "format `{}` version {}; expected `{OBJECT_MODELS_FORMAT}` version 1",
+                    file.format, file.version
+                ),
+            });
+        }
+        let m = file.models;
+        let k = m.classes.len();
+        let consistent = m.components.len() == COMPONENTS.len()
+            && m.weights.len() == COMPONENTS.len()
+            && k >= 2
+            && m.components
+                .iter()
+                .all(|c| c.alpha.len() == c.train.len() && c.alpha.iter().all(|a| a.len() == k));
+        if !consistent {
+            return Err(Error::Data {
+                path: path.to_path_buf(),
+                line: 0,
+                message: format!(
+                    "{} classes, {} components: the sizes inside do not agree",
+                    k,
+                    m.components.len()
+                ),
+            });
+        }
+        Ok(m)
     }
 
     /// Recognises encoded images, keeping only the components in `use_components` in the merge.

@@ -96,6 +96,35 @@ fn argmax(v: &[f64]) -> usize {
     (0..v.len()).max_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap_or(0)
 }
 
+/// Learns object models from labelled images (every class that has an image), reporting stages to
+/// `progress`; returns the models and the training images' encoded features and class indices.
+pub fn learn_models(
+    images: &[crate::objects::LabelledImage],
+    params: &ObjectParams,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<(ObjectModels, Vec<Features>, Vec<usize>)> {
+    if images.is_empty() {
+        return Err(param("images", "no training images"));
+    }
+    let mut classes: Vec<String> = images.iter().map(|i| i.label.clone()).collect();
+    classes.sort();
+    classes.dedup();
+    if classes.len() < 2 {
+        return Err(param("images", format!("only the class `{}`; at least two are needed", classes[0])));
+    }
+    let y: Vec<usize> =
+        images.iter().map(|i| classes.iter().position(|c| *c == i.label).unwrap_or(0)).collect();
+    progress("features");
+    let raw: Vec<RawFeatures> =
+        images.par_iter().map(|i| raw_features(&i.path, params)).collect::<Result<_>>()?;
+    progress("vocabulary");
+    let vocab = Vocabulary::learn(&raw, params);
+    let f: Vec<Features> = raw.par_iter().map(|r| vocab.encode(r)).collect();
+    progress("classifiers");
+    let models = ObjectModels::learn(classes, vocab, &f, &y, params)?;
+    Ok((models, f, y))
+}
+
 impl T1 {
     /// Runs the protocol; `progress` is told each stage's name.
     pub fn run(&self, progress: &(dyn Fn(&str) + Sync)) -> Result<(T1Summary, ExperimentOutput)> {
@@ -112,11 +141,10 @@ impl T1 {
                 ),
             ));
         }
-        let mut classes: Vec<String> = train.iter().map(|i| i.label.clone()).collect();
-        classes.sort();
-        classes.dedup();
+        let (models, ftr, ytr) = learn_models(&train, &self.params, progress)?;
+        let classes = models.classes.clone();
+        let vocab = models.vocabulary.clone();
         let index = |l: &str| classes.iter().position(|c| c == l);
-        let ytr: Vec<usize> = train.iter().map(|i| index(&i.label).unwrap_or(0)).collect();
         let yev: Vec<usize> = eval
             .iter()
             .map(|i| {
@@ -124,17 +152,10 @@ impl T1 {
                     .ok_or_else(|| param("eval_splits", format!("class `{}` has no training image", i.label)))
             })
             .collect::<Result<_>>()?;
-        progress("features");
-        let raw = |set: &[crate::objects::LabelledImage]| -> Result<Vec<RawFeatures>> {
-            set.par_iter().map(|i| raw_features(&i.path, &self.params)).collect()
-        };
-        let (rtr, rev) = (raw(&train)?, raw(&eval)?);
-        progress("vocabulary");
-        let vocab = Vocabulary::learn(&rtr, &self.params);
-        let ftr: Vec<Features> = rtr.par_iter().map(|r| vocab.encode(r)).collect();
+        progress("evaluation features");
+        let rev: Vec<RawFeatures> =
+            eval.par_iter().map(|i| raw_features(&i.path, &self.params)).collect::<Result<_>>()?;
         let fev: Vec<Features> = rev.par_iter().map(|r| vocab.encode(r)).collect();
-        progress("classifiers");
-        let models = ObjectModels::learn(classes.clone(), vocab.clone(), &ftr, &ytr, &self.params)?;
         let all_components: Vec<usize> = (0..COMPONENTS.len()).collect();
         let rec = models.recognise(&fev, &all_components);
         let pred: Vec<usize> = rec.iter().map(|r| argmax(&r.merged)).collect();

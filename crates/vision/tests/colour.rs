@@ -193,3 +193,40 @@ proptest! {
         let _ = LabelModels::from_json(&text, std::path::Path::new("x.json"));
     }
 }
+
+#[test]
+fn models_follow_a_slow_drift_of_the_light_from_confident_pixels() {
+    let data = mls();
+    let t = data.tile("2HAL_DESK").unwrap();
+    let samples = t.samples(&ALL_LABELS, Columns::Even);
+    let mut models =
+        LabelModels::fit(ColourSpace::Chromaticity, &samples, &Selection::Fixed(ModelKind::Gmm { k: 1 }))
+            .unwrap();
+    let fixed = models.clone();
+    // The light warms by 1.5% per step for 20 steps (red up, blue down): a drift, not a jump.
+    let drifted = |step: usize, p: [u8; 3]| {
+        let g = 1.0 + 0.015 * step as f64;
+        [(f64::from(p[0]) * g).min(255.0) as u8, p[1], (f64::from(p[2]) / g) as u8]
+    };
+    let score = |m: &LabelModels, step: usize| {
+        let test = t.samples(&ALL_LABELS, Columns::Odd);
+        let (mut right, mut total) = (0usize, 0usize);
+        for (l, px) in &test {
+            for p in px {
+                total += 1;
+                right += usize::from(m.classify(drifted(step, *p)).0 == *l);
+            }
+        }
+        right as f64 / total as f64
+    };
+    for step in 1..=20 {
+        // The objects recognised in the new frame (here: the chart's regions), under the drifted light.
+        let objects: Vec<(u8, Vec<[u8; 3]>)> =
+            samples.iter().map(|(l, px)| (*l, px.iter().map(|p| drifted(step, *p)).collect())).collect();
+        assert!(models.revise(&objects, 0.9, 0.3).unwrap() > 1000);
+    }
+    let (adapted, stale) = (score(&models, 20), score(&fixed, 20));
+    assert!(adapted > stale + 0.05, "revised {adapted:.3} vs fixed {stale:.3}");
+    assert!(models.revise(&[], 2.0, 0.3).is_err());
+    assert!(models.revise(&[], 0.9, 1.0).unwrap_err().to_string().contains("rate"));
+}
