@@ -62,7 +62,7 @@ pub struct T1Summary {
     /// Accuracy on the images that are not `car_side`, choosing among the other classes.
     pub accuracy_without_car_side: f64,
     /// Component → accuracy alone.
-    pub components: Vec<(String, f64)>,
+    pub components: std::collections::BTreeMap<String, f64>,
     /// Accuracy of the components' majority vote.
     pub majority_vote: f64,
     /// Accuracy of the merge with equal weights (every component's evidence counted once).
@@ -160,7 +160,7 @@ impl T1 {
         let rec = models.recognise(&fev, &all_components);
         let pred: Vec<usize> = rec.iter().map(|r| argmax(&r.merged)).collect();
         let acc = accuracy(&pred, &yev);
-        let components: Vec<(String, f64)> = COMPONENTS
+        let components: std::collections::BTreeMap<String, f64> = COMPONENTS
             .iter()
             .enumerate()
             .map(|(c, name)| {
@@ -298,8 +298,8 @@ impl T1 {
             Row::point("majority_vote", 0.0, vote),
             Row::point("equal_weight_merge", 0.0, equal_weight_merge),
         ];
-        for (c, (name, a)) in components.iter().enumerate() {
-            rows.push(Row::point(name.as_str(), c as f64 + 1.0, *a));
+        for (c, name) in COMPONENTS.iter().enumerate() {
+            rows.push(Row::point(*name, c as f64 + 1.0, components.get(*name).copied().unwrap_or(f64::NAN)));
         }
         for (h, n, a) in &bootstrap {
             rows.push(Row::point("bootstrap_learning", *n as f64, *a));

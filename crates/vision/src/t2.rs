@@ -93,11 +93,11 @@ pub struct T2Summary {
     /// Per tile: (expected, judged, nearest light, distance, its threshold).
     pub detection: Vec<(String, String, String, String, f64, f64)>,
     /// Tile → accuracy on labels 7-18 after adaptation from the known objects only.
-    pub adaptation: Vec<(String, f64)>,
+    pub adaptation: std::collections::BTreeMap<String, f64>,
     /// Tile → accuracy of the per-channel gain baseline.
-    pub baseline_gain: Vec<(String, f64)>,
+    pub baseline_gain: std::collections::BTreeMap<String, f64>,
     /// Tile → accuracy without adaptation.
-    pub no_adaptation: Vec<(String, f64)>,
+    pub no_adaptation: std::collections::BTreeMap<String, f64>,
     /// Tile → accuracy of every adaptation method (in [`Adaptation::ALL`] order).
     pub ablation: Vec<(String, Vec<f64>)>,
     /// New tiles where the adaptation beats the gain baseline / new tiles.
