@@ -4,7 +4,7 @@
 //! separate `terminated` and `truncated`), its conformance checker [`check_env`], and [`Tetris`]
 //! (placement-level, 10x20 or 10x10) with the Dellacherie and Bertsekas-Ioffe features and the hand-tuned
 //! [`Dellacherie`] player; 3 vs 2 [`Keepaway`] with the benchmark's 13 state variables, SMDP steps and the
-//! [`hand_coded`] keeper; tile-coded SMDP [`SarsaLambda`], [`SimulatedTeacher`]s with gamma delays and
+//! [`hand_coded`] keeper; tile-coded SMDP [`SarsaLambda`], [`SimulatedTeacher`]s with gamma delays (alone or as a [`TeacherPanel`] of several) and
 //! [`credit`] assignment with a delay model fitted to the teacher's reaction times, the ARL [`Merge`] with TAMER+RL and
 //! Policy Shaping baselines on Keepaway ([`train_keepaway_arl`]) and on Tetris with a policy-gradient player
 //! ([`train_tetris_arl`]; any [`Teacher`], a person at a terminal included, through [`train_tetris_with`]),
@@ -38,7 +38,8 @@ pub use keepaway::{Field, Keepaway, KeepawayObs, Vec2, hand_coded, play_keepaway
 pub use learn::{FeedbackModel, SarsaLambda, SarsaParams, TileCoder};
 pub use query::{HumanQuery, QueryDecision, Question};
 pub use teacher::{
-    Decision, Feedback, GammaDelay, SimulatedTeacher, Teacher, TeacherAction, TeacherParams, credit,
+    Decision, Feedback, GammaDelay, SimulatedTeacher, Teacher, TeacherAction, TeacherPanel, TeacherParams,
+    credit,
 };
 pub use tetris::{
     Afterstate, Board, DELLACHERIE_WEIGHTS, Dellacherie, GameResult, Piece, RandomPlayer, Tetris, TetrisObs,

@@ -208,6 +208,57 @@ impl Teacher for SimulatedTeacher {
     }
 }
 
+/// Several teachers watching the same agent, each with its own consistency, rate and delay (a family in
+/// front of the robot, say): every one of them may answer a decision; their answers arrive in delay order.
+/// Calibration asks each in turn, so the fitted delay model is the mixture of theirs.
+#[derive(Clone, Debug)]
+pub struct TeacherPanel {
+    /// The teachers.
+    pub teachers: Vec<SimulatedTeacher>,
+    pending: Vec<Feedback>,
+    next: usize,
+}
+
+impl TeacherPanel {
+    /// A panel; at least one teacher, each checked.
+    pub fn new(teachers: Vec<TeacherParams>) -> Result<Self> {
+        if teachers.is_empty() {
+            return Err(param("teachers", "a panel needs at least one teacher"));
+        }
+        for t in &teachers {
+            t.check()?;
+        }
+        Ok(Self {
+            teachers: teachers.into_iter().map(|params| SimulatedTeacher { params }).collect(),
+            pending: vec![],
+            next: 0,
+        })
+    }
+}
+
+impl Teacher for TeacherPanel {
+    fn watch(&mut self, d: &Decision<'_>, rng: &mut dyn rand::Rng) -> TeacherAction {
+        // Everyone who speaks up is queued; one answer is handed over per decision, earliest first, so that
+        // the learner's one-answer-per-decision interface still gets all of them in time order.
+        for t in &self.teachers {
+            if let Some(f) = SimulatedTeacher::watch(t, d.episode, d.time, 0, usize::from(!d.right), rng) {
+                self.pending.push(f);
+            }
+        }
+        self.pending.sort_by(|a, b| b.arrives_at.total_cmp(&a.arrives_at));
+        match self.pending.pop() {
+            Some(f) => TeacherAction::Say(f),
+            None => TeacherAction::Silent,
+        }
+    }
+
+    fn reaction_time(&mut self, rng: &mut dyn rand::Rng) -> Option<f64> {
+        let t = &self.teachers[self.next % self.teachers.len()];
+        self.next += 1;
+        Some(t.params.delay.sample(rng))
+    }
+}
+
 /// A simulated teacher judging actions against an oracle's.
 #[derive(Clone, Debug)]
 pub struct SimulatedTeacher {

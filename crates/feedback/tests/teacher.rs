@@ -126,3 +126,29 @@ fn the_gamma_methods_fit_the_simulated_teachers_delay() {
     let plain = train_tetris_arl(&TetrisArlParams { method: Method::Arl, ..params }, 1, 2).unwrap();
     assert_eq!(plain.delay, None);
 }
+
+#[test]
+fn a_panel_of_teachers_with_different_consistency_and_delay_teaches_tetris() {
+    let careful = TeacherParams {
+        consistency: 0.95,
+        rate: 0.05,
+        delay: GammaDelay { shape: 2, scale: 0.2 },
+        ..TeacherParams::default()
+    };
+    let hasty = TeacherParams {
+        consistency: 0.7,
+        rate: 0.1,
+        delay: GammaDelay { shape: 3, scale: 0.4 },
+        ..TeacherParams::default()
+    };
+    let mut panel = TeacherPanel::new(vec![careful, hasty]).unwrap();
+    let params =
+        TetrisArlParams { method: Method::ArlGamma, calibration_trials: 200, ..TetrisArlParams::default() };
+    let run = train_tetris_with(&params, 40, 3, &mut panel, &mut |_, _| {}).unwrap();
+    assert!(run.feedback > 0);
+    // The fitted delay sits between the two teachers' means (0.4 s and 1.2 s).
+    let mean = run.delay.unwrap().mean();
+    assert!(mean > 0.5 && mean < 1.1, "{mean}");
+    assert!(TeacherPanel::new(vec![]).is_err());
+    assert!(TeacherPanel::new(vec![TeacherParams { consistency: 2.0, ..TeacherParams::default() }]).is_err());
+}
