@@ -6,6 +6,8 @@
 //!   the `trinary`, `scale` and `raw` modes; errors name the file and the field.
 //! - [`MapLayout`]: named rooms and doors (a YAML file beside the map); closing a door blocks its cells.
 //! - [`astar`] between two cells and [`DistanceField`] from one cell to all (reachability and path length).
+//! - [`Amcl`]: Monte Carlo localisation (odometry motion model, likelihood-field laser model over
+//!   [`ObstacleDistance`], low-variance resampling, optional recovery particles) and a simulated [`LaserScan`].
 //!
 //! ```
 //! use hri_nav::{Cell, MapLayout, OccupancyGrid, astar, CellRect, Door};
@@ -28,12 +30,16 @@
 //! # Ok::<(), hri_nav::Error>(())
 //! ```
 
+pub mod amcl;
 pub mod error;
 pub mod grid;
 pub mod map_file;
 pub mod path;
 pub mod rooms;
 
+pub use amcl::{
+    Amcl, AmclParams, LaserScan, ObstacleDistance, Particle, PoseEstimate, raycast, simulate_scan,
+};
 pub use error::{Error, Result};
 pub use grid::{Cell, FREE, OBSTACLE_AT, OCCUPIED, OccupancyGrid, Pose2, UNKNOWN};
 pub use map_file::{MapMetadata, MapMode, read_map, write_map};
