@@ -8,6 +8,8 @@
 //! - [`astar`] between two cells and [`DistanceField`] from one cell to all (reachability and path length).
 //! - [`Amcl`]: Monte Carlo localisation (odometry motion model, likelihood-field laser model over
 //!   [`ObstacleDistance`], low-variance resampling, optional recovery particles) and a simulated [`LaserScan`].
+//! - [`MoveBase`]: goals to velocity commands over the inflated map, replanning around obstacles the laser
+//!   sees; each goal ends [`MoveResult::Arrived`], `Canceled` or `NotArrived`.
 //!
 //! ```
 //! use hri_nav::{Cell, MapLayout, OccupancyGrid, astar, CellRect, Door};
@@ -34,6 +36,7 @@ pub mod amcl;
 pub mod error;
 pub mod grid;
 pub mod map_file;
+pub mod move_base;
 pub mod path;
 pub mod rooms;
 
@@ -43,5 +46,6 @@ pub use amcl::{
 pub use error::{Error, Result};
 pub use grid::{Cell, FREE, OBSTACLE_AT, OCCUPIED, OccupancyGrid, Pose2, UNKNOWN};
 pub use map_file::{MapMetadata, MapMode, read_map, write_map};
+pub use move_base::{MoveBase, MoveBaseParams, MoveBaseStep, MoveResult, Twist, inflate};
 pub use path::{DistanceField, GridPath, astar};
 pub use rooms::{CellRect, Door, MapLayout, Room};
