@@ -5,6 +5,7 @@ mod experiment;
 mod feedback_cmd;
 mod plot;
 mod pomdp_cmd;
+mod run_cmd;
 mod search_cmd;
 mod sys;
 mod teach;
@@ -22,6 +23,9 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// The main job: the robot looks for an object in the simulated office (search planning, navigation,
+    /// localisation, asking a person), on a virtual clock.
+    Run(run_cmd::RunArgs),
     /// POMDP models: inspect, solve, simulate, benchmark.
     Pomdp {
         #[command(subcommand)]
@@ -47,6 +51,7 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Run(args) => run_cmd::run(&args),
         Command::Pomdp { command } => pomdp_cmd::run(command),
         Command::Search { command } => search_cmd::run(command),
         Command::Feedback { command } => feedback_cmd::run(command),

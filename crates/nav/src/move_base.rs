@@ -196,8 +196,13 @@ impl MoveBase {
         self.goal.is_some()
     }
 
-    /// Sets a new goal; a goal still active is superseded and reported [`MoveResult::Canceled`].
+    /// Sets a new goal; a goal still active is superseded and reported [`MoveResult::Canceled`]. Obstacles
+    /// the laser marked for the previous goal are forgotten (things move; they are marked again when seen).
     pub fn set_goal(&mut self, goal: Pose2) -> Option<MoveResult> {
+        if self.map != self.base {
+            self.map = self.base.clone();
+            self.inflated = inflate(&self.map, self.params.robot_radius);
+        }
         let old = self.goal.replace(goal).map(|_| MoveResult::Canceled);
         self.plan.clear();
         self.target = None;
