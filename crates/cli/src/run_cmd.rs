@@ -18,6 +18,9 @@ pub struct RunArgs {
     /// Give up after this many virtual seconds.
     #[arg(long, default_value_t = 900.0)]
     pub max_seconds: f64,
+    /// Analyse scenes from rendered camera images with learned colour models instead of the HL sensor model.
+    #[arg(long)]
+    pub vision: bool,
     /// Output folder for summary.json and events.jsonl (default results/run).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -30,7 +33,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
             args.maps.display()
         )
     })?;
-    let params = MissionParams { max_seconds: args.max_seconds, ..MissionParams::default() };
+    let params =
+        MissionParams { max_seconds: args.max_seconds, vision: args.vision, ..MissionParams::default() };
     println!(
         "office world (seed {}): the target is in {}; door 4 closes at 90 s; a person who is right 85% of the time",
         args.seed, world.target_room

@@ -13,7 +13,9 @@
 //!   a door closes), [`hri_nav::Amcl`] localises from noisy odometry and laser scans.
 //!
 //! Scene analyses are drawn from the HL sensor model (detection by distance within the field of view, false
-//! positives); rendering camera images for the vision engine is not wired yet.
+//! positives), or, with [`MissionParams::vision`], made from images the robot's camera renders
+//! ([`camera::render`]) and labels with colour models (`hri-vision`) learned from a view of the target the
+//! person showed it at the start.
 //!
 //! ```
 //! use hri_sim::{MissionParams, World, run_mission};
@@ -24,7 +26,11 @@
 //! # Ok::<(), hri_sim::Error>(())
 //! ```
 
+pub mod camera;
+
 use std::path::Path;
+
+use camera::{Camera, OBJECT, SceneObject, render};
 
 use hri_feedback::{HumanQuery, Question};
 use hri_nav::{
@@ -94,6 +100,10 @@ pub struct World {
     pub person_reliability: f64,
     /// Seconds a question takes (asking and waiting for the answer).
     pub question_seconds: f64,
+    /// Objects in the office; the first is the target.
+    pub objects: Vec<SceneObject>,
+    /// Light of each room as channel gains (rooms not listed: the reference light).
+    pub lights: Vec<(String, [f64; 3])>,
 }
 
 impl World {
@@ -116,6 +126,27 @@ impl World {
             return Err(param("target_room", format!("`{target_room}` has no free cell")));
         }
         let target = free[rng.random_range(0..free.len())];
+        let (tx, ty) = map.cell_center(target);
+        let mut objects = vec![SceneObject {
+            class: "cup".into(),
+            colour: [200, 40, 40],
+            x: tx,
+            y: ty,
+            radius: 0.12,
+            height: 0.3,
+        }];
+        // Distractors: a blue and a green box in two other rooms.
+        for (k, (class, colour)) in [("box", [40, 60, 190]), ("plant", [40, 150, 50])].into_iter().enumerate()
+        {
+            let room =
+                rooms[(rooms.iter().position(|r| *r == target_room).unwrap_or(0) + 1 + k) % rooms.len()];
+            let rc = layout.room(room)?.cells;
+            let cell = Cell::new((rc.x0 + rc.x1) / 2 + rng.random_range(0..10), (rc.y0 + rc.y1) / 2);
+            if map.is_free(cell) {
+                let (x, y) = map.cell_center(cell);
+                objects.push(SceneObject { class: class.into(), colour, x, y, radius: 0.2, height: 0.5 });
+            }
+        }
         let c = layout.room("corridor")?.cells;
         let (x, y) = map.cell_center(Cell::new(c.x0 + 10, (c.y0 + c.y1) / 2));
         Ok(World {
@@ -127,6 +158,8 @@ impl World {
             doors_closing: vec![DoorEvent { door: "door 4".into(), at_s: 90.0 }],
             person_reliability: 0.85,
             question_seconds: 8.0,
+            objects,
+            lights: vec![("room 3".into(), [0.8, 0.8, 0.75]), ("room 5".into(), [1.1, 1.0, 0.9])],
         })
     }
 }
@@ -154,6 +187,13 @@ pub struct MissionParams {
     pub move_base: MoveBaseParams,
     /// Localisation.
     pub amcl: AmclParams,
+    /// Analyse scenes from rendered camera images with the learned colour models (`false`: draw the
+    /// analyses from the HL sensor model).
+    pub vision: bool,
+    /// The camera.
+    pub camera: Camera,
+    /// Target pixels needed in a view to call it a detection.
+    pub min_target_pixels: usize,
 }
 
 impl Default for MissionParams {
@@ -169,6 +209,9 @@ impl Default for MissionParams {
             analysis_seconds: 2.0,
             move_base: MoveBaseParams::default(),
             amcl: AmclParams::default(),
+            vision: false,
+            camera: Camera::default(),
+            min_target_pixels: 8,
         }
     }
 }
@@ -224,6 +267,84 @@ pub struct MissionReport {
     pub max_localisation_error_m: f64,
     /// Everything that happened.
     pub events: Vec<Event>,
+}
+
+fn t_start() -> f64 {
+    0.0
+}
+
+/// The light where the robot stands.
+fn room_light(world: &World, map: &OccupancyGrid, pose: Pose2) -> [f64; 3] {
+    map.world_to_cell(pose.x, pose.y)
+        .and_then(|c| world.layout.room_of(c))
+        .and_then(|r| world.lights.iter().find(|(name, _)| *name == r.name))
+        .map_or([1.0; 3], |(_, l)| *l)
+}
+
+/// Learns the colour models from a labelled view of the target shown 1 m ahead of the robot's start.
+fn teach(world: &World, params: &MissionParams, seed: u64) -> Result<hri_vision::LookupTable> {
+    let p = world.start;
+    let mut shown = world.objects[0].clone();
+    shown.x = p.x + 1.0 * p.yaw.cos();
+    shown.y = p.y + 1.0 * p.yaw.sin();
+    let (frame, labels) = render(&world.map, &params.camera, p, &[shown], [1.0; 3], seed ^ 0x7eac);
+    let mut samples: Vec<(u8, Vec<[u8; 3]>)> = [OBJECT, camera::WALL, camera::FLOOR, camera::CEILING]
+        .iter()
+        .map(|&l| (l, frame.pixels.iter().zip(&labels).filter(|(_, x)| **x == l).map(|(p, _)| *p).collect()))
+        .collect();
+    samples.retain(|(_, px)| px.len() >= hri_vision::model::MIN_PIXELS);
+    let models = hri_vision::LabelModels::fit(
+        hri_vision::ColourSpace::Chromaticity,
+        &samples,
+        &hri_vision::Selection::Fixed(hri_vision::ModelKind::Gmm { k: 1 }),
+    )
+    .map_err(|e| param("vision", e.to_string()))?;
+    hri_vision::LookupTable::build(&models, 6).map_err(|e| param("vision", e.to_string()))
+}
+
+/// Turns on the spot (four views) and looks for target pixels; returns where the target seems to be: along
+/// the column with most target pixels, at the distance its apparent height gives.
+fn look_around(
+    map: &OccupancyGrid,
+    params: &MissionParams,
+    world: &World,
+    lut: &hri_vision::LookupTable,
+    pose: Pose2,
+    light: [f64; 3],
+    seed: u64,
+) -> Option<(f64, f64)> {
+    let cam = &params.camera;
+    let mut best: Option<(usize, f64, f64)> = None; // (pixels in the column, angle, distance)
+    for k in 0..4 {
+        let yaw = pose.yaw + k as f64 * std::f64::consts::FRAC_PI_2;
+        let (frame, _) = render(map, cam, Pose2 { yaw, ..pose }, &world.objects, light, seed.wrapping_add(k));
+        let target: Vec<bool> = frame.pixels.iter().map(|p| lut.label(*p) == OBJECT).collect();
+        if target.iter().filter(|t| **t).count() < params.min_target_pixels {
+            continue;
+        }
+        for col in 0..cam.width {
+            let n = (0..cam.height).filter(|&r| target[r * cam.width + col]).count();
+            if n >= 2 && best.is_none_or(|b| n > b.0) {
+                // The blob's bottom row gives the distance (the floor line at d is eye_height·f/d below the
+                // middle); when the bottom is cut by the image's edge, its top row does (the object's known
+                // height is below the eye).
+                let rows: Vec<usize> = (0..cam.height).filter(|&r| target[r * cam.width + col]).collect();
+                let (top, bottom) = (rows[0], rows[rows.len() - 1]);
+                let (f, mid) = (camera::focal(cam), cam.height as f64 / 2.0);
+                let rel = camera::column_angle(cam, col);
+                let h = world.objects[0].height;
+                let d = if bottom + 1 < cam.height || h >= cam.eye_height {
+                    cam.eye_height * f / (bottom as f64 + 0.5 - mid).max(0.5)
+                } else {
+                    (cam.eye_height - h) * f / (top as f64 + 0.5 - mid).max(0.5)
+                } / rel.cos()
+                    // The image shows the near side; the object's centre is a radius further.
+                    + world.objects[0].radius;
+                best = Some((n, yaw + rel, d));
+            }
+        }
+    }
+    best.map(|(_, a, d)| (pose.x + d * a.cos(), pose.y + d * a.sin()))
 }
 
 fn wrap(a: f64) -> f64 {
@@ -300,6 +421,16 @@ pub fn run_mission(
         max_error: 0.0,
     };
     let mut move_base = MoveBase::new(&map, params.move_base.clone())?;
+    // The person shows the robot the target before the search: a view of it 1 m ahead, labelled by the
+    // renderer, teaches the colour models (target, wall, floor, ceiling) and their look-up table.
+    let lut = if params.vision { Some(teach(world, params, seed)?) } else { None };
+    if lut.is_some() {
+        log(
+            &mut events,
+            t_start(),
+            "learned the target's colour model from the view the person showed".into(),
+        );
+    }
     let mut t = 0.0;
     let mut pending_doors: Vec<DoorEvent> = world.doors_closing.clone();
     let (mut analyses, mut questions, mut goals) = (0usize, Vec::new(), Vec::new());
@@ -450,12 +581,19 @@ pub fn run_mission(
             t += 1.0;
             continue;
         }
-        // Analyse the scene (the HL sensor model on the true target).
+        // Analyse the scene: four rendered views labelled by the colour models, or the HL sensor model.
         let view = scene.view(look).to_vec();
         let ti = scene.grid().index(target_scene);
         let p_detect =
             if view.contains(&(ti as u32)) { params.sensor.detection_at(look, target_scene) } else { 0.0 };
-        let obs = if rng.random::<f64>() < p_detect {
+        let obs = if let Some(lut) = &lut {
+            let light = room_light(world, &map, robot.truth);
+            let seen = look_around(&map, params, world, lut, robot.truth, light, seed ^ analyses as u64);
+            match seen.and_then(|(x, y)| to_scene(x, y, &scene)) {
+                Some(c) if view.contains(&(scene.grid().index(c) as u32)) => SceneObservation::Detected(c),
+                _ => SceneObservation::Nothing,
+            }
+        } else if rng.random::<f64>() < p_detect {
             SceneObservation::Detected(target_scene)
         } else if !view.is_empty() && rng.random::<f64>() < params.sensor.false_positive {
             SceneObservation::Detected(scene.grid().cell(view[rng.random_range(0..view.len())] as usize))

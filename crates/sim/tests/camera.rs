@@ -1,0 +1,59 @@
+//! The camera renders walls, floor, ceiling and objects with occlusion and light, and colour models learned
+//! from one labelled view recognise the object's pixels in another view under another light.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::Path;
+
+use hri_sim::camera::{CEILING, Camera, FLOOR, OBJECT, SceneObject, WALL, render};
+use hri_vision::{ColourSpace, LabelModels, ModelKind, Selection};
+
+#[test]
+fn a_red_cup_in_front_is_drawn_recognised_and_hidden_behind_a_box() {
+    let world =
+        hri_sim::World::office(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../maps")), 1).unwrap();
+    let cam = Camera::default();
+    let pose = world.start;
+    let cup = SceneObject {
+        class: "cup".into(),
+        colour: [200, 40, 40],
+        x: pose.x + 1.0,
+        y: pose.y,
+        radius: 0.12,
+        height: 0.3,
+    };
+    let (frame, labels) = render(&world.map, &cam, pose, std::slice::from_ref(&cup), [1.0; 3], 1);
+    assert_eq!(frame.pixels.len(), cam.width * cam.height);
+    for l in [FLOOR, WALL, CEILING, OBJECT] {
+        assert!(labels.contains(&l), "label {l} missing");
+    }
+    // The cup is in the middle columns, below the horizon.
+    let mid = cam.width / 2;
+    assert_eq!(labels[(cam.height * 3 / 4) * cam.width + mid], OBJECT);
+    // Colour models from this view label the cup's pixels in a view from elsewhere under a warmer light.
+    let samples: Vec<(u8, Vec<[u8; 3]>)> = [OBJECT, WALL, FLOOR, CEILING]
+        .iter()
+        .map(|&l| (l, frame.pixels.iter().zip(&labels).filter(|(_, x)| **x == l).map(|(p, _)| *p).collect()))
+        .collect();
+    let models =
+        LabelModels::fit(ColourSpace::Chromaticity, &samples, &Selection::Fixed(ModelKind::Gmm { k: 1 }))
+            .unwrap();
+    let side = hri_nav::Pose2 { x: pose.x + 1.0, y: pose.y - 0.6, yaw: std::f64::consts::FRAC_PI_2 };
+    let (f2, l2) = render(&world.map, &cam, side, std::slice::from_ref(&cup), [1.1, 1.0, 0.9], 2);
+    let cup_px: Vec<_> = f2.pixels.iter().zip(&l2).filter(|(_, l)| **l == OBJECT).map(|(p, _)| *p).collect();
+    assert!(cup_px.len() > 20);
+    let right = cup_px.iter().filter(|p| models.classify(**p).0 == OBJECT).count();
+    assert!(right as f64 > 0.9 * cup_px.len() as f64, "{right} of {}", cup_px.len());
+    let others = f2.pixels.iter().zip(&l2).filter(|(_, l)| **l != OBJECT);
+    assert!(others.filter(|(p, _)| models.classify(**p).0 == OBJECT).count() < 5);
+    // A box in front hides the cup.
+    let boxed = SceneObject {
+        class: "box".into(),
+        colour: [40, 60, 190],
+        x: pose.x + 0.6,
+        y: pose.y,
+        radius: 0.3,
+        height: 0.6,
+    };
+    let (_, l3) = render(&world.map, &cam, pose, &[cup, boxed], [1.0; 3], 3);
+    assert!(!l3.contains(&OBJECT) && l3.contains(&(OBJECT + 1)));
+}
