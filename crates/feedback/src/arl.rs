@@ -69,13 +69,21 @@ impl Default for Merge {
     }
 }
 
-fn normalise(v: &[f64]) -> Vec<f64> {
+/// The largest distance of a value from the mean.
+pub(crate) fn spread(v: &[f64]) -> f64 {
     let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let spread = v.iter().map(|x| (x - mean).abs()).fold(0.0, f64::max);
-    if spread > 1e-12 { v.iter().map(|x| (x - mean) / spread).collect() } else { vec![0.0; v.len()] }
+    v.iter().map(|x| (x - mean).abs()).fold(0.0, f64::max)
 }
 
-fn argmax(v: &[f64]) -> usize {
+/// Centred and scaled into [−1, 1] by the spread (all zero when the values are equal).
+pub(crate) fn normalise(v: &[f64]) -> Vec<f64> {
+    let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let s = spread(v);
+    if s > 1e-12 { v.iter().map(|x| (x - mean) / s).collect() } else { vec![0.0; v.len()] }
+}
+
+/// The first index of the largest value.
+pub(crate) fn argmax(v: &[f64]) -> usize {
     (0..v.len()).fold(0, |b, a| if v[a] > v[b] { a } else { b })
 }
 

@@ -21,7 +21,7 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use crate::arl::{Merge, Method};
+use crate::arl::{Merge, Method, argmax, normalise, spread};
 use crate::env::Env;
 use crate::error::{Result, param};
 use crate::learn::{FeedbackCounts, TileCoder};
@@ -61,21 +61,6 @@ pub fn dellacherie_score(after: &Afterstate) -> f64 {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn argmax(v: &[f64]) -> usize {
-    (0..v.len()).fold(0, |b, a| if v[a] > v[b] { a } else { b })
-}
-
-fn spread(v: &[f64]) -> f64 {
-    let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
-    v.iter().map(|x| (x - mean).abs()).fold(0.0, f64::max)
-}
-
-fn normalise(v: &[f64]) -> Vec<f64> {
-    let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let s = spread(v);
-    if s > 1e-12 { v.iter().map(|x| (x - mean) / s).collect() } else { vec![0.0; v.len()] }
 }
 
 fn softmax(logits: &[f64]) -> Vec<f64> {

@@ -252,12 +252,14 @@ pub struct Particle {
     pub weight: f64,
 }
 
-fn wrap(a: f64) -> f64 {
+/// An angle brought into [−π, π).
+pub fn wrap_angle(a: f64) -> f64 {
     let t = std::f64::consts::TAU;
     (a + std::f64::consts::PI).rem_euclid(t) - std::f64::consts::PI
 }
 
-fn gaussian<R: Rng + ?Sized>(rng: &mut R, sd: f64) -> f64 {
+/// A draw from N(0, sd²) (Box-Muller; two uniforms per draw; 0 without drawing when `sd <= 0`).
+pub fn sample_normal<R: Rng + ?Sized>(rng: &mut R, sd: f64) -> f64 {
     if sd <= 0.0 {
         return 0.0;
     }
@@ -297,9 +299,9 @@ impl Amcl {
         let particles = (0..n)
             .map(|_| Particle {
                 pose: Pose2 {
-                    x: initial.pose.x + gaussian(&mut rng, sd[0]),
-                    y: initial.pose.y + gaussian(&mut rng, sd[1]),
-                    yaw: wrap(initial.pose.yaw + gaussian(&mut rng, sd[2])),
+                    x: initial.pose.x + sample_normal(&mut rng, sd[0]),
+                    y: initial.pose.y + sample_normal(&mut rng, sd[1]),
+                    yaw: wrap_angle(initial.pose.yaw + sample_normal(&mut rng, sd[2])),
                 },
                 weight: 1.0 / n as f64,
             })
@@ -339,8 +341,8 @@ impl Amcl {
     fn predict(&mut self, from: Pose2, to: Pose2) {
         let (dx, dy) = (to.x - from.x, to.y - from.y);
         let trans = (dx * dx + dy * dy).sqrt();
-        let rot1 = if trans < 0.01 { 0.0 } else { wrap(dy.atan2(dx) - from.yaw) };
-        let rot2 = wrap(to.yaw - from.yaw - rot1);
+        let rot1 = if trans < 0.01 { 0.0 } else { wrap_angle(dy.atan2(dx) - from.yaw) };
+        let rot2 = wrap_angle(to.yaw - from.yaw - rot1);
         // Rotations near ±π count as small (moving backwards), as ROS's model does.
         let small = |a: f64| a.abs().min((std::f64::consts::PI - a.abs()).abs());
         let (r1, r2) = (small(rot1), small(rot2));
@@ -349,13 +351,13 @@ impl Amcl {
         let sd_trans = (p.alpha3 * trans * trans + p.alpha4 * (r1 * r1 + r2 * r2)).sqrt();
         let sd_rot2 = (p.alpha1 * r2 * r2 + p.alpha2 * trans * trans).sqrt();
         for k in 0..self.particles.len() {
-            let h1 = rot1 - gaussian(&mut self.rng, sd_rot1);
-            let ht = trans - gaussian(&mut self.rng, sd_trans);
-            let h2 = rot2 - gaussian(&mut self.rng, sd_rot2);
+            let h1 = rot1 - sample_normal(&mut self.rng, sd_rot1);
+            let ht = trans - sample_normal(&mut self.rng, sd_trans);
+            let h2 = rot2 - sample_normal(&mut self.rng, sd_rot2);
             let q = &mut self.particles[k].pose;
             q.x += ht * (q.yaw + h1).cos();
             q.y += ht * (q.yaw + h1).sin();
-            q.yaw = wrap(q.yaw + h1 + h2);
+            q.yaw = wrap_angle(q.yaw + h1 + h2);
         }
     }
 
@@ -448,7 +450,7 @@ impl Amcl {
             return false;
         };
         let d = ((odom.x - last.x).powi(2) + (odom.y - last.y).powi(2)).sqrt();
-        let a = wrap(odom.yaw - last.yaw).abs();
+        let a = wrap_angle(odom.yaw - last.yaw).abs();
         if d < self.params.update_min_d && a < self.params.update_min_a {
             return false;
         }
@@ -477,7 +479,7 @@ impl Amcl {
         let yaw = s.atan2(c);
         let mut cov = [[0.0; 3]; 3];
         for p in &self.particles {
-            let d = [p.pose.x - x, p.pose.y - y, wrap(p.pose.yaw - yaw)];
+            let d = [p.pose.x - x, p.pose.y - y, wrap_angle(p.pose.yaw - yaw)];
             for i in 0..3 {
                 for j in 0..3 {
                     cov[i][j] += p.weight * d[i] * d[j];

@@ -41,7 +41,8 @@ pub mod path;
 pub mod rooms;
 
 pub use amcl::{
-    Amcl, AmclParams, LaserScan, ObstacleDistance, Particle, PoseEstimate, raycast, simulate_scan,
+    Amcl, AmclParams, LaserScan, ObstacleDistance, Particle, PoseEstimate, raycast, sample_normal,
+    simulate_scan, wrap_angle,
 };
 pub use error::{Error, Result};
 pub use grid::{Cell, FREE, OBSTACLE_AT, OCCUPIED, OccupancyGrid, Pose2, UNKNOWN};

@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use hri_nav::*;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 fn office() -> (OccupancyGrid, MapLayout) {
@@ -14,15 +14,6 @@ fn office() -> (OccupancyGrid, MapLayout) {
     let grid = read_map(dir.join("office.yaml")).unwrap();
     let layout = MapLayout::read(dir.join("office.layout.yaml")).unwrap();
     (grid, layout)
-}
-
-fn normal(rng: &mut Xoshiro256PlusPlus, sd: f64) -> f64 {
-    let (u1, u2) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
-    sd * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
-fn wrap(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 
 /// The robot's tour: A* paths between the rooms' centres, in world coordinates.
@@ -71,33 +62,33 @@ fn drive(grid: &OccupancyGrid, amcl: &mut Amcl, seconds: f64, settle: f64, seed:
             target = 1;
         }
         let (ax, ay) = points[target];
-        let err = wrap((ay - truth.y).atan2(ax - truth.x) - truth.yaw);
+        let err = wrap_angle((ay - truth.y).atan2(ax - truth.x) - truth.yaw);
         let w = err.clamp(-1.5, 1.5);
         let v = 0.5 * err.cos().max(0.0);
         let (d_trans, d_rot) = (v * dt, w * dt);
         truth.x += d_trans * (truth.yaw + d_rot / 2.0).cos();
         truth.y += d_trans * (truth.yaw + d_rot / 2.0).sin();
-        truth.yaw = wrap(truth.yaw + d_rot);
+        truth.yaw = wrap_angle(truth.yaw + d_rot);
         // Odometry: 5% translation noise, rotation noise growing with the turn, and a slow heading drift.
-        let o_trans = d_trans * (1.0 + normal(&mut rng, 0.05));
-        let o_rot = d_rot + normal(&mut rng, 0.05 * d_rot.abs() + 0.002);
+        let o_trans = d_trans * (1.0 + sample_normal(&mut rng, 0.05));
+        let o_rot = d_rot + sample_normal(&mut rng, 0.05 * d_rot.abs() + 0.002);
         odom.x += o_trans * (odom.yaw + o_rot / 2.0).cos();
         odom.y += o_trans * (odom.yaw + o_rot / 2.0).sin();
-        odom.yaw = wrap(odom.yaw + o_rot);
+        odom.yaw = wrap_angle(odom.yaw + o_rot);
         t += dt;
         step += 1;
         if step % 4 == 0 {
             let mut scan = simulate_scan(grid, truth, 180, -std::f64::consts::PI, std::f64::consts::TAU, 8.0);
             scan.ranges.iter_mut().for_each(|r| {
                 if *r < 8.0 {
-                    *r = (*r + normal(&mut rng, 0.02)).max(0.0);
+                    *r = (*r + sample_normal(&mut rng, 0.02)).max(0.0);
                 }
             });
             if amcl.update(odom, Some(&scan)) && t >= settle {
                 let e = amcl.estimate().pose;
                 let d = ((e.x - truth.x).powi(2) + (e.y - truth.y).powi(2)).sqrt();
                 run.max_error_m = run.max_error_m.max(d);
-                run.max_error_deg = run.max_error_deg.max(wrap(e.yaw - truth.yaw).abs().to_degrees());
+                run.max_error_deg = run.max_error_deg.max(wrap_angle(e.yaw - truth.yaw).abs().to_degrees());
                 run.final_error_m = d;
                 run.updates += 1;
             }

@@ -35,7 +35,7 @@ use camera::{Camera, OBJECT, SceneObject, render};
 use hri_feedback::{HumanQuery, Question};
 use hri_nav::{
     Amcl, AmclParams, Cell, MapLayout, MoveBase, MoveBaseParams, MoveResult, OccupancyGrid, Pose2,
-    PoseEstimate, read_map, simulate_scan,
+    PoseEstimate, read_map, sample_normal, simulate_scan, wrap_angle,
 };
 use hri_search::{GridBelief, SceneContext, SceneMap, SceneObservation, SensorModel, TravelWeighting};
 use rand::{RngExt, SeedableRng};
@@ -347,15 +347,6 @@ fn look_around(
     best.map(|(_, a, d)| (pose.x + d * a.cos(), pose.y + d * a.sin()))
 }
 
-fn wrap(a: f64) -> f64 {
-    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-}
-
-fn normal(rng: &mut Xoshiro256PlusPlus, sd: f64) -> f64 {
-    let (u1, u2) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
-    sd * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
 /// The robot's body and what it knows, stepped at 10 Hz.
 struct Robot {
     truth: Pose2,
@@ -535,7 +526,7 @@ pub fn run_mission(
                     simulate_scan(&map, robot.truth, 180, -std::f64::consts::PI, std::f64::consts::TAU, 8.0);
                 s.ranges.iter_mut().for_each(|r| {
                     if *r < 8.0 {
-                        *r = (*r + normal(&mut rng, 0.02)).max(0.0);
+                        *r = (*r + sample_normal(&mut rng, 0.02)).max(0.0);
                     }
                 });
                 s
@@ -549,7 +540,7 @@ pub fn run_mission(
             let next = Pose2 {
                 x: robot.truth.x + v * 0.1 * (robot.truth.yaw + w * 0.05).cos(),
                 y: robot.truth.y + v * 0.1 * (robot.truth.yaw + w * 0.05).sin(),
-                yaw: wrap(robot.truth.yaw + w * 0.1),
+                yaw: wrap_angle(robot.truth.yaw + w * 0.1),
             };
             let moved = if map.world_to_cell(next.x, next.y).is_some_and(|c| map.is_free(c)) {
                 let d = ((next.x - robot.truth.x).powi(2) + (next.y - robot.truth.y).powi(2)).sqrt();
@@ -560,11 +551,11 @@ pub fn run_mission(
                 0.0
             };
             robot.distance += moved;
-            let o_trans = moved * (1.0 + normal(&mut rng, 0.05));
-            let o_rot = w * 0.1 + normal(&mut rng, 0.05 * (w * 0.1).abs() + 0.002);
+            let o_trans = moved * (1.0 + sample_normal(&mut rng, 0.05));
+            let o_rot = w * 0.1 + sample_normal(&mut rng, 0.05 * (w * 0.1).abs() + 0.002);
             robot.odom.x += o_trans * (robot.odom.yaw + o_rot / 2.0).cos();
             robot.odom.y += o_trans * (robot.odom.yaw + o_rot / 2.0).sin();
-            robot.odom.yaw = wrap(robot.odom.yaw + o_rot);
+            robot.odom.yaw = wrap_angle(robot.odom.yaw + o_rot);
             if robot.amcl.update(robot.odom, scan.as_ref()) {
                 let e = robot.amcl.estimate().pose;
                 robot.max_error = robot
