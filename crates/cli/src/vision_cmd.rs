@@ -595,37 +595,16 @@ fn eval_t1(args: &T1Args) -> Result<()> {
         println!("{}", row.iter().map(|v| format!("{v:>4}")).collect::<String>());
     }
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/vision-t1"));
-    output.write(&dir).with_context(|| format!("writing {}", dir.display()))?;
-    write_json(&dir.join("summary.json"), &summary)?;
-    let pick = |names: &[&str]| -> Vec<(String, Vec<&hri_pomdp::report::Row>)> {
-        names.iter().map(|n| (n.to_string(), output.series(n))).collect()
-    };
     let mut names: Vec<&str> = vec!["merged", "majority_vote"];
     names.extend(hri_vision::objects::COMPONENTS);
-    crate::plot::write_plot(
-        &dir.join("plot.png"),
+    finish_eval(
+        &output,
+        &summary,
+        &dir,
         "T1 on caltech101-10 (val)",
         "component (0: merged and vote; 1..: each alone) / labels in use",
-        &[
-            crate::plot::Panel {
-                title: "accuracy".into(),
-                y_label: "accuracy".into(),
-                series: pick(&names),
-                log_y: false,
-            },
-            crate::plot::Panel {
-                title: "bootstrap learning".into(),
-                y_label: "accuracy".into(),
-                series: pick(&["bootstrap_learning"]),
-                log_y: false,
-            },
-        ],
-    )?;
-    for note in &output.notes {
-        println!("{note}");
-    }
-    println!("results: {0}/results.csv, summary: {0}/summary.json, plot: {0}/plot.png", dir.display());
-    Ok(())
+        &[("accuracy", "accuracy", &names), ("bootstrap learning", "accuracy", &["bootstrap_learning"])],
+    )
 }
 
 fn eval_t2(args: &T2Args) -> Result<()> {
@@ -659,38 +638,25 @@ fn eval_t2(args: &T2Args) -> Result<()> {
         println!();
     }
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/vision-t2"));
-    output.write(&dir).with_context(|| format!("writing {}", dir.display()))?;
-    write_json(&dir.join("summary.json"), &summary)?;
-    let pick = |names: &[&str]| -> Vec<(String, Vec<&hri_pomdp::report::Row>)> {
-        names.iter().map(|n| (n.to_string(), output.series(n))).collect()
-    };
-    crate::plot::write_plot(
-        &dir.join("plot.png"),
+    finish_eval(
+        &output,
+        &summary,
+        &dir,
         "T2 on the MLS tiles (x: tile index, as in summary.json)",
         "tile",
         &[
-            crate::plot::Panel {
-                title: "relabelling patches 7-18 from the known objects only".into(),
-                y_label: "class-balanced accuracy".into(),
-                series: pick(&["none", "channel_gain", "linear", "cross_validated", "cross_validated_em"]),
-                log_y: false,
-            },
-            crate::plot::Panel {
-                title: "model choice under the same light".into(),
-                y_label: "class-balanced accuracy".into(),
-                series: pick(&["model_choice", "anchor_one_gaussian"]),
-                log_y: false,
-            },
+            (
+                "relabelling patches 7-18 from the known objects only",
+                "class-balanced accuracy",
+                &["none", "channel_gain", "linear", "cross_validated", "cross_validated_em"],
+            ),
+            (
+                "model choice under the same light",
+                "class-balanced accuracy",
+                &["model_choice", "anchor_one_gaussian"],
+            ),
         ],
-    )?;
-    for note in &output.notes {
-        println!("{note}");
-    }
-    println!(
-        "results: {0}/results.csv, summary: {0}/summary.json, plot: {0}/plot.png, config: {0}/config.json",
-        dir.display()
-    );
-    Ok(())
+    )
 }
 
 fn eval_t3(args: &T3Args) -> Result<()> {
@@ -722,30 +688,44 @@ fn eval_t3(args: &T3Args) -> Result<()> {
         println!("{f:>6} {n:>8} {:>7.1}% {c:>9}", 100.0 * m);
     }
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/vision-t3"));
-    output.write(&dir).with_context(|| format!("writing {}", dir.display()))?;
-    write_json(&dir.join("summary.json"), &summary)?;
-    let pick = |names: &[&str]| -> Vec<(String, Vec<&hri_pomdp::report::Row>)> {
-        names.iter().map(|n| (n.to_string(), output.series(n))).collect()
-    };
-    crate::plot::write_plot(
-        &dir.join("plot.png"),
+    finish_eval(
+        &output,
+        &summary,
+        &dir,
         "T3: motion candidates on vtest (x: first frame of the 10-frame window)",
         "frame",
         &[
-            crate::plot::Panel {
-                title: "fraction of tracked points moving".into(),
-                y_label: "fraction".into(),
-                series: pick(&["moving_fraction"]),
-                log_y: false,
-            },
-            crate::plot::Panel {
-                title: "moving clusters".into(),
-                y_label: "clusters".into(),
-                series: pick(&["clusters"]),
-                log_y: false,
-            },
+            ("fraction of tracked points moving", "fraction", &["moving_fraction"]),
+            ("moving clusters", "clusters", &["clusters"]),
         ],
-    )?;
+    )
+}
+
+/// A panel of an evaluation's plot: title, y label, series.
+type PanelSpec<'a> = (&'a str, &'a str, &'a [&'a str]);
+
+/// What every `hri vision eval` ends with: results.csv, config.json, summary.json and plot.png in `dir`, then
+/// the notes and where everything went.
+fn finish_eval(
+    output: &hri_pomdp::report::ExperimentOutput,
+    summary: &impl serde::Serialize,
+    dir: &Path,
+    title: &str,
+    x_label: &str,
+    panels: &[PanelSpec<'_>],
+) -> Result<()> {
+    output.write(dir).with_context(|| format!("writing {}", dir.display()))?;
+    write_json(&dir.join("summary.json"), summary)?;
+    let panels: Vec<crate::plot::Panel<'_>> = panels
+        .iter()
+        .map(|(title, y, names)| crate::plot::Panel {
+            title: title.to_string(),
+            y_label: y.to_string(),
+            series: names.iter().map(|n| (n.to_string(), output.series(n))).collect(),
+            log_y: false,
+        })
+        .collect();
+    crate::plot::write_plot(&dir.join("plot.png"), title, x_label, &panels)?;
     for note in &output.notes {
         println!("{note}");
     }
