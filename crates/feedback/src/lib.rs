@@ -43,7 +43,8 @@ pub use teacher::{
 };
 pub use tetris::{
     Afterstate, Board, DELLACHERIE_WEIGHTS, Dellacherie, GameResult, Piece, RandomPlayer, Tetris, TetrisObs,
-    TetrisPlayer, bertsekas_ioffe_features, dellacherie_features, place, place_on, play, render_placement,
+    TetrisPlayer, bertsekas_ioffe_features, dellacherie_features, dellacherie_score_of, place, place_on,
+    play, render_placement,
 };
 pub use tetris_arl::{
     LinearFeedback, PgParams, PolicyGradient, TetrisArlParams, TetrisRun, placement_features,

@@ -263,6 +263,13 @@ pub fn dellacherie_features(a: &Afterstate) -> [f64; 6] {
     [landing, eroded, row_t as f64, col_t as f64, holes as f64, wells as f64]
 }
 
+/// Dellacherie's score of features from [`dellacherie_features`]: the weighted sum, minus 10⁹ for a placement
+/// that ends the game.
+pub fn dellacherie_score_of(features: &[f64; 6], game_over: bool) -> f64 {
+    features.iter().zip(DELLACHERIE_WEIGHTS).map(|(x, w)| x * w).sum::<f64>()
+        - if game_over { 1e9 } else { 0.0 }
+}
+
 /// Dellacherie's hand-tuned weights for [`dellacherie_features`].
 pub const DELLACHERIE_WEIGHTS: [f64; 6] = [-1.0, 1.0, -1.0, -1.0, -4.0, -1.0];
 
@@ -446,9 +453,7 @@ impl TetrisPlayer for Dellacherie {
         let mut best: Option<(usize, f64)> = None;
         for a in game.legal_actions() {
             let Some(after) = game.afterstate(a) else { continue };
-            let f = dellacherie_features(&after);
-            let v: f64 = f.iter().zip(DELLACHERIE_WEIGHTS).map(|(x, w)| x * w).sum::<f64>()
-                - if after.game_over { 1e9 } else { 0.0 };
+            let v = dellacherie_score_of(&dellacherie_features(&after), after.game_over);
             if best.is_none_or(|(_, bv)| v > bv) {
                 best = Some((a, v));
             }

@@ -28,7 +28,7 @@ use crate::learn::{FeedbackCounts, TileCoder};
 use crate::teacher::{
     Decision, Feedback, GammaDelay, SimulatedTeacher, Teacher, TeacherAction, TeacherParams, credit,
 };
-use crate::tetris::{Afterstate, DELLACHERIE_WEIGHTS, Tetris, dellacherie_features, render_placement};
+use crate::tetris::{Afterstate, Tetris, dellacherie_features, dellacherie_score_of, render_placement};
 
 /// Number of [`placement_features`].
 pub const PLACEMENT_FEATURES: usize = 8;
@@ -38,8 +38,12 @@ pub const PLACEMENT_FEATURES: usize = 8;
 /// 2·height, column transitions / width, holes / width, wells / height), 1 if the game is over, and a
 /// constant 1 (the feedback model's intercept; it cancels in the softmax policy).
 pub fn placement_features(after: &Afterstate) -> [f64; PLACEMENT_FEATURES] {
+    scaled_features(after, &dellacherie_features(after))
+}
+
+/// [`placement_features`] from Dellacherie's features already computed.
+fn scaled_features(after: &Afterstate, d: &[f64; 6]) -> [f64; PLACEMENT_FEATURES] {
     let (w, h) = (after.board.width as f64, after.board.height as f64);
-    let d = dellacherie_features(after);
     [
         d[0] / h,
         d[1] / 4.0,
@@ -50,13 +54,6 @@ pub fn placement_features(after: &Afterstate) -> [f64; PLACEMENT_FEATURES] {
         f64::from(u8::from(after.game_over)),
         1.0,
     ]
-}
-
-/// The Dellacherie score of a placement (the teacher's oracle).
-pub fn dellacherie_score(after: &Afterstate) -> f64 {
-    let f = dellacherie_features(after);
-    f.iter().zip(DELLACHERIE_WEIGHTS).map(|(x, w)| x * w).sum::<f64>()
-        - if after.game_over { 1e9 } else { 0.0 }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -407,7 +404,10 @@ pub fn train_tetris_with(
             if afters.len() != legal.len() {
                 break;
             }
-            let feats: Vec<[f64; PLACEMENT_FEATURES]> = afters.iter().map(placement_features).collect();
+            // Dellacherie's features once per candidate: the learner's features and the teacher's oracle score.
+            let raw: Vec<[f64; 6]> = afters.iter().map(dellacherie_features).collect();
+            let feats: Vec<[f64; PLACEMENT_FEATURES]> =
+                afters.iter().zip(&raw).map(|(a, d)| scaled_features(a, d)).collect();
             let q = pg.logits(&feats);
             let h: Vec<f64> = feats.iter().map(|f| hmodel.predict(f)).collect();
             let sigma = spread(&q).max(params.h_scale);
@@ -445,7 +445,8 @@ pub fn train_tetris_with(
             let (best_r, best_h) = (argmax(&q), argmax(&h));
             agree += usize::from(best_r == best_h);
             chance += 1.0 / legal.len() as f64;
-            let scores: Vec<f64> = afters.iter().map(dellacherie_score).collect();
+            let scores: Vec<f64> =
+                afters.iter().zip(&raw).map(|(a, d)| dellacherie_score_of(d, a.game_over)).collect();
             let best = scores.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             let right = scores[i] >= best - params.tolerance;
             let now = env.placements() as f64 * params.seconds_per_placement;
