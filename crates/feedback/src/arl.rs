@@ -16,7 +16,7 @@ use crate::env::Env;
 use crate::error::{Result, param};
 use crate::keepaway::Keepaway;
 use crate::learn::{FeedbackCounts, FeedbackModel, SarsaLambda, SarsaParams, TileCoder};
-use crate::teacher::{Feedback, GammaDelay, SimulatedTeacher, Teacher, TeacherParams, credit};
+use crate::teacher::{FeedbackQueue, GammaDelay, SimulatedTeacher, TeacherParams, calibrated_delay};
 
 /// Which signals drive the agent.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -245,13 +245,9 @@ pub fn train_keepaway_arl(
     let teacher = SimulatedTeacher { params: params.teacher.clone() };
     let mut merge = params.merge.clone();
     let uses_r = params.method != Method::HOnly;
-    let mut calibrating = teacher.clone();
     let gamma =
         matches!(params.method, Method::ArlGamma | Method::TamerRl | Method::PolicyShaping).then(|| {
-            let times: Vec<f64> = (0..params.calibration_trials)
-                .filter_map(|_| Teacher::reaction_time(&mut calibrating, &mut rng))
-                .collect();
-            GammaDelay::calibrate(params.delay_prior, &times)
+            calibrated_delay(&mut teacher.clone(), params.calibration_trials, params.delay_prior, &mut rng)
         });
     if params.method == Method::TamerRl {
         // Action biasing as a merge with fixed relative weights: w_r = 1/(1+β), w_h = β/(1+β), β from 1.
@@ -264,30 +260,19 @@ pub fn train_keepaway_arl(
     for e in 0..episodes {
         let obs = env.reset(seed.wrapping_mul(1_000_003).wrapping_add(e as u64));
         let (mut times, mut xs, mut acts): (Vec<f64>, Vec<[f64; 13]>, Vec<usize>) = (vec![], vec![], vec![]);
-        let mut pending: Vec<Feedback> = Vec::new();
+        let mut queue = FeedbackQueue::default();
         let (mut agree, mut follow_r, mut follow_h) = (0usize, 0usize, 0usize);
-        let mut deliver = |pending: &mut Vec<Feedback>,
+        let mut deliver = |queue: &mut FeedbackQueue,
                            now: f64,
                            times: &[f64],
                            xs: &[[f64; 13]],
                            acts: &[usize],
                            hmodel: &mut FeedbackModel,
                            counts_h: &mut FeedbackCounts| {
-            let mut left = Vec::new();
-            for f in pending.drain(..) {
-                if f.arrives_at > now {
-                    left.push(f);
-                    continue;
-                }
-                for (i, c) in credit(times, f.arrives_at, gamma.as_ref()).into_iter().enumerate() {
-                    if c > 1e-6 {
-                        hmodel.learn(&xs[i], acts[i], f.value, c);
-                        counts_h.add(&xs[i], acts[i], f.value, c);
-                    }
-                }
-                run.feedback += 1;
-            }
-            *pending = left;
+            run.feedback += queue.deliver(now, times, gamma.as_ref(), |i, value, c| {
+                hmodel.learn(&xs[i], acts[i], value, c);
+                counts_h.add(&xs[i], acts[i], value, c);
+            });
         };
         if !env.legal_actions().is_empty() {
             let mut counts = Counts::default();
@@ -299,13 +284,13 @@ pub fn train_keepaway_arl(
             loop {
                 let now = env.seconds();
                 if let Some(f) = teacher.watch(e, now, a, oracle.greedy(&x), &mut rng) {
-                    pending.push(f);
+                    queue.push(f);
                 }
                 times.push(now);
                 xs.push(x);
                 acts.push(a);
                 let t = env.step(a)?;
-                deliver(&mut pending, env.seconds(), &times, &xs, &acts, &mut hmodel, &mut counts_h);
+                deliver(&mut queue, env.seconds(), &times, &xs, &acts, &mut hmodel, &mut counts_h);
                 if t.terminated || t.truncated {
                     if uses_r {
                         learner.end(t.reward);
@@ -321,7 +306,7 @@ pub fn train_keepaway_arl(
             (agree, follow_r, follow_h) = (counts.agree, counts.follow_r, counts.follow_h);
         }
         // Feedback still on its way refers to this episode's decisions.
-        deliver(&mut pending, f64::INFINITY, &times, &xs, &acts, &mut hmodel, &mut counts_h);
+        deliver(&mut queue, f64::INFINITY, &times, &xs, &acts, &mut hmodel, &mut counts_h);
         let len = env.seconds();
         let decisions = times.len().max(1) as f64;
         let gain = mean_len.map_or(0.0, |m| (len - m) / m.max(1e-9));

@@ -289,6 +289,60 @@ impl SimulatedTeacher {
     }
 }
 
+/// Feedback on its way to a learner: queued when the teacher gives it, delivered once it has arrived, each
+/// piece spread over the decisions it may refer to by [`credit`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FeedbackQueue {
+    pending: Vec<Feedback>,
+}
+
+impl FeedbackQueue {
+    /// Queues a piece of feedback.
+    pub fn push(&mut self, f: Feedback) {
+        self.pending.push(f);
+    }
+
+    /// Delivers, in the order given, every piece that has arrived by `now` (decisions made at `times`, the
+    /// delay model `delay` for credit): `learn(decision, value, credit)` for each decision whose credit
+    /// exceeds 10⁻⁶. Returns how many pieces were delivered; the rest stay queued.
+    pub fn deliver(
+        &mut self,
+        now: f64,
+        times: &[f64],
+        delay: Option<&GammaDelay>,
+        mut learn: impl FnMut(usize, f64, f64),
+    ) -> usize {
+        let mut delivered = 0;
+        let mut left = Vec::new();
+        for f in self.pending.drain(..) {
+            if f.arrives_at > now {
+                left.push(f);
+                continue;
+            }
+            for (i, c) in credit(times, f.arrives_at, delay).into_iter().enumerate() {
+                if c > 1e-6 {
+                    learn(i, f.value, c);
+                }
+            }
+            delivered += 1;
+        }
+        self.pending = left;
+        delivered
+    }
+}
+
+/// The delay model for credit: [`GammaDelay::calibrate`] on `trials` reaction times of `teacher` (the prior
+/// when it gives none).
+pub fn calibrated_delay(
+    teacher: &mut dyn Teacher,
+    trials: usize,
+    prior: GammaDelay,
+    rng: &mut dyn rand::Rng,
+) -> GammaDelay {
+    let times: Vec<f64> = (0..trials).filter_map(|_| teacher.reaction_time(rng)).collect();
+    GammaDelay::calibrate(prior, &times)
+}
+
 /// Spreads one piece of feedback over the decisions made at `times` (ascending; the last one still current
 /// when it arrives): decision `i` gets the probability that the delay falls while it was the current one,
 /// `F(t_arrive − t_i) − F(t_arrive − t_{i+1})`, normalised. Without a delay model, the current decision gets

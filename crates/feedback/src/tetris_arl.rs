@@ -26,7 +26,8 @@ use crate::env::Env;
 use crate::error::{Result, param};
 use crate::learn::{FeedbackCounts, TileCoder};
 use crate::teacher::{
-    Decision, Feedback, GammaDelay, SimulatedTeacher, Teacher, TeacherAction, TeacherParams, credit,
+    Decision, FeedbackQueue, GammaDelay, SimulatedTeacher, Teacher, TeacherAction, TeacherParams,
+    calibrated_delay,
 };
 use crate::tetris::{Afterstate, Tetris, dellacherie_features, dellacherie_score_of, render_placement};
 
@@ -357,13 +358,8 @@ pub fn train_tetris_with(
     let mut merge = params.merge.clone();
     let uses_gamma = matches!(params.method, Method::ArlGamma | Method::TamerRl | Method::PolicyShaping);
     // A turn-based teacher's answers are about the placement on screen: no credit to spread.
-    let gamma = if uses_gamma && !teacher.turn_based() {
-        let times: Vec<f64> =
-            (0..params.calibration_trials).filter_map(|_| teacher.reaction_time(&mut rng)).collect();
-        Some(GammaDelay::calibrate(params.delay_prior, &times))
-    } else {
-        None
-    };
+    let gamma = (uses_gamma && !teacher.turn_based())
+        .then(|| calibrated_delay(teacher, params.calibration_trials, params.delay_prior, &mut rng));
     let uses_r = params.method != Method::HOnly;
     let mut beta = 1.0;
     let mut mean_kappa: Option<f64> = None;
@@ -371,29 +367,18 @@ pub fn train_tetris_with(
     'games: for g in 0..games {
         env.reset(seed.wrapping_mul(1_000_003).wrapping_add(g as u64));
         let (mut times, mut taken): (Vec<f64>, Vec<[f64; PLACEMENT_FEATURES]>) = (vec![], vec![]);
-        let mut pending: Vec<Feedback> = Vec::new();
+        let mut queue = FeedbackQueue::default();
         let (mut agree, mut chance) = (0usize, 0.0);
-        let mut deliver = |pending: &mut Vec<Feedback>,
+        let mut deliver = |queue: &mut FeedbackQueue,
                            now: f64,
                            times: &[f64],
                            taken: &[[f64; PLACEMENT_FEATURES]],
                            hmodel: &mut LinearFeedback,
                            counts: &mut FeedbackCounts| {
-            let mut left = Vec::new();
-            for f in pending.drain(..) {
-                if f.arrives_at > now {
-                    left.push(f);
-                    continue;
-                }
-                for (i, c) in credit(times, f.arrives_at, gamma.as_ref()).into_iter().enumerate() {
-                    if c > 1e-6 {
-                        hmodel.learn(&taken[i], f.value, c, params.h_step);
-                        counts.add(&taken[i], 0, f.value, c);
-                    }
-                }
-                run.feedback += 1;
-            }
-            *pending = left;
+            run.feedback += queue.deliver(now, times, gamma.as_ref(), |i, value, c| {
+                hmodel.learn(&taken[i], value, c, params.h_step);
+                counts.add(&taken[i], 0, value, c);
+            });
         };
         loop {
             let legal = env.legal_actions();
@@ -463,7 +448,7 @@ pub fn train_tetris_with(
                 s
             };
             match teacher.watch(&Decision { episode: g, time: now, right, view: &view }, &mut rng) {
-                TeacherAction::Say(f) => pending.push(f),
+                TeacherAction::Say(f) => queue.push(f),
                 TeacherAction::Silent => {}
                 TeacherAction::Quit => {
                     run.quit = true;
@@ -481,7 +466,7 @@ pub fn train_tetris_with(
                 pg.record(&feats, &probs, i, scale, t.reward, aux);
             }
             deliver(
-                &mut pending,
+                &mut queue,
                 env.placements() as f64 * params.seconds_per_placement,
                 &times,
                 &taken,
@@ -493,7 +478,7 @@ pub fn train_tetris_with(
                 break;
             }
         }
-        deliver(&mut pending, f64::INFINITY, &times, &taken, &mut hmodel, &mut counts);
+        deliver(&mut queue, f64::INFINITY, &times, &taken, &mut hmodel, &mut counts);
         let contribution = if uses_r { pg.end_episode() } else { 0.0 };
         let len = env.lines() as f64;
         let decisions = times.len().max(1) as f64;
