@@ -269,10 +269,6 @@ pub struct MissionReport {
     pub events: Vec<Event>,
 }
 
-fn t_start() -> f64 {
-    0.0
-}
-
 /// The light where the robot stands.
 fn room_light(world: &World, map: &OccupancyGrid, pose: Pose2) -> [f64; 3] {
     map.world_to_cell(pose.x, pose.y)
@@ -416,11 +412,7 @@ pub fn run_mission(
     // renderer, teaches the colour models (target, wall, floor, ceiling) and their look-up table.
     let lut = if params.vision { Some(teach(world, params, seed)?) } else { None };
     if lut.is_some() {
-        log(
-            &mut events,
-            t_start(),
-            "learned the target's colour model from the view the person showed".into(),
-        );
+        log(&mut events, 0.0, "learned the target's colour model from the view the person showed".into());
     }
     let mut t = 0.0;
     let mut pending_doors: Vec<DoorEvent> = world.doors_closing.clone();
@@ -482,7 +474,8 @@ pub fn run_mission(
             }
         }
         // The next viewpoint.
-        let Some(here) = to_scene(robot.amcl.estimate().pose.x, robot.amcl.estimate().pose.y, &scene) else {
+        let here_pose = robot.amcl.estimate().pose;
+        let Some(here) = to_scene(here_pose.x, here_pose.y, &scene) else {
             break;
         };
         let distances = scene.distances_from(here);
