@@ -26,6 +26,10 @@ enum Command {
     /// The main job: the robot looks for an object in the simulated office (search planning, navigation,
     /// localisation, asking a person), on a virtual clock.
     Run(run_cmd::RunArgs),
+    /// The robot's node graph (nodes, topics, who publishes and subscribes what) as text, DOT or SVG.
+    Graph(run_cmd::GraphArgs),
+    /// Replays a recorded run node by node and checks that every node publishes exactly what it did.
+    Replay(run_cmd::ReplayArgs),
     /// POMDP models: inspect, solve, simulate, benchmark.
     Pomdp {
         #[command(subcommand)]
@@ -52,6 +56,8 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run_cmd::run(&args),
+        Command::Graph(args) => run_cmd::graph(&args),
+        Command::Replay(args) => run_cmd::replay(&args),
         Command::Pomdp { command } => pomdp_cmd::run(command),
         Command::Search { command } => search_cmd::run(command),
         Command::Feedback { command } => feedback_cmd::run(command),

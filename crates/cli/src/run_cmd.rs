@@ -1,70 +1,395 @@
-//! `hri run`: the main job — the robot looks for an object in the simulated office.
+//! `hri run`: the main job — the robot looks for an object in the simulated office; `hri graph` and
+//! `hri replay` around it.
 
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
-use clap::Args;
-use hri_sim::{MissionParams, World, run_mission};
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+use hri_runtime::mission::{MissionOutcome, MissionParams, mission_nodes, run_mission_with};
+use hri_runtime::msg::Message;
+use hri_runtime::nodes::Person;
+use hri_runtime::{Executor, ExecutorParams, Record, Recording};
+use hri_sim::World;
+
+/// Who answers the robot's questions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum HumanKind {
+    /// A simulated person (the world file's first person: reliability and answer delay).
+    Simulated,
+    /// You: questions appear in the terminal; answer y or n.
+    Terminal,
+}
+
+/// Arguments shared by the commands that build the robot.
+#[derive(Args, Debug, Clone)]
+pub struct WorldArgs {
+    /// The world file (YAML: map, rooms, doors, objects, people, lights).
+    #[arg(long, default_value = "worlds/office.yaml")]
+    pub world: PathBuf,
+    /// Seed of the world (where the objects go) and of every noise in the run.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The class to look for (default: the world file's `target`).
+    #[arg(long)]
+    pub target: Option<String>,
+    /// Analyse scenes from rendered camera images with learned colour models instead of the HL detector
+    /// model.
+    #[arg(long)]
+    pub vision: bool,
+    /// What the person told the robot before the start: "it is in ROOM" (the prior puts most of the belief
+    /// there).
+    #[arg(long, value_name = "ROOM")]
+    pub told: Option<String>,
+}
 
 /// Arguments of `hri run`.
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// The maps folder (the built-in office is `office/` in it).
-    #[arg(long, default_value = "maps")]
-    pub maps: PathBuf,
-    /// Seed of the world (where the target is) and of every noise in the run.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    #[command(flatten)]
+    pub world: WorldArgs,
     /// Give up after this many virtual seconds.
     #[arg(long, default_value_t = 900.0)]
     pub max_seconds: f64,
-    /// Analyse scenes from rendered camera images with learned colour models instead of the HL sensor model.
-    #[arg(long)]
-    pub vision: bool,
-    /// Output folder for summary.json and events.jsonl (default results/run).
+    /// Who answers the robot's questions.
+    #[arg(long, value_enum, default_value_t = HumanKind::Simulated)]
+    pub human: HumanKind,
+    /// Pace the run by the wall clock (optionally faster: `--realtime 4` runs four virtual seconds per second).
+    #[arg(long, num_args = 0..=1, default_missing_value = "1")]
+    pub realtime: Option<f64>,
+    /// Robots in the team (only 1 is supported by the in-process run for now).
+    #[arg(long, default_value_t = 1)]
+    pub robots: usize,
+    /// Output folder (default results/run).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
 
-pub fn run(args: &RunArgs) -> Result<()> {
-    let world = World::office(&args.maps, args.seed).with_context(|| {
-        format!(
-            "loading the office from {} (run from the repository root, or pass --maps)",
-            args.maps.display()
-        )
+fn load_world(args: &WorldArgs) -> Result<World> {
+    let mut world = World::read(&args.world, args.seed).with_context(|| {
+        format!("loading the world {} (run from the repository root, or pass --world)", args.world.display())
     })?;
-    let params =
-        MissionParams { max_seconds: args.max_seconds, vision: args.vision, ..MissionParams::default() };
+    if let Some(t) = &args.target {
+        world.set_target(t).with_context(|| format!("--target {t}"))?;
+    }
+    Ok(world)
+}
+
+fn params_for(args: &WorldArgs, max_seconds: f64, realtime: Option<f64>, world: &World) -> MissionParams {
+    let mut p = MissionParams { vision: args.vision, ..MissionParams::default() };
+    p.planner.max_seconds = max_seconds;
+    p.planner.target = world.target_object().class.clone();
+    p.planner.told_room = args.told.clone();
+    p.executor = ExecutorParams { realtime, ..ExecutorParams::default() };
+    p
+}
+
+pub fn run(args: &RunArgs) -> Result<()> {
+    if args.robots != 1 {
+        bail!(
+            "--robots {}: the in-process run has one robot for now (teams run in `hri search experiment team`)",
+            args.robots
+        );
+    }
+    let world = load_world(&args.world)?;
+    let params = params_for(&args.world, args.max_seconds, args.realtime, &world);
+    params.check()?;
+    let target_room = world.target_room(0.0).unwrap_or("?").to_string();
     println!(
-        "office world (seed {}): the target is in {}; door 4 closes at 90 s; a person who is right 85% of the time",
-        args.seed, world.target_room
-    );
-    let t0 = std::time::Instant::now();
-    let report = run_mission(&world, &params, args.seed, &mut |e| println!("[{:>6.1} s] {}", e.t, e.what))?;
-    println!(
-        "\n{}: {:.0} virtual s ({:.1} s of computing), {:.1} m driven, {} scene analyses, {} questions, {} navigation goals ({} arrived), largest localisation error {:.2} m",
-        if report.found { "FOUND" } else { "NOT FOUND" },
-        report.seconds,
-        t0.elapsed().as_secs_f64(),
-        report.distance_m,
-        report.analyses,
-        report.questions.len(),
-        report.goals.len(),
-        report.goals.iter().filter(|g| **g == hri_nav::MoveResult::Arrived).count(),
-        report.max_localisation_error_m
+        "world {} (seed {}): looking for the {} (it is in {target_room}); {} doors scheduled; {} answers",
+        args.world.world.display(),
+        args.world.seed,
+        params.planner.target,
+        world.doors.len(),
+        match args.human {
+            HumanKind::Simulated => world.people.first().map_or("a simulated person".to_string(), |p| {
+                format!("{} (right {:.0}% of the time)", p.name, 100.0 * p.reliability)
+            }),
+            HumanKind::Terminal => "you, in this terminal".to_string(),
+        }
     );
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let person = match args.human {
+        HumanKind::Simulated => Person::simulated(&world, args.world.seed ^ 0x9e0),
+        HumanKind::Terminal => Person::Terminal {
+            input: Box::new(std::io::BufReader::new(std::io::stdin())),
+            output: Box::new(std::io::stdout()),
+        },
+    };
+    let t0 = std::time::Instant::now();
+    let mut print = |r: &Record| {
+        if let Message::Log(l) = &r.msg {
+            println!("[{:>6.1} s] {:<11} {}", r.t.secs(), l.node, l.text);
+        }
+    };
+    let outcome = run_mission_with(&world, &params, args.world.seed, person, &mut print)?;
+    let r = &outcome.report;
+    println!(
+        "\n{}: {:.0} virtual s ({:.1} s of computing), {:.1} m driven, {} scene analyses, {} questions, {} navigation goals ({} arrived), largest localisation error {:.2} m",
+        match (r.found, r.declared_point) {
+            (true, Some((_, e))) => format!(
+                "FOUND (declared {e:.2} m from the target, {} cell)",
+                if r.correct == Some(true) { "its" } else { "a neighbouring" }
+            ),
+            (false, Some((_, e))) => format!("WRONG PLACE DECLARED ({e:.2} m from the target)"),
+            _ => "NOT FOUND".to_string(),
+        },
+        r.seconds,
+        t0.elapsed().as_secs_f64(),
+        r.distance_m,
+        r.analyses,
+        r.questions.len(),
+        r.goals.len(),
+        r.goals.iter().filter(|g| **g == hri_nav::MoveResult::Arrived).count(),
+        r.max_localisation_error_m
+    );
+    write_report(&dir, args, &world, &params, &outcome)?;
+    println!(
+        "report: {0}/summary.json, {0}/map.png, {0}/events.jsonl, {0}/recording.jsonl ({1} messages; `hri replay {0}/recording.jsonl` checks it), {0}/graph.svg",
+        dir.display(),
+        outcome.recording.records.len()
+    );
+    Ok(())
+}
+
+fn write_report(
+    dir: &Path,
+    args: &RunArgs,
+    world: &World,
+    params: &MissionParams,
+    o: &MissionOutcome,
+) -> Result<()> {
+    let r = &o.report;
+    let write = |name: &str, text: &str| -> Result<()> {
+        std::fs::write(dir.join(name), text).with_context(|| format!("writing {}/{name}", dir.display()))
+    };
     let events: String =
-        report.events.iter().filter_map(|e| serde_json::to_string(e).ok()).map(|l| l + "\n").collect();
-    std::fs::write(dir.join("events.jsonl"), events)
-        .with_context(|| format!("writing {}/events.jsonl", dir.display()))?;
-    let summary = serde_json::json!({ "seed": args.seed, "target_room": world.target_room, "params": params, "report": {
-        "found": report.found, "declared": report.declared, "target_scene_cell": report.target_scene_cell,
-        "seconds": report.seconds, "distance_m": report.distance_m, "analyses": report.analyses,
-        "questions": report.questions, "goals": report.goals, "max_localisation_error_m": report.max_localisation_error_m }});
-    std::fs::write(dir.join("summary.json"), serde_json::to_string_pretty(&summary)?)
-        .with_context(|| format!("writing {}/summary.json", dir.display()))?;
-    println!("events: {0}/events.jsonl, summary: {0}/summary.json", dir.display());
+        r.events.iter().filter_map(|e| serde_json::to_string(e).ok()).map(|l| l + "\n").collect();
+    write("events.jsonl", &events)?;
+    let summary = serde_json::json!({
+        "found": r.found, "correct": r.correct, "sim_time_s": r.seconds, "distance_m": r.distance_m,
+        "questions": r.questions, "events": r.events.len(),
+        "world": args.world.world, "seed": args.world.seed, "target": params.planner.target,
+        "target_room": world.target_room(r.seconds), "declared": r.declared, "declared_point": r.declared_point.map(|(p, _)| p),
+        "declared_error_m": r.declared_point.map(|(_, e)| e), "target_scene_cell": r.target_scene_cell,
+        "analyses": r.analyses, "goals": r.goals, "max_localisation_error_m": r.max_localisation_error_m,
+        "reason": r.reason, "messages": o.recording.records.len(), "params": params,
+    });
+    write("summary.json", &serde_json::to_string_pretty(&summary)?)?;
+    let path = dir.join("recording.jsonl");
+    o.recording.write(&path).with_context(|| format!("writing {}", path.display()))?;
+    write("graph.dot", &o.graph.to_dot())?;
+    write("graph.svg", &o.graph.to_svg())?;
+    draw_map(&dir.join("map.png"), world, params.planner.scene_block, o)
+}
+
+/// The map (doors as at the end) with the final belief as a red heat map over scene cells, the robot's true path in blue, the
+/// detections as orange dots, the target as a green square and the declared cell outlined in black.
+fn draw_map(path: &Path, world: &World, block: usize, o: &MissionOutcome) -> Result<()> {
+    // The map as it was at the end: doors closed by then drawn closed.
+    let mut map = world.map.clone();
+    let mut closed: Vec<&str> = Vec::new();
+    for d in world.doors.iter().filter(|d| d.at_s <= o.report.seconds) {
+        closed.retain(|c| *c != d.door);
+        if d.closes {
+            closed.push(&d.door);
+        }
+    }
+    for d in closed {
+        world.layout.close_door(&mut map, d)?;
+    }
+    let map = &map;
+    let s = 3u32; // pixels per map cell
+    let (w, h) = (map.width() as u32, map.height() as u32);
+    let mut img = image::RgbImage::new(w * s, h * s);
+    let max_p = o.report.belief.as_ref().map_or(1.0, |(_, p)| p.iter().cloned().fold(1e-12, f64::max));
+    for y in 0..h {
+        for x in 0..w {
+            let c = hri_nav::Cell::new(x as usize, y as usize);
+            let mut rgb = if map.is_free(c) { [245.0, 245.0, 245.0] } else { [60.0, 60.0, 60.0] };
+            if let Some((bw, probs)) = &o.report.belief {
+                let i = (y as usize / block) * bw + x as usize / block;
+                let p = probs.get(i).copied().unwrap_or(0.0) / max_p;
+                if map.is_free(c) {
+                    rgb = [rgb[0], rgb[1] * (1.0 - 0.8 * p), rgb[2] * (1.0 - 0.8 * p)];
+                }
+            }
+            let px = image::Rgb(rgb.map(|v| v.clamp(0.0, 255.0) as u8));
+            for dy in 0..s {
+                for dx in 0..s {
+                    img.put_pixel(x * s + dx, (h - 1 - y) * s + dy, px);
+                }
+            }
+        }
+    }
+    let to_px = |x: f64, y: f64| -> Option<(i64, i64)> {
+        let c = map.world_to_cell(x, y)?;
+        Some((c.x as i64 * s as i64 + 1, (h as i64 - 1 - c.y as i64) * s as i64 + 1))
+    };
+    let dot = |img: &mut image::RgbImage, (cx, cy): (i64, i64), r: i64, rgb: [u8; 3]| {
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (cx + dx, cy + dy);
+                if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
+                    img.put_pixel(x as u32, y as u32, image::Rgb(rgb));
+                }
+            }
+        }
+    };
+    for p in &o.report.path {
+        if let Some(q) = to_px(p.x, p.y) {
+            dot(&mut img, q, 1, [30, 80, 220]);
+        }
+    }
+    // Detections: where the planner's pose and the v_pack put them.
+    let mut pose = world.start;
+    for rec in &o.recording.records {
+        match &rec.msg {
+            Message::PoseEstimate(e) => pose = e.pose,
+            Message::VPack(v) => {
+                for d in &v.detections {
+                    let a = pose.yaw + d.bearing;
+                    if let Some(q) = to_px(pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin()) {
+                        dot(&mut img, q, 3, [240, 140, 0]);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let t = world.objects[world.target].position_at(o.report.seconds);
+    if let Some(q) = to_px(t.0, t.1) {
+        dot(&mut img, q, 4, [20, 160, 40]);
+    }
+    if let Some((c, _)) = o.report.declared {
+        let (x0, y1) = ((c.x * block) as u32 * s, (h - (c.y * block) as u32) * s);
+        let side = block as u32 * s;
+        for k in 0..side {
+            for (x, y) in [
+                (x0 + k, y1.saturating_sub(side)),
+                (x0 + k, y1.saturating_sub(1)),
+                (x0, y1.saturating_sub(side) + k),
+                (x0 + side - 1, y1.saturating_sub(side) + k),
+            ] {
+                if x < img.width() && y < img.height() {
+                    img.put_pixel(x, y, image::Rgb([0, 0, 0]));
+                }
+            }
+        }
+    }
+    img.save(path).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Output formats of `hri graph`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum GraphFormat {
+    /// Nodes with their topics, topics with their kinds, QoS, publishers and subscribers.
+    Text,
+    /// Graphviz DOT.
+    Dot,
+    /// A self-contained SVG drawing.
+    Svg,
+}
+
+/// Arguments of `hri graph`.
+#[derive(Args, Debug)]
+pub struct GraphArgs {
+    #[command(flatten)]
+    pub world: WorldArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = GraphFormat::Text)]
+    pub format: GraphFormat,
+    /// Write to this file instead of the terminal.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn graph(args: &GraphArgs) -> Result<()> {
+    let world = load_world(&args.world)?;
+    let params = params_for(&args.world, 900.0, None, &world);
+    let mut ex = Executor::new(params.executor.clone())?;
+    for n in mission_nodes(&world, &params, args.world.seed, Person::simulated(&world, 0))? {
+        ex.add(n)?;
+    }
+    let g = ex.graph();
+    let text = match args.format {
+        GraphFormat::Text => g.to_text(),
+        GraphFormat::Dot => g.to_dot(),
+        GraphFormat::Svg => g.to_svg(),
+    };
+    match &args.out {
+        Some(p) => {
+            std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?;
+            println!("wrote {}", p.display());
+        }
+        None => {
+            let mut out = std::io::stdout().lock();
+            let _ = out.write_all(text.as_bytes());
+        }
+    }
+    Ok(())
+}
+
+/// Arguments of `hri replay`.
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    /// The recording (`recording.jsonl` from `hri run`).
+    pub recording: PathBuf,
+    /// The world and options the run was made with (the nodes are rebuilt from them).
+    #[command(flatten)]
+    pub world: WorldArgs,
+    /// Replay only this node (default: every node).
+    #[arg(long)]
+    pub node: Option<String>,
+}
+
+pub fn replay(args: &ReplayArgs) -> Result<()> {
+    let rec = Recording::read(&args.recording)?;
+    let world = load_world(&args.world)?;
+    let params = params_for(&args.world, 900.0, None, &world);
+    // Rebuild the nodes as the run built them; the time limit is the planner's, read from the recording's
+    // summary when it is beside it.
+    let params = match std::fs::read_to_string(args.recording.with_file_name("summary.json")) {
+        Ok(text) => serde_json::from_str::<serde_json::Value>(&text)
+            .ok()
+            .and_then(|v| serde_json::from_value::<MissionParams>(v["params"].clone()).ok())
+            .unwrap_or(params),
+        Err(_) => params,
+    };
+    let nodes =
+        mission_nodes(&world, &params, args.world.seed, Person::simulated(&world, args.world.seed ^ 0x9e0))?;
+    let mut all_same = true;
+    let mut replayed = 0;
+    for n in nodes {
+        if args.node.as_ref().is_some_and(|only| only != n.name()) {
+            continue;
+        }
+        replayed += 1;
+        let r = hri_runtime::replay(n, &rec)?;
+        let verdict = if r.identical() {
+            "identical".to_string()
+        } else {
+            all_same = false;
+            format!(
+                "DIFFERS at publication {}: {:?}",
+                r.first_difference.as_ref().map_or(0, |d| d.index),
+                r.first_difference
+            )
+        };
+        println!(
+            "{:<12} {:>6} inputs, {:>6} publications recorded, {:>6} replayed: {verdict}",
+            r.node, r.inputs, r.expected, r.produced
+        );
+    }
+    if replayed == 0 {
+        bail!("no node named `{}` in this robot", args.node.clone().unwrap_or_default());
+    }
+    if !all_same {
+        bail!(
+            "the replay differs from the recording (same --world, --seed, --target and --vision as the run?)"
+        );
+    }
+    println!("{} messages; every node replayed exactly", rec.records.len());
     Ok(())
 }

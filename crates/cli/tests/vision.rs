@@ -139,17 +139,3 @@ fn object_models_are_learned_saved_and_recognise_an_image_with_their_evidence_ch
     let (ok, text) = hri(&["vision", "recognize", "--models", &chart, &probe.path.display().to_string()]);
     assert!(!ok && text.contains("expected object models"), "{text}");
 }
-
-#[test]
-fn the_main_job_runs_and_writes_its_summary() {
-    let dir = tempdir("run");
-    let maps = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../maps").display().to_string();
-    let (ok, text) = hri(&["run", "--maps", &maps, "--seed", "2", "--out", &dir.display().to_string()]);
-    assert!(ok && text.contains("FOUND"), "{text}");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["report"]["found"], true);
-    assert!(std::fs::read_to_string(dir.join("events.jsonl")).unwrap().lines().count() > 3);
-    let (ok, text) = hri(&["run", "--maps", "/nonexistent"]);
-    assert!(!ok && text.contains("--maps"), "{text}");
-}

@@ -9,8 +9,7 @@ use hri_vision::{ColourSpace, LabelModels, ModelKind, Selection};
 
 #[test]
 fn a_red_cup_in_front_is_drawn_recognised_and_hidden_behind_a_box() {
-    let world =
-        hri_sim::World::office(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../maps")), 1).unwrap();
+    let world = hri_sim::World::office(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")), 1).unwrap();
     let cam = Camera::default();
     let pose = world.start;
     let cup = SceneObject {

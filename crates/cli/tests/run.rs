@@ -1,0 +1,125 @@
+//! `hri run`, `hri graph` and `hri replay` as a user runs them.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tempdir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hri-cli-run-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn hri(args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_hri")).current_dir(root()).args(args).output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.success(), text)
+}
+
+#[test]
+fn the_main_job_runs_writes_its_report_and_replays() {
+    let dir = tempdir("main");
+    let out = dir.display().to_string();
+    let (ok, text) = hri(&["run", "--seed", "2", "--out", &out]);
+    assert!(ok && text.contains("FOUND"), "{text}");
+    assert!(text.contains("vs_planner") && text.contains("asks"), "live event lines: {text}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in ["found", "correct", "sim_time_s", "distance_m", "questions", "events"] {
+        assert!(summary.get(key).is_some(), "summary.json lacks `{key}`: {summary}");
+    }
+    assert_eq!(summary["found"], true);
+    for f in ["map.png", "recording.jsonl", "events.jsonl", "graph.svg", "graph.dot"] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let png = image::open(dir.join("map.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (720, 480));
+    let rec = dir.join("recording.jsonl").display().to_string();
+    let (ok, text) = hri(&["replay", &rec, "--seed", "2"]);
+    assert!(ok && text.contains("every node replayed exactly"), "{text}");
+    // Replayed with the wrong seed, the nodes are not the ones that made the recording.
+    let (ok, text) = hri(&["replay", &rec, "--seed", "3"]);
+    assert!(!ok && text.contains("DIFFERS"), "{text}");
+    let (ok, text) = hri(&["replay", &rec, "--seed", "2", "--node", "nobody"]);
+    assert!(!ok && text.contains("no node named `nobody`"), "{text}");
+}
+
+#[test]
+fn the_graph_is_printed_as_text_dot_and_svg() {
+    let (ok, text) = hri(&["graph"]);
+    assert!(ok, "{text}");
+    for n in ["map_server", "sim", "amcl", "move_base", "vs_planner", "human", "vs_detector"] {
+        assert!(text.contains(&format!("  {n} (")), "{n} missing: {text}");
+    }
+    assert!(text.contains("amcl_pose [PoseEstimate"), "{text}");
+    let (ok, dot) = hri(&["graph", "--vision", "--format", "dot"]);
+    assert!(
+        ok && dot.starts_with("digraph") && dot.contains("\"sim\" -> \"vs_vision\" [label=\"camera/image\"]"),
+        "{dot}"
+    );
+    let dir = tempdir("graph");
+    let svg = dir.join("g.svg").display().to_string();
+    let (ok, text) = hri(&["graph", "--format", "svg", "--out", &svg]);
+    assert!(ok, "{text}");
+    let s = std::fs::read_to_string(&svg).unwrap();
+    assert!(s.starts_with("<svg") && s.trim_end().ends_with("</svg>") && s.contains("vs_planner"));
+}
+
+#[test]
+fn a_person_at_the_terminal_answers_the_questions() {
+    let dir = tempdir("terminal");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(["run", "--seed", "2", "--human", "terminal", "--out", &dir.display().to_string()])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write;
+        let mut stdin = child.stdin.take().unwrap();
+        // Room 2 holds the target for seed 2: no to anything else, yes to room 2.
+        for _ in 0..2 {
+            writeln!(stdin, "n").unwrap();
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains(">>> the robot asks: Is the blue box in"), "{text}");
+    assert!(text.contains("the person says no"), "{text}");
+}
+
+#[test]
+fn bad_input_gets_an_error_naming_the_file_and_the_field() {
+    let (ok, text) = hri(&["run", "--world", "/nonexistent/world.yaml"]);
+    assert!(!ok && text.contains("/nonexistent/world.yaml") && text.contains("--world"), "{text}");
+    let (ok, text) = hri(&["run", "--target", "golden egg"]);
+    assert!(!ok && text.contains("golden egg") && text.contains("blue box, red cup, green plant"), "{text}");
+    let dir = tempdir("bad");
+    let world = dir.join("w.yaml");
+    let original = std::fs::read_to_string(root().join("worlds/office.yaml")).unwrap();
+    let office = original.replace("../maps/", &format!("{}/maps/", root().display()));
+    std::fs::write(
+        &world,
+        office.replace("{door: door 4, close_at_s: 90}", "{door: door 9, close_at_s: 90}"),
+    )
+    .unwrap();
+    let (ok, text) = hri(&["run", "--world", &world.display().to_string()]);
+    assert!(
+        !ok && text.contains("w.yaml") && text.contains("doors[0].door") && text.contains("door 9"),
+        "{text}"
+    );
+    std::fs::write(&world, original.replace("../maps/", "/missing/")).unwrap();
+    let (ok, text) = hri(&["run", "--world", &world.display().to_string()]);
+    assert!(!ok && text.contains("/missing/"), "{text}");
+    let (ok, text) = hri(&["run", "--told", "attic"]);
+    assert!(!ok && text.contains("told_room") && text.contains("attic"), "{text}");
+    let (ok, text) = hri(&["run", "--robots", "3"]);
+    assert!(!ok && text.contains("--robots"), "{text}");
+}

@@ -1,0 +1,308 @@
+//! The robot looking for an object in the simulated office: [`run_mission`] assembles the standard nodes on
+//! the bus, runs them on the virtual clock until the planner declares or gives up, and folds the message
+//! stream into a [`MissionReport`] (what a user would compute from a recording: the report is a function of
+//! the messages alone).
+
+use hri_nav::{AmclParams, Cell, MoveBaseParams, MoveResult, Pose2, PoseEstimate};
+use hri_sim::camera::{CEILING, FLOOR, OBJECT, WALL, render};
+use hri_sim::{BodyParams, World};
+use serde::{Deserialize, Serialize};
+
+use crate::graph::Graph;
+use crate::msg::{Message, Time};
+use crate::nodes::vision::TargetShape;
+use crate::nodes::{
+    AmclNode, DetectorModel, HumanNode, MapServer, MoveBaseNode, Person, Planner, PlannerParams, Simulator,
+    VisionNode, VisionParams,
+};
+use crate::record::{Record, Recording};
+use crate::{Executor, ExecutorParams, Node, Result};
+
+/// Parameters of the mission.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionParams {
+    /// The planner (the target class, the HL model, questions, the time limit).
+    pub planner: PlannerParams,
+    /// Navigation.
+    pub move_base: MoveBaseParams,
+    /// Localisation.
+    pub amcl: AmclParams,
+    /// The body's odometry and laser.
+    pub body: BodyParams,
+    /// Analyse scenes from rendered camera images with colour models learned from a view of the target
+    /// (`false`: the HL detector model draws the analyses).
+    pub vision: bool,
+    /// The vision node (camera geometry, thresholds).
+    pub vision_params: VisionParams,
+    /// Seconds one scene analysis takes.
+    pub analysis_seconds: f64,
+    /// The executor (real-time pacing).
+    pub executor: ExecutorParams,
+}
+
+impl Default for MissionParams {
+    fn default() -> Self {
+        MissionParams {
+            planner: PlannerParams::default(),
+            move_base: MoveBaseParams::default(),
+            amcl: AmclParams::default(),
+            body: BodyParams::default(),
+            vision: false,
+            vision_params: VisionParams::default(),
+            analysis_seconds: 2.0,
+            executor: ExecutorParams::default(),
+        }
+    }
+}
+
+impl MissionParams {
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        self.planner.check()?;
+        self.move_base.check()?;
+        self.amcl.check()?;
+        self.body.check()?;
+        self.executor.check()?;
+        if !(self.analysis_seconds > 0.0 && self.analysis_seconds < 60.0) {
+            return Err(crate::param(
+                "analysis_seconds",
+                format!("{} must be in (0, 60)", self.analysis_seconds),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Something that happened (a `rosout` line), with its virtual time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Virtual seconds.
+    pub t: f64,
+    /// The node that said it.
+    pub node: String,
+    /// What happened.
+    pub what: String,
+}
+
+/// How the mission went.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionReport {
+    /// The robot declared where the target is, within [`FOUND_RADIUS_M`] of where it was then.
+    pub found: bool,
+    /// Whether the declared scene cell is the target's; `None` when nothing was declared.
+    pub correct: Option<bool>,
+    /// The declared scene cell and its probability, if any.
+    pub declared: Option<(Cell, f64)>,
+    /// Where the target was declared to be, and how far that is from it (metres).
+    pub declared_point: Option<((f64, f64), f64)>,
+    /// The target's scene cell when the mission ended.
+    pub target_scene_cell: Cell,
+    /// Virtual seconds used.
+    pub seconds: f64,
+    /// Metres driven.
+    pub distance_m: f64,
+    /// Scene analyses.
+    pub analyses: usize,
+    /// Questions asked with the answers (`None`: no answer).
+    pub questions: Vec<(String, Option<bool>)>,
+    /// Navigation goals and how they ended.
+    pub goals: Vec<MoveResult>,
+    /// Largest localisation error seen, metres.
+    pub max_localisation_error_m: f64,
+    /// Why it ended.
+    pub reason: String,
+    /// The robot's true path (one pose per second).
+    pub path: Vec<Pose2>,
+    /// The final HL belief (scene cells, row-major) and its width.
+    pub belief: Option<(usize, Vec<f64>)>,
+    /// Every `rosout` line.
+    pub events: Vec<Event>,
+}
+
+/// A declaration this close to the target (metres, about the target's size plus the localisation error the
+/// robot allows itself) counts as finding it.
+pub const FOUND_RADIUS_M: f64 = 0.5;
+
+/// A mission's report, its recording and its graph.
+#[derive(Clone, Debug)]
+pub struct MissionOutcome {
+    /// The report.
+    pub report: MissionReport,
+    /// Every message of the run.
+    pub recording: Recording,
+    /// The nodes and topics.
+    pub graph: Graph,
+}
+
+/// The nodes of the mission for `world`, seeded from `seed`, with the person who answers.
+pub fn mission_nodes(
+    world: &World,
+    params: &MissionParams,
+    seed: u64,
+    person: Person,
+) -> Result<Vec<Box<dyn Node>>> {
+    params.check()?;
+    let mut planner = params.planner.clone();
+    planner.views = if params.vision { 4 } else { 1 };
+    let initial = PoseEstimate {
+        pose: world.start,
+        covariance: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.005]],
+    };
+    let camera = params.vision.then(|| params.vision_params.camera.clone());
+    let mut nodes: Vec<Box<dyn Node>> = vec![
+        Box::new(MapServer::new(world.map.clone(), world.layout.clone())),
+        Box::new(Simulator::new(
+            world.clone(),
+            params.body.clone(),
+            camera,
+            params.analysis_seconds,
+            seed ^ 0x51,
+        )?),
+        Box::new(AmclNode::new(params.amcl.clone(), initial, seed ^ 0xa3c1)?),
+        Box::new(MoveBaseNode::new(params.move_base.clone())?),
+        Box::new(Planner::new(planner.clone(), world.layout.clone(), "robot")?),
+        Box::new(HumanNode::new(person)),
+    ];
+    if params.vision {
+        // The person shows the robot the target before the search: a view of it 1 m ahead, labelled by the
+        // renderer, teaches the colour models (target, wall, floor, ceiling).
+        let p = world.start;
+        let mut shown = world.target_object().clone();
+        shown.x = p.x + p.yaw.cos();
+        shown.y = p.y + p.yaw.sin();
+        let cam = &params.vision_params.camera;
+        let (frame, labels) = render(&world.map, cam, p, &[shown.clone()], [1.0; 3], seed ^ 0x7eac);
+        let labels: Vec<u8> = labels
+            .into_iter()
+            .map(|l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 })
+            .collect();
+        let target = TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
+        let mut vp = params.vision_params.clone();
+        vp.seconds_per_image = params.analysis_seconds / 4.0;
+        nodes.push(Box::new(VisionNode::learn(&frame, &labels, target, vp)?));
+    } else {
+        nodes.push(Box::new(DetectorModel::new(
+            world.clone(),
+            planner.sensor.clone(),
+            planner.scene_block,
+            params.analysis_seconds,
+            seed ^ 0xde7,
+        )?));
+    }
+    Ok(nodes)
+}
+
+/// Runs the mission on `world` from `seed` with a simulated person; `on_record` sees every message as it is
+/// published (for live output).
+pub fn run_mission(
+    world: &World,
+    params: &MissionParams,
+    seed: u64,
+    on_record: &mut dyn FnMut(&Record),
+) -> Result<MissionOutcome> {
+    let person = Person::simulated(world, seed ^ 0x9e0);
+    run_mission_with(world, params, seed, person, on_record)
+}
+
+/// [`run_mission`] with the person given (for example one at the terminal).
+pub fn run_mission_with(
+    world: &World,
+    params: &MissionParams,
+    seed: u64,
+    person: Person,
+    on_record: &mut dyn FnMut(&Record),
+) -> Result<MissionOutcome> {
+    let nodes = mission_nodes(world, params, seed, person)?;
+    let records = std::cell::RefCell::new(Vec::new());
+    let mut ex = Executor::new(params.executor.clone())?;
+    for n in nodes {
+        ex.add(n)?;
+    }
+    let graph = ex.graph();
+    let rec = &records;
+    ex.observe(Box::new(move |r: &Record| {
+        on_record(r);
+        rec.borrow_mut().push(r.clone());
+    }));
+    // The planner stops the run by its time limit; the executor's limit is a backstop.
+    let summary = ex.run(Time::from_secs(params.planner.max_seconds + 60.0), None)?;
+    ex.finish()?;
+    drop(ex);
+    let recording = Recording { records: records.into_inner(), stop: summary.stopped };
+    let report = report_of(world, params.planner.scene_block, &recording);
+    Ok(MissionOutcome { report, recording, graph })
+}
+
+/// The report of a recorded mission in `world` (scene cells of `block` map cells).
+pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionReport {
+    let mut r = MissionReport {
+        found: false,
+        correct: None,
+        declared: None,
+        declared_point: None,
+        target_scene_cell: Cell::new(0, 0),
+        seconds: 0.0,
+        distance_m: 0.0,
+        analyses: 0,
+        questions: Vec::new(),
+        goals: Vec::new(),
+        max_localisation_error_m: 0.0,
+        reason: "the run ended without the planner's verdict".into(),
+        path: Vec::new(),
+        belief: None,
+        events: Vec::new(),
+    };
+    let mut truth: Option<Pose2> = None;
+    let mut last_path_t = -1.0;
+    let mut queries: Vec<(u64, String)> = Vec::new();
+    let mut end_t = 0.0;
+    for rec in &recording.records {
+        let t = rec.t.secs();
+        match &rec.msg {
+            Message::Pose(p) if rec.topic.ends_with("base_pose_ground_truth") => {
+                if let Some(q) = truth {
+                    r.distance_m += (p.x - q.x).hypot(p.y - q.y);
+                }
+                truth = Some(*p);
+                if t - last_path_t >= 1.0 {
+                    r.path.push(*p);
+                    last_path_t = t;
+                }
+            }
+            Message::PoseEstimate(e) => {
+                if let Some(q) = truth {
+                    r.max_localisation_error_m =
+                        r.max_localisation_error_m.max((e.pose.x - q.x).hypot(e.pose.y - q.y));
+                }
+            }
+            Message::GoalResult(g) => r.goals.push(g.result.clone()),
+            Message::HumanQuery(q) => queries.push((q.id, q.subject.clone())),
+            Message::HumanAnswer(a) => {
+                if let Some((_, subject)) = queries.iter().find(|(id, _)| *id == a.id) {
+                    r.questions.push((subject.clone(), a.choice.map(|c| c == 0)));
+                }
+            }
+            Message::Belief(b) => r.belief = Some((b.width, b.probs.clone())),
+            Message::Log(l) => r.events.push(Event { t, node: l.node.clone(), what: l.text.clone() }),
+            Message::Status(s) => {
+                r.declared = s.declared;
+                r.declared_point = s.point.map(|p| (p, 0.0));
+                r.analyses = s.analyses;
+                r.reason = s.reason.clone();
+                end_t = t;
+            }
+            _ => {}
+        }
+        r.seconds = r.seconds.max(t);
+    }
+    if end_t > 0.0 {
+        r.seconds = end_t;
+    }
+    let (tx, ty) = world.objects[world.target].position_at(r.seconds);
+    let target = world.map.world_to_cell(tx, ty).unwrap_or(Cell::new(0, 0));
+    r.target_scene_cell = Cell::new(target.x / block, target.y / block);
+    r.correct = r.declared.map(|(c, _)| c == r.target_scene_cell);
+    r.declared_point = r.declared_point.map(|((x, y), _)| ((x, y), (x - tx).hypot(y - ty)));
+    r.found = r.declared_point.is_some_and(|(_, e)| e <= FOUND_RADIUS_M);
+    r
+}

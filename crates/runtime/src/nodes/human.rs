@@ -1,0 +1,115 @@
+use std::io::{BufRead, Write};
+
+use hri_sim::World;
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::msg::{HumanAnswer, Message, Time};
+use crate::{Context, Interface, Node, Result};
+
+/// Who answers.
+pub enum Person {
+    /// A simulated person who knows which room the target is in (at the time of the question) and answers
+    /// rightly with probability `reliability`, `answer_seconds` after the question.
+    Simulated {
+        /// The world (the target's room is read from it).
+        world: Box<World>,
+        /// Probability an answer is right.
+        reliability: f64,
+        /// Seconds from question to answer.
+        answer_seconds: f64,
+        /// Draws the mistakes.
+        rng: Xoshiro256PlusPlus,
+    },
+    /// A real person at a terminal: the question is written to `output`, a line is read from `input`
+    /// (`y`/`yes`, `n`/`no`, or the choice's number; anything else, or end of input, is no answer).
+    Terminal {
+        /// Where answers are read.
+        input: Box<dyn BufRead>,
+        /// Where questions are written.
+        output: Box<dyn Write>,
+    },
+}
+
+impl Person {
+    /// The world's first person, simulated, seeded; with no person in the world, one who is right 85% of
+    /// the time and answers in 8 s.
+    pub fn simulated(world: &World, seed: u64) -> Person {
+        let (reliability, answer_seconds) =
+            world.people.first().map_or((0.85, 8.0), |p| (p.reliability, p.answer_seconds));
+        Person::Simulated {
+            world: Box::new(world.clone()),
+            reliability,
+            answer_seconds,
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+        }
+    }
+}
+
+/// `human`: the human interface; answers `human/query` on `human/answer`.
+pub struct HumanNode {
+    person: Person,
+}
+
+impl HumanNode {
+    /// The interface to this person.
+    pub fn new(person: Person) -> HumanNode {
+        HumanNode { person }
+    }
+}
+
+impl Node for HumanNode {
+    fn name(&self) -> &str {
+        "human"
+    }
+
+    fn interface(&self) -> Interface {
+        Interface::new(&["human/query"], &["human/answer"], None)
+    }
+
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
+        let Message::HumanQuery(q) = msg else { return Ok(()) };
+        match &mut self.person {
+            Person::Simulated { world, reliability, answer_seconds, rng } => {
+                let truth = world.target_room(ctx.now().secs()) == Some(q.subject.as_str());
+                let says_yes = if rng.random::<f64>() < *reliability { truth } else { !truth };
+                let answer = HumanAnswer { id: q.id, choice: Some(if says_yes { 0 } else { 1 }) };
+                ctx.publish_after(
+                    Time::from_secs(*answer_seconds),
+                    "human/answer",
+                    Message::HumanAnswer(answer),
+                )
+            }
+            Person::Terminal { input, output } => {
+                let write = |o: &mut Box<dyn Write>| -> std::io::Result<()> {
+                    write!(o, "\n>>> the robot asks: {} [{}] ", q.text, q.choices.join("/"))?;
+                    o.flush()
+                };
+                let asked_at = std::time::Instant::now();
+                let mut line = String::new();
+                let choice = match write(output).and_then(|_| input.read_line(&mut line)) {
+                    Ok(0) | Err(_) => None,
+                    Ok(_) => {
+                        let a = line.trim().to_lowercase();
+                        let by_word = q.choices.iter().position(|c| {
+                            c.to_lowercase() == a || c.to_lowercase().starts_with(&a) && !a.is_empty()
+                        });
+                        by_word.or_else(|| {
+                            a.parse::<usize>()
+                                .ok()
+                                .filter(|i| (1..=q.choices.len()).contains(i))
+                                .map(|i| i - 1)
+                        })
+                    }
+                };
+                // The answer arrives as long after the question as the person took.
+                let took = Time::from_secs(asked_at.elapsed().as_secs_f64().min(q.timeout_s));
+                ctx.publish_after(
+                    took,
+                    "human/answer",
+                    Message::HumanAnswer(HumanAnswer { id: q.id, choice }),
+                )
+            }
+        }
+    }
+}

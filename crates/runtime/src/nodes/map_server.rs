@@ -1,0 +1,46 @@
+use hri_nav::{MapLayout, OccupancyGrid};
+
+use crate::msg::{MapMsg, Message};
+use crate::{Context, Interface, Node, Result};
+
+/// `map_server`: publishes the map (latched) at the start and again whenever a door opens or closes.
+pub struct MapServer {
+    built: OccupancyGrid,
+    map: OccupancyGrid,
+    layout: MapLayout,
+}
+
+impl MapServer {
+    /// Serves `map` (as built, doors open) with the doors of `layout`.
+    pub fn new(map: OccupancyGrid, layout: MapLayout) -> MapServer {
+        MapServer { built: map.clone(), map, layout }
+    }
+}
+
+impl Node for MapServer {
+    fn name(&self) -> &str {
+        "map_server"
+    }
+
+    fn interface(&self) -> Interface {
+        Interface::new(&["world/doors"], &["map"], None)
+    }
+
+    fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
+        ctx.publish("map", Message::Map(MapMsg::from_grid(&self.map)))
+    }
+
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
+        let Message::Door(d) = msg else { return Ok(()) };
+        if d.closed {
+            self.layout.close_door(&mut self.map, &d.door)?;
+        } else {
+            for c in self.layout.door(&d.door)?.cells.cells() {
+                let v = self.built.get(c);
+                self.map.set(c, v);
+            }
+        }
+        ctx.log(format!("{} {}; map updated", d.door, if d.closed { "closed" } else { "opened" }));
+        ctx.publish("map", Message::Map(MapMsg::from_grid(&self.map)))
+    }
+}

@@ -1,0 +1,61 @@
+//! The robot's standard nodes.
+//!
+//! | node | subscribes | publishes |
+//! |---|---|---|
+//! | [`MapServer`] (`map_server`) | `world/doors` | `map` |
+//! | [`Simulator`] (`sim`: base driver, laser, camera, doors) | `cmd_vel`, `camera/capture` | `odom`, `scan`, `base_pose_ground_truth`, `camera/image`, `world/doors` |
+//! | [`AmclNode`] (`amcl`) | `map`, `odom`, `scan` | `amcl_pose`, `tf` |
+//! | [`MoveBaseNode`] (`move_base`) | `map`, `tf`, `odom`, `scan`, `move_base/goal`, `navigation_goals` | `cmd_vel`, `move_base/result` |
+//! | [`VisionNode`] (`vs_vision`) | `camera/image` | `v_pack` |
+//! | [`DetectorModel`] (`vs_detector`: the HL sensor model instead of images) | `camera/capture`, `base_pose_ground_truth`, `map` | `v_pack` |
+//! | [`Planner`] (`vs_planner`) | `map`, `tf`, `odom`, `move_base/result`, `v_pack`, `human/answer` | `move_base/goal`, `camera/capture`, `human/query`, `belief`, `planner/status` |
+//! | [`HumanNode`] (`human`) | `human/query` | `human/answer` |
+
+mod amcl;
+mod detector;
+mod human;
+mod map_server;
+mod move_base;
+mod planner;
+mod simulator;
+pub(crate) mod vision;
+
+pub use amcl::AmclNode;
+pub use detector::DetectorModel;
+pub use human::{HumanNode, Person};
+pub use map_server::MapServer;
+pub use move_base::MoveBaseNode;
+pub use planner::{Planner, PlannerParams};
+pub use simulator::Simulator;
+pub use vision::{VisionNode, VisionParams};
+
+use hri_nav::Pose2;
+
+use crate::msg::{Message, Time, localise};
+
+/// Where the robot is, from `tf` (map → odom, from `amcl`) and the latest `odom`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Localiser {
+    tf: Option<Pose2>,
+    odom: Option<Pose2>,
+}
+
+impl Localiser {
+    /// Takes `tf` and `odom` messages; returns whether the message was one of them.
+    pub fn take(&mut self, msg: &Message) -> bool {
+        match msg {
+            Message::Transform(t) => self.tf = Some(*t),
+            Message::Odometry(o) => self.odom = Some(o.pose),
+            _ => return false,
+        }
+        true
+    }
+
+    /// The pose in the map, once a transform and an odometry reading have come.
+    pub fn pose(&self) -> Option<Pose2> {
+        Some(localise(self.tf?, self.odom?))
+    }
+}
+
+/// 10 Hz, the rate of the base, the controller and the planner.
+pub(crate) const CYCLE: Time = Time(100_000);

@@ -1,0 +1,552 @@
+use hri_feedback::{HumanQuery as QueryModel, Question};
+use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
+use hri_search::{GridBelief, SceneContext, SceneMap, SceneObservation, SensorModel, TravelWeighting};
+use serde::{Deserialize, Serialize};
+
+use super::{CYCLE, Localiser};
+use crate::msg::{BeliefMsg, Capture, Goal, HumanQuery, Message, MissionStatus, Time, VPack};
+use crate::{Context, Interface, Node, Result, param};
+
+/// Parameters of the planner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannerParams {
+    /// The class looked for.
+    pub target: String,
+    /// Scene cells are blocks of this many map cells.
+    pub scene_block: usize,
+    /// The HL sensor model (scene cells).
+    pub sensor: SensorModel,
+    /// Declare the target's cell when its probability reaches this.
+    pub declare_at: f64,
+    /// Information (nats) a question must be expected to bring to be asked.
+    pub question_cost: f64,
+    /// Prior reliability given to the person.
+    pub person_prior: f64,
+    /// Questions at most.
+    pub max_questions: usize,
+    /// Seconds to wait for an answer.
+    pub question_timeout_s: f64,
+    /// Give up after this many virtual seconds.
+    pub max_seconds: f64,
+    /// Images per scene analysis (turning on the spot); 1 with the HL detector model.
+    pub views: u32,
+    /// Seconds to wait for an analysis before going on with what came.
+    pub analysis_timeout_s: f64,
+    /// Give up when the best reachable viewpoint is expected to bring less information than this (nats).
+    pub min_gain: f64,
+    /// Give up when the belief that reachable viewpoints can see falls below this (the rest is out of
+    /// reach, for example behind a door that closed).
+    pub min_reachable_mass: f64,
+    /// The robot's radius (metres): viewpoints are cells the robot fits in and can drive to.
+    pub robot_radius: f64,
+    /// When the belief within reach is too small, wait this long (seconds) for the map to change (a door
+    /// opening) before giving up.
+    pub wait_for_reach_s: f64,
+    /// What a person told the robot before the start: the target is in this room; the prior puts
+    /// `person_prior` of the belief there (`None`: a uniform prior).
+    pub told_room: Option<String>,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        PlannerParams {
+            target: "blue box".into(),
+            scene_block: 12,
+            sensor: SensorModel { range: 3, detection: vec![0.9, 0.8, 0.6, 0.4], false_positive: 0.03 },
+            declare_at: 0.9,
+            question_cost: 0.1,
+            person_prior: 0.8,
+            max_questions: 3,
+            question_timeout_s: 30.0,
+            max_seconds: 900.0,
+            views: 1,
+            analysis_timeout_s: 20.0,
+            min_gain: 1e-3,
+            min_reachable_mass: 0.02,
+            robot_radius: 0.2,
+            wait_for_reach_s: 120.0,
+            told_room: None,
+        }
+    }
+}
+
+impl PlannerParams {
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        if !(2..=64).contains(&self.scene_block) {
+            return Err(param("scene_block", format!("{}: use 2 to 64 map cells", self.scene_block)));
+        }
+        if !(self.declare_at > 0.0 && self.declare_at < 1.0) {
+            return Err(param("declare_at", format!("{} must be in (0, 1)", self.declare_at)));
+        }
+        if !(self.max_seconds > 0.0 && self.max_seconds.is_finite()) {
+            return Err(param("max_seconds", format!("{} must be positive", self.max_seconds)));
+        }
+        if !(1..=16).contains(&self.views) {
+            return Err(param("views", format!("{}: use 1 to 16 images per analysis", self.views)));
+        }
+        if !(self.wait_for_reach_s >= 0.0 && self.wait_for_reach_s.is_finite()) {
+            return Err(param("wait_for_reach_s", format!("{} must be >= 0", self.wait_for_reach_s)));
+        }
+        if !(self.person_prior > 0.5 && self.person_prior < 1.0) {
+            return Err(param("person_prior", format!("{} must be in (0.5, 1)", self.person_prior)));
+        }
+        if !(self.question_timeout_s > 0.0 && self.analysis_timeout_s > 0.0) {
+            return Err(param("question_timeout_s", "timeouts must be positive"));
+        }
+        self.sensor.check()?;
+        Ok(())
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum State {
+    Idle,
+    Waiting { until: Time },
+    Asking { id: u64, room: usize, deadline: Time },
+    Navigating { id: u64, look: Cell },
+    Analysing { id: u64, look: Cell, packs: Vec<VPack>, deadline: Time },
+    Done,
+}
+
+/// `vs_planner`: the HL search. Its belief is over scene cells of the latest `map` (cells cut off by a
+/// closed door stay in it but cannot be travelled to); at each decision it declares the target's cell when
+/// sure enough, else asks the person "is it in room k?" when the expected information is worth the
+/// question, else sends `move_base` to the viewpoint with the best travel-discounted information gain (the
+/// greedy policy of `hri-search`) and, on arrival, asks the camera for a capture and updates the belief
+/// with the `v_pack`s that answer it. A goal that ends `NotArrived` marks its viewpoint unreachable.
+pub struct Planner {
+    params: PlannerParams,
+    robot: String,
+    layout: MapLayout,
+    query: QueryModel,
+    scene: Option<SceneMap>,
+    map: Option<OccupancyGrid>,
+    inflated: Option<OccupancyGrid>,
+    belief: Option<GridBelief>,
+    pose: Localiser,
+    rooms: Vec<(String, Vec<usize>)>,
+    asked: Vec<String>,
+    unreachable: Vec<usize>,
+    state: State,
+    next_id: u64,
+    analyses: usize,
+    seq: u64,
+    /// Where each detection put the target: its scene cell and map point.
+    detections: Vec<(Cell, f64, f64)>,
+    out_of_reach_since: Option<Time>,
+}
+
+impl Planner {
+    /// A planner for `robot` in the office of `layout` (its rooms are what questions are about).
+    pub fn new(params: PlannerParams, layout: MapLayout, robot: &str) -> Result<Planner> {
+        params.check()?;
+        if let Some(room) = &params.told_room
+            && (room == "corridor" || layout.room(room).is_err())
+        {
+            let known: Vec<&str> =
+                layout.rooms.iter().map(|r| r.name.as_str()).filter(|n| *n != "corridor").collect();
+            return Err(param(
+                "told_room",
+                format!("no room `{room}` to look in; the rooms are {}", known.join(", ")),
+            ));
+        }
+        let query = QueryModel::new(params.question_cost, params.person_prior, 10.0)?;
+        Ok(Planner {
+            params,
+            robot: robot.to_string(),
+            layout,
+            query,
+            scene: None,
+            map: None,
+            inflated: None,
+            belief: None,
+            pose: Localiser::default(),
+            rooms: Vec::new(),
+            asked: Vec::new(),
+            unreachable: Vec::new(),
+            state: State::Idle,
+            next_id: 1,
+            analyses: 0,
+            seq: 0,
+            detections: Vec::new(),
+            out_of_reach_since: None,
+        })
+    }
+
+    fn id(&mut self) -> u64 {
+        self.next_id += 1;
+        self.next_id - 1
+    }
+
+    fn to_scene(&self, x: f64, y: f64) -> Option<Cell> {
+        let (map, scene) = (self.map.as_ref()?, self.scene.as_ref()?);
+        let c = map.world_to_cell(x, y)?;
+        let b = self.params.scene_block;
+        scene.grid().checked_cell((c.x / b) as i64, (c.y / b) as i64)
+    }
+
+    fn publish_belief(&mut self, ctx: &mut Context) -> Result<()> {
+        let Some(b) = &self.belief else { return Ok(()) };
+        self.seq += 1;
+        let msg = BeliefMsg {
+            sender: self.robot.clone(),
+            seq: self.seq,
+            width: b.width(),
+            height: b.height(),
+            probs: b.probs().to_vec(),
+        };
+        ctx.publish("belief", Message::Belief(msg))
+    }
+
+    fn end(&mut self, ctx: &mut Context, declared: Option<(Cell, f64)>, reason: &str) -> Result<()> {
+        self.state = State::Done;
+        let point = declared.map(|(c, _)| {
+            let near: Vec<(f64, f64)> = self
+                .detections
+                .iter()
+                .filter(|(d, _, _)| d.chebyshev(c) <= 1)
+                .map(|&(_, x, y)| (x, y))
+                .collect();
+            match near.len() {
+                0 => self.scene.as_ref().map_or((0.0, 0.0), |s| s.grid().cell_center(c)),
+                n => (
+                    near.iter().map(|p| p.0).sum::<f64>() / n as f64,
+                    near.iter().map(|p| p.1).sum::<f64>() / n as f64,
+                ),
+            }
+        });
+        let status = MissionStatus { declared, point, analyses: self.analyses, reason: reason.to_string() };
+        ctx.publish("planner/status", Message::Status(status))?;
+        ctx.stop(reason);
+        Ok(())
+    }
+
+    fn decide(&mut self, ctx: &mut Context) -> Result<()> {
+        let (Some(belief), Some(scene), Some(pose)) = (&self.belief, &self.scene, self.pose.pose()) else {
+            return Ok(());
+        };
+        let (best, p) = belief.best();
+        if p >= self.params.declare_at {
+            ctx.log(format!(
+                "declares the target in scene cell ({}, {}) with probability {p:.3}",
+                best.x, best.y
+            ));
+            return self.end(ctx, Some((best, p)), "declared");
+        }
+        if self.asked.len() < self.params.max_questions {
+            // A person asked the same thing twice answers the same way: each room is asked about once.
+            let open: Vec<usize> =
+                (0..self.rooms.len()).filter(|&i| !self.asked.contains(&self.rooms[i].0)).collect();
+            let qs: Vec<Question> = open
+                .iter()
+                .map(|&i| Question::YesNo {
+                    text: format!("is it in {}?", self.rooms[i].0),
+                    states: self.rooms[i].1.clone(),
+                })
+                .collect();
+            if let Some(d) = self.query.best_question(belief.probs(), &qs)?
+                && d.ask
+            {
+                let room = open[d.question];
+                let id = self.id();
+                let name = self.rooms[room].0.clone();
+                ctx.log(format!(
+                    "asks \"is the {} in {name}?\" (expected gain {:.2} nats)",
+                    self.params.target, d.gain
+                ));
+                let q = HumanQuery {
+                    id,
+                    text: format!("Is the {} in {name}?", self.params.target),
+                    subject: name.clone(),
+                    choices: vec!["yes".into(), "no".into()],
+                    timeout_s: self.params.question_timeout_s,
+                };
+                ctx.publish("human/query", Message::HumanQuery(q))?;
+                self.asked.push(name);
+                let deadline = ctx.now().after(Time::from_secs(self.params.question_timeout_s));
+                self.state = State::Asking { id, room, deadline };
+                return Ok(());
+            }
+        }
+        let Some(here) = self.to_scene(pose.x, pose.y) else {
+            return self.end(ctx, None, "the robot is off the map");
+        };
+        let (Some(map), Some(inflated)) = (&self.map, &self.inflated) else { return Ok(()) };
+        // Where the robot can drive, on the fine map inflated by its radius: a viewpoint is a scene cell
+        // with a reachable map cell, and the goal is its reachable cell nearest the cell's centre.
+        let Some(start) = nearest_free(inflated, pose) else {
+            return self.end(ctx, None, "the robot is stuck in an obstacle");
+        };
+        let fine = hri_nav::DistanceField::new(inflated, start);
+        let b = self.params.scene_block;
+        let goal_of = |c: Cell| -> Option<Cell> {
+            let centre = (c.x * b + b / 2, c.y * b + b / 2);
+            (c.y * b..((c.y + 1) * b).min(inflated.height()))
+                .flat_map(|y| (c.x * b..((c.x + 1) * b).min(inflated.width())).map(move |x| Cell::new(x, y)))
+                .filter(|f| fine.reachable(*f))
+                .min_by_key(|f| f.x.abs_diff(centre.0).pow(2) + f.y.abs_diff(centre.1).pow(2))
+        };
+        let goals: Vec<Option<Cell>> =
+            (0..scene.grid().len()).map(|i| goal_of(scene.grid().cell(i))).collect();
+        let mut seen = vec![false; scene.grid().len()];
+        for i in (0..goals.len()).filter(|&i| goals[i].is_some() && !self.unreachable.contains(&i)) {
+            scene.view(scene.grid().cell(i)).iter().for_each(|&j| seen[j as usize] = true);
+        }
+        let reachable_mass: f64 = belief.probs().iter().zip(&seen).filter(|(_, s)| **s).map(|(p, _)| p).sum();
+        if reachable_mass < self.params.min_reachable_mass {
+            let since = *self.out_of_reach_since.get_or_insert(ctx.now());
+            if ctx.now().secs() - since.secs() >= self.params.wait_for_reach_s {
+                ctx.log(format!(
+                    "gives up: the viewpoints within reach see {:.1}% of the belief; the rest is out of reach",
+                    100.0 * reachable_mass
+                ));
+                return self.end(ctx, None, "the rest of the belief is out of reach");
+            }
+            if since == ctx.now() {
+                ctx.log(format!(
+                    "waits: the viewpoints within reach see {:.1}% of the belief; the rest is behind closed doors",
+                    100.0 * reachable_mass
+                ));
+            }
+            self.state = State::Waiting { until: ctx.now().after(Time::from_secs(5.0)) };
+            return Ok(());
+        }
+        self.out_of_reach_since = None;
+        let distances = scene.distances_from(here);
+        let ctx_s = SceneContext { scene, belief, distances: &distances };
+        let sum = belief.sum_xlogx();
+        let unreachable = &self.unreachable;
+        let gain = |i: usize| {
+            if unreachable.contains(&i) || goals[i].is_none() {
+                return f64::NAN;
+            }
+            let c = scene.grid().cell(i);
+            belief.information_gain(scene.grid(), scene.sensor(), c, scene.view(c), sum)
+        };
+        let chosen = TravelWeighting::default().argmax(&ctx_s, gain);
+        let (Some(look), Some(goal)) = (chosen, chosen.and_then(|c| goals[scene.grid().index(c)])) else {
+            ctx.log("gives up: no reachable viewpoint is left");
+            return self.end(ctx, None, "no reachable viewpoint");
+        };
+        let best_gain = (0..scene.grid().len()).map(gain).filter(|g| g.is_finite()).fold(0.0, f64::max);
+        if best_gain < self.params.min_gain {
+            ctx.log(format!("gives up: the best reachable viewpoint would bring {best_gain:.1e} nats"));
+            return self.end(ctx, None, "nothing left to learn within reach");
+        }
+        let (x, y) = map.cell_center(goal);
+        let id = self.id();
+        ctx.log(format!("goes to look from scene cell ({}, {})", look.x, look.y));
+        ctx.publish(
+            "move_base/goal",
+            Message::Goal(Goal {
+                id,
+                pose: Pose2 { x, y, yaw: 0.0 },
+                from: format!("{}/vs_planner", self.robot),
+            }),
+        )?;
+        self.state = State::Navigating { id, look };
+        Ok(())
+    }
+
+    fn analyse(&mut self, ctx: &mut Context, look: Cell, packs: &[VPack]) -> Result<()> {
+        let (Some(scene), Some(pose)) = (&self.scene, self.pose.pose()) else { return Ok(()) };
+        let view = scene.view(look).to_vec();
+        let seen = packs
+            .iter()
+            .flat_map(|p| &p.detections)
+            .filter(|d| d.class == self.params.target)
+            .max_by(|a, b| a.probability.total_cmp(&b.probability));
+        let point = seen.map(|d| {
+            let a = pose.yaw + d.bearing;
+            (pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin())
+        });
+        let obs = match point.and_then(|(x, y)| self.to_scene(x, y).map(|c| (c, x, y))) {
+            Some((c, x, y)) if view.contains(&(scene.grid().index(c) as u32)) => {
+                self.detections.push((c, x, y));
+                SceneObservation::Detected(c)
+            }
+            _ => SceneObservation::Nothing,
+        };
+        let Some(belief) = &mut self.belief else { return Ok(()) };
+        belief.update_with_view(scene.grid(), scene.sensor(), look, &view, obs)?;
+        self.analyses += 1;
+        let what = match obs {
+            SceneObservation::Nothing => "nothing".to_string(),
+            SceneObservation::Detected(c) => format!("a detection in ({}, {})", c.x, c.y),
+        };
+        ctx.log(format!("analyses the scene: {what}; best cell now {:.3}", belief.best().1));
+        self.publish_belief(ctx)
+    }
+
+    fn set_map(&mut self, map: OccupancyGrid) -> Result<()> {
+        let scene = SceneMap::from_map(&map, self.params.scene_block, self.params.sensor.clone())?;
+        if self.belief.is_none() {
+            let b = self.params.scene_block;
+            self.rooms = self
+                .layout
+                .rooms
+                .iter()
+                .filter(|r| r.name != "corridor")
+                .map(|r| {
+                    let cells = (0..scene.grid().len())
+                        .filter(|&i| {
+                            let c = scene.grid().cell(i);
+                            r.cells.contains(Cell::new(c.x * b + b / 2, c.y * b + b / 2))
+                        })
+                        .collect();
+                    (r.name.clone(), cells)
+                })
+                .collect();
+            let mut belief = GridBelief::uniform(scene.grid())?;
+            if let Some(room) = &self.params.told_room {
+                let Some((_, cells)) = self.rooms.iter().find(|(n, _)| n == room) else {
+                    let known: Vec<&str> = self.rooms.iter().map(|(n, _)| n.as_str()).collect();
+                    return Err(param(
+                        "told_room",
+                        format!("no room `{room}`; the rooms are {}", known.join(", ")),
+                    ));
+                };
+                // The person's word as a yes to "is it in that room?" from someone right `person_prior`
+                // of the time.
+                let q = Question::YesNo { text: room.clone(), states: cells.clone() };
+                let mut probs = belief.probs().to_vec();
+                self.query.update(&mut probs, &q, 1)?;
+                belief.set_probs(scene.grid(), &probs)?;
+                self.asked.push(room.clone());
+            }
+            self.belief = Some(belief);
+        }
+        self.scene = Some(scene);
+        self.inflated = Some(hri_nav::inflate(&map, self.params.robot_radius));
+        self.map = Some(map);
+        Ok(())
+    }
+}
+
+/// The free cell of `grid` nearest the pose (the robot may stand in the inflated margin by a wall).
+fn nearest_free(grid: &OccupancyGrid, pose: Pose2) -> Option<Cell> {
+    let c = grid.world_to_cell(pose.x, pose.y)?;
+    (0..=20i64).find_map(|r| {
+        (-r..=r)
+            .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
+            .filter(|(dx, dy)| dx.abs() == r || dy.abs() == r)
+            .find_map(|(dx, dy)| {
+                grid.checked_cell(c.x as i64 + dx, c.y as i64 + dy).filter(|n| grid.is_free(*n))
+            })
+    })
+}
+
+impl Node for Planner {
+    fn name(&self) -> &str {
+        "vs_planner"
+    }
+
+    fn interface(&self) -> Interface {
+        Interface::new(
+            &["map", "tf", "odom", "move_base/result", "v_pack", "human/answer"],
+            &["move_base/goal", "camera/capture", "human/query", "belief", "planner/status"],
+            Some(CYCLE),
+        )
+    }
+
+    fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
+        ctx.log(format!("looking for the {}", self.params.target));
+        Ok(())
+    }
+
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
+        if self.pose.take(msg) {
+            return Ok(());
+        }
+        match msg {
+            Message::Map(m) => self.set_map(m.to_grid()?)?,
+            Message::HumanAnswer(a) => {
+                let State::Asking { id, room, .. } = self.state else { return Ok(()) };
+                if a.id != id {
+                    return Ok(());
+                }
+                self.state = State::Idle;
+                let Some(choice) = a.choice else {
+                    ctx.log("no answer");
+                    return Ok(());
+                };
+                let (name, cells) = self.rooms[room].clone();
+                let q = Question::YesNo { text: name.clone(), states: cells };
+                if let (Some(b), Some(scene)) = (&mut self.belief, &self.scene) {
+                    let mut probs = b.probs().to_vec();
+                    // The choices are ["yes", "no"]; the question model's answer 1 is "yes".
+                    self.query.update(&mut probs, &q, usize::from(choice == 0))?;
+                    b.set_probs(scene.grid(), &probs)?;
+                }
+                ctx.log(format!("the person says {} to {name}", if choice == 0 { "yes" } else { "no" }));
+                self.publish_belief(ctx)?;
+            }
+            Message::GoalResult(r) => {
+                let State::Navigating { id, look } = self.state else { return Ok(()) };
+                if r.id != id {
+                    return Ok(());
+                }
+                ctx.log(format!("navigation: {:?}", r.result));
+                if r.result == hri_nav::MoveResult::Arrived {
+                    ctx.publish(
+                        "camera/capture",
+                        Message::Capture(Capture { id, views: self.params.views }),
+                    )?;
+                    let deadline = ctx.now().after(Time::from_secs(self.params.analysis_timeout_s));
+                    self.state = State::Analysing { id, look, packs: Vec::new(), deadline };
+                } else {
+                    if let Some(scene) = &self.scene {
+                        self.unreachable.push(scene.grid().index(look));
+                    }
+                    self.state = State::Waiting { until: ctx.now().after(Time::from_secs(1.0)) };
+                }
+            }
+            Message::VPack(p) => {
+                let State::Analysing { id, look, packs, deadline } = &mut self.state else { return Ok(()) };
+                if p.capture_id != *id {
+                    return Ok(());
+                }
+                packs.push(p.clone());
+                if packs.len() as u32 >= self.params.views {
+                    let (look, packs) = (*look, std::mem::take(packs));
+                    let _ = deadline;
+                    self.state = State::Idle;
+                    self.analyse(ctx, look, &packs)?;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn on_tick(&mut self, ctx: &mut Context) -> Result<()> {
+        if self.state == State::Done {
+            return Ok(());
+        }
+        let now = ctx.now();
+        if now.secs() >= self.params.max_seconds {
+            ctx.log("gives up: out of time");
+            return self.end(ctx, None, "out of time");
+        }
+        match &mut self.state {
+            State::Idle => self.decide(ctx),
+            State::Waiting { until } if now >= *until => {
+                self.state = State::Idle;
+                self.decide(ctx)
+            }
+            State::Asking { deadline, .. } if now >= *deadline => {
+                ctx.log("no answer in time");
+                self.state = State::Idle;
+                Ok(())
+            }
+            State::Analysing { look, packs, deadline, .. } if now >= *deadline => {
+                let (look, packs) = (*look, std::mem::take(packs));
+                ctx.log(format!("analysis timed out with {} of {} images", packs.len(), self.params.views));
+                self.state = State::Idle;
+                self.analyse(ctx, look, &packs)
+            }
+            _ => Ok(()),
+        }
+    }
+}

@@ -1,0 +1,159 @@
+use hri_nav::{OccupancyGrid, Twist};
+use hri_sim::camera::{Camera, render};
+use hri_sim::{Body, BodyParams, DoorEvent, World};
+
+use super::CYCLE;
+use crate::msg::{DoorMsg, ImageMsg, Message, Odometry, Time};
+use crate::{Context, Interface, Node, Result};
+
+/// `sim`: the world and the robot's body in it — the base driver (integrates `cmd_vel`, publishes `odom`
+/// and, for evaluation, `base_pose_ground_truth`), the laser (`scan` every 0.4 s), the camera (renders
+/// `camera/image` on `camera/capture`, lit by the room's light at the time, objects where they are at the
+/// time; objects block the body and the laser) and the doors (closed or opened on the world's schedule, announced on `world/doors`).
+pub struct Simulator {
+    world: World,
+    /// Walls and doors as they are now (what the camera draws walls from).
+    map: OccupancyGrid,
+    /// `map` with the objects' footprints: what the body bumps into and the laser sees.
+    solid: OccupancyGrid,
+    body: Body,
+    cmd: Twist,
+    camera: Option<Camera>,
+    capture_seconds: f64,
+    doors: Vec<DoorEvent>,
+    ticks: u64,
+    images: u64,
+    seed: u64,
+}
+
+impl Simulator {
+    /// The world with the robot at its start. With `camera`, captures render images (`capture_seconds` for
+    /// a whole capture); without, the camera is off (the HL detector model stands in for vision).
+    pub fn new(
+        world: World,
+        body: BodyParams,
+        camera: Option<Camera>,
+        capture_seconds: f64,
+        seed: u64,
+    ) -> Result<Simulator> {
+        let body = Body::new(world.start, body, seed)?;
+        let doors = world.doors.clone();
+        let mut sim = Simulator {
+            map: world.map.clone(),
+            solid: world.map.clone(),
+            world,
+            body,
+            cmd: Twist::default(),
+            camera,
+            capture_seconds,
+            doors,
+            ticks: 0,
+            images: 0,
+            seed,
+        };
+        sim.stamp_objects(0.0);
+        Ok(sim)
+    }
+
+    /// `solid` from `map` and the objects where they are at `t` (cells whose centre is within an
+    /// object's radius).
+    fn stamp_objects(&mut self, t: f64) {
+        self.solid = self.map.clone();
+        for o in self.world.objects_at(t) {
+            let r = o.radius;
+            let (Some(lo), Some(hi)) =
+                (self.map.world_to_cell(o.x - r, o.y - r), self.map.world_to_cell(o.x + r, o.y + r))
+            else {
+                continue;
+            };
+            for y in lo.y..=hi.y {
+                for x in lo.x..=hi.x {
+                    let c = hri_nav::Cell::new(x, y);
+                    let (cx, cy) = self.map.cell_center(c);
+                    if (cx - o.x).hypot(cy - o.y) <= r {
+                        self.solid.set(c, hri_nav::OCCUPIED);
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl Node for Simulator {
+    fn name(&self) -> &str {
+        "sim"
+    }
+
+    fn interface(&self) -> Interface {
+        Interface::new(
+            &["cmd_vel", "camera/capture"],
+            &["odom", "scan", "base_pose_ground_truth", "camera/image", "world/doors"],
+            Some(CYCLE),
+        )
+    }
+
+    fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
+        ctx.publish("base_pose_ground_truth", Message::Pose(self.body.truth))
+    }
+
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
+        match msg {
+            Message::Twist(t) => self.cmd = *t,
+            Message::Capture(c) => {
+                let Some(cam) = &self.camera else { return Ok(()) };
+                let t = ctx.now().secs();
+                let objects = self.world.objects_at(t);
+                let light = self.world.light_at(self.body.truth.x, self.body.truth.y, t);
+                let n = c.views.max(1);
+                for k in 0..n {
+                    let offset = std::f64::consts::TAU * f64::from(k) / f64::from(n);
+                    let pose = hri_nav::Pose2 { yaw: self.body.truth.yaw + offset, ..self.body.truth };
+                    self.images += 1;
+                    let (frame, _) =
+                        render(&self.map, cam, pose, &objects, light, self.seed ^ (self.images << 20));
+                    let msg = Message::Image(ImageMsg {
+                        id: self.images,
+                        capture_id: c.id,
+                        yaw_offset: offset,
+                        width: frame.width as u32,
+                        height: frame.height as u32,
+                        rgb: frame.pixels.iter().flatten().copied().collect(),
+                    });
+                    let delay = Time::from_secs(self.capture_seconds * f64::from(k) / f64::from(n));
+                    ctx.publish_after(delay, "camera/image", msg)?;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn on_tick(&mut self, ctx: &mut Context) -> Result<()> {
+        let t = ctx.now().secs();
+        let mut changed = self.world.objects.iter().any(|o| !o.path.is_empty() && o.speed > 0.0);
+        while self.doors.first().is_some_and(|d| d.at_s <= t) {
+            changed = true;
+            let d = self.doors.remove(0);
+            if d.closes {
+                self.world.layout.close_door(&mut self.map, &d.door)?;
+            } else {
+                for c in self.world.layout.door(&d.door)?.cells.cells() {
+                    self.map.set(c, self.world.map.get(c));
+                }
+            }
+            ctx.log(format!("{} {}", d.door, if d.closes { "closes" } else { "opens" }));
+            ctx.publish("world/doors", Message::Door(DoorMsg { door: d.door, closed: d.closes }))?;
+        }
+        if changed {
+            self.stamp_objects(t);
+        }
+        self.body.step(&self.solid, self.cmd, CYCLE.secs());
+        // The laser every fourth cycle, before the odometry of the same instant.
+        if self.ticks % 4 == 0 {
+            ctx.publish("scan", Message::Scan(self.body.scan(&self.solid)))?;
+        }
+        self.ticks += 1;
+        ctx.publish("odom", Message::Odometry(Odometry { pose: self.body.odom, twist: self.cmd }))?;
+        ctx.publish("base_pose_ground_truth", Message::Pose(self.body.truth))
+    }
+}

@@ -1,0 +1,156 @@
+//! The robot made of nodes on the bus, in scenarios: it finds the target in the office, the same way for the
+//! same seed; a recorded run replays exactly, node by node; a door closing in its way sends it elsewhere
+//! until the door opens; it asks the person when the belief is ambiguous and not when it is sure.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+
+use hri_runtime::mission::{MissionOutcome, MissionParams, mission_nodes, run_mission};
+use hri_runtime::msg::Message;
+use hri_runtime::nodes::Person;
+use hri_runtime::replay;
+use hri_sim::world::{DoorSpec, Place};
+use hri_sim::{World, WorldFile};
+
+fn office() -> (WorldFile, PathBuf) {
+    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../worlds/office.yaml")).to_path_buf();
+    let file: WorldFile = serde_saphyr::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    (file, path)
+}
+
+fn run(file: &WorldFile, path: &Path, params: &MissionParams, seed: u64) -> (World, MissionOutcome) {
+    let world = World::build(file, path, seed).unwrap();
+    let out = run_mission(&world, params, seed, &mut |_| {}).unwrap();
+    (world, out)
+}
+
+fn events(o: &MissionOutcome) -> Vec<String> {
+    o.report.events.iter().map(|e| format!("{:.1} {}: {}", e.t, e.node, e.what)).collect()
+}
+
+#[test]
+fn in_an_open_office_it_finds_the_target_deterministically_and_the_recording_replays_exactly() {
+    let (mut file, path) = office();
+    file.doors.clear();
+    let params = MissionParams::default();
+    for seed in [1, 3] {
+        let (world, a) = run(&file, &path, &params, seed);
+        let r = &a.report;
+        assert!(r.found, "seed {seed}: {:#?}", events(&a));
+        assert!(r.analyses >= 1 && r.distance_m > 0.0 && r.max_localisation_error_m < 0.5);
+        assert_eq!(r.reason, "declared");
+        let (_, b) = run(&file, &path, &params, seed);
+        assert_eq!(a.report, b.report, "same seed, same run");
+        assert_eq!(a.recording, b.recording);
+        // Written and read back, the recording replays exactly for every node.
+        let file_path = std::env::temp_dir().join(format!("hri-replay-{}-{seed}.jsonl", std::process::id()));
+        a.recording.write(&file_path).unwrap();
+        let rec = hri_runtime::Recording::read(&file_path).unwrap();
+        assert_eq!(rec, a.recording);
+        let nodes = mission_nodes(&world, &params, seed, Person::simulated(&world, seed ^ 0x9e0)).unwrap();
+        assert_eq!(nodes.len(), 7);
+        for n in nodes {
+            let rep = replay(n, &rec).unwrap();
+            assert!(rep.identical(), "{}: {:?}", rep.node, rep.first_difference);
+            assert!(rep.expected > 0, "{} published nothing", rep.node);
+        }
+        // A changed input shows: amcl fed a different odometry reading publishes something else.
+        let mut tampered = rec.clone();
+        let odom = tampered
+            .records
+            .iter_mut()
+            .find(|r| matches!(r.msg, Message::Odometry(_)) && r.t.secs() > 5.0)
+            .unwrap();
+        if let Message::Odometry(o) = &mut odom.msg {
+            o.pose.x += 0.5;
+        }
+        let amcl = mission_nodes(&world, &params, seed, Person::simulated(&world, 0))
+            .unwrap()
+            .into_iter()
+            .find(|n| n.name() == "amcl")
+            .unwrap();
+        assert!(!replay(amcl, &tampered).unwrap().identical());
+        std::fs::remove_file(&file_path).ok();
+    }
+}
+
+#[test]
+fn a_door_closing_in_its_way_sends_it_elsewhere_until_the_door_opens() {
+    let (mut file, path) = office();
+    // The blue box in room 4, which only door 4 leads to; the person said so; the door closes at 5 s while
+    // the robot drives there and opens again at 150 s.
+    file.objects[0].place = Place { room: Some("room 4".into()), ..Default::default() };
+    file.doors = vec![DoorSpec { door: "door 4".into(), close_at_s: Some(6.0), open_at_s: Some(150.0) }];
+    file.people[0].reliability = 1.0;
+    let mut params = MissionParams::default();
+    params.planner.told_room = Some("room 4".into());
+    params.planner.person_prior = 0.98;
+    let (_, o) = run(&file, &path, &params, 2);
+    let ev = events(&o);
+    let closed = ev.iter().position(|e| e.contains("door 4 closes")).expect("the door closes");
+    let not_arrived = ev.iter().position(|e| e.contains("NotArrived")).unwrap_or_else(|| panic!("{ev:#?}"));
+    let opened = ev.iter().position(|e| e.contains("door 4 opens")).unwrap_or_else(|| panic!("{ev:#?}"));
+    assert!(closed < not_arrived && not_arrived < opened, "{ev:#?}");
+    // After NotArrived it re-planned: more goals before the door opened.
+    assert!(
+        ev[not_arrived + 1..opened].iter().any(|e| e.contains("goes to look") || e.contains("waits")),
+        "{ev:#?}"
+    );
+    assert!(o.report.found, "{ev:#?}");
+    assert!(o.report.seconds > 150.0);
+    // With the door shut for good, it gives up with the reason instead of wandering until the time limit.
+    file.doors[0].open_at_s = None;
+    let (_, o) = run(&file, &path, &params, 2);
+    assert!(!o.report.found);
+    assert_eq!(o.report.reason, "the rest of the belief is out of reach", "{:#?}", events(&o));
+    assert!(o.report.seconds < params.planner.max_seconds);
+}
+
+#[test]
+fn it_asks_when_the_belief_is_ambiguous_and_not_when_it_is_sure() {
+    let (mut file, path) = office();
+    file.doors.clear();
+    let params = MissionParams::default();
+    let first_act = |o: &MissionOutcome| {
+        o.report
+            .events
+            .iter()
+            .map(|e| e.what.clone())
+            .find(|w| w.starts_with("asks") || w.starts_with("goes to look"))
+            .unwrap()
+    };
+    for seed in 1..=3 {
+        let (_, o) = run(&file, &path, &params, seed);
+        assert!(!o.report.questions.is_empty(), "seed {seed}: a uniform prior is ambiguous");
+        assert!(first_act(&o).starts_with("asks"), "seed {seed}: {:#?}", events(&o));
+        // Each question was expected to bring more than it costs.
+        for e in o.report.events.iter().filter(|e| e.what.starts_with("asks")) {
+            let gain: f64 =
+                e.what.split("expected gain ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+            assert!(gain >= params.planner.question_cost, "{}", e.what);
+        }
+    }
+    // Told by someone nearly always right where it is, the robot goes to look rather than ask.
+    for seed in 1..=3 {
+        let world = World::build(&file, &path, seed).unwrap();
+        let mut sure = params.clone();
+        sure.planner.person_prior = 0.99;
+        sure.planner.told_room = world.target_room(0.0).map(str::to_string);
+        let o = run_mission(&world, &sure, seed, &mut |_| {}).unwrap();
+        assert!(first_act(&o).starts_with("goes to look"), "seed {seed}: {:#?}", events(&o));
+        assert!(o.report.found, "seed {seed}: {:#?}", events(&o));
+    }
+}
+
+#[test]
+fn bad_parameters_are_named() {
+    let (file, path) = office();
+    let world = World::build(&file, &path, 1).unwrap();
+    let mut p = MissionParams::default();
+    p.planner.declare_at = 1.5;
+    assert!(run_mission(&world, &p, 1, &mut |_| {}).unwrap_err().to_string().contains("declare_at"));
+    let mut p = MissionParams::default();
+    p.planner.told_room = Some("attic".into());
+    let e = run_mission(&world, &p, 1, &mut |_| {}).unwrap_err().to_string();
+    assert!(e.contains("told_room") && e.contains("room 3"), "{e}");
+}

@@ -1,0 +1,128 @@
+//! The world file: the built-in office reads, places its objects in distinct rooms deterministically for a
+//! seed, round-trips through YAML, and bad files get errors naming the file and the field.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+
+use hri_nav::Twist;
+use hri_sim::{Body, BodyParams, World, WorldFile};
+
+fn root() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+fn office_file() -> (WorldFile, PathBuf) {
+    let path = root().join("worlds/office.yaml");
+    let file: WorldFile = serde_saphyr::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    (file, path)
+}
+
+#[test]
+fn the_office_places_each_object_in_its_own_room_the_same_way_for_a_seed() {
+    for seed in 1..=6 {
+        let w = World::office(root(), seed).unwrap();
+        assert_eq!(w.objects.len(), 3);
+        assert_eq!(w.target_object().class, "blue box");
+        let rooms: Vec<&str> = w.objects.iter().map(|o| w.room_at(o.object.x, o.object.y).unwrap()).collect();
+        assert!(rooms.iter().all(|r| *r != "corridor"), "{rooms:?}");
+        assert!(rooms[0] != rooms[1] && rooms[1] != rooms[2] && rooms[0] != rooms[2], "{rooms:?}");
+        assert_eq!(w.room_at(w.start.x, w.start.y), Some("corridor"));
+        let again = World::office(root(), seed).unwrap();
+        assert_eq!(w.objects, again.objects);
+        assert_eq!(w.doors[0].door, "door 4");
+        assert!(w.doors[0].closes && w.doors[0].at_s == 90.0);
+    }
+    let a = World::office(root(), 1).unwrap();
+    let differs = (2..=6).any(|s| World::office(root(), s).unwrap().objects != a.objects);
+    assert!(differs, "the seed must move the objects");
+}
+
+#[test]
+fn the_world_file_round_trips_and_moving_objects_and_lights_follow_the_clock() {
+    let (mut file, path) = office_file();
+    let text = serde_saphyr::to_string(&file).unwrap();
+    let back: WorldFile = serde_saphyr::from_str(&text).unwrap();
+    assert_eq!(back, file);
+    // A cup moving along the corridor; room 1 darkening at 60 s.
+    file.objects[1].place = hri_sim::world::Place { x: Some(1.0), y: Some(4.0), ..Default::default() };
+    file.objects[1].path = vec![[3.0, 4.0]];
+    file.objects[1].speed = Some(0.5);
+    file.lights.push(hri_sim::world::LightSpec {
+        room: "room 1".into(),
+        gains: [0.5, 0.5, 0.5],
+        from_s: 60.0,
+    });
+    let w = World::build(&file, &path, 1).unwrap();
+    let (x0, y0) = w.objects[1].position_at(0.0);
+    let (x2, _) = w.objects[1].position_at(2.0);
+    let leg = ((3.0 - x0).powi(2) + (4.0 - y0).powi(2)).sqrt();
+    let (xr, _) = w.objects[1].position_at(2.0 * leg / 0.5 + 0.2);
+    assert!((x2 - x0 - 1.0).abs() < 1e-3, "{x0} {x2}");
+    assert!((xr - x0 - 0.1).abs() < 1e-3, "back near the start after a round trip: {xr}");
+    let (cx, cy) = w.map.cell_center(hri_nav::Cell::new(60, 30));
+    assert_eq!(w.light_at(cx, cy, 10.0), [1.0; 3]);
+    assert_eq!(w.light_at(cx, cy, 61.0), [0.5; 3]);
+}
+
+#[test]
+fn bad_world_files_name_the_file_and_the_field() {
+    let (file, path) = office_file();
+    type Edit = Box<dyn Fn(&mut WorldFile)>;
+    let cases: Vec<(Edit, &str)> = vec![
+        (Box::new(|f| f.target = "golden egg".into()), "field `target`: no object of class `golden egg`"),
+        (Box::new(|f| f.objects[0].place.rooms = Some(vec!["attic".into()])), "objects[0].place.room"),
+        (Box::new(|f| f.doors[0].door = "door 9".into()), "doors[0].door"),
+        (Box::new(|f| f.people[0].reliability = 1.5), "people[0].reliability"),
+        (Box::new(|f| f.lights[0].room = "cellar".into()), "lights[0].room"),
+        (Box::new(|f| f.objects[1].class = "blue box".into()), "appears twice"),
+        (Box::new(|f| f.objects[2].place = Default::default()), "objects[2].place"),
+        (Box::new(|f| f.map = "missing.yaml".into()), "missing.yaml"),
+    ];
+    for (edit, expected) in cases {
+        let mut f = file.clone();
+        edit(&mut f);
+        let e = World::build(&f, &path, 1).unwrap_err().to_string();
+        assert!(e.contains(expected), "{e} should contain {expected}");
+        if !expected.contains("missing") {
+            assert!(e.contains("office.yaml"), "{e} should name the file");
+        }
+    }
+    let dir = std::env::temp_dir().join(format!("hri-world-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.yaml");
+    std::fs::write(&bad, "map: x.yaml\nlayout: [1, 2\n").unwrap();
+    let e = World::read(&bad, 1).unwrap_err().to_string();
+    assert!(e.contains("bad.yaml") && e.contains("line"), "{e}");
+    std::fs::write(
+        &bad,
+        "map: x.yaml\nlayout: y.yaml\nstart: {room: a}\ntarget: t\nobjects: []\nweather: rain\n",
+    )
+    .unwrap();
+    let e = World::read(&bad, 1).unwrap_err().to_string();
+    assert!(e.contains("weather"), "{e}");
+}
+
+#[test]
+fn the_body_drives_is_stopped_by_walls_and_its_odometry_drifts() {
+    let w = World::office(root(), 1).unwrap();
+    let mut a = Body::new(w.start, BodyParams::default(), 7).unwrap();
+    let mut b = Body::new(w.start, BodyParams::default(), 7).unwrap();
+    for _ in 0..600 {
+        a.step(&w.map, Twist { linear: 0.5, angular: 0.0 }, 0.1);
+        b.step(&w.map, Twist { linear: 0.5, angular: 0.0 }, 0.1);
+    }
+    assert_eq!(a.odom, b.odom, "same seed, same drift");
+    // 30 s at 0.5 m/s east along the corridor: the wall at its east end stops the robot.
+    assert!(a.distance < 15.0 && a.distance > 5.0, "{}", a.distance);
+    assert!(w.map.world_to_cell(a.truth.x, a.truth.y).is_some_and(|c| w.map.is_free(c)));
+    assert!((a.odom.x - a.truth.x).abs() + (a.odom.y - a.truth.y).abs() > 1e-6);
+    let s = a.scan(&w.map);
+    assert_eq!(s.ranges.len(), 180);
+    assert!(s.ranges.iter().any(|r| *r < 1.0), "a wall ahead");
+    assert!(
+        Body::new(w.start, BodyParams { beams: 0, ..BodyParams::default() }, 1)
+            .unwrap_err()
+            .to_string()
+            .contains("beams")
+    );
+}

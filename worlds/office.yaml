@@ -1,0 +1,30 @@
+# The built-in office: five rooms off a corridor (maps/office), the robot at the corridor's west end.
+# The blue box (the default target), a red cup and a green plant each go to a different room, drawn from
+# the seed; door 4 closes 90 s into the run; room 3 is dimmer and room 5 warmer than the reference light.
+map: ../maps/office/office.yaml
+layout: ../maps/office/office.layout.yaml
+start: {room: corridor, x: 0.5}
+target: blue box
+objects:
+  - class: blue box
+    colour: [40, 60, 190]
+    radius: 0.2
+    height: 0.5
+    place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
+  - class: red cup
+    colour: [200, 40, 40]
+    radius: 0.12
+    height: 0.3
+    place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
+  - class: green plant
+    colour: [40, 150, 50]
+    radius: 0.2
+    height: 0.5
+    place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
+doors:
+  - {door: door 4, close_at_s: 90}
+people:
+  - {name: person, reliability: 0.85, answer_seconds: 8}
+lights:
+  - {room: room 3, gains: [0.8, 0.8, 0.75]}
+  - {room: room 5, gains: [1.1, 1.0, 0.9]}
