@@ -143,7 +143,10 @@ pub fn mission_nodes(
 ) -> Result<Vec<Box<dyn Node>>> {
     params.check()?;
     let mut planner = params.planner.clone();
-    planner.views = if params.vision { 4 } else { 1 };
+    // With the camera, enough views to cover the full turn (the field of view is 60° by default: six).
+    let fov = params.vision_params.camera.fov;
+    planner.views =
+        if params.vision { (std::f64::consts::TAU / fov).ceil().clamp(1.0, 16.0) as u32 } else { 1 };
     let initial = PoseEstimate {
         pose: world.start,
         covariance: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.005]],
@@ -178,7 +181,7 @@ pub fn mission_nodes(
             .collect();
         let target = TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
         let mut vp = params.vision_params.clone();
-        vp.seconds_per_image = params.analysis_seconds / 4.0;
+        vp.seconds_per_image = params.analysis_seconds / f64::from(planner.views);
         nodes.push(Box::new(VisionNode::learn(&frame, &labels, target, vp)?));
     } else {
         nodes.push(Box::new(DetectorModel::new(

@@ -154,3 +154,36 @@ fn bad_parameters_are_named() {
     let e = run_mission(&world, &p, 1, &mut |_| {}).unwrap_err().to_string();
     assert!(e.contains("told_room") && e.contains("room 3"), "{e}");
 }
+
+#[test]
+fn with_the_camera_a_light_change_is_detected_adapted_to_and_the_target_still_found() {
+    let (mut file, path) = office();
+    file.doors.clear();
+    let params = MissionParams { vision: true, ..MissionParams::default() };
+    // Unchanged light: no change is reported.
+    file.lights.clear();
+    for seed in [2, 3] {
+        let (_, o) = run(&file, &path, &params, seed);
+        assert!(o.report.found, "seed {seed}: {:#?}", events(&o));
+        assert!(
+            !events(&o).iter().any(|e| e.contains("light change")),
+            "seed {seed}: a false alarm: {:#?}",
+            events(&o)
+        );
+    }
+    // Seed 3 puts the blue box in room 3, whose light turns orange at 30 s, before the robot gets there.
+    file.lights.push(hri_sim::world::LightSpec {
+        room: "room 3".into(),
+        gains: [1.3, 1.0, 0.6],
+        from_s: 30.0,
+    });
+    let (world, o) = run(&file, &path, &params, 3);
+    assert_eq!(world.target_room(0.0), Some("room 3"));
+    let ev = events(&o);
+    assert!(ev.iter().any(|e| e.contains("vs_vision: light change detected")), "{ev:#?}");
+    assert!(o.report.found, "{ev:#?}");
+    // The vision node replays exactly from the recording, light changes and all.
+    let nodes = mission_nodes(&world, &params, 3, Person::simulated(&world, 0)).unwrap();
+    let vision = nodes.into_iter().find(|n| n.name() == "vs_vision").unwrap();
+    assert!(replay(vision, &o.recording).unwrap().identical());
+}

@@ -147,6 +147,22 @@ pub struct WorldFile {
     pub lights: Vec<LightSpec>,
 }
 
+impl WorldFile {
+    /// Parses the YAML text; `path` names it in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<WorldFile> {
+        serde_saphyr::from_str(text).map_err(|e| Error::Yaml {
+            path: path.into(),
+            message: format!("{e} (see `hri-sim`'s world module for the format, or worlds/office.yaml)"),
+        })
+    }
+
+    /// The YAML text.
+    pub fn to_yaml(&self) -> Result<String> {
+        serde_saphyr::to_string(self)
+            .map_err(|e| Error::Yaml { path: PathBuf::from("<world>"), message: e.to_string() })
+    }
+}
+
 /// A door opening or closing at a time.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DoorEvent {
@@ -239,11 +255,13 @@ impl World {
     pub fn read(path: impl AsRef<Path>, seed: u64) -> Result<World> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
-        let file: WorldFile = serde_saphyr::from_str(&text).map_err(|e| Error::Yaml {
-            path: path.into(),
-            message: format!("{e} (see `hri-sim`'s world module for the format, or worlds/office.yaml)"),
-        })?;
-        World::build(&file, path, seed)
+        World::parse(&text, path, seed)
+    }
+
+    /// Parses a world file's text (`path` names it in errors; its map paths are relative to it) and builds
+    /// the world for `seed`.
+    pub fn parse(text: &str, path: &Path, seed: u64) -> Result<World> {
+        World::build(&WorldFile::parse(text, path)?, path, seed)
     }
 
     /// The built-in office, `worlds/office.yaml` under the repository root `root`.

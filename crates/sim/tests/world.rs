@@ -40,8 +40,8 @@ fn the_office_places_each_object_in_its_own_room_the_same_way_for_a_seed() {
 #[test]
 fn the_world_file_round_trips_and_moving_objects_and_lights_follow_the_clock() {
     let (mut file, path) = office_file();
-    let text = serde_saphyr::to_string(&file).unwrap();
-    let back: WorldFile = serde_saphyr::from_str(&text).unwrap();
+    let text = file.to_yaml().unwrap();
+    let back = WorldFile::parse(&text, &path).unwrap();
     assert_eq!(back, file);
     // A cup moving along the corridor; room 1 darkening at 60 s.
     file.objects[1].place = hri_sim::world::Place { x: Some(1.0), y: Some(4.0), ..Default::default() };
@@ -125,4 +125,52 @@ fn the_body_drives_is_stopped_by_walls_and_its_odometry_drifts() {
             .to_string()
             .contains("beams")
     );
+}
+
+mod round_trip {
+    use hri_sim::WorldFile;
+    use hri_sim::world::{DoorSpec, LightSpec, ObjectSpec, PersonSpec, Place};
+    use proptest::prelude::*;
+
+    fn place() -> impl Strategy<Value = Place> {
+        prop_oneof![
+            "[a-z0-9 ]{1,8}".prop_map(|r| Place { room: Some(r), ..Default::default() }),
+            proptest::collection::vec("[a-z0-9 ]{1,8}", 1..4)
+                .prop_map(|rs| Place { rooms: Some(rs), ..Default::default() }),
+            (-50.0f64..50.0, -50.0f64..50.0).prop_map(|(x, y)| Place {
+                x: Some(x),
+                y: Some(y),
+                ..Default::default()
+            }),
+        ]
+    }
+
+    proptest! {
+        #[test]
+        fn world_files_round_trip(
+            target in "[a-z ]{1,10}",
+            objects in proptest::collection::vec(("[a-z ]{1,10}", any::<[u8; 3]>(), 0.01f64..1.0, place(), proptest::collection::vec(any::<[i8; 2]>(), 0..3)), 0..4),
+            doors in proptest::collection::vec(("[a-z0-9 ]{1,8}", proptest::option::of(0.0f64..1e4), proptest::option::of(0.0f64..1e4)), 0..3),
+            people in proptest::collection::vec(("[a-z]{1,8}", 0.0f64..1.0, 0.0f64..60.0), 0..2),
+            lights in proptest::collection::vec(("[a-z0-9 ]{1,8}", any::<[u8; 3]>(), 0.0f64..1e3), 0..3),
+        ) {
+            let file = WorldFile {
+                map: "m.yaml".into(),
+                layout: "l.yaml".into(),
+                start: Place { room: Some("corridor".into()), x: Some(0.5), ..Default::default() },
+                target,
+                objects: objects.into_iter().map(|(class, colour, r, place, path)| ObjectSpec {
+                    class, colour, radius: r, height: 2.0 * r, place,
+                    path: path.into_iter().map(|p| [f64::from(p[0]) / 4.0, f64::from(p[1]) / 4.0]).collect(),
+                    speed: None,
+                }).collect(),
+                doors: doors.into_iter().map(|(door, close_at_s, open_at_s)| DoorSpec { door, close_at_s, open_at_s }).collect(),
+                people: people.into_iter().map(|(name, reliability, answer_seconds)| PersonSpec { name, reliability, answer_seconds }).collect(),
+                lights: lights.into_iter().map(|(room, g, from_s)| LightSpec { room, gains: g.map(|v| f64::from(v) / 100.0), from_s }).collect(),
+            };
+            let text = file.to_yaml().unwrap();
+            let back = WorldFile::parse(&text, std::path::Path::new("w.yaml")).unwrap();
+            prop_assert_eq!(back, file);
+        }
+    }
 }
