@@ -406,6 +406,7 @@ pub const TOPICS: &[TopicSpec] = &[
     TopicSpec { name: "human/query", kind: MessageKind::HumanQuery, qos: Qos::DEFAULT },
     TopicSpec { name: "human/answer", kind: MessageKind::HumanAnswer, qos: Qos::DEFAULT },
     TopicSpec { name: "world/doors", kind: MessageKind::Door, qos: Qos::DEFAULT },
+    TopicSpec { name: "world/door_commands", kind: MessageKind::Door, qos: Qos::DEFAULT },
     TopicSpec { name: "rosout", kind: MessageKind::Log, qos: Qos { depth: 1000, ..Qos::DEFAULT } },
     TopicSpec { name: "planner/status", kind: MessageKind::Status, qos: Qos::LATCHED },
 ];

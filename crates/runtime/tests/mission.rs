@@ -98,8 +98,18 @@ fn a_door_closing_in_its_way_sends_it_elsewhere_until_the_door_opens() {
     );
     assert!(o.report.found, "{ev:#?}");
     assert!(o.report.seconds > 150.0);
-    // With the door shut for good, it gives up with the reason instead of wandering until the time limit.
+    // With the door shut for good, it asks the person to open it, and finds the target when they have.
     file.doors[0].open_at_s = None;
+    let (_, o) = run(&file, &path, &params, 2);
+    let ev = events(&o);
+    let asked = ev
+        .iter()
+        .position(|e| e.contains("asks for help: \"could you open door 4?\""))
+        .unwrap_or_else(|| panic!("{ev:#?}"));
+    let opened = ev.iter().position(|e| e.contains("door 4 opens")).unwrap_or_else(|| panic!("{ev:#?}"));
+    assert!(asked < opened && o.report.found, "{ev:#?}");
+    // Not allowed to ask, it gives up with the reason instead of wandering until the time limit.
+    params.planner.ask_for_help = false;
     let (_, o) = run(&file, &path, &params, 2);
     assert!(!o.report.found);
     assert_eq!(o.report.reason, "the rest of the belief is out of reach", "{:#?}", events(&o));

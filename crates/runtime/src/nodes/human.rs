@@ -4,7 +4,10 @@ use hri_sim::World;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::msg::{HumanAnswer, Message, Time};
+use crate::msg::{DoorMsg, HumanAnswer, Message, Time};
+
+/// Seconds a simulated person takes to walk to a door they were asked to open.
+pub const WALK_SECONDS: f64 = 20.0;
 use crate::{Context, Interface, Node, Result};
 
 /// Who answers.
@@ -46,7 +49,8 @@ impl Person {
     }
 }
 
-/// `human`: the human interface; answers `human/query` on `human/answer`.
+/// `human`: the human interface; answers `human/query` on `human/answer`, and carries out requests to act
+/// in the world ("open door 4") on `world/door_commands`.
 pub struct HumanNode {
     person: Person,
 }
@@ -64,12 +68,22 @@ impl Node for HumanNode {
     }
 
     fn interface(&self) -> Interface {
-        Interface::new(&["human/query"], &["human/answer"], None)
+        Interface::new(&["human/query"], &["human/answer", "world/door_commands"], None)
     }
 
     fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
         let Message::HumanQuery(q) = msg else { return Ok(()) };
+        // "open door k": a request to act in the world. A simulated person agrees and opens it after
+        // walking there (WALK_SECONDS); a person at the terminal who says yes opens the simulated door.
+        let door = q.subject.strip_prefix("open ").map(str::to_string);
         match &mut self.person {
+            Person::Simulated { answer_seconds, .. } if door.is_some() => {
+                let (delay, door) = (*answer_seconds, door.unwrap_or_default());
+                let answer = HumanAnswer { id: q.id, choice: Some(0) };
+                ctx.publish_after(Time::from_secs(delay), "human/answer", Message::HumanAnswer(answer))?;
+                let open = Message::Door(DoorMsg { door, closed: false });
+                ctx.publish_after(Time::from_secs(delay + WALK_SECONDS), "world/door_commands", open)
+            }
             Person::Simulated { world, reliability, answer_seconds, rng } => {
                 let truth = world.target_room(ctx.now().secs()) == Some(q.subject.as_str());
                 let says_yes = if rng.random::<f64>() < *reliability { truth } else { !truth };

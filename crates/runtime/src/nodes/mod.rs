@@ -3,13 +3,13 @@
 //! | node | subscribes | publishes |
 //! |---|---|---|
 //! | [`MapServer`] (`map_server`) | `world/doors` | `map` |
-//! | [`Simulator`] (`sim`: base driver, laser, camera, doors) | `cmd_vel`, `camera/capture` | `odom`, `scan`, `base_pose_ground_truth`, `camera/image`, `world/doors` |
+//! | [`Simulator`] (`sim`: base driver, laser, camera, doors) | `cmd_vel`, `camera/capture`, `world/door_commands` | `odom`, `scan`, `base_pose_ground_truth`, `camera/image`, `world/doors` |
 //! | [`AmclNode`] (`amcl`) | `map`, `odom`, `scan` | `amcl_pose`, `tf` |
 //! | [`MoveBaseNode`] (`move_base`) | `map`, `tf`, `odom`, `scan`, `move_base/goal`, `navigation_goals` | `cmd_vel`, `move_base/result` |
 //! | [`VisionNode`] (`vs_vision`) | `camera/image` | `v_pack` |
 //! | [`DetectorModel`] (`vs_detector`: the HL sensor model instead of images) | `camera/capture`, `base_pose_ground_truth`, `map` | `v_pack` |
 //! | [`Planner`] (`vs_planner`) | `map`, `tf`, `odom`, `move_base/result`, `v_pack`, `human/answer` | `move_base/goal`, `camera/capture`, `human/query`, `belief`, `planner/status` |
-//! | [`HumanNode`] (`human`) | `human/query` | `human/answer` |
+//! | [`HumanNode`] (`human`) | `human/query` | `human/answer`, `world/door_commands` |
 
 mod amcl;
 mod detector;

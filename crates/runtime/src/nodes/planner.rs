@@ -42,6 +42,8 @@ pub struct PlannerParams {
     /// When the belief within reach is too small, wait this long (seconds) for the map to change (a door
     /// opening) before giving up.
     pub wait_for_reach_s: f64,
+    /// When shut off from the rest of the belief by a closed door, ask the person to open it.
+    pub ask_for_help: bool,
     /// What a person told the robot before the start: the target is in this room; the prior puts
     /// `person_prior` of the belief there (`None`: a uniform prior).
     pub told_room: Option<String>,
@@ -66,6 +68,7 @@ impl Default for PlannerParams {
             robot_radius: 0.2,
             wait_for_reach_s: 120.0,
             told_room: None,
+            ask_for_help: true,
         }
     }
 }
@@ -104,6 +107,7 @@ enum State {
     Idle,
     Waiting { until: Time },
     Asking { id: u64, room: usize, deadline: Time },
+    AskingHelp { id: u64, deadline: Time },
     Navigating { id: u64, look: Cell },
     Analysing { id: u64, look: Cell, packs: Vec<VPack>, deadline: Time },
     Done,
@@ -135,6 +139,9 @@ pub struct Planner {
     /// Where each detection put the target: its scene cell and map point.
     detections: Vec<(Cell, f64, f64)>,
     out_of_reach_since: Option<Time>,
+    /// The first map (doors as built), to tell which doors are closed now.
+    built: Option<OccupancyGrid>,
+    asked_doors: Vec<String>,
 }
 
 impl Planner {
@@ -171,6 +178,8 @@ impl Planner {
             seq: 0,
             detections: Vec::new(),
             out_of_reach_since: None,
+            built: None,
+            asked_doors: Vec::new(),
         })
     }
 
@@ -309,6 +318,29 @@ impl Planner {
                     100.0 * reachable_mass
                 ));
             }
+            // Ask for help with a door that is closed now and open on the map as built, once per door.
+            if let (true, Some(built), Some(map)) = (self.params.ask_for_help, &self.built, &self.map) {
+                let closed = self.layout.doors.iter().find(|d| {
+                    !self.asked_doors.contains(&d.name)
+                        && d.cells.cells().any(|c| built.is_free(c) && !map.is_free(c))
+                });
+                if let Some(name) = closed.map(|d| d.name.clone()) {
+                    let id = self.id();
+                    ctx.log(format!("asks for help: \"could you open {name}?\""));
+                    let q = HumanQuery {
+                        id,
+                        text: format!("I cannot reach the rest of my search: could you open {name}?"),
+                        subject: format!("open {name}"),
+                        choices: vec!["yes".into(), "no".into()],
+                        timeout_s: self.params.question_timeout_s,
+                    };
+                    ctx.publish("human/query", Message::HumanQuery(q))?;
+                    self.asked_doors.push(name);
+                    let deadline = ctx.now().after(Time::from_secs(self.params.question_timeout_s));
+                    self.state = State::AskingHelp { id, deadline };
+                    return Ok(());
+                }
+            }
             self.state = State::Waiting { until: ctx.now().after(Time::from_secs(5.0)) };
             return Ok(());
         }
@@ -418,6 +450,9 @@ impl Planner {
             self.belief = Some(belief);
         }
         self.scene = Some(scene);
+        if self.built.is_none() {
+            self.built = Some(map.clone());
+        }
         self.inflated = Some(hri_nav::inflate(&map, self.params.robot_radius));
         self.map = Some(map);
         Ok(())
@@ -461,6 +496,16 @@ impl Node for Planner {
         }
         match msg {
             Message::Map(m) => self.set_map(m.to_grid()?)?,
+            Message::HumanAnswer(a) if matches!(self.state, State::AskingHelp { id, .. } if id == a.id) => {
+                ctx.log(match a.choice {
+                    Some(0) => "the person will open the door; waiting for it",
+                    Some(_) => "the person will not open the door",
+                    None => "no answer about the door",
+                });
+                // The wait for the map to change starts again from the answer.
+                self.out_of_reach_since = Some(ctx.now());
+                self.state = State::Waiting { until: ctx.now().after(Time::from_secs(5.0)) };
+            }
             Message::HumanAnswer(a) => {
                 let State::Asking { id, room, .. } = self.state else { return Ok(()) };
                 if a.id != id {
@@ -535,7 +580,7 @@ impl Node for Planner {
                 self.state = State::Idle;
                 self.decide(ctx)
             }
-            State::Asking { deadline, .. } if now >= *deadline => {
+            State::Asking { deadline, .. } | State::AskingHelp { deadline, .. } if now >= *deadline => {
                 ctx.log("no answer in time");
                 self.state = State::Idle;
                 Ok(())

@@ -86,7 +86,7 @@ impl Node for Simulator {
 
     fn interface(&self) -> Interface {
         Interface::new(
-            &["cmd_vel", "camera/capture"],
+            &["cmd_vel", "camera/capture", "world/door_commands"],
             &["odom", "scan", "base_pose_ground_truth", "camera/image", "world/doors"],
             Some(CYCLE),
         )
@@ -99,6 +99,11 @@ impl Node for Simulator {
     fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
         match msg {
             Message::Twist(t) => self.cmd = *t,
+            // Someone opened or closed a door: it happens at the next cycle.
+            Message::Door(d) => {
+                let at_s = ctx.now().secs();
+                self.doors.insert(0, DoorEvent { door: d.door.clone(), at_s, closes: d.closed });
+            }
             Message::Capture(c) => {
                 let Some(cam) = &self.camera else { return Ok(()) };
                 let t = ctx.now().secs();
