@@ -548,14 +548,13 @@ impl Node for Planner {
                 }
             }
             Message::VPack(p) => {
-                let State::Analysing { id, look, packs, deadline } = &mut self.state else { return Ok(()) };
+                let State::Analysing { id, look, packs, .. } = &mut self.state else { return Ok(()) };
                 if p.capture_id != *id {
                     return Ok(());
                 }
                 packs.push(p.clone());
                 if packs.len() as u32 >= self.params.views {
                     let (look, packs) = (*look, std::mem::take(packs));
-                    let _ = deadline;
                     self.state = State::Idle;
                     self.analyse(ctx, look, &packs)?;
                 }
