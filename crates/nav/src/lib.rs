@@ -47,6 +47,6 @@ pub use amcl::{
 pub use error::{Error, Result};
 pub use grid::{Cell, FREE, OBSTACLE_AT, OCCUPIED, OccupancyGrid, Pose2, UNKNOWN};
 pub use map_file::{MapMetadata, MapMode, read_map, write_map};
-pub use move_base::{MoveBase, MoveBaseParams, MoveBaseStep, MoveResult, Twist, inflate};
+pub use move_base::{MoveBase, MoveBaseParams, MoveBaseStep, MoveResult, Twist, inflate, nearest_free};
 pub use path::{DistanceField, GridPath, astar};
 pub use rooms::{CellRect, Door, MapLayout, Room};

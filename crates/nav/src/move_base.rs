@@ -330,8 +330,9 @@ impl MoveBase {
     }
 }
 
-/// The nearest free cell within `reach` cells (square rings outwards).
-fn nearest_free(grid: &OccupancyGrid, from: Cell, reach: i64) -> Option<Cell> {
+/// The nearest free cell of `grid` within `reach` cells of `from` (square rings outwards; `from` itself when
+/// free).
+pub fn nearest_free(grid: &OccupancyGrid, from: Cell, reach: i64) -> Option<Cell> {
     if grid.is_free(from) {
         return Some(from);
     }

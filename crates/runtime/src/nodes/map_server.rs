@@ -5,7 +5,6 @@ use crate::{Context, Interface, Node, Result};
 
 /// `map_server`: publishes the map (latched) at the start and again whenever a door opens or closes.
 pub struct MapServer {
-    built: OccupancyGrid,
     map: OccupancyGrid,
     layout: MapLayout,
 }
@@ -13,7 +12,7 @@ pub struct MapServer {
 impl MapServer {
     /// Serves `map` (as built, doors open) with the doors of `layout`.
     pub fn new(map: OccupancyGrid, layout: MapLayout) -> MapServer {
-        MapServer { built: map.clone(), map, layout }
+        MapServer { map, layout }
     }
 }
 
@@ -35,10 +34,7 @@ impl Node for MapServer {
         if d.closed {
             self.layout.close_door(&mut self.map, &d.door)?;
         } else {
-            for c in self.layout.door(&d.door)?.cells.cells() {
-                let v = self.built.get(c);
-                self.map.set(c, v);
-            }
+            self.layout.open_door(&mut self.map, &d.door)?;
         }
         ctx.log(format!("{} {}; map updated", d.door, if d.closed { "closed" } else { "opened" }));
         ctx.publish("map", Message::Map(MapMsg::from_grid(&self.map)))

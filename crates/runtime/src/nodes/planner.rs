@@ -284,7 +284,9 @@ impl Planner {
         let (Some(map), Some(inflated)) = (&self.map, &self.inflated) else { return Ok(()) };
         // Where the robot can drive, on the fine map inflated by its radius: a viewpoint is a scene cell
         // with a reachable map cell, and the goal is its reachable cell nearest the cell's centre.
-        let Some(start) = nearest_free(inflated, pose) else {
+        let start =
+            inflated.world_to_cell(pose.x, pose.y).and_then(|c| hri_nav::nearest_free(inflated, c, 20));
+        let Some(start) = start else {
             return self.end(ctx, None, "the robot is stuck in an obstacle");
         };
         let fine = hri_nav::DistanceField::new(inflated, start);
@@ -457,19 +459,6 @@ impl Planner {
         self.map = Some(map);
         Ok(())
     }
-}
-
-/// The free cell of `grid` nearest the pose (the robot may stand in the inflated margin by a wall).
-fn nearest_free(grid: &OccupancyGrid, pose: Pose2) -> Option<Cell> {
-    let c = grid.world_to_cell(pose.x, pose.y)?;
-    (0..=20i64).find_map(|r| {
-        (-r..=r)
-            .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
-            .filter(|(dx, dy)| dx.abs() == r || dy.abs() == r)
-            .find_map(|(dx, dy)| {
-                grid.checked_cell(c.x as i64 + dx, c.y as i64 + dy).filter(|n| grid.is_free(*n))
-            })
-    })
 }
 
 impl Node for Planner {

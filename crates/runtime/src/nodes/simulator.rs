@@ -142,9 +142,7 @@ impl Node for Simulator {
             if d.closes {
                 self.world.layout.close_door(&mut self.map, &d.door)?;
             } else {
-                for c in self.world.layout.door(&d.door)?.cells.cells() {
-                    self.map.set(c, self.world.map.get(c));
-                }
+                self.world.layout.open_door(&mut self.map, &d.door)?;
             }
             ctx.log(format!("{} {}", d.door, if d.closes { "closes" } else { "opens" }));
             ctx.publish("world/doors", Message::Door(DoorMsg { door: d.door, closed: d.closes }))?;
