@@ -41,6 +41,10 @@ pub struct WorldArgs {
     /// there).
     #[arg(long, value_name = "ROOM")]
     pub told: Option<String>,
+    /// Robots in the team (1 to 8): each under its namespace (`robot2/scan`), sharing the map, the person and
+    /// their evidence on `belief`; the first to declare ends the run.
+    #[arg(long, default_value_t = 1)]
+    pub robots: usize,
 }
 
 /// Arguments of `hri run`.
@@ -57,9 +61,9 @@ pub struct RunArgs {
     /// Pace the run by the wall clock (optionally faster: `--realtime 4` runs four virtual seconds per second).
     #[arg(long, num_args = 0..=1, default_missing_value = "1")]
     pub realtime: Option<f64>,
-    /// Robots in the team (only 1 is supported by the in-process run for now).
-    #[arg(long, default_value_t = 1)]
-    pub robots: usize,
+    /// Declare the target's cell when its probability reaches this.
+    #[arg(long, default_value_t = 0.95)]
+    pub declare_at: f64,
     /// Output folder (default results/run).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -80,20 +84,16 @@ fn params_for(args: &WorldArgs, max_seconds: f64, realtime: Option<f64>, world: 
     p.planner.max_seconds = max_seconds;
     p.planner.target = world.target_object().class.clone();
     p.planner.told_room = args.told.clone();
+    p.robots = args.robots;
     p.executor = ExecutorParams { realtime, ..ExecutorParams::default() };
     p
 }
 
 pub fn run(args: &RunArgs) -> Result<()> {
-    if args.robots != 1 {
-        bail!(
-            "--robots {}: the in-process run has one robot for now (teams run in `hri search experiment team`)",
-            args.robots
-        );
-    }
     let world = load_world(&args.world)?;
-    let params = params_for(&args.world, args.max_seconds, args.realtime, &world);
-    params.check()?;
+    let mut params = params_for(&args.world, args.max_seconds, args.realtime, &world);
+    params.planner.declare_at = args.declare_at;
+    params.check().context("--robots, --declare-at, --max-seconds")?;
     let target_room = world.target_room(0.0).unwrap_or("?").to_string();
     println!(
         "world {} (seed {}): looking for the {} (it is in {target_room}); {} doors scheduled; {} answers",

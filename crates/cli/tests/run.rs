@@ -50,6 +50,16 @@ fn the_main_job_runs_writes_its_report_and_replays() {
 }
 
 #[test]
+fn a_team_of_three_runs_and_its_recording_replays() {
+    let dir = tempdir("team");
+    let (ok, text) = hri(&["run", "--seed", "3", "--robots", "3", "--out", &dir.display().to_string()]);
+    assert!(ok && text.contains("FOUND") && text.contains("robot3/vs_planner"), "{text}");
+    let rec = dir.join("recording.jsonl").display().to_string();
+    let (ok, text) = hri(&["replay", &rec, "--seed", "3", "--robots", "3"]);
+    assert!(ok && text.contains("every node replayed exactly") && text.contains("robot2/amcl"), "{text}");
+}
+
+#[test]
 fn the_graph_is_printed_as_text_dot_and_svg() {
     let (ok, text) = hri(&["graph"]);
     assert!(ok, "{text}");
@@ -120,6 +130,8 @@ fn bad_input_gets_an_error_naming_the_file_and_the_field() {
     assert!(!ok && text.contains("/missing/"), "{text}");
     let (ok, text) = hri(&["run", "--told", "attic"]);
     assert!(!ok && text.contains("told_room") && text.contains("attic"), "{text}");
-    let (ok, text) = hri(&["run", "--robots", "3"]);
-    assert!(!ok && text.contains("--robots"), "{text}");
+    let (ok, text) = hri(&["run", "--robots", "9"]);
+    assert!(!ok && text.contains("--robots") && text.contains("use 1 to 8 robots"), "{text}");
+    let (ok, text) = hri(&["run", "--declare-at", "1.2"]);
+    assert!(!ok && text.contains("declare_at"), "{text}");
 }

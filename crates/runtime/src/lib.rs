@@ -42,6 +42,7 @@ pub mod msg;
 pub mod node;
 pub mod nodes;
 pub mod record;
+pub mod remap;
 
 use std::path::PathBuf;
 
@@ -50,6 +51,7 @@ pub use graph::Graph;
 pub use mission::{MissionParams, MissionReport, run_mission};
 pub use node::{Context, Interface, Node};
 pub use record::{Record, Recording, ReplayReport, replay};
+pub use remap::Remapped;
 
 /// Everything that can fail in `hri-runtime`.
 #[derive(Debug, thiserror::Error)]

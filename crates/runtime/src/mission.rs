@@ -16,7 +16,7 @@ use crate::nodes::{
     VisionNode, VisionParams,
 };
 use crate::record::{Record, Recording};
-use crate::{Executor, ExecutorParams, Node, Result};
+use crate::{Executor, ExecutorParams, Node, Remapped, Result};
 
 /// Parameters of the mission.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -38,6 +38,8 @@ pub struct MissionParams {
     pub analysis_seconds: f64,
     /// The executor (real-time pacing).
     pub executor: ExecutorParams,
+    /// Robots in the team (each under its namespace `robotK/` when more than one).
+    pub robots: usize,
 }
 
 impl Default for MissionParams {
@@ -51,6 +53,7 @@ impl Default for MissionParams {
             vision_params: VisionParams::default(),
             analysis_seconds: 2.0,
             executor: ExecutorParams::default(),
+            robots: 1,
         }
     }
 }
@@ -63,6 +66,9 @@ impl MissionParams {
         self.amcl.check()?;
         self.body.check()?;
         self.executor.check()?;
+        if !(1..=8).contains(&self.robots) {
+            return Err(crate::param("robots", format!("{}: use 1 to 8 robots", self.robots)));
+        }
         if !(self.analysis_seconds > 0.0 && self.analysis_seconds < 60.0) {
             return Err(crate::param(
                 "analysis_seconds",
@@ -147,50 +153,73 @@ pub fn mission_nodes(
     let fov = params.vision_params.camera.fov;
     planner.views =
         if params.vision { (std::f64::consts::TAU / fov).ceil().clamp(1.0, 16.0) as u32 } else { 1 };
-    let initial = PoseEstimate {
-        pose: world.start,
-        covariance: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.005]],
-    };
-    let camera = params.vision.then(|| params.vision_params.camera.clone());
     let mut nodes: Vec<Box<dyn Node>> = vec![
         Box::new(MapServer::new(world.map.clone(), world.layout.clone())),
-        Box::new(Simulator::new(
-            world.clone(),
-            params.body.clone(),
-            camera,
-            params.analysis_seconds,
-            seed ^ 0x51,
-        )?),
-        Box::new(AmclNode::new(params.amcl.clone(), initial, seed ^ 0xa3c1)?),
-        Box::new(MoveBaseNode::new(params.move_base.clone())?),
-        Box::new(Planner::new(planner.clone(), world.layout.clone(), "robot")?),
         Box::new(HumanNode::new(person)),
     ];
-    if params.vision {
-        // The person shows the robot the target before the search: a view of it 1 m ahead, labelled by the
-        // renderer, teaches the colour models (target, wall, floor, ceiling).
+    // The person shows the robot the target before the search: a view of it 1 m ahead, labelled by the
+    // renderer, teaches the colour models (target, wall, floor, ceiling).
+    let shown = if params.vision {
         let p = world.start;
         let mut shown = world.target_object().clone();
         shown.x = p.x + p.yaw.cos();
         shown.y = p.y + p.yaw.sin();
         let cam = &params.vision_params.camera;
-        let (frame, labels) = render(&world.map, cam, p, &[shown.clone()], [1.0; 3], seed ^ 0x7eac);
+        let (frame, labels) =
+            render(&world.map, cam, p, std::slice::from_ref(&shown), [1.0; 3], seed ^ 0x7eac);
         let labels: Vec<u8> = labels
             .into_iter()
             .map(|l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 })
             .collect();
-        let target = TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
-        let mut vp = params.vision_params.clone();
-        vp.seconds_per_image = params.analysis_seconds / f64::from(planner.views);
-        nodes.push(Box::new(VisionNode::learn(&frame, &labels, target, vp)?));
+        Some((frame, labels, shown))
     } else {
-        nodes.push(Box::new(DetectorModel::new(
-            world.clone(),
-            planner.sensor.clone(),
-            planner.scene_block,
-            params.analysis_seconds,
-            seed ^ 0xde7,
-        )?));
+        None
+    };
+    let n = params.robots;
+    for k in 0..n {
+        // Teammates start in a row along the start's heading, 0.6 m apart; each has its own seeds.
+        let s = seed.wrapping_add(0x1000 * k as u64);
+        let start = Pose2 {
+            x: world.start.x + 0.6 * k as f64 * world.start.yaw.cos(),
+            y: world.start.y + 0.6 * k as f64 * world.start.yaw.sin(),
+            yaw: world.start.yaw,
+        };
+        let initial =
+            PoseEstimate { pose: start, covariance: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.005]] };
+        let camera = params.vision.then(|| params.vision_params.camera.clone());
+        let mut sim =
+            Simulator::new(world.clone(), params.body.clone(), camera, params.analysis_seconds, s ^ 0x51)?
+                .starting_at(start)?;
+        if k > 0 {
+            sim = sim.following_doors();
+        }
+        let name = if n == 1 { "robot".to_string() } else { format!("robot{}", k + 1) };
+        let mut robot: Vec<Box<dyn Node>> = vec![
+            Box::new(sim),
+            Box::new(AmclNode::new(params.amcl.clone(), initial, s ^ 0xa3c1)?),
+            Box::new(MoveBaseNode::new(params.move_base.clone())?),
+            Box::new(Planner::new(planner.clone(), world.layout.clone(), &name)?.in_team(k, n)),
+        ];
+        if let Some((frame, labels, shown)) = &shown {
+            let target =
+                TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
+            let mut vp = params.vision_params.clone();
+            vp.seconds_per_image = params.analysis_seconds / f64::from(planner.views);
+            robot.push(Box::new(VisionNode::learn(frame, labels, target, vp)?));
+        } else {
+            robot.push(Box::new(DetectorModel::new(
+                world.clone(),
+                planner.sensor.clone(),
+                planner.scene_block,
+                params.analysis_seconds,
+                s ^ 0xde7,
+            )?));
+        }
+        if n == 1 {
+            nodes.extend(robot);
+        } else {
+            nodes.extend(robot.into_iter().map(|node| Box::new(Remapped::new(node, &name)) as Box<dyn Node>));
+        }
     }
     Ok(nodes)
 }
@@ -255,7 +284,9 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
         belief: None,
         events: Vec::new(),
     };
-    let mut truth: Option<Pose2> = None;
+    // The latest true pose of each robot, by namespace ("" alone, "robot2/" in a team).
+    let mut truth: std::collections::BTreeMap<String, Pose2> = std::collections::BTreeMap::new();
+    let ns_of = |topic: &str, leaf: &str| topic.strip_suffix(leaf).unwrap_or("").to_string();
     let mut last_path_t = -1.0;
     let mut queries: Vec<(u64, String)> = Vec::new();
     let mut end_t = 0.0;
@@ -263,17 +294,16 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
         let t = rec.t.secs();
         match &rec.msg {
             Message::Pose(p) if rec.topic.ends_with("base_pose_ground_truth") => {
-                if let Some(q) = truth {
+                if let Some(q) = truth.insert(ns_of(&rec.topic, "base_pose_ground_truth"), *p) {
                     r.distance_m += (p.x - q.x).hypot(p.y - q.y);
                 }
-                truth = Some(*p);
                 if t - last_path_t >= 1.0 {
                     r.path.push(*p);
                     last_path_t = t;
                 }
             }
             Message::PoseEstimate(e) => {
-                if let Some(q) = truth {
+                if let Some(q) = truth.get(&ns_of(&rec.topic, "amcl_pose")) {
                     r.max_localisation_error_m =
                         r.max_localisation_error_m.max((e.pose.x - q.x).hypot(e.pose.y - q.y));
                 }

@@ -198,6 +198,13 @@ pub struct BeliefMsg {
     pub height: usize,
     /// Probability per scene cell, row-major.
     pub probs: Vec<f64>,
+    /// The sender's index in its team.
+    pub index: usize,
+    /// The sender's own cumulative evidence (log-likelihood per scene cell of its own observations), what
+    /// teammates merge (empty for a robot alone).
+    pub evidence: Vec<f64>,
+    /// The scene cell the sender is at or going to (teammates leave it to it).
+    pub position: Option<hri_nav::Cell>,
 }
 
 /// A question to a person (`human/query`).

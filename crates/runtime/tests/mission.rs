@@ -197,3 +197,59 @@ fn with_the_camera_a_light_change_is_detected_adapted_to_and_the_target_still_fo
     let vision = nodes.into_iter().find(|n| n.name() == "vs_vision").unwrap();
     assert!(replay(vision, &o.recording).unwrap().identical());
 }
+
+#[test]
+fn a_team_shares_the_map_the_person_and_its_evidence_and_finds_the_target_sooner() {
+    let (mut file, path) = office();
+    file.doors.clear();
+    let (mut alone, mut team) = (0.0, 0.0);
+    for seed in 1..=3 {
+        let world = World::build(&file, &path, seed).unwrap();
+        let one = run_mission(&world, &MissionParams::default(), seed, &mut |_| {}).unwrap();
+        let params = MissionParams { robots: 3, ..MissionParams::default() };
+        let three = run_mission(&world, &params, seed, &mut |_| {}).unwrap();
+        assert!(one.report.found && three.report.found, "seed {seed}: {:#?}", events(&three));
+        alone += one.report.seconds;
+        team += three.report.seconds;
+        // Each robot's topics under its namespace; the shared ones not; only robot 1 speaks to the person.
+        let topics: std::collections::BTreeSet<&str> =
+            three.recording.records.iter().map(|r| r.topic.as_str()).collect();
+        for t in [
+            "robot1/scan",
+            "robot2/odom",
+            "robot3/move_base/goal",
+            "robot3/v_pack",
+            "map",
+            "belief",
+            "human/query",
+        ] {
+            assert!(topics.contains(t), "seed {seed}: no `{t}` in {topics:?}");
+        }
+        assert!(!topics.contains("scan"));
+        assert!(
+            three
+                .report
+                .events
+                .iter()
+                .filter(|e| e.what.starts_with("asks \""))
+                .all(|e| e.node == "robot1/vs_planner")
+        );
+        // Teammates merge each other's evidence: robot 2 publishes beliefs with its own evidence.
+        assert!(
+            three.recording.records.iter().any(
+                |r| matches!(&r.msg, Message::Belief(b) if b.sender == "robot2" && !b.evidence.is_empty())
+            )
+        );
+        // Remapped nodes replay exactly too.
+        if seed == 1 {
+            let nodes =
+                mission_nodes(&world, &params, seed, Person::simulated(&world, seed ^ 0x9e0)).unwrap();
+            assert_eq!(nodes.len(), 2 + 3 * 5);
+            for n in nodes {
+                let rep = replay(n, &three.recording).unwrap();
+                assert!(rep.identical(), "{}: {:?}", rep.node, rep.first_difference);
+            }
+        }
+    }
+    assert!(team < alone, "three robots took {team:.0} s over seeds 1-3, one robot {alone:.0} s");
+}

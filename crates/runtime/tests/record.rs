@@ -24,7 +24,16 @@ fn message() -> impl Strategy<Value = Message> {
             ImageMsg { id, capture_id: 1, yaw_offset: 0.5, width: 4, height: 4, rgb }
         )),
         (proptest::collection::vec(0.0f64..1.0, 0..12), "[a-z ]{0,12}").prop_map(|(probs, sender)| {
-            Message::Belief(BeliefMsg { sender, seq: 3, width: 3, height: 4, probs })
+            Message::Belief(BeliefMsg {
+                sender,
+                seq: 3,
+                width: 3,
+                height: 4,
+                evidence: probs.iter().map(|p| (p + 1e-3).ln()).collect(),
+                probs,
+                index: 1,
+                position: Some(hri_nav::Cell::new(2, 1)),
+            })
         }),
         (f.clone(), "[a-z ]{1,10}").prop_map(|(d, class)| Message::VPack(VPack {
             image_id: 1,

@@ -86,6 +86,11 @@ impl Body {
         })
     }
 
+    /// Its parameters.
+    pub fn params(&self) -> &BodyParams {
+        &self.params
+    }
+
     /// Moves for `dt` seconds under `cmd` (a wall stops the move, not the turn) and drifts the odometry.
     /// Returns the distance moved.
     pub fn step(&mut self, map: &OccupancyGrid, cmd: Twist, dt: f64) -> f64 {

@@ -1,6 +1,9 @@
 use hri_feedback::{HumanQuery as QueryModel, Question};
 use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
-use hri_search::{GridBelief, SceneContext, SceneMap, SceneObservation, SensorModel, TravelWeighting};
+use hri_search::{
+    BeliefExchange, EvidenceMessage, GridBelief, SceneContext, SceneMap, SceneObservation, SensorModel,
+    TravelWeighting,
+};
 use serde::{Deserialize, Serialize};
 
 use super::{CYCLE, Localiser};
@@ -55,7 +58,7 @@ impl Default for PlannerParams {
             target: "blue box".into(),
             scene_block: 12,
             sensor: SensorModel { range: 3, detection: vec![0.9, 0.8, 0.6, 0.4], false_positive: 0.03 },
-            declare_at: 0.9,
+            declare_at: 0.95,
             question_cost: 0.1,
             person_prior: 0.8,
             max_questions: 3,
@@ -142,6 +145,20 @@ pub struct Planner {
     /// The first map (doors as built), to tell which doors are closed now.
     built: Option<OccupancyGrid>,
     asked_doors: Vec<String>,
+    team: Option<Team>,
+}
+
+/// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
+struct Team {
+    index: usize,
+    size: usize,
+    exchange: Option<BeliefExchange>,
+    /// Questions anyone asked: id and room.
+    queries: Vec<(u64, usize)>,
+    /// Answers to them, as (room, answer index of the question model).
+    answers: Vec<(usize, usize)>,
+    /// Where the robot is going (told to teammates).
+    heading_for: Option<Cell>,
 }
 
 impl Planner {
@@ -180,7 +197,41 @@ impl Planner {
             out_of_reach_since: None,
             built: None,
             asked_doors: Vec::new(),
+            team: None,
         })
+    }
+
+    /// Robot `index` of a team of `size` (`size` > 1): it shares its evidence on `belief`, merges its
+    /// teammates' (`hri-search`'s `BeliefExchange`), merges the person's answers to anyone's questions, and
+    /// leaves the viewpoints teammates are at or going to to them.
+    pub fn in_team(mut self, index: usize, size: usize) -> Planner {
+        if size > 1 {
+            self.next_id = ((index as u64 + 1) << 32) + 1;
+            self.team = Some(Team {
+                index,
+                size,
+                exchange: None,
+                queries: Vec::new(),
+                answers: Vec::new(),
+                heading_for: None,
+            });
+        }
+        self
+    }
+
+    /// The belief from the team's evidence and every answer (team mode).
+    fn recompute(&mut self) -> Result<()> {
+        let (Some(team), Some(scene)) = (&self.team, &self.scene) else { return Ok(()) };
+        let Some(ex) = &team.exchange else { return Ok(()) };
+        let mut b = ex.belief(scene.grid())?;
+        let mut probs = b.probs().to_vec();
+        for &(room, answer) in &team.answers {
+            let q = Question::YesNo { text: String::new(), states: self.rooms[room].1.clone() };
+            self.query.update(&mut probs, &q, answer)?;
+        }
+        b.set_probs(scene.grid(), &probs)?;
+        self.belief = Some(b);
+        Ok(())
     }
 
     fn id(&mut self) -> u64 {
@@ -198,12 +249,22 @@ impl Planner {
     fn publish_belief(&mut self, ctx: &mut Context) -> Result<()> {
         let Some(b) = &self.belief else { return Ok(()) };
         self.seq += 1;
+        let (index, evidence, position) = match &mut self.team {
+            Some(t) => {
+                let m = t.exchange.as_mut().map(|e| e.message(ctx.now().secs(), t.heading_for));
+                (t.index, m.map(|m| m.evidence).unwrap_or_default(), t.heading_for)
+            }
+            None => (0, Vec::new(), None),
+        };
         let msg = BeliefMsg {
             sender: self.robot.clone(),
             seq: self.seq,
             width: b.width(),
             height: b.height(),
             probs: b.probs().to_vec(),
+            index,
+            evidence,
+            position,
         };
         ctx.publish("belief", Message::Belief(msg))
     }
@@ -243,7 +304,9 @@ impl Planner {
             ));
             return self.end(ctx, Some((best, p)), "declared");
         }
-        if self.asked.len() < self.params.max_questions {
+        // In a team one robot speaks to the person (its questions' answers count for all).
+        let speaks = self.team.as_ref().is_none_or(|t| t.index == 0);
+        if speaks && self.asked.len() < self.params.max_questions {
             // A person asked the same thing twice answers the same way: each room is asked about once.
             let open: Vec<usize> =
                 (0..self.rooms.len()).filter(|&i| !self.asked.contains(&self.rooms[i].0)).collect();
@@ -351,8 +414,16 @@ impl Planner {
         let ctx_s = SceneContext { scene, belief, distances: &distances };
         let sum = belief.sum_xlogx();
         let unreachable = &self.unreachable;
+        let teammates: Vec<Cell> = self
+            .team
+            .as_ref()
+            .and_then(|t| t.exchange.as_ref())
+            .map(|e| e.teammate_positions().collect())
+            .unwrap_or_default();
         let gain = |i: usize| {
-            if unreachable.contains(&i) || goals[i].is_none() {
+            let c = scene.grid().cell(i);
+            if unreachable.contains(&i) || goals[i].is_none() || teammates.iter().any(|t| t.chebyshev(c) <= 2)
+            {
                 return f64::NAN;
             }
             let c = scene.grid().cell(i);
@@ -380,6 +451,10 @@ impl Planner {
             }),
         )?;
         self.state = State::Navigating { id, look };
+        if let Some(t) = &mut self.team {
+            t.heading_for = Some(look);
+            self.publish_belief(ctx)?;
+        }
         Ok(())
     }
 
@@ -402,6 +477,9 @@ impl Planner {
             }
             _ => SceneObservation::Nothing,
         };
+        if let Some(ex) = self.team.as_mut().and_then(|t| t.exchange.as_mut()) {
+            ex.observe(scene.grid(), scene.sensor(), look, &view, obs)?;
+        }
         let Some(belief) = &mut self.belief else { return Ok(()) };
         belief.update_with_view(scene.grid(), scene.sensor(), look, &view, obs)?;
         self.analyses += 1;
@@ -449,6 +527,9 @@ impl Planner {
                 belief.set_probs(scene.grid(), &probs)?;
                 self.asked.push(room.clone());
             }
+            if let Some(t) = &mut self.team {
+                t.exchange = Some(BeliefExchange::new(t.index, t.size, &belief));
+            }
             self.belief = Some(belief);
         }
         self.scene = Some(scene);
@@ -468,7 +549,11 @@ impl Node for Planner {
 
     fn interface(&self) -> Interface {
         Interface::new(
-            &["map", "tf", "odom", "move_base/result", "v_pack", "human/answer"],
+            if self.team.is_some() {
+                &["map", "tf", "odom", "move_base/result", "v_pack", "human/answer", "human/query", "belief"]
+            } else {
+                &["map", "tf", "odom", "move_base/result", "v_pack", "human/answer"]
+            },
             &["move_base/goal", "camera/capture", "human/query", "belief", "planner/status"],
             Some(CYCLE),
         )
@@ -485,6 +570,42 @@ impl Node for Planner {
         }
         match msg {
             Message::Map(m) => self.set_map(m.to_grid()?)?,
+            // A teammate's question: its room is asked; its answer will count for everyone.
+            Message::HumanQuery(q) if self.team.is_some() => {
+                if let Some(room) = self.rooms.iter().position(|(n, _)| *n == q.subject) {
+                    if let Some(t) = &mut self.team {
+                        t.queries.push((q.id, room));
+                    }
+                    if !self.asked.contains(&q.subject) {
+                        self.asked.push(q.subject.clone());
+                    }
+                }
+            }
+            Message::HumanAnswer(a)
+                if self.team.as_ref().is_some_and(|t| t.queries.iter().any(|(id, _)| *id == a.id))
+                    && !matches!(self.state, State::Asking { id, .. } if id == a.id) =>
+            {
+                if let (Some(t), Some(choice)) = (&mut self.team, a.choice) {
+                    if let Some(&(_, room)) = t.queries.iter().find(|(id, _)| *id == a.id) {
+                        t.answers.push((room, usize::from(choice == 0)));
+                    }
+                    self.recompute()?;
+                }
+            }
+            Message::Belief(b) if b.sender != self.robot => {
+                if let Some(ex) = self.team.as_mut().and_then(|t| t.exchange.as_mut()) {
+                    let m = EvidenceMessage {
+                        sender: b.index,
+                        sequence: b.seq,
+                        stamp: ctx.now().secs(),
+                        evidence: b.evidence.clone(),
+                        position: b.position,
+                    };
+                    if ex.receive(&m) {
+                        self.recompute()?;
+                    }
+                }
+            }
             Message::HumanAnswer(a) if matches!(self.state, State::AskingHelp { id, .. } if id == a.id) => {
                 ctx.log(match a.choice {
                     Some(0) => "the person will open the door; waiting for it",
@@ -507,7 +628,10 @@ impl Node for Planner {
                 };
                 let (name, cells) = self.rooms[room].clone();
                 let q = Question::YesNo { text: name.clone(), states: cells };
-                if let (Some(b), Some(scene)) = (&mut self.belief, &self.scene) {
+                if let Some(t) = &mut self.team {
+                    t.answers.push((room, usize::from(choice == 0)));
+                    self.recompute()?;
+                } else if let (Some(b), Some(scene)) = (&mut self.belief, &self.scene) {
                     let mut probs = b.probs().to_vec();
                     // The choices are ["yes", "no"]; the question model's answer 1 is "yes".
                     self.query.update(&mut probs, &q, usize::from(choice == 0))?;
@@ -561,6 +685,10 @@ impl Node for Planner {
         if now.secs() >= self.params.max_seconds {
             ctx.log("gives up: out of time");
             return self.end(ctx, None, "out of time");
+        }
+        // Teammates start one second apart, so that they do not all choose the same first viewpoint.
+        if self.team.as_ref().is_some_and(|t| now.secs() < t.index as f64) {
+            return Ok(());
         }
         match &mut self.state {
             State::Idle => self.decide(ctx),

@@ -24,6 +24,7 @@ pub struct Simulator {
     ticks: u64,
     images: u64,
     seed: u64,
+    owns_doors: bool,
 }
 
 impl Simulator {
@@ -50,9 +51,33 @@ impl Simulator {
             ticks: 0,
             images: 0,
             seed,
+            owns_doors: true,
         };
         sim.stamp_objects(0.0);
         Ok(sim)
+    }
+
+    /// The body starts at `start` instead of the world's start (another robot of a team).
+    pub fn starting_at(mut self, start: hri_nav::Pose2) -> Result<Simulator> {
+        self.body = Body::new(start, self.body.params().clone(), self.seed)?;
+        Ok(self)
+    }
+
+    /// The body of a second robot in the same world: the doors are another simulator's (this one follows
+    /// `world/doors` instead of the schedule and does not take door requests).
+    pub fn following_doors(mut self) -> Simulator {
+        self.owns_doors = false;
+        self.doors.clear();
+        self
+    }
+
+    fn set_door(&mut self, door: &str, closed: bool) -> Result<()> {
+        if closed {
+            self.world.layout.close_door(&mut self.map, door)?;
+        } else {
+            self.world.layout.open_door(&mut self.map, door)?;
+        }
+        Ok(())
     }
 
     /// `solid` from `map` and the objects where they are at `t` (cells whose centre is within an
@@ -86,7 +111,11 @@ impl Node for Simulator {
 
     fn interface(&self) -> Interface {
         Interface::new(
-            &["cmd_vel", "camera/capture", "world/door_commands"],
+            &[
+                "cmd_vel",
+                "camera/capture",
+                if self.owns_doors { "world/door_commands" } else { "world/doors" },
+            ],
             &["odom", "scan", "base_pose_ground_truth", "camera/image", "world/doors"],
             Some(CYCLE),
         )
@@ -100,9 +129,13 @@ impl Node for Simulator {
         match msg {
             Message::Twist(t) => self.cmd = *t,
             // Someone opened or closed a door: it happens at the next cycle.
-            Message::Door(d) => {
+            Message::Door(d) if self.owns_doors => {
                 let at_s = ctx.now().secs();
                 self.doors.insert(0, DoorEvent { door: d.door.clone(), at_s, closes: d.closed });
+            }
+            Message::Door(d) => {
+                self.set_door(&d.door, d.closed)?;
+                self.stamp_objects(ctx.now().secs());
             }
             Message::Capture(c) => {
                 let Some(cam) = &self.camera else { return Ok(()) };
@@ -139,11 +172,7 @@ impl Node for Simulator {
         while self.doors.first().is_some_and(|d| d.at_s <= t) {
             changed = true;
             let d = self.doors.remove(0);
-            if d.closes {
-                self.world.layout.close_door(&mut self.map, &d.door)?;
-            } else {
-                self.world.layout.open_door(&mut self.map, &d.door)?;
-            }
+            self.set_door(&d.door, d.closes)?;
             ctx.log(format!("{} {}", d.door, if d.closes { "closes" } else { "opens" }));
             ctx.publish("world/doors", Message::Door(DoorMsg { door: d.door, closed: d.closes }))?;
         }
