@@ -1,0 +1,3 @@
+# A person's answer (topic human/answer).
+uint64 id              # the question's id
+int32 choice           # index into the question's choices; -1: no answer in time

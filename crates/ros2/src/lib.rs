@@ -1,0 +1,69 @@
+//! # hri-ros2: the runtime's topics as ROS 2 messages
+//!
+//! ROS 2 nodes talk over DDS with topics named `rt/<topic>`, types named `pkg::msg::dds_::Name_` and
+//! payloads in plain CDR (XCDR1) with a 4-byte encapsulation header. This crate holds the ROS 2 message
+//! types that the runtime's topics map to ([`types`]: the standard ones — `nav_msgs/OccupancyGrid`,
+//! `sensor_msgs/LaserScan`, `geometry_msgs/PoseWithCovarianceStamped`, `geometry_msgs/Twist`,
+//! `sensor_msgs/Image`, `nav_msgs/Odometry`, `rcl_interfaces/Log` — and ours, `hri_msgs/VPack`, `Belief`,
+//! `HumanQuery`, `HumanAnswer`, `MoveResult`, `Goal`, whose `.msg` files ship in `msg/`), the mapping of
+//! each runtime topic to its DDS topic, type name and QoS ([`ros_topic`]), and the conversion of a runtime
+//! [`hri_runtime::msg::Message`] to the CDR bytes a ROS 2 node would send and back ([`encode`], [`decode`]). The DDS
+//! transport itself (participants, discovery on loopback) is the next step of issue 7.
+//!
+//! ```
+//! use hri_runtime::msg::{Message, Time};
+//! use hri_nav::Twist;
+//!
+//! let cmd = Message::Twist(Twist { linear: 0.5, angular: -0.25 });
+//! let topic = hri_ros2::ros_topic("cmd_vel")?;
+//! assert_eq!((topic.dds_name.as_str(), topic.type_name), ("rt/cmd_vel", "geometry_msgs::msg::dds_::Twist_"));
+//! let bytes = hri_ros2::encode("cmd_vel", &cmd, Time::ZERO)?;
+//! assert_eq!(bytes.len(), 4 + 6 * 8); // the encapsulation header, then six float64
+//! assert_eq!(hri_ros2::decode("cmd_vel", &bytes)?, cmd);
+//! # Ok::<(), hri_ros2::Error>(())
+//! ```
+
+mod convert;
+pub mod types;
+
+pub use convert::{BRIDGED, RosTopic, decode, encode, ros_topic};
+
+/// Everything that can fail in `hri-ros2`.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A runtime topic without a ROS 2 mapping yet.
+    #[error("topic `{0}` has no ROS 2 mapping; bridged topics: {1}")]
+    NotBridged(String, String),
+    /// The message's kind is not what the topic carries.
+    #[error("topic `{topic}` carries {expected}, not this {found:?} message")]
+    WrongMessage {
+        /// The topic.
+        topic: String,
+        /// Its ROS 2 type.
+        expected: &'static str,
+        /// What was given.
+        found: hri_runtime::msg::MessageKind,
+    },
+    /// Bytes that are not the CDR of the topic's type.
+    #[error("topic `{topic}`: the payload is not a CDR-encoded {type_name}: {message}")]
+    Cdr {
+        /// The topic.
+        topic: String,
+        /// Its ROS 2 type.
+        type_name: &'static str,
+        /// The decoder's message.
+        message: String,
+    },
+    /// A ROS 2 message whose values do not make a runtime message (e.g. a map of the wrong size).
+    #[error("topic `{topic}`: {message}")]
+    Value {
+        /// The topic.
+        topic: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// `Result` with [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,285 @@
+//! The CDR of every bridged topic against an independent implementation: Eclipse Cyclone DDS's Python
+//! binding (installed by `scripts/ros2-venv`, which `.ci/run` runs) decodes our bytes field by field and
+//! encodes the same values, which must be our bytes exactly; our decoder reads its bytes back.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use hri_nav::{Cell, LaserScan, MoveResult, Pose2, PoseEstimate, Twist};
+use hri_ros2::types as ros;
+use hri_runtime::msg::*;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Every bridged topic with a message that exercises its fields.
+fn samples() -> Vec<(&'static str, Message)> {
+    vec![
+        ("cmd_vel", Message::Twist(Twist { linear: 0.5, angular: -0.25 })),
+        ("robot2/cmd_vel", Message::Twist(Twist { linear: -0.1, angular: 1.5 })),
+        (
+            "map",
+            Message::Map(MapMsg {
+                width: 5,
+                height: 3,
+                resolution: 0.05,
+                origin: Pose2 { x: -1.5, y: 2.25, yaw: 0.3 },
+                data: vec![-1, 0, 100, 50, 0, 0, 0, 100, -1, 0, 0, 0, 0, 100, 100],
+            }),
+        ),
+        (
+            "scan",
+            Message::Scan(LaserScan {
+                angle_min: -std::f64::consts::PI,
+                angle_increment: 0.5,
+                range_max: 8.0,
+                ranges: vec![0.5, 1.25, 8.0, 3.0],
+            }),
+        ),
+        (
+            "odom",
+            Message::Odometry(Odometry {
+                pose: Pose2 { x: 1.0, y: -2.0, yaw: 1.0 },
+                twist: Twist { linear: 0.3, angular: 0.1 },
+            }),
+        ),
+        ("base_pose_ground_truth", Message::Pose(Pose2 { x: 4.5, y: 0.5, yaw: -2.0 })),
+        (
+            "amcl_pose",
+            Message::PoseEstimate(PoseEstimate {
+                pose: Pose2 { x: 3.0, y: 4.0, yaw: -0.5 },
+                covariance: [[0.01, 0.001, 0.0], [0.001, 0.02, 0.0], [0.0, 0.0, 0.005]],
+            }),
+        ),
+        (
+            "move_base/goal",
+            Message::Goal(Goal {
+                id: 7,
+                pose: Pose2 { x: 2.0, y: 3.0, yaw: 0.0 },
+                from: "robot/vs_planner".into(),
+            }),
+        ),
+        (
+            "move_base/result",
+            Message::GoalResult(GoalResult {
+                id: 7,
+                result: MoveResult::NotArrived { reason: "no path to the goal".into() },
+            }),
+        ),
+        (
+            "navigation_goals",
+            Message::Goal(Goal { id: 1, pose: Pose2 { x: 0.5, y: 0.5, yaw: 1.57 }, from: "a person".into() }),
+        ),
+        (
+            "v_pack",
+            Message::VPack(VPack {
+                image_id: 12,
+                capture_id: 3,
+                detections: vec![
+                    Detection { class: "blue box".into(), distance: 1.75, bearing: -0.4, probability: 0.93 },
+                    Detection { class: "red cup".into(), distance: 3.5, bearing: 2.0, probability: 0.4 },
+                ],
+                rois: vec![Roi { x: 10, y: 20, w: 30, h: 40 }],
+            }),
+        ),
+        (
+            "camera/image",
+            Message::Image(ImageMsg {
+                id: 9,
+                capture_id: 3,
+                yaw_offset: 1.0471975511965976,
+                width: 2,
+                height: 2,
+                rgb: (0..12).collect(),
+            }),
+        ),
+        (
+            "belief",
+            Message::Belief(BeliefMsg {
+                sender: "robot2".into(),
+                seq: 4,
+                width: 2,
+                height: 2,
+                probs: vec![0.1, 0.2, 0.3, 0.4],
+                index: 1,
+                evidence: vec![-0.5, 0.0, 0.25, -2.0],
+                position: Some(Cell::new(1, 0)),
+            }),
+        ),
+        (
+            "human/query",
+            Message::HumanQuery(HumanQuery {
+                id: 5,
+                text: "Is the blue box in room 3?".into(),
+                subject: "room 3".into(),
+                choices: vec!["yes".into(), "no".into()],
+                timeout_s: 30.0,
+            }),
+        ),
+        ("human/answer", Message::HumanAnswer(HumanAnswer { id: 5, choice: Some(1) })),
+        ("human/answer", Message::HumanAnswer(HumanAnswer { id: 6, choice: None })),
+        ("rosout", Message::Log(LogMsg { node: "vs_planner".into(), text: "declares the target".into() })),
+    ]
+}
+
+/// The bytes' value as our ROS type, as JSON for the Python side.
+fn json_of<T: Serialize + DeserializeOwned>(bytes: &[u8]) -> serde_json::Value {
+    serde_json::to_value(cdr::deserialize::<T>(bytes).unwrap()).unwrap()
+}
+
+fn value_of(type_name: &str, bytes: &[u8]) -> serde_json::Value {
+    match type_name {
+        "geometry_msgs::msg::dds_::Twist_" => json_of::<ros::Twist>(bytes),
+        "nav_msgs::msg::dds_::OccupancyGrid_" => json_of::<ros::OccupancyGrid>(bytes),
+        "sensor_msgs::msg::dds_::LaserScan_" => json_of::<ros::LaserScan>(bytes),
+        "nav_msgs::msg::dds_::Odometry_" => json_of::<ros::Odometry>(bytes),
+        "geometry_msgs::msg::dds_::PoseWithCovarianceStamped_" => {
+            json_of::<ros::PoseWithCovarianceStamped>(bytes)
+        }
+        "hri_msgs::msg::dds_::Goal_" => json_of::<ros::Goal>(bytes),
+        "hri_msgs::msg::dds_::MoveResult_" => json_of::<ros::MoveResult>(bytes),
+        "hri_msgs::msg::dds_::VPack_" => json_of::<ros::VPack>(bytes),
+        "sensor_msgs::msg::dds_::Image_" => json_of::<ros::Image>(bytes),
+        "hri_msgs::msg::dds_::Belief_" => json_of::<ros::Belief>(bytes),
+        "hri_msgs::msg::dds_::HumanQuery_" => json_of::<ros::HumanQuery>(bytes),
+        "hri_msgs::msg::dds_::HumanAnswer_" => json_of::<ros::HumanAnswer>(bytes),
+        "rcl_interfaces::msg::dds_::Log_" => json_of::<ros::Log>(bytes),
+        other => panic!("no sample type for {other}"),
+    }
+}
+
+fn python() -> PathBuf {
+    let out = Command::new(root().join("scripts/ros2-venv")).output().expect("run scripts/ros2-venv");
+    assert!(out.status.success(), "scripts/ros2-venv failed: {}", String::from_utf8_lossy(&out.stderr));
+    PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
+}
+
+#[test]
+fn cyclone_dds_reads_our_cdr_field_by_field_and_writes_the_same_bytes() {
+    let dir = std::env::temp_dir().join(format!("hri-ros2-interop-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let stamp = Time(12_345_678);
+    let mut expected = Vec::new();
+    for (i, (topic, msg)) in samples().into_iter().enumerate() {
+        let t = hri_ros2::ros_topic(topic).unwrap();
+        let bytes = hri_ros2::encode(topic, &msg, stamp).unwrap();
+        let name = format!("{i:02}-{}", topic.replace('/', "_"));
+        std::fs::write(dir.join(format!("{name}.cdr")), &bytes).unwrap();
+        let spec = serde_json::json!({ "type": t.type_name, "value": value_of(t.type_name, &bytes) });
+        std::fs::write(dir.join(format!("{name}.json")), spec.to_string()).unwrap();
+        expected.push((name, topic, msg, bytes));
+    }
+    let out = Command::new(python()).arg(root().join("scripts/ros2_interop.py")).arg(&dir).output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "Cyclone disagreed:\n{text}");
+    eprintln!("{text}");
+    for (name, topic, msg, ours) in expected {
+        let theirs = std::fs::read(dir.join(format!("{name}.cyclone.cdr"))).unwrap();
+        assert_eq!(theirs, ours, "{name}: Cyclone's bytes differ from ours\n{text}");
+        let back = hri_ros2::decode(topic, &theirs).unwrap();
+        same(topic, &back, &msg);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Equal, except for what ROS 2 keeps in float32.
+fn same(topic: &str, a: &Message, b: &Message) {
+    match (a, b) {
+        (Message::Map(x), Message::Map(y)) => {
+            assert_eq!((x.width, x.height, &x.data), (y.width, y.height, &y.data));
+            assert!(
+                (x.resolution - y.resolution).abs() < 1e-7 && (x.origin.yaw - y.origin.yaw).abs() < 1e-12
+            );
+        }
+        (Message::Scan(x), Message::Scan(y)) => {
+            assert_eq!(x.ranges.len(), y.ranges.len());
+            assert!(x.ranges.iter().zip(&y.ranges).all(|(p, q)| (p - q).abs() < 1e-6));
+            assert!(
+                (x.angle_min - y.angle_min).abs() < 1e-6
+                    && (x.angle_increment - y.angle_increment).abs() < 1e-6
+            );
+        }
+        (Message::Odometry(x), Message::Odometry(y)) => {
+            assert!((x.pose.yaw - y.pose.yaw).abs() < 1e-12 && x.pose.x == y.pose.x && x.twist == y.twist);
+        }
+        (Message::PoseEstimate(x), Message::PoseEstimate(y)) => {
+            assert!((x.pose.yaw - y.pose.yaw).abs() < 1e-12 && x.covariance == y.covariance);
+        }
+        (Message::Pose(x), Message::Pose(y)) => assert!((x.yaw - y.yaw).abs() < 1e-12 && x.x == y.x),
+        (Message::Goal(x), Message::Goal(y)) => {
+            assert!(x.id == y.id && x.from == y.from && (x.pose.yaw - y.pose.yaw).abs() < 1e-12)
+        }
+        _ => assert_eq!(a, b, "{topic}"),
+    }
+}
+
+#[test]
+fn names_types_and_qos_follow_ros2_and_bad_input_is_an_error_not_a_panic() {
+    let t = hri_ros2::ros_topic("robot3/amcl_pose").unwrap();
+    assert_eq!(t.dds_name, "rt/robot3/amcl_pose");
+    assert_eq!(t.type_name, "geometry_msgs::msg::dds_::PoseWithCovarianceStamped_");
+    let map = hri_ros2::ros_topic("map").unwrap();
+    assert_eq!(
+        (map.qos.reliability, map.qos.durability),
+        (Reliability::Reliable, Durability::TransientLocal)
+    );
+    assert_eq!(hri_ros2::ros_topic("scan").unwrap().qos.reliability, Reliability::BestEffort);
+    let e = hri_ros2::ros_topic("planner/status").unwrap_err().to_string();
+    assert!(e.contains("no ROS 2 mapping") && e.contains("v_pack"), "{e}");
+    let e =
+        hri_ros2::encode("cmd_vel", &Message::Log(LogMsg { node: "a".into(), text: "b".into() }), Time::ZERO)
+            .unwrap_err();
+    assert!(e.to_string().contains("geometry_msgs::msg::dds_::Twist_"), "{e}");
+    // Truncated, garbage and mis-sized payloads.
+    let good = hri_ros2::encode("map", &samples()[2].1, Time::ZERO).unwrap();
+    for cut in [0, 3, 4, 20, good.len() - 1] {
+        assert!(hri_ros2::decode("map", &good[..cut]).is_err(), "{cut} bytes");
+    }
+    assert!(hri_ros2::decode("v_pack", &[0, 1, 0, 0, 0xff, 0xff, 0xff, 0xff, 1, 2]).is_err());
+    // A twist with its header and 48 bytes of float64 as ROS 2 sends it.
+    let bytes = hri_ros2::encode("cmd_vel", &samples()[0].1, Time::ZERO).unwrap();
+    let mut golden = vec![0u8, 1, 0, 0];
+    for v in [0.5f64, 0.0, 0.0, 0.0, 0.0, -0.25] {
+        golden.extend(v.to_le_bytes());
+    }
+    assert_eq!(bytes, golden);
+}
+
+mod round_trip {
+    use hri_nav::Twist;
+    use hri_runtime::msg::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn runtime_messages_survive_the_trip_through_cdr(
+            v in -1e6f64..1e6, w in -10.0f64..10.0, id in any::<u64>(), text in "\\PC{0,40}",
+            probs in proptest::collection::vec(0.0f64..1.0, 0..50), choice in proptest::option::of(0usize..5),
+        ) {
+            let msgs = [
+                ("cmd_vel", Message::Twist(Twist { linear: v, angular: w })),
+                ("human/query", Message::HumanQuery(HumanQuery { id, text: text.clone(), subject: text.clone(), choices: vec![text.clone(); 3], timeout_s: w.abs() })),
+                ("human/answer", Message::HumanAnswer(HumanAnswer { id, choice })),
+                ("belief", Message::Belief(BeliefMsg { sender: text.clone(), seq: id, width: probs.len(), height: 1, probs: probs.clone(), index: 2, evidence: probs.clone(), position: None })),
+                ("v_pack", Message::VPack(VPack { image_id: id, capture_id: 1, detections: vec![Detection { class: text.clone(), distance: v, bearing: w, probability: 0.5 }], rois: vec![] })),
+                ("rosout", Message::Log(LogMsg { node: text.clone(), text })),
+            ];
+            for (topic, m) in msgs {
+                let bytes = hri_ros2::encode(topic, &m, Time(id % 1_000_000_000_000)).unwrap();
+                prop_assert_eq!(hri_ros2::decode(topic, &bytes).unwrap(), m);
+            }
+        }
+
+        #[test]
+        fn any_bytes_decode_to_a_message_or_an_error(bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
+            for (topic, _) in hri_ros2::BRIDGED {
+                let _ = hri_ros2::decode(topic, &bytes);
+            }
+        }
+    }
+}
