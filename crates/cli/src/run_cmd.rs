@@ -21,6 +21,17 @@ pub enum HumanKind {
     Terminal,
 }
 
+/// Where the nodes' messages go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BusKind {
+    /// The in-process bus only.
+    Inproc,
+    /// The in-process bus, every bridged topic mirrored to ROS 2 over DDS (`rt/<topic>`, ROS 2 types and
+    /// QoS; loopback only) and `navigation_goals` taken from DDS, so a ROS 2 system sees the robot and can
+    /// send it goals.
+    Ros2,
+}
+
 /// Arguments shared by the commands that build the robot.
 #[derive(Args, Debug, Clone)]
 pub struct WorldArgs {
@@ -61,6 +72,12 @@ pub struct RunArgs {
     /// Pace the run by the wall clock (optionally faster: `--realtime 4` runs four virtual seconds per second).
     #[arg(long, num_args = 0..=1, default_missing_value = "1")]
     pub realtime: Option<f64>,
+    /// Where the messages go.
+    #[arg(long, value_enum, default_value_t = BusKind::Inproc)]
+    pub bus: BusKind,
+    /// The DDS domain with `--bus ros2` (ROS 2's ROS_DOMAIN_ID).
+    #[arg(long, default_value_t = 0)]
+    pub domain: u16,
     /// Declare the target's cell when its probability reaches this.
     #[arg(long, default_value_t = 0.95)]
     pub declare_at: f64,
@@ -120,10 +137,22 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
     let mut print = |r: &Record| {
         if let Message::Log(l) = &r.msg {
-            println!("[{:>6.1} s] {:<11} {}", r.t.secs(), l.node, l.text);
+            // A closed pipe (`| head`) stops the printing, not the run.
+            let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", r.t.secs(), l.node, l.text);
         }
     };
-    let outcome = run_mission_with(&world, &params, args.world.seed, person, &mut print)?;
+    let mut extra: Vec<Box<dyn hri_runtime::Node>> = Vec::new();
+    if args.bus == BusKind::Ros2 {
+        let bridge = ros2_bridge(&world, &params, args.world.seed, args.domain)?;
+        println!(
+            "ROS 2 over DDS (domain {}, loopback): {} topics published as rt/<topic>, {} taken from DDS",
+            args.domain,
+            bridge.1,
+            bridge.2.join(", ")
+        );
+        extra.push(Box::new(bridge.0));
+    }
+    let outcome = run_mission_with(&world, &params, args.world.seed, person, extra, &mut print)?;
     let r = &outcome.report;
     println!(
         "\n{}: {:.0} virtual s ({:.1} s of computing), {:.1} m driven, {} scene analyses, {} questions, {} navigation goals ({} arrived), largest localisation error {:.2} m",
@@ -151,6 +180,42 @@ pub fn run(args: &RunArgs) -> Result<()> {
         outcome.recording.records.len()
     );
     Ok(())
+}
+
+/// The bridge for `--bus ros2`: every bridged topic the robot's nodes publish goes out; `navigation_goals`
+/// (each robot's) comes in.
+fn ros2_bridge(
+    world: &World,
+    params: &MissionParams,
+    seed: u64,
+    domain: u16,
+) -> Result<(hri_ros2::dds::DdsBridge, usize, Vec<String>)> {
+    let nodes = mission_nodes(world, params, seed, Person::simulated(world, 0))?;
+    let mut outgoing: Vec<String> = Vec::new();
+    let mut incoming: Vec<String> = Vec::new();
+    for n in &nodes {
+        let i = n.interface();
+        for t in i.publishes {
+            if hri_ros2::ros_topic(&t).is_ok() && !outgoing.contains(&t) {
+                outgoing.push(t);
+            }
+        }
+        for t in i.subscribes.into_iter().filter(|t| t.ends_with("navigation_goals")) {
+            if !incoming.contains(&t) {
+                incoming.push(t);
+            }
+        }
+    }
+    outgoing.push("rosout".into());
+    outgoing.retain(|t| !incoming.contains(t));
+    outgoing.sort();
+    outgoing.dedup();
+    let out: Vec<&str> = outgoing.iter().map(String::as_str).collect();
+    let inc: Vec<&str> = incoming.iter().map(String::as_str).collect();
+    let params = hri_ros2::dds::DdsParams { domain, loopback_only: true };
+    let bridge = hri_ros2::dds::DdsBridge::new(&params, &out, &inc, hri_runtime::msg::Time(100_000))
+        .context("starting the ROS 2 bridge")?;
+    Ok((bridge, outgoing.len(), incoming))
 }
 
 fn write_report(

@@ -135,3 +135,66 @@ fn bad_input_gets_an_error_naming_the_file_and_the_field() {
     let (ok, text) = hri(&["run", "--declare-at", "1.2"]);
     assert!(!ok && text.contains("declare_at"), "{text}");
 }
+
+#[test]
+fn with_bus_ros2_a_dds_participant_sees_the_robot_and_the_run_is_the_same() {
+    use hri_runtime::msg::Message;
+    // A ROS 2 observer (our DDS participant, domain 17 on loopback) listening while the robot runs.
+    let params = hri_ros2::dds::DdsParams { domain: 17, loopback_only: true };
+    let mut dds = hri_ros2::dds::Dds::new(&params).unwrap();
+    for t in ["amcl_pose", "rosout", "map"] {
+        dds.subscribe(t).unwrap();
+    }
+    let bus = tempdir("bus-ros2");
+    let inproc = tempdir("bus-inproc");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args([
+            "run",
+            "--seed",
+            "2",
+            "--bus",
+            "ros2",
+            "--domain",
+            "17",
+            "--realtime",
+            "5",
+            "--out",
+            &bus.display().to_string(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (mut poses, mut logs, mut maps) = (0, 0, 0);
+    let start = std::time::Instant::now();
+    loop {
+        for t in ["amcl_pose", "rosout", "map"] {
+            for m in dds.take(t).unwrap() {
+                match m.unwrap() {
+                    Message::PoseEstimate(_) => poses += 1,
+                    Message::Log(_) => logs += 1,
+                    Message::Map(_) => maps += 1,
+                    other => panic!("{t}: {other:?}"),
+                }
+            }
+        }
+        if child.try_wait().unwrap().is_some() || start.elapsed().as_secs() > 60 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("ROS 2 over DDS (domain 17"));
+    let (ok, text) = hri(&["run", "--seed", "2", "--out", &inproc.display().to_string()]);
+    assert!(ok, "{text}");
+    assert!(poses > 10 && logs > 3 && maps >= 1, "poses {poses}, logs {logs}, maps {maps}");
+    // The bridge only watches: the run is the one the in-process bus makes.
+    let summary = |d: &PathBuf| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+        v.as_object_mut().unwrap().remove("params");
+        v
+    };
+    assert_eq!(summary(&bus), summary(&inproc));
+}

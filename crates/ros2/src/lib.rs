@@ -7,8 +7,8 @@
 //! `sensor_msgs/Image`, `nav_msgs/Odometry`, `rcl_interfaces/Log` — and ours, `hri_msgs/VPack`, `Belief`,
 //! `HumanQuery`, `HumanAnswer`, `MoveResult`, `Goal`, whose `.msg` files ship in `msg/`), the mapping of
 //! each runtime topic to its DDS topic, type name and QoS ([`ros_topic`]), and the conversion of a runtime
-//! [`hri_runtime::msg::Message`] to the CDR bytes a ROS 2 node would send and back ([`encode`], [`decode`]). The DDS
-//! transport itself (participants, discovery on loopback) is the next step of issue 7.
+//! [`hri_runtime::msg::Message`] to the CDR bytes a ROS 2 node would send and back ([`encode`], [`decode`]).
+//! With the `dds` feature (on by default), `dds` puts them on DDS with `rustdds`.
 //!
 //! ```
 //! use hri_runtime::msg::{Message, Time};
@@ -24,6 +24,8 @@
 //! ```
 
 mod convert;
+#[cfg(feature = "dds")]
+pub mod dds;
 pub mod types;
 
 pub use convert::{BRIDGED, RosTopic, decode, encode, ros_topic};
@@ -55,6 +57,9 @@ pub enum Error {
         /// The decoder's message.
         message: String,
     },
+    /// The DDS layer failed (participant, topic, writer or reader).
+    #[error("DDS: {0}")]
+    Dds(String),
     /// A ROS 2 message whose values do not make a runtime message (e.g. a map of the wrong size).
     #[error("topic `{topic}`: {message}")]
     Value {

@@ -233,21 +233,23 @@ pub fn run_mission(
     on_record: &mut dyn FnMut(&Record),
 ) -> Result<MissionOutcome> {
     let person = Person::simulated(world, seed ^ 0x9e0);
-    run_mission_with(world, params, seed, person, on_record)
+    run_mission_with(world, params, seed, person, Vec::new(), on_record)
 }
 
-/// [`run_mission`] with the person given (for example one at the terminal).
-pub fn run_mission_with(
+/// [`run_mission`] with the person given (for example one at the terminal) and extra nodes on the same bus
+/// (for example a bridge to ROS 2).
+pub fn run_mission_with<'a>(
     world: &World,
     params: &MissionParams,
     seed: u64,
     person: Person,
-    on_record: &mut dyn FnMut(&Record),
+    extra: Vec<Box<dyn Node + 'a>>,
+    on_record: &'a mut dyn FnMut(&Record),
 ) -> Result<MissionOutcome> {
     let nodes = mission_nodes(world, params, seed, person)?;
     let records = std::cell::RefCell::new(Vec::new());
     let mut ex = Executor::new(params.executor.clone())?;
-    for n in nodes {
+    for n in nodes.into_iter().chain(extra) {
         ex.add(n)?;
     }
     let graph = ex.graph();

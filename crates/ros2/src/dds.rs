@@ -1,0 +1,265 @@
+//! The runtime's topics on DDS (pure-Rust `rustdds`, no ROS installation): [`Dds`] holds one participant
+//! with a writer or reader per topic, carrying the CDR bytes of [`crate::encode`] untouched (a raw-payload
+//! adapter, so what goes on the wire is exactly what the interoperability test checked against Cyclone),
+//! with the topic's ROS 2 QoS. [`DdsBridge`] is a runtime node that mirrors bus topics to DDS and brings
+//! DDS topics onto the bus.
+
+use std::collections::BTreeMap;
+use std::net::{IpAddr, Ipv4Addr};
+
+use hri_runtime::msg::{Durability as RtDurability, Message, Reliability as RtReliability, Time};
+use hri_runtime::{Context, Interface, Node};
+use rustdds::bytes::Bytes;
+use rustdds::no_key::{
+    DataReader, DataWriter, Decode, DefaultDecoder, DeserializerAdapter, SerializerAdapter,
+};
+use rustdds::policy::{Durability, History, Reliability};
+use rustdds::{
+    DomainParticipant, DomainParticipantBuilder, QosPolicies, QosPolicyBuilder, RepresentationIdentifier,
+    TopicKind,
+};
+
+use crate::{Error, Result, ros_topic};
+
+/// A CDR payload with its encapsulation header, as [`crate::encode`] makes it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Payload(pub Vec<u8>);
+
+/// Passes payloads through: `rustdds` writes the encapsulation header itself, so the body goes as it is,
+/// and a received body gets its header back for [`crate::decode`].
+pub struct RawCdr;
+
+/// The error of the raw adapter (a payload shorter than its header).
+#[derive(Debug, thiserror::Error)]
+#[error("a CDR payload of {0} bytes has no encapsulation header")]
+pub struct RawError(usize);
+
+impl SerializerAdapter<Payload> for RawCdr {
+    type Error = RawError;
+    fn output_encoding() -> RepresentationIdentifier {
+        RepresentationIdentifier::CDR_LE
+    }
+    fn to_bytes(value: &Payload) -> std::result::Result<Bytes, RawError> {
+        value.0.get(4..).map(Bytes::copy_from_slice).ok_or(RawError(value.0.len()))
+    }
+}
+
+impl DeserializerAdapter<Payload> for RawCdr {
+    type Error = RawError;
+    type Decoded = Payload;
+    fn supported_encodings() -> &'static [RepresentationIdentifier] {
+        &[RepresentationIdentifier::CDR_LE, RepresentationIdentifier::CDR_BE]
+    }
+    fn transform_decoded(decoded: Payload) -> Payload {
+        decoded
+    }
+}
+
+/// The decoder of [`RawCdr`].
+#[derive(Clone, Copy, Debug)]
+pub struct RawDecoder;
+
+impl<'de> Decode<'de, Payload> for RawDecoder {
+    type Error = RawError;
+    fn decode_bytes(
+        self,
+        input: &'de [u8],
+        encoding: RepresentationIdentifier,
+    ) -> std::result::Result<Payload, RawError> {
+        let mut bytes = encoding.to_bytes().to_vec();
+        bytes.extend([0, 0]);
+        bytes.extend_from_slice(input);
+        Ok(Payload(bytes))
+    }
+}
+
+impl DefaultDecoder<Payload> for RawCdr {
+    type Decoder = RawDecoder;
+    const DECODER: RawDecoder = RawDecoder;
+}
+
+/// Where the participant talks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DdsParams {
+    /// The DDS domain (ROS 2's `ROS_DOMAIN_ID`; ports 7400 + 250·domain).
+    pub domain: u16,
+    /// Discovery and data on 127.0.0.1 only (the tests' setting; a robot on a network turns it off).
+    pub loopback_only: bool,
+}
+
+impl Default for DdsParams {
+    fn default() -> Self {
+        DdsParams { domain: 0, loopback_only: true }
+    }
+}
+
+fn dds_err(what: &str, e: impl std::fmt::Debug) -> Error {
+    Error::Dds(format!("{what}: {e:?}"))
+}
+
+/// The QoS ROS 2 gives a runtime topic.
+fn qos_of(topic: &str) -> Result<QosPolicies> {
+    let q = ros_topic(topic)?.qos;
+    let reliability = match q.reliability {
+        RtReliability::Reliable => {
+            Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(100) }
+        }
+        RtReliability::BestEffort => Reliability::BestEffort,
+    };
+    let durability = match q.durability {
+        RtDurability::Volatile => Durability::Volatile,
+        RtDurability::TransientLocal => Durability::TransientLocal,
+    };
+    Ok(QosPolicyBuilder::new()
+        .reliability(reliability)
+        .durability(durability)
+        .history(History::KeepLast { depth: q.depth as i32 })
+        .build())
+}
+
+/// One DDS participant with a writer or a reader per runtime topic.
+pub struct Dds {
+    participant: DomainParticipant,
+    publisher: rustdds::Publisher,
+    subscriber: rustdds::Subscriber,
+    writers: BTreeMap<String, DataWriter<Payload, RawCdr>>,
+    readers: BTreeMap<String, DataReader<Payload, RawCdr>>,
+}
+
+impl Dds {
+    /// A participant in `params.domain`.
+    pub fn new(params: &DdsParams) -> Result<Dds> {
+        let mut b = DomainParticipantBuilder::new(params.domain);
+        if params.loopback_only {
+            b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+        }
+        let participant = b.build().map_err(|e| dds_err("creating the DDS participant", e))?;
+        let qos = QosPolicyBuilder::new().build();
+        let publisher = participant.create_publisher(&qos).map_err(|e| dds_err("creating a publisher", e))?;
+        let subscriber =
+            participant.create_subscriber(&qos).map_err(|e| dds_err("creating a subscriber", e))?;
+        Ok(Dds { participant, publisher, subscriber, writers: BTreeMap::new(), readers: BTreeMap::new() })
+    }
+
+    fn topic(&self, topic: &str) -> Result<(rustdds::Topic, QosPolicies)> {
+        let t = ros_topic(topic)?;
+        let qos = qos_of(topic)?;
+        let dds = self
+            .participant
+            .create_topic(t.dds_name.clone(), t.type_name.to_string(), &qos, TopicKind::NoKey)
+            .map_err(|e| dds_err(&format!("creating topic {}", t.dds_name), e))?;
+        Ok((dds, qos))
+    }
+
+    /// Starts writing `topic` (idempotent).
+    pub fn advertise(&mut self, topic: &str) -> Result<()> {
+        if !self.writers.contains_key(topic) {
+            let (t, qos) = self.topic(topic)?;
+            let w = self
+                .publisher
+                .create_datawriter_no_key::<Payload, RawCdr>(&t, Some(qos))
+                .map_err(|e| dds_err(&format!("creating a writer for {topic}"), e))?;
+            self.writers.insert(topic.to_string(), w);
+        }
+        Ok(())
+    }
+
+    /// Starts reading `topic` (idempotent).
+    pub fn subscribe(&mut self, topic: &str) -> Result<()> {
+        if !self.readers.contains_key(topic) {
+            let (t, qos) = self.topic(topic)?;
+            let r = self
+                .subscriber
+                .create_datareader_no_key::<Payload, RawCdr>(&t, Some(qos))
+                .map_err(|e| dds_err(&format!("creating a reader for {topic}"), e))?;
+            self.readers.insert(topic.to_string(), r);
+        }
+        Ok(())
+    }
+
+    /// Publishes `msg` on `topic` (advertising it first if needed), stamped `t`.
+    pub fn publish(&mut self, topic: &str, msg: &Message, t: Time) -> Result<()> {
+        self.advertise(topic)?;
+        let bytes = crate::encode(topic, msg, t)?;
+        let w = self.writers.get(topic).ok_or_else(|| dds_err("writer", topic))?;
+        w.write(Payload(bytes), None).map_err(|e| dds_err(&format!("writing {topic}"), e))
+    }
+
+    /// The messages that arrived on `topic` since the last call (subscribing first if needed); samples that
+    /// do not decode are returned as errors in place.
+    pub fn take(&mut self, topic: &str) -> Result<Vec<Result<Message>>> {
+        self.subscribe(topic)?;
+        let r = self.readers.get_mut(topic).ok_or_else(|| dds_err("reader", topic))?;
+        let mut out = Vec::new();
+        while let Some(s) = r.take_next_sample().map_err(|e| dds_err(&format!("reading {topic}"), e))? {
+            out.push(crate::decode(topic, &s.into_value().0));
+        }
+        Ok(out)
+    }
+}
+
+/// A runtime node that mirrors `outgoing` bus topics to DDS and, every tick, brings what arrived on the
+/// `incoming` DDS topics onto the bus.
+pub struct DdsBridge {
+    dds: Dds,
+    outgoing: Vec<String>,
+    incoming: Vec<String>,
+    period: Time,
+}
+
+impl DdsBridge {
+    /// A bridge with its own participant. A topic cannot be both outgoing and incoming (the bridge would
+    /// hear itself).
+    pub fn new(params: &DdsParams, outgoing: &[&str], incoming: &[&str], period: Time) -> Result<DdsBridge> {
+        if let Some(t) = outgoing.iter().find(|t| incoming.contains(t)) {
+            return Err(Error::Value { topic: t.to_string(), message: "both outgoing and incoming".into() });
+        }
+        let mut dds = Dds::new(params)?;
+        for t in outgoing {
+            dds.advertise(t)?;
+        }
+        for t in incoming {
+            dds.subscribe(t)?;
+        }
+        Ok(DdsBridge {
+            dds,
+            outgoing: outgoing.iter().map(|s| s.to_string()).collect(),
+            incoming: incoming.iter().map(|s| s.to_string()).collect(),
+            period,
+        })
+    }
+}
+
+impl Node for DdsBridge {
+    fn name(&self) -> &str {
+        "ros2_bridge"
+    }
+
+    fn interface(&self) -> Interface {
+        Interface {
+            subscribes: self.outgoing.clone(),
+            publishes: self.incoming.clone(),
+            period: Some(self.period),
+        }
+    }
+
+    fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> hri_runtime::Result<()> {
+        self.dds.publish(topic, msg, ctx.now()).map_err(bridge_err)
+    }
+
+    fn on_tick(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
+        for topic in self.incoming.clone() {
+            for m in self.dds.take(&topic).map_err(bridge_err)? {
+                match m {
+                    Ok(m) => ctx.publish(&topic, m)?,
+                    Err(e) => ctx.log(format!("dropped a sample on {topic}: {e}")),
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn bridge_err(e: Error) -> hri_runtime::Error {
+    hri_runtime::Error::Param { field: "ros2_bridge", message: e.to_string() }
+}
