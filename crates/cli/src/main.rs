@@ -5,6 +5,7 @@ mod experiment;
 mod feedback_cmd;
 mod plot;
 mod pomdp_cmd;
+mod ros2_cmd;
 mod run_cmd;
 mod search_cmd;
 mod sys;
@@ -30,6 +31,11 @@ enum Command {
     Graph(run_cmd::GraphArgs),
     /// Replays a recorded run node by node and checks that every node publishes exactly what it did.
     Replay(run_cmd::ReplayArgs),
+    /// ROS 2 over DDS: benchmarks.
+    Ros2 {
+        #[command(subcommand)]
+        command: ros2_cmd::Ros2Command,
+    },
     /// POMDP models: inspect, solve, simulate, benchmark.
     Pomdp {
         #[command(subcommand)]
@@ -59,6 +65,7 @@ fn main() {
         Command::Graph(args) => run_cmd::graph(&args),
         Command::Replay(args) => run_cmd::replay(&args),
         Command::Pomdp { command } => pomdp_cmd::run(command),
+        Command::Ros2 { command } => ros2_cmd::run(command),
         Command::Search { command } => search_cmd::run(command),
         Command::Feedback { command } => feedback_cmd::run(command),
         Command::Vision { command } => vision_cmd::run(command),

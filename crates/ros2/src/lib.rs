@@ -23,6 +23,8 @@
 //! # Ok::<(), hri_ros2::Error>(())
 //! ```
 
+#[cfg(feature = "dds")]
+pub mod bench;
 mod convert;
 #[cfg(feature = "dds")]
 pub mod dds;

@@ -129,3 +129,17 @@ fn cyclone_dds_and_we_exchange_twist_occupancy_grid_and_v_pack_on_loopback() {
         })
     );
 }
+
+#[test]
+fn the_benchmark_measures_every_payload_on_both_buses() {
+    use hri_ros2::bench::{bench_dds, bench_inprocess, bench_payloads};
+    let payloads = bench_payloads();
+    assert_eq!(payloads.len(), 3);
+    for (name, topic, msg) in payloads {
+        let a = bench_inprocess(name, topic, &msg, 5).unwrap();
+        assert_eq!((a.round_trips, a.bus), (5, "in-process"));
+        assert!(a.latency_us > 0.0 && a.rate_per_s > 0.0 && a.bytes > 200);
+        let b = bench_dds(name, topic, &msg, 3, 43, Duration::from_secs(5)).unwrap();
+        assert_eq!((b.round_trips, b.bytes), (3, a.bytes), "{name}");
+    }
+}
