@@ -219,9 +219,52 @@ class Log(IdlStruct, typename="rcl_interfaces::msg::dds_::Log_"):
     line: t.uint32
 
 
+@dataclass
+class Transform(IdlStruct, typename="geometry_msgs::msg::dds_::Transform_"):
+    translation: Vector3
+    rotation: Quaternion
+
+
+@dataclass
+class TransformStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TransformStamped_"):
+    header: Header
+    child_frame_id: str
+    transform: Transform
+
+
+@dataclass
+class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
+    transforms: t.sequence[TransformStamped]
+
+
+@dataclass
+class Capture(IdlStruct, typename="hri_msgs::msg::dds_::Capture_"):
+    id: t.uint64
+    views: t.uint32
+
+
+@dataclass
+class Door(IdlStruct, typename="hri_msgs::msg::dds_::Door_"):
+    door: str
+    closed: bool
+
+
+@dataclass
+class MissionStatus(IdlStruct, typename="hri_msgs::msg::dds_::MissionStatus_"):
+    declared: bool
+    cell_x: t.uint32
+    cell_y: t.uint32
+    probability: t.float64
+    point_x: t.float64
+    point_y: t.float64
+    analyses: t.uint64
+    reason: str
+
+
 TYPES = {cls.__idl_typename__: cls for cls in [Twist, OccupancyGrid, LaserScan, Image, Odometry,
                                                 PoseWithCovarianceStamped, VPack, Belief, HumanQuery,
-                                                HumanAnswer, MoveResult, Goal, Log]}
+                                                HumanAnswer, MoveResult, Goal, Log, TFMessage, Capture,
+                                                Door, MissionStatus]}
 
 
 def f32(x):

@@ -41,6 +41,11 @@ pub const BRIDGED: &[(&str, &str)] = &[
     ("human/query", "hri_msgs::msg::dds_::HumanQuery_"),
     ("human/answer", "hri_msgs::msg::dds_::HumanAnswer_"),
     ("rosout", "rcl_interfaces::msg::dds_::Log_"),
+    ("tf", "tf2_msgs::msg::dds_::TFMessage_"),
+    ("camera/capture", "hri_msgs::msg::dds_::Capture_"),
+    ("world/doors", "hri_msgs::msg::dds_::Door_"),
+    ("world/door_commands", "hri_msgs::msg::dds_::Door_"),
+    ("planner/status", "hri_msgs::msg::dds_::MissionStatus_"),
 ];
 
 /// The standard topic a (maybe namespaced) name is, and its ROS 2 type.
@@ -265,6 +270,35 @@ pub fn encode(topic: &str, msg: &Message, t: Time) -> Result<Vec<u8>> {
                 line: 0,
             },
         ),
+        ("tf", Message::Transform(tf)) => {
+            let p = pose(*tf);
+            let transform = ros::Transform {
+                translation: ros::Vector3 { x: p.position.x, y: p.position.y, z: 0.0 },
+                rotation: p.orientation,
+            };
+            let ts =
+                ros::TransformStamped { header: header(t, "map"), child_frame_id: "odom".into(), transform };
+            cdr(topic, ty, &ros::TFMessage { transforms: vec![ts] })
+        }
+        ("camera/capture", Message::Capture(c)) => cdr(topic, ty, &ros::Capture { id: c.id, views: c.views }),
+        ("world/doors" | "world/door_commands", Message::Door(d)) => {
+            cdr(topic, ty, &ros::Door { door: d.door.clone(), closed: d.closed })
+        }
+        ("planner/status", Message::Status(s)) => {
+            let ((cx, cy), p) = s.declared.map_or(((0, 0), 0.0), |(c, p)| ((c.x as u32, c.y as u32), p));
+            let (px, py) = s.point.unwrap_or((0.0, 0.0));
+            let m = ros::MissionStatus {
+                declared: s.declared.is_some(),
+                cell_x: cx,
+                cell_y: cy,
+                probability: p,
+                point_x: px,
+                point_y: py,
+                analyses: s.analyses as u64,
+                reason: s.reason.clone(),
+            };
+            cdr(topic, ty, &m)
+        }
         _ => Err(wrong()),
     }
 }
@@ -429,6 +463,39 @@ pub fn decode(topic: &str, bytes: &[u8]) -> Result<Message> {
         "rosout" => {
             let l: ros::Log = uncdr(topic, ty, bytes)?;
             Message::Log(LogMsg { node: l.name, text: l.msg })
+        }
+        "tf" => {
+            let m: ros::TFMessage = uncdr(topic, ty, bytes)?;
+            let Some(ts) =
+                m.transforms.iter().find(|t| t.header.frame_id == "map" && t.child_frame_id == "odom")
+            else {
+                return Err(value("no map → odom transform in the message".into()));
+            };
+            let tr = ts.transform;
+            let p = ros::Pose {
+                position: ros::Point { x: tr.translation.x, y: tr.translation.y, z: 0.0 },
+                orientation: tr.rotation,
+            };
+            Message::Transform(pose2(&p))
+        }
+        "camera/capture" => {
+            let c: ros::Capture = uncdr(topic, ty, bytes)?;
+            Message::Capture(msg::Capture { id: c.id, views: c.views })
+        }
+        "world/doors" | "world/door_commands" => {
+            let d: ros::Door = uncdr(topic, ty, bytes)?;
+            Message::Door(msg::DoorMsg { door: d.door, closed: d.closed })
+        }
+        "planner/status" => {
+            let s: ros::MissionStatus = uncdr(topic, ty, bytes)?;
+            Message::Status(msg::MissionStatus {
+                declared: s
+                    .declared
+                    .then(|| (hri_nav::Cell::new(s.cell_x as usize, s.cell_y as usize), s.probability)),
+                point: s.declared.then_some((s.point_x, s.point_y)),
+                analyses: s.analyses as usize,
+                reason: s.reason,
+            })
         }
         _ => return Err(not_bridged(topic)),
     })

@@ -283,3 +283,51 @@ impl Log {
     /// `rcl_interfaces/Log`'s INFO level.
     pub const INFO: u8 = 20;
 }
+
+/// `geometry_msgs/Transform`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Transform {
+    pub translation: Vector3,
+    pub rotation: Quaternion,
+}
+
+/// `geometry_msgs/TransformStamped`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TransformStamped {
+    pub header: Header,
+    pub child_frame_id: String,
+    pub transform: Transform,
+}
+
+/// `tf2_msgs/TFMessage` (topic `tf`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TFMessage {
+    pub transforms: Vec<TransformStamped>,
+}
+
+/// `hri_msgs/Capture` (topic `camera/capture`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Capture {
+    pub id: u64,
+    pub views: u32,
+}
+
+/// `hri_msgs/Door` (topics `world/doors`, `world/door_commands`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Door {
+    pub door: String,
+    pub closed: bool,
+}
+
+/// `hri_msgs/MissionStatus` (topic `planner/status`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MissionStatus {
+    pub declared: bool,
+    pub cell_x: u32,
+    pub cell_y: u32,
+    pub probability: f64,
+    pub point_x: f64,
+    pub point_y: f64,
+    pub analyses: u64,
+    pub reason: String,
+}

@@ -123,6 +123,28 @@ fn samples() -> Vec<(&'static str, Message)> {
         ("human/answer", Message::HumanAnswer(HumanAnswer { id: 5, choice: Some(1) })),
         ("human/answer", Message::HumanAnswer(HumanAnswer { id: 6, choice: None })),
         ("rosout", Message::Log(LogMsg { node: "vs_planner".into(), text: "declares the target".into() })),
+        ("tf", Message::Transform(Pose2 { x: 0.25, y: -0.5, yaw: 0.1 })),
+        ("camera/capture", Message::Capture(Capture { id: 8, views: 6 })),
+        ("world/doors", Message::Door(DoorMsg { door: "door 4".into(), closed: true })),
+        ("world/door_commands", Message::Door(DoorMsg { door: "door 4".into(), closed: false })),
+        (
+            "planner/status",
+            Message::Status(MissionStatus {
+                declared: Some((Cell::new(6, 2), 0.97)),
+                point: Some((3.6, 1.55)),
+                analyses: 7,
+                reason: "declared".into(),
+            }),
+        ),
+        (
+            "planner/status",
+            Message::Status(MissionStatus {
+                declared: None,
+                point: None,
+                analyses: 3,
+                reason: "out of time".into(),
+            }),
+        ),
     ]
 }
 
@@ -148,6 +170,10 @@ fn value_of(type_name: &str, bytes: &[u8]) -> serde_json::Value {
         "hri_msgs::msg::dds_::HumanQuery_" => json_of::<ros::HumanQuery>(bytes),
         "hri_msgs::msg::dds_::HumanAnswer_" => json_of::<ros::HumanAnswer>(bytes),
         "rcl_interfaces::msg::dds_::Log_" => json_of::<ros::Log>(bytes),
+        "tf2_msgs::msg::dds_::TFMessage_" => json_of::<ros::TFMessage>(bytes),
+        "hri_msgs::msg::dds_::Capture_" => json_of::<ros::Capture>(bytes),
+        "hri_msgs::msg::dds_::Door_" => json_of::<ros::Door>(bytes),
+        "hri_msgs::msg::dds_::MissionStatus_" => json_of::<ros::MissionStatus>(bytes),
         other => panic!("no sample type for {other}"),
     }
 }
@@ -210,7 +236,9 @@ fn same(topic: &str, a: &Message, b: &Message) {
         (Message::PoseEstimate(x), Message::PoseEstimate(y)) => {
             assert!((x.pose.yaw - y.pose.yaw).abs() < 1e-12 && x.covariance == y.covariance);
         }
-        (Message::Pose(x), Message::Pose(y)) => assert!((x.yaw - y.yaw).abs() < 1e-12 && x.x == y.x),
+        (Message::Pose(x), Message::Pose(y)) | (Message::Transform(x), Message::Transform(y)) => {
+            assert!((x.yaw - y.yaw).abs() < 1e-12 && x.x == y.x && x.y == y.y)
+        }
         (Message::Goal(x), Message::Goal(y)) => {
             assert!(x.id == y.id && x.from == y.from && (x.pose.yaw - y.pose.yaw).abs() < 1e-12)
         }
@@ -229,7 +257,7 @@ fn names_types_and_qos_follow_ros2_and_bad_input_is_an_error_not_a_panic() {
         (Reliability::Reliable, Durability::TransientLocal)
     );
     assert_eq!(hri_ros2::ros_topic("scan").unwrap().qos.reliability, Reliability::BestEffort);
-    let e = hri_ros2::ros_topic("planner/status").unwrap_err().to_string();
+    let e = hri_ros2::ros_topic("no/such/topic").unwrap_err().to_string();
     assert!(e.contains("no ROS 2 mapping") && e.contains("v_pack"), "{e}");
     let e =
         hri_ros2::encode("cmd_vel", &Message::Log(LogMsg { node: "a".into(), text: "b".into() }), Time::ZERO)
