@@ -29,6 +29,8 @@ enum Command {
     Run(run_cmd::RunArgs),
     /// The robot's node graph (nodes, topics, who publishes and subscribes what) as text, DOT or SVG.
     Graph(run_cmd::GraphArgs),
+    /// One of the robot's nodes in its own process, its topics on ROS 2 over DDS.
+    Node(run_cmd::NodeArgs),
     /// Replays a recorded run node by node and checks that every node publishes exactly what it did.
     Replay(run_cmd::ReplayArgs),
     /// ROS 2 over DDS: benchmarks.
@@ -64,6 +66,7 @@ fn main() {
         Command::Run(args) => run_cmd::run(&args),
         Command::Graph(args) => run_cmd::graph(&args),
         Command::Replay(args) => run_cmd::replay(&args),
+        Command::Node(args) => run_cmd::node(&args),
         Command::Pomdp { command } => pomdp_cmd::run(command),
         Command::Ros2 { command } => ros2_cmd::run(command),
         Command::Search { command } => search_cmd::run(command),

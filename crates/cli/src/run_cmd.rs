@@ -78,6 +78,10 @@ pub struct RunArgs {
     /// The DDS domain with `--bus ros2` (ROS 2's ROS_DOMAIN_ID).
     #[arg(long, default_value_t = 0)]
     pub domain: u16,
+    /// With `--bus ros2`: every node in its own process (`hri node`), one clock for all (real time, at
+    /// `--realtime`'s speed, default 1), this process recording what crosses DDS.
+    #[arg(long)]
+    pub processes: bool,
     /// Declare the target's cell when its probability reaches this.
     #[arg(long, default_value_t = 0.95)]
     pub declare_at: f64,
@@ -107,6 +111,9 @@ fn params_for(args: &WorldArgs, max_seconds: f64, realtime: Option<f64>, world: 
 }
 
 pub fn run(args: &RunArgs) -> Result<()> {
+    if args.processes {
+        return run_processes(args);
+    }
     let world = load_world(&args.world)?;
     let mut params = params_for(&args.world, args.max_seconds, args.realtime, &world);
     params.planner.declare_at = args.declare_at;
@@ -456,5 +463,214 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
         );
     }
     println!("{} messages; every node replayed exactly", rec.records.len());
+    Ok(())
+}
+
+/// The topics a node's bridge carries: what it publishes goes out; what it subscribes to comes in.
+fn bridge_topics(iface: &hri_runtime::Interface) -> (Vec<String>, Vec<String>) {
+    let mut outgoing: Vec<String> =
+        iface.publishes.iter().filter(|t| hri_ros2::ros_topic(t).is_ok()).cloned().collect();
+    outgoing.push("rosout".into());
+    outgoing.sort();
+    outgoing.dedup();
+    let mut incoming: Vec<String> = iface
+        .subscribes
+        .iter()
+        .filter(|t| hri_ros2::ros_topic(t).is_ok() && !outgoing.contains(t))
+        .cloned()
+        .collect();
+    incoming.sort();
+    incoming.dedup();
+    (outgoing, incoming)
+}
+
+fn now_unix_ms() -> u64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_millis() as u64)
+}
+
+/// Arguments of `hri node`.
+#[derive(Args, Debug)]
+pub struct NodeArgs {
+    /// The node (`hri graph` lists them: sim, amcl, move_base, vs_planner, ...; `robot2/amcl` in a team).
+    pub name: String,
+    #[command(flatten)]
+    pub world: WorldArgs,
+    /// The DDS domain.
+    #[arg(long, default_value_t = 0)]
+    pub domain: u16,
+    /// Speed of the clock against the wall clock.
+    #[arg(long, default_value_t = 1.0)]
+    pub realtime: f64,
+    /// Virtual time 0 at this wall-clock instant (ms since the Unix epoch; default: now). Processes of one
+    /// robot share it.
+    #[arg(long)]
+    pub epoch: Option<u64>,
+    /// Give up after this many virtual seconds.
+    #[arg(long, default_value_t = 900.0)]
+    pub max_seconds: f64,
+    /// Declare the target's cell when its probability reaches this.
+    #[arg(long, default_value_t = 0.95)]
+    pub declare_at: f64,
+}
+
+/// `hri node NAME --bus ros2`: one of the robot's nodes in this process, its topics on DDS.
+pub fn node(args: &NodeArgs) -> Result<()> {
+    let world = load_world(&args.world)?;
+    let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime), &world);
+    params.planner.declare_at = args.declare_at;
+    params.executor.epoch_unix_ms = Some(args.epoch.unwrap_or_else(now_unix_ms));
+    params.check().context("--realtime, --declare-at, --max-seconds")?;
+    let seed = args.world.seed;
+    let nodes = mission_nodes(&world, &params, seed, Person::simulated(&world, seed ^ 0x9e0))?;
+    let names: Vec<String> = nodes.iter().map(|n| n.name().to_string()).collect();
+    let Some(node) = nodes.into_iter().find(|n| n.name() == args.name) else {
+        bail!("no node `{}` in this robot; its nodes are {}", args.name, names.join(", "));
+    };
+    let (outgoing, incoming) = bridge_topics(&node.interface());
+    let out: Vec<&str> = outgoing.iter().map(String::as_str).collect();
+    let inc: Vec<&str> = incoming.iter().map(String::as_str).collect();
+    let dds = hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true };
+    let bridge = hri_ros2::dds::DdsBridge::new(&dds, &out, &inc, hri_runtime::msg::Time(20_000))
+        .context("starting the ROS 2 bridge")?
+        .stopping_on("planner/status")?;
+    let mut ex = Executor::new(params.executor.clone())?;
+    ex.add(node)?;
+    ex.add(Box::new(bridge))?;
+    let me = args.name.clone();
+    ex.observe(Box::new(move |r: &Record| {
+        if let Message::Log(l) = &r.msg
+            && l.node == me
+        {
+            let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", r.t.secs(), l.node, l.text);
+        }
+    }));
+    let summary = ex.run(hri_runtime::msg::Time::from_secs(args.max_seconds + 60.0), None)?;
+    // The last word out: what the node published as it stopped (the planner's verdict) reaches DDS.
+    ex.deliver_pending(hri_runtime::msg::Time::from_secs(0.01))?;
+    ex.finish()?;
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    eprintln!(
+        "{}: stopped at {:.1} s ({})",
+        args.name,
+        summary.end.secs(),
+        summary.stopped.map_or("time limit".into(), |s| s.1)
+    );
+    Ok(())
+}
+
+/// `hri run --bus ros2 --processes`: a process per node on one clock; this one records DDS and reports.
+fn run_processes(args: &RunArgs) -> Result<()> {
+    if args.bus != BusKind::Ros2 {
+        bail!("--processes needs --bus ros2 (the nodes of separate processes talk over DDS)");
+    }
+    let world = load_world(&args.world)?;
+    let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime.unwrap_or(1.0)), &world);
+    params.planner.declare_at = args.declare_at;
+    params.check().context("--robots, --declare-at, --max-seconds, --realtime")?;
+    let seed = args.world.seed;
+    let nodes = mission_nodes(&world, &params, seed, Person::simulated(&world, 0))?;
+    // Start in 4 s: time for every process to come up and discover the others.
+    let epoch = now_unix_ms() + 4000;
+    params.executor.epoch_unix_ms = Some(epoch);
+    let exe = std::env::current_exe().context("finding the hri executable")?;
+    let mut children = Vec::new();
+    let mut topics: Vec<String> = Vec::new();
+    for n in &nodes {
+        let i = n.interface();
+        topics.extend(i.publishes.iter().filter(|t| hri_ros2::ros_topic(t).is_ok()).cloned());
+        let mut cmd = std::process::Command::new(&exe);
+        cmd.args(["node", n.name(), "--world"]).arg(&args.world.world);
+        cmd.args(["--seed", &seed.to_string(), "--robots", &args.world.robots.to_string()]);
+        cmd.args(["--domain", &args.domain.to_string(), "--epoch", &epoch.to_string()]);
+        cmd.args(["--realtime", &args.realtime.unwrap_or(1.0).to_string()]);
+        cmd.args([
+            "--max-seconds",
+            &args.max_seconds.to_string(),
+            "--declare-at",
+            &args.declare_at.to_string(),
+        ]);
+        if args.world.vision {
+            cmd.arg("--vision");
+        }
+        if let Some(t) = &args.world.target {
+            cmd.args(["--target", t]);
+        }
+        if let Some(r) = &args.world.told {
+            cmd.args(["--told", r]);
+        }
+        cmd.stdout(std::process::Stdio::null());
+        children.push((
+            n.name().to_string(),
+            cmd.spawn().with_context(|| format!("starting `hri node {}`", n.name()))?,
+        ));
+    }
+    topics.push("rosout".into());
+    topics.sort();
+    topics.dedup();
+    println!(
+        "{} node processes on DDS domain {} (loopback), clock at {}x from the start in 4 s; recording {} topics",
+        children.len(),
+        args.domain,
+        args.realtime.unwrap_or(1.0),
+        topics.len()
+    );
+    let inc: Vec<&str> = topics.iter().map(String::as_str).collect();
+    let dds = hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true };
+    let recorder = hri_ros2::dds::DdsBridge::new(&dds, &[], &inc, hri_runtime::msg::Time(20_000))
+        .context("starting the recorder")?
+        .stopping_on("planner/status")?;
+    let records = std::cell::RefCell::new(Vec::new());
+    let outcome = {
+        let mut ex = Executor::new(params.executor.clone())?;
+        ex.add(Box::new(recorder))?;
+        let rec = &records;
+        ex.observe(Box::new(move |r: &Record| {
+            if let Message::Log(l) = &r.msg {
+                let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", r.t.secs(), l.node, l.text);
+            }
+            rec.borrow_mut().push(r.clone());
+        }));
+        let summary = ex.run(hri_runtime::msg::Time::from_secs(args.max_seconds + 60.0), None)?;
+        ex.finish()?;
+        summary
+    };
+    // Every process stops on the verdict; give them a moment, then make sure.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    for (name, mut c) in children {
+        while std::time::Instant::now() < deadline && c.try_wait()?.is_none() {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        if c.try_wait()?.is_none() {
+            eprintln!("{name} did not stop; killing it");
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+    let recording = Recording { records: records.into_inner(), stop: outcome.stopped };
+    let report = hri_runtime::mission::report_of(&world, params.planner.scene_block, &recording);
+    let mut graph_ex = Executor::new(ExecutorParams::default())?;
+    for n in nodes {
+        graph_ex.add(n)?;
+    }
+    let o = MissionOutcome { report, recording, graph: graph_ex.graph() };
+    let r = &o.report;
+    println!(
+        "\n{}: {:.0} virtual s, {:.1} m driven, {} questions, {} navigation goals (as recorded from DDS)",
+        if r.found {
+            "FOUND"
+        } else if r.declared.is_some() {
+            "WRONG PLACE DECLARED"
+        } else {
+            "NOT FOUND"
+        },
+        r.seconds,
+        r.distance_m,
+        r.questions.len(),
+        r.goals.len()
+    );
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    write_report(&dir, args, &world, &params, &o)?;
+    println!("report: {}/summary.json (recorded from DDS)", dir.display());
     Ok(())
 }

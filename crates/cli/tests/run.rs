@@ -198,3 +198,31 @@ fn with_bus_ros2_a_dds_participant_sees_the_robot_and_the_run_is_the_same() {
     };
     assert_eq!(summary(&bus), summary(&inproc));
 }
+
+#[test]
+fn every_node_in_its_own_process_over_dds_finds_the_target() {
+    let dir = tempdir("processes");
+    let (ok, text) = hri(&[
+        "run",
+        "--seed",
+        "2",
+        "--bus",
+        "ros2",
+        "--processes",
+        "--realtime",
+        "3",
+        "--domain",
+        "23",
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert!(ok && text.contains("7 node processes on DDS domain 23") && text.contains("FOUND"), "{text}");
+    assert!(!text.contains("did not stop"), "every process stops on the verdict: {text}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["found"], true, "{summary}");
+    let (ok, text) = hri(&["node", "nobody"]);
+    assert!(!ok && text.contains("no node `nobody`") && text.contains("vs_planner"), "{text}");
+    let (ok, text) = hri(&["run", "--processes"]);
+    assert!(!ok && text.contains("--processes needs --bus ros2"), "{text}");
+}

@@ -205,6 +205,7 @@ pub struct DdsBridge {
     outgoing: Vec<String>,
     incoming: Vec<String>,
     period: Time,
+    stop_on: Vec<String>,
 }
 
 impl DdsBridge {
@@ -226,7 +227,17 @@ impl DdsBridge {
             outgoing: outgoing.iter().map(|s| s.to_string()).collect(),
             incoming: incoming.iter().map(|s| s.to_string()).collect(),
             period,
+            stop_on: Vec::new(),
         })
+    }
+
+    /// Ends the run when a message arrives from DDS on `topic` (passed onto the bus first when `topic` is
+    /// incoming; only watched when the bridge also sends it, as a planner's bridge does with
+    /// `planner/status`): how a node in its own process learns that the mission is over.
+    pub fn stopping_on(mut self, topic: &str) -> Result<DdsBridge> {
+        self.dds.subscribe(topic)?;
+        self.stop_on.push(topic.to_string());
+        Ok(self)
     }
 }
 
@@ -248,10 +259,20 @@ impl Node for DdsBridge {
     }
 
     fn on_tick(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
+        for topic in self.stop_on.iter().filter(|t| !self.incoming.contains(t)).cloned().collect::<Vec<_>>() {
+            if self.dds.take(&topic).map_err(bridge_err)?.iter().any(Result::is_ok) {
+                ctx.stop(format!("{topic} arrived from DDS"));
+            }
+        }
         for topic in self.incoming.clone() {
             for m in self.dds.take(&topic).map_err(bridge_err)? {
                 match m {
-                    Ok(m) => ctx.publish(&topic, m)?,
+                    Ok(m) => {
+                        ctx.publish(&topic, m)?;
+                        if self.stop_on.contains(&topic) {
+                            ctx.stop(format!("{topic} arrived from DDS"));
+                        }
+                    }
                     Err(e) => ctx.log(format!("dropped a sample on {topic}: {e}")),
                 }
             }

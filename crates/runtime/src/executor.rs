@@ -46,11 +46,15 @@ pub struct ExecutorParams {
     pub min_latency: Time,
     /// Run no faster than the wall clock times this factor (`None`: as fast as possible).
     pub realtime: Option<f64>,
+    /// With `realtime`: virtual time 0 is this wall-clock instant (milliseconds since the Unix epoch), so
+    /// that executors in several processes keep one clock (`None`: when the run starts).
+    #[serde(default)]
+    pub epoch_unix_ms: Option<u64>,
 }
 
 impl Default for ExecutorParams {
     fn default() -> Self {
-        ExecutorParams { min_latency: Time(1), realtime: None }
+        ExecutorParams { min_latency: Time(1), realtime: None, epoch_unix_ms: None }
     }
 }
 
@@ -294,7 +298,19 @@ impl<'a> Executor<'a> {
                 }
             }
         }
-        self.wall_start = Some(Instant::now());
+        self.wall_start = Some(match self.params.epoch_unix_ms {
+            None => Instant::now(),
+            Some(ms) => {
+                let now =
+                    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+                let epoch = Duration::from_millis(ms);
+                // The instant of the epoch on the monotonic clock (later than now when it is ahead).
+                match now.checked_sub(epoch) {
+                    Some(past) => Instant::now().checked_sub(past).unwrap_or_else(Instant::now),
+                    None => Instant::now() + (epoch - now),
+                }
+            }
+        });
         for i in 0..self.nodes.len() {
             let n = &mut self.nodes[i];
             let mut ctx = Context::new(self.now, n.node.name(), &n.iface.publishes);
@@ -331,20 +347,7 @@ impl<'a> Executor<'a> {
             }
             self.events += 1;
             match item {
-                Item::Deliver { topic, msg } => {
-                    let subscribers =
-                        self.topics.get(&topic).map(|t| t.subscribers.clone()).unwrap_or_default();
-                    for i in subscribers {
-                        let n = &mut self.nodes[i];
-                        let mut ctx = Context::new(self.now, n.node.name(), &n.iface.publishes);
-                        n.node.on_message(&mut ctx, &topic, &msg).map_err(|e| failed(n.node.name(), e))?;
-                        let stop = ctx.stop.take();
-                        self.flush(i, ctx)?;
-                        if let Some(reason) = stop {
-                            self.stopped.get_or_insert((key.clone(), reason));
-                        }
-                    }
-                }
+                Item::Deliver { topic, msg } => self.deliver(&key, &topic, &msg)?,
                 Item::Tick(i) => {
                     let n = &mut self.nodes[i];
                     let mut ctx = Context::new(self.now, n.node.name(), &n.iface.publishes);
@@ -368,6 +371,38 @@ impl<'a> Executor<'a> {
             published: self.seq,
             events: self.events,
         })
+    }
+
+    fn deliver(&mut self, key: &EventKey, topic: &str, msg: &Message) -> Result<()> {
+        let subscribers = self.topics.get(topic).map(|t| t.subscribers.clone()).unwrap_or_default();
+        for i in subscribers {
+            let n = &mut self.nodes[i];
+            let mut ctx = Context::new(self.now, n.node.name(), &n.iface.publishes);
+            n.node.on_message(&mut ctx, topic, msg).map_err(|e| failed(n.node.name(), e))?;
+            let stop = ctx.stop.take();
+            self.flush(i, ctx)?;
+            if let Some(reason) = stop {
+                self.stopped.get_or_insert((key.clone(), reason));
+            }
+        }
+        Ok(())
+    }
+
+    /// After a stop, delivers the messages published up to `within` after it (no ticks): a node whose
+    /// messages leave the process (a bridge) gets the last word out, such as the planner's verdict.
+    pub fn deliver_pending(&mut self, within: Time) -> Result<()> {
+        let until = self.now.after(within);
+        while let Some(Reverse((key, _))) = self.queue.peek() {
+            if key.t > until {
+                break;
+            }
+            let Some(Reverse((key, id))) = self.queue.pop() else { break };
+            if let Some(Item::Deliver { topic, msg }) = self.items.remove(&id) {
+                self.now = key.t;
+                self.deliver(&key, &topic, &msg)?;
+            }
+        }
+        Ok(())
     }
 
     /// Ends the run: calls every node's `on_stop` (once; later calls do nothing).

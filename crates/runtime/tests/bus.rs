@@ -102,7 +102,7 @@ fn topics_are_typed_and_interfaces_are_enforced() {
     let e =
         ex.inject(Time::ZERO, None, "test", "no/such/topic", Message::Twist(Twist::default())).unwrap_err();
     assert!(e.to_string().contains("unknown topic `no/such/topic`"), "{e}");
-    assert!(Executor::new(ExecutorParams { min_latency: Time::ZERO, realtime: None }).is_err());
+    assert!(Executor::new(ExecutorParams { min_latency: Time::ZERO, ..ExecutorParams::default() }).is_err());
     assert!(Executor::new(ExecutorParams { realtime: Some(-1.0), ..ExecutorParams::default() }).is_err());
 }
 
