@@ -29,8 +29,11 @@ enum Command {
     Run(run_cmd::RunArgs),
     /// The robot's node graph (nodes, topics, who publishes and subscribes what) as text, DOT or SVG.
     Graph(run_cmd::GraphArgs),
-    /// One of the robot's nodes in its own process, its topics on ROS 2 over DDS.
+    /// One of the robot's nodes (or a team robot's nodes, or the shared world) in its own process, its topics
+    /// on ROS 2 over DDS.
     Node(run_cmd::NodeArgs),
+    /// A team of robot processes and a world process over DDS, with injected belief loss and process faults.
+    Team(run_cmd::TeamArgs),
     /// Replays a recorded run node by node and checks that every node publishes exactly what it did.
     Replay(run_cmd::ReplayArgs),
     /// ROS 2 over DDS: benchmarks.
@@ -67,6 +70,7 @@ fn main() {
         Command::Graph(args) => run_cmd::graph(&args),
         Command::Replay(args) => run_cmd::replay(&args),
         Command::Node(args) => run_cmd::node(&args),
+        Command::Team(args) => run_cmd::team(&args),
         Command::Pomdp { command } => pomdp_cmd::run(command),
         Command::Ros2 { command } => ros2_cmd::run(command),
         Command::Search { command } => search_cmd::run(command),

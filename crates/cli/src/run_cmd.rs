@@ -59,7 +59,7 @@ pub struct WorldArgs {
 }
 
 /// Arguments of `hri run`.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct RunArgs {
     #[command(flatten)]
     pub world: WorldArgs,
@@ -466,7 +466,9 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
     Ok(())
 }
 
-/// The topics a node's bridge carries: what it publishes goes out; what it subscribes to comes in.
+/// The topics a process's bridge carries: what its nodes publish goes out; what they subscribe to comes
+/// in, except what they publish themselves, unless every robot shares it (a team's `belief`, the person's
+/// questions): those come in from the others too.
 fn bridge_topics(iface: &hri_runtime::Interface) -> (Vec<String>, Vec<String>) {
     let mut outgoing: Vec<String> =
         iface.publishes.iter().filter(|t| hri_ros2::ros_topic(t).is_ok()).cloned().collect();
@@ -476,7 +478,10 @@ fn bridge_topics(iface: &hri_runtime::Interface) -> (Vec<String>, Vec<String>) {
     let mut incoming: Vec<String> = iface
         .subscribes
         .iter()
-        .filter(|t| hri_ros2::ros_topic(t).is_ok() && !outgoing.contains(t))
+        .filter(|t| {
+            hri_ros2::ros_topic(t).is_ok()
+                && (!iface.publishes.contains(t) || hri_runtime::remap::SHARED_TOPICS.contains(&t.as_str()))
+        })
         .cloned()
         .collect();
     incoming.sort();
@@ -511,6 +516,9 @@ pub struct NodeArgs {
     /// Declare the target's cell when its probability reaches this.
     #[arg(long, default_value_t = 0.95)]
     pub declare_at: f64,
+    /// Drop this fraction of the outgoing `belief` messages (injected loss).
+    #[arg(long)]
+    pub loss: Option<f64>,
 }
 
 /// `hri node NAME --bus ros2`: one of the robot's nodes in this process, its topics on DDS.
@@ -523,23 +531,61 @@ pub fn node(args: &NodeArgs) -> Result<()> {
     let seed = args.world.seed;
     let nodes = mission_nodes(&world, &params, seed, Person::simulated(&world, seed ^ 0x9e0))?;
     let names: Vec<String> = nodes.iter().map(|n| n.name().to_string()).collect();
-    let Some(node) = nodes.into_iter().find(|n| n.name() == args.name) else {
-        bail!("no node `{}` in this robot; its nodes are {}", args.name, names.join(", "));
-    };
-    let (outgoing, incoming) = bridge_topics(&node.interface());
+    // A node by name, a robot of a team by its namespace (`robot2`: all its nodes), or `world` (the
+    // nodes every robot shares: map_server, human).
+    let prefix = format!("{}/", args.name);
+    let exact = names.contains(&args.name);
+    let chosen: Vec<Box<dyn hri_runtime::Node>> = nodes
+        .into_iter()
+        .filter(|n| {
+            let name = n.name();
+            if exact {
+                name == args.name
+            } else if args.name == "world" {
+                !name.contains('/')
+            } else {
+                name.starts_with(&prefix)
+            }
+        })
+        .collect();
+    if chosen.is_empty() {
+        bail!(
+            "no node `{}` in this robot; its nodes are {} (or, in a team, a robot's namespace such as robot2, or `world`)",
+            args.name,
+            names.join(", ")
+        );
+    }
+    let mut iface = hri_runtime::Interface::default();
+    for n in &chosen {
+        let i = n.interface();
+        iface.publishes.extend(i.publishes);
+        iface.subscribes.extend(i.subscribes);
+    }
+    let (outgoing, incoming) = bridge_topics(&iface);
     let out: Vec<&str> = outgoing.iter().map(String::as_str).collect();
     let inc: Vec<&str> = incoming.iter().map(String::as_str).collect();
     let dds = hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true };
     let bridge = hri_ros2::dds::DdsBridge::new(&dds, &out, &inc, hri_runtime::msg::Time(20_000))
         .context("starting the ROS 2 bridge")?
         .stopping_on("planner/status")?;
+    let bridge = match args.loss {
+        Some(p) => bridge.with_loss(
+            "belief",
+            p,
+            seed ^ args.name.bytes().fold(0u64, |h, b| h.wrapping_mul(31) ^ u64::from(b)),
+        ),
+        None => bridge,
+    };
     let mut ex = Executor::new(params.executor.clone())?;
-    ex.add(node)?;
+    let mine: Vec<String> =
+        chosen.iter().map(|n| n.name().to_string()).chain(["ros2_bridge".to_string()]).collect();
+    for n in chosen {
+        ex.add(n)?;
+    }
     ex.add(Box::new(bridge))?;
-    let me = args.name.clone();
     ex.observe(Box::new(move |r: &Record| {
         if let Message::Log(l) = &r.msg
-            && l.node == me
+            && mine.contains(&l.node)
         {
             let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", r.t.secs(), l.node, l.text);
         }
@@ -564,7 +610,60 @@ fn run_processes(args: &RunArgs) -> Result<()> {
         bail!("--processes needs --bus ros2 (the nodes of separate processes talk over DDS)");
     }
     let world = load_world(&args.world)?;
-    let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime.unwrap_or(1.0)), &world);
+    let params = params_for(&args.world, args.max_seconds, Some(1.0), &world);
+    let names: Vec<String> = mission_nodes(&world, &params, args.world.seed, Person::simulated(&world, 0))?
+        .iter()
+        .map(|n| n.name().to_string())
+        .collect();
+    run_distributed(args, &names, None, &[])
+}
+
+/// A robot process killed at a virtual time and maybe restarted at another.
+#[derive(Clone, Debug)]
+pub struct Fault {
+    /// The process (`robot2`).
+    pub unit: String,
+    /// Virtual seconds it is killed at.
+    pub kill_at: f64,
+    /// Virtual seconds it is started again at.
+    pub restart_at: Option<f64>,
+}
+
+fn node_command(
+    exe: &Path,
+    args: &RunArgs,
+    unit: &str,
+    epoch: u64,
+    loss: Option<f64>,
+) -> std::process::Command {
+    let mut cmd = std::process::Command::new(exe);
+    cmd.args(["node", unit, "--world"]).arg(&args.world.world);
+    cmd.args(["--seed", &args.world.seed.to_string(), "--robots", &args.world.robots.to_string()]);
+    cmd.args(["--domain", &args.domain.to_string(), "--epoch", &epoch.to_string()]);
+    cmd.args(["--realtime", &args.realtime.unwrap_or(1.0).to_string()]);
+    cmd.args(["--max-seconds", &args.max_seconds.to_string(), "--declare-at", &args.declare_at.to_string()]);
+    if args.world.vision {
+        cmd.arg("--vision");
+    }
+    if let Some(t) = &args.world.target {
+        cmd.args(["--target", t]);
+    }
+    if let Some(r) = &args.world.told {
+        cmd.args(["--told", r]);
+    }
+    if let Some(p) = loss {
+        cmd.args(["--loss", &p.to_string()]);
+    }
+    cmd.stdout(std::process::Stdio::null());
+    cmd
+}
+
+/// Runs `units` (node names, robot namespaces, `world`) each in its own `hri node` process on one clock,
+/// with injected `loss` on the robots' beliefs and `faults`; this process records DDS and reports.
+fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: &[Fault]) -> Result<()> {
+    let world = load_world(&args.world)?;
+    let speed = args.realtime.unwrap_or(1.0);
+    let mut params = params_for(&args.world, args.max_seconds, Some(speed), &world);
     params.planner.declare_at = args.declare_at;
     params.check().context("--robots, --declare-at, --max-seconds, --realtime")?;
     let seed = args.world.seed;
@@ -573,45 +672,58 @@ fn run_processes(args: &RunArgs) -> Result<()> {
     let epoch = now_unix_ms() + 4000;
     params.executor.epoch_unix_ms = Some(epoch);
     let exe = std::env::current_exe().context("finding the hri executable")?;
-    let mut children = Vec::new();
+    let children = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    for unit in units {
+        let child = node_command(&exe, args, unit, epoch, loss.filter(|_| unit.starts_with("robot")))
+            .spawn()
+            .with_context(|| format!("starting `hri node {unit}`"))?;
+        children.lock().map_err(|_| anyhow::anyhow!("process table poisoned"))?.push((unit.clone(), child));
+    }
+    // Faults on the shared clock: kill, and maybe start again, at virtual times.
+    let at = move |t: f64| {
+        std::time::UNIX_EPOCH
+            + std::time::Duration::from_millis(epoch)
+            + std::time::Duration::from_secs_f64(t / speed)
+    };
+    for f in faults.iter().cloned() {
+        let (children, exe) = (children.clone(), exe.clone());
+        let restart = f.restart_at.map(|_| node_command(&exe, args, &f.unit, epoch, loss));
+        std::thread::spawn(move || {
+            let wait_until = |when: std::time::SystemTime| {
+                if let Ok(d) = when.duration_since(std::time::SystemTime::now()) {
+                    std::thread::sleep(d);
+                }
+            };
+            wait_until(at(f.kill_at));
+            if let Ok(mut c) = children.lock() {
+                for (unit, child) in c.iter_mut().filter(|(u, _)| *u == f.unit) {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    let _ =
+                        writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} killed ({unit})", f.kill_at, "fault");
+                }
+            }
+            if let (Some(r), Some(mut cmd)) = (f.restart_at, restart) {
+                wait_until(at(r));
+                if let (Ok(child), Ok(mut c)) = (cmd.spawn(), children.lock()) {
+                    let _ =
+                        writeln!(std::io::stdout(), "[{r:>6.1} s] {:<11} restarted ({})", "fault", f.unit);
+                    c.push((f.unit.clone(), child));
+                }
+            }
+        });
+    }
     let mut topics: Vec<String> = Vec::new();
     for n in &nodes {
-        let i = n.interface();
-        topics.extend(i.publishes.iter().filter(|t| hri_ros2::ros_topic(t).is_ok()).cloned());
-        let mut cmd = std::process::Command::new(&exe);
-        cmd.args(["node", n.name(), "--world"]).arg(&args.world.world);
-        cmd.args(["--seed", &seed.to_string(), "--robots", &args.world.robots.to_string()]);
-        cmd.args(["--domain", &args.domain.to_string(), "--epoch", &epoch.to_string()]);
-        cmd.args(["--realtime", &args.realtime.unwrap_or(1.0).to_string()]);
-        cmd.args([
-            "--max-seconds",
-            &args.max_seconds.to_string(),
-            "--declare-at",
-            &args.declare_at.to_string(),
-        ]);
-        if args.world.vision {
-            cmd.arg("--vision");
-        }
-        if let Some(t) = &args.world.target {
-            cmd.args(["--target", t]);
-        }
-        if let Some(r) = &args.world.told {
-            cmd.args(["--told", r]);
-        }
-        cmd.stdout(std::process::Stdio::null());
-        children.push((
-            n.name().to_string(),
-            cmd.spawn().with_context(|| format!("starting `hri node {}`", n.name()))?,
-        ));
+        topics.extend(n.interface().publishes.iter().filter(|t| hri_ros2::ros_topic(t).is_ok()).cloned());
     }
     topics.push("rosout".into());
     topics.sort();
     topics.dedup();
     println!(
-        "{} node processes on DDS domain {} (loopback), clock at {}x from the start in 4 s; recording {} topics",
-        children.len(),
+        "{} node processes on DDS domain {} (loopback), clock at {speed}x from the start in 4 s; recording {} topics",
+        units.len(),
         args.domain,
-        args.realtime.unwrap_or(1.0),
         topics.len()
     );
     let inc: Vec<&str> = topics.iter().map(String::as_str).collect();
@@ -636,6 +748,8 @@ fn run_processes(args: &RunArgs) -> Result<()> {
     };
     // Every process stops on the verdict; give them a moment, then make sure.
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    let children =
+        std::mem::take(&mut *children.lock().map_err(|_| anyhow::anyhow!("process table poisoned"))?);
     for (name, mut c) in children {
         while std::time::Instant::now() < deadline && c.try_wait()?.is_none() {
             std::thread::sleep(std::time::Duration::from_millis(50));
@@ -673,4 +787,79 @@ fn run_processes(args: &RunArgs) -> Result<()> {
     write_report(&dir, args, &world, &params, &o)?;
     println!("report: {}/summary.json (recorded from DDS)", dir.display());
     Ok(())
+}
+
+/// Arguments of `hri team`.
+#[derive(Args, Debug)]
+pub struct TeamArgs {
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Drop this fraction of each robot's outgoing belief messages.
+    #[arg(long, default_value_t = 0.0)]
+    pub loss: f64,
+    /// Kill a robot's process at a virtual time: `robot2@40`.
+    #[arg(long, value_name = "ROBOT@SECONDS")]
+    pub kill: Option<String>,
+    /// Start it again at a virtual time: `robot2@80` (it rejoins from its start pose, merging the team's
+    /// evidence from the next belief messages).
+    #[arg(long, value_name = "ROBOT@SECONDS")]
+    pub restart: Option<String>,
+}
+
+fn robot_at(spec: &str, flag: &str, robots: usize) -> Result<(String, f64)> {
+    let (robot, t) = spec
+        .split_once('@')
+        .with_context(|| format!("{flag} {spec}: expected ROBOT@SECONDS, e.g. robot2@40"))?;
+    let t: f64 = t.parse().with_context(|| format!("{flag} {spec}: `{t}` is not a number of seconds"))?;
+    let k: usize = robot.strip_prefix("robot").and_then(|k| k.parse().ok()).unwrap_or(0);
+    if !(1..=robots).contains(&k) || t.is_nan() || t < 0.0 {
+        bail!("{flag} {spec}: the team's robots are robot1..robot{robots}, at a time >= 0");
+    }
+    Ok((robot.to_string(), t))
+}
+
+/// `hri team`: a team of robot processes (each its sim body, amcl, move_base, planner, detector or vision)
+/// and a world process (map server, the person), over DDS, with injected belief loss and process faults.
+pub fn team(args: &TeamArgs) -> Result<()> {
+    let mut run = RunArgs { bus: BusKind::Ros2, processes: true, ..args.run.clone() };
+    if run.realtime.is_none() {
+        run.realtime = Some(1.0);
+    }
+    let n = run.world.robots;
+    if n < 2 {
+        bail!("--robots {n}: a team has at least 2 robots");
+    }
+    if !(0.0..1.0).contains(&args.loss) {
+        bail!("--loss {}: a fraction in [0, 1)", args.loss);
+    }
+    let mut faults = Vec::new();
+    if let Some(k) = &args.kill {
+        let (unit, kill_at) = robot_at(k, "--kill", n)?;
+        let restart_at = match &args.restart {
+            Some(r) => {
+                let (u, t) = robot_at(r, "--restart", n)?;
+                if u != unit || t <= kill_at {
+                    bail!("--restart {r}: restart the killed robot ({unit}), after {kill_at} s");
+                }
+                Some(t)
+            }
+            None => None,
+        };
+        faults.push(Fault { unit, kill_at, restart_at });
+    } else if args.restart.is_some() {
+        bail!("--restart needs --kill");
+    }
+    let units: Vec<String> =
+        std::iter::once("world".to_string()).chain((1..=n).map(|k| format!("robot{k}"))).collect();
+    println!(
+        "team of {n} robots, belief loss {:.0}%{}",
+        100.0 * args.loss,
+        faults.first().map_or(String::new(), |f| format!(
+            ", {} killed at {} s{}",
+            f.unit,
+            f.kill_at,
+            f.restart_at.map_or(String::new(), |r| format!(" and restarted at {r} s"))
+        ))
+    );
+    run_distributed(&run, &units, Some(args.loss), &faults)
 }

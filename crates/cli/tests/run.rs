@@ -226,3 +226,66 @@ fn every_node_in_its_own_process_over_dds_finds_the_target() {
     let (ok, text) = hri(&["run", "--processes"]);
     assert!(!ok && text.contains("--processes needs --bus ros2"), "{text}");
 }
+
+#[test]
+fn a_team_of_robot_processes_copes_with_lost_beliefs_and_a_robot_killed_and_restarted() {
+    let dir = tempdir("team");
+    let out = dir.display().to_string();
+    let (ok, text) = hri(&[
+        "team",
+        "--robots",
+        "3",
+        "--loss",
+        "0.3",
+        "--seed",
+        "3",
+        "--realtime",
+        "4",
+        "--domain",
+        "31",
+        "--out",
+        &out,
+    ]);
+    assert!(ok && text.contains("team of 3 robots, belief loss 30%") && text.contains("FOUND"), "{text}");
+    assert!(text.contains("4 node processes") && !text.contains("did not stop"), "{text}");
+    // robot2 killed at 10 s and started again at 20 s: the others go on, it rejoins with the team's evidence,
+    // and the team declares the target's cell.
+    let (ok, text) = hri(&[
+        "team",
+        "--robots",
+        "3",
+        "--loss",
+        "0.3",
+        "--seed",
+        "1",
+        "--kill",
+        "robot2@10",
+        "--restart",
+        "robot2@20",
+        "--realtime",
+        "4",
+        "--domain",
+        "32",
+        "--out",
+        &out,
+    ]);
+    assert!(ok, "{text}");
+    let killed = text.find("killed (robot2)").unwrap_or_else(|| panic!("{text}"));
+    let restarted = text.find("restarted (robot2)").unwrap_or_else(|| panic!("{text}"));
+    let rejoined =
+        text.rfind("robot2/vs_planner merged the team's evidence").unwrap_or_else(|| panic!("{text}"));
+    assert!(killed < restarted && restarted < rejoined, "{text}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["correct"], true, "{summary}");
+    for (args, expected) in [
+        (vec!["team", "--robots", "1"], "at least 2 robots"),
+        (vec!["team", "--robots", "3", "--kill", "robot7@5"], "robot1..robot3"),
+        (vec!["team", "--robots", "3", "--kill", "robot2"], "ROBOT@SECONDS"),
+        (vec!["team", "--robots", "3", "--kill", "robot2@9", "--restart", "robot2@4"], "after 9 s"),
+        (vec!["team", "--robots", "3", "--loss", "1.5"], "--loss 1.5"),
+    ] {
+        let (ok, text) = hri(&args);
+        assert!(!ok && text.contains(expected), "{args:?}: {text}");
+    }
+}

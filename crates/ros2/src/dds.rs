@@ -102,7 +102,7 @@ fn qos_of(topic: &str) -> Result<QosPolicies> {
     let q = ros_topic(topic)?.qos;
     let reliability = match q.reliability {
         RtReliability::Reliable => {
-            Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(100) }
+            Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(0) }
         }
         RtReliability::BestEffort => Reliability::BestEffort,
     };
@@ -179,22 +179,31 @@ impl Dds {
 
     /// Publishes `msg` on `topic` (advertising it first if needed), stamped `t`.
     pub fn publish(&mut self, topic: &str, msg: &Message, t: Time) -> Result<()> {
+        self.publish_bytes(topic, crate::encode(topic, msg, t)?)
+    }
+
+    /// Publishes CDR bytes (from [`crate::encode`]) on `topic`.
+    pub fn publish_bytes(&mut self, topic: &str, bytes: Vec<u8>) -> Result<()> {
         self.advertise(topic)?;
-        let bytes = crate::encode(topic, msg, t)?;
         let w = self.writers.get(topic).ok_or_else(|| dds_err("writer", topic))?;
         w.write(Payload(bytes), None).map_err(|e| dds_err(&format!("writing {topic}"), e))
+    }
+
+    /// The CDR payloads that arrived on `topic` since the last call (subscribing first if needed).
+    pub fn take_bytes(&mut self, topic: &str) -> Result<Vec<Vec<u8>>> {
+        self.subscribe(topic)?;
+        let r = self.readers.get_mut(topic).ok_or_else(|| dds_err("reader", topic))?;
+        let mut out = Vec::new();
+        while let Some(s) = r.take_next_sample().map_err(|e| dds_err(&format!("reading {topic}"), e))? {
+            out.push(s.into_value().0);
+        }
+        Ok(out)
     }
 
     /// The messages that arrived on `topic` since the last call (subscribing first if needed); samples that
     /// do not decode are returned as errors in place.
     pub fn take(&mut self, topic: &str) -> Result<Vec<Result<Message>>> {
-        self.subscribe(topic)?;
-        let r = self.readers.get_mut(topic).ok_or_else(|| dds_err("reader", topic))?;
-        let mut out = Vec::new();
-        while let Some(s) = r.take_next_sample().map_err(|e| dds_err(&format!("reading {topic}"), e))? {
-            out.push(crate::decode(topic, &s.into_value().0));
-        }
-        Ok(out)
+        Ok(self.take_bytes(topic)?.iter().map(|b| crate::decode(topic, b)).collect())
     }
 }
 
@@ -206,15 +215,39 @@ pub struct DdsBridge {
     incoming: Vec<String>,
     period: Time,
     stop_on: Vec<String>,
+    loss: Option<(String, f64, u64)>,
+    dropped: u64,
+    failing: Vec<String>,
+    /// Payloads this bridge sent (their echoes from DDS are not brought back).
+    sent: std::collections::VecDeque<(String, u64)>,
+    /// Messages this bridge brought onto the bus (they are not sent out again).
+    injected: std::collections::VecDeque<(String, u64)>,
+}
+
+fn digest(bytes: &[u8]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    bytes.hash(&mut h);
+    h.finish()
+}
+
+/// Remembers `key`, keeping the last 1024.
+fn remember(ring: &mut std::collections::VecDeque<(String, u64)>, key: (String, u64)) {
+    if ring.len() >= 1024 {
+        ring.pop_front();
+    }
+    ring.push_back(key);
+}
+
+/// Forgets `key` if remembered; says whether it was.
+fn forget(ring: &mut std::collections::VecDeque<(String, u64)>, key: &(String, u64)) -> bool {
+    ring.iter().position(|k| k == key).and_then(|i| ring.remove(i)).is_some()
 }
 
 impl DdsBridge {
-    /// A bridge with its own participant. A topic cannot be both outgoing and incoming (the bridge would
-    /// hear itself).
+    /// A bridge with its own participant. A topic both outgoing and incoming (a team's `belief`) may bring
+    /// the bridge's own samples back; the nodes that use such topics ignore their own messages.
     pub fn new(params: &DdsParams, outgoing: &[&str], incoming: &[&str], period: Time) -> Result<DdsBridge> {
-        if let Some(t) = outgoing.iter().find(|t| incoming.contains(t)) {
-            return Err(Error::Value { topic: t.to_string(), message: "both outgoing and incoming".into() });
-        }
         let mut dds = Dds::new(params)?;
         for t in outgoing {
             dds.advertise(t)?;
@@ -228,7 +261,19 @@ impl DdsBridge {
             incoming: incoming.iter().map(|s| s.to_string()).collect(),
             period,
             stop_on: Vec::new(),
+            loss: None,
+            dropped: 0,
+            failing: Vec::new(),
+            sent: Default::default(),
+            injected: Default::default(),
         })
+    }
+
+    /// Drops each outgoing message on topics ending with `suffix` with probability `p` (seeded): injected
+    /// message loss, as on a bad radio link.
+    pub fn with_loss(mut self, suffix: &str, p: f64, seed: u64) -> DdsBridge {
+        self.loss = Some((suffix.to_string(), p.clamp(0.0, 1.0), seed));
+        self
     }
 
     /// Ends the run when a message arrives from DDS on `topic` (passed onto the bus first when `topic` is
@@ -255,17 +300,69 @@ impl Node for DdsBridge {
     }
 
     fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> hri_runtime::Result<()> {
-        self.dds.publish(topic, msg, ctx.now()).map_err(bridge_err)
+        if let Some((suffix, p, seed)) = &mut self.loss
+            && topic.ends_with(suffix.as_str())
+        {
+            // A splitmix64 draw per message: deterministic for the seed, no RNG crate needed here.
+            *seed = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = *seed;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^= z >> 31;
+            if ((z >> 11) as f64 / (1u64 << 53) as f64) < *p {
+                self.dropped += 1;
+                return Ok(());
+            }
+        }
+        // What the bridge itself brought in (a shared topic both ways) does not go out again.
+        if forget(&mut self.injected, &(topic.to_string(), digest(format!("{msg:?}").as_bytes()))) {
+            return Ok(());
+        }
+        let bytes = crate::encode(topic, msg, ctx.now()).map_err(bridge_err)?;
+        remember(&mut self.sent, (topic.to_string(), digest(&bytes)));
+        // A reader that went away (a killed process) can make a reliable write block until DDS declares it
+        // lost: the sample is dropped, said once per topic, and the bridge goes on.
+        if let Err(e) = self.dds.publish_bytes(topic, bytes) {
+            if !self.failing.iter().any(|t| t == topic) {
+                self.failing.push(topic.to_string());
+                let what = e.to_string();
+                ctx.log(format!(
+                    "could not send on {topic} ({}); dropping what cannot be sent",
+                    what.split(':').take(3).collect::<Vec<_>>().join(":")
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn on_stop(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
+        if self.dropped > 0 {
+            ctx.log(format!("dropped {} outgoing messages (injected loss)", self.dropped));
+        }
+        Ok(())
     }
 
     fn on_tick(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
         for topic in self.stop_on.iter().filter(|t| !self.incoming.contains(t)).cloned().collect::<Vec<_>>() {
-            if self.dds.take(&topic).map_err(bridge_err)?.iter().any(Result::is_ok) {
+            let samples = self.dds.take_bytes(&topic).map_err(bridge_err)?;
+            let sent = &mut self.sent;
+            if samples
+                .iter()
+                .any(|b| !forget(sent, &(topic.clone(), digest(b))) && crate::decode(&topic, b).is_ok())
+            {
                 ctx.stop(format!("{topic} arrived from DDS"));
             }
         }
         for topic in self.incoming.clone() {
-            for m in self.dds.take(&topic).map_err(bridge_err)? {
+            for bytes in self.dds.take_bytes(&topic).map_err(bridge_err)? {
+                // Our own samples, delivered back by DDS: already on our bus.
+                if forget(&mut self.sent, &(topic.clone(), digest(&bytes))) {
+                    continue;
+                }
+                let m = crate::decode(&topic, &bytes);
+                if let Ok(msg) = &m {
+                    remember(&mut self.injected, (topic.clone(), digest(format!("{msg:?}").as_bytes())));
+                }
                 match m {
                     Ok(m) => {
                         ctx.publish(&topic, m)?;

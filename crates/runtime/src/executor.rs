@@ -283,6 +283,13 @@ impl<'a> Executor<'a> {
 
     fn start(&mut self) -> Result<()> {
         self.started = true;
+        // Joining a shared clock late (a restarted process): start at the virtual time it shows now.
+        if let (Some(ms), Some(speed)) = (self.params.epoch_unix_ms, self.params.realtime) {
+            let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+            if let Some(late) = now.checked_sub(Duration::from_millis(ms)) {
+                self.now = Time::from_secs(late.as_secs_f64() * speed);
+            }
+        }
         // Nodes in name order, so that nothing depends on the order they were added in.
         self.nodes.sort_by(|a, b| a.node.name().cmp(b.node.name()));
         for t in self.topics.values_mut() {

@@ -146,6 +146,7 @@ pub struct Planner {
     built: Option<OccupancyGrid>,
     asked_doors: Vec<String>,
     team: Option<Team>,
+    heard_team: bool,
 }
 
 /// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
@@ -198,6 +199,7 @@ impl Planner {
             built: None,
             asked_doors: Vec::new(),
             team: None,
+            heard_team: false,
         })
     }
 
@@ -601,7 +603,12 @@ impl Node for Planner {
                         evidence: b.evidence.clone(),
                         position: b.position,
                     };
+                    let first = ex.teammate_positions().count() == 0 && !self.heard_team;
                     if ex.receive(&m) {
+                        if first {
+                            ctx.log(format!("merged the team's evidence (first from {})", b.sender));
+                        }
+                        self.heard_team = true;
                         self.recompute()?;
                     }
                 }
