@@ -302,6 +302,12 @@ mod round_trip {
                 prop_assert_eq!(hri_ros2::decode(topic, &bytes).unwrap(), m);
             }
         }
+    }
+
+    proptest! {
+        // 23 topics per case: fewer cases than the default keep it a test, not a fuzz run (the fuzz target
+        // `decode_ros2` is for that).
+        #![proptest_config(ProptestConfig::with_cases(24))]
 
         #[test]
         fn any_bytes_decode_to_a_message_or_an_error(bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
