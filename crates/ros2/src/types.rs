@@ -4,7 +4,26 @@
 //! `hri_msgs` as the `.msg` files in this crate's `msg/` folder.
 #![allow(missing_docs)] // Field names and meanings are ROS 2's; see the .msg definitions.
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// A CDR string (u32 length counting the NUL, the bytes, the NUL) read as a sequence of bytes, so that a
+/// corrupt length is checked against the payload's size byte by byte: the `cdr` crate's own string reader
+/// allocates the announced length first (4 GiB for a length of 0xFFFFFFFF; found by `cargo fuzz run
+/// decode_ros2`).
+fn cdr_string<'de, D: Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+    let mut bytes: Vec<u8> = Vec::deserialize(d)?;
+    if bytes.pop() != Some(0) {
+        return Err(serde::de::Error::custom("a CDR string must end with NUL"));
+    }
+    String::from_utf8(bytes).map_err(serde::de::Error::custom)
+}
+
+/// A sequence of CDR strings, each read as [`cdr_string`] does.
+fn cdr_strings<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<String>, D::Error> {
+    #[derive(Deserialize)]
+    struct S(#[serde(deserialize_with = "cdr_string")] String);
+    Ok(Vec::<S>::deserialize(d)?.into_iter().map(|s| s.0).collect())
+}
 
 /// `builtin_interfaces/Time`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -17,6 +36,7 @@ pub struct Time {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Header {
     pub stamp: Time,
+    #[serde(deserialize_with = "cdr_string")]
     pub frame_id: String,
 }
 
@@ -139,6 +159,7 @@ impl<'de> Deserialize<'de> for Covariance {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Odometry {
     pub header: Header,
+    #[serde(deserialize_with = "cdr_string")]
     pub child_frame_id: String,
     pub pose: PoseWithCovariance,
     pub twist: TwistWithCovariance,
@@ -183,6 +204,7 @@ pub struct Image {
     pub header: Header,
     pub height: u32,
     pub width: u32,
+    #[serde(deserialize_with = "cdr_string")]
     pub encoding: String,
     pub is_bigendian: u8,
     pub step: u32,
@@ -202,6 +224,7 @@ pub struct RegionOfInterest {
 /// `hri_msgs/Detection`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Detection {
+    #[serde(deserialize_with = "cdr_string")]
     pub class_name: String,
     pub distance: f64,
     pub bearing: f64,
@@ -222,6 +245,7 @@ pub struct VPack {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Belief {
     pub header: Header,
+    #[serde(deserialize_with = "cdr_string")]
     pub sender: String,
     pub seq: u64,
     pub index: u32,
@@ -238,8 +262,11 @@ pub struct Belief {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct HumanQuery {
     pub id: u64,
+    #[serde(deserialize_with = "cdr_string")]
     pub text: String,
+    #[serde(deserialize_with = "cdr_string")]
     pub subject: String,
+    #[serde(deserialize_with = "cdr_strings")]
     pub choices: Vec<String>,
     pub timeout_s: f64,
 }
@@ -256,6 +283,7 @@ pub struct HumanAnswer {
 pub struct MoveResult {
     pub goal_id: u64,
     pub status: u8,
+    #[serde(deserialize_with = "cdr_string")]
     pub reason: String,
 }
 
@@ -264,6 +292,7 @@ pub struct MoveResult {
 pub struct Goal {
     pub id: u64,
     pub pose: PoseStamped,
+    #[serde(deserialize_with = "cdr_string")]
     pub sender: String,
 }
 
@@ -272,9 +301,13 @@ pub struct Goal {
 pub struct Log {
     pub stamp: Time,
     pub level: u8,
+    #[serde(deserialize_with = "cdr_string")]
     pub name: String,
+    #[serde(deserialize_with = "cdr_string")]
     pub msg: String,
+    #[serde(deserialize_with = "cdr_string")]
     pub file: String,
+    #[serde(deserialize_with = "cdr_string")]
     pub function: String,
     pub line: u32,
 }
@@ -295,6 +328,7 @@ pub struct Transform {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TransformStamped {
     pub header: Header,
+    #[serde(deserialize_with = "cdr_string")]
     pub child_frame_id: String,
     pub transform: Transform,
 }
@@ -315,6 +349,7 @@ pub struct Capture {
 /// `hri_msgs/Door` (topics `world/doors`, `world/door_commands`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Door {
+    #[serde(deserialize_with = "cdr_string")]
     pub door: String,
     pub closed: bool,
 }
@@ -329,5 +364,6 @@ pub struct MissionStatus {
     pub point_x: f64,
     pub point_y: f64,
     pub analyses: u64,
+    #[serde(deserialize_with = "cdr_string")]
     pub reason: String,
 }

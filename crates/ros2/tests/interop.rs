@@ -269,6 +269,12 @@ fn names_types_and_qos_follow_ros2_and_bad_input_is_an_error_not_a_panic() {
         assert!(hri_ros2::decode("map", &good[..cut]).is_err(), "{cut} bytes");
     }
     assert!(hri_ros2::decode("v_pack", &[0, 1, 0, 0, 0xff, 0xff, 0xff, 0xff, 1, 2]).is_err());
+    // A string announcing 4 GiB (the header's frame id after its stamp) is an error, not an allocation
+    // (`cargo fuzz run decode_ros2` found the `cdr` crate's string reader allocating it).
+    let huge = [0u8, 1, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0xff, 0xff, 0xff, 0xff, b'a'];
+    for topic in ["v_pack", "rosout", "human/query", "move_base/result", "belief"] {
+        assert!(hri_ros2::decode(topic, &huge).is_err(), "{topic}");
+    }
     // A twist with its header and 48 bytes of float64 as ROS 2 sends it.
     let bytes = hri_ros2::encode("cmd_vel", &samples()[0].1, Time::ZERO).unwrap();
     let mut golden = vec![0u8, 1, 0, 0];
