@@ -144,8 +144,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
     let mut print = |r: &Record| {
         if let Message::Log(l) = &r.msg {
-            // A closed pipe (`| head`) stops the printing, not the run.
-            let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", r.t.secs(), l.node, l.text);
+            print_log(r.t, l);
         }
     };
     let mut extra: Vec<Box<dyn hri_runtime::Node>> = Vec::new();
@@ -489,6 +488,11 @@ fn bridge_topics(iface: &hri_runtime::Interface) -> (Vec<String>, Vec<String>) {
     (outgoing, incoming)
 }
 
+/// A `rosout` line as `hri run` prints it; a closed pipe (`| head`) stops the printing, not the run.
+fn print_log(t: hri_runtime::msg::Time, l: &hri_runtime::msg::LogMsg) {
+    let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", t.secs(), l.node, l.text);
+}
+
 fn now_unix_ms() -> u64 {
     std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_millis() as u64)
 }
@@ -587,7 +591,7 @@ pub fn node(args: &NodeArgs) -> Result<()> {
         if let Message::Log(l) = &r.msg
             && mine.contains(&l.node)
         {
-            let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", r.t.secs(), l.node, l.text);
+            print_log(r.t, l);
         }
     }));
     let summary = ex.run(hri_runtime::msg::Time::from_secs(args.max_seconds + 60.0), None)?;
@@ -738,7 +742,7 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
         let rec = &records;
         ex.observe(Box::new(move |r: &Record| {
             if let Message::Log(l) = &r.msg {
-                let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", r.t.secs(), l.node, l.text);
+                print_log(r.t, l);
             }
             rec.borrow_mut().push(r.clone());
         }));

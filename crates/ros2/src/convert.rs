@@ -65,6 +65,9 @@ pub fn ros_topic(topic: &str) -> Result<RosTopic> {
     Ok(RosTopic { runtime: topic.to_string(), dds_name: format!("rt/{topic}"), type_name, qos })
 }
 
+/// Where (x, y, yaw) sit in ROS's 6x6 pose covariance over (x, y, z, roll, pitch, yaw).
+const POSE_AXES: [usize; 3] = [0, 1, 5];
+
 fn stamp(t: Time) -> ros::Time {
     ros::Time { sec: (t.0 / 1_000_000) as i32, nanosec: ((t.0 % 1_000_000) * 1000) as u32 }
 }
@@ -161,8 +164,8 @@ pub fn encode(topic: &str, msg: &Message, t: Time) -> Result<Vec<u8>> {
         ("amcl_pose", Message::PoseEstimate(e)) => {
             // (x, y, yaw) into ROS's 6x6 over (x, y, z, roll, pitch, yaw).
             let mut cov = [0.0; 36];
-            for (i, a) in [0usize, 1, 5].into_iter().enumerate() {
-                for (j, b) in [0usize, 1, 5].into_iter().enumerate() {
+            for (i, a) in POSE_AXES.into_iter().enumerate() {
+                for (j, b) in POSE_AXES.into_iter().enumerate() {
                     cov[a * 6 + b] = e.covariance[i][j];
                 }
             }
@@ -351,8 +354,8 @@ pub fn decode(topic: &str, bytes: &[u8]) -> Result<Message> {
         "amcl_pose" => {
             let p: ros::PoseWithCovarianceStamped = uncdr(topic, ty, bytes)?;
             let mut covariance = [[0.0; 3]; 3];
-            for (i, a) in [0usize, 1, 5].into_iter().enumerate() {
-                for (j, b) in [0usize, 1, 5].into_iter().enumerate() {
+            for (i, a) in POSE_AXES.into_iter().enumerate() {
+                for (j, b) in POSE_AXES.into_iter().enumerate() {
                     covariance[i][j] = p.pose.covariance.0[a * 6 + b];
                 }
             }
