@@ -402,7 +402,7 @@ fn pomcp_bench(dir: &Path, args: &BenchArgs) -> Result<()> {
     }
     println!();
     println!(
-        "POMCP on RockSample_7_8 (1000 particles, exploration 20, tree reuse), {} episodes per row",
+        "POMCP on RockSample_7_8 (1000 particles, exploration 20, tree reuse; rocks rows with mean backups), {} episodes per row",
         args.pomcp_episodes
     );
     println!(
@@ -412,15 +412,26 @@ fn pomcp_bench(dir: &Path, args: &BenchArgs) -> Result<()> {
     let mut csv =
         String::from("rollout,budget,simulations_per_s,ratio_to_pomdp_py,mean,ci_low,ci_high,episodes\n");
     let sims = |n: &str| vec!["--sims".to_string(), n.to_string()];
-    let configs: [(&str, &str, Vec<String>); 5] = [
+    let one_second = || vec!["--time-per-step".to_string(), "1".to_string()];
+    // The rock-aware rollout returns noisy values: mean backups (see `PomcpParams::backup`).
+    let rocks = |mut budget: Vec<String>| {
+        budget.extend(["--backup".to_string(), "mean".to_string()]);
+        budget
+    };
+    let configs: Vec<(&str, &str, Vec<String>)> = vec![
         ("random", "1k simulations", sims("1000")),
         ("blind", "1k simulations", sims("1000")),
         ("blind", "10k simulations", sims("10000")),
         ("blind", "100k simulations", sims("100000")),
-        ("blind", "1 s", vec!["--time-per-step".into(), "1".into()]),
+        ("blind", "1 s", one_second()),
+        ("rocks", "1k simulations", rocks(sims("1000"))),
+        ("rocks", "10k simulations", rocks(sims("10000"))),
+        ("rocks", "100k simulations", rocks(sims("100000"))),
+        ("rocks", "1 s", rocks(one_second())),
     ];
     // pomdp_py's POMCP (Cython) on this machine kind: about 2,200 simulations per second (REFERENCE.md).
     const POMDP_PY_SIMS_PER_S: f64 = 2200.0;
+    let mut one_second_rows: Vec<(String, f64, f64)> = Vec::new();
     for (rollout, budget, extra) in configs {
         let mut a: Vec<String> = vec![
             "pomdp".into(),
@@ -449,6 +460,9 @@ fn pomcp_bench(dir: &Path, args: &BenchArgs) -> Result<()> {
             format!("{:.2} [{:.2}, {:.2}]", f(&v, "mean"), f(&v, "ci_low"), f(&v, "ci_high")),
             f(&v, "time_s")
         );
+        if budget == "1 s" {
+            one_second_rows.push((rollout.to_string(), f(&v, "mean"), f(&v, "ci_low")));
+        }
         csv.push_str(&format!(
             "{rollout},{budget},{sps},{},{},{},{},{}\n",
             sps / POMDP_PY_SIMS_PER_S,
@@ -461,6 +475,21 @@ fn pomcp_bench(dir: &Path, args: &BenchArgs) -> Result<()> {
     println!(
         "reference: pomdp_py POMCP about 2,200 simulations/s and a return of about 8.8; SARSOP's policy 20.8"
     );
+    // The target: at least 50x pomdp_py's rate, and above 20 at 1 s per step with a sensible rollout.
+    let best_1s =
+        one_second_rows.iter().map(|(r, m, lo)| (r.as_str(), *m, *lo)).max_by(|a, b| a.1.total_cmp(&b.1));
+    if let Some((rollout, mean, low)) = best_1s {
+        let verdict = if low > 20.0 {
+            "met (the whole interval is above 20)"
+        } else if mean > 20.0 {
+            "met in the mean (the interval reaches below 20)"
+        } else {
+            "NOT met"
+        };
+        println!(
+            "target (> 20 at 1 s per step): {verdict}: best {rollout} {mean:.2}, interval from {low:.2}"
+        );
+    }
     std::fs::write(args.out.join("pomcp.csv"), csv)?;
     Ok(())
 }

@@ -90,6 +90,25 @@ pub enum RolloutKind {
     Shadow,
     /// QMDP over a few particles that follow the simulated history (acts on what the history supports).
     Qmdp,
+    /// RockSample only: checks the rock it aims at until it is likely good or bad, then samples the good
+    /// ones on the way (acts on per-rock probabilities revised by the checks it sees).
+    Rocks,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum BackupKind {
+    /// POMCP's: the mean of the returns sampled through an action.
+    Mean,
+    /// The reward plus the discounted value of the next node's most visited action.
+    Max,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum BeliefKind {
+    /// POMCP's rejection particle filter through the generative model (`--particles` of them).
+    Particles,
+    /// The exact Bayes filter of the explicit model, from which `--particles` are drawn after each step.
+    Exact,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -127,9 +146,22 @@ pub struct SimulateArgs {
     /// POMCP: particles in the belief.
     #[arg(long, default_value_t = 1000)]
     pub particles: usize,
+    /// POMCP: how the belief is kept between steps.
+    #[arg(long, value_enum, default_value = "particles")]
+    pub belief: BeliefKind,
     /// POMCP with `--rollout qmdp`: particles that follow each simulation.
     #[arg(long, default_value_t = 8)]
     pub rollout_particles: usize,
+    /// POMCP: how values flow up the tree.
+    #[arg(long, value_enum, default_value = "max")]
+    pub backup: BackupKind,
+    /// POMCP with `--backup max`: visits the next node's most visited action needs before its value is
+    /// backed up (noisy rollouts need more).
+    #[arg(long, default_value_t = 1)]
+    pub max_backup_visits: u32,
+    /// POMCP: start every decision from a fresh tree instead of the subtree the real step reached.
+    #[arg(long)]
+    pub no_tree_reuse: bool,
     /// POMCP: deepest simulation step.
     #[arg(long, default_value_t = 100)]
     pub max_depth: usize,
@@ -340,6 +372,12 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
             time_per_step: args.time_per_step.map(|t| seconds("--time-per-step", t)).transpose()?,
             exploration: args.exploration.unwrap_or((hi - lo).max(1e-6)),
             max_depth: args.max_depth,
+            backup: match args.backup {
+                BackupKind::Mean => hri_pomdp::Backup::Mean,
+                BackupKind::Max => hri_pomdp::Backup::Max,
+            },
+            reuse_tree: !args.no_tree_reuse,
+            max_backup_visits: args.max_backup_visits,
             ..PomcpParams::default()
         };
         params.check()?;
@@ -347,7 +385,10 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
             n_particles: args.particles,
             max_attempts: args.particles.saturating_mul(1000),
         };
-        updater.check()?;
+        let updater = match args.belief {
+            BeliefKind::Particles => Tracker::Particles(hri_pomdp::ParticleTracker::new(updater)?),
+            BeliefKind::Exact => Tracker::Exact(hri_pomdp::ExactTracker::new(args.particles)?),
+        };
         let counter = std::sync::atomic::AtomicU64::new(0);
         let plan_time = std::sync::Mutex::new(0.0f64);
         let eval = match args.rollout {
@@ -371,6 +412,12 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
             }
             RolloutKind::Qmdp => {
                 let rollout = hri_pomdp::QmdpRollout::new(&model, args.rollout_particles)?;
+                run_pomcp(
+                    &sim, &model, params, rollout, updater, args, parallel, &tick, &counter, &plan_time,
+                )?
+            }
+            RolloutKind::Rocks => {
+                let rollout = rock_rollout(&model)?;
                 run_pomcp(
                     &sim, &model, params, rollout, updater, args, parallel, &tick, &counter, &plan_time,
                 )?
@@ -416,13 +463,63 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
+/// The rock-aware rollout for a model that is one of the RockSample instances we can generate.
+fn rock_rollout(model: &Pomdp) -> Result<hri_pomdp::problems::RockRollout> {
+    use hri_pomdp::problems::{RockRollout, RockSample};
+    let mut why = Vec::new();
+    for (name, rs) in [("RockSample_7_8", RockSample::rs_7_8()), ("RockSample_4_4", RockSample::rs_4_4())] {
+        match RockRollout::for_pomdp(&rs, model) {
+            Ok(r) => return Ok(r),
+            Err(e) => why.push(format!("not {name}: {e}")),
+        }
+    }
+    bail!(
+        "`--rollout rocks` needs a RockSample model as ZMDP generates it ({}); use another rollout for this model",
+        why.join("; ")
+    )
+}
+
+/// The belief a POMCP agent of `hri pomdp simulate` keeps (`--belief`).
+#[derive(Clone, Debug)]
+enum Tracker {
+    Particles(hri_pomdp::ParticleTracker<usize>),
+    Exact(hri_pomdp::ExactTracker),
+}
+
+impl hri_pomdp::BeliefTracker<Pomdp> for Tracker {
+    fn reset<R: rand::Rng + ?Sized>(&mut self, m: &Pomdp, rng: &mut R) -> hri_pomdp::Result<()> {
+        match self {
+            Tracker::Particles(t) => t.reset(m, rng),
+            Tracker::Exact(t) => t.reset(m, rng),
+        }
+    }
+    fn particles(&self) -> Option<&hri_pomdp::ParticleBelief<usize>> {
+        match self {
+            Tracker::Particles(t) => hri_pomdp::BeliefTracker::<Pomdp>::particles(t),
+            Tracker::Exact(t) => t.particles(),
+        }
+    }
+    fn update<R: rand::Rng + ?Sized>(
+        &mut self,
+        m: &Pomdp,
+        a: usize,
+        o: &usize,
+        rng: &mut R,
+    ) -> hri_pomdp::Result<()> {
+        match self {
+            Tracker::Particles(t) => t.update(m, a, o, rng),
+            Tracker::Exact(t) => t.update(m, a, o, rng),
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn run_pomcp<P>(
     sim: &Simulation,
     model: &Pomdp,
     params: PomcpParams,
     rollout: P,
-    updater: ParticleUpdater,
+    tracker: Tracker,
     args: &SimulateArgs,
     parallel: bool,
     tick: &(dyn Fn(usize) + Sync),
@@ -434,7 +531,7 @@ where
 {
     // The agent records its decisions; an adapter sums them when the episode is dropped.
     struct Counting<'a, P: hri_pomdp::Rollout<Pomdp>> {
-        inner: PomcpAgent<Pomdp, P>,
+        inner: PomcpAgent<Pomdp, P, Tracker>,
         counter: &'a std::sync::atomic::AtomicU64,
         plan_time: &'a std::sync::Mutex<f64>,
     }
@@ -465,7 +562,7 @@ where
             self.inner.observe(m, a, o, rng)
         }
     }
-    let template = PomcpAgent::new(Pomcp::new(model, params, rollout)?, updater)?;
+    let template = PomcpAgent::with_tracker(Pomcp::new(model, params, rollout)?, tracker);
     let make = || Counting { inner: template.clone(), counter, plan_time };
     if args.episodes == 0 {
         bail!("--episodes must be at least 1");

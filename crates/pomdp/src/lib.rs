@@ -72,7 +72,7 @@ pub use generative::{Generative, Step};
 pub use model::{Pomdp, PomdpBuilder};
 pub use policy::{AlphaVector, AlphaVectorPolicy, Policy};
 pub use simulation::{Agent, EpisodeResult, Evaluation, PolicyAgent, Simulation, StepRecord, episode_rng};
-pub use solvers::pomcp::{Backup, Choice, Decision, Planner};
+pub use solvers::pomcp::{Backup, BeliefTracker, Choice, Decision, ExactTracker, ParticleTracker, Planner};
 pub use solvers::{
     BlindRollout, BlindSolver, BoundParams, FibSolver, MdpRollout, Pomcp, PomcpAgent, PomcpParams,
     QmdpRollout, QmdpSolver, RandomRollout, Rollout, Sarsop, SarsopInfo, SarsopParams, SearchStats,

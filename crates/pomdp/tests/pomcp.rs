@@ -88,3 +88,51 @@ fn blind_rollout_on_rocksample_collects_and_exits() {
         PomcpParams { simulations: 0, ..params }.check().unwrap_err().to_string().contains("`simulations`")
     );
 }
+
+#[test]
+fn the_search_never_tries_what_the_rollout_forbids() {
+    use hri_pomdp::problems::{RockRollout, RockSample};
+    let rs = RockSample::rs_7_8();
+    let params = PomcpParams { simulations: 3000, exploration: 20.0, ..PomcpParams::default() };
+    let mut planner = Pomcp::new(&rs, params, RockRollout::new(&rs).unwrap()).unwrap();
+    let mut rng = episode_rng(2, 0);
+    let b = ParticleBelief::from_initial(&rs, 1000, &mut rng).unwrap();
+    let d = planner.plan(&rs, &b, &mut rng).unwrap();
+    // At the start (0, 3): west drives off the grid and there is no rock to sample.
+    assert_eq!(d.stats.root[3].0, 0, "{:?}", d.stats.root);
+    assert_eq!(d.stats.root[rs.sample_action()].0, 0, "{:?}", d.stats.root);
+    assert_eq!(d.stats.root.iter().map(|r| r.0 as usize).sum::<usize>(), 3000);
+    // Checking every rock and moving on the grid stay open.
+    assert!(d.stats.root[4..4 + rs.rocks.len()].iter().all(|r| r.0 > 0), "{:?}", d.stats.root);
+}
+
+#[test]
+fn the_exact_tracker_draws_its_particles_from_the_bayes_filter() {
+    use hri_pomdp::{Belief, BeliefTracker, DiscreteUpdater, ExactTracker, Updater};
+    let m = examples::tiger();
+    let mut tracker = ExactTracker::new(4000).unwrap();
+    let mut rng = episode_rng(5, 0);
+    tracker.reset(&m, &mut rng).unwrap();
+    // Listen (action 0) and hear the tiger on the left (observation 0), twice.
+    let mut exact: Belief = m.initial_belief().clone();
+    for _ in 0..2 {
+        tracker.update(&m, 0, &0, &mut rng).unwrap();
+        exact = DiscreteUpdater::new(&m).update(&exact, 0, 0).unwrap();
+    }
+    let particles = tracker.particles().unwrap().particles();
+    let share = particles.iter().filter(|&&s| s == 0).count() as f64 / particles.len() as f64;
+    assert!((share - exact.prob(0)).abs() < 0.03, "{share} vs {}", exact.prob(0));
+    // An agent with it plays tiger like the one with the rejection filter.
+    let params = PomcpParams { simulations: 500, exploration: 110.0, ..PomcpParams::default() };
+    let rollout = MdpRollout::new(&m).unwrap();
+    let make = || {
+        PomcpAgent::with_tracker(
+            Pomcp::new(&m, params, rollout.clone()).unwrap(),
+            ExactTracker::new(1000).unwrap(),
+        )
+    };
+    let sim = Simulation { max_steps: 40, record_history: false };
+    let a = sim.evaluate(&m, make, 40, 9, true).unwrap();
+    assert_eq!(a, sim.evaluate(&m, make, 40, 9, false).unwrap());
+    assert!(a.discounted_return.mean > 0.0, "{:?}", a.discounted_return);
+}

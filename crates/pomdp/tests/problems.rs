@@ -3,36 +3,11 @@
 
 mod common;
 
-use hri_pomdp::problems::RockSample;
+use hri_pomdp::problems::{RockSample, Sensor};
 use hri_pomdp::{
     Generative, ParticleUpdater, Pomcp, PomcpAgent, PomcpParams, Pomdp, RandomRollout, Simulation,
     check_model,
 };
-
-fn assert_same_model(ours: &Pomdp, file: &Pomdp) {
-    assert_eq!(ours.n_states(), file.n_states());
-    assert_eq!(ours.n_actions(), file.n_actions());
-    assert_eq!(ours.n_observations(), file.n_observations());
-    assert_eq!(ours.discount(), file.discount());
-    for a in 0..ours.n_actions() {
-        for s in 0..ours.n_states() {
-            let (x, y) = (ours.transition_row(a, s), file.transition_row(a, s));
-            assert_eq!(x.idx, y.idx, "T a={a} s={s}");
-            assert!(x.val.iter().zip(y.val).all(|(p, q)| (p - q).abs() < 1e-9), "T a={a} s={s}");
-            let (x, y) = (ours.observation_row(a, s), file.observation_row(a, s));
-            assert_eq!(x.idx, y.idx, "O a={a} s={s}");
-            // The files print six decimals.
-            assert!(
-                x.val.iter().zip(y.val).all(|(p, q)| (p - q).abs() < 1e-6),
-                "O a={a} s={s}: {x:?} vs {y:?}"
-            );
-            assert!((ours.reward(a, s) - file.reward(a, s)).abs() < 1e-9, "R a={a} s={s}");
-        }
-    }
-    for s in 0..ours.n_states() {
-        assert!((ours.initial_belief().prob(s) - file.initial_belief().prob(s)).abs() < 1e-9);
-    }
-}
 
 #[test]
 fn rocksample_instances_are_the_files() {
@@ -41,7 +16,13 @@ fn rocksample_instances_are_the_files() {
     {
         let ours = rs.to_pomdp().unwrap();
         assert!(!check_model(&ours).has_errors());
-        assert_same_model(&ours, &Pomdp::from_path(common::model_path(file)).unwrap());
+        let file = Pomdp::from_path(common::model_path(file)).unwrap();
+        rs.matches(&file).unwrap();
+        // And the check can fail: the same grid with another sensor is not this file.
+        let sensor =
+            if rs.sensor == Sensor::Exponential { Sensor::HalfDistance(20.0) } else { Sensor::Exponential };
+        let err = RockSample { sensor, ..rs.clone() }.matches(&file).unwrap_err().to_string();
+        assert!(err.contains("in O at action 4"), "{err}");
     }
 }
 
@@ -73,4 +54,38 @@ fn pomcp_plans_on_the_typed_model() {
     let b = sim.evaluate(&rs, || template.clone(), 8, 3, false).unwrap();
     assert_eq!(a, b);
     assert!(a.discounted_return.mean.is_finite());
+}
+
+/// The rock rollout acting alone (its knowledge revised by the real checks) is a sensible RockSample
+/// policy: it leaves the grid and earns more than going straight to the exit.
+#[test]
+fn the_rock_rollout_alone_is_a_sensible_policy() {
+    use hri_pomdp::problems::RockRollout;
+    use hri_pomdp::{ParticleBelief, Rollout};
+    let rs = RockSample::rs_7_8();
+    let mut rollout = RockRollout::new(&rs).unwrap();
+    let (mut total, episodes) = (0.0, 200);
+    for e in 0..episodes {
+        let mut rng = hri_pomdp::episode_rng(9, e);
+        let particles = ParticleBelief::from_initial(&rs, 1000, &mut rng).unwrap();
+        rollout.prepare(&rs, &particles);
+        let mut mem = rollout.begin(&rs, &particles, &mut rng);
+        let mut s = rs.initial_state(&mut rng);
+        let (mut ret, mut w, mut steps) = (0.0, 1.0, 0);
+        while !rs.is_terminal(&s) && steps < 200 {
+            let a = rollout.action(&rs, &s, &mem, &mut rng);
+            let step = rs.step(&s, a, &mut rng);
+            rollout.advance(&rs, &mut mem, a, &step.next_state, &step.obs, &mut rng);
+            ret += w * step.reward;
+            w *= rs.discount;
+            s = step.next_state;
+            steps += 1;
+        }
+        assert!(rs.is_terminal(&s), "episode {e} did not end in 200 steps");
+        total += ret;
+    }
+    let mean = total / episodes as f64;
+    // Straight east from (0, 3): 10 γ^6 = 7.35.
+    println!("rock rollout alone: mean discounted return {mean:.2}");
+    assert!(mean > 10.0, "{mean}");
 }

@@ -2,4 +2,4 @@
 
 pub mod rock_sample;
 
-pub use rock_sample::{RockSample, RockState, Sensor};
+pub use rock_sample::{MAX_ROLLOUT_ROCKS, RockKnowledge, RockRollout, RockSample, RockState, Sensor};

@@ -30,10 +30,11 @@
 
 use rand::{Rng, RngExt};
 
-use crate::belief::Belief;
+use crate::belief::{Belief, ParticleBelief};
 use crate::error::{Error, Result};
 use crate::generative::{Generative, Step};
 use crate::model::{Pomdp, PomdpBuilder};
+use crate::solvers::pomcp::Rollout;
 use crate::space::Space;
 
 /// How the check sensor's efficiency falls with distance `d`.
@@ -243,6 +244,48 @@ impl RockSample {
         b.build()
     }
 
+    /// Checks that `model` is this instance's explicit form ([`to_pomdp`](Self::to_pomdp)): the same sizes,
+    /// discount, start, transitions, observations (to the six decimals the files print) and rewards, with
+    /// the same numbering. The error names the first difference.
+    pub fn matches(&self, model: &Pomdp) -> Result<()> {
+        let ours = self.to_pomdp()?;
+        let dims = |m: &Pomdp| (m.n_states(), m.n_actions(), m.n_observations());
+        let differ = |what: String| Err(Error::param("model", what));
+        if dims(&ours) != dims(model) {
+            return differ(format!(
+                "has (states, actions, observations) = {:?}; this RockSample instance has {:?}",
+                dims(model),
+                dims(&ours)
+            ));
+        }
+        if (ours.discount() - model.discount()).abs() > 1e-9 {
+            return differ(format!("has discount {}; this instance {}", model.discount(), ours.discount()));
+        }
+        let same = |x: crate::sparse::RowView<'_>, y: crate::sparse::RowView<'_>| {
+            x.idx == y.idx && x.val.iter().zip(y.val).all(|(p, q)| (p - q).abs() < 1e-6)
+        };
+        for s in 0..ours.n_states() {
+            if (ours.initial_belief().prob(s) - model.initial_belief().prob(s)).abs() > 1e-9 {
+                return differ(format!("differs from this RockSample instance in the start at state {s}"));
+            }
+            for a in 0..ours.n_actions() {
+                let what = if !same(ours.transition_row(a, s), model.transition_row(a, s)) {
+                    "T"
+                } else if !same(ours.observation_row(a, s), model.observation_row(a, s)) {
+                    "O"
+                } else if (ours.reward(a, s) - model.reward(a, s)).abs() > 1e-9 {
+                    "R"
+                } else {
+                    continue;
+                };
+                return differ(format!(
+                    "differs from this RockSample instance in {what} at action {a}, state {s}"
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// `P(o = good | next state, a)`.
     fn p_good_observation(&self, next: &RockState, a: usize) -> f64 {
         if next.terminal || a < 4 || a >= self.sample_action() {
@@ -281,5 +324,245 @@ impl Generative for RockSample {
 
     fn is_terminal(&self, s: &RockState) -> bool {
         s.terminal
+    }
+}
+
+/// Most rocks a [`RockRollout`] tracks (its memory is a fixed array, so a simulation allocates nothing).
+pub const MAX_ROLLOUT_ROCKS: usize = 20;
+
+/// A rock-aware rollout policy for POMCP on RockSample, in the spirit of Silver & Veness's "preferred
+/// actions": it acts on what the agent knows, never on the simulated rocks' values.
+///
+/// Its memory is the probability that each rock is good: the root belief's marginals (computed once per
+/// decision in [`prepare`](Rollout::prepare)), revised by Bayes' rule with every check observed during the
+/// simulation (rocks are independent under RockSample's prior and sensor, so the marginals are the
+/// belief), and set to 0 once a rock is sampled. The rover's cell is read from the state, since the agent
+/// knows it. The policy:
+/// 1. on a rock that is more likely good than bad: sample it;
+/// 2. otherwise aim at the rock with the best `γ^distance · P(good)` among those not known to be bad
+///    (`P(good) > known_bad`); if none is left, go east to the exit;
+/// 3. while the aimed rock is uncertain (`P(good) < known_good`), check it; once it is likely good, move
+///    towards it (along the longer axis first).
+///
+/// New tree nodes are so valued as an agent that still has to find out would do: a history that already
+/// holds the checks is worth more than one that does not, which is what makes the tree check rocks.
+/// Works on the typed model ([`RockSample`]) and on its explicit form (a `.pomdp` file the instance
+/// generates; see [`RockRollout::for_pomdp`]).
+#[derive(Clone, Debug)]
+pub struct RockRollout {
+    rs: RockSample,
+    root: [f64; MAX_ROLLOUT_ROCKS],
+    /// At or below this, a rock is taken as bad and left alone.
+    pub known_bad: f64,
+    /// At or above this, a rock is taken as good and gone for without checking.
+    pub known_good: f64,
+}
+
+/// A [`RockRollout`]'s memory: `P(rock i good)` for each rock.
+#[derive(Clone, Copy, Debug)]
+pub struct RockKnowledge {
+    p_good: [f64; MAX_ROLLOUT_ROCKS],
+}
+
+impl RockRollout {
+    /// The rollout for an instance (at most [`MAX_ROLLOUT_ROCKS`] rocks).
+    pub fn new(rs: &RockSample) -> Result<Self> {
+        rs.check()?;
+        if rs.k() > MAX_ROLLOUT_ROCKS {
+            return Err(Error::param(
+                "rocks",
+                format!("the rock rollout tracks at most {MAX_ROLLOUT_ROCKS}"),
+            ));
+        }
+        let mut root = [0.0; MAX_ROLLOUT_ROCKS];
+        root[..rs.k()].fill(0.5);
+        Ok(RockRollout { rs: rs.clone(), root, known_bad: 0.15, known_good: 0.85 })
+    }
+
+    /// The rollout for an explicit model, checked to be exactly the instance's (same states, actions,
+    /// observations, rewards and numbering as [`RockSample::to_pomdp`]); the error says what differs.
+    pub fn for_pomdp(rs: &RockSample, model: &Pomdp) -> Result<Self> {
+        rs.matches(model)?;
+        Self::new(rs)
+    }
+
+    /// The rover's cell of an explicit state number, `None` for the terminal state.
+    fn cell_of_index(&self, s: usize) -> Option<(u8, u8)> {
+        let k = self.rs.k();
+        let n = self.rs.size;
+        if s >= (n * n) << k {
+            return None;
+        }
+        let cell = s >> k;
+        Some(((cell / n) as u8, (cell % n) as u8))
+    }
+
+    fn choose(&self, cell: Option<(u8, u8)>, p: &[f64; MAX_ROLLOUT_ROCKS]) -> usize {
+        let Some((x, y)) = cell else { return 1 };
+        if let Some(i) = self.rs.rock_at(x, y)
+            && p[i] > 0.5
+        {
+            return self.rs.sample_action();
+        }
+        let g = self.rs.discount;
+        let mut best: Option<(usize, f64)> = None;
+        for (i, &(rx, ry)) in self.rs.rocks.iter().enumerate() {
+            if p[i] <= self.known_bad {
+                continue;
+            }
+            let d = (rx as i32 - x as i32).abs() + (ry as i32 - y as i32).abs();
+            let score = g.powi(d) * p[i];
+            if best.is_none_or(|(_, b)| score > b) {
+                best = Some((i, score));
+            }
+        }
+        let Some((i, _)) = best else { return 1 };
+        if p[i] < self.known_good {
+            return 4 + i;
+        }
+        let (rx, ry) = self.rs.rocks[i];
+        let (dx, dy) = (rx as i32 - x as i32, ry as i32 - y as i32);
+        if dx.abs() >= dy.abs() {
+            if dx > 0 { 1 } else { 3 }
+        } else if dy > 0 {
+            0
+        } else {
+            2
+        }
+    }
+
+    /// What the search may try: no move into the grid's edge but the exit, no sample where there is no rock
+    /// left that could be good, no check of a rock whose value is all but known.
+    fn permits(&self, cell: Option<(u8, u8)>, p: &[f64; MAX_ROLLOUT_ROCKS], a: usize) -> bool {
+        let Some((x, y)) = cell else { return true };
+        let (k, n) = (self.rs.k(), self.rs.size as u8);
+        match a {
+            0 => y + 1 < n,
+            1 => true,
+            2 => y > 0,
+            3 => x > 0,
+            a if a < 4 + k => (0.01..=0.99).contains(&p[a - 4]),
+            _ => self.rs.rock_at(x, y).is_some_and(|i| p[i] > 0.0),
+        }
+    }
+
+    /// Revises the knowledge with action `a` taken to reach `cell` and observation `o`.
+    fn learn(&self, p: &mut [f64; MAX_ROLLOUT_ROCKS], a: usize, cell: Option<(u8, u8)>, o: usize) {
+        let Some((x, y)) = cell else { return };
+        let k = self.rs.k();
+        if (4..4 + k).contains(&a) {
+            let i = a - 4;
+            let acc = self.rs.check_accuracy(i, x, y);
+            let (if_good, if_bad) = if o == 0 { (acc, 1.0 - acc) } else { (1.0 - acc, acc) };
+            let num = p[i] * if_good;
+            let den = num + (1.0 - p[i]) * if_bad;
+            if den > 0.0 {
+                p[i] = num / den;
+            }
+        } else if a == self.rs.sample_action()
+            && let Some(i) = self.rs.rock_at(x, y)
+        {
+            p[i] = 0.0;
+        }
+    }
+
+    fn set_root(&mut self, goods: impl Iterator<Item = Option<u32>>) {
+        let k = self.rs.k();
+        let mut counts = [0usize; MAX_ROLLOUT_ROCKS];
+        let mut n = 0usize;
+        for good in goods.flatten() {
+            n += 1;
+            for (i, c) in counts.iter_mut().enumerate().take(k) {
+                *c += (good >> i & 1) as usize;
+            }
+        }
+        for i in 0..k {
+            self.root[i] = if n == 0 { 0.0 } else { counts[i] as f64 / n as f64 };
+        }
+    }
+}
+
+impl Rollout<RockSample> for RockRollout {
+    type Memory = RockKnowledge;
+
+    fn prepare(&mut self, _: &RockSample, root: &ParticleBelief<RockState>) {
+        self.set_root(root.particles().iter().map(|s| (!s.terminal).then_some(s.good)));
+    }
+
+    fn begin<R: Rng + ?Sized>(
+        &self,
+        _: &RockSample,
+        _: &ParticleBelief<RockState>,
+        _: &mut R,
+    ) -> RockKnowledge {
+        RockKnowledge { p_good: self.root }
+    }
+
+    #[inline]
+    fn action<R: Rng + ?Sized>(&self, _: &RockSample, s: &RockState, m: &RockKnowledge, _: &mut R) -> usize {
+        self.choose((!s.terminal).then_some((s.x, s.y)), &m.p_good)
+    }
+
+    #[inline]
+    fn allowed(&self, _: &RockSample, s: &RockState, m: &RockKnowledge, a: usize) -> bool {
+        self.permits((!s.terminal).then_some((s.x, s.y)), &m.p_good, a)
+    }
+
+    #[inline]
+    fn advance<R: Rng + ?Sized>(
+        &self,
+        _: &RockSample,
+        m: &mut RockKnowledge,
+        a: usize,
+        next: &RockState,
+        o: &usize,
+        _: &mut R,
+    ) {
+        self.learn(&mut m.p_good, a, (!next.terminal).then_some((next.x, next.y)), *o);
+    }
+}
+
+impl Rollout<Pomdp> for RockRollout {
+    type Memory = RockKnowledge;
+
+    fn prepare(&mut self, _: &Pomdp, root: &ParticleBelief<usize>) {
+        let k = self.rs.k();
+        let cells = self.rs.size * self.rs.size;
+        // The explicit numbering holds rock 0 in the highest bit; turn it round to the typed bit order.
+        let goods = root.particles().iter().map(|&s| {
+            (s < cells << k).then(|| {
+                let bits = s & ((1 << k) - 1);
+                (0..k).fold(0u32, |g, i| g | (((bits >> (k - 1 - i)) & 1) as u32) << i)
+            })
+        });
+        let goods: Vec<Option<u32>> = goods.collect();
+        self.set_root(goods.into_iter());
+    }
+
+    fn begin<R: Rng + ?Sized>(&self, _: &Pomdp, _: &ParticleBelief<usize>, _: &mut R) -> RockKnowledge {
+        RockKnowledge { p_good: self.root }
+    }
+
+    #[inline]
+    fn action<R: Rng + ?Sized>(&self, _: &Pomdp, s: &usize, m: &RockKnowledge, _: &mut R) -> usize {
+        self.choose(self.cell_of_index(*s), &m.p_good)
+    }
+
+    #[inline]
+    fn allowed(&self, _: &Pomdp, s: &usize, m: &RockKnowledge, a: usize) -> bool {
+        self.permits(self.cell_of_index(*s), &m.p_good, a)
+    }
+
+    #[inline]
+    fn advance<R: Rng + ?Sized>(
+        &self,
+        _: &Pomdp,
+        m: &mut RockKnowledge,
+        a: usize,
+        next: &usize,
+        o: &usize,
+        _: &mut R,
+    ) {
+        self.learn(&mut m.p_good, a, self.cell_of_index(*next), *o);
     }
 }

@@ -62,6 +62,11 @@ pub struct PomcpParams {
     pub max_nodes: usize,
     /// Which root action is taken.
     pub choice: Choice,
+    /// With [`Backup::Max`]: the fewest visits the next node's most visited action needs before its
+    /// value stands for the node (below, the sampled return is used). Small values let a few lucky
+    /// samples through (the most visited of a handful of noisy actions is biased upwards); noisy rollouts
+    /// need more.
+    pub max_backup_visits: u32,
 }
 
 /// How the action is chosen at the end of a search.
@@ -100,6 +105,7 @@ impl Default for PomcpParams {
             reuse_tree: true,
             max_nodes: 2_000_000,
             choice: Choice::MostVisited,
+            max_backup_visits: 1,
         }
     }
 }
@@ -149,11 +155,21 @@ pub struct SearchStats {
 pub trait Rollout<M: Generative> {
     /// What the rollout remembers during one simulation.
     type Memory;
+    /// Called once per decision, before its simulations, with the root belief: a rollout that summarises
+    /// the belief (for example per-variable marginals) does it here rather than once per simulation.
+    fn prepare(&mut self, _model: &M, _root: &ParticleBelief<M::State>) {}
     /// The memory at the start of a simulation.
     fn begin<R: Rng + ?Sized>(&self, model: &M, root: &ParticleBelief<M::State>, rng: &mut R)
     -> Self::Memory;
     /// The action to take in state `s`.
     fn action<R: Rng + ?Sized>(&self, model: &M, s: &M::State, memory: &Self::Memory, rng: &mut R) -> usize;
+    /// Whether the search may try action `a` in state `s` with this memory (provided: always). Domain
+    /// knowledge in Silver & Veness's sense: an agent that knows where it is need not try driving into
+    /// a wall. Decide only on what the agent could know (the memory, the observable part of the state);
+    /// a node where nothing is allowed tries every action.
+    fn allowed(&self, _model: &M, _s: &M::State, _memory: &Self::Memory, _a: usize) -> bool {
+        true
+    }
     /// Sees action `a` taken, leading to state `next` with observation `o` (in the tree or in the rollout).
     /// The state is the simulation's: use only what the agent could observe of it.
     fn advance<R: Rng + ?Sized>(
@@ -558,21 +574,35 @@ impl<M: Generative, P: Rollout<M>> Pomcp<M, P> {
         };
         let log_n = (vn.visits.max(1) as f64).ln();
         let c = self.params.exploration;
-        let mut best = (0usize, f64::NEG_INFINITY);
-        for (a, q) in qs.iter().enumerate() {
-            let score = if q.visits == 0 {
+        let score = |q: &QNode| {
+            if q.visits == 0 {
                 best_tried + c * log_n.sqrt()
             } else {
                 q.value + c * (log_n / q.visits as f64).sqrt()
-            };
-            if score > best.1 {
-                best = (a, score);
             }
+        };
+        let pick = |only_allowed: bool| {
+            let mut best = (usize::MAX, f64::NEG_INFINITY);
+            for (a, q) in qs.iter().enumerate() {
+                if only_allowed && !self.rollout.allowed(model, s, mem, a) {
+                    continue;
+                }
+                let v = score(q);
+                if v > best.1 {
+                    best = (a, v);
+                }
+            }
+            best.0
+        };
+        // A node where the rollout allows nothing: plain UCB over every action.
+        match pick(true) {
+            usize::MAX => pick(false),
+            a => a,
         }
-        best.0
     }
 
-    /// The value of a node's most visited action, once the node has been visited twice.
+    /// The value of a node's most visited action, once the node has been visited twice and that action
+    /// `max_backup_visits` times.
     fn best_value(&self, v: u32, na: usize) -> Option<f64> {
         let vn = &self.vnodes[v as usize];
         if vn.visits < 2 {
@@ -587,7 +617,7 @@ impl<M: Generative, P: Rollout<M>> Pomcp<M, P> {
                 best = Some(q);
             }
         }
-        best.map(|q| q.value)
+        best.filter(|q| q.visits >= self.params.max_backup_visits).map(|q| q.value)
     }
 
     fn rollout<R: Rng + ?Sized>(
@@ -684,6 +714,7 @@ impl<M: Generative, P: Rollout<M>> Planner<M> for Pomcp<M, P> {
             self.compact(na);
         }
         let root = self.root;
+        self.rollout.prepare(model, belief);
         let mut sims = 0;
         while sims < self.params.simulations {
             // Checking the clock every 64 simulations keeps it off the profile.
@@ -731,37 +762,136 @@ impl<M: Generative, P: Rollout<M>> Planner<M> for Pomcp<M, P> {
     }
 }
 
-/// POMCP acting in a model: plans from its particle belief, then filters it with the particle updater.
-#[derive(Clone)]
-pub struct PomcpAgent<M: Generative, P> {
-    planner: Pomcp<M, P>,
+/// How a [`PomcpAgent`] keeps the particles it plans from, episode after episode.
+///
+/// Required: all three methods. [`ParticleTracker`] (POMCP's own rejection filter, generative models) and
+/// [`ExactTracker`] (the exact Bayes filter of an explicit model, sampled into particles) implement it.
+pub trait BeliefTracker<M: Generative> {
+    /// Starts an episode from the model's initial belief.
+    fn reset<R: Rng + ?Sized>(&mut self, model: &M, rng: &mut R) -> Result<()>;
+    /// The particles to plan from (after [`reset`](Self::reset)).
+    fn particles(&self) -> Option<&ParticleBelief<M::State>>;
+    /// Takes in the real action and observation.
+    fn update<R: Rng + ?Sized>(&mut self, model: &M, a: usize, o: &M::Obs, rng: &mut R) -> Result<()>;
+}
+
+/// POMCP's belief: particles filtered by rejection through the generative model ([`ParticleUpdater`]).
+/// Needs nothing but [`Generative`]; over a long episode its particles lose variety (each update
+/// resamples the previous set), which can leave states the history allows without a particle.
+#[derive(Clone, Debug)]
+pub struct ParticleTracker<S> {
     updater: ParticleUpdater,
-    belief: Option<ParticleBelief<M::State>>,
+    belief: Option<ParticleBelief<S>>,
+}
+
+impl<S> ParticleTracker<S> {
+    /// A tracker filtering with `updater` (checked).
+    pub fn new(updater: ParticleUpdater) -> Result<Self> {
+        updater.check()?;
+        Ok(ParticleTracker { updater, belief: None })
+    }
+}
+
+impl<M: Generative> BeliefTracker<M> for ParticleTracker<M::State> {
+    fn reset<R: Rng + ?Sized>(&mut self, model: &M, rng: &mut R) -> Result<()> {
+        self.belief = Some(ParticleBelief::from_initial(model, self.updater.n_particles, rng)?);
+        Ok(())
+    }
+    fn particles(&self) -> Option<&ParticleBelief<M::State>> {
+        self.belief.as_ref()
+    }
+    fn update<R: Rng + ?Sized>(&mut self, model: &M, a: usize, o: &M::Obs, rng: &mut R) -> Result<()> {
+        let Some(b) = self.belief.as_ref() else {
+            return Err(Error::param("belief", "the tracker was not reset"));
+        };
+        self.belief = Some(self.updater.update(model, b, a, o, rng)?);
+        Ok(())
+    }
+}
+
+/// The exact Bayes filter of an explicit model ([`DiscreteUpdater`](crate::DiscreteUpdater)), from which
+/// `n_particles` are drawn afresh after every step: no state the history allows is ever lost. The
+/// planner still sees particles and the generative model only.
+#[derive(Clone, Debug)]
+pub struct ExactTracker {
+    n_particles: usize,
+    belief: Option<crate::Belief>,
+    particles: Option<ParticleBelief<usize>>,
+}
+
+impl ExactTracker {
+    /// A tracker drawing `n_particles` from the exact belief at each step.
+    pub fn new(n_particles: usize) -> Result<Self> {
+        if n_particles == 0 {
+            return Err(Error::param("n_particles", "must be at least 1"));
+        }
+        Ok(ExactTracker { n_particles, belief: None, particles: None })
+    }
+
+    fn draw<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<()> {
+        if let Some(b) = &self.belief {
+            self.particles =
+                Some(ParticleBelief::new((0..self.n_particles).map(|_| b.sample(rng)).collect())?);
+        }
+        Ok(())
+    }
+}
+
+impl BeliefTracker<Pomdp> for ExactTracker {
+    fn reset<R: Rng + ?Sized>(&mut self, model: &Pomdp, rng: &mut R) -> Result<()> {
+        self.belief = Some(model.initial_belief().clone());
+        self.draw(rng)
+    }
+    fn particles(&self) -> Option<&ParticleBelief<usize>> {
+        self.particles.as_ref()
+    }
+    fn update<R: Rng + ?Sized>(&mut self, model: &Pomdp, a: usize, o: &usize, rng: &mut R) -> Result<()> {
+        use crate::belief::Updater;
+        let Some(b) = self.belief.as_ref() else {
+            return Err(Error::param("belief", "the tracker was not reset"));
+        };
+        self.belief = Some(crate::DiscreteUpdater::new(model).update(b, a, *o)?);
+        self.draw(rng)
+    }
+}
+
+/// POMCP acting in a model: plans from the particles of its [`BeliefTracker`] (POMCP's rejection filter
+/// by default), then gives the tracker the real action and observation.
+#[derive(Clone)]
+pub struct PomcpAgent<M: Generative, P, T = ParticleTracker<<M as Generative>::State>> {
+    planner: Pomcp<M, P>,
+    tracker: T,
     /// Statistics of every decision of the current episode.
     pub decisions: Vec<SearchStats>,
 }
 
 impl<M: Generative, P: Rollout<M>> PomcpAgent<M, P> {
-    /// An agent planning with `planner` and filtering with `updater`.
+    /// An agent planning with `planner` and filtering with POMCP's rejection `updater`.
     pub fn new(planner: Pomcp<M, P>, updater: ParticleUpdater) -> Result<Self> {
-        updater.check()?;
-        Ok(PomcpAgent { planner, updater, belief: None, decisions: Vec::new() })
+        Ok(PomcpAgent { planner, tracker: ParticleTracker::new(updater)?, decisions: Vec::new() })
     }
 }
 
-impl<M: Generative, P: Rollout<M>> Agent<M> for PomcpAgent<M, P> {
+impl<M: Generative, P: Rollout<M>, T: BeliefTracker<M>> PomcpAgent<M, P, T> {
+    /// An agent planning with `planner` from the particles of `tracker`.
+    pub fn with_tracker(planner: Pomcp<M, P>, tracker: T) -> Self {
+        PomcpAgent { planner, tracker, decisions: Vec::new() }
+    }
+}
+
+impl<M: Generative, P: Rollout<M>, T: BeliefTracker<M>> Agent<M> for PomcpAgent<M, P, T> {
     fn reset<R: Rng + ?Sized>(&mut self, model: &M, rng: &mut R) -> Result<()> {
-        self.belief = Some(ParticleBelief::from_initial(model, self.updater.n_particles, rng)?);
+        self.tracker.reset(model, rng)?;
         self.decisions.clear();
         self.planner.reset();
         Ok(())
     }
 
     fn act<R: Rng + ?Sized>(&mut self, model: &M, rng: &mut R) -> Result<usize> {
-        if self.belief.is_none() {
+        if self.tracker.particles().is_none() {
             self.reset(model, rng)?;
         }
-        let Some(b) = self.belief.as_ref() else {
+        let Some(b) = self.tracker.particles() else {
             return Err(Error::param("belief", "the agent was not reset"));
         };
         let d = self.planner.plan(model, b, rng)?;
@@ -770,10 +900,7 @@ impl<M: Generative, P: Rollout<M>> Agent<M> for PomcpAgent<M, P> {
     }
 
     fn observe<R: Rng + ?Sized>(&mut self, model: &M, a: usize, o: &M::Obs, rng: &mut R) -> Result<()> {
-        let Some(b) = self.belief.as_ref() else {
-            return Err(Error::param("belief", "the agent was not reset"));
-        };
-        self.belief = Some(self.updater.update(model, b, a, o, rng)?);
+        self.tracker.update(model, a, o, rng)?;
         self.planner.advance(a, o);
         Ok(())
     }
