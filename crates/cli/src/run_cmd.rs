@@ -56,6 +56,10 @@ pub struct WorldArgs {
     /// their evidence on `belief`; the first to declare ends the run.
     #[arg(long, default_value_t = 1)]
     pub robots: usize,
+    /// The planner's motion model: how often per hour people are expected to carry the target elsewhere
+    /// (0: it stays put). Searched rooms come back into play as time passes.
+    #[arg(long, default_value_t = 0.0, value_name = "RATE")]
+    pub target_moves_per_hour: f64,
 }
 
 /// Arguments of `hri run`.
@@ -105,6 +109,7 @@ fn params_for(args: &WorldArgs, max_seconds: f64, realtime: Option<f64>, world: 
     p.planner.max_seconds = max_seconds;
     p.planner.target = world.target_object().class.clone();
     p.planner.told_room = args.told.clone();
+    p.planner.target_moves_per_hour = args.target_moves_per_hour;
     p.robots = args.robots;
     p.executor = ExecutorParams { realtime, ..ExecutorParams::default() };
     p
@@ -117,7 +122,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let world = load_world(&args.world)?;
     let mut params = params_for(&args.world, args.max_seconds, args.realtime, &world);
     params.planner.declare_at = args.declare_at;
-    params.check().context("--robots, --declare-at, --max-seconds")?;
+    params.check().context("--robots, --declare-at, --max-seconds, --target-moves-per-hour")?;
     let target_room = world.target_room(0.0).unwrap_or("?").to_string();
     println!(
         "world {} (seed {}): looking for the {} (it is in {target_room}); {} doors scheduled; {} answers",
@@ -655,6 +660,7 @@ fn node_command(
     if let Some(r) = &args.world.told {
         cmd.args(["--told", r]);
     }
+    cmd.args(["--target-moves-per-hour", &args.world.target_moves_per_hour.to_string()]);
     if let Some(p) = loss {
         cmd.args(["--loss", &p.to_string()]);
     }
@@ -669,7 +675,7 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     let speed = args.realtime.unwrap_or(1.0);
     let mut params = params_for(&args.world, args.max_seconds, Some(speed), &world);
     params.planner.declare_at = args.declare_at;
-    params.check().context("--robots, --declare-at, --max-seconds, --realtime")?;
+    params.check().context("--robots, --declare-at, --max-seconds, --realtime, --target-moves-per-hour")?;
     let seed = args.world.seed;
     let nodes = mission_nodes(&world, &params, seed, Person::simulated(&world, 0))?;
     // Start in 4 s: time for every process to come up and discover the others.

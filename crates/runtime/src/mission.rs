@@ -155,7 +155,12 @@ pub fn mission_nodes(
         if params.vision { (std::f64::consts::TAU / fov).ceil().clamp(1.0, 16.0) as u32 } else { 1 };
     let mut nodes: Vec<Box<dyn Node>> = vec![
         Box::new(MapServer::new(world.map.clone(), world.layout.clone())),
-        Box::new(HumanNode::new(person)),
+        // A person's calls go to the first robot.
+        Box::new(HumanNode::new(person).calling_on(if params.robots > 1 {
+            "robot1/navigation_goals"
+        } else {
+            "navigation_goals"
+        })),
     ];
     // The person shows the robot the target before the search: a view of it 1 m ahead, labelled by the
     // renderer, teaches the colour models (target, wall, floor, ceiling).

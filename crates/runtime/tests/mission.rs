@@ -253,3 +253,55 @@ fn a_team_shares_the_map_the_person_and_its_evidence_and_finds_the_target_sooner
     }
     assert!(team < alone, "three robots took {team:.0} s over seeds 1-3, one robot {alone:.0} s");
 }
+
+#[test]
+fn a_person_carries_the_target_to_a_room_already_searched_and_the_robot_finds_it_there() {
+    let (mut file, path) = office();
+    file.doors.clear();
+    file.objects[0].place = Place { room: Some("room 4".into()), ..Default::default() };
+    file.objects[1].place = Place { room: Some("room 2".into()), ..Default::default() };
+    file.objects[2].place = Place { room: Some("room 3".into()), ..Default::default() };
+    // The robot looks into room 1 first and the person, asked then, rightly says no; at 22 s they carry
+    // the box there.
+    file.people[0].moves = vec![hri_sim::world::MoveSpec {
+        object: "blue box".into(),
+        at_s: 22.0,
+        to: Place { room: Some("room 1".into()), ..Default::default() },
+    }];
+    let mut params = MissionParams::default();
+    params.planner.target_moves_per_hour = 4.0;
+    let (world, out) = run(&file, &path, &params, 4);
+    let r = &out.report;
+    assert!(r.found && r.correct == Some(true), "{:#?}", events(&out));
+    assert_eq!(world.target_room(0.0), Some("room 4"));
+    let ((x, y), _) = r.declared_point.unwrap();
+    assert_eq!(world.room_at(x, y), Some("room 1"), "declared where the box was carried");
+    assert!(
+        r.questions.iter().any(|(room, yes)| room == "room 1" && *yes == Some(false)),
+        "{:?}",
+        r.questions
+    );
+}
+
+#[test]
+fn a_person_calls_the_robot_over_and_the_search_waits_then_goes_on() {
+    let (mut file, path) = office();
+    file.people[0].calls = vec![hri_sim::world::CallSpec {
+        at_s: 30.0,
+        to: Place { room: Some("room 5".into()), ..Default::default() },
+    }];
+    let (world, out) = run(&file, &path, &MissionParams::default(), 1);
+    let ev = events(&out);
+    let at = |what: &str| {
+        ev.iter().position(|e| e.contains(what)).unwrap_or_else(|| panic!("no `{what}`: {ev:#?}"))
+    };
+    let called = at("person calls the robot to");
+    let arrived = at("the person's call: Arrived");
+    assert!(called < arrived && ev[called].starts_with("30.0"), "{ev:#?}");
+    assert!(ev.iter().any(|e| e.contains("move_base: goal from person")), "{ev:#?}");
+    // The robot went where it was called, and then on with the search to the end.
+    let (x, y) = world.people[0].calls[0].1;
+    assert!(out.report.path.iter().any(|p| (p.x - x).hypot(p.y - y) < 0.6), "never reached ({x}, {y})");
+    assert!(ev[arrived + 1..].iter().any(|e| e.contains("goes to look from")), "{ev:#?}");
+    assert!(out.report.found, "{ev:#?}");
+}

@@ -21,7 +21,13 @@
 //! doors:
 //!   - {door: door 4, close_at_s: 90}          # and optionally open_at_s
 //! people:
-//!   - {name: person, reliability: 0.85, answer_seconds: 8}
+//!   - name: person
+//!     reliability: 0.85                       # answers rightly this often
+//!     answer_seconds: 8
+//!     moves:                                  # optional: objects this person carries elsewhere
+//!       - {object: red cup, at_s: 60, to: {room: room 2}}
+//!     calls:                                  # optional: calls the robot over (`navigation_goals`)
+//!       - {at_s: 120, to: {room: room 5}}
 //! lights:
 //!   - {room: room 3, gains: [0.8, 0.8, 0.75]}           # from the start
 //!   - {room: room 5, gains: [1.1, 1.0, 0.9], from_s: 120}   # from 120 s on
@@ -107,6 +113,34 @@ pub struct PersonSpec {
     pub reliability: f64,
     /// Seconds from the question to the answer.
     pub answer_seconds: f64,
+    /// Objects this person carries elsewhere during the run.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub moves: Vec<MoveSpec>,
+    /// Times this person calls the robot over (a goal on `navigation_goals`; the first person's only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub calls: Vec<CallSpec>,
+}
+
+/// A person calling the robot to a place ("come to room 2").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CallSpec {
+    /// Seconds after the start.
+    pub at_s: f64,
+    /// Where the robot is called to (a room, a room list drawn from the seed, or x/y).
+    pub to: Place,
+}
+
+/// A person carrying an object to another place (it is there from `at_s` on and stays).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MoveSpec {
+    /// The object's class.
+    pub object: String,
+    /// Seconds after the start.
+    pub at_s: f64,
+    /// Where it is put (a room, a room list drawn from the seed, or x/y).
+    pub to: Place,
 }
 
 /// A room's light from a time on.
@@ -183,11 +217,17 @@ pub struct WorldObject {
     pub path: Vec<(f64, f64)>,
     /// Speed along the path, m/s.
     pub speed: f64,
+    /// Times (seconds, increasing) a person put it down somewhere else, and where.
+    pub moved: Vec<(f64, (f64, f64))>,
 }
 
 impl WorldObject {
-    /// Where it is at `t` seconds: walking from its start through the path's points and back again.
+    /// Where it is at `t` seconds: where a person last put it down, else walking from its start through the
+    /// path's points and back again.
     pub fn position_at(&self, t: f64) -> (f64, f64) {
+        if let Some(&(_, at)) = self.moved.iter().rev().find(|(s, _)| *s <= t) {
+            return at;
+        }
         let start = (self.object.x, self.object.y);
         if self.path.is_empty() || self.speed <= 0.0 {
             return start;
@@ -223,6 +263,8 @@ pub struct Person {
     pub reliability: f64,
     /// Seconds from question to answer.
     pub answer_seconds: f64,
+    /// When they call the robot over, and where to (seconds, map point), by time.
+    pub calls: Vec<(f64, (f64, f64))>,
 }
 
 /// The simulated office for one seed.
@@ -325,6 +367,7 @@ impl World {
                 },
                 path: o.path.iter().map(|p| (p[0], p[1])).collect(),
                 speed,
+                moved: Vec::new(),
             });
         }
         let mut doors = Vec::new();
@@ -340,6 +383,7 @@ impl World {
             }
         }
         doors.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+        let mut calls: Vec<Vec<(f64, (f64, f64))>> = vec![Vec::new(); file.people.len()];
         for (i, p) in file.people.iter().enumerate() {
             if !(0.0..=1.0).contains(&p.reliability) {
                 return Err(field(
@@ -355,6 +399,37 @@ impl World {
                     format!("{} must be in [0, 3600)", p.answer_seconds),
                 ));
             }
+            for (k, m) in p.moves.iter().enumerate() {
+                let at = format!("people[{i}].moves[{k}]");
+                let Some(object) = objects.iter().position(|o| o.object.class == m.object) else {
+                    let known: Vec<&str> = objects.iter().map(|o| o.object.class.as_str()).collect();
+                    return Err(field(
+                        path,
+                        format!("{at}.object"),
+                        format!("no object of class `{}`; the world has: {}", m.object, known.join(", ")),
+                    ));
+                };
+                if !(m.at_s >= 0.0 && m.at_s.is_finite()) {
+                    return Err(field(path, format!("{at}.at_s"), format!("time {} must be >= 0", m.at_s)));
+                }
+                // Objects put in a room list take a room no object is in at the start.
+                let to = resolve(&m.to, &format!("{at}.to"), path, &map, &layout, &mut rng, &mut used_rooms)?;
+                objects[object].moved.push((m.at_s, to));
+            }
+            for (k, c) in p.calls.iter().enumerate() {
+                let at = format!("people[{i}].calls[{k}]");
+                if !(c.at_s >= 0.0 && c.at_s.is_finite()) {
+                    return Err(field(path, format!("{at}.at_s"), format!("time {} must be >= 0", c.at_s)));
+                }
+                // Where a person calls the robot to is not an object's place: the rooms drawn stay free.
+                let mut scratch = used_rooms.clone();
+                let to = resolve(&c.to, &format!("{at}.to"), path, &map, &layout, &mut rng, &mut scratch)?;
+                calls[i].push((c.at_s, to));
+            }
+            calls[i].sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        for o in &mut objects {
+            o.moved.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
         for (i, l) in file.lights.iter().enumerate() {
             layout.room(&l.room).map_err(|e| field(path, format!("lights[{i}].room"), e.to_string()))?;
@@ -374,10 +449,12 @@ impl World {
             people: file
                 .people
                 .iter()
-                .map(|p| Person {
+                .zip(calls)
+                .map(|(p, calls)| Person {
                     name: p.name.clone(),
                     reliability: p.reliability,
                     answer_seconds: p.answer_seconds,
+                    calls,
                 })
                 .collect(),
             lights,

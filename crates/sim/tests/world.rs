@@ -64,6 +64,40 @@ fn the_world_file_round_trips_and_moving_objects_and_lights_follow_the_clock() {
     assert_eq!(w.light_at(cx, cy, 61.0), [0.5; 3]);
 }
 
+fn carry(object: &str, at_s: f64, room: &str) -> hri_sim::world::MoveSpec {
+    hri_sim::world::MoveSpec {
+        object: object.into(),
+        at_s,
+        to: hri_sim::world::Place { room: Some(room.into()), ..Default::default() },
+    }
+}
+
+#[test]
+fn a_person_carries_an_object_to_another_room_and_it_stays_there() {
+    let (mut file, path) = office_file();
+    file.people[0].moves = vec![carry("blue box", 40.0, "room 5"), carry("blue box", 20.0, "room 2")];
+    let text = file.to_yaml().unwrap();
+    assert_eq!(WorldFile::parse(&text, &path).unwrap(), file, "moves round-trip");
+    let w = World::build(&file, &path, 3).unwrap();
+    let start = w.room_at(w.target_object().x, w.target_object().y).map(str::to_string);
+    assert_eq!(w.target_room(19.9).map(str::to_string), start);
+    // Written out of order: the earlier move happens first.
+    assert_eq!(w.target_room(20.0), Some("room 2"));
+    assert_eq!(w.target_room(39.0), Some("room 2"));
+    assert_eq!(w.target_room(40.0), Some("room 5"));
+    assert_eq!(w.target_room(1e6), Some("room 5"));
+    // A call to a room puts the goal on a free cell there.
+    file.people[0].calls = vec![hri_sim::world::CallSpec {
+        at_s: 12.0,
+        to: hri_sim::world::Place { room: Some("room 3".into()), ..Default::default() },
+    }];
+    let called = World::build(&file, &path, 3).unwrap();
+    let (t, (cx, cy)) = called.people[0].calls[0];
+    assert_eq!((t, called.room_at(cx, cy)), (12.0, Some("room 3")));
+    let (x, y) = w.objects[w.target].position_at(45.0);
+    assert!(w.map.world_to_cell(x, y).is_some_and(|c| w.map.is_free(c)));
+}
+
 #[test]
 fn bad_world_files_name_the_file_and_the_field() {
     let (file, path) = office_file();
@@ -77,6 +111,21 @@ fn bad_world_files_name_the_file_and_the_field() {
         (Box::new(|f| f.objects[1].class = "blue box".into()), "appears twice"),
         (Box::new(|f| f.objects[2].place = Default::default()), "objects[2].place"),
         (Box::new(|f| f.map = "missing.yaml".into()), "missing.yaml"),
+        (
+            Box::new(|f| f.people[0].moves = vec![carry("golden egg", 5.0, "room 2")]),
+            "people[0].moves[0].object",
+        ),
+        (Box::new(|f| f.people[0].moves = vec![carry("red cup", -1.0, "room 2")]), "people[0].moves[0].at_s"),
+        (Box::new(|f| f.people[0].moves = vec![carry("red cup", 5.0, "attic")]), "people[0].moves[0].to"),
+        (
+            Box::new(|f| {
+                f.people[0].calls = vec![hri_sim::world::CallSpec {
+                    at_s: f64::NAN,
+                    to: hri_sim::world::Place { room: Some("room 2".into()), ..Default::default() },
+                }]
+            }),
+            "people[0].calls[0].at_s",
+        ),
     ];
     for (edit, expected) in cases {
         let mut f = file.clone();
@@ -129,7 +178,7 @@ fn the_body_drives_is_stopped_by_walls_and_its_odometry_drifts() {
 
 mod round_trip {
     use hri_sim::WorldFile;
-    use hri_sim::world::{DoorSpec, LightSpec, ObjectSpec, PersonSpec, Place};
+    use hri_sim::world::{CallSpec, DoorSpec, LightSpec, MoveSpec, ObjectSpec, PersonSpec, Place};
     use proptest::prelude::*;
 
     fn place() -> impl Strategy<Value = Place> {
@@ -151,7 +200,7 @@ mod round_trip {
             target in "[a-z ]{1,10}",
             objects in proptest::collection::vec(("[a-z ]{1,10}", any::<[u8; 3]>(), 0.01f64..1.0, place(), proptest::collection::vec(any::<[i8; 2]>(), 0..3)), 0..4),
             doors in proptest::collection::vec(("[a-z0-9 ]{1,8}", proptest::option::of(0.0f64..1e4), proptest::option::of(0.0f64..1e4)), 0..3),
-            people in proptest::collection::vec(("[a-z]{1,8}", 0.0f64..1.0, 0.0f64..60.0), 0..2),
+            people in proptest::collection::vec(("[a-z]{1,8}", 0.0f64..1.0, 0.0f64..60.0, proptest::collection::vec(("[a-z ]{1,10}", 0.0f64..1e3, place()), 0..3)), 0..2),
             lights in proptest::collection::vec(("[a-z0-9 ]{1,8}", any::<[u8; 3]>(), 0.0f64..1e3), 0..3),
         ) {
             let file = WorldFile {
@@ -165,7 +214,11 @@ mod round_trip {
                     speed: None,
                 }).collect(),
                 doors: doors.into_iter().map(|(door, close_at_s, open_at_s)| DoorSpec { door, close_at_s, open_at_s }).collect(),
-                people: people.into_iter().map(|(name, reliability, answer_seconds)| PersonSpec { name, reliability, answer_seconds }).collect(),
+                people: people.into_iter().map(|(name, reliability, answer_seconds, moves)| PersonSpec {
+                    name, reliability, answer_seconds,
+                    calls: moves.iter().map(|(_, at_s, to)| CallSpec { at_s: *at_s, to: to.clone() }).collect(),
+                    moves: moves.into_iter().map(|(object, at_s, to)| MoveSpec { object, at_s, to }).collect(),
+                }).collect(),
                 lights: lights.into_iter().map(|(room, g, from_s)| LightSpec { room, gains: g.map(|v| f64::from(v) / 100.0), from_s }).collect(),
             };
             let text = file.to_yaml().unwrap();

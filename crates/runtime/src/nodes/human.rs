@@ -4,7 +4,9 @@ use hri_sim::World;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::msg::{DoorMsg, HumanAnswer, Message, Time};
+use hri_nav::Pose2;
+
+use crate::msg::{DoorMsg, Goal, HumanAnswer, Message, Time};
 
 /// Seconds a simulated person takes to walk to a door they were asked to open.
 pub const WALK_SECONDS: f64 = 20.0;
@@ -49,16 +51,34 @@ impl Person {
     }
 }
 
-/// `human`: the human interface; answers `human/query` on `human/answer`, and carries out requests to act
-/// in the world ("open door 4") on `world/door_commands`.
+/// Goal ids of people's calls start here (planners number their goals from 1, teams from `k << 32`).
+pub const CALL_IDS: u64 = 1 << 60;
+
+/// `human`: the human interface; answers `human/query` on `human/answer`, carries out requests to act
+/// in the world ("open door 4") on `world/door_commands`, and sends a simulated person's calls ("come
+/// here", the world file's `calls`) as goals on `navigation_goals`.
 pub struct HumanNode {
     person: Person,
+    calls: Vec<(f64, (f64, f64))>,
+    calls_topic: String,
 }
 
 impl HumanNode {
-    /// The interface to this person.
+    /// The interface to this person; a simulated person's calls go to `navigation_goals`.
     pub fn new(person: Person) -> HumanNode {
-        HumanNode { person }
+        let calls = match &person {
+            Person::Simulated { world, .. } => {
+                world.people.first().map(|p| p.calls.clone()).unwrap_or_default()
+            }
+            Person::Terminal { .. } => Vec::new(),
+        };
+        HumanNode { person, calls, calls_topic: "navigation_goals".into() }
+    }
+
+    /// Sends the calls to this topic instead (a team's first robot: `robot1/navigation_goals`).
+    pub fn calling_on(mut self, topic: &str) -> HumanNode {
+        self.calls_topic = topic.to_string();
+        self
     }
 }
 
@@ -68,7 +88,21 @@ impl Node for HumanNode {
     }
 
     fn interface(&self) -> Interface {
-        Interface::new(&["human/query"], &["human/answer", "world/door_commands"], None)
+        Interface::new(&["human/query"], &["human/answer", "world/door_commands", &self.calls_topic], None)
+    }
+
+    fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
+        let name = match &self.person {
+            Person::Simulated { world, .. } => {
+                world.people.first().map_or("person".into(), |p| p.name.clone())
+            }
+            Person::Terminal { .. } => return Ok(()),
+        };
+        for (k, &(at_s, (x, y))) in self.calls.iter().enumerate() {
+            let goal = Goal { id: CALL_IDS + k as u64, pose: Pose2 { x, y, yaw: 0.0 }, from: name.clone() };
+            ctx.publish_after(Time::from_secs(at_s), &self.calls_topic, Message::Goal(goal))?;
+        }
+        Ok(())
     }
 
     fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {

@@ -50,6 +50,11 @@ pub struct PlannerParams {
     /// What a person told the robot before the start: the target is in this room; the prior puts
     /// `person_prior` of the belief there (`None`: a uniform prior).
     pub told_room: Option<String>,
+    /// How often people are expected to carry the target elsewhere (per hour; 0: it stays put). The
+    /// belief's motion model: before each decision a share `1 - exp(-rate · Δt)` of it spreads uniformly
+    /// over the map, so rooms searched long ago come back into play. Single robots only (a team's belief
+    /// is rebuilt from the shared evidence, which has no motion model yet).
+    pub target_moves_per_hour: f64,
 }
 
 impl Default for PlannerParams {
@@ -72,6 +77,7 @@ impl Default for PlannerParams {
             wait_for_reach_s: 120.0,
             told_room: None,
             ask_for_help: true,
+            target_moves_per_hour: 0.0,
         }
     }
 }
@@ -100,6 +106,12 @@ impl PlannerParams {
         if !(self.question_timeout_s > 0.0 && self.analysis_timeout_s > 0.0) {
             return Err(param("question_timeout_s", "timeouts must be positive"));
         }
+        if !(self.target_moves_per_hour >= 0.0 && self.target_moves_per_hour <= 3600.0) {
+            return Err(param(
+                "target_moves_per_hour",
+                format!("{} must be in [0, 3600]", self.target_moves_per_hour),
+            ));
+        }
         self.sensor.check()?;
         Ok(())
     }
@@ -108,11 +120,32 @@ impl PlannerParams {
 #[derive(Clone, Debug, PartialEq)]
 enum State {
     Idle,
-    Waiting { until: Time },
-    Asking { id: u64, room: usize, deadline: Time },
-    AskingHelp { id: u64, deadline: Time },
-    Navigating { id: u64, look: Cell },
-    Analysing { id: u64, look: Cell, packs: Vec<VPack>, deadline: Time },
+    Waiting {
+        until: Time,
+    },
+    Asking {
+        id: u64,
+        room: usize,
+        deadline: Time,
+    },
+    AskingHelp {
+        id: u64,
+        deadline: Time,
+    },
+    Navigating {
+        id: u64,
+        look: Cell,
+    },
+    /// A person called the robot over (`navigation_goals`): the search waits for that goal to end.
+    Called {
+        id: u64,
+    },
+    Analysing {
+        id: u64,
+        look: Cell,
+        packs: Vec<VPack>,
+        deadline: Time,
+    },
     Done,
 }
 
@@ -147,6 +180,8 @@ pub struct Planner {
     asked_doors: Vec<String>,
     team: Option<Team>,
     heard_team: bool,
+    /// When the motion model last spread the belief.
+    spread_at: Option<Time>,
 }
 
 /// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
@@ -200,7 +235,28 @@ impl Planner {
             asked_doors: Vec::new(),
             team: None,
             heard_team: false,
+            spread_at: None,
         })
+    }
+
+    /// The motion model: a share `1 - exp(-rate · Δt)` of the belief spreads uniformly over the map's
+    /// cells (where a person could have put the target since the last decision).
+    fn spread(&mut self, now: Time) -> Result<()> {
+        let rate = self.params.target_moves_per_hour / 3600.0;
+        let last = self.spread_at.replace(now);
+        let (Some(last), Some(belief), Some(scene)) = (last, &mut self.belief, &self.scene) else {
+            return Ok(());
+        };
+        let dt = now.secs() - last.secs();
+        if rate <= 0.0 || dt <= 0.0 || self.team.is_some() {
+            return Ok(());
+        }
+        let moved = 1.0 - (-rate * dt).exp();
+        let anywhere = GridBelief::uniform(scene.grid())?;
+        let probs: Vec<f64> =
+            belief.probs().iter().zip(anywhere.probs()).map(|(p, u)| (1.0 - moved) * p + moved * u).collect();
+        belief.set_probs(scene.grid(), &probs)?;
+        Ok(())
     }
 
     /// Robot `index` of a team of `size` (`size` > 1): it shares its evidence on `belief`, merges its
@@ -295,6 +351,7 @@ impl Planner {
     }
 
     fn decide(&mut self, ctx: &mut Context) -> Result<()> {
+        self.spread(ctx.now())?;
         let (Some(belief), Some(scene), Some(pose)) = (&self.belief, &self.scene, self.pose.pose()) else {
             return Ok(());
         };
@@ -552,9 +609,19 @@ impl Node for Planner {
     fn interface(&self) -> Interface {
         Interface::new(
             if self.team.is_some() {
-                &["map", "tf", "odom", "move_base/result", "v_pack", "human/answer", "human/query", "belief"]
+                &[
+                    "map",
+                    "tf",
+                    "odom",
+                    "move_base/result",
+                    "v_pack",
+                    "human/answer",
+                    "human/query",
+                    "belief",
+                    "navigation_goals",
+                ]
             } else {
-                &["map", "tf", "odom", "move_base/result", "v_pack", "human/answer"]
+                &["map", "tf", "odom", "move_base/result", "v_pack", "human/answer", "navigation_goals"]
             },
             &["move_base/goal", "camera/capture", "human/query", "belief", "planner/status"],
             Some(CYCLE),
@@ -647,6 +714,19 @@ impl Node for Planner {
                 ctx.log(format!("the person says {} to {name}", if choice == 0 { "yes" } else { "no" }));
                 self.publish_belief(ctx)?;
             }
+            // A person calls the robot over: move_base takes their goal (cancelling ours) and the search
+            // waits until it ends.
+            Message::Goal(g) if self.state != State::Done => {
+                ctx.log(format!(
+                    "{} calls the robot to ({:.1}, {:.1}); the search waits until it gets there",
+                    g.from, g.pose.x, g.pose.y
+                ));
+                self.state = State::Called { id: g.id };
+            }
+            Message::GoalResult(r) if matches!(self.state, State::Called { id } if id == r.id) => {
+                ctx.log(format!("the person's call: {:?}; the search goes on", r.result));
+                self.state = State::Waiting { until: ctx.now().after(Time::from_secs(1.0)) };
+            }
             Message::GoalResult(r) => {
                 let State::Navigating { id, look } = self.state else { return Ok(()) };
                 if r.id != id {
@@ -661,7 +741,8 @@ impl Node for Planner {
                     let deadline = ctx.now().after(Time::from_secs(self.params.analysis_timeout_s));
                     self.state = State::Analysing { id, look, packs: Vec::new(), deadline };
                 } else {
-                    if let Some(scene) = &self.scene {
+                    // A cancelled goal says nothing about the viewpoint; one not reached does.
+                    if let (Some(scene), hri_nav::MoveResult::NotArrived { .. }) = (&self.scene, &r.result) {
                         self.unreachable.push(scene.grid().index(look));
                     }
                     self.state = State::Waiting { until: ctx.now().after(Time::from_secs(1.0)) };
