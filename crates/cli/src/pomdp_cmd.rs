@@ -152,9 +152,10 @@ pub struct SimulateArgs {
     /// POMCP with `--rollout qmdp`: particles that follow each simulation.
     #[arg(long, default_value_t = 8)]
     pub rollout_particles: usize,
-    /// POMCP: how values flow up the tree.
-    #[arg(long, value_enum, default_value = "max")]
-    pub backup: BackupKind,
+    /// POMCP: how values flow up the tree (default: `mean` with `--rollout rocks`, whose returns are noisy
+    /// enough to bias max backups upwards; `max` otherwise).
+    #[arg(long, value_enum)]
+    pub backup: Option<BackupKind>,
     /// POMCP with `--backup max`: visits the next node's most visited action needs before its value is
     /// backed up (noisy rollouts need more).
     #[arg(long, default_value_t = 1)]
@@ -373,8 +374,10 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
             exploration: args.exploration.unwrap_or((hi - lo).max(1e-6)),
             max_depth: args.max_depth,
             backup: match args.backup {
-                BackupKind::Mean => hri_pomdp::Backup::Mean,
-                BackupKind::Max => hri_pomdp::Backup::Max,
+                Some(BackupKind::Mean) => hri_pomdp::Backup::Mean,
+                Some(BackupKind::Max) => hri_pomdp::Backup::Max,
+                None if args.rollout == RolloutKind::Rocks => hri_pomdp::Backup::Mean,
+                None => hri_pomdp::Backup::Max,
             },
             reuse_tree: !args.no_tree_reuse,
             max_backup_visits: args.max_backup_visits,

@@ -346,6 +346,14 @@ pub const MAX_ROLLOUT_ROCKS: usize = 20;
 ///
 /// New tree nodes are so valued as an agent that still has to find out would do: a history that already
 /// holds the checks is worth more than one that does not, which is what makes the tree check rocks.
+///
+/// It also keeps the search off what a rover that knows where it is would never try
+/// ([`allowed`](Rollout::allowed)): moves into the grid's edge (east is the exit), sampling where no rock
+/// that could be good is left, checking a rock whose value is known (`P(good)` outside [0.01, 0.99]).
+/// Without that, the -100 of one tried sample off a rock drags down every mean through the cell.
+/// Its returns are noisy; use it with [`Backup::Mean`](crate::Backup::Mean) (max backups over a few noisy
+/// samples are biased upwards).
+///
 /// Works on the typed model ([`RockSample`]) and on its explicit form (a `.pomdp` file the instance
 /// generates; see [`RockRollout::for_pomdp`]).
 #[derive(Clone, Debug)]
