@@ -286,21 +286,25 @@ fn a_person_carries_the_target_to_a_room_already_searched_and_the_robot_finds_it
 #[test]
 fn a_person_calls_the_robot_over_and_the_search_waits_then_goes_on() {
     let (mut file, path) = office();
-    file.people[0].calls = vec![hri_sim::world::CallSpec {
-        at_s: 30.0,
-        to: Place { room: Some("room 5".into()), ..Default::default() },
-    }];
+    let call = |at_s: f64, room: &str| hri_sim::world::CallSpec {
+        at_s,
+        to: Place { room: Some(room.into()), ..Default::default() },
+    };
+    // At 4 s the robot waits for the answer to its first question (asked at 0.2 s, answered at 8.2 s).
+    file.people[0].calls = vec![call(4.0, "room 2"), call(30.0, "room 5")];
     let (world, out) = run(&file, &path, &MissionParams::default(), 1);
     let ev = events(&out);
-    let at = |what: &str| {
-        ev.iter().position(|e| e.contains(what)).unwrap_or_else(|| panic!("no `{what}`: {ev:#?}"))
-    };
-    let called = at("person calls the robot to");
-    let arrived = at("the person's call: Arrived");
-    assert!(called < arrived && ev[called].starts_with("30.0"), "{ev:#?}");
+    let first = ev.iter().position(|e| e.starts_with("4.0") && e.contains("calls the robot")).unwrap();
+    assert!(
+        ev[first..].iter().take(8).any(|e| e.contains("the person says")),
+        "the answer that came during the call counts: {ev:#?}"
+    );
+    let called = ev.iter().position(|e| e.starts_with("30.0") && e.contains("calls the robot")).unwrap();
+    let arrived =
+        called + ev[called..].iter().position(|e| e.contains("the person's call: Arrived")).unwrap();
     assert!(ev.iter().any(|e| e.contains("move_base: goal from person")), "{ev:#?}");
     // The robot went where it was called, and then on with the search to the end.
-    let (x, y) = world.people[0].calls[0].1;
+    let (x, y) = world.people[0].calls[1].1;
     assert!(out.report.path.iter().any(|p| (p.x - x).hypot(p.y - y) < 0.6), "never reached ({x}, {y})");
     assert!(ev[arrived + 1..].iter().any(|e| e.contains("goes to look from")), "{ev:#?}");
     assert!(out.report.found, "{ev:#?}");

@@ -182,6 +182,8 @@ pub struct Planner {
     heard_team: bool,
     /// When the motion model last spread the belief.
     spread_at: Option<Time>,
+    /// A question whose answer is still to come after a person's call interrupted the wait (id, room).
+    pending_question: Option<(u64, usize)>,
 }
 
 /// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
@@ -236,6 +238,7 @@ impl Planner {
             team: None,
             heard_team: false,
             spread_at: None,
+            pending_question: None,
         })
     }
 
@@ -691,11 +694,20 @@ impl Node for Planner {
                 self.state = State::Waiting { until: ctx.now().after(Time::from_secs(5.0)) };
             }
             Message::HumanAnswer(a) => {
-                let State::Asking { id, room, .. } = self.state else { return Ok(()) };
+                let (id, room) = match self.state {
+                    State::Asking { id, room, .. } => (id, room),
+                    _ => match self.pending_question {
+                        Some(q) => q,
+                        None => return Ok(()),
+                    },
+                };
                 if a.id != id {
                     return Ok(());
                 }
-                self.state = State::Idle;
+                if matches!(self.state, State::Asking { .. }) {
+                    self.state = State::Idle;
+                }
+                self.pending_question = None;
                 let Some(choice) = a.choice else {
                     ctx.log("no answer");
                     return Ok(());
@@ -721,6 +733,15 @@ impl Node for Planner {
                     "{} calls the robot to ({:.1}, {:.1}); the search waits until it gets there",
                     g.from, g.pose.x, g.pose.y
                 ));
+                match &self.state {
+                    // The answer to a question in flight still counts when it comes.
+                    State::Asking { id, room, .. } => self.pending_question = Some((*id, *room)),
+                    // The analysis reads the detections from where the robot stands; it is leaving.
+                    State::Analysing { look, .. } => {
+                        ctx.log(format!("the analysis from scene cell ({}, {}) is dropped", look.x, look.y))
+                    }
+                    _ => {}
+                }
                 self.state = State::Called { id: g.id };
             }
             Message::GoalResult(r) if matches!(self.state, State::Called { id } if id == r.id) => {
