@@ -543,8 +543,7 @@ impl Rollout<Pomdp> for RockRollout {
                 (0..k).fold(0u32, |g, i| g | (((bits >> (k - 1 - i)) & 1) as u32) << i)
             })
         });
-        let goods: Vec<Option<u32>> = goods.collect();
-        self.set_root(goods.into_iter());
+        self.set_root(goods);
     }
 
     fn begin<R: Rng + ?Sized>(&self, _: &Pomdp, _: &ParticleBelief<usize>, _: &mut R) -> RockKnowledge {

@@ -51,6 +51,9 @@ impl Person {
     }
 }
 
+/// A call: seconds after the start, and the map point the robot is called to.
+type Call = (f64, (f64, f64));
+
 /// Goal ids of people's calls start here (planners number their goals from 1, teams from `k << 32`).
 pub const CALL_IDS: u64 = 1 << 60;
 
@@ -59,7 +62,8 @@ pub const CALL_IDS: u64 = 1 << 60;
 /// here", the world file's `calls`) as goals on `navigation_goals`.
 pub struct HumanNode {
     person: Person,
-    calls: Vec<(f64, (f64, f64))>,
+    /// A simulated person's name and calls.
+    calls: Option<(String, Vec<Call>)>,
     calls_topic: String,
 }
 
@@ -68,9 +72,9 @@ impl HumanNode {
     pub fn new(person: Person) -> HumanNode {
         let calls = match &person {
             Person::Simulated { world, .. } => {
-                world.people.first().map(|p| p.calls.clone()).unwrap_or_default()
+                world.people.first().map(|p| (p.name.clone(), p.calls.clone()))
             }
-            Person::Terminal { .. } => Vec::new(),
+            Person::Terminal { .. } => None,
         };
         HumanNode { person, calls, calls_topic: "navigation_goals".into() }
     }
@@ -92,13 +96,8 @@ impl Node for HumanNode {
     }
 
     fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
-        let name = match &self.person {
-            Person::Simulated { world, .. } => {
-                world.people.first().map_or("person".into(), |p| p.name.clone())
-            }
-            Person::Terminal { .. } => return Ok(()),
-        };
-        for (k, &(at_s, (x, y))) in self.calls.iter().enumerate() {
+        let Some((name, calls)) = &self.calls else { return Ok(()) };
+        for (k, &(at_s, (x, y))) in calls.iter().enumerate() {
             let goal = Goal { id: CALL_IDS + k as u64, pose: Pose2 { x, y, yaw: 0.0 }, from: name.clone() };
             ctx.publish_after(Time::from_secs(at_s), &self.calls_topic, Message::Goal(goal))?;
         }
