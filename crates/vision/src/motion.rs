@@ -365,31 +365,48 @@ impl LkParams {
 
 /// A pyramid of an image with its derivatives, each level stored with a reflect-101 border one window
 /// wide (as OpenCV's), so that windows near the edge are read without bounds arithmetic.
+///
+/// The Scharr derivatives are computed on first use: only the image a point is tracked *from* needs them,
+/// so the next frame's pyramid costs only its levels unless it is tracked from in turn (the
+/// forward-backward check, or the next frame pair of a sequence).
 pub struct Pyramid {
     levels: Vec<Grey>,
-    dx: Vec<Grey>,
-    dy: Vec<Grey>,
+    derivatives: std::sync::OnceLock<Derivatives>,
     pad: usize,
     sizes: Vec<(usize, usize)>,
+}
+
+/// The `d/dx` and `d/dy` images of every level.
+struct Derivatives {
+    dx: Vec<Grey>,
+    dy: Vec<Grey>,
 }
 
 impl Pyramid {
     /// Builds `max_level + 1` levels (stopping early when a level would be smaller than the window).
     pub fn new(img: &Grey, params: &LkParams) -> Pyramid {
-        let mut levels = vec![img.clone()];
+        let pad = params.window + 2;
+        let mut levels = vec![img.padded(pad)];
+        let mut sizes = vec![(img.width, img.height)];
+        let mut current = std::borrow::Cow::Borrowed(img);
         while levels.len() <= params.max_level {
-            let next = levels[levels.len() - 1].pyr_down();
+            let next = current.pyr_down();
             if next.width < params.window || next.height < params.window {
                 break;
             }
-            levels.push(next);
+            levels.push(next.padded(pad));
+            sizes.push((next.width, next.height));
+            current = std::borrow::Cow::Owned(next);
         }
-        let pad = params.window + 2;
-        let sizes = levels.iter().map(|l| (l.width, l.height)).collect();
-        let levels: Vec<Grey> = levels.iter().map(|l| l.padded(pad)).collect();
+        Pyramid { levels, derivatives: std::sync::OnceLock::new(), pad, sizes }
+    }
+
+    fn derivatives(&self) -> &Derivatives {
         // Inside the border these equal the derivatives of the unpadded level with reflect-101 edges.
-        let (dx, dy): (Vec<Grey>, Vec<Grey>) = levels.iter().map(Grey::scharr_of_padded).unzip();
-        Pyramid { levels, dx, dy, pad, sizes }
+        self.derivatives.get_or_init(|| {
+            let (dx, dy) = self.levels.iter().map(Grey::scharr_of_padded).unzip();
+            Derivatives { dx, dy }
+        })
     }
 }
 
@@ -415,7 +432,8 @@ fn track_one(prev: &Pyramid, next: &Pyramid, p: [f32; 2], params: &LkParams) -> 
         let scale = 1.0 / (1u32 << level) as f32;
         let (px, py) = (p[0] * scale, p[1] * scale);
         let (img_i, img_j) = (&prev.levels[level], &next.levels[level]);
-        let (ix, iy) = (&prev.dx[level], &prev.dy[level]);
+        let derivatives = prev.derivatives();
+        let (ix, iy) = (&derivatives.dx[level], &derivatives.dy[level]);
         // The previous image's window and its structure tensor, fixed for this level.
         let n = params.window;
         let (mut wi, mut wx, mut wy, mut wj) = (
