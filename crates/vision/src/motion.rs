@@ -9,6 +9,7 @@
 //! offers it with the forward-backward check and OpenCV's conventions.
 
 use rayon::prelude::*;
+use wide::f32x8;
 use serde::{Deserialize, Serialize};
 
 use crate::data::Frame;
@@ -446,8 +447,18 @@ fn track_one(prev: &Pyramid, next: &Pyramid, p: [f32; 2], params: &LkParams) -> 
         img_i.window_into(x0, y0, n, &mut wi);
         ix.window_into(x0, y0, n, &mut wx);
         iy.window_into(x0, y0, n, &mut wy);
-        let (mut a11, mut a12, mut a22) = (0.0f64, 0.0f64, 0.0f64);
-        for (gx, gy) in wx.iter().zip(&wy) {
+        // Eight partial sums per entry, so that the loop vectorises (OpenCV sums in single precision too).
+        let (mut s11, mut s12, mut s22) = (f32x8::ZERO, f32x8::ZERO, f32x8::ZERO);
+        let ((x8, xr), (y8, yr)) = (wx.as_chunks::<8>(), wy.as_chunks::<8>());
+        for (x, y) in x8.iter().zip(y8) {
+            let (x, y) = (f32x8::from(*x), f32x8::from(*y));
+            s11 += x * x;
+            s12 += x * y;
+            s22 += y * y;
+        }
+        let total = |s: f32x8| s.to_array().iter().map(|&v| f64::from(v)).sum::<f64>();
+        let (mut a11, mut a12, mut a22) = (total(s11), total(s12), total(s22));
+        for (gx, gy) in xr.iter().zip(yr) {
             a11 += f64::from(gx * gx);
             a12 += f64::from(gx * gy);
             a22 += f64::from(gy * gy);
@@ -468,26 +479,20 @@ fn track_one(prev: &Pyramid, next: &Pyramid, p: [f32; 2], params: &LkParams) -> 
         let mut last = [0.0f32; 2];
         for it in 0..params.iterations {
             img_j.window_into(q[0] - half as f32 + pad, q[1] - half as f32 + pad, n, &mut wj);
-            // Eight partial sums, so that the loop vectorises.
-            let (mut s1, mut s2) = ([0.0f32; 8], [0.0f32; 8]);
-            let chunks = wj.len() / 8 * 8;
-            for (((j8, i8), x8), y8) in wj[..chunks]
-                .chunks_exact(8)
-                .zip(wi[..chunks].chunks_exact(8))
-                .zip(wx[..chunks].chunks_exact(8))
-                .zip(wy[..chunks].chunks_exact(8))
-            {
-                for l in 0..8 {
-                    let diff = j8[l] - i8[l];
-                    s1[l] += diff * x8[l];
-                    s2[l] += diff * y8[l];
-                }
+            // Eight lanes at a time.
+            let (mut s1, mut s2) = (f32x8::ZERO, f32x8::ZERO);
+            let ((j8, jr), (i8, ir)) = (wj.as_chunks::<8>(), wi.as_chunks::<8>());
+            let ((x8, xr), (y8, yr)) = (wx.as_chunks::<8>(), wy.as_chunks::<8>());
+            for (((j, i), x), y) in j8.iter().zip(i8).zip(x8).zip(y8) {
+                let diff = f32x8::from(*j) - f32x8::from(*i);
+                s1 += diff * f32x8::from(*x);
+                s2 += diff * f32x8::from(*y);
             }
-            let (mut b1, mut b2) = (s1.iter().sum::<f32>(), s2.iter().sum::<f32>());
-            for k in chunks..wj.len() {
-                let diff = wj[k] - wi[k];
-                b1 += diff * wx[k];
-                b2 += diff * wy[k];
+            let (mut b1, mut b2) = (s1.reduce_add(), s2.reduce_add());
+            for (((j, i), x), y) in jr.iter().zip(ir).zip(xr).zip(yr) {
+                let diff = j - i;
+                b1 += diff * x;
+                b2 += diff * y;
             }
             let (b1, b2) = (f64::from(b1), f64::from(b2));
             let dxs = ((a12 * b2 - a22 * b1) / det) as f32;
@@ -527,9 +532,16 @@ pub fn track_pyramids(
     points: &[[f32; 2]],
     params: &LkParams,
 ) -> Vec<Tracked> {
-    points
+    // Points in row bands, left to right: neighbouring windows share image rows, so tracking them one after
+    // another finds those rows in cache (the pyramids of a 640x480 frame far exceed it). The output keeps the
+    // input order.
+    let band = |p: [f32; 2]| (p[1].max(0.0) as u32 / 32, p[0].max(0.0) as u32);
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by_key(|&i| band(points[i]));
+    let tracked: Vec<Tracked> = order
         .par_iter()
-        .map(|&p| match track_one(prev, next, p, params) {
+        .map(|&i| points[i])
+        .map(|p| match track_one(prev, next, p, params) {
             None => Tracked { next: p, found: false, fb_error: f32::NAN },
             Some(q) => match params.fb_max_error {
                 None => Tracked { next: q, found: true, fb_error: f32::NAN },
@@ -541,7 +553,12 @@ pub fn track_pyramids(
                 }
             },
         })
-        .collect()
+        .collect();
+    let mut out = vec![Tracked { next: [f32::NAN; 2], found: false, fb_error: f32::NAN }; points.len()];
+    for (&i, t) in order.iter().zip(tracked) {
+        out[i] = t;
+    }
+    out
 }
 
 /// [`track_pyramids`] from two images.
