@@ -186,10 +186,10 @@ pub fn check_env<E: Env>(env: &mut E, seeds: &[u64], max_steps: usize) -> EnvRep
             );
         }
         env.reset(seed);
-        if let Some(bad) = (0..env.n_actions() + 1).find(|a| !env.legal_actions().contains(a)) {
-            if env.step(bad).is_ok() {
-                note(format!("illegal action {bad} was accepted"));
-            }
+        if let Some(bad) = (0..env.n_actions() + 1).find(|a| !env.legal_actions().contains(a))
+            && env.step(bad).is_ok()
+        {
+            note(format!("illegal action {bad} was accepted"));
         }
         report.episodes += 2;
         report.steps += 2 * steps;

@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
         bch.iter(|| {
             // Alternate between two odometry poses 0.25 m apart so that every call updates.
             k += 1;
-            let odom = Pose2 { x: pose.x + if k % 2 == 0 { 0.0 } else { 0.25 }, ..pose };
+            let odom = Pose2 { x: pose.x + if k.is_multiple_of(2) { 0.0 } else { 0.25 }, ..pose };
             amcl.update(odom, Some(&scan))
         })
     });

@@ -77,7 +77,7 @@ fn drive(grid: &OccupancyGrid, amcl: &mut Amcl, seconds: f64, settle: f64, seed:
         odom.yaw = wrap_angle(odom.yaw + o_rot);
         t += dt;
         step += 1;
-        if step % 4 == 0 {
+        if step.is_multiple_of(4) {
             let mut scan = simulate_scan(grid, truth, 180, -std::f64::consts::PI, std::f64::consts::TAU, 8.0);
             scan.ranges.iter_mut().for_each(|r| {
                 if *r < 8.0 {

@@ -322,15 +322,15 @@ impl Node for DdsBridge {
         remember(&mut self.sent, (topic.to_string(), digest(&bytes)));
         // A reader that went away (a killed process) can make a reliable write block until DDS declares it
         // lost: the sample is dropped, said once per topic, and the bridge goes on.
-        if let Err(e) = self.dds.publish_bytes(topic, bytes) {
-            if !self.failing.iter().any(|t| t == topic) {
-                self.failing.push(topic.to_string());
-                let what = e.to_string();
-                ctx.log(format!(
-                    "could not send on {topic} ({}); dropping what cannot be sent",
-                    what.split(':').take(3).collect::<Vec<_>>().join(":")
-                ));
-            }
+        if let Err(e) = self.dds.publish_bytes(topic, bytes)
+            && !self.failing.iter().any(|t| t == topic)
+        {
+            self.failing.push(topic.to_string());
+            let what = e.to_string();
+            ctx.log(format!(
+                "could not send on {topic} ({}); dropping what cannot be sent",
+                what.split(':').take(3).collect::<Vec<_>>().join(":")
+            ));
         }
         Ok(())
     }

@@ -51,6 +51,14 @@ fn bench(c: &mut Criterion) {
     c.bench_function("lk_300_points_prebuilt_pyramids_1_thread", |bch| {
         bch.iter(|| one.install(|| track_pyramids(&pa, &pb, &corners, &params)))
     });
+    c.bench_function("lk_300_points_with_pyramids_1_thread", |bch| {
+        bch.iter(|| {
+            one.install(|| {
+                let (pa, pb) = (Pyramid::new(&a, &params), Pyramid::new(&b, &params));
+                track_pyramids(&pa, &pb, &corners, &params)
+            })
+        })
+    });
     c.bench_function("good_features_640x480", |bch| bch.iter(|| good_features(&a, &CornerParams::default())));
 }
 

@@ -133,7 +133,7 @@ pub enum Columns {
 impl Columns {
     fn takes(self, x: usize) -> bool {
         match self {
-            Columns::Even => x % 2 == 0,
+            Columns::Even => x.is_multiple_of(2),
             Columns::Odd => x % 2 == 1,
             Columns::All => true,
         }

@@ -5,12 +5,14 @@
 //! The tracker follows Bouguet's pyramidal formulation as OpenCV implements it (Gaussian 5-tap pyramid,
 //! Scharr derivatives of the previous image, a fixed window, Newton steps on the bilinearly interpolated
 //! next image until the step is below `epsilon`, and a minimum-eigenvalue test), so that its output can be
-//! compared point by point with `cv2.calcOpticalFlowPyrLK`. It is written here because no maintained crate
+//! compared point by point with `cv2.calcOpticalFlowPyrLK`. Two things differ in how, not what, it computes:
+//! the derivatives are taken of each sampled window rather than stored as images (the two commute), and
+//! windows are read and summed eight samples at a time with the `wide` crate's portable SIMD. It is written here because no maintained crate
 //! offers it with the forward-backward check and OpenCV's conventions.
 
 use rayon::prelude::*;
-use wide::f32x8;
 use serde::{Deserialize, Serialize};
+use wide::f32x8;
 
 use crate::data::Frame;
 use crate::error::{Result, param};
@@ -85,32 +87,47 @@ impl Grey {
         (1.0 - ay) * ((1.0 - ax) * a + ax * b) + ay * ((1.0 - ax) * c + ax * d)
     }
 
-    /// Samples the `n` x `n` window whose top-left sample is at `(x0, y0)` into `out` (row-major). Every
-    /// sample of the window has the same sub-pixel offset, so the four bilinear weights are computed once and,
-    /// away from the border, the samples are read without bounds arithmetic (OpenCV does the same).
-    pub fn window_into(&self, x0: f32, y0: f32, n: usize, out: &mut Vec<f32>) {
+    /// Samples the `n` x `n` window whose top-left sample is at `(x0, y0)` into `out`, row-major with rows
+    /// `stride` samples apart (`stride` a multiple of 8, at least `n`); the samples past `n` in each row are 0.
+    /// Every sample of the window has the same sub-pixel offset, so the four bilinear weights are computed
+    /// once and, away from the border, rows are read eight samples at a time without bounds arithmetic
+    /// (OpenCV does the same).
+    pub fn window_into(&self, x0: f32, y0: f32, n: usize, stride: usize, out: &mut Vec<f32>) {
+        let stride = stride.max(n).div_ceil(8) * 8;
         out.clear();
-        let (fx, fy) = (x0.floor(), y0.floor());
-        let (ax, ay) = (x0 - fx, y0 - fy);
-        let (ix, iy) = (fx as isize, fy as isize);
-        let w = self.width;
-        if ix >= 0 && iy >= 0 && (ix as usize) + n < w && (iy as usize) + n < self.height {
-            let (w00, w01, w10, w11) = ((1.0 - ax) * (1.0 - ay), ax * (1.0 - ay), (1.0 - ax) * ay, ax * ay);
-            out.resize(n * n, 0.0);
-            for (j, dst) in out.chunks_exact_mut(n).enumerate() {
-                let r0 = &self.data[(iy as usize + j) * w + ix as usize..][..n + 1];
-                let r1 = &self.data[(iy as usize + j + 1) * w + ix as usize..][..n + 1];
-                for i in 0..n {
-                    dst[i] = w00 * r0[i] + w01 * r0[i + 1] + w10 * r1[i] + w11 * r1[i + 1];
+        out.resize(n * stride, 0.0);
+        match self.bilinear(x0, y0, n, stride) {
+            Some(window) => {
+                for (j, dst) in out.chunks_exact_mut(stride).enumerate() {
+                    let chunks = dst.as_chunks_mut::<8>().0;
+                    window.for_row(j, |k, v| chunks[k] = v.to_array());
+                    dst[n..].iter_mut().for_each(|v| *v = 0.0);
                 }
             }
-        } else {
-            for j in 0..n {
-                for i in 0..n {
-                    out.push(self.sample(x0 + i as f32, y0 + j as f32));
+            None => {
+                for (j, dst) in out.chunks_exact_mut(stride).enumerate() {
+                    for (i, o) in dst[..n].iter_mut().enumerate() {
+                        *o = self.sample(x0 + i as f32, y0 + j as f32);
+                    }
                 }
             }
         }
+    }
+
+    /// The window at `(x0, y0)` for reading eight samples at a time, when it lies inside the image with room
+    /// for rows of `stride + 1` samples; `None` near the border.
+    fn bilinear(&self, x0: f32, y0: f32, n: usize, stride: usize) -> Option<Bilinear<'_>> {
+        let (fx, fy) = (x0.floor(), y0.floor());
+        let (ax, ay) = (x0 - fx, y0 - fy);
+        let (ix, iy) = (fx as isize, fy as isize);
+        let inside =
+            ix >= 0 && iy >= 0 && (ix as usize) + stride < self.width && (iy as usize) + n < self.height;
+        inside.then(|| Bilinear {
+            img: self,
+            origin: iy as usize * self.width + ix as usize,
+            stride,
+            weights: [(1.0 - ax) * (1.0 - ay), ax * (1.0 - ay), (1.0 - ax) * ay, ax * ay].map(f32x8::splat),
+        })
     }
 
     /// Scharr derivatives of an image that already carries a border (from [`Grey::padded`]): computed for every
@@ -124,15 +141,16 @@ impl Grey {
                 let u = &self.data[(y - 1) * w..y * w];
                 let c = &self.data[y * w..(y + 1) * w];
                 let d = &self.data[(y + 1) * w..(y + 2) * w];
+                // Zipped offset slices rather than indices: no bounds checks, so the loops vectorise.
                 let ox = &mut dx[y * w + 1..(y + 1) * w - 1];
-                for (k, o) in ox.iter_mut().enumerate() {
-                    *o =
-                        (3.0 * (u[k + 2] - u[k]) + 10.0 * (c[k + 2] - c[k]) + 3.0 * (d[k + 2] - d[k])) / 32.0;
+                let cols = u.iter().zip(&u[2..]).zip(c.iter().zip(&c[2..])).zip(d.iter().zip(&d[2..]));
+                for (o, (((u0, u2), (c0, c2)), (d0, d2))) in ox.iter_mut().zip(cols) {
+                    *o = (3.0 * (u2 - u0) + 10.0 * (c2 - c0) + 3.0 * (d2 - d0)) * (1.0 / 32.0);
                 }
                 let oy = &mut dy[y * w + 1..(y + 1) * w - 1];
-                for (k, o) in oy.iter_mut().enumerate() {
-                    *o = (3.0 * (d[k] - u[k]) + 10.0 * (d[k + 1] - u[k + 1]) + 3.0 * (d[k + 2] - u[k + 2]))
-                        / 32.0;
+                let rows = (u.iter().zip(&u[1..]).zip(&u[2..])).zip(d.iter().zip(&d[1..]).zip(&d[2..]));
+                for (o, (((u0, u1), u2), ((d0, d1), d2))) in oy.iter_mut().zip(rows) {
+                    *o = (3.0 * (d0 - u0) + 10.0 * (d1 - u1) + 3.0 * (d2 - u2)) * (1.0 / 32.0);
                 }
             }
         }
@@ -159,34 +177,32 @@ impl Grey {
     /// One pyramid level down: 5-tap Gaussian `[1 4 6 4 1] / 16` each way, every second sample (OpenCV's
     /// `pyrDown`, size `(w + 1) / 2`).
     pub fn pyr_down(&self) -> Grey {
-        let (w, h) = (self.width.div_ceil(2), self.height.div_ceil(2));
-        let k = [1.0f32, 4.0, 6.0, 4.0, 1.0];
-        // Horizontal pass at the kept columns, then vertical at the kept rows.
-        let sw = self.width;
-        let mut tmp = vec![0.0f32; w * self.height];
-        for y in 0..self.height {
-            let row = &self.data[y * sw..(y + 1) * sw];
-            for x in 0..w {
-                let cx = 2 * x;
-                tmp[y * w + x] = if cx >= 2 && cx + 2 < sw {
-                    row[cx - 2] + 4.0 * row[cx - 1] + 6.0 * row[cx] + 4.0 * row[cx + 1] + row[cx + 2]
-                } else {
-                    (0..5).map(|i| k[i] * self.at(cx as isize + i as isize - 2, y as isize)).sum::<f32>()
-                };
-            }
-        }
-        let mut out = vec![0.0f32; w * h];
+        let (sw, sh) = (self.width, self.height);
+        let (w, h) = (sw.div_ceil(2), sh.div_ceil(2));
+        // Vertical pass at the kept rows over whole rows (contiguous, so it vectorises), then horizontal at the
+        // kept columns. The sums are whole numbers below 2^24, so the order of the passes changes nothing.
+        let mut vert = vec![0.0f32; sw];
+        let mut out = Vec::with_capacity(w * h);
         for y in 0..h {
             let cy = 2 * y as isize;
-            let rows: [usize; 5] = std::array::from_fn(|i| reflect(cy + i as isize - 2, self.height) * w);
+            let [r0, r1, r2, r3, r4]: [&[f32]; 5] =
+                std::array::from_fn(|i| &self.data[reflect(cy + i as isize - 2, sh) * sw..][..sw]);
+            let taps = r0.iter().zip(r1).zip(r2).zip(r3.iter().zip(r4));
+            for (v, (((a, b), c), (d, e))) in vert.iter_mut().zip(taps) {
+                *v = a + 4.0 * b + 6.0 * c + 4.0 * d + e;
+            }
+            let tap = |x: isize| vert[reflect(x, sw)];
             for x in 0..w {
-                let s = tmp[rows[0] + x]
-                    + 4.0 * tmp[rows[1] + x]
-                    + 6.0 * tmp[rows[2] + x]
-                    + 4.0 * tmp[rows[3] + x]
-                    + tmp[rows[4] + x];
+                let cx = 2 * x;
+                let s = if cx >= 2 && cx + 2 < sw {
+                    let t = &vert[cx - 2..cx + 3];
+                    t[0] + 4.0 * t[1] + 6.0 * t[2] + 4.0 * t[3] + t[4]
+                } else {
+                    let cx = cx as isize;
+                    tap(cx - 2) + 4.0 * tap(cx - 1) + 6.0 * tap(cx) + 4.0 * tap(cx + 1) + tap(cx + 2)
+                };
                 // The sum is a whole number: round half up by integer shift, as OpenCV's fixed point does.
-                out[y * w + x] = (((s as i32) + 128) >> 8) as f32;
+                out.push((((s as i32) + 128) >> 8) as f32);
             }
         }
         Grey { width: w, height: h, data: out }
@@ -202,6 +218,37 @@ impl Grey {
             Grey { width: self.width, height: self.height, data }
         };
         (crop(dx), crop(dy))
+    }
+}
+
+/// A window inside an image whose samples share one sub-pixel offset, read row by row in chunks of eight.
+struct Bilinear<'a> {
+    img: &'a Grey,
+    origin: usize,
+    stride: usize,
+    weights: [f32x8; 4],
+}
+
+impl Bilinear<'_> {
+    /// Calls `f(k, samples)` for the `k`-th chunk of eight interpolated samples of row `j`, `k` in
+    /// `0..stride / 8` (samples past the window's width are real image samples, not zeros: callers mask them).
+    #[inline(always)]
+    fn for_row(&self, j: usize, mut f: impl FnMut(usize, f32x8)) {
+        let w = self.img.width;
+        let r0 = &self.img.data[self.origin + j * w..][..self.stride + 1];
+        let r1 = &self.img.data[self.origin + (j + 1) * w..][..self.stride + 1];
+        let [w00, w01, w10, w11] = self.weights;
+        let (a, b) = (r0[..self.stride].as_chunks::<8>().0, r0[1..].as_chunks::<8>().0);
+        let (c, d) = (r1[..self.stride].as_chunks::<8>().0, r1[1..].as_chunks::<8>().0);
+        for k in 0..a.len().min(b.len()).min(c.len()).min(d.len()) {
+            f(
+                k,
+                w00 * f32x8::from(a[k])
+                    + w01 * f32x8::from(b[k])
+                    + w10 * f32x8::from(c[k])
+                    + w11 * f32x8::from(d[k]),
+            );
+        }
     }
 }
 
@@ -348,7 +395,7 @@ impl Default for LkParams {
 impl LkParams {
     /// Checks the fields; the error names the bad one.
     pub fn check(&self) -> Result<()> {
-        if self.window < 3 || self.window % 2 == 0 || self.window > 101 {
+        if self.window < 3 || self.window.is_multiple_of(2) || self.window > 101 {
             return Err(param("window", format!("{}: use an odd size from 3 to 101", self.window)));
         }
         if self.max_level > 8 {
@@ -364,23 +411,16 @@ impl LkParams {
     }
 }
 
-/// A pyramid of an image with its derivatives, each level stored with a reflect-101 border one window
-/// wide (as OpenCV's), so that windows near the edge are read without bounds arithmetic.
+/// A pyramid of an image, each level stored with a reflect-101 border one window wide (as OpenCV's), so
+/// that windows near the edge are read without bounds arithmetic.
 ///
-/// The Scharr derivatives are computed on first use: only the image a point is tracked *from* needs them,
-/// so the next frame's pyramid costs only its levels unless it is tracked from in turn (the
-/// forward-backward check, or the next frame pair of a sequence).
+/// Unlike OpenCV's it holds no derivative images: the tracker differentiates each sampled window instead
+/// (Scharr's kernel and bilinear interpolation are both convolutions, so they commute), which spares every
+/// frame two full-size images to fill.
 pub struct Pyramid {
     levels: Vec<Grey>,
-    derivatives: std::sync::OnceLock<Derivatives>,
     pad: usize,
     sizes: Vec<(usize, usize)>,
-}
-
-/// The `d/dx` and `d/dy` images of every level.
-struct Derivatives {
-    dx: Vec<Grey>,
-    dy: Vec<Grey>,
 }
 
 impl Pyramid {
@@ -399,16 +439,48 @@ impl Pyramid {
             sizes.push((next.width, next.height));
             current = std::borrow::Cow::Owned(next);
         }
-        Pyramid { levels, derivatives: std::sync::OnceLock::new(), pad, sizes }
+        Pyramid { levels, pad, sizes }
     }
+}
 
-    fn derivatives(&self) -> &Derivatives {
-        // Inside the border these equal the derivatives of the unpadded level with reflect-101 edges.
-        self.derivatives.get_or_init(|| {
-            let (dx, dy) = self.levels.iter().map(Grey::scharr_of_padded).unzip();
-            Derivatives { dx, dy }
-        })
+/// The previous image's `n` x `n` window at `(x0, y0)` and its Scharr derivatives (intensity per pixel),
+/// each in rows of `stride` samples whose entries past `n` are 0. The window is sampled with a one-sample
+/// margin and differentiated; inside the image this equals interpolating derivative images.
+fn window_and_derivatives(img: &Grey, x0: f32, y0: f32, n: usize, stride: usize) -> [Vec<f32>; 3] {
+    // Rows of the margin window leave room to read eight samples at column offsets 0, 1 and 2.
+    let wide_stride = stride + 8;
+    let mut big = Vec::new();
+    img.window_into(x0 - 1.0, y0 - 1.0, n + 2, wide_stride, &mut big);
+    let mut out = [vec![0.0f32; n * stride], vec![0.0f32; n * stride], vec![0.0f32; n * stride]];
+    let [wi, wx, wy] = &mut out;
+    // Eight samples from `i` on (every read here is inside the row; the fallback only keeps this panic-free).
+    let load = |r: &[f32], i: usize| {
+        r.get(i..i + 8).and_then(|s| <[f32; 8]>::try_from(s).ok()).map_or(f32x8::ZERO, f32x8::from)
+    };
+    let (three, ten, scale) = (f32x8::splat(3.0), f32x8::splat(10.0), f32x8::splat(1.0 / 32.0));
+    for j in 0..n {
+        let row = |r: usize| &big[(j + r) * wide_stride..][..wide_stride];
+        let (u, c, d) = (row(0), row(1), row(2));
+        let dst = j * stride..(j + 1) * stride;
+        let (oi, ox, oy) = (
+            wi[dst.clone()].as_chunks_mut::<8>().0,
+            wx[dst.clone()].as_chunks_mut::<8>().0,
+            wy[dst].as_chunks_mut::<8>().0,
+        );
+        for (k, ((oi, ox), oy)) in oi.iter_mut().zip(ox.iter_mut()).zip(oy.iter_mut()).enumerate() {
+            let at = |r: &[f32], off: usize| load(r, 8 * k + off);
+            let (u0, u1, u2) = (at(u, 0), at(u, 1), at(u, 2));
+            let (c0, c1, c2) = (at(c, 0), at(c, 1), at(c, 2));
+            let (d0, d1, d2) = (at(d, 0), at(d, 1), at(d, 2));
+            *oi = c1.to_array();
+            *ox = ((three * (u2 - u0) + ten * (c2 - c0) + three * (d2 - d0)) * scale).to_array();
+            *oy = ((three * (d0 - u0) + ten * (d1 - u1) + three * (d2 - u2)) * scale).to_array();
+        }
+        for w in [&mut *wi, &mut *wx, &mut *wy] {
+            w[j * stride + n..(j + 1) * stride].iter_mut().for_each(|v| *v = 0.0);
+        }
     }
+    out
 }
 
 /// One tracked point.
@@ -433,20 +505,12 @@ fn track_one(prev: &Pyramid, next: &Pyramid, p: [f32; 2], params: &LkParams) -> 
         let scale = 1.0 / (1u32 << level) as f32;
         let (px, py) = (p[0] * scale, p[1] * scale);
         let (img_i, img_j) = (&prev.levels[level], &next.levels[level]);
-        let derivatives = prev.derivatives();
-        let (ix, iy) = (&derivatives.dx[level], &derivatives.dy[level]);
-        // The previous image's window and its structure tensor, fixed for this level.
         let n = params.window;
-        let (mut wi, mut wx, mut wy, mut wj) = (
-            Vec::with_capacity(n * n),
-            Vec::with_capacity(n * n),
-            Vec::with_capacity(n * n),
-            Vec::with_capacity(n * n),
-        );
+        // Rows padded to whole 8-sample chunks; the padding's derivatives are 0, so it adds nothing below.
+        let stride = n.div_ceil(8) * 8;
+        let mut wj = Vec::new();
         let (x0, y0) = (px - half as f32 + pad, py - half as f32 + pad);
-        img_i.window_into(x0, y0, n, &mut wi);
-        ix.window_into(x0, y0, n, &mut wx);
-        iy.window_into(x0, y0, n, &mut wy);
+        let [wi, wx, wy] = window_and_derivatives(img_i, x0, y0, n, stride);
         // Eight partial sums per entry, so that the loop vectorises (OpenCV sums in single precision too).
         let (mut s11, mut s12, mut s22) = (f32x8::ZERO, f32x8::ZERO, f32x8::ZERO);
         let ((x8, xr), (y8, yr)) = (wx.as_chunks::<8>(), wy.as_chunks::<8>());
@@ -478,22 +542,33 @@ fn track_one(prev: &Pyramid, next: &Pyramid, p: [f32; 2], params: &LkParams) -> 
         let mut q = [px + guess[0], py + guess[1]];
         let mut last = [0.0f32; 2];
         for it in 0..params.iterations {
-            img_j.window_into(q[0] - half as f32 + pad, q[1] - half as f32 + pad, n, &mut wj);
-            // Eight lanes at a time.
+            let (jx, jy) = (q[0] - half as f32 + pad, q[1] - half as f32 + pad);
             let (mut s1, mut s2) = (f32x8::ZERO, f32x8::ZERO);
-            let ((j8, jr), (i8, ir)) = (wj.as_chunks::<8>(), wi.as_chunks::<8>());
-            let ((x8, xr), (y8, yr)) = (wx.as_chunks::<8>(), wy.as_chunks::<8>());
-            for (((j, i), x), y) in j8.iter().zip(i8).zip(x8).zip(y8) {
-                let diff = f32x8::from(*j) - f32x8::from(*i);
-                s1 += diff * f32x8::from(*x);
-                s2 += diff * f32x8::from(*y);
+            let ((i8, _), (x8, _), (y8, _)) = (wi.as_chunks::<8>(), wx.as_chunks::<8>(), wy.as_chunks::<8>());
+            let per_row = stride / 8;
+            match img_j.bilinear(jx, jy, n, stride) {
+                // The next image's window is interpolated and compared on the fly, eight samples at a time.
+                Some(window) => {
+                    for r in 0..n {
+                        let row = r * per_row..(r + 1) * per_row;
+                        let (ii, xx, yy) = (&i8[row.clone()], &x8[row.clone()], &y8[row]);
+                        window.for_row(r, |k, j| {
+                            let diff = j - f32x8::from(ii[k]);
+                            s1 += diff * f32x8::from(xx[k]);
+                            s2 += diff * f32x8::from(yy[k]);
+                        });
+                    }
+                }
+                None => {
+                    img_j.window_into(jx, jy, n, stride, &mut wj);
+                    for (k, j) in wj.as_chunks::<8>().0.iter().enumerate() {
+                        let diff = f32x8::from(*j) - f32x8::from(i8[k]);
+                        s1 += diff * f32x8::from(x8[k]);
+                        s2 += diff * f32x8::from(y8[k]);
+                    }
+                }
             }
-            let (mut b1, mut b2) = (s1.reduce_add(), s2.reduce_add());
-            for (((j, i), x), y) in jr.iter().zip(ir).zip(xr).zip(yr) {
-                let diff = j - i;
-                b1 += diff * x;
-                b2 += diff * y;
-            }
+            let (b1, b2) = (s1.reduce_add(), s2.reduce_add());
             let (b1, b2) = (f64::from(b1), f64::from(b2));
             let dxs = ((a12 * b2 - a22 * b1) / det) as f32;
             let dys = ((a12 * b1 - a11 * b2) / det) as f32;
@@ -731,6 +806,29 @@ mod tests {
                     (dx.data[i] - gx / 32.0).abs() < 1e-5 && (dy.data[i] - gy / 32.0).abs() < 1e-5,
                     "{x},{y}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn differentiating_a_sampled_window_equals_sampling_the_derivative_images() {
+        // The tracker's shortcut: Scharr and bilinear interpolation commute, inside the image and near its
+        // edge (where both read the same reflected border), and the padding past the window is 0.
+        let g = blob(90, 70, 40.0, 30.0);
+        let padded = g.padded(23);
+        let (dx, dy) = padded.scharr_of_padded();
+        let (n, stride) = (21, 24);
+        for &(x0, y0) in &[(30.25f32, 27.75f32), (23.5, 23.125), (60.9, 41.3), (2.5, 3.5)] {
+            let [wi, wx, wy] = window_and_derivatives(&padded, x0, y0, n, stride);
+            for j in 0..n {
+                for i in 0..stride {
+                    let k = j * stride + i;
+                    let (x, y) = (x0 + i as f32, y0 + j as f32);
+                    let expect = |img: &Grey| if i < n { img.sample(x, y) } else { 0.0 };
+                    assert!((wi[k] - expect(&padded)).abs() < 1e-3, "I at {x0},{y0} ({i},{j})");
+                    assert!((wx[k] - expect(&dx)).abs() < 1e-3, "Ix at {x0},{y0} ({i},{j})");
+                    assert!((wy[k] - expect(&dy)).abs() < 1e-3, "Iy at {x0},{y0} ({i},{j})");
+                }
             }
         }
     }

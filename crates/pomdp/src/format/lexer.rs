@@ -175,10 +175,11 @@ impl<'a> Lexer<'a> {
 
 fn number(text: &str) -> Tok<'_> {
     let digits = text.strip_prefix('+').unwrap_or(text);
-    if !digits.is_empty() && digits.bytes().all(|c| c.is_ascii_digit()) {
-        if let Ok(i) = digits.parse::<u64>() {
-            return Tok::Num { value: i as f64, int: Some(i) };
-        }
+    if !digits.is_empty()
+        && digits.bytes().all(|c| c.is_ascii_digit())
+        && let Ok(i) = digits.parse::<u64>()
+    {
+        return Tok::Num { value: i as f64, int: Some(i) };
     }
     // Only plain decimal notation: Rust's parser would also take "inf" and "nan", which cannot start here.
     match text.parse::<f64>() {

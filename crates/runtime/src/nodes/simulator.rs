@@ -181,7 +181,7 @@ impl Node for Simulator {
         }
         self.body.step(&self.solid, self.cmd, CYCLE.secs());
         // The laser every fourth cycle, before the odometry of the same instant.
-        if self.ticks % 4 == 0 {
+        if self.ticks.is_multiple_of(4) {
             ctx.publish("scan", Message::Scan(self.body.scan(&self.solid)))?;
         }
         self.ticks += 1;
