@@ -63,6 +63,12 @@ enum Command {
     },
 }
 
+/// mimalloc rather than the system allocator: the vision and search commands allocate and free frame-sized
+/// buffers over and over, and glibc hands such blocks back to the kernel, so each new one page-faults
+/// (measured: LK on a 640x480 pair 3.66 ms with glibc, 2.75 ms with its trim threshold raised).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {

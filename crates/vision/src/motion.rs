@@ -181,7 +181,7 @@ impl Grey {
         let (w, h) = (sw.div_ceil(2), sh.div_ceil(2));
         // Vertical pass at the kept rows over whole rows (contiguous, so it vectorises), then horizontal at the
         // kept columns. The sums are whole numbers below 2^24, so the order of the passes changes nothing.
-        let mut vert = vec![0.0f32; sw];
+        let (mut vert, mut horiz) = (vec![0.0f32; sw], Vec::with_capacity(sw));
         let mut out = Vec::with_capacity(w * h);
         for y in 0..h {
             let cy = 2 * y as isize;
@@ -191,19 +191,22 @@ impl Grey {
             for (v, (((a, b), c), (d, e))) in vert.iter_mut().zip(taps) {
                 *v = a + 4.0 * b + 6.0 * c + 4.0 * d + e;
             }
+            // Horizontally at every column (contiguous, so it vectorises; twice the sums but no gathers), then
+            // every second one is kept; the two columns at each edge reflect.
             let tap = |x: isize| vert[reflect(x, sw)];
-            for x in 0..w {
-                let cx = 2 * x;
-                let s = if cx >= 2 && cx + 2 < sw {
-                    let t = &vert[cx - 2..cx + 3];
-                    t[0] + 4.0 * t[1] + 6.0 * t[2] + 4.0 * t[3] + t[4]
-                } else {
-                    let cx = cx as isize;
-                    tap(cx - 2) + 4.0 * tap(cx - 1) + 6.0 * tap(cx) + 4.0 * tap(cx + 1) + tap(cx + 2)
-                };
-                // The sum is a whole number: round half up by integer shift, as OpenCV's fixed point does.
-                out.push((((s as i32) + 128) >> 8) as f32);
+            let edge = |x: usize| {
+                let x = x as isize;
+                tap(x - 2) + 4.0 * tap(x - 1) + 6.0 * tap(x) + 4.0 * tap(x + 1) + tap(x + 2)
+            };
+            horiz.clear();
+            horiz.extend((0..2.min(sw)).map(edge));
+            if sw > 4 {
+                let taps = vert.iter().zip(&vert[1..]).zip(&vert[2..]).zip(vert[3..].iter().zip(&vert[4..]));
+                horiz.extend(taps.map(|(((a, b), c), (d, e))| a + 4.0 * b + 6.0 * c + 4.0 * d + e));
             }
+            horiz.extend((horiz.len()..sw).map(edge));
+            // The sums are whole numbers: round half up by integer shift, as OpenCV's fixed point does.
+            out.extend(horiz.iter().step_by(2).map(|&s| (((s as i32) + 128) >> 8) as f32));
         }
         Grey { width: w, height: h, data: out }
     }
@@ -269,6 +272,11 @@ impl Default for CornerParams {
     }
 }
 
+/// Each sample of a row with its two right neighbours, for loops that the compiler vectorises.
+fn taps3(r: &[f32]) -> impl Iterator<Item = ((&f32, &f32), &f32)> {
+    r.iter().zip(&r[1..]).zip(&r[2..])
+}
+
 /// Shi-Tomasi corners: the smaller eigenvalue of the 3x3-summed structure tensor of Sobel derivatives,
 /// local maxima above `quality` times the strongest, strongest first, at least `min_distance` apart.
 pub fn good_features(img: &Grey, params: &CornerParams) -> Vec<[f32; 2]> {
@@ -286,13 +294,18 @@ pub fn good_features(img: &Grey, params: &CornerParams) -> Vec<[f32; 2]> {
             &p.data[y * pw..(y + 1) * pw],
             &p.data[(y + 1) * pw..(y + 2) * pw],
         );
-        for x in 1..pw - 1 {
-            let sx = (u[x + 1] + 2.0 * c[x + 1] + d[x + 1]) - (u[x - 1] + 2.0 * c[x - 1] + d[x - 1]);
-            let sy = (d[x - 1] + 2.0 * d[x] + d[x + 1]) - (u[x - 1] + 2.0 * u[x] + u[x + 1]);
-            let i = y * pw + x;
-            gxx[i] = sx * sx;
-            gxy[i] = sx * sy;
-            gyy[i] = sy * sy;
+        // Zipped offset slices rather than indices: no bounds checks, so the loop vectorises.
+        let row = y * pw + 1..(y + 1) * pw - 1;
+        let (oxx, oxy, oyy) = (&mut gxx[row.clone()], &mut gxy[row.clone()], &mut gyy[row]);
+        let outs = oxx.iter_mut().zip(oxy.iter_mut()).zip(oyy.iter_mut());
+        for (((xx, xy), yy), ((((u0, u1), u2), ((c0, _), c2)), ((d0, d1), d2))) in
+            outs.zip(taps3(u).zip(taps3(c)).zip(taps3(d)))
+        {
+            let sx = (u2 + 2.0 * c2 + d2) - (u0 + 2.0 * c0 + d0);
+            let sy = (d0 + 2.0 * d1 + d2) - (u0 + 2.0 * u1 + u2);
+            *xx = sx * sx;
+            *xy = sx * sy;
+            *yy = sy * sy;
         }
     }
     for g in [&mut gxx, &mut gxy, &mut gyy] {
@@ -304,30 +317,38 @@ pub fn good_features(img: &Grey, params: &CornerParams) -> Vec<[f32; 2]> {
         g.copy_within(above * pw..(above + 1) * pw, (pad - 1) * pw);
         g.copy_within(below * pw..(below + 1) * pw, (pad + h) * pw);
     }
-    // 3x3 box sums, separably: rows, then columns, at the image's samples.
-    let box3 = |g: &[f32]| -> Vec<f32> {
-        let mut rows = vec![0.0f32; n];
-        for y in 0..p.height {
-            let r = &g[y * pw..(y + 1) * pw];
-            for x in 1..pw - 1 {
-                rows[y * pw + x] = r[x - 1] + r[x] + r[x + 1];
-            }
+    // 3x3 box sums, separably, and the smaller eigenvalue, row by row: each padded row's horizontal sums are
+    // computed once into a ring of three rows, so no full-size intermediate image is made.
+    let hsum = |g: &[f32], yy: usize, out: &mut [f32]| {
+        let r = &g[yy * pw + pad - 1..yy * pw + pad + w + 1];
+        for (o, ((l, m), r)) in out.iter_mut().zip(taps3(r)) {
+            *o = l + m + r;
         }
-        let mut out = vec![0.0f32; w * h];
-        for y in 0..h {
-            let (yy, o) = (y + pad, &mut out[y * w..(y + 1) * w]);
-            let (a, b, c) =
-                (&rows[(yy - 1) * pw + pad..], &rows[yy * pw + pad..], &rows[(yy + 1) * pw + pad..]);
-            for x in 0..w {
-                o[x] = a[x] + b[x] + c[x];
-            }
-        }
-        out
     };
-    let (a, b, c) = (box3(&gxx), box3(&gxy), box3(&gyy));
-    let eig: Vec<f32> = (0..w * h)
-        .map(|i| 0.5 * ((a[i] + c[i]) - ((a[i] - c[i]) * (a[i] - c[i]) + 4.0 * b[i] * b[i]).sqrt()))
-        .collect();
+    let mut ring = vec![0.0f32; 9 * w];
+    let fill = |ring: &mut [f32], yy: usize| {
+        let slot = yy % 3;
+        for (k, g) in [&gxx, &gxy, &gyy].into_iter().enumerate() {
+            hsum(g, yy, &mut ring[(3 * k + slot) * w..][..w]);
+        }
+    };
+    fill(&mut ring, pad - 1);
+    fill(&mut ring, pad);
+    let mut eig: Vec<f32> = Vec::with_capacity(w * h);
+    for y in 0..h {
+        let yy = y + pad;
+        fill(&mut ring, yy + 1);
+        let boxed = |k: usize| {
+            let r = |slot: usize| &ring[(3 * k + slot) * w..][..w];
+            r(0).iter().zip(r(1)).zip(r(2)).map(|((a, b), c)| a + b + c)
+        };
+        eig.extend(
+            boxed(0)
+                .zip(boxed(1))
+                .zip(boxed(2))
+                .map(|((a, b), c)| 0.5 * ((a + c) - ((a - c) * (a - c) + 4.0 * b * b).sqrt())),
+        );
+    }
     let top = eig.iter().cloned().fold(0.0f32, f32::max);
     let thresh = top * params.quality as f32;
     let mut cands: Vec<(f32, usize, usize)> = Vec::new();
@@ -347,10 +368,22 @@ pub fn good_features(img: &Grey, params: &CornerParams) -> Vec<[f32; 2]> {
     }
     cands.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.2.cmp(&b.2)).then(a.1.cmp(&b.1)));
     let d2 = params.min_distance * params.min_distance;
+    // Accepted corners binned in square cells of side `min_distance`: a candidate is checked against the
+    // corners of its own and the eight neighbouring cells only (OpenCV bins them the same way).
+    let cell = params.min_distance.max(1.0);
+    let (gw, gh) = ((w as f64 / cell).ceil() as usize + 1, (h as f64 / cell).ceil() as usize + 1);
+    let mut grid: Vec<Vec<[f32; 2]>> = vec![Vec::new(); gw * gh];
     let mut out: Vec<[f32; 2]> = Vec::new();
     for (_, x, y) in cands {
         let p = [x as f32, y as f32];
-        if out.iter().all(|q| f64::from((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)) >= d2) {
+        let (cx, cy) = ((x as f64 / cell) as usize, (y as f64 / cell) as usize);
+        let near = (cy.saturating_sub(1)..=(cy + 1).min(gh - 1))
+            .flat_map(|gy| (cx.saturating_sub(1)..=(cx + 1).min(gw - 1)).map(move |gx| gy * gw + gx));
+        let mut cells = near;
+        if cells
+            .all(|g| grid[g].iter().all(|q| f64::from((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)) >= d2))
+        {
+            grid[cy * gw + cx].push(p);
             out.push(p);
             if out.len() == params.max_corners {
                 break;
@@ -446,21 +479,31 @@ impl Pyramid {
 /// The previous image's `n` x `n` window at `(x0, y0)` and its Scharr derivatives (intensity per pixel),
 /// each in rows of `stride` samples whose entries past `n` are 0. The window is sampled with a one-sample
 /// margin and differentiated; inside the image this equals interpolating derivative images.
-fn window_and_derivatives(img: &Grey, x0: f32, y0: f32, n: usize, stride: usize) -> [Vec<f32>; 3] {
+/// `big` and `out` are buffers kept between calls.
+fn window_and_derivatives(
+    img: &Grey,
+    (x0, y0): (f32, f32),
+    n: usize,
+    stride: usize,
+    big: &mut Vec<f32>,
+    out: &mut [Vec<f32>; 3],
+) {
     // Rows of the margin window leave room to read eight samples at column offsets 0, 1 and 2.
     let wide_stride = stride + 8;
-    let mut big = Vec::new();
-    img.window_into(x0 - 1.0, y0 - 1.0, n + 2, wide_stride, &mut big);
-    let mut out = [vec![0.0f32; n * stride], vec![0.0f32; n * stride], vec![0.0f32; n * stride]];
-    let [wi, wx, wy] = &mut out;
-    // Eight samples from `i` on (every read here is inside the row; the fallback only keeps this panic-free).
-    let load = |r: &[f32], i: usize| {
-        r.get(i..i + 8).and_then(|s| <[f32; 8]>::try_from(s).ok()).map_or(f32x8::ZERO, f32x8::from)
-    };
+    img.window_into(x0 - 1.0, y0 - 1.0, n + 2, wide_stride, big);
+    for o in out.iter_mut() {
+        o.clear();
+        o.resize(n * stride, 0.0);
+    }
+    let [wi, wx, wy] = out;
     let (three, ten, scale) = (f32x8::splat(3.0), f32x8::splat(10.0), f32x8::splat(1.0 / 32.0));
     for j in 0..n {
-        let row = |r: usize| &big[(j + r) * wide_stride..][..wide_stride];
-        let (u, c, d) = (row(0), row(1), row(2));
+        // Each of the three rows as chunks of eight from column offsets 0, 1 and 2.
+        let rows = |r: usize| {
+            let row = &big[(j + r) * wide_stride..][..wide_stride];
+            [row, &row[1..], &row[2..]].map(|r| r.as_chunks::<8>().0)
+        };
+        let ([u0, u1, u2], [c0, c1, c2], [d0, d1, d2]) = (rows(0), rows(1), rows(2));
         let dst = j * stride..(j + 1) * stride;
         let (oi, ox, oy) = (
             wi[dst.clone()].as_chunks_mut::<8>().0,
@@ -468,10 +511,10 @@ fn window_and_derivatives(img: &Grey, x0: f32, y0: f32, n: usize, stride: usize)
             wy[dst].as_chunks_mut::<8>().0,
         );
         for (k, ((oi, ox), oy)) in oi.iter_mut().zip(ox.iter_mut()).zip(oy.iter_mut()).enumerate() {
-            let at = |r: &[f32], off: usize| load(r, 8 * k + off);
-            let (u0, u1, u2) = (at(u, 0), at(u, 1), at(u, 2));
-            let (c0, c1, c2) = (at(c, 0), at(c, 1), at(c, 2));
-            let (d0, d1, d2) = (at(d, 0), at(d, 1), at(d, 2));
+            let v = |r: &[[f32; 8]]| r.get(k).map_or(f32x8::ZERO, |c| f32x8::from(*c));
+            let (u0, u1, u2) = (v(u0), v(u1), v(u2));
+            let (c0, c1, c2) = (v(c0), v(c1), v(c2));
+            let (d0, d1, d2) = (v(d0), v(d1), v(d2));
             *oi = c1.to_array();
             *ox = ((three * (u2 - u0) + ten * (c2 - c0) + three * (d2 - d0)) * scale).to_array();
             *oy = ((three * (d0 - u0) + ten * (d1 - u1) + three * (d2 - u2)) * scale).to_array();
@@ -480,7 +523,6 @@ fn window_and_derivatives(img: &Grey, x0: f32, y0: f32, n: usize, stride: usize)
             w[j * stride + n..(j + 1) * stride].iter_mut().for_each(|v| *v = 0.0);
         }
     }
-    out
 }
 
 /// One tracked point.
@@ -501,6 +543,8 @@ fn track_one(prev: &Pyramid, next: &Pyramid, p: [f32; 2], params: &LkParams) -> 
     let pad = prev.pad as f32;
     let mut guess = [0.0f32; 2];
     let area = (params.window * params.window) as f32;
+    // Window buffers, reused from level to level.
+    let (mut big, mut windows, mut wj) = (Vec::new(), [Vec::new(), Vec::new(), Vec::new()], Vec::new());
     for level in (0..levels).rev() {
         let scale = 1.0 / (1u32 << level) as f32;
         let (px, py) = (p[0] * scale, p[1] * scale);
@@ -508,9 +552,9 @@ fn track_one(prev: &Pyramid, next: &Pyramid, p: [f32; 2], params: &LkParams) -> 
         let n = params.window;
         // Rows padded to whole 8-sample chunks; the padding's derivatives are 0, so it adds nothing below.
         let stride = n.div_ceil(8) * 8;
-        let mut wj = Vec::new();
         let (x0, y0) = (px - half as f32 + pad, py - half as f32 + pad);
-        let [wi, wx, wy] = window_and_derivatives(img_i, x0, y0, n, stride);
+        window_and_derivatives(img_i, (x0, y0), n, stride, &mut big, &mut windows);
+        let [wi, wx, wy] = &windows;
         // Eight partial sums per entry, so that the loop vectorises (OpenCV sums in single precision too).
         let (mut s11, mut s12, mut s22) = (f32x8::ZERO, f32x8::ZERO, f32x8::ZERO);
         let ((x8, xr), (y8, yr)) = (wx.as_chunks::<8>(), wy.as_chunks::<8>());
@@ -819,7 +863,9 @@ mod tests {
         let (dx, dy) = padded.scharr_of_padded();
         let (n, stride) = (21, 24);
         for &(x0, y0) in &[(30.25f32, 27.75f32), (23.5, 23.125), (60.9, 41.3), (2.5, 3.5)] {
-            let [wi, wx, wy] = window_and_derivatives(&padded, x0, y0, n, stride);
+            let (mut big, mut out) = (Vec::new(), [Vec::new(), Vec::new(), Vec::new()]);
+            window_and_derivatives(&padded, (x0, y0), n, stride, &mut big, &mut out);
+            let [wi, wx, wy] = &out;
             for j in 0..n {
                 for i in 0..stride {
                     let k = j * stride + i;
@@ -828,6 +874,30 @@ mod tests {
                     assert!((wi[k] - expect(&padded)).abs() < 1e-3, "I at {x0},{y0} ({i},{j})");
                     assert!((wx[k] - expect(&dx)).abs() < 1e-3, "Ix at {x0},{y0} ({i},{j})");
                     assert!((wy[k] - expect(&dy)).abs() < 1e-3, "Iy at {x0},{y0} ({i},{j})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn pyr_down_is_the_reflected_five_tap_filter_rounded() {
+        // Odd and even sizes, and sizes too small for the vectorised interior.
+        for (w, h) in [(13, 9), (12, 10), (4, 3), (1, 1)] {
+            let g = Grey { width: w, height: h, data: (0..w * h).map(|i| ((i * 53) % 256) as f32).collect() };
+            let d = g.pyr_down();
+            assert_eq!((d.width, d.height), (w.div_ceil(2), h.div_ceil(2)));
+            let k = [1.0f32, 4.0, 6.0, 4.0, 1.0];
+            for y in 0..d.height {
+                for x in 0..d.width {
+                    let mut s = 0.0;
+                    for (j, kj) in k.iter().enumerate() {
+                        for (i, ki) in k.iter().enumerate() {
+                            s += kj
+                                * ki
+                                * g.at(2 * x as isize + i as isize - 2, 2 * y as isize + j as isize - 2);
+                        }
+                    }
+                    assert_eq!(d.data[y * d.width + x], ((s as i32 + 128) >> 8) as f32, "{w}x{h} at {x},{y}");
                 }
             }
         }
