@@ -58,6 +58,36 @@ def main():
             "seconds_good_features": t_gftt,
             "seconds_lk": t_lk,
         }
+    # ORB (cv2.ORB_create(500), defaults) on graf1, graf3 and each pair's first image: keypoints (level-0
+    # coordinates, octave, size, angle, response), descriptors (hex) and best-of-7 seconds of detectAndCompute.
+    orb = cv2.ORB_create(500)
+    report["orb"] = {}
+    stills = {"graf1": samples / "graf1.png", "graf3": samples / "graf3.png"}
+    stills.update({name: out / f"{name}_a.png" for name in pairs})
+    for name, path in stills.items():
+        g = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE) if path.parent == out else \
+            cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2GRAY)
+        cv2.imwrite(str(out / f"{name}_orb.png"), g)
+        (kps, des), t = best_of(lambda: orb.detectAndCompute(g, None))
+        report["orb"][name] = {
+            "image": f"{name}_orb.png",
+            "keypoints": [[k.pt[0], k.pt[1], k.octave, k.size, k.angle, k.response] for k in kps],
+            "descriptors": [bytes(d).hex() for d in des],
+            "seconds": t,
+        }
+    # graf1 -> graf3 through H1to3p.xml: OpenCV's cross-checked Hamming matches and their precision at 3 px.
+    fs = cv2.FileStorage(str(samples / "H1to3p.xml"), cv2.FILE_STORAGE_READ)
+    h = fs.getNode("H13").mat()
+    fs.release()
+    k1, d1 = orb.detectAndCompute(cv2.imread(str(out / "graf1_orb.png"), cv2.IMREAD_GRAYSCALE), None)
+    k3, d3 = orb.detectAndCompute(cv2.imread(str(out / "graf3_orb.png"), cv2.IMREAD_GRAYSCALE), None)
+    matches = cv2.BFMatcher(cv2.NORM_HAMMING, crossCheck=True).match(d1, d3)
+    p1 = np.array([k1[m.queryIdx].pt for m in matches], dtype=np.float64)
+    p3 = np.array([k3[m.trainIdx].pt for m in matches], dtype=np.float64)
+    mapped = cv2.perspectiveTransform(p1.reshape(-1, 1, 2), h).reshape(-1, 2)
+    right = np.linalg.norm(mapped - p3, axis=1) <= 3.0
+    report["graf"] = {"first": "graf1", "second": "graf3", "homography": h.tolist(), "matches": len(matches),
+                      "precision_3px": float(right.mean()) if len(matches) else 0.0}
     # scikit-image's Felzenszwalb on colour stills (decoded once, written as PNG for both sides).
     from skimage.segmentation import felzenszwalb
     report["felzenszwalb"] = {}

@@ -34,6 +34,7 @@ pub mod illumination;
 pub mod model;
 pub mod motion;
 pub mod objects;
+pub mod orb;
 pub mod segment;
 pub mod t1;
 pub mod t2;

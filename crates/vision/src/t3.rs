@@ -14,6 +14,10 @@ use crate::error::{Error, Result};
 use crate::motion::{
     ClusterParams, CornerParams, Grey, LkParams, Pyramid, good_features, moving_clusters, track_pyramids,
 };
+use crate::orb::{
+    Descriptor, Homography, Keypoint, Orb, OrbParams, match_descriptors, match_precision, position_agreement,
+    repeatability,
+};
 use hri_pomdp::report::{ExperimentOutput, Row};
 
 /// OpenCV's outputs for one image pair.
@@ -69,6 +73,82 @@ pub struct ReferenceGmm {
     pub seconds: f64,
 }
 
+/// `cv2.ORB_create(500).detectAndCompute` on one grey image.
+#[derive(Clone, Debug, Deserialize)]
+pub struct ReferenceOrb {
+    /// The grey image (file in the reference folder).
+    pub image: String,
+    /// Per keypoint: x, y (full-size pixels), octave, size, angle (degrees), response.
+    pub keypoints: Vec<[f64; 6]>,
+    /// Descriptors, 32 bytes in hexadecimal.
+    pub descriptors: Vec<String>,
+    /// Best-of-7 seconds, one thread.
+    pub seconds: f64,
+}
+
+impl ReferenceOrb {
+    /// The keypoints in our type.
+    pub fn keypoints(&self) -> Vec<Keypoint> {
+        self.keypoints
+            .iter()
+            .map(|k| Keypoint {
+                x: k[0] as f32,
+                y: k[1] as f32,
+                level: k[2].max(0.0) as usize,
+                size: k[3] as f32,
+                angle: k[4] as f32,
+                response: k[5] as f32,
+            })
+            .collect()
+    }
+
+    /// The descriptors decoded (malformed ones are an error naming the index).
+    pub fn descriptors(&self) -> Result<Vec<Descriptor>> {
+        self.descriptors
+            .iter()
+            .enumerate()
+            .map(|(i, hex)| {
+                let bytes = hex.as_bytes();
+                let mut d = [0u8; 32];
+                let digit = |c: u8| (c as char).to_digit(16);
+                if bytes.len() != 64 {
+                    return Err(crate::error::param(
+                        "orb.descriptors",
+                        format!("descriptor {i} has {} hex digits, expected 64", bytes.len()),
+                    ));
+                }
+                for (k, pair) in bytes.chunks_exact(2).enumerate() {
+                    match (digit(pair[0]), digit(pair[1])) {
+                        (Some(a), Some(b)) => d[k] = (a * 16 + b) as u8,
+                        _ => {
+                            return Err(crate::error::param(
+                                "orb.descriptors",
+                                format!("descriptor {i} is not hexadecimal"),
+                            ));
+                        }
+                    }
+                }
+                Ok(d)
+            })
+            .collect()
+    }
+}
+
+/// OpenCV's graf1 -> graf3 matching.
+#[derive(Clone, Debug, Deserialize)]
+pub struct ReferenceGraf {
+    /// Name of the first image in `orb`.
+    pub first: String,
+    /// Name of the second.
+    pub second: String,
+    /// `H1to3p.xml`.
+    pub homography: [[f64; 3]; 3],
+    /// Cross-checked Hamming matches OpenCV found.
+    pub matches: usize,
+    /// Their precision at 3 px.
+    pub precision_3px: f64,
+}
+
 /// The reference file.
 #[derive(Clone, Debug, Deserialize)]
 pub struct Reference {
@@ -82,6 +162,12 @@ pub struct Reference {
     /// The mixture fit.
     #[serde(default)]
     pub gmm: Option<ReferenceGmm>,
+    /// ORB by image name.
+    #[serde(default)]
+    pub orb: std::collections::BTreeMap<String, ReferenceOrb>,
+    /// graf1 -> graf3.
+    #[serde(default)]
+    pub graf: Option<ReferenceGraf>,
 }
 
 /// Reads `opencv.json` of a reference folder, saying how to make it when it is missing.
@@ -136,6 +222,102 @@ pub fn pair_parity(dir: &Path, name: &str, pair: &ReferencePair, lk: &LkParams) 
     })
 }
 
+/// Our ORB on one reference image against OpenCV's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OrbParity {
+    /// Image name.
+    pub name: String,
+    /// Our keypoints.
+    pub keypoints: usize,
+    /// OpenCV's keypoints with one of ours on the same level within 1 px.
+    pub opencv_found: f64,
+    /// Our keypoints with one of OpenCV's on the same level within 1 px.
+    pub ours_found: f64,
+    /// Our detection and description time / OpenCV's (one thread each).
+    pub time_ratio: f64,
+    /// Our seconds.
+    pub seconds: f64,
+    /// OpenCV's.
+    pub opencv_seconds: f64,
+}
+
+/// Our ORB on `name` of the reference against OpenCV's (timing on the calling thread's pool), with our
+/// keypoints and descriptors.
+pub fn orb_parity(dir: &Path, name: &str, r: &ReferenceOrb, params: &OrbParams) -> Result<(OrbParity, Orb)> {
+    let img = Grey::read(&dir.join(&r.image))?;
+    let (ours, seconds) = best_of(7, || Orb::detect(&img, params));
+    let ours = ours?;
+    let theirs = r.keypoints();
+    Ok((
+        OrbParity {
+            name: name.to_string(),
+            keypoints: ours.keypoints.len(),
+            opencv_found: position_agreement(&theirs, &ours.keypoints, 1.0),
+            ours_found: position_agreement(&ours.keypoints, &theirs, 1.0),
+            time_ratio: seconds / r.seconds,
+            seconds,
+            opencv_seconds: r.seconds,
+        },
+        ours,
+    ))
+}
+
+/// graf1 -> graf3 under the known homography: ours and OpenCV's side by side, both scored by the same code.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GrafMatching {
+    /// Repeatability at 3 px of our keypoints.
+    pub repeatability_3px: f64,
+    /// Of OpenCV's.
+    pub opencv_repeatability_3px: f64,
+    /// Our cross-checked matches.
+    pub matches: usize,
+    /// OpenCV's (its descriptors through our matcher).
+    pub opencv_matches: usize,
+    /// Precision at 3 px of our matches.
+    pub precision_3px: f64,
+    /// Of OpenCV's.
+    pub opencv_precision_3px: f64,
+    /// Our correct matches (within 3 px).
+    pub correct: usize,
+    /// OpenCV's.
+    pub opencv_correct: usize,
+    /// OpenCV's own matcher's count and precision, which ours must reproduce on its descriptors.
+    pub opencv_own: (usize, f64),
+}
+
+fn graf_matching(
+    reference: &Reference,
+    ours: &std::collections::BTreeMap<String, Orb>,
+    dir: &Path,
+) -> Result<Option<GrafMatching>> {
+    let Some(g) = &reference.graf else { return Ok(None) };
+    let (Some(r1), Some(r3), Some(o1), Some(o3)) =
+        (reference.orb.get(&g.first), reference.orb.get(&g.second), ours.get(&g.first), ours.get(&g.second))
+    else {
+        return Ok(None);
+    };
+    let h = Homography(g.homography);
+    let second = Grey::read(&dir.join(&r3.image))?;
+    let (t1, t3) = (r1.keypoints(), r3.keypoints());
+    let theirs = match_descriptors(&r1.descriptors()?, &r3.descriptors()?, true);
+    let mine = match_descriptors(&o1.descriptors, &o3.descriptors, true);
+    let precision =
+        |a: &[Keypoint], b: &[Keypoint], m: &[crate::orb::Match]| match_precision(a, b, m, &h, 3.0);
+    let p_ours = precision(&o1.keypoints, &o3.keypoints, &mine);
+    let p_theirs = precision(&t1, &t3, &theirs);
+    Ok(Some(GrafMatching {
+        repeatability_3px: repeatability(&o1.keypoints, &o3.keypoints, &h, second.width, second.height, 3.0),
+        opencv_repeatability_3px: repeatability(&t1, &t3, &h, second.width, second.height, 3.0),
+        matches: mine.len(),
+        opencv_matches: theirs.len(),
+        precision_3px: p_ours,
+        opencv_precision_3px: p_theirs,
+        correct: (p_ours * mine.len() as f64).round() as usize,
+        opencv_correct: (p_theirs * theirs.len() as f64).round() as usize,
+        opencv_own: (g.matches, g.precision_3px),
+    }))
+}
+
 /// Configuration of T3.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct T3 {
@@ -153,6 +335,9 @@ pub struct T3 {
     pub corners: CornerParams,
     /// Clustering.
     pub clusters: ClusterParams,
+    /// ORB (OpenCV's defaults).
+    #[serde(default)]
+    pub orb: OrbParams,
 }
 
 impl T3 {
@@ -166,6 +351,7 @@ impl T3 {
             lk: LkParams::default(),
             corners: CornerParams { max_corners: 1000, quality: 0.01, min_distance: 5.0 },
             clusters: ClusterParams::default(),
+            orb: OrbParams::default(),
         }
     }
 }
@@ -216,6 +402,13 @@ pub struct T3Summary {
     /// Moving clusters whose region is mostly in the frame's top tenth (sky and building tops, where nobody
     /// walks: a sign of static background taken for motion).
     pub clusters_in_top_tenth: usize,
+    /// ORB keypoints against OpenCV's, per image (empty when the reference has none: rerun
+    /// scripts/vision-reference).
+    #[serde(default)]
+    pub orb: Vec<OrbParity>,
+    /// graf1 -> graf3 repeatability and matching precision, ours and OpenCV's.
+    #[serde(default)]
+    pub graf: Option<GrafMatching>,
 }
 
 pub(crate) fn best_of<T>(repeats: usize, mut f: impl FnMut() -> T) -> (T, f64) {
@@ -293,6 +486,18 @@ impl T3 {
             windows.push((start, s.len(), moving, clusters.len()));
             start += self.window;
         }
+        let mut orb = Vec::new();
+        let mut described = std::collections::BTreeMap::new();
+        for (name, r) in &reference.orb {
+            let (p, ours) = single.install(|| orb_parity(&self.reference, name, r, &self.orb))?;
+            orb.push(p);
+            described.insert(name.clone(), ours);
+        }
+        let graf = single.install(|| graf_matching(&reference, &described, &self.reference))?;
+        for (i, p) in orb.iter().enumerate() {
+            rows.push(Row::point("orb_opencv_found", i as f64, p.opencv_found));
+            rows.push(Row::point("orb_time_ratio", i as f64, p.time_ratio));
+        }
         for (i, p) in pairs.iter().enumerate() {
             rows.push(Row::point("median_epe_px", i as f64, p.median_epe_px));
             rows.push(Row::point("within_half_px", i as f64, p.within_half_px));
@@ -306,10 +511,12 @@ impl T3 {
             moving_fraction: windows.iter().map(|w| w.2).sum::<f64>() / nw,
             clusters_per_window: windows.iter().map(|w| w.3 as f64).sum::<f64>() / nw,
             clusters_in_top_tenth: in_top,
+            orb,
+            graf,
             windows,
             pairs,
         };
-        let notes = vec![
+        let mut notes = vec![
             format!(
                 "LK parity with OpenCV {} on the same points and pixels: median end-point difference {:.4} px (target < 0.1), {:.1}% within 0.5 px (target >= 95%)",
                 summary.opencv_version,
@@ -340,6 +547,33 @@ impl T3 {
                 summary.clusters_in_top_tenth
             ),
         ];
+        if !summary.orb.is_empty() {
+            notes.push(format!(
+                "ORB (500 keypoints, 8 levels of 1.2): OpenCV's keypoints with one of ours on the same level within 1 px: {}; time ours / OpenCV's: {}",
+                summary
+                    .orb
+                    .iter()
+                    .map(|p| format!("{} {:.1}% ({:.1}% of ours in theirs)", p.name, 100.0 * p.opencv_found, 100.0 * p.ours_found))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                summary.orb.iter().map(|p| format!("{} {:.2}", p.name, p.time_ratio)).collect::<Vec<_>>().join(", ")
+            ));
+        }
+        if let Some(g) = &summary.graf {
+            notes.push(format!(
+                "graf1 -> graf3 (H1to3p.xml, 3 px): repeatability ours {:.3} vs OpenCV {:.3}; cross-checked matches ours {} at precision {:.3} ({} right) vs OpenCV {} at {:.3} ({} right; OpenCV's own matcher: {} at {:.3})",
+                g.repeatability_3px,
+                g.opencv_repeatability_3px,
+                g.matches,
+                g.precision_3px,
+                g.correct,
+                g.opencv_matches,
+                g.opencv_precision_3px,
+                g.opencv_correct,
+                g.opencv_own.0,
+                g.opencv_own.1
+            ));
+        }
         let output = ExperimentOutput {
             name: "t3".into(),
             rows,
