@@ -59,7 +59,7 @@ def main():
             "seconds_lk": t_lk,
         }
     # ORB (cv2.ORB_create(500), defaults) on graf1, graf3 and each pair's first image: keypoints (level-0
-    # coordinates, octave, size, angle, response), descriptors (hex) and best-of-7 seconds of detectAndCompute.
+    # coordinates, octave, size, angle, response), descriptors (hex) and best-of-15 seconds of detectAndCompute.
     orb = cv2.ORB_create(500)
     report["orb"] = {}
     stills = {"graf1": samples / "graf1.png", "graf3": samples / "graf3.png"}
@@ -68,7 +68,7 @@ def main():
         g = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE) if path.parent == out else \
             cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2GRAY)
         cv2.imwrite(str(out / f"{name}_orb.png"), g)
-        (kps, des), t = best_of(lambda: orb.detectAndCompute(g, None))
+        (kps, des), t = best_of(lambda: orb.detectAndCompute(g, None), 15)
         report["orb"][name] = {
             "image": f"{name}_orb.png",
             "keypoints": [[k.pt[0], k.pt[1], k.octave, k.size, k.angle, k.response] for k in kps],

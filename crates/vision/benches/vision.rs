@@ -1,10 +1,12 @@
-//! Colour-layer speed: labelling a 640x480 frame with the look-up table (target: under 2 ms), building the
-//! table, and EM on 17k pixels (VISION.md: scikit-learn's GaussianMixture k=3 takes 0.2-0.7 s there).
+//! Speed of the vision steps: labelling a 640x480 frame with the look-up table (target: under 2 ms), building
+//! the table, EM on 17k pixels (VISION.md: scikit-learn's GaussianMixture k=3 takes 0.2-0.7 s there), the
+//! pyramids, Lucas-Kanade and corners on a 640x480 pair, ORB on graf1 and Hamming matching.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use hri_vision::orb::{Orb, OrbParams, match_descriptors};
 use hri_vision::t2::ALL_LABELS;
 use hri_vision::*;
 
@@ -60,6 +62,20 @@ fn bench(c: &mut Criterion) {
         })
     });
     c.bench_function("good_features_640x480", |bch| bch.iter(|| good_features(&a, &CornerParams::default())));
+    // ORB (500 keypoints, 8 levels) on graf1, 800x640, 8-bit samples as OpenCV is given them.
+    let graf = Grey::read(&shared.join("graf1.png")).unwrap();
+    let bytes: Vec<u8> = graf.data.iter().map(|v| *v as u8).collect();
+    let orb = OrbParams::default();
+    c.bench_function("orb_500_graf1_800x640", |bch| {
+        bch.iter(|| Orb::detect_bytes(graf.width, graf.height, &bytes, &orb).unwrap())
+    });
+    let (d1, d3) = (
+        Orb::detect(&graf, &orb).unwrap().descriptors,
+        Orb::detect(&Grey::read(&shared.join("graf3.png")).unwrap(), &orb).unwrap().descriptors,
+    );
+    c.bench_function("match_500x500_cross_check_1_thread", |bch| {
+        bch.iter(|| one.install(|| match_descriptors(&d1, &d3, true)))
+    });
 }
 
 criterion_group!(benches, bench);

@@ -10,8 +10,9 @@ use crate::data::Frame;
 use crate::error::{Error, Result};
 use crate::gmm::{Gmm, GmmParams};
 use crate::motion::LkParams;
+use crate::orb::OrbParams;
 use crate::segment::{SegmentParams, adjusted_rand_index, felzenszwalb};
-use crate::t3::{best_of, pair_parity, read_reference};
+use crate::t3::{best_of, orb_parity, pair_parity, read_reference};
 
 /// One line of the comparison.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -89,6 +90,18 @@ pub fn reference_bench(dir: &Path) -> Result<Vec<BenchRow>> {
                 value: p.corner_agreement,
                 ours_s: p.corner_time_ratio * pair.seconds_good_features,
                 reference_s: pair.seconds_good_features,
+            });
+        }
+        for (name, r) in &reference.orb {
+            let (p, _) = orb_parity(dir, name, r, &OrbParams::default())?;
+            rows.push(BenchRow {
+                step: "orb".into(),
+                case: format!("{name}, {} keypoints", p.keypoints),
+                reference: format!("cv2.ORB_create(500) {}", reference.opencv_version),
+                metric: "OpenCV keypoints with ours within 1 px, same level".into(),
+                value: p.opencv_found,
+                ours_s: p.seconds,
+                reference_s: p.opencv_seconds,
             });
         }
         if let Some(g) = &reference.gmm {

@@ -1,11 +1,21 @@
 //! # hri-vision: bootstrap visual learning
 //!
-//! So far the colour layer: [`ColourSpace`]s (sRGB, HSV, Lab, chromaticity), per-label colour models
-//! ([`Gmm`] fitted by EM with full covariances, or a 3-D [`Histogram`]) chosen with their number of components
-//! by a bootstrap test ([`choose_model`]), a pixel → label [`LookupTable`], and illuminations
-//! ([`Illumination`], [`IlluminationSet`]): change detection by the distance of a frame's chromaticity
-//! distribution to each known light against the distances expected under it, and adaptation of the colour
-//! models to a new light from the objects still recognised ([`adapt`]). [`t2::T2`] is VISION.md's protocol T2.
+//! The colour layer: [`ColourSpace`]s (sRGB, HSV, Lab, chromaticity), per-label colour models ([`Gmm`]
+//! fitted by EM with full covariances, or a 3-D [`Histogram`]) chosen with their number of components by a
+//! bootstrap test ([`choose_model`]), a pixel → label [`LookupTable`], and illuminations ([`Illumination`],
+//! [`IlluminationSet`]): change detection by the distance of a frame's chromaticity distribution to each
+//! known light against the distances expected under it, and adaptation of the colour models to a new light
+//! from the objects still recognised ([`adapt`]).
+//!
+//! Candidates from motion ([`motion`]): Shi-Tomasi corners ([`good_features`]), pyramidal Lucas-Kanade
+//! ([`track`]) and clusters of tracks by relative velocity ([`moving_clusters`]). Keypoints with binary
+//! descriptors ([`orb`]: [`Orb`], [`match_descriptors`], [`Homography`]). Graph-based segments
+//! ([`felzenszwalb`]). Layered object models merging keypoint, layout, colour and segment evidence
+//! ([`ObjectModels`]).
+//!
+//! VISION.md's protocols: [`t1::T1`] (object recognition), [`t2::T2`] (colour and illumination),
+//! [`t3::T3`] (tracking and keypoints against OpenCV); [`mod@bench`] times our steps against the Python
+//! references side by side.
 //!
 //! ```
 //! use hri_vision::{ColourSpace, LabelModels, LookupTable, ModelKind, Selection};
@@ -57,4 +67,5 @@ pub use motion::{
     moving_clusters, track, track_pyramids,
 };
 pub use objects::{ObjectModels, Recognition};
+pub use orb::{Homography, Keypoint, Orb, OrbParams, match_descriptors};
 pub use segment::{SegmentParams, Segmentation, adjusted_rand_index, felzenszwalb};

@@ -38,6 +38,7 @@ use std::sync::OnceLock;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
+use wide::{u8x16, u8x32};
 
 use crate::error::{Error, Result, param};
 use crate::motion::Grey;
@@ -159,7 +160,8 @@ struct Grey8 {
 
 impl Grey8 {
     fn from_grey(g: &Grey) -> Grey8 {
-        let data = g.data.iter().map(|v| v.round().clamp(0.0, 255.0) as u8).collect();
+        // Round half up and clamp to 0..=255 (NaN becomes 0); through i32, whose conversion vectorises.
+        let data = g.data.iter().map(|v| (v + 0.5).clamp(0.0, 255.0) as i32 as u8).collect();
         Grey8 { width: g.width, height: g.height, data }
     }
 }
@@ -184,40 +186,27 @@ fn linear_taps(src: usize, dst: usize) -> Vec<(usize, u32, u32)> {
 }
 
 /// Bilinear resize with OpenCV's bit-exact arithmetic (`INTER_LINEAR_EXACT` on 8-bit images): weights
-/// rounded to 1/256, products summed exactly, the result rounded half up.
+/// rounded to 1/256, products summed exactly, the result rounded half up. The vertical pass runs first,
+/// over whole source rows in 16-bit lanes (a blend of two bytes with weights summing to 256 fits), then
+/// the horizontal pass gathers its two taps; the order does not change the exact sums.
 fn resize_linear_exact(src: &Grey8, width: usize, height: usize) -> Grey8 {
     let xs = linear_taps(src.width, width);
     let ys = linear_taps(src.height, height);
     let mut data = vec![0u8; width * height];
-    // The horizontal pass per source row (exact, in 1/256), cached for the two rows each output row uses.
-    let horizontal = |row: usize, out: &mut Vec<u32>| {
-        let r = &src.data[row * src.width..(row + 1) * src.width];
-        out.clear();
-        out.extend(xs.iter().map(|&(i, w0, w1)| {
-            let b = if w1 > 0 { u32::from(r[i + 1]) } else { 0 };
-            u32::from(r[i]) * w0 + b * w1
-        }));
-    };
-    let (mut h0, mut h1) = (Vec::with_capacity(width), Vec::with_capacity(width));
-    let (mut row0, mut row1) = (usize::MAX, usize::MAX);
+    // One spare sample at the end, so that the right tap can be read even where its weight is 0.
+    let mut vert = vec![0u16; src.width + 1];
     for (y, &(i, w0, w1)) in ys.iter().enumerate() {
+        let r0 = &src.data[i * src.width..(i + 1) * src.width];
         let j = if w1 > 0 { i + 1 } else { i };
-        if row0 != i {
-            if row1 == i {
-                std::mem::swap(&mut h0, &mut h1);
-                row1 = usize::MAX;
-            } else {
-                horizontal(i, &mut h0);
-            }
-            row0 = i;
-        }
-        if row1 != j {
-            horizontal(j, &mut h1);
-            row1 = j;
+        let r1 = &src.data[j * src.width..(j + 1) * src.width];
+        let (w0, w1) = (w0 as u16, w1 as u16);
+        for ((v, &a), &b) in vert.iter_mut().zip(r0).zip(r1) {
+            *v = u16::from(a) * w0 + u16::from(b) * w1;
         }
         let out = &mut data[y * width..(y + 1) * width];
-        for ((o, a), b) in out.iter_mut().zip(&h0).zip(&h1) {
-            *o = ((a * w0 + b * w1 + (1 << 15)) >> 16).min(255) as u8;
+        for (o, &(x, c0, c1)) in out.iter_mut().zip(&xs) {
+            let (a, b) = (u32::from(vert[x]), u32::from(vert[x + 1]));
+            *o = ((a * c0 + b * c1 + (1 << 15)) >> 16).min(255) as u8;
         }
     }
     Grey8 { width, height, data }
@@ -253,61 +242,166 @@ fn nine_in_a_row(mask: u32) -> bool {
     (c & (m >> 8)) != 0
 }
 
+/// Largest `m` such that 9 contiguous entries of the circular `d` are all at least `m` (sliding minima of
+/// widths 2, 4, 8 and 9 over the circle unrolled to 24 entries).
+#[inline]
+fn best_arc_min(d: &[i16; 16]) -> i16 {
+    arcs_failing(d, |a: i16, b| a.min(b), |a, b| a.max(b), i16::MIN)
+}
+
+/// Over the 16 arcs of 9 contiguous circle entries: `join` of each arc's `within`-fold (sliding windows
+/// of widths 2, 4, 8 and 9 over the circle unrolled to 24 entries), starting the join from `start`.
+#[inline(always)]
+fn arcs_failing<T: Copy + Default>(
+    d: &[T; 16],
+    within: impl Fn(T, T) -> T,
+    join: impl Fn(T, T) -> T,
+    start: T,
+) -> T {
+    let mut e = [T::default(); 24];
+    for k in 0..24 {
+        e[k] = d[k & 15];
+    }
+    let mut w2 = [T::default(); 23];
+    for k in 0..23 {
+        w2[k] = within(e[k], e[k + 1]);
+    }
+    let mut w4 = [T::default(); 21];
+    for k in 0..21 {
+        w4[k] = within(w2[k], w2[k + 2]);
+    }
+    let mut out = start;
+    for k in 0..16 {
+        out = join(out, within(within(w4[k], w4[k + 4]), e[k + 8]));
+    }
+    out
+}
+
 /// FAST-9 corners with non-maximum suppression over 3x3 neighbours: (x, y, score), the score being the
 /// largest threshold at which the point is still a corner, minus one (OpenCV's).
+///
+/// Each row is first screened sixteen pixels at a time with the `wide` crate's portable SIMD (a necessary
+/// condition on four rotated sets of four circle pixels, below); survivors get the full test, one pixel at
+/// a time.
 fn fast9(img: &Grey8, threshold: u8) -> Vec<(usize, usize, f32)> {
     let (w, h) = (img.width, img.height);
     if w < 7 || h < 7 {
         return vec![];
     }
-    let t = i16::from(threshold);
+    let n = w - 6;
     let offsets: Vec<isize> = CIRCLE.iter().map(|&(dx, dy)| dy * w as isize + dx).collect();
-    let mut scores = vec![0u8; w * h];
+    // Scores of the last three rows (row y in `scores[y % 3]`) and the corners found in each: a row's
+    // non-maximum suppression runs as soon as the row below it is scored, while all three are in cache.
+    let mut scores = [vec![0u8; w], vec![0u8; w], vec![0u8; w]];
+    let mut found: [Vec<usize>; 3] = [vec![], vec![], vec![]];
     let mut corners = Vec::new();
-    for y in 3..h - 3 {
-        let row = y * w;
-        for x in 3..w - 3 {
-            let c = row + x;
-            let v = i16::from(img.data[c]);
-            let p = |k: usize| i16::from(img.data[(c as isize + offsets[k]) as usize]);
-            // Any arc of 9 contains pixel 0 or 8, and pixel 4 or 12.
-            let out = |q: i16| q > v + t || q < v - t;
-            if !(out(p(0)) || out(p(8))) || !(out(p(4)) || out(p(12))) {
-                continue;
-            }
-            let mut d = [0i16; 16];
-            let (mut bright, mut dark) = (0u32, 0u32);
-            for (k, dk) in d.iter_mut().enumerate() {
-                *dk = p(k) - v;
-                bright |= u32::from(*dk > t) << k;
-                dark |= u32::from(*dk < -t) << k;
-            }
-            if !(nine_in_a_row(bright) || nine_in_a_row(dark)) {
-                continue;
-            }
-            let mut best = 0i16;
-            for s in 0..16 {
-                let (mut lo_b, mut lo_d) = (i16::MAX, i16::MAX);
-                for k in 0..9 {
-                    let e = d[(s + k) % 16];
-                    lo_b = lo_b.min(e);
-                    lo_d = lo_d.min(-e);
+    let suppress =
+        |y: usize, scores: &[Vec<u8>; 3], found: &[Vec<usize>; 3], out: &mut Vec<(usize, usize, f32)>| {
+            let (above, row, below) = (&scores[(y + 2) % 3], &scores[y % 3], &scores[(y + 1) % 3]);
+            for &x in &found[y % 3] {
+                let s = row[x];
+                if s > row[x - 1]
+                    && s > row[x + 1]
+                    && above[x - 1..=x + 1].iter().all(|&a| s > a)
+                    && below[x - 1..=x + 1].iter().all(|&b| s > b)
+                {
+                    out.push((x, y, f32::from(s) - 1.0));
                 }
-                best = best.max(lo_b).max(lo_d);
             }
-            scores[c] = (best - 1).clamp(1, 255) as u8;
-            corners.push((x, y));
+        };
+    let mut survivors = Vec::with_capacity(n);
+    for y in 3..h - 3 {
+        let cur = y % 3;
+        scores[cur].fill(0);
+        found[cur].clear();
+        let c0 = y * w + 3;
+        let centre = &img.data[c0..c0 + n];
+        let rings: [&[u8]; 16] = std::array::from_fn(|k| {
+            let s = (c0 as isize + offsets[k]) as usize;
+            &img.data[s..s + n]
+        });
+        // Many pixels at a time, bit-sliced: for circle pixel k, bit j of `planes[k]` says that lane j's
+        // pixel k is not darker (low half) or not brighter (high half) than the threshold. An arc fails
+        // when any of its 9 pixels is "not", so a lane is a corner of a polarity unless all 16 arcs fail:
+        // sliding ORs over the circle, ANDed over the arcs ([`arcs_failing`]), decide every (lane,
+        // polarity) pair at once. Blocks of 32 lanes, then one of 16, then single pixels.
+        survivors.clear();
+        macro_rules! blocks {
+            ($simd:ty, $bits:ty, $lanes:expr, $from:expr, $to:expr) => {{
+                let tv = <$simd>::splat(threshold);
+                let zero = <$simd>::splat(0);
+                let load = |s: &[u8], i: usize| {
+                    <$simd>::from_array(s[i..i + $lanes].try_into().unwrap_or([0; $lanes]))
+                };
+                let mut i = $from;
+                while i + $lanes <= $to {
+                    let c = load(centre, i);
+                    let (lo, hi) = (c.saturating_sub(tv), c.saturating_add(tv));
+                    let plane = |k: usize| {
+                        let p = load(rings[k], i);
+                        <$bits>::from(lo.saturating_sub(p).simd_eq(zero).to_bitmask())
+                            | (<$bits>::from(p.saturating_sub(hi).simd_eq(zero).to_bitmask()) << $lanes)
+                    };
+                    // Most blocks of a flat image end here: an arc of 9 holds two neighbours of the
+                    // compass pixels 0, 4, 8, 12, so some neighbouring two must both be beyond.
+                    let mut planes = [0; 16];
+                    for k in [0, 4, 8, 12] {
+                        planes[k] = plane(k);
+                    }
+                    let (p0, p4, p8, p12) = (planes[0], planes[4], planes[8], planes[12]);
+                    if (p0 | p4) & (p4 | p8) & (p8 | p12) & (p12 | p0) != <$bits>::MAX {
+                        for k in [1, 2, 3, 5, 6, 7, 9, 10, 11, 13, 14, 15] {
+                            planes[k] = plane(k);
+                        }
+                        let mut hit = !arcs_failing(&planes, |a, b| a | b, |a, b| a & b, <$bits>::MAX);
+                        while hit != 0 {
+                            let bit = hit.trailing_zeros() as usize;
+                            hit &= hit - 1;
+                            // Low half: the circle is darker (d = pixel − centre < 0 on the arc).
+                            survivors.push((i + bit % $lanes, if bit < $lanes { -1i16 } else { 1 }));
+                        }
+                    }
+                    i += $lanes;
+                }
+                i
+            }};
+        }
+        let done = blocks!(u8x32, u64, 32, 0, n);
+        let done = blocks!(u8x16, u32, 16, done, n);
+        // The last few pixels of the row, one at a time.
+        for i in done..n {
+            let c = c0 + i;
+            let (l, u) = (centre[i].saturating_sub(threshold), centre[i].saturating_add(threshold));
+            let (mut bright, mut dark) = (0u32, 0u32);
+            for (k, &o) in offsets.iter().enumerate() {
+                let p = img.data[(c as isize + o) as usize];
+                bright |= u32::from(p > u) << k;
+                dark |= u32::from(p < l) << k;
+            }
+            if nine_in_a_row(bright) {
+                survivors.push((i, 1));
+            } else if nine_in_a_row(dark) {
+                survivors.push((i, -1));
+            }
+        }
+        for &(i, sign) in &survivors {
+            let c = c0 + i;
+            let v = i16::from(img.data[c]);
+            let d: [i16; 16] =
+                std::array::from_fn(|k| sign * (i16::from(img.data[(c as isize + offsets[k]) as usize]) - v));
+            // The arc minimum itself (at least threshold + 1, so 0 stays "no corner"); OpenCV's score is one less.
+            scores[cur][i + 3] = best_arc_min(&d).clamp(1, 255) as u8;
+            found[cur].push(i + 3);
+        }
+        if y > 3 {
+            suppress(y - 1, &scores, &found, &mut corners);
         }
     }
+    // The last scored row has only unscored (zero) pixels below it.
+    let last = h - 4;
+    scores[(last + 1) % 3].fill(0);
+    suppress(last, &scores, &found, &mut corners);
     corners
-        .into_iter()
-        .filter_map(|(x, y)| {
-            let c = y * w + x;
-            let s = scores[c];
-            let n = [c - w - 1, c - w, c - w + 1, c - 1, c + 1, c + w - 1, c + w, c + w + 1];
-            n.iter().all(|&i| s > scores[i]).then_some((x, y, f32::from(s)))
-        })
-        .collect()
 }
 
 /// Keeps the `n` with the largest `key` and every one tied with the n-th (OpenCV's `retainBest`).
@@ -396,14 +490,18 @@ fn centroid_angle(img: &Grey8, x: usize, y: usize, umax: &[usize]) -> f32 {
     if a < 0.0 { a + 360.0 } else { a }
 }
 
-/// 7x7 Gaussian smoothing (sigma 2, reflect-101 borders) in 8-bit fixed point, before the comparisons.
+/// 7x7 Gaussian smoothing (sigma 2, reflect-101 borders) in 8-bit fixed point, before the comparisons
+/// (each pass rounds to whole grey levels).
 fn smooth7(img: &Grey8) -> Grey8 {
-    const W: [u32; 7] = {
+    const W: [u16; 7] = {
         // exp(-i² / 8) for i = -3..=3 (0.3247, 0.6065, 0.8825, 1; sum 4.6274) scaled to sum to 256.
         [18, 34, 49, 54, 49, 34, 18]
     };
     let (w, h) = (img.width, img.height);
     let refl = |i: isize, n: usize| -> usize {
+        if n == 1 {
+            return 0;
+        }
         let n = n as isize;
         let mut i = i;
         while i < 0 || i >= n {
@@ -411,33 +509,34 @@ fn smooth7(img: &Grey8) -> Grey8 {
         }
         i as usize
     };
-    // Vertical pass into u32 (units of 1/256).
-    let mut vert = vec![0u32; w * h];
-    for y in 0..h {
-        let rows: Vec<usize> = (-3..=3).map(|d| refl(y as isize + d, h) * w).collect();
-        let out = &mut vert[y * w..(y + 1) * w];
-        for (k, &r) in rows.iter().enumerate() {
-            let src = &img.data[r..r + w];
-            for (o, s) in out.iter_mut().zip(src) {
-                *o += W[k] * u32::from(*s);
-            }
-        }
-    }
+    // Vertical pass in u16 (units of 1/256, at most 255 · 256), rounded back to bytes into a row padded by
+    // 3 on each side with reflected samples, then the horizontal pass over the padded row, again in u16:
+    // each pass is one loop over a row with its seven taps, which the compiler vectorises.
     let mut data = vec![0u8; w * h];
+    let mut padded = vec![0u8; w + 6];
     for y in 0..h {
-        let row = &vert[y * w..(y + 1) * w];
+        let r: [&[u8]; 7] = std::array::from_fn(|k| {
+            let row = refl(y as isize + k as isize - 3, h) * w;
+            &img.data[row..row + w]
+        });
+        let mid = &mut padded[3..3 + w];
         for x in 0..w {
-            let mut s = 0u32;
-            if x >= 3 && x + 3 < w {
-                for k in 0..7 {
-                    s += W[k] * row[x + k - 3];
-                }
-            } else {
-                for (k, wk) in W.iter().enumerate() {
-                    s += wk * row[refl(x as isize + k as isize - 3, w)];
-                }
-            }
-            data[y * w + x] = ((s + (1 << 15)) >> 16).min(255) as u8;
+            // The kernel is symmetric: four products instead of seven.
+            let tap = |k: usize| u16::from(r[k][x]) + u16::from(r[6 - k][x]);
+            let v = 128 + W[0] * tap(0) + W[1] * tap(1) + W[2] * tap(2) + W[3] * u16::from(r[3][x]);
+            mid[x] = (v >> 8) as u8;
+        }
+        for i in 0..3 {
+            padded[2 - i] = padded[3 + refl(i as isize + 1, w)];
+            padded[w + 3 + i] = padded[3 + refl(w as isize + i as isize, w)];
+        }
+        let p: [&[u8]; 7] = std::array::from_fn(|k| &padded[k..k + w]);
+        let out = &mut data[y * w..(y + 1) * w];
+        for x in 0..w {
+            // The kernel is symmetric: four products instead of seven.
+            let tap = |k: usize| u16::from(p[k][x]) + u16::from(p[6 - k][x]);
+            let v = 128 + W[0] * tap(0) + W[1] * tap(1) + W[2] * tap(2) + W[3] * u16::from(p[3][x]);
+            out[x] = (v >> 8) as u8;
         }
     }
     Grey8 { width: w, height: h, data }
@@ -476,13 +575,22 @@ fn pattern(patch: usize) -> Vec<[(f32, f32); 2]> {
     base.iter().map(|[a, b]| [(a.0 * s, a.1 * s), (b.0 * s, b.1 * s)]).collect()
 }
 
+/// Round half to even (as OpenCV's `cvRound`) for |x| < 2²²: adding and removing 1.5 · 2²³ leaves the
+/// nearest integer under the default rounding mode, without the library call `round_ties_even` becomes
+/// on the baseline x86-64 target.
+#[inline]
+fn round_even(x: f32) -> isize {
+    const MAGIC: f32 = 12_582_912.0;
+    ((x + MAGIC) - MAGIC) as isize
+}
+
 fn describe(img: &Grey8, x: usize, y: usize, angle_deg: f32, pairs: &[[(f32, f32); 2]]) -> Descriptor {
     let (b, a) = angle_deg.to_radians().sin_cos();
     let w = img.width as isize;
     let c = (y * img.width + x) as isize;
     let value = |(px, py): (f32, f32)| {
-        let dy = (px * b + py * a).round_ties_even() as isize;
-        let dx = (px * a - py * b).round_ties_even() as isize;
+        let dy = round_even(px * b + py * a);
+        let dx = round_even(px * a - py * b);
         img.data[(c + dy * w + dx) as usize]
     };
     let mut d = [0u8; 32];
@@ -495,8 +603,23 @@ fn describe(img: &Grey8, x: usize, y: usize, angle_deg: f32, pairs: &[[(f32, f32
 impl Orb {
     /// Detects up to `params.features` keypoints (more when responses tie) and describes them.
     pub fn detect(img: &Grey, params: &OrbParams) -> Result<Orb> {
+        Self::detect_grey8(Grey8::from_grey(img), params)
+    }
+
+    /// [`Orb::detect`] on 8-bit samples (row-major, `width` x `height`), as images are usually stored.
+    pub fn detect_bytes(width: usize, height: usize, data: &[u8], params: &OrbParams) -> Result<Orb> {
+        if data.len() != width * height {
+            return Err(param(
+                "data",
+                format!("{} samples for a {width}x{height} image, expected {}", data.len(), width * height),
+            ));
+        }
+        Self::detect_grey8(Grey8 { width, height, data: data.to_vec() }, params)
+    }
+
+    fn detect_grey8(base: Grey8, params: &OrbParams) -> Result<Orb> {
         params.check()?;
-        let base = Grey8::from_grey(img);
+        let (width, height) = (base.width, base.height);
         let quotas = params.per_level();
         let umax = patch_rows(params.patch_size / 2);
         let pairs = pattern(params.patch_size);
@@ -507,8 +630,8 @@ impl Orb {
             let scale = f64::from(params.scale_factor).powi(level as i32) as f32;
             if level > 0 {
                 let inv = 1.0 / scale;
-                let w = (img.width as f32 * inv).round_ties_even() as usize;
-                let h = (img.height as f32 * inv).round_ties_even() as usize;
+                let w = (width as f32 * inv).round_ties_even() as usize;
+                let h = (height as f32 * inv).round_ties_even() as usize;
                 if w <= 2 * edge || h <= 2 * edge {
                     break;
                 }
@@ -808,6 +931,65 @@ mod tests {
         }
         // A flat image has none.
         assert!(fast9(&grey8(40, 40, |_, _| 90), 20).is_empty());
+    }
+
+    /// FAST-9 by its definition: every arc of 9, every pixel, the score as the largest passing threshold
+    /// minus one, and strict 3x3 non-maximum suppression.
+    fn fast9_by_definition(img: &Grey8, t: u8) -> Vec<(usize, usize, f32)> {
+        let (w, h) = (img.width, img.height);
+        let at = |x: usize, y: usize| i32::from(img.data[y * w + x]);
+        let mut score = vec![0i32; w * h];
+        for y in 3..h - 3 {
+            for x in 3..w - 3 {
+                let v = at(x, y);
+                let d: Vec<i32> = CIRCLE
+                    .iter()
+                    .map(|&(dx, dy)| at((x as isize + dx) as usize, (y as isize + dy) as usize) - v)
+                    .collect();
+                let best = (0..16)
+                    .flat_map(|s| {
+                        let arc: Vec<i32> = (0..9).map(|k| d[(s + k) % 16]).collect();
+                        [*arc.iter().min().unwrap(), -*arc.iter().max().unwrap()]
+                    })
+                    .max()
+                    .unwrap();
+                if best > i32::from(t) {
+                    score[y * w + x] = best - 1;
+                }
+            }
+        }
+        let mut out = vec![];
+        for y in 3..h - 3 {
+            for x in 3..w - 3 {
+                let s = score[y * w + x];
+                let neighbours = [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)];
+                if s > 0
+                    && neighbours.iter().all(|&(dx, dy): &(isize, isize)| {
+                        s > score[(y as isize + dy) as usize * w + (x as isize + dx) as usize]
+                    })
+                {
+                    out.push((x, y, s as f32));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn fast_equals_its_definition_on_random_textures() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        // Rows of 32, 32 + 7, 64, 16 and 32 + 16 + 6 pixels (blocks of 32 and 16 lanes and single pixels).
+        for (w, h, t) in [(38, 30, 20u8), (45, 41, 10), (70, 23, 40), (22, 22, 0), (60, 25, 15)] {
+            let coarse: Vec<u8> = (0..w * h).map(|_| rng.random::<u8>()).collect();
+            // Blocks of 2x2 so that corners are neither everywhere nor nowhere.
+            let img = grey8(w, h, |x, y| coarse[(y / 2) * w + x / 2]);
+            let mut ours = fast9(&img, t);
+            let mut reference = fast9_by_definition(&img, t);
+            ours.sort_by_key(|c| (c.1, c.0));
+            reference.sort_by_key(|c| (c.1, c.0));
+            assert!(!reference.is_empty());
+            assert_eq!(ours, reference, "{w}x{h}, threshold {t}");
+        }
     }
 
     #[test]

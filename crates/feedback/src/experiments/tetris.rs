@@ -38,7 +38,7 @@ pub struct TetrisExperiment {
 impl Default for TetrisExperiment {
     fn default() -> Self {
         TetrisExperiment {
-            seeds: 40,
+            seeds: 200,
             games: 400,
             block: 40,
             arl: TetrisArlParams::default(),
