@@ -53,7 +53,7 @@ pub struct ExperimentArgs {
     pub name: ExperimentName,
     #[command(flatten)]
     pub output: OutputArgs,
-    /// Independent learners per method (default 10 for Keepaway, 200 for Tetris; 3 with --quick).
+    /// Independent learners per method (default 30 for Keepaway, 200 for Tetris; 3 with --quick).
     #[arg(long)]
     pub seeds: Option<usize>,
     /// Training episodes (games) per learner (Keepaway 3000, Tetris 400; fewer with --quick).

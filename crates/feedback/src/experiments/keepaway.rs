@@ -41,7 +41,7 @@ pub struct KeepawayExperiment {
 impl Default for KeepawayExperiment {
     fn default() -> Self {
         KeepawayExperiment {
-            seeds: 10,
+            seeds: 30,
             episodes: 3000,
             block: 300,
             arl: ArlParams::default(),
