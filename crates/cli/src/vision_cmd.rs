@@ -31,6 +31,9 @@ pub enum VisionCommand {
     Recognize(RecognizeArgs),
     /// Track corners through a sequence of frames and report the moving clusters (candidate objects).
     Track(TrackArgs),
+    /// ORB keypoints of an image (OpenCV's `ORB_create` conventions); with a second image, cross-checked
+    /// Hamming matches, and with their homography (OpenCV FileStorage XML) repeatability and precision.
+    Keypoints(KeypointsArgs),
     /// Run an evaluation protocol of VISION.md: writes results.csv, summary.json, plot.png, config.json.
     #[command(subcommand)]
     Eval(EvalCommand),
@@ -161,6 +164,38 @@ pub struct TrackArgs {
     pub out: PathBuf,
 }
 
+/// Arguments of `hri vision keypoints`.
+#[derive(Args, Debug)]
+pub struct KeypointsArgs {
+    /// The image.
+    pub image: PathBuf,
+    /// A second image to match against.
+    pub second: Option<PathBuf>,
+    /// Keypoints wanted.
+    #[arg(long, default_value_t = 500)]
+    pub features: usize,
+    /// Pyramid levels.
+    #[arg(long, default_value_t = 8)]
+    pub levels: usize,
+    /// FAST threshold.
+    #[arg(long, default_value_t = 20)]
+    pub fast_threshold: u8,
+    /// The homography from the first image to the second (OpenCV FileStorage XML, as the Oxford data's
+    /// `H1to3p.xml`): scores repeatability and matching precision.
+    #[arg(long)]
+    pub homography: Option<PathBuf>,
+    /// Pixels within which a mapped point counts as the same.
+    #[arg(long, default_value_t = 3.0)]
+    pub tolerance: f64,
+    /// The (last) image with its keypoints drawn: matched ones green (red where the homography says the
+    /// match is wrong), the others grey.
+    #[arg(long, default_value = "keypoints.png")]
+    pub out: PathBuf,
+    /// Also write the keypoints and descriptors (hex) as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
 /// Which protocol.
 #[derive(Subcommand, Debug)]
 pub enum EvalCommand {
@@ -226,6 +261,7 @@ pub fn run(command: VisionCommand) -> Result<()> {
         VisionCommand::Colors(ColorsCommand::Label(args)) => colors_label(&args),
         VisionCommand::Colors(ColorsCommand::Illum(args)) => colors_illum(&args),
         VisionCommand::Track(args) => track(&args),
+        VisionCommand::Keypoints(args) => keypoints(&args),
         VisionCommand::Bench(args) => bench(&args),
         VisionCommand::Operators(args) => operators(&args),
         VisionCommand::Learn(args) => learn_objects(&args),
@@ -507,6 +543,129 @@ fn bench(args: &BenchArgs) -> Result<()> {
     }
     println!("(ratio = our time / the reference's, one thread each; below 1 we are faster)");
     Ok(())
+}
+
+fn keypoints(args: &KeypointsArgs) -> Result<()> {
+    use hri_vision::orb::{Orb, OrbParams, match_descriptors, match_precision, repeatability};
+    let params = OrbParams {
+        features: args.features,
+        levels: args.levels,
+        fast_threshold: args.fast_threshold,
+        ..OrbParams::default()
+    };
+    params.check()?;
+    // Read the homography first, so that a bad file fails before any work.
+    let homography =
+        args.homography.as_ref().map(|p| hri_vision::Homography::read_opencv_xml(p)).transpose()?;
+    let detect = |path: &Path| -> Result<(Grey, Orb, f64)> {
+        let img = Grey::read(path)?;
+        let t = std::time::Instant::now();
+        let orb = Orb::detect(&img, &params)?;
+        Ok((img, orb, t.elapsed().as_secs_f64()))
+    };
+    let (first, o1, t1) = detect(&args.image)?;
+    let per_level = |o: &Orb| {
+        let mut n = vec![0usize; params.levels];
+        for k in &o.keypoints {
+            n[k.level] += 1;
+        }
+        n.iter().map(|c| c.to_string()).collect::<Vec<_>>().join("/")
+    };
+    println!(
+        "{}: {}x{}, {} keypoints (per level {}) in {:.2} ms",
+        args.image.display(),
+        first.width,
+        first.height,
+        o1.keypoints.len(),
+        per_level(&o1),
+        1e3 * t1
+    );
+    let mut json = serde_json::json!({ "image": args.image, "keypoints": o1.keypoints,
+        "descriptors": o1.descriptors.iter().map(hex).collect::<Vec<_>>() });
+    let (last_path, drawn, marks) = match &args.second {
+        None => (args.image.clone(), o1.keypoints.clone(), vec![]),
+        Some(path) => {
+            let (second, o2, t2) = detect(path)?;
+            println!(
+                "{}: {}x{}, {} keypoints (per level {}) in {:.2} ms",
+                path.display(),
+                second.width,
+                second.height,
+                o2.keypoints.len(),
+                per_level(&o2),
+                1e3 * t2
+            );
+            let m = match_descriptors(&o1.descriptors, &o2.descriptors, true);
+            let median = {
+                let mut d: Vec<u32> = m.iter().map(|x| x.distance).collect();
+                d.sort_unstable();
+                d.get(d.len() / 2).copied().unwrap_or(0)
+            };
+            println!("{} cross-checked Hamming matches (median distance {median} bits of 256)", m.len());
+            let mut right = vec![true; m.len()];
+            if let (Some(h_path), Some(h)) = (&args.homography, &homography) {
+                let rep = repeatability(
+                    &o1.keypoints,
+                    &o2.keypoints,
+                    &h,
+                    second.width,
+                    second.height,
+                    args.tolerance,
+                );
+                let precision = match_precision(&o1.keypoints, &o2.keypoints, &m, h, args.tolerance);
+                for (r, x) in right.iter_mut().zip(&m) {
+                    *r = match_precision(
+                        &o1.keypoints,
+                        &o2.keypoints,
+                        std::slice::from_ref(x),
+                        &h,
+                        args.tolerance,
+                    ) > 0.5;
+                }
+                println!(
+                    "through {}: repeatability {:.3}, matching precision {:.3} ({} of {} within {} px)",
+                    h_path.display(),
+                    rep,
+                    precision,
+                    right.iter().filter(|r| **r).count(),
+                    m.len(),
+                    args.tolerance
+                );
+                json["repeatability"] = serde_json::json!(rep);
+                json["precision"] = serde_json::json!(precision);
+            }
+            json["second"] = serde_json::json!({ "image": path, "keypoints": o2.keypoints,
+                "descriptors": o2.descriptors.iter().map(hex).collect::<Vec<_>>() });
+            json["matches"] = serde_json::json!(m);
+            let marks: Vec<(usize, bool)> = m.iter().zip(&right).map(|(x, r)| (x.train, *r)).collect();
+            (path.clone(), o2.keypoints, marks)
+        }
+    };
+    let mut frame = Frame::read(&last_path)?;
+    let mark = |frame: &mut Frame, k: &hri_vision::Keypoint, colour: [u8; 3]| {
+        let r = (k.size / 8.0).max(2.0);
+        frame.draw_box([k.x - r, k.y - r, k.x + r, k.y + r], colour);
+    };
+    for k in &drawn {
+        mark(&mut frame, k, if args.second.is_some() { [160, 160, 160] } else { [0, 255, 0] });
+    }
+    for &(i, ok) in &marks {
+        if let Some(k) = drawn.get(i) {
+            mark(&mut frame, k, if ok { [0, 255, 0] } else { [255, 0, 0] });
+        }
+    }
+    frame.write(&args.out)?;
+    println!("drawn: {}", args.out.display());
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string(&json)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("keypoints: {}", path.display());
+    }
+    Ok(())
+}
+
+fn hex(d: &hri_vision::orb::Descriptor) -> String {
+    d.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 fn track(args: &TrackArgs) -> Result<()> {

@@ -139,3 +139,38 @@ fn object_models_are_learned_saved_and_recognise_an_image_with_their_evidence_ch
     let (ok, text) = hri(&["vision", "recognize", "--models", &chart, &probe.path.display().to_string()]);
     assert!(!ok && text.contains("expected object models"), "{text}");
 }
+
+#[test]
+fn keypoints_of_graf1_match_graf3_through_its_homography() {
+    let dir = tempdir("keypoints");
+    let samples = shared().join("vision-data/opencv-samples");
+    let s = |p: PathBuf| p.display().to_string();
+    let (png, json) = (s(dir.join("kp.png")), s(dir.join("kp.json")));
+    let (ok, text) = hri(&[
+        "vision",
+        "keypoints",
+        &s(samples.join("graf1.png")),
+        &s(samples.join("graf3.png")),
+        "--homography",
+        &s(samples.join("H1to3p.xml")),
+        "--out",
+        &png,
+        "--json",
+        &json,
+    ]);
+    assert!(ok && text.contains("500 keypoints") && text.contains("matching precision"), "{text}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(v["precision"].as_f64().unwrap() > 0.45, "{}", v["precision"]);
+    assert_eq!(v["keypoints"].as_array().unwrap().len(), v["descriptors"].as_array().unwrap().len());
+    assert!(dir.join("kp.png").exists());
+    // A missing homography file is named before any work.
+    let (ok, text) = hri(&[
+        "vision",
+        "keypoints",
+        &s(samples.join("graf1.png")),
+        &s(samples.join("graf3.png")),
+        "--homography",
+        &s(dir.join("missing.xml")),
+    ]);
+    assert!(!ok && text.contains("missing.xml"), "{text}");
+}
