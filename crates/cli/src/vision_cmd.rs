@@ -607,7 +607,7 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
                 let rep = repeatability(
                     &o1.keypoints,
                     &o2.keypoints,
-                    &h,
+                    h,
                     second.width,
                     second.height,
                     args.tolerance,
@@ -618,7 +618,7 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
                         &o1.keypoints,
                         &o2.keypoints,
                         std::slice::from_ref(x),
-                        &h,
+                        h,
                         args.tolerance,
                     ) > 0.5;
                 }
