@@ -246,13 +246,15 @@ fn nine_in_a_row(mask: u32) -> bool {
 /// widths 2, 4, 8 and 9 over the circle unrolled to 24 entries).
 #[inline]
 fn best_arc_min(d: &[i16; 16]) -> i16 {
-    arcs_failing(d, |a: i16, b| a.min(b), |a, b| a.max(b), i16::MIN)
+    fold_arcs(d, |a: i16, b| a.min(b), |a, b| a.max(b), i16::MIN)
 }
 
-/// Over the 16 arcs of 9 contiguous circle entries: `join` of each arc's `within`-fold (sliding windows
-/// of widths 2, 4, 8 and 9 over the circle unrolled to 24 entries), starting the join from `start`.
+/// Folds each of the 16 arcs of 9 contiguous entries of the circle `d` with `within`, and the 16 results
+/// with `join` from `start`. The arcs share work: sliding windows of widths 2, 4, 8 and 9 over the circle
+/// unrolled to 24 entries. Used with min / max on differences (a corner's score) and with OR / AND on
+/// bit planes (the corner test for many pixels at once).
 #[inline(always)]
-fn arcs_failing<T: Copy + Default>(
+fn fold_arcs<T: Copy + Default>(
     d: &[T; 16],
     within: impl Fn(T, T) -> T,
     join: impl Fn(T, T) -> T,
@@ -323,7 +325,7 @@ fn fast9(img: &Grey8, threshold: u8) -> Vec<(usize, usize, f32)> {
         // Many pixels at a time, bit-sliced: for circle pixel k, bit j of `planes[k]` says that lane j's
         // pixel k is not darker (low half) or not brighter (high half) than the threshold. An arc fails
         // when any of its 9 pixels is "not", so a lane is a corner of a polarity unless all 16 arcs fail:
-        // sliding ORs over the circle, ANDed over the arcs ([`arcs_failing`]), decide every (lane,
+        // sliding ORs over the circle, ANDed over the arcs ([`fold_arcs`]), decide every (lane,
         // polarity) pair at once. Blocks of 32 lanes, then one of 16, then single pixels.
         survivors.clear();
         macro_rules! blocks {
@@ -353,7 +355,7 @@ fn fast9(img: &Grey8, threshold: u8) -> Vec<(usize, usize, f32)> {
                         for k in [1, 2, 3, 5, 6, 7, 9, 10, 11, 13, 14, 15] {
                             planes[k] = plane(k);
                         }
-                        let mut hit = !arcs_failing(&planes, |a, b| a | b, |a, b| a & b, <$bits>::MAX);
+                        let mut hit = !fold_arcs(&planes, |a, b| a | b, |a, b| a & b, <$bits>::MAX);
                         while hit != 0 {
                             let bit = hit.trailing_zeros() as usize;
                             hit &= hit - 1;
