@@ -546,7 +546,9 @@ fn bench(args: &BenchArgs) -> Result<()> {
 }
 
 fn keypoints(args: &KeypointsArgs) -> Result<()> {
-    use hri_vision::orb::{Orb, OrbParams, match_descriptors, match_precision, repeatability};
+    use hri_vision::orb::{
+        Orb, OrbParams, match_descriptors, match_is_right, match_precision, repeatability,
+    };
     let params = OrbParams {
         features: args.features,
         levels: args.levels,
@@ -614,13 +616,7 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
                 );
                 let precision = match_precision(&o1.keypoints, &o2.keypoints, &m, h, args.tolerance);
                 for (r, x) in right.iter_mut().zip(&m) {
-                    *r = match_precision(
-                        &o1.keypoints,
-                        &o2.keypoints,
-                        std::slice::from_ref(x),
-                        h,
-                        args.tolerance,
-                    ) > 0.5;
+                    *r = match_is_right(&o1.keypoints, &o2.keypoints, x, h, args.tolerance);
                 }
                 println!(
                     "through {}: repeatability {:.3}, matching precision {:.3} ({} of {} within {} px)",

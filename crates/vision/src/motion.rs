@@ -29,7 +29,7 @@ pub struct Grey {
 }
 
 /// Reflect-101 index (`gfedcb|abcdefgh|gfedcba`), as OpenCV's default border.
-fn reflect(i: isize, n: usize) -> usize {
+pub(crate) fn reflect(i: isize, n: usize) -> usize {
     let n = n as isize;
     if n == 1 {
         return 0;

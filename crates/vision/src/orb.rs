@@ -41,7 +41,7 @@ use serde::{Deserialize, Serialize};
 use wide::{u8x16, u8x32};
 
 use crate::error::{Error, Result, param};
-use crate::motion::Grey;
+use crate::motion::{Grey, reflect};
 
 /// Parameters of [`Orb::detect`] (the defaults are `cv2.ORB_create()`'s).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -500,17 +500,6 @@ fn smooth7(img: &Grey8) -> Grey8 {
         [18, 34, 49, 54, 49, 34, 18]
     };
     let (w, h) = (img.width, img.height);
-    let refl = |i: isize, n: usize| -> usize {
-        if n == 1 {
-            return 0;
-        }
-        let n = n as isize;
-        let mut i = i;
-        while i < 0 || i >= n {
-            i = if i < 0 { -i } else { 2 * n - 2 - i };
-        }
-        i as usize
-    };
     // Vertical pass in u16 (units of 1/256, at most 255 · 256), rounded back to bytes into a row padded by
     // 3 on each side with reflected samples, then the horizontal pass over the padded row, again in u16:
     // each pass is one loop over a row with its seven taps, which the compiler vectorises.
@@ -518,7 +507,7 @@ fn smooth7(img: &Grey8) -> Grey8 {
     let mut padded = vec![0u8; w + 6];
     for y in 0..h {
         let r: [&[u8]; 7] = std::array::from_fn(|k| {
-            let row = refl(y as isize + k as isize - 3, h) * w;
+            let row = reflect(y as isize + k as isize - 3, h) * w;
             &img.data[row..row + w]
         });
         let mid = &mut padded[3..3 + w];
@@ -529,8 +518,8 @@ fn smooth7(img: &Grey8) -> Grey8 {
             mid[x] = (v >> 8) as u8;
         }
         for i in 0..3 {
-            padded[2 - i] = padded[3 + refl(i as isize + 1, w)];
-            padded[w + 3 + i] = padded[3 + refl(w as isize + i as isize, w)];
+            padded[2 - i] = padded[3 + reflect(i as isize + 1, w)];
+            padded[w + 3 + i] = padded[3 + reflect(w as isize + i as isize, w)];
         }
         let p: [&[u8]; 7] = std::array::from_fn(|k| &padded[k..k + w]);
         let out = &mut data[y * w..(y + 1) * w];
@@ -854,8 +843,23 @@ pub fn repeatability(
     hits as f64 / mapped.len().max(1) as f64
 }
 
-/// Matching precision at `tolerance` pixels: the fraction of `matches` (first → second) whose first point,
-/// mapped by `h`, lands within `tolerance` of its matched point.
+/// Whether `h` maps the first point of match `m` (first → second) within `tolerance` pixels of its matched
+/// point (false for indices out of range).
+pub fn match_is_right(
+    first: &[Keypoint],
+    second: &[Keypoint],
+    m: &Match,
+    h: &Homography,
+    tolerance: f64,
+) -> bool {
+    let (Some(a), Some(b)) = (first.get(m.query), second.get(m.train)) else { return false };
+    h.apply(f64::from(a.x), f64::from(a.y)).is_some_and(|p| {
+        (f64::from(b.x) - p[0]).powi(2) + (f64::from(b.y) - p[1]).powi(2) <= tolerance * tolerance
+    })
+}
+
+/// Matching precision at `tolerance` pixels: the fraction of `matches` (first → second) that
+/// [`match_is_right`].
 pub fn match_precision(
     first: &[Keypoint],
     second: &[Keypoint],
@@ -863,15 +867,7 @@ pub fn match_precision(
     h: &Homography,
     tolerance: f64,
 ) -> f64 {
-    let right = matches
-        .iter()
-        .filter(|m| {
-            let (Some(a), Some(b)) = (first.get(m.query), second.get(m.train)) else { return false };
-            h.apply(f64::from(a.x), f64::from(a.y)).is_some_and(|p| {
-                (f64::from(b.x) - p[0]).powi(2) + (f64::from(b.y) - p[1]).powi(2) <= tolerance * tolerance
-            })
-        })
-        .count();
+    let right = matches.iter().filter(|m| match_is_right(first, second, m, h, tolerance)).count();
     right as f64 / matches.len().max(1) as f64
 }
 
