@@ -838,6 +838,23 @@ fn eval_t3(args: &T3Args) -> Result<()> {
             1e3 * p.opencv_seconds_lk
         );
     }
+    if !summary.orb.is_empty() {
+        println!(
+            "\n{:<12} {:>9} {:>15} {:>15} {:>10} {:>10}",
+            "ORB image", "keypoints", "OpenCV's found", "ours in theirs", "ours ms", "OpenCV ms"
+        );
+        for p in &summary.orb {
+            println!(
+                "{:<12} {:>9} {:>14.1}% {:>14.1}% {:>10.2} {:>10.2}",
+                p.name,
+                p.keypoints,
+                100.0 * p.opencv_found,
+                100.0 * p.ours_found,
+                1e3 * p.seconds,
+                1e3 * p.opencv_seconds
+            );
+        }
+    }
     println!("\n{:>6} {:>8} {:>8} {:>9}", "frame", "tracks", "moving", "clusters");
     for (f, n, m, c) in &summary.windows {
         println!("{f:>6} {n:>8} {:>7.1}% {c:>9}", 100.0 * m);
