@@ -547,7 +547,7 @@ fn bench(args: &BenchArgs) -> Result<()> {
 
 fn keypoints(args: &KeypointsArgs) -> Result<()> {
     use hri_vision::orb::{
-        Orb, OrbParams, match_descriptors, match_is_right, match_precision, repeatability,
+        Orb, OrbParams, descriptor_to_hex, match_descriptors, match_is_right, match_precision, repeatability,
     };
     let params = OrbParams {
         features: args.features,
@@ -583,7 +583,7 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
         1e3 * t1
     );
     let mut json = serde_json::json!({ "image": args.image, "keypoints": o1.keypoints,
-        "descriptors": o1.descriptors.iter().map(hex).collect::<Vec<_>>() });
+        "descriptors": o1.descriptors.iter().map(descriptor_to_hex).collect::<Vec<_>>() });
     let (last_path, drawn, marks) = match &args.second {
         None => (args.image.clone(), o1.keypoints.clone(), vec![]),
         Some(path) => {
@@ -631,7 +631,7 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
                 json["precision"] = serde_json::json!(precision);
             }
             json["second"] = serde_json::json!({ "image": path, "keypoints": o2.keypoints,
-                "descriptors": o2.descriptors.iter().map(hex).collect::<Vec<_>>() });
+                "descriptors": o2.descriptors.iter().map(descriptor_to_hex).collect::<Vec<_>>() });
             json["matches"] = serde_json::json!(m);
             let marks: Vec<(usize, bool)> = m.iter().zip(&right).map(|(x, r)| (x.train, *r)).collect();
             (path.clone(), o2.keypoints, marks)
@@ -658,10 +658,6 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
         println!("keypoints: {}", path.display());
     }
     Ok(())
-}
-
-fn hex(d: &hri_vision::orb::Descriptor) -> String {
-    d.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 fn track(args: &TrackArgs) -> Result<()> {

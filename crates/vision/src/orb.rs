@@ -619,18 +619,21 @@ impl Orb {
         let mut level_img = base;
         for (level, &quota) in quotas.iter().enumerate() {
             let scale = f64::from(params.scale_factor).powi(level as i32) as f32;
-            if level > 0 {
+            let (w, h) = if level == 0 {
+                (width, height)
+            } else {
                 let inv = 1.0 / scale;
-                let w = (width as f32 * inv).round_ties_even() as usize;
-                let h = (height as f32 * inv).round_ties_even() as usize;
-                if w <= 2 * edge || h <= 2 * edge {
-                    break;
-                }
-                level_img = resize_linear_exact(&level_img, w, h);
-            }
-            let (w, h) = (level_img.width, level_img.height);
+                (
+                    (width as f32 * inv).round_ties_even() as usize,
+                    (height as f32 * inv).round_ties_even() as usize,
+                )
+            };
+            // Levels only shrink: once one has no room inside its border, none below has.
             if w <= 2 * edge || h <= 2 * edge {
-                continue;
+                break;
+            }
+            if level > 0 {
+                level_img = resize_linear_exact(&level_img, w, h);
             }
             let mut found: Vec<(usize, usize, f32)> = fast9(&level_img, params.fast_threshold)
                 .into_iter()
@@ -659,6 +662,25 @@ impl Orb {
         }
         Ok(out)
     }
+}
+
+/// A descriptor as 64 lowercase hexadecimal digits, byte 0 first (as the reference script writes them).
+pub fn descriptor_to_hex(d: &Descriptor) -> String {
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Reads [`descriptor_to_hex`]'s form; `None` unless it is exactly 64 hexadecimal digits.
+pub fn descriptor_from_hex(hex: &str) -> Option<Descriptor> {
+    let bytes = hex.as_bytes();
+    if bytes.len() != 64 {
+        return None;
+    }
+    let mut d = [0u8; 32];
+    for (k, pair) in bytes.chunks_exact(2).enumerate() {
+        let digit = |c: u8| (c as char).to_digit(16);
+        d[k] = (digit(pair[0])? * 16 + digit(pair[1])?) as u8;
+    }
+    Some(d)
 }
 
 /// Number of differing bits.
@@ -1083,6 +1105,13 @@ mod tests {
     }
 
     proptest::proptest! {
+        #[test]
+        fn descriptors_round_trip_through_hex(v in proptest::collection::vec(proptest::prelude::any::<u8>(), 32)) {
+            let d: Descriptor = v.try_into().unwrap();
+            proptest::prop_assert_eq!(descriptor_from_hex(&descriptor_to_hex(&d)), Some(d));
+            proptest::prop_assert_eq!(descriptor_from_hex("0g"), None);
+        }
+
         #[test]
         fn homography_xml_round_trips(v in proptest::collection::vec(-1e6f64..1e6, 9)) {
             let mut m = [[0.0; 3]; 3];

@@ -15,8 +15,8 @@ use crate::motion::{
     ClusterParams, CornerParams, Grey, LkParams, Pyramid, good_features, moving_clusters, track_pyramids,
 };
 use crate::orb::{
-    Descriptor, Homography, Keypoint, Orb, OrbParams, match_descriptors, match_precision, position_agreement,
-    repeatability,
+    Descriptor, Homography, Keypoint, Match, Orb, OrbParams, descriptor_from_hex, match_descriptors,
+    match_is_right, position_agreement, repeatability,
 };
 use hri_pomdp::report::{ExperimentOutput, Row};
 
@@ -108,27 +108,12 @@ impl ReferenceOrb {
             .iter()
             .enumerate()
             .map(|(i, hex)| {
-                let bytes = hex.as_bytes();
-                let mut d = [0u8; 32];
-                let digit = |c: u8| (c as char).to_digit(16);
-                if bytes.len() != 64 {
-                    return Err(crate::error::param(
+                descriptor_from_hex(hex).ok_or_else(|| {
+                    crate::error::param(
                         "orb.descriptors",
-                        format!("descriptor {i} has {} hex digits, expected 64", bytes.len()),
-                    ));
-                }
-                for (k, pair) in bytes.chunks_exact(2).enumerate() {
-                    match (digit(pair[0]), digit(pair[1])) {
-                        (Some(a), Some(b)) => d[k] = (a * 16 + b) as u8,
-                        _ => {
-                            return Err(crate::error::param(
-                                "orb.descriptors",
-                                format!("descriptor {i} is not hexadecimal"),
-                            ));
-                        }
-                    }
-                }
-                Ok(d)
+                        format!("descriptor {i} is {hex:?}, expected 64 hexadecimal digits"),
+                    )
+                })
             })
             .collect()
     }
@@ -227,6 +212,9 @@ pub fn pair_parity(dir: &Path, name: &str, pair: &ReferencePair, lk: &LkParams) 
 pub struct OrbParity {
     /// Image name.
     pub name: String,
+    /// Its width and height.
+    #[serde(default)]
+    pub size: (usize, usize),
     /// Our keypoints.
     pub keypoints: usize,
     /// OpenCV's keypoints with one of ours on the same level within 1 px.
@@ -253,6 +241,7 @@ pub fn orb_parity(dir: &Path, name: &str, r: &ReferenceOrb, params: &OrbParams) 
     Ok((
         OrbParity {
             name: name.to_string(),
+            size: (img.width, img.height),
             keypoints: ours.keypoints.len(),
             opencv_found: position_agreement(&theirs, &ours.keypoints, 1.0),
             ours_found: position_agreement(&ours.keypoints, &theirs, 1.0),
@@ -290,32 +279,36 @@ pub struct GrafMatching {
 fn graf_matching(
     reference: &Reference,
     ours: &std::collections::BTreeMap<String, Orb>,
-    dir: &Path,
+    parities: &[OrbParity],
 ) -> Result<Option<GrafMatching>> {
     let Some(g) = &reference.graf else { return Ok(None) };
-    let (Some(r1), Some(r3), Some(o1), Some(o3)) =
-        (reference.orb.get(&g.first), reference.orb.get(&g.second), ours.get(&g.first), ours.get(&g.second))
-    else {
+    let (Some(r1), Some(r3), Some(o1), Some(o3), Some(size)) = (
+        reference.orb.get(&g.first),
+        reference.orb.get(&g.second),
+        ours.get(&g.first),
+        ours.get(&g.second),
+        parities.iter().find(|p| p.name == g.second).map(|p| p.size),
+    ) else {
         return Ok(None);
     };
     let h = Homography(g.homography);
-    let second = Grey::read(&dir.join(&r3.image))?;
+    let (width, height) = size;
     let (t1, t3) = (r1.keypoints(), r3.keypoints());
     let theirs = match_descriptors(&r1.descriptors()?, &r3.descriptors()?, true);
     let mine = match_descriptors(&o1.descriptors, &o3.descriptors, true);
-    let precision =
-        |a: &[Keypoint], b: &[Keypoint], m: &[crate::orb::Match]| match_precision(a, b, m, &h, 3.0);
-    let p_ours = precision(&o1.keypoints, &o3.keypoints, &mine);
-    let p_theirs = precision(&t1, &t3, &theirs);
+    let right = |a: &[Keypoint], b: &[Keypoint], m: &[Match]| {
+        m.iter().filter(|x| match_is_right(a, b, x, &h, 3.0)).count()
+    };
+    let (correct, opencv_correct) = (right(&o1.keypoints, &o3.keypoints, &mine), right(&t1, &t3, &theirs));
     Ok(Some(GrafMatching {
-        repeatability_3px: repeatability(&o1.keypoints, &o3.keypoints, &h, second.width, second.height, 3.0),
-        opencv_repeatability_3px: repeatability(&t1, &t3, &h, second.width, second.height, 3.0),
+        repeatability_3px: repeatability(&o1.keypoints, &o3.keypoints, &h, width, height, 3.0),
+        opencv_repeatability_3px: repeatability(&t1, &t3, &h, width, height, 3.0),
         matches: mine.len(),
         opencv_matches: theirs.len(),
-        precision_3px: p_ours,
-        opencv_precision_3px: p_theirs,
-        correct: (p_ours * mine.len() as f64).round() as usize,
-        opencv_correct: (p_theirs * theirs.len() as f64).round() as usize,
+        precision_3px: correct as f64 / mine.len().max(1) as f64,
+        opencv_precision_3px: opencv_correct as f64 / theirs.len().max(1) as f64,
+        correct,
+        opencv_correct,
         opencv_own: (g.matches, g.precision_3px),
     }))
 }
@@ -495,7 +488,7 @@ impl T3 {
             orb.push(p);
             described.insert(name.clone(), ours);
         }
-        let graf = single.install(|| graf_matching(&reference, &described, &self.reference))?;
+        let graf = single.install(|| graf_matching(&reference, &described, &orb))?;
         for (i, p) in orb.iter().enumerate() {
             rows.push(Row::point("orb_opencv_found", i as f64, p.opencv_found));
             rows.push(Row::point("orb_time_ratio", i as f64, p.time_ratio));
