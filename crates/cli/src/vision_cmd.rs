@@ -485,7 +485,8 @@ fn operators(args: &OperatorsArgs) -> Result<()> {
         outcomes: summary.classes.clone(),
         confusion: normalise(&summary.confusion),
     });
-    let models = OperatorModels { hypotheses: summary.classes.clone(), target, operators: ops };
+    let models =
+        OperatorModels { hypotheses: summary.classes.clone(), target, operators: ops, once_per_roi: false };
     models.check()?;
     if let Some(dir) = args.out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

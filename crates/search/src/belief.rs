@@ -4,7 +4,7 @@ use hri_nav::{Cell, OccupancyGrid};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::sensor::{SceneObservation, SensorModel};
+use crate::sensor::{Likelihood, SceneObservation, SensorModel};
 
 /// Bayes' rule on a dense distribution: multiplies each probability by `likelihood(state)` and
 /// renormalises. When nothing is left (the observation is impossible under the distribution) the
@@ -139,11 +139,23 @@ impl GridBelief {
         view: &[u32],
         obs: SceneObservation,
     ) -> Result<()> {
+        let likelihood = sensor.likelihood(grid, from, view, obs)?;
+        self.update_with_likelihood(&likelihood, || format!("{obs:?} from {from:?}"))
+    }
+
+    /// Bayes' rule with a likelihood already computed (for evidence the scene sensor does not model, such as
+    /// [`SensorModel::far_detection`]); `what` names the observation in the error when its probability is zero
+    /// (the belief is then unchanged).
+    pub fn update_with_likelihood(
+        &mut self,
+        likelihood: &Likelihood,
+        what: impl FnOnce() -> String,
+    ) -> Result<()> {
         let mut next = self.p.clone();
-        sensor.likelihood(grid, from, view, obs)?.multiply(&mut next);
+        likelihood.multiply(&mut next);
         let z: f64 = next.iter().sum();
         if !(z > 0.0 && z.is_finite()) {
-            return Err(Error::ImpossibleObservation { observation: format!("{obs:?} from {from:?}") });
+            return Err(Error::ImpossibleObservation { observation: what() });
         }
         next.iter_mut().for_each(|x| *x /= z);
         self.p = next;

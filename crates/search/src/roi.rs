@@ -43,7 +43,16 @@ pub struct OperatorModels {
     pub target: usize,
     /// The operators.
     pub operators: Vec<Operator>,
+    /// Each operator gives the same outcome every time it runs on the same ROI (a deterministic operator on
+    /// fixed pixels), so the LL-POMDP remembers which have run (states: hypothesis x operators used; at most
+    /// [`MAX_ONCE_OPERATORS`]) and running one again tells nothing. `false` (the default): each run is a
+    /// fresh noisy outcome (a new image of the ROI).
+    #[serde(default)]
+    pub once_per_roi: bool,
 }
+
+/// The most operators a [`OperatorModels::once_per_roi`] model may have (its states grow as 2^operators).
+pub const MAX_ONCE_OPERATORS: usize = 6;
 
 impl Default for OperatorModels {
     fn default() -> Self {
@@ -71,6 +80,7 @@ impl Default for OperatorModels {
                     confusion: vec![vec![0.92, 0.05, 0.03], vec![0.05, 0.90, 0.05], vec![0.03, 0.05, 0.92]],
                 },
             ],
+            once_per_roi: false,
         }
     }
 }
@@ -87,6 +97,15 @@ impl OperatorModels {
         }
         if self.operators.is_empty() {
             return Err(param("operators", "need at least one operator"));
+        }
+        if self.once_per_roi && self.operators.len() > MAX_ONCE_OPERATORS {
+            return Err(param(
+                "operators",
+                format!(
+                    "{} operators with once_per_roi; at most {MAX_ONCE_OPERATORS} (the states grow as 2^operators)",
+                    self.operators.len()
+                ),
+            ));
         }
         for op in &self.operators {
             if !(op.cost_s.is_finite() && op.cost_s >= 0.0) {
@@ -203,7 +222,10 @@ pub struct RoiPomdp {
 }
 
 impl RoiPomdp {
-    /// Builds the LL-POMDP with the given prior over the hypotheses.
+    /// Builds the LL-POMDP with the given prior over the hypotheses. With
+    /// [`OperatorModels::once_per_roi`], state `m·H + h` is hypothesis `h` after the operators in bit set `m`
+    /// ran (`done` is the last state); running an operator again ends the ROI with the wrong-answer penalty,
+    /// so a policy never does.
     pub fn build(models: &OperatorModels, rewards: &DecisionRewards, prior: &[f64]) -> Result<Self> {
         models.check()?;
         rewards.check()?;
@@ -211,8 +233,15 @@ impl RoiPomdp {
         if prior.len() != h {
             return Err(param("prior", format!("{} values for {h} hypotheses", prior.len())));
         }
-        let done = h;
-        let mut states: Vec<String> = models.hypotheses.clone();
+        let k = models.operators.len();
+        let masks = if models.once_per_roi { 1usize << k } else { 1 };
+        let done = masks * h;
+        let mut states: Vec<String> = Vec::with_capacity(done + 1);
+        for m in 0..masks {
+            for x in &models.hypotheses {
+                states.push(if masks == 1 { x.clone() } else { format!("{x}-used{m:b}") });
+            }
+        }
         states.push("done".into());
         let mut actions: Vec<String> = models.operators.iter().map(|o| o.name.clone()).collect();
         actions.extend(models.hypotheses.iter().map(|x| format!("declare-{x}")));
@@ -220,28 +249,46 @@ impl RoiPomdp {
         let mut b = PomdpBuilder::new(Space::named(states)?, Space::named(actions)?, Space::indexed(n_obs));
         b.discount(rewards.discount);
         for (a, op) in models.operators.iter().enumerate() {
-            for s in 0..h {
-                b.transition(a, s, s, 1.0).reward(a, s, -rewards.cost_per_s * op.cost_s);
-                for (o, &p) in op.confusion[s].iter().enumerate() {
-                    if p > 0.0 {
-                        b.observation(a, s, o, p);
+            let cost = -rewards.cost_per_s * op.cost_s;
+            for m in 0..masks {
+                for s in 0..h {
+                    let from = m * h + s;
+                    if masks > 1 && m & (1 << a) != 0 {
+                        b.transition(a, from, done, 1.0).reward(a, from, cost - rewards.penalty_wrong);
+                        continue;
                     }
+                    let to = if masks > 1 { (m | 1 << a) * h + s } else { from };
+                    b.transition(a, from, to, 1.0).reward(a, from, cost);
+                    for (o, &p) in op.confusion[s].iter().enumerate() {
+                        if p > 0.0 {
+                            b.observation(a, to, o, p);
+                        }
+                    }
+                }
+            }
+            // States no run of `a` leads to (those without `a`'s bit) still need an observation row.
+            for m in (0..masks).filter(|m| masks > 1 && m & (1 << a) == 0) {
+                for s in 0..h {
+                    b.observation(a, m * h + s, 0, 1.0);
                 }
             }
             b.transition(a, done, done, 1.0).observation(a, done, 0, 1.0);
         }
         for d in 0..h {
-            let a = models.operators.len() + d;
-            for s in 0..h {
-                b.transition(a, s, done, 1.0).observation(a, s, 0, 1.0);
-                b.reward(a, s, if s == d { rewards.reward_right } else { -rewards.penalty_wrong });
+            let a = k + d;
+            for m in 0..masks {
+                for s in 0..h {
+                    let from = m * h + s;
+                    b.transition(a, from, done, 1.0).observation(a, from, 0, 1.0);
+                    b.reward(a, from, if s == d { rewards.reward_right } else { -rewards.penalty_wrong });
+                }
             }
             b.transition(a, done, done, 1.0).observation(a, done, 0, 1.0);
         }
-        let mut init = prior.to_vec();
-        init.push(0.0);
+        let mut init = vec![0.0; done + 1];
+        init[..h].copy_from_slice(prior);
         b.initial(Belief::from_dense(&init)?);
-        Ok(Self { model: b.build()?, hypotheses: h, operators: models.operators.len() })
+        Ok(Self { model: b.build()?, hypotheses: h, operators: k })
     }
 }
 
@@ -306,10 +353,28 @@ impl RoiPolicy {
     /// The next action at a belief over the hypotheses: `Ok(Err(k))` runs operator `k`, `Ok(Ok(d))` declares
     /// hypothesis `d`.
     pub fn decide(&self, belief: &[f64]) -> Result<std::result::Result<usize, usize>> {
-        let mut b = belief.to_vec();
-        b.push(0.0);
-        let a = act(&self.policy, &b)?;
+        self.decide_after(belief, 0)
+    }
+
+    /// [`RoiPolicy::decide`] after the operators in bit set `used` ran on the ROI (what a
+    /// [`OperatorModels::once_per_roi`] policy needs; the others ignore `used`).
+    pub fn decide_after(&self, belief: &[f64], used: u32) -> Result<std::result::Result<usize, usize>> {
+        let h = self.models.hypotheses.len();
         let k = self.models.operators.len();
+        if belief.len() != h {
+            return Err(param("belief", format!("{} values for {h} hypotheses", belief.len())));
+        }
+        let b = if self.models.once_per_roi {
+            let m = used as usize & ((1 << k) - 1);
+            let mut b = vec![0.0; (h << k) + 1];
+            b[m * h..(m + 1) * h].copy_from_slice(belief);
+            b
+        } else {
+            let mut b = belief.to_vec();
+            b.push(0.0);
+            b
+        };
+        let a = act(&self.policy, &b)?;
         Ok(if a < k { Err(a) } else { Ok(a - k) })
     }
 
@@ -346,20 +411,27 @@ impl RoiPolicy {
             RoiPolicyStats { declared: vec![vec![0.0; h]; h], cost_s: vec![0.0; h], truncated: 0.0 };
         // Each path carries, per true content, P(content) * P(outcomes so far | content). Outcomes commute,
         // so paths that reach the same belief are merged level by level (their vectors add).
-        let mut level: Vec<Vec<f64>> = vec![self.prior.clone()];
+        let mut level: Vec<(u32, Vec<f64>)> = vec![(0, self.prior.clone())];
         for depth in 0..=40 {
-            let mut next: std::collections::HashMap<Vec<i64>, Vec<f64>> = std::collections::HashMap::new();
-            for joint in level {
+            let mut next: std::collections::HashMap<(u32, Vec<i64>), Vec<f64>> =
+                std::collections::HashMap::new();
+            for (used, joint) in level {
                 let mass: f64 = joint.iter().sum();
                 if mass < 1e-9 {
                     continue;
                 }
                 let belief: Vec<f64> = joint.iter().map(|p| p / mass).collect();
+                let most_likely =
+                    || belief.iter().enumerate().fold(0, |b, (i, &p)| if p > belief[b] { i } else { b });
                 let decision = if depth == 40 {
                     stats.truncated += mass;
-                    Ok(belief.iter().enumerate().fold(0, |b, (i, &p)| if p > belief[b] { i } else { b }))
+                    Ok(most_likely())
                 } else {
-                    self.decide(&belief)?
+                    match self.decide_after(&belief, used)? {
+                        // A once-per-ROI operator asked for again tells nothing: the most likely is declared.
+                        Err(k) if self.models.once_per_roi && used & (1 << k) != 0 => Ok(most_likely()),
+                        d => d,
+                    }
                 };
                 match decision {
                     Ok(d) => {
@@ -379,7 +451,8 @@ impl RoiPolicy {
                                 continue;
                             }
                             let key: Vec<i64> = child.iter().map(|p| (p / m * 1e9).round() as i64).collect();
-                            let slot = next.entry(key).or_insert_with(|| vec![0.0; h]);
+                            let used = if self.models.once_per_roi { used | 1 << k } else { used };
+                            let slot = next.entry((used, key)).or_insert_with(|| vec![0.0; h]);
                             slot.iter_mut().zip(&child).for_each(|(a, b)| *a += b);
                         }
                     }
@@ -388,7 +461,7 @@ impl RoiPolicy {
             let mut keys: Vec<_> = next.into_iter().collect();
             // A fixed order keeps the sums bit-for-bit reproducible.
             keys.sort_by(|a, b| a.0.cmp(&b.0));
-            level = keys.into_iter().map(|(_, v)| v).collect();
+            level = keys.into_iter().map(|((used, _), v)| (used, v)).collect();
             if level.is_empty() {
                 break;
             }

@@ -173,6 +173,27 @@ impl SensorModel {
         Ok(Likelihood { outside, inside })
     }
 
+    /// The likelihood of a detection beyond the field of view, at `cell` (a camera sees farther than the
+    /// scene analysis is modelled to): the cells within Chebyshev distance 1 of it are `ratio` times as
+    /// likely to hold the target as the rest (the detection's true- over false-positive rate at that range).
+    /// A ratio below 1 or not finite is an error.
+    pub fn far_detection(&self, grid: &OccupancyGrid, cell: Cell, ratio: f64) -> Result<Likelihood> {
+        if !(ratio.is_finite() && ratio >= 1.0) {
+            return Err(param("far_detection.ratio", format!("{ratio} must be finite and at least 1")));
+        }
+        let mut inside = Vec::with_capacity(9);
+        for dy in -1..=1i64 {
+            for dx in -1..=1i64 {
+                if let Some(c) = grid.checked_cell(cell.x as i64 + dx, cell.y as i64 + dy)
+                    && grid.is_free(c)
+                {
+                    inside.push((grid.index(c), ratio));
+                }
+            }
+        }
+        Ok(Likelihood { outside: 1.0, inside })
+    }
+
     /// Draws the observation of a scene analysis at `from` when the target is at `target`.
     pub fn sample<R: Rng + ?Sized>(
         &self,

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::belief::GridBelief;
 use crate::error::{Error, Result};
-use crate::sensor::{SceneObservation, SensorModel};
+use crate::sensor::{Likelihood, SceneObservation, SensorModel};
 
 /// What a robot sends its teammates.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -69,6 +69,12 @@ impl BeliefExchange {
     ) -> Result<()> {
         sensor.likelihood(grid, from, view, obs)?.add_log(&mut self.own);
         Ok(())
+    }
+
+    /// Adds one of this robot's own observations as a likelihood already computed (see
+    /// [`GridBelief::update_with_likelihood`]).
+    pub fn observe_likelihood(&mut self, likelihood: &Likelihood) {
+        likelihood.add_log(&mut self.own);
     }
 
     /// The message to send now (cumulative own evidence, next sequence number, where the robot is).

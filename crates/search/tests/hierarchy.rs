@@ -220,3 +220,44 @@ fn the_team_experiment_is_deterministic_and_grouped_by_team_size() {
         assert_eq!(a.series_in("ad_hoc", robots).len(), 2);
     }
 }
+
+#[test]
+fn a_once_per_roi_ll_remembers_which_operators_ran_and_never_repeats_one() {
+    let models = OperatorModels { once_per_roi: true, ..OperatorModels::default() };
+    let prior = [0.3, 0.3, 0.4];
+    let pomdp = RoiPomdp::build(&models, &rewards(), &prior).unwrap();
+    // Three hypotheses under each of the 2^3 sets of operators run, and `done`.
+    assert_eq!(pomdp.model.states().len(), 3 * 8 + 1);
+    assert!(!check_model(&pomdp.model).has_errors());
+    let ll = RoiPolicy::solve(&models, &rewards(), &prior, 0.01).unwrap();
+    // Every path of the policy's tree ends within three operators, none run twice.
+    assert_eq!(ll.stats.truncated, 0.0);
+    for (h, row) in ll.stats.declared.iter().enumerate() {
+        let sum: f64 = row.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-6, "declarations for content {h} sum to {sum}");
+    }
+    let total: f64 = models.operators.iter().map(|o| o.cost_s).sum();
+    assert!(ll.stats.cost_s.iter().all(|&c| c <= total + 1e-12), "{:?} > {total}", ll.stats.cost_s);
+    // Walk every outcome sequence: an operator asked for is always one not run yet.
+    fn walk(ll: &RoiPolicy, models: &OperatorModels, belief: Vec<f64>, used: u32) {
+        if let Err(k) = ll.decide_after(&belief, used).unwrap() {
+            assert_eq!(used & (1 << k), 0, "operator {k} asked for again after {used:b}");
+            for o in 0..models.operators[k].outcomes.len() {
+                let mut b = belief.clone();
+                if ll.update(&mut b, k, o).is_ok() {
+                    walk(ll, models, b, used | 1 << k);
+                }
+            }
+        }
+    }
+    walk(&ll, &models, prior.to_vec(), 0);
+    // Repeatable operators keep the small model.
+    assert_eq!(
+        RoiPomdp::build(&OperatorModels::default(), &rewards(), &prior).unwrap().model.states().len(),
+        4
+    );
+    let mut many = models.clone();
+    many.operators = (0..7).map(|_| models.operators[0].clone()).collect();
+    let e = many.check().unwrap_err().to_string();
+    assert!(e.contains("at most 6"), "{e}");
+}

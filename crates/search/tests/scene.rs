@@ -245,3 +245,28 @@ fn the_kernel_experiment_is_deterministic_for_a_seed() {
         assert_eq!(a.output.series(series).len(), config.accuracies.len(), "{series}");
     }
 }
+
+#[test]
+fn a_far_detection_raises_the_cells_around_it_and_the_team_counts_it_once() {
+    let scene = SceneMap::new(OccupancyGrid::free(9, 9, 1.0).unwrap(), SensorModel::default()).unwrap();
+    let grid = scene.grid();
+    let mut belief = GridBelief::uniform(grid).unwrap();
+    let at = Cell::new(7, 7);
+    let l = scene.sensor().far_detection(grid, at, 10.0).unwrap();
+    belief.update_with_likelihood(&l, || "far".into()).unwrap();
+    let total: f64 = belief.probs().iter().sum();
+    assert!((total - 1.0).abs() < 1e-12);
+    // 9 cells at 10x of 81: each 10 / (9 * 10 + 72).
+    assert!((belief.prob(at) - 10.0 / 162.0).abs() < 1e-12, "{}", belief.prob(at));
+    assert!((belief.prob(Cell::new(8, 8)) - belief.prob(at)).abs() < 1e-15);
+    assert!((belief.prob(Cell::new(0, 0)) - 1.0 / 162.0).abs() < 1e-12);
+    // The same evidence through the exchange gives the same belief.
+    let mut ex = BeliefExchange::new(0, 2, &GridBelief::uniform(grid).unwrap());
+    ex.observe_likelihood(&l);
+    let b = ex.belief(grid).unwrap();
+    assert!(b.probs().iter().zip(belief.probs()).all(|(a, b)| (a - b).abs() < 1e-12));
+    for bad in [0.5, f64::NAN, f64::INFINITY] {
+        let e = scene.sensor().far_detection(grid, at, bad).unwrap_err().to_string();
+        assert!(e.contains("far_detection.ratio"), "{e}");
+    }
+}
