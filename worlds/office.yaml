@@ -1,6 +1,6 @@
 # The built-in office: five rooms off a corridor (maps/office), the robot at the corridor's west end.
-# The blue box (the default target), a red cup and a green plant each go to a different room, drawn from
-# the seed; door 4 closes 90 s into the run; room 3 is dimmer and room 5 warmer than the reference light.
+# The blue box (the default target), a red cup, a green plant and a blue bin (the box's look-alike: a
+# similar blue, taller and narrower) each go to a different room, drawn from the seed; door 4 closes 90 s into the run; room 3 is dimmer and room 5 warmer than the reference light.
 map: ../maps/office/office.yaml
 layout: ../maps/office/office.layout.yaml
 start: {room: corridor, x: 0.5}
@@ -20,6 +20,11 @@ objects:
     colour: [40, 150, 50]
     radius: 0.2
     height: 0.5
+    place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
+  - class: blue bin
+    colour: [50, 70, 185]
+    radius: 0.15
+    height: 0.9
     place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
 doors:
   - {door: door 4, close_at_s: 90}

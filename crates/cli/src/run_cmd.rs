@@ -21,6 +21,18 @@ pub enum HumanKind {
     Terminal,
 }
 
+/// How a scene is analysed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Analysis {
+    /// Rendered camera images: colour models learned from a view of the target; the IL policy chooses which
+    /// target-coloured region to examine and the LL policy which operators (colour, size) to run on it.
+    Vision,
+    /// Rendered camera images, every target-coloured pixel taken as the target (no IL/LL).
+    FlatVision,
+    /// No images: the HL sensor model draws each analysis from the true target position.
+    HlModel,
+}
+
 /// Where the nodes' messages go.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum BusKind {
@@ -44,10 +56,10 @@ pub struct WorldArgs {
     /// The class to look for (default: the world file's `target`).
     #[arg(long)]
     pub target: Option<String>,
-    /// Analyse scenes from rendered camera images with learned colour models instead of the HL detector
-    /// model.
-    #[arg(long)]
-    pub vision: bool,
+    /// How scenes are analysed: `vision` (camera images, the IL/LL hierarchy over their regions),
+    /// `flat-vision` (camera images, no IL/LL), `hl-model` (the HL sensor model, no images).
+    #[arg(long, value_enum, default_value_t = Analysis::Vision)]
+    pub analysis: Analysis,
     /// What the person told the robot before the start: "it is in ROOM" (the prior puts most of the belief
     /// there).
     #[arg(long, value_name = "ROOM")]
@@ -105,7 +117,8 @@ fn load_world(args: &WorldArgs) -> Result<World> {
 }
 
 fn params_for(args: &WorldArgs, max_seconds: f64, realtime: Option<f64>, world: &World) -> MissionParams {
-    let mut p = MissionParams { vision: args.vision, ..MissionParams::default() };
+    let mut p = MissionParams { vision: args.analysis != Analysis::HlModel, ..MissionParams::default() };
+    p.vision_params.hierarchy.enabled = args.analysis == Analysis::Vision;
     p.planner.max_seconds = max_seconds;
     p.planner.target = world.target_object().class.clone();
     p.planner.told_room = args.told.clone();
@@ -463,7 +476,7 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
     }
     if !all_same {
         bail!(
-            "the replay differs from the recording (same --world, --seed, --target and --vision as the run?)"
+            "the replay differs from the recording (same --world, --seed, --target and --analysis as the run?)"
         );
     }
     println!("{} messages; every node replayed exactly", rec.records.len());
@@ -651,8 +664,8 @@ fn node_command(
     cmd.args(["--domain", &args.domain.to_string(), "--epoch", &epoch.to_string()]);
     cmd.args(["--realtime", &args.realtime.unwrap_or(1.0).to_string()]);
     cmd.args(["--max-seconds", &args.max_seconds.to_string(), "--declare-at", &args.declare_at.to_string()]);
-    if args.world.vision {
-        cmd.arg("--vision");
+    if let Some(a) = args.world.analysis.to_possible_value() {
+        cmd.args(["--analysis", a.get_name()]);
     }
     if let Some(t) = &args.world.target {
         cmd.args(["--target", t]);

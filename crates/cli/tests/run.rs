@@ -61,13 +61,13 @@ fn a_team_of_three_runs_and_its_recording_replays() {
 
 #[test]
 fn the_graph_is_printed_as_text_dot_and_svg() {
-    let (ok, text) = hri(&["graph"]);
+    let (ok, text) = hri(&["graph", "--analysis", "hl-model"]);
     assert!(ok, "{text}");
     for n in ["map_server", "sim", "amcl", "move_base", "vs_planner", "human", "vs_detector"] {
         assert!(text.contains(&format!("  {n} (")), "{n} missing: {text}");
     }
     assert!(text.contains("amcl_pose [PoseEstimate"), "{text}");
-    let (ok, dot) = hri(&["graph", "--vision", "--format", "dot"]);
+    let (ok, dot) = hri(&["graph", "--format", "dot"]);
     assert!(
         ok && dot.starts_with("digraph") && dot.contains("\"sim\" -> \"vs_vision\" [label=\"camera/image\"]"),
         "{dot}"
@@ -233,6 +233,8 @@ fn a_team_of_robot_processes_copes_with_lost_beliefs_and_a_robot_killed_and_rest
     let out = dir.display().to_string();
     let (ok, text) = hri(&[
         "team",
+        "--analysis",
+        "hl-model",
         "--robots",
         "3",
         "--loss",
@@ -248,10 +250,13 @@ fn a_team_of_robot_processes_copes_with_lost_beliefs_and_a_robot_killed_and_rest
     ]);
     assert!(ok && text.contains("team of 3 robots, belief loss 30%") && text.contains("FOUND"), "{text}");
     assert!(text.contains("4 node processes") && !text.contains("did not stop"), "{text}");
+    // (The HL sensor model: this is about processes and faults, and keeps the run short.)
     // robot2 killed at 10 s and started again at 20 s: the others go on, it rejoins with the team's evidence,
     // and the team declares the target's cell.
     let (ok, text) = hri(&[
         "team",
+        "--analysis",
+        "hl-model",
         "--robots",
         "3",
         "--loss",

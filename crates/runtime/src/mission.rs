@@ -180,6 +180,18 @@ pub fn mission_nodes(
     } else {
         None
     };
+    // The vision node learns the colours from the view, then measures its operators on rendered views of
+    // the map and solves the LL policy (once; every robot gets the same).
+    let vision = match &shown {
+        Some((frame, labels, shown)) => {
+            let target =
+                TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
+            let mut vp = params.vision_params.clone();
+            vp.seconds_per_image = params.analysis_seconds / f64::from(planner.views);
+            Some(VisionNode::learn(frame, labels, target, vp)?.calibrate(&world.map)?)
+        }
+        None => None,
+    };
     let n = params.robots;
     for k in 0..n {
         // Teammates start in a row along the start's heading, 0.6 m apart; each has its own seeds.
@@ -205,12 +217,8 @@ pub fn mission_nodes(
             Box::new(MoveBaseNode::new(params.move_base.clone())?),
             Box::new(Planner::new(planner.clone(), world.layout.clone(), &name)?.in_team(k, n)),
         ];
-        if let Some((frame, labels, shown)) = &shown {
-            let target =
-                TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
-            let mut vp = params.vision_params.clone();
-            vp.seconds_per_image = params.analysis_seconds / f64::from(planner.views);
-            robot.push(Box::new(VisionNode::learn(frame, labels, target, vp)?));
+        if let Some(vision) = &vision {
+            robot.push(Box::new(vision.clone()));
         } else {
             robot.push(Box::new(DetectorModel::new(
                 world.clone(),

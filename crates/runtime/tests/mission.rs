@@ -309,3 +309,37 @@ fn a_person_calls_the_robot_over_and_the_search_waits_then_goes_on() {
     assert!(ev[arrived + 1..].iter().any(|e| e.contains("goes to look from")), "{ev:#?}");
     assert!(out.report.found, "{ev:#?}");
 }
+
+#[test]
+fn with_the_hierarchy_a_look_alike_is_examined_and_rejected_where_flat_vision_takes_it() {
+    let (file, path) = office();
+    let mut params = MissionParams { vision: true, ..MissionParams::default() };
+    // Seed 12 puts the blue bin (the box's look-alike) where the robot sees it before the box.
+    let (_, o) = run(&file, &path, &params, 12);
+    let ev = events(&o);
+    assert!(o.report.found, "{ev:#?}");
+    assert!(
+        ev.iter().any(|e| e.contains("vs_vision: operator models measured on 400 rendered views")),
+        "{ev:#?}"
+    );
+    assert!(ev.iter().any(|e| e.contains("size off -> other; no blue box here")), "{ev:#?}");
+    params.vision_params.hierarchy.enabled = false;
+    let (_, flat) = run(&file, &path, &params, 12);
+    assert!(!flat.report.found, "flat vision should take the look-alike: {:#?}", events(&flat));
+}
+
+#[test]
+fn a_target_seen_beyond_the_modelled_view_draws_the_search_there() {
+    let (file, path) = office();
+    let mut params = MissionParams { vision: true, ..MissionParams::default() };
+    // Seed 1: the blue box in room 2 is first seen from the corridor, farther than the HL view.
+    let (_, o) = run(&file, &path, &params, 1);
+    let ev = events(&o);
+    assert!(ev.iter().any(|e| e.contains("nothing in view, a detection farther in")), "{ev:#?}");
+    assert!(o.report.found, "{ev:#?}");
+    // Ignoring such detections (ratio 1), it does not find it in the same time.
+    params.planner.far_detection_ratio = 1.0;
+    params.planner.max_seconds = o.report.seconds + 1.0;
+    let (_, ignoring) = run(&file, &path, &params, 1);
+    assert!(!ignoring.report.found, "{:#?}", events(&ignoring));
+}

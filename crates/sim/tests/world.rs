@@ -21,11 +21,13 @@ fn office_file() -> (WorldFile, PathBuf) {
 fn the_office_places_each_object_in_its_own_room_the_same_way_for_a_seed() {
     for seed in 1..=6 {
         let w = World::office(root(), seed).unwrap();
-        assert_eq!(w.objects.len(), 3);
+        assert_eq!(w.objects.len(), 4);
         assert_eq!(w.target_object().class, "blue box");
         let rooms: Vec<&str> = w.objects.iter().map(|o| w.room_at(o.object.x, o.object.y).unwrap()).collect();
         assert!(rooms.iter().all(|r| *r != "corridor"), "{rooms:?}");
-        assert!(rooms[0] != rooms[1] && rooms[1] != rooms[2] && rooms[0] != rooms[2], "{rooms:?}");
+        for (i, r) in rooms.iter().enumerate() {
+            assert!(!rooms[..i].contains(r), "two objects in {r}: {rooms:?}");
+        }
         assert_eq!(w.room_at(w.start.x, w.start.y), Some("corridor"));
         let again = World::office(root(), seed).unwrap();
         assert_eq!(w.objects, again.objects);

@@ -17,6 +17,7 @@ mod human;
 mod map_server;
 mod move_base;
 mod planner;
+pub mod roi_analysis;
 mod simulator;
 pub(crate) mod vision;
 
@@ -27,7 +28,7 @@ pub use map_server::MapServer;
 pub use move_base::MoveBaseNode;
 pub use planner::{Planner, PlannerParams};
 pub use simulator::Simulator;
-pub use vision::{VisionNode, VisionParams};
+pub use vision::{ImageAnalysis, TargetShape, VisionNode, VisionParams};
 
 use hri_nav::Pose2;
 

@@ -55,6 +55,14 @@ pub struct PlannerParams {
     /// over the map, so rooms searched long ago come back into play. Single robots only (a team's belief
     /// is rebuilt from the shared evidence, which has no motion model yet).
     pub target_moves_per_hour: f64,
+    /// A detection beyond the scene analysis's field of view (the camera sees farther): the 3x3 scene cells
+    /// around it become this many times as likely as the rest (1: such detections are ignored).
+    #[serde(default = "default_far_ratio")]
+    pub far_detection_ratio: f64,
+}
+
+fn default_far_ratio() -> f64 {
+    10.0
 }
 
 impl Default for PlannerParams {
@@ -78,6 +86,7 @@ impl Default for PlannerParams {
             told_room: None,
             ask_for_help: true,
             target_moves_per_hour: 0.0,
+            far_detection_ratio: default_far_ratio(),
         }
     }
 }
@@ -110,6 +119,12 @@ impl PlannerParams {
             return Err(param(
                 "target_moves_per_hour",
                 format!("{} must be in [0, 3600]", self.target_moves_per_hour),
+            ));
+        }
+        if !(self.far_detection_ratio >= 1.0 && self.far_detection_ratio.is_finite()) {
+            return Err(param(
+                "far_detection_ratio",
+                format!("{} must be finite and at least 1", self.far_detection_ratio),
             ));
         }
         self.sensor.check()?;
@@ -527,27 +542,46 @@ impl Planner {
             .iter()
             .flat_map(|p| &p.detections)
             .filter(|d| d.class == self.params.target)
-            .max_by(|a, b| a.probability.total_cmp(&b.probability));
+            // The most probable; of equally probable ones the nearest (its distance is measured best).
+            .max_by(|a, b| a.probability.total_cmp(&b.probability).then(b.distance.total_cmp(&a.distance)));
         let point = seen.map(|d| {
             let a = pose.yaw + d.bearing;
             (pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin())
         });
+        let mut far = None;
         let obs = match point.and_then(|(x, y)| self.to_scene(x, y).map(|c| (c, x, y))) {
             Some((c, x, y)) if view.contains(&(scene.grid().index(c) as u32)) => {
                 self.detections.push((c, x, y));
                 SceneObservation::Detected(c)
             }
+            // Seen beyond the modelled view: nothing in the view, and evidence for where it was seen.
+            Some((c, x, y)) if self.params.far_detection_ratio > 1.0 => {
+                self.detections.push((c, x, y));
+                far = Some((
+                    c,
+                    scene.sensor().far_detection(scene.grid(), c, self.params.far_detection_ratio)?,
+                ));
+                SceneObservation::Nothing
+            }
             _ => SceneObservation::Nothing,
         };
         if let Some(ex) = self.team.as_mut().and_then(|t| t.exchange.as_mut()) {
             ex.observe(scene.grid(), scene.sensor(), look, &view, obs)?;
+            if let Some((_, l)) = &far {
+                ex.observe_likelihood(l);
+            }
         }
         let Some(belief) = &mut self.belief else { return Ok(()) };
         belief.update_with_view(scene.grid(), scene.sensor(), look, &view, obs)?;
+        if let Some((c, l)) = &far {
+            belief
+                .update_with_likelihood(l, || format!("a detection in ({}, {}) beyond the view", c.x, c.y))?;
+        }
         self.analyses += 1;
-        let what = match obs {
-            SceneObservation::Nothing => "nothing".to_string(),
-            SceneObservation::Detected(c) => format!("a detection in ({}, {})", c.x, c.y),
+        let what = match (obs, far) {
+            (SceneObservation::Detected(c), _) => format!("a detection in ({}, {})", c.x, c.y),
+            (_, Some((c, _))) => format!("nothing in view, a detection farther in ({}, {})", c.x, c.y),
+            _ => "nothing".to_string(),
         };
         ctx.log(format!("analyses the scene: {what}; best cell now {:.3}", belief.best().1));
         self.publish_belief(ctx)

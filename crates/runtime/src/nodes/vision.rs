@@ -5,6 +5,9 @@ use hri_vision::{
 };
 use serde::{Deserialize, Serialize};
 
+use super::roi_analysis::{
+    self, Blob, Calibration, Hierarchy, HierarchyParams, ImageReport, OperatorContext,
+};
 use crate::msg::{Detection, ImageMsg, Message, Roi, Time, VPack};
 use crate::{Context, Interface, Node, Result, param};
 
@@ -28,6 +31,9 @@ pub struct VisionParams {
     /// than the differences between views of them under one light (0.01–0.1 measured in the office; real
     /// changes measured 6–19).
     pub light_threshold_floor: f64,
+    /// The IL/LL analysis of the image's regions of interest.
+    #[serde(default)]
+    pub hierarchy: HierarchyParams,
 }
 
 impl Default for VisionParams {
@@ -40,6 +46,7 @@ impl Default for VisionParams {
             adapt_to_light: true,
             detector: DetectorParams::default(),
             light_threshold_floor: 0.25,
+            hierarchy: HierarchyParams::default(),
         }
     }
 }
@@ -57,19 +64,47 @@ pub struct TargetShape {
 
 /// `vs_vision`: labels each `camera/image` with colour models learned from a view of the target the
 /// person showed (target, wall, floor, ceiling; Gaussians in chromaticity, through a look-up table), and
-/// publishes a `v_pack` per image: the target, when enough of its pixels are seen, in the direction of its
-/// pixels, at the distance its apparent size gives.
+/// publishes a `v_pack` per image. With the hierarchy ([`VisionNode::calibrate`]), the image's target-coloured
+/// blobs are its ROIs: the IL policy chooses which to analyse, the LL policy which operators (`colour`,
+/// `size`) to run on it, and the v_pack carries the ROI the IL declares, with its probability, in the
+/// direction of its pixels at the distance its apparent size gives (see [`roi_analysis`]). Without it, the
+/// target-coloured pixels, when there are enough, are the target.
 ///
 /// It also watches the light (`hri-vision`'s illumination detector on the upper half of each image, where
 /// the walls and ceiling are): a light it knows switches to that light's models; a new one is adapted to
 /// from the known surfaces (walls and ceiling above, the floor in front: per-channel gains fitted to their
 /// stored pixels, applied to every label's samples, models refitted) and added to the lights it knows.
+#[derive(Clone, Debug)]
 pub struct VisionNode {
     params: VisionParams,
     target: TargetShape,
     lights: IlluminationSet,
     luts: Vec<LookupTable>,
+    /// Per light: the mean `(r, g)` chromaticity of the target's samples (the `colour` operator's reference).
+    references: Vec<[f64; 2]>,
     current: usize,
+    /// The mean colour of the target in the view it was shown in.
+    taught_colour: [u8; 3],
+    hierarchy: Option<Hierarchy>,
+}
+
+/// The `colour` operator's reference for a light: the mean chromaticity of its target samples.
+fn reference_of(light: &Illumination) -> [f64; 2] {
+    let px = light.samples.iter().find(|s| s.0 == OBJECT).map(|s| s.1.as_slice()).unwrap_or(&[]);
+    roi_analysis::mean_chromaticity(px.iter().copied())
+}
+
+/// What [`VisionNode::analyse_image`] found in one image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageAnalysis {
+    /// The target, when the image shows it.
+    pub detection: Option<Detection>,
+    /// The ROIs examined (bounding boxes).
+    pub rois: Vec<Roi>,
+    /// What the IL and LL policies did (`None` without the hierarchy or without ROIs).
+    pub report: Option<ImageReport>,
+    /// The same in one line, for the event log.
+    pub summary: Option<String>,
 }
 
 /// The upper half of an image: walls and ceiling, whatever the robot faces.
@@ -127,8 +162,51 @@ impl VisionNode {
         let mut first =
             Illumination::learn("the light shown in", &surfaces, Some(models), samples, &params.detector)?;
         first.threshold = first.threshold.max(params.light_threshold_floor);
+        let references = vec![reference_of(&first)];
+        let target_px: Vec<&[u8; 3]> =
+            view.pixels.iter().zip(labels).filter(|(_, l)| **l == OBJECT).map(|(p, _)| p).collect();
+        let taught_colour = [0, 1, 2].map(|c| {
+            (target_px.iter().map(|p| f64::from(p[c])).sum::<f64>() / target_px.len().max(1) as f64).round()
+                as u8
+        });
         lights.lights.push(first);
-        Ok(VisionNode { params, target, lights, luts: vec![lut], current: 0 })
+        Ok(VisionNode {
+            params,
+            target,
+            lights,
+            luts: vec![lut],
+            references,
+            current: 0,
+            taught_colour,
+            hierarchy: None,
+        })
+    }
+
+    /// Measures the operator models on rendered views of `map` (see [`roi_analysis::calibrate`]) and solves
+    /// the LL policy on them, when `params.hierarchy.enabled`.
+    pub fn calibrate(mut self, map: &hri_nav::OccupancyGrid) -> Result<VisionNode> {
+        let h = &self.params.hierarchy;
+        if !h.enabled {
+            return Ok(self);
+        }
+        let ctx = OperatorContext {
+            camera: &self.params.camera,
+            target: &self.target,
+            reference: self.references[0],
+        };
+        let calibration = roi_analysis::calibrate(map, &ctx, &self.luts[0], self.taught_colour, h)?;
+        self.hierarchy = Some(Hierarchy::new(calibration, h.clone())?);
+        Ok(self)
+    }
+
+    /// The measured operator models, when calibrated.
+    pub fn calibration(&self) -> Option<&Calibration> {
+        self.hierarchy.as_ref().map(|h| &h.calibration)
+    }
+
+    /// The LL policy's true- and false-positive rates for the target, when calibrated.
+    pub fn rates(&self) -> Option<(f64, f64)> {
+        self.hierarchy.as_ref().map(Hierarchy::rates)
     }
 
     /// Judges the image's light and switches or adapts the models; says what it did.
@@ -201,6 +279,7 @@ impl VisionNode {
                 // One image's sub-views understate how much views differ under one light (a bare wall varies
                 // little); the teaching view's spread is the floor.
                 light.threshold = light.threshold.max(self.params.light_threshold_floor);
+                self.references.push(reference_of(&light));
                 self.lights.lights.push(light);
                 self.luts.push(LookupTable::build(&models, self.params.lut_bits)?);
                 self.current = self.lights.lights.len() - 1;
@@ -211,57 +290,110 @@ impl VisionNode {
         }
     }
 
-    /// The target's detection in one image, if any.
-    fn detect(&self, img: &ImageMsg) -> (Option<Detection>, Vec<Roi>) {
+    /// Where a target-coloured area is: bearing from the mean column of its pixels; distance from the floor
+    /// line when the image shows it (at d it is eye_height·f/d below the middle), else from the object's
+    /// known height (its top is (height - eye_height)·f/d above the middle), else from its width
+    /// (2·radius·f/d). An edge that cuts the area bounds the distance instead (the floor line is below the
+    /// image: d < eye_height·f/(rows/2); the top above it: d < (height - eye_height)·f/(rows/2); a cut width
+    /// is a lower bound on the width), and the nearest bound wins. The image shows the near side; the centre
+    /// is a radius further.
+    fn locate(&self, area: &Blob, yaw_offset: f64, probability: f64) -> Option<Detection> {
+        let cam = &self.params.camera;
+        let (w, h) = (cam.width, cam.height);
+        let (f, mid) = (camera::focal(cam), h as f64 / 2.0);
+        let centre = area.mean_column(w);
+        let rel = ((w as f64 / 2.0 - (centre + 0.5)) / f).atan();
+        let t = &self.target;
+        let above = t.height - cam.eye_height;
+        let depth = if let Some(d) = roi_analysis::floor_depth(cam, area) {
+            d
+        } else if area.y0 > 0 && above.abs() > 0.02 {
+            f * above / (mid - (area.y0 as f64 + 0.5))
+        } else {
+            let mut d = 2.0 * t.radius * f / (area.x1 + 1 - area.x0).max(1) as f64;
+            if area.y1 + 1 >= h {
+                d = d.min(cam.eye_height * f / mid);
+            }
+            if area.y0 == 0 && above > 0.02 {
+                d = d.min(above * f / mid);
+            }
+            d
+        };
+        if !(depth.is_finite() && depth > 0.0) {
+            return None;
+        }
+        Some(Detection {
+            class: self.target.class.clone(),
+            distance: depth / rel.cos() + t.radius,
+            bearing: hri_nav::wrap_angle(yaw_offset + rel),
+            probability,
+        })
+    }
+
+    /// Analyses one camera image: the target's detection in it, if any, the ROIs examined, and what the
+    /// IL and LL policies did. An image of another size than the camera's is ignored (no detection).
+    pub fn analyse_image(&mut self, img: &ImageMsg) -> Result<ImageAnalysis> {
+        let none = ImageAnalysis { detection: None, rois: Vec::new(), report: None, summary: None };
         let cam = &self.params.camera;
         let (w, h) = (img.width as usize, img.height as usize);
         if w != cam.width || h != cam.height || img.rgb.len() != w * h * 3 {
-            return (None, Vec::new());
+            return Ok(none);
         }
-        let target: Vec<bool> = img
-            .rgb
-            .chunks_exact(3)
-            .map(|p| self.luts[self.current].label([p[0], p[1], p[2]]) == OBJECT)
-            .collect();
-        let total = target.iter().filter(|t| **t).count();
-        if total < self.params.min_target_pixels {
-            return (None, Vec::new());
-        }
-        // The blob: its bounding box and the mean column of its pixels (the bearing).
-        let (mut x0, mut x1, mut y0, mut y1, mut col_sum) = (w, 0, h, 0, 0usize);
-        for (i, _) in target.iter().enumerate().filter(|(_, t)| **t) {
-            let (col, row) = (i % w, i / w);
-            (x0, x1, y0, y1) = (x0.min(col), x1.max(col), y0.min(row), y1.max(row));
-            col_sum += col;
-        }
-        let roi = Roi { x: x0 as u32, y: y0 as u32, w: (x1 + 1 - x0) as u32, h: (y1 + 1 - y0) as u32 };
-        let (f, mid) = (camera::focal(cam), h as f64 / 2.0);
-        let centre = col_sum as f64 / total as f64;
-        let rel = ((w as f64 / 2.0 - (centre + 0.5)) / f).atan();
-        // The distance from what the image's edges did not cut: the bottom row (the floor line at d is
-        // eye_height·f/d below the middle), else the top row (the object's known height above or below the
-        // eye), else the width (2·radius·f/d). The image shows the near side; the centre is a radius further.
-        let t = &self.target;
-        let depth = if y1 + 1 < h {
-            cam.eye_height * f / (y1 as f64 + 0.5 - mid).max(0.5)
-        } else if y0 > 0 && (t.height - cam.eye_height).abs() > 0.02 {
-            f * (t.height - cam.eye_height) / (mid - (y0 as f64 + 0.5))
-        } else {
-            2.0 * t.radius * f / roi.w.max(1) as f64
+        let frame = Frame {
+            width: w,
+            height: h,
+            pixels: img.rgb.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
         };
-        if !(depth.is_finite() && depth > 0.0) {
-            return (None, vec![roi]);
-        }
-        let d = depth / rel.cos() + t.radius;
-        let n = total as f64;
-        let probability = n / (n + self.params.min_target_pixels as f64);
-        let det = Detection {
-            class: self.target.class.clone(),
-            distance: d,
-            bearing: hri_nav::wrap_angle(img.yaw_offset + rel),
-            probability,
+        let lut = &self.luts[self.current];
+        let mask: Vec<bool> = frame.pixels.iter().map(|p| lut.label(*p) == OBJECT).collect();
+        let roi_of = |b: &Blob| Roi {
+            x: b.x0 as u32,
+            y: b.y0 as u32,
+            w: (b.x1 + 1 - b.x0) as u32,
+            h: (b.y1 + 1 - b.y0) as u32,
         };
-        (Some(det), vec![roi])
+        if self.hierarchy.is_none() {
+            // Every target-coloured pixel is the target's.
+            let total = mask.iter().filter(|t| **t).count();
+            if total < self.params.min_target_pixels {
+                return Ok(none);
+            }
+            let mut all = Blob { pixels: Vec::with_capacity(total), x0: w, x1: 0, y0: h, y1: 0 };
+            for i in (0..mask.len()).filter(|&i| mask[i]) {
+                let (x, y) = (i % w, i / w);
+                (all.x0, all.x1, all.y0, all.y1) =
+                    (all.x0.min(x), all.x1.max(x), all.y0.min(y), all.y1.max(y));
+                all.pixels.push(i);
+            }
+            let n = total as f64;
+            let detection = self.locate(&all, img.yaw_offset, n / (n + self.params.min_target_pixels as f64));
+            return Ok(ImageAnalysis { detection, rois: vec![roi_of(&all)], ..none });
+        }
+        let areas = roi_analysis::blobs(&mask, w, h, self.params.hierarchy.min_pixels);
+        if areas.is_empty() {
+            return Ok(none);
+        }
+        let (camera, target, reference) = (cam.clone(), self.target.clone(), self.references[self.current]);
+        let ctx = OperatorContext { camera: &camera, target: &target, reference };
+        let Some(hierarchy) = self.hierarchy.as_mut() else { return Ok(none) };
+        let report = hierarchy.analyse(&ctx, &frame, &areas)?;
+        let rois: Vec<Roi> = report.analysed.iter().map(|r| roi_of(&areas[r.roi])).collect();
+        let mut line = format!("image {}: {} ROI(s)", img.id, areas.len());
+        for r in &report.analysed {
+            let ran: Vec<String> = r.ran.iter().map(|(op, o)| format!("{op} {o}")).collect();
+            line += &format!("; ROI {}: {} -> {}", r.roi + 1, ran.join(", "), r.declared);
+        }
+        let detection = match report.declared {
+            Some((i, p)) => {
+                line += &format!("; the {} is ROI {} ({p:.2})", self.target.class, i + 1);
+                self.locate(&areas[i], img.yaw_offset, p)
+            }
+            None => {
+                line += &format!("; no {} here", self.target.class);
+                None
+            }
+        };
+        Ok(ImageAnalysis { detection, rois, report: Some(report), summary: Some(line) })
     }
 }
 
@@ -272,6 +404,39 @@ impl Node for VisionNode {
 
     fn interface(&self) -> Interface {
         Interface::new(&["camera/image"], &["v_pack"], None)
+    }
+
+    fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
+        let Some(h) = &self.hierarchy else { return Ok(()) };
+        let c = &h.calibration;
+        let (tp, fp) = h.rates();
+        let op = |k: usize| -> String {
+            let o = &c.models.operators[k];
+            let rows: Vec<String> = [0, 1]
+                .iter()
+                .map(|&h| o.confusion[h].iter().map(|p| format!("{p:.2}")).collect::<Vec<_>>().join("/"))
+                .collect();
+            format!(
+                "{} ({}) {} for the target, {} for look-alikes",
+                o.name,
+                o.outcomes.join("/"),
+                rows[0],
+                rows[1]
+            )
+        };
+        ctx.log(format!(
+            "operator models measured on {} rendered views ({} target, {} look-alike, {} background ROIs): {}; {}; \
+             the LL policy says target for {:.0}% of targets and {:.0}% of the rest",
+            self.params.hierarchy.calibration_views,
+            c.rois[0],
+            c.rois[1],
+            c.rois[2],
+            op(0),
+            op(1),
+            100.0 * tp,
+            100.0 * fp
+        ));
+        Ok(())
     }
 
     fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
@@ -291,11 +456,14 @@ impl Node for VisionNode {
                 ctx.log(what);
             }
         }
-        let (det, rois) = self.detect(img);
+        let ImageAnalysis { detection, rois, summary, .. } = self.analyse_image(img)?;
+        if let Some(line) = summary {
+            ctx.log(line);
+        }
         let pack = VPack {
             image_id: img.id,
             capture_id: img.capture_id,
-            detections: det.into_iter().collect(),
+            detections: detection.into_iter().collect(),
             rois,
         };
         ctx.publish_after(Time::from_secs(self.params.seconds_per_image), "v_pack", Message::VPack(pack))

@@ -1,0 +1,497 @@
+//! The intermediate and low levels of the hierarchy (IL and LL), run inside `vs_vision` where the pixels are.
+//!
+//! An image's regions of interest are the connected blobs of pixels the colour look-up table labels as the
+//! target ([`blobs`]). Two visual operators examine one ROI:
+//!
+//! - `colour`: the distance of the blob's mean `(r, g)` chromaticity from the target's under the light in use
+//!   (from the pixels it was taught from, carried to the light): `close` (up to 0.02), `near` (0.05), `far`;
+//! - `size`: the blob's width and height in metres (its distance from where its bottom meets the floor) against
+//!   the target's known size: `match`, `near`, `off`, or `cut` when the image's edge cuts the blob.
+//!
+//! Their confusion matrices over the ROI hypotheses (`target`, `other` object, `nothing`: a blob on a wall or
+//! floor) are measured by [`calibrate`] on rendered views of the target and of look-alike objects (similar
+//! colour, other sizes) in the world's map, ground truth from the renderer's label image. The LL policy
+//! (`hri-search`'s [`RoiPolicy`], SARSOP on the measured models) chooses which operator to run on a ROI and
+//! when to declare what it holds; the IL policy ([`ImagePolicy`], generated at run time for the image's ROI
+//! count from what the LL policy achieves) chooses which ROI to analyse and when to declare where the target
+//! is, or that it is absent. An operator gives the same answer twice on the same pixels, so within one image
+//! an operator runs at most once on a ROI and a ROI is analysed at most once: when a policy asks again, its
+//! most probable answer is taken.
+
+use std::time::Instant;
+
+use hri_nav::{OccupancyGrid, Pose2, raycast};
+use hri_search::{
+    DecisionRewards, ImageAction, ImagePolicy, ImagePomdp, Operator, OperatorModels, RoiPolicy,
+};
+use hri_sim::camera::{self, Camera, OBJECT, SceneObject, render};
+use hri_vision::{Frame, LookupTable};
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+
+use super::vision::TargetShape;
+use crate::{Result, param};
+
+/// Outcomes of the `colour` operator.
+pub const COLOUR_OUTCOMES: [&str; 3] = ["close", "near", "far"];
+/// Outcomes of the `size` operator.
+pub const SIZE_OUTCOMES: [&str; 4] = ["match", "near", "off", "cut"];
+/// The ROI hypotheses.
+pub const HYPOTHESES: [&str; 3] = ["target", "other", "nothing"];
+
+/// Parameters of the IL/LL analysis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct HierarchyParams {
+    /// Analyse ROIs with the IL/LL policies (`false`: the largest target-coloured area is the target).
+    pub enabled: bool,
+    /// Run time charged for the `colour` and the `size` operator, seconds (the POMDPs' costs; fixed so that
+    /// the policies do not depend on the machine: [`Calibration::measured_s`] reports what they took).
+    pub operator_costs_s: [f64; 2],
+    /// Prior over a ROI's content (`target`, `other`, `nothing`); `None`: how often each was seen in the
+    /// calibration views (one pseudo-count each).
+    pub prior: Option<[f64; 3]>,
+    /// Prior probability that the target is in one of an image's ROIs.
+    pub p_present: f64,
+    /// Rewards of the LL and IL declarations.
+    pub rewards: DecisionRewards,
+    /// SARSOP precision for the LL and IL policies.
+    pub precision: f64,
+    /// The most ROIs analysed per image (the largest blobs).
+    pub max_rois: usize,
+    /// Pixels a blob needs to be a ROI.
+    pub min_pixels: usize,
+    /// Rendered views the operator models are measured on.
+    pub calibration_views: usize,
+    /// Seed of the calibration views.
+    pub seed: u64,
+}
+
+impl Default for HierarchyParams {
+    fn default() -> Self {
+        HierarchyParams {
+            enabled: true,
+            operator_costs_s: [0.002, 0.001],
+            prior: None,
+            p_present: 0.5,
+            rewards: DecisionRewards::default(),
+            precision: 0.01,
+            max_rois: 6,
+            min_pixels: 8,
+            calibration_views: 400,
+            seed: 7,
+        }
+    }
+}
+
+impl HierarchyParams {
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        if self.operator_costs_s.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
+            return Err(param("hierarchy.operator_costs_s", "costs must be non-negative seconds"));
+        }
+        if let Some(prior) = self.prior {
+            let sum: f64 = prior.iter().sum();
+            if prior.iter().any(|p| !(0.0..=1.0).contains(p)) || (sum - 1.0).abs() > 1e-6 {
+                return Err(param("hierarchy.prior", format!("{prior:?} is not a distribution")));
+            }
+        }
+        if !(self.p_present > 0.0 && self.p_present < 1.0) {
+            return Err(param("hierarchy.p_present", format!("{} must be in (0, 1)", self.p_present)));
+        }
+        if !(self.precision > 0.0 && self.precision.is_finite()) {
+            return Err(param("hierarchy.precision", format!("{} must be positive", self.precision)));
+        }
+        if !(1..=8).contains(&self.max_rois) {
+            return Err(param("hierarchy.max_rois", format!("{}: use 1 to 8", self.max_rois)));
+        }
+        if self.min_pixels == 0 {
+            return Err(param("hierarchy.min_pixels", "must be at least 1"));
+        }
+        if !(10..=100_000).contains(&self.calibration_views) {
+            return Err(param(
+                "hierarchy.calibration_views",
+                format!("{}: use 10 to 100000 views", self.calibration_views),
+            ));
+        }
+        self.rewards.check()?;
+        Ok(())
+    }
+}
+
+/// A connected area of target-coloured pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Blob {
+    /// Its pixels (row-major indices), in scan order.
+    pub pixels: Vec<usize>,
+    /// Left column.
+    pub x0: usize,
+    /// Right column (inclusive).
+    pub x1: usize,
+    /// Top row.
+    pub y0: usize,
+    /// Bottom row (inclusive).
+    pub y1: usize,
+}
+
+impl Blob {
+    /// The mean column of its pixels.
+    pub fn mean_column(&self, width: usize) -> f64 {
+        self.pixels.iter().map(|&i| (i % width) as f64).sum::<f64>() / self.pixels.len().max(1) as f64
+    }
+}
+
+/// The 8-connected blobs of `mask` (a `width` x `height` image) with at least `min_pixels` pixels, largest
+/// first (ties: the first in scan order).
+pub fn blobs(mask: &[bool], width: usize, height: usize, min_pixels: usize) -> Vec<Blob> {
+    let mut seen = vec![false; mask.len()];
+    let mut out = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..mask.len().min(width * height) {
+        if !mask[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        let mut blob = Blob { pixels: Vec::new(), x0: width, x1: 0, y0: height, y1: 0 };
+        while let Some(i) = stack.pop() {
+            let (x, y) = (i % width, i / width);
+            blob.pixels.push(i);
+            (blob.x0, blob.x1, blob.y0, blob.y1) =
+                (blob.x0.min(x), blob.x1.max(x), blob.y0.min(y), blob.y1.max(y));
+            for dy in -1i64..=1 {
+                for dx in -1i64..=1 {
+                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                    if nx < 0 || ny < 0 || nx >= width as i64 || ny >= height as i64 {
+                        continue;
+                    }
+                    let j = ny as usize * width + nx as usize;
+                    if mask[j] && !seen[j] {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        if blob.pixels.len() >= min_pixels {
+            blob.pixels.sort_unstable();
+            out.push(blob);
+        }
+    }
+    // Stable: equal sizes keep scan order.
+    out.sort_by_key(|b| std::cmp::Reverse(b.pixels.len()));
+    out
+}
+
+/// The distance (metres, along the optical axis) to where a blob's bottom meets the floor, when the image
+/// shows that line (the blob does not reach the bottom row).
+pub fn floor_depth(cam: &Camera, blob: &Blob) -> Option<f64> {
+    let mid = cam.height as f64 / 2.0;
+    (blob.y1 + 1 < cam.height && blob.y1 as f64 + 0.5 > mid)
+        .then(|| cam.eye_height * camera::focal(cam) / (blob.y1 as f64 + 0.5 - mid))
+}
+
+/// What the operators compare against: the current colour models and the target's shape.
+#[derive(Clone, Copy, Debug)]
+pub struct OperatorContext<'a> {
+    /// The camera.
+    pub camera: &'a Camera,
+    /// The target's class and size.
+    pub target: &'a TargetShape,
+    /// The target's mean `(r, g)` chromaticity under the light in use (the `colour` operator's reference).
+    pub reference: [f64; 2],
+}
+
+/// The mean `(r, g)` chromaticity (`R/(R+G+B)`, `G/(R+G+B)`) of some pixels: the colour without its
+/// brightness, which falls with distance.
+pub fn mean_chromaticity(pixels: impl Iterator<Item = [u8; 3]>) -> [f64; 2] {
+    let (mut sum, mut n) = ([0.0; 2], 0usize);
+    for p in pixels {
+        let [r, g, b] = p.map(f64::from);
+        let t = (r + g + b).max(1.0);
+        sum[0] += r / t;
+        sum[1] += g / t;
+        n += 1;
+    }
+    sum.map(|v| v / n.max(1) as f64)
+}
+
+impl OperatorContext<'_> {
+    /// Runs operator `k` (0: `colour`, 1: `size`) on a blob of `frame`; the outcome index.
+    pub fn run(&self, k: usize, frame: &Frame, blob: &Blob) -> usize {
+        match k {
+            0 => {
+                let m = mean_chromaticity(blob.pixels.iter().map(|&i| frame.pixels[i]));
+                let d = (m[0] - self.reference[0]).hypot(m[1] - self.reference[1]);
+                if d <= 0.02 {
+                    0
+                } else if d <= 0.05 {
+                    1
+                } else {
+                    2
+                }
+            }
+            _ => {
+                let cam = self.camera;
+                let touches = blob.x0 == 0 || blob.y0 == 0 || blob.x1 + 1 >= cam.width;
+                let Some(depth) = floor_depth(cam, blob).filter(|_| !touches) else { return 3 };
+                let f = camera::focal(cam);
+                let width_m = (blob.x1 + 1 - blob.x0) as f64 * depth / f;
+                let height_m = (blob.y1 + 1 - blob.y0) as f64 * depth / f;
+                let t = self.target;
+                let err = (width_m / (2.0 * t.radius) - 1.0).abs().max((height_m / t.height - 1.0).abs());
+                if err <= 0.2 {
+                    0
+                } else if err <= 0.45 {
+                    1
+                } else {
+                    2
+                }
+            }
+        }
+    }
+}
+
+/// Operator models measured on rendered views, with what the measurement saw.
+#[derive(Clone, Debug)]
+pub struct Calibration {
+    /// The models (confusions measured, costs from [`HierarchyParams::operator_costs_s`]).
+    pub models: OperatorModels,
+    /// ROIs seen per hypothesis (`target`, `other`, `nothing`).
+    pub rois: [usize; 3],
+    /// Mean wall-clock time each operator took on one ROI, seconds (a diagnostic: it varies by machine).
+    pub measured_s: [f64; 2],
+}
+
+/// Measures the operator models: `calibration_views` renders from random free poses of `map`, each with the target (its
+/// `colour` as the robot saw it; 3 views in 5) and up to two look-alikes (the target's colour within ±45 per channel, or 1 in 4 any colour;
+/// radius 0.08-0.35 m, height 0.2-1.2 m) in the field of view, under a light jittered by ±8% per channel.
+/// Each ROI's hypothesis is the renderer's label of most of its pixels; counts get one pseudo-count per cell.
+pub fn calibrate(
+    map: &OccupancyGrid,
+    ctx: &OperatorContext<'_>,
+    lut: &LookupTable,
+    colour: [u8; 3],
+    params: &HierarchyParams,
+) -> Result<Calibration> {
+    params.check()?;
+    let cam = ctx.camera;
+    let free: Vec<_> = map.free_cells().collect();
+    if free.is_empty() {
+        return Err(param("map", "no free cell to calibrate the operators from"));
+    }
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(params.seed);
+    let mut counts = [vec![vec![1.0; COLOUR_OUTCOMES.len()]; 3], vec![vec![1.0; SIZE_OUTCOMES.len()]; 3]];
+    let mut rois = [0usize; 3];
+    let (mut spent, mut runs) = ([0.0f64; 2], 0usize);
+    let t = ctx.target;
+    for view in 0..params.calibration_views {
+        let (x, y) = map.cell_center(free[rng.random_range(0..free.len())]);
+        let pose = Pose2 { x, y, yaw: rng.random_range(-std::f64::consts::PI..std::f64::consts::PI) };
+        let mut objects: Vec<SceneObject> = Vec::new();
+        let with_target = rng.random::<f64>() < 0.6;
+        let distractors = rng.random_range(0..=2usize) + usize::from(!with_target);
+        for k in 0..usize::from(with_target) + distractors {
+            let (colour, radius, height) = if k == 0 && with_target {
+                (colour, t.radius, t.height)
+            } else if rng.random::<f64>() < 0.25 {
+                ([0; 3].map(|_| rng.random_range(20..=235u8)), 0.0, 0.0)
+            } else {
+                (colour.map(|c| (i32::from(c) + rng.random_range(-45..=45)).clamp(0, 255) as u8), 0.0, 0.0)
+            };
+            let (radius, height) = if radius > 0.0 {
+                (radius, height)
+            } else {
+                (rng.random_range(0.08..0.35), rng.random_range(0.2..1.2))
+            };
+            // A place in view, in the open, clear of the others.
+            for _ in 0..20 {
+                let d = rng.random_range(0.7..5.0);
+                let a = pose.yaw + rng.random_range(-0.45..0.45) * cam.fov;
+                let (ox, oy) = (pose.x + d * a.cos(), pose.y + d * a.sin());
+                let clear = map.world_to_cell(ox, oy).is_some_and(|c| map.is_free(c))
+                    && raycast(map, pose.x, pose.y, a, d + radius + 0.1) >= d + radius
+                    && objects.iter().all(|o| (o.x - ox).hypot(o.y - oy) > o.radius + radius + 0.05);
+                if clear {
+                    let class =
+                        if k == 0 && with_target { t.class.clone() } else { format!("look-alike {k}") };
+                    objects.push(SceneObject { class, colour, x: ox, y: oy, radius, height });
+                    break;
+                }
+            }
+        }
+        let light = [0; 3].map(|_| rng.random_range(0.92..1.08));
+        let (frame, truth) = render(map, cam, pose, &objects, light, params.seed ^ ((view as u64) << 8));
+        let mask: Vec<bool> = frame.pixels.iter().map(|p| lut.label(*p) == OBJECT).collect();
+        // The target's label, when it found a place in view.
+        let target_label = objects.iter().position(|o| o.class == t.class).map(|k| OBJECT + k as u8);
+        for blob in blobs(&mask, cam.width, cam.height, params.min_pixels) {
+            let mut votes = [0usize; 3];
+            for &i in &blob.pixels {
+                let l = truth[i];
+                votes[if Some(l) == target_label {
+                    0
+                } else if l >= OBJECT {
+                    1
+                } else {
+                    2
+                }] += 1;
+            }
+            let h = (0..3).max_by_key(|&h| (votes[h], 3 - h)).unwrap_or(2);
+            rois[h] += 1;
+            for (k, table) in counts.iter_mut().enumerate() {
+                let start = Instant::now();
+                let o = ctx.run(k, &frame, &blob);
+                spent[k] += start.elapsed().as_secs_f64();
+                table[h][o] += 1.0;
+            }
+            runs += 1;
+        }
+    }
+    let normalise = |rows: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        rows.iter()
+            .map(|r| {
+                let s: f64 = r.iter().sum();
+                r.iter().map(|c| c / s).collect()
+            })
+            .collect()
+    };
+    let names = ["colour", "size"];
+    let outcomes: [&[&str]; 2] = [&COLOUR_OUTCOMES, &SIZE_OUTCOMES];
+    let models = OperatorModels {
+        hypotheses: HYPOTHESES.map(String::from).to_vec(),
+        target: 0,
+        operators: (0..2)
+            .map(|k| Operator {
+                name: names[k].into(),
+                cost_s: params.operator_costs_s[k],
+                outcomes: outcomes[k].iter().map(|s| s.to_string()).collect(),
+                confusion: normalise(&counts[k]),
+            })
+            .collect(),
+        once_per_roi: true,
+    };
+    models.check()?;
+    Ok(Calibration { models, rois, measured_s: spent.map(|s| s / runs.max(1) as f64) })
+}
+
+/// The LL policy and the IL policies by ROI count.
+#[derive(Clone, Debug)]
+pub struct Hierarchy {
+    /// The LL policy.
+    pub ll: RoiPolicy,
+    /// IL policies for 1..=max_rois ROIs, solved when first needed.
+    il: Vec<Option<ImagePolicy>>,
+    params: HierarchyParams,
+    /// The calibration the LL was solved on.
+    pub calibration: Calibration,
+}
+
+/// What the LL did on one ROI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoiReport {
+    /// The ROI (index into the image's blobs).
+    pub roi: usize,
+    /// Operators run and their outcome names.
+    pub ran: Vec<(&'static str, &'static str)>,
+    /// The LL's declaration (a hypothesis name).
+    pub declared: &'static str,
+}
+
+/// What the IL did on one image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageReport {
+    /// The ROIs analysed, in order.
+    pub analysed: Vec<RoiReport>,
+    /// The ROI declared to hold the target and the IL's probability of it; `None`: absent.
+    pub declared: Option<(usize, f64)>,
+}
+
+impl Hierarchy {
+    /// Solves the LL policy on calibrated operator models.
+    pub fn new(calibration: Calibration, params: HierarchyParams) -> Result<Self> {
+        params.check()?;
+        let prior = params.prior.unwrap_or_else(|| {
+            let n = calibration.rois.iter().sum::<usize>() as f64 + 3.0;
+            calibration.rois.map(|c| (c as f64 + 1.0) / n)
+        });
+        let ll = RoiPolicy::solve(&calibration.models, &params.rewards, &prior, params.precision)?;
+        Ok(Self { ll, il: vec![None; params.max_rois], params, calibration })
+    }
+
+    /// The LL policy's `(true positive, false positive)` rates for the target.
+    pub fn rates(&self) -> (f64, f64) {
+        self.ll.detection_rates()
+    }
+
+    fn image_policy(&mut self, rois: usize) -> Result<&ImagePolicy> {
+        let slot = rois.clamp(1, self.params.max_rois) - 1;
+        if self.il[slot].is_none() {
+            let pomdp = ImagePomdp::build(slot + 1, &self.ll, &self.params.rewards, self.params.p_present)?;
+            let policy =
+                ImagePolicy::solve(pomdp, self.params.precision, std::time::Duration::from_secs(30))?;
+            self.il[slot] = Some(policy);
+        }
+        self.il[slot].as_ref().ok_or_else(|| param("rois", "no image policy"))
+    }
+
+    /// Runs the IL policy over the blobs of `frame` (the largest `max_rois`), each analysis the LL policy.
+    pub fn analyse(
+        &mut self,
+        ctx: &OperatorContext<'_>,
+        frame: &Frame,
+        blobs: &[Blob],
+    ) -> Result<ImageReport> {
+        let n = blobs.len().min(self.params.max_rois);
+        if n == 0 {
+            return Ok(ImageReport { analysed: Vec::new(), declared: None });
+        }
+        let ll = self.ll.clone();
+        let il = self.image_policy(n)?;
+        let mut belief = il.initial_belief();
+        let mut analysed: Vec<RoiReport> = Vec::new();
+        let most_probable = |b: &[f64]| -> Option<usize> {
+            let best = (0..b.len()).max_by(|&i, &j| b[i].total_cmp(&b[j])).unwrap_or(n);
+            (best < n).then_some(best)
+        };
+        let declared = loop {
+            let choice = match il.decide(&belief)? {
+                ImageAction::Analyse(i) if i < n && analysed.iter().all(|r| r.roi != i) => Some(i),
+                ImageAction::Analyse(_) => None,
+                ImageAction::Declare(d) => break d,
+            };
+            let Some(roi) = choice else { break most_probable(&belief) };
+            let report = run_ll(&ll, ctx, frame, &blobs[roi], roi)?;
+            il.update(&mut belief, roi, report.declared == HYPOTHESES[0])?;
+            analysed.push(report);
+        };
+        Ok(ImageReport { analysed, declared: declared.filter(|&i| i < n).map(|i| (i, belief[i])) })
+    }
+}
+
+/// The LL policy on one ROI: operators until it declares (each operator once).
+fn run_ll(
+    ll: &RoiPolicy,
+    ctx: &OperatorContext<'_>,
+    frame: &Frame,
+    blob: &Blob,
+    roi: usize,
+) -> Result<RoiReport> {
+    let mut belief = ll.prior().to_vec();
+    let mut ran: Vec<(&'static str, &'static str)> = Vec::new();
+    let mut used = 0u32;
+    let declared = loop {
+        match ll.decide_after(&belief, used)? {
+            Err(k) if k < 2 && used & (1 << k) == 0 => {
+                used |= 1 << k;
+                let o = ctx.run(k, frame, blob);
+                ll.update(&mut belief, k, o)?;
+                ran.push(if k == 0 { ("colour", COLOUR_OUTCOMES[o]) } else { ("size", SIZE_OUTCOMES[o]) });
+            }
+            Err(_) => break (0..belief.len()).max_by(|&i, &j| belief[i].total_cmp(&belief[j])).unwrap_or(2),
+            Ok(d) => break d,
+        }
+    };
+    Ok(RoiReport { roi, ran, declared: HYPOTHESES[declared.min(2)] })
+}

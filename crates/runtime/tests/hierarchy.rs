@@ -1,0 +1,121 @@
+//! The IL and LL inside `vs_vision`: ROIs are connected target-coloured blobs; operator models measured on
+//! rendered views tell the target from a look-alike of its colour; the measurement is deterministic.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::Path;
+
+use hri_nav::Pose2;
+use hri_runtime::msg::ImageMsg;
+use hri_runtime::nodes::roi_analysis::{HierarchyParams, blobs};
+use hri_runtime::nodes::{TargetShape, VisionNode, VisionParams};
+use hri_sim::World;
+use hri_sim::camera::{CEILING, FLOOR, OBJECT, SceneObject, WALL, render};
+
+fn office() -> World {
+    World::read(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../worlds/office.yaml")), 2).unwrap()
+}
+
+/// The node taught as `hri run` teaches it: a view of the target 1 m ahead of the start.
+fn taught(world: &World, params: VisionParams) -> VisionNode {
+    let p = world.start;
+    let mut shown = world.target_object().clone();
+    (shown.x, shown.y) = (p.x + p.yaw.cos(), p.y + p.yaw.sin());
+    let (frame, labels) = render(&world.map, &params.camera, p, std::slice::from_ref(&shown), [1.0; 3], 5);
+    let labels: Vec<u8> =
+        labels.into_iter().map(|l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 }).collect();
+    let target = TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
+    VisionNode::learn(&frame, &labels, target, params).unwrap()
+}
+
+fn image(world: &World, pose: Pose2, objects: &[SceneObject], cam: &hri_sim::camera::Camera) -> ImageMsg {
+    let (frame, _) = render(&world.map, cam, pose, objects, [1.0; 3], 9);
+    ImageMsg {
+        id: 1,
+        capture_id: 1,
+        yaw_offset: 0.0,
+        width: frame.width as u32,
+        height: frame.height as u32,
+        rgb: frame.pixels.iter().flatten().copied().collect(),
+    }
+}
+
+/// An object `d` metres ahead of `pose`, `side` metres to its left.
+fn ahead(o: &SceneObject, pose: Pose2, d: f64, side: f64) -> SceneObject {
+    let (s, c) = pose.yaw.sin_cos();
+    SceneObject { x: pose.x + d * c - side * s, y: pose.y + d * s + side * c, ..o.clone() }
+}
+
+#[test]
+fn blobs_are_the_eight_connected_areas_largest_first() {
+    // 6x4: a 2x2 square, a diagonal pair (connected), a lone pixel.
+    let on = [(0, 0), (1, 0), (0, 1), (1, 1), (4, 1), (5, 2), (3, 3)];
+    let mut mask = vec![false; 24];
+    for (x, y) in on {
+        mask[y * 6 + x] = true;
+    }
+    let b = blobs(&mask, 6, 4, 1);
+    assert_eq!(b.len(), 3);
+    assert_eq!(b[0].pixels, vec![0, 1, 6, 7]);
+    assert_eq!((b[1].x0, b[1].x1, b[1].y0, b[1].y1), (4, 5, 1, 2));
+    assert_eq!(b[2].pixels, vec![21]);
+    assert_eq!(blobs(&mask, 6, 4, 2).len(), 2);
+}
+
+#[test]
+fn the_ll_tells_the_target_from_a_look_alike_of_its_colour_and_the_il_picks_the_target() {
+    let world = office();
+    let node = taught(&world, VisionParams::default()).calibrate(&world.map).unwrap();
+    let c = node.calibration().unwrap();
+    // Look-alikes share the target's colour family: the colour operator alone does not settle it, and each
+    // hypothesis seen in the calibration views has its own row.
+    assert!(c.rois[0] > 50 && c.rois[1] > 50, "{:?}", c.rois);
+    let (tp, fp) = node.rates().unwrap();
+    assert!(tp > 0.85 && fp < 0.1, "LL rates {tp} {fp}");
+    // A pose in the corridor looking along it.
+    let pose = Pose2 { x: world.start.x + 1.0, ..world.start };
+    let cam = VisionParams::default().camera;
+    let target = world.target_object().clone();
+    let bin = world
+        .objects
+        .iter()
+        .map(|o| &o.object)
+        .find(|o| o.class == "blue bin")
+        .expect("the office has a look-alike")
+        .clone();
+    let mut node = node;
+    let a = node.analyse_image(&image(&world, pose, &[ahead(&target, pose, 2.5, 0.0)], &cam)).unwrap();
+    let report = a.report.unwrap();
+    assert_eq!(report.analysed[0].declared, "target", "{report:?}");
+    let d = a.detection.expect("the target is seen");
+    assert!((d.distance - 2.5).abs() < 0.3 && d.bearing.abs() < 0.1, "{d:?}");
+    let a = node.analyse_image(&image(&world, pose, &[ahead(&bin, pose, 2.5, 0.0)], &cam)).unwrap();
+    let report = a.report.unwrap();
+    assert_eq!(report.analysed[0].declared, "other", "{report:?}");
+    assert!(report.analysed[0].ran.iter().any(|(op, _)| *op == "size"), "{report:?}");
+    assert!(a.detection.is_none());
+    // Both in view: two ROIs; the IL declares the target's (on the left: positive bearing).
+    let both = [ahead(&target, pose, 3.0, 0.6), ahead(&bin, pose, 3.0, -0.6)];
+    let a = node.analyse_image(&image(&world, pose, &both, &cam)).unwrap();
+    assert_eq!(a.report.as_ref().map(|r| !r.analysed.is_empty()), Some(true));
+    let d = a.detection.expect("the target is found among the two");
+    assert!(d.bearing > 0.05, "{d:?} {:?}", a.report);
+}
+
+#[test]
+fn the_operator_models_are_measured_the_same_way_every_time() {
+    let world = office();
+    let params = VisionParams {
+        hierarchy: HierarchyParams { calibration_views: 60, ..HierarchyParams::default() },
+        ..VisionParams::default()
+    };
+    let a = taught(&world, params.clone()).calibrate(&world.map).unwrap();
+    let b = taught(&world, params.clone()).calibrate(&world.map).unwrap();
+    assert_eq!(a.calibration().unwrap().models, b.calibration().unwrap().models);
+    assert_eq!(a.rates(), b.rates());
+    let bad = VisionParams {
+        hierarchy: HierarchyParams { prior: Some([0.5, 0.6, 0.1]), ..HierarchyParams::default() },
+        ..VisionParams::default()
+    };
+    let e = taught(&world, bad).calibrate(&world.map).unwrap_err().to_string();
+    assert!(e.contains("hierarchy.prior"), "{e}");
+}
