@@ -34,9 +34,30 @@ pub enum VisionCommand {
     /// ORB keypoints of an image (OpenCV's `ORB_create` conventions); with a second image, cross-checked
     /// Hamming matches, and with their homography (OpenCV FileStorage XML) repeatability and precision.
     Keypoints(KeypointsArgs),
+    /// The synthetic-render check of bootstrap learning: in the simulated office an unknown object slides
+    /// across the camera's view while another stands still; it must be learned from the motion (and the
+    /// still one not) and recognised in a later frame where it stands elsewhere.
+    MotionCheck(MotionCheckArgs),
     /// Run an evaluation protocol of VISION.md: writes results.csv, summary.json, plot.png, config.json.
     #[command(subcommand)]
     Eval(EvalCommand),
+}
+
+/// Arguments of `hri vision motion-check`.
+#[derive(Args, Debug)]
+pub struct MotionCheckArgs {
+    /// The world whose map the camera stands in.
+    #[arg(long, default_value = "worlds/office.yaml")]
+    pub world: PathBuf,
+    /// The room to stand in.
+    #[arg(long, default_value = "room 1")]
+    pub room: String,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print the result as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// What to do with colour models.
@@ -262,6 +283,7 @@ pub fn run(command: VisionCommand) -> Result<()> {
         VisionCommand::Colors(ColorsCommand::Illum(args)) => colors_illum(&args),
         VisionCommand::Track(args) => track(&args),
         VisionCommand::Keypoints(args) => keypoints(&args),
+        VisionCommand::MotionCheck(args) => motion_check(&args),
         VisionCommand::Bench(args) => bench(&args),
         VisionCommand::Operators(args) => operators(&args),
         VisionCommand::Learn(args) => learn_objects(&args),
@@ -908,4 +930,47 @@ fn finish_eval(
 fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
     std::fs::write(path, serde_json::to_string_pretty(value)?)
         .with_context(|| format!("writing {}", path.display()))
+}
+
+fn motion_check(args: &MotionCheckArgs) -> Result<()> {
+    use hri_sim::synthetic::{MotionCheckParams, motion_bootstrap_check};
+    let world = hri_sim::World::read(&args.world, 1)
+        .with_context(|| format!("loading the world {} (or pass --world)", args.world.display()))?;
+    let params =
+        MotionCheckParams { room: args.room.clone(), seed: args.seed, ..MotionCheckParams::default() };
+    let c = motion_bootstrap_check(&world, &params).with_context(|| format!("--room {}", args.room))?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&c)?);
+    } else {
+        println!(
+            "{} slides across the view ({} frames, {:.2} m each) past a still {}, in {}",
+            params.moving.class, params.frames, params.step_m, params.still.class, params.room
+        );
+        println!(
+            "tracks followed: {} ({} moving); objects learned: {}",
+            c.tracks, c.moving_tracks, c.learned
+        );
+        println!(
+            "learned object vs its true pixels: IoU {:.2}; the still {} learned: {}",
+            c.learned_iou,
+            params.still.class,
+            if c.still_object_learned { "yes" } else { "no" }
+        );
+        println!(
+            "later, standing elsewhere: recognised pixels {:.0}% its own, {:.0}% of its pixels found (centre column {:.1}, true {:.1})",
+            100.0 * c.later_precision,
+            100.0 * c.later_recall,
+            c.later_columns.1,
+            c.later_columns.0
+        );
+    }
+    if !c.passed() {
+        bail!(
+            "the check failed: the moving object must be learned (IoU >= 0.5), the still one not, and recognised later with precision and recall >= 0.8"
+        );
+    }
+    if !args.json {
+        println!("passed");
+    }
+    Ok(())
 }

@@ -174,3 +174,15 @@ fn keypoints_of_graf1_match_graf3_through_its_homography() {
     ]);
     assert!(!ok && text.contains("missing.xml"), "{text}");
 }
+
+#[test]
+fn the_motion_check_learns_the_moving_object_and_recognises_it_later() {
+    let world = concat!(env!("CARGO_MANIFEST_DIR"), "/../../worlds/office.yaml");
+    let (ok, text) = hri(&["vision", "motion-check", "--world", world]);
+    assert!(ok && text.contains("objects learned: 1") && text.trim_end().ends_with("passed"), "{text}");
+    let (ok, text) = hri(&["vision", "motion-check", "--world", world, "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert!(ok && v["learned_iou"].as_f64().unwrap() >= 0.5, "{text}");
+    let (ok, text) = hri(&["vision", "motion-check", "--world", world, "--room", "attic"]);
+    assert!(!ok && text.contains("no room named `attic`"), "{text}");
+}

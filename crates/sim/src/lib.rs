@@ -25,6 +25,7 @@
 
 pub mod body;
 pub mod camera;
+pub mod synthetic;
 pub mod world;
 
 use std::path::PathBuf;
@@ -65,6 +66,9 @@ pub enum Error {
         /// What is wrong and what was expected.
         message: String,
     },
+    /// The vision engine failed in a check.
+    #[error(transparent)]
+    Vision(#[from] hri_vision::Error),
     /// A parameter is out of range; the message names the field.
     #[error("invalid parameter `{field}`: {message}")]
     Param {

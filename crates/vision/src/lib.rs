@@ -35,6 +35,7 @@
 //! ```
 
 pub mod bench;
+pub mod bootstrap;
 pub mod colour;
 pub mod data;
 pub mod error;
@@ -68,4 +69,4 @@ pub use motion::{
 };
 pub use objects::{ObjectModels, Recognition};
 pub use orb::{Homography, Keypoint, Orb, OrbParams, match_descriptors};
-pub use segment::{SegmentParams, Segmentation, adjusted_rand_index, felzenszwalb};
+pub use segment::{Blob, SegmentParams, Segmentation, adjusted_rand_index, blobs, felzenszwalb};

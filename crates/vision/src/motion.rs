@@ -695,6 +695,58 @@ pub fn track(prev: &Grey, next: &Grey, points: &[[f32; 2]], params: &LkParams) -
     Ok(track_pyramids(&Pyramid::new(prev, params), &Pyramid::new(next, params), points, params))
 }
 
+/// Tracks through a window of frames: where each surviving track started and ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindowTracks {
+    /// Start positions (in the first frame) of the tracks followed to the last frame.
+    pub start: Vec<[f32; 2]>,
+    /// Their positions in the last frame.
+    pub end: Vec<[f32; 2]>,
+    /// Corners found in the first frame.
+    pub corners: usize,
+    /// The frames' width and height.
+    pub size: (usize, usize),
+}
+
+/// Follows the corners of the first of `frames` through every frame (frame to frame, each step checked
+/// as `params` says); a track lost once is dropped. `frames` yields the images in order.
+pub fn track_window(
+    mut frames: impl Iterator<Item = Result<Grey>>,
+    corners: &CornerParams,
+    params: &LkParams,
+) -> Result<WindowTracks> {
+    params.check()?;
+    let Some(first) = frames.next().transpose()? else {
+        return Err(param("frames", "need at least one frame"));
+    };
+    let start = good_features(&first, corners);
+    let mut pts = start.clone();
+    let mut alive = vec![true; pts.len()];
+    let mut prev = Pyramid::new(&first, params);
+    for img in frames {
+        let img = img?;
+        if (img.width, img.height) != (first.width, first.height) {
+            return Err(param(
+                "frames",
+                format!("a {}x{} frame among {}x{} ones", img.width, img.height, first.width, first.height),
+            ));
+        }
+        let next = Pyramid::new(&img, params);
+        for (k, r) in track_pyramids(&prev, &next, &pts, params).iter().enumerate() {
+            alive[k] &= r.found;
+            pts[k] = r.next;
+        }
+        prev = next;
+    }
+    let keep: Vec<usize> = (0..pts.len()).filter(|&k| alive[k]).collect();
+    Ok(WindowTracks {
+        start: keep.iter().map(|&k| start[k]).collect(),
+        end: keep.iter().map(|&k| pts[k]).collect(),
+        corners: start.len(),
+        size: (first.width, first.height),
+    })
+}
+
 /// A candidate moving object: tracks that moved together.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MovingCluster {

@@ -220,6 +220,70 @@ pub fn adjusted_rand_index(a: &[u32], b: &[u32]) -> Result<f64> {
     Ok((index - expected) / (max - expected))
 }
 
+/// A connected area of pixels (for example those a colour model labels as one object).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Blob {
+    /// Its pixels (row-major indices), in scan order.
+    pub pixels: Vec<usize>,
+    /// Left column.
+    pub x0: usize,
+    /// Right column (inclusive).
+    pub x1: usize,
+    /// Top row.
+    pub y0: usize,
+    /// Bottom row (inclusive).
+    pub y1: usize,
+}
+
+impl Blob {
+    /// The mean column of its pixels.
+    pub fn mean_column(&self, width: usize) -> f64 {
+        self.pixels.iter().map(|&i| (i % width) as f64).sum::<f64>() / self.pixels.len().max(1) as f64
+    }
+}
+
+/// The 8-connected blobs of `mask` (a `width` x `height` image) with at least `min_pixels` pixels, largest
+/// first (ties: the first in scan order).
+pub fn blobs(mask: &[bool], width: usize, height: usize, min_pixels: usize) -> Vec<Blob> {
+    let mut seen = vec![false; mask.len()];
+    let mut out = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..mask.len().min(width * height) {
+        if !mask[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        let mut blob = Blob { pixels: Vec::new(), x0: width, x1: 0, y0: height, y1: 0 };
+        while let Some(i) = stack.pop() {
+            let (x, y) = (i % width, i / width);
+            blob.pixels.push(i);
+            (blob.x0, blob.x1, blob.y0, blob.y1) =
+                (blob.x0.min(x), blob.x1.max(x), blob.y0.min(y), blob.y1.max(y));
+            for dy in -1i64..=1 {
+                for dx in -1i64..=1 {
+                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                    if nx < 0 || ny < 0 || nx >= width as i64 || ny >= height as i64 {
+                        continue;
+                    }
+                    let j = ny as usize * width + nx as usize;
+                    if mask[j] && !seen[j] {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        if blob.pixels.len() >= min_pixels {
+            blob.pixels.sort_unstable();
+            out.push(blob);
+        }
+    }
+    // Stable: equal sizes keep scan order.
+    out.sort_by_key(|b| std::cmp::Reverse(b.pixels.len()));
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::motion::{
-    ClusterParams, CornerParams, Grey, LkParams, Pyramid, good_features, moving_clusters, track_pyramids,
+    ClusterParams, CornerParams, Grey, LkParams, Pyramid, WindowTracks, good_features, moving_clusters,
+    track_pyramids, track_window,
 };
 use crate::orb::{
     Descriptor, Homography, Keypoint, Match, Orb, OrbParams, descriptor_from_hex, match_descriptors,
@@ -450,32 +451,17 @@ impl T3 {
         let mut in_top = 0;
         let mut start = 0;
         while start + self.window < self.frame_count {
-            let frame = |i: usize| Grey::read(&self.frames.join(format!("frame_{i:04}.jpg")));
-            let first = frame(start)?;
-            let pts0 = good_features(&first, &self.corners);
-            let mut pts = pts0.clone();
-            let mut alive = vec![true; pts.len()];
-            let mut prev = Pyramid::new(&first, &self.lk);
-            for i in start + 1..=start + self.window {
-                let img = frame(i)?;
-                let next = Pyramid::new(&img, &self.lk);
-                let t = track_pyramids(&prev, &next, &pts, &self.lk);
-                for (k, r) in t.iter().enumerate() {
-                    alive[k] &= r.found;
-                    pts[k] = r.next;
-                }
-                prev = next;
-            }
-            let keep: Vec<usize> = (0..pts.len()).filter(|&k| alive[k]).collect();
-            let s: Vec<[f32; 2]> = keep.iter().map(|&k| pts0[k]).collect();
-            let e: Vec<[f32; 2]> = keep.iter().map(|&k| pts[k]).collect();
+            let frames = (start..=start + self.window)
+                .map(|i| Grey::read(&self.frames.join(format!("frame_{i:04}.jpg"))));
+            let WindowTracks { start: s, end: e, size: (_, first_height), .. } =
+                track_window(frames, &self.corners, &self.lk)?;
             let clusters = moving_clusters(&s, &e, self.window, &self.clusters);
             let speed = |k: usize| {
                 ((e[k][0] - s[k][0]).powi(2) + (e[k][1] - s[k][1]).powi(2)).sqrt() / self.window as f32
             };
             let moving = (0..s.len()).filter(|&k| speed(k) > self.clusters.min_speed).count() as f64
                 / s.len().max(1) as f64;
-            in_top += clusters.iter().filter(|c| c.region[3] < first.height as f32 * 0.1).count();
+            in_top += clusters.iter().filter(|c| c.region[3] < first_height as f32 * 0.1).count();
             rows.push(Row::point("moving_fraction", start as f64, moving));
             rows.push(Row::point("clusters", start as f64, clusters.len() as f64));
             windows.push((start, s.len(), moving, clusters.len()));
