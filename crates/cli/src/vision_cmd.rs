@@ -128,6 +128,11 @@ pub struct LearnObjectsArgs {
     /// Where the models go.
     #[arg(long, default_value = "object-models.json")]
     pub out: PathBuf,
+    /// Revise these models (from an earlier `hri vision learn`) with the images instead of learning anew:
+    /// the images are encoded with the models' vocabulary and every component is refitted on its old
+    /// training images and the new ones. Their classes must be the models' classes.
+    #[arg(long, value_name = "MODELS")]
+    pub revise: Option<PathBuf>,
 }
 
 /// Arguments of `hri vision recognize`.
@@ -419,11 +424,49 @@ fn learn_objects(args: &LearnObjectsArgs) -> Result<()> {
         bail!("no image of split `{}` in {}/labels.csv", args.split, data.display());
     }
     let t0 = std::time::Instant::now();
-    let params = hri_vision::objects::ObjectParams::default();
-    let (models, _, _) = hri_vision::t1::learn_models(&images, &params, &|stage| {
-        println!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64())
-    })?;
-    println!("{} images, {} classes: {}", images.len(), models.classes.len(), models.classes.join(", "));
+    let models = match &args.revise {
+        Some(path) => {
+            let mut models = hri_vision::ObjectModels::read(path)?;
+            let y: Vec<usize> = images
+                .iter()
+                .map(|i| {
+                    models.classes.iter().position(|c| *c == i.label).with_context(|| {
+                        format!(
+                            "{}: class `{}` is not one of the models' ({}); learn anew to add a class",
+                            i.path.display(),
+                            i.label,
+                            models.classes.join(", ")
+                        )
+                    })
+                })
+                .collect::<Result<_>>()?;
+            println!("[{:>6.1} s] features of {} new images...", t0.elapsed().as_secs_f64(), images.len());
+            let features: Vec<_> = images
+                .iter()
+                .map(|i| {
+                    hri_vision::objects::raw_features(&i.path, &models.params)
+                        .map(|r| models.vocabulary.encode(&r))
+                })
+                .collect::<std::result::Result<_, _>>()?;
+            println!("[{:>6.1} s] revising...", t0.elapsed().as_secs_f64());
+            models.revise(&features, &y)?;
+            models
+        }
+        None => {
+            let params = hri_vision::objects::ObjectParams::default();
+            let (models, _, _) = hri_vision::t1::learn_models(&images, &params, &|stage| {
+                println!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64())
+            })?;
+            models
+        }
+    };
+    println!(
+        "{} images ({} training images in the models), {} classes: {}",
+        images.len(),
+        models.components.first().map_or(0, |c| c.loo_probabilities.len()),
+        models.classes.len(),
+        models.classes.join(", ")
+    );
     for (name, (c, w)) in
         hri_vision::objects::COMPONENTS.iter().zip(models.components.iter().zip(&models.weights))
     {

@@ -138,6 +138,34 @@ fn object_models_are_learned_saved_and_recognise_an_image_with_their_evidence_ch
     assert!(dir.join("chart.png").exists());
     let (ok, text) = hri(&["vision", "recognize", "--models", &chart, &probe.path.display().to_string()]);
     assert!(!ok && text.contains("expected object models"), "{text}");
+    // Revised with four more images per class; a class the models do not know is refused by name.
+    let more = dir.join("more");
+    std::fs::create_dir_all(&more).unwrap();
+    let mut csv = String::from("path,label,split\n");
+    for class in ["Motorbikes", "stop_sign"] {
+        for img in all.iter().filter(|i| i.label == class && i.split == "train").skip(8).take(4) {
+            csv.push_str(&format!("{},{},train\n", img.path.display(), img.label));
+        }
+    }
+    std::fs::write(more.join("labels.csv"), &csv).unwrap();
+    let revised = dir.join("revised.json").display().to_string();
+    let more_s = more.display().to_string();
+    let (ok, text) = hri(&["vision", "learn", "--data", &more_s, "--revise", &models, "--out", &revised]);
+    assert!(
+        ok && text.contains("revising")
+            && text.contains("8 images (24 training images in the models), 2 classes"),
+        "{text}"
+    );
+    let m = hri_vision::ObjectModels::read(std::path::Path::new(&revised)).unwrap();
+    assert_eq!(m.classes, vec!["Motorbikes".to_string(), "stop_sign".to_string()]);
+    let other = all.iter().find(|i| i.label == "car_side").unwrap();
+    std::fs::write(
+        more.join("labels.csv"),
+        format!("path,label,split\n{},car_side,train\n", other.path.display()),
+    )
+    .unwrap();
+    let (ok, text) = hri(&["vision", "learn", "--data", &more_s, "--revise", &models, "--out", &revised]);
+    assert!(!ok && text.contains("class `car_side` is not one of the models'"), "{text}");
 }
 
 #[test]

@@ -435,6 +435,10 @@ fn spd_inverse(m: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ComponentClassifier {
     train: Vec<Vec<f64>>,
+    /// The training images' classes (kept so that [`ObjectModels::revise`] can refit with new images;
+    /// empty in models written before it existed).
+    #[serde(default)]
+    labels: Vec<usize>,
     gamma: f64,
     alpha: Vec<Vec<f64>>,
     /// The chosen ridge.
@@ -503,6 +507,7 @@ impl ComponentClassifier {
         let loo_probabilities = (0..n).map(|i| softmax(&loo[i], temperature)).collect();
         Ok(ComponentClassifier {
             train: x.to_vec(),
+            labels: y.to_vec(),
             gamma,
             alpha,
             ridge,
@@ -616,6 +621,40 @@ impl ObjectModels {
         Ok(ObjectModels { classes, vocabulary, components, params: params.clone(), weights })
     }
 
+    /// Revises the models with new labelled images (encoded with these models' vocabulary, which stays):
+    /// each component's classifier is refitted on its training images and the new ones (the ridge and the
+    /// temperature chosen again by leave-one-out), and the merge weights are learned again. The old images'
+    /// pixels are not needed: their encoded features are part of the models.
+    pub fn revise(&mut self, features: &[Features], y: &[usize]) -> Result<()> {
+        let k = self.classes.len();
+        if features.len() != y.len() {
+            return Err(param("y", format!("{} labels for {} images", y.len(), features.len())));
+        }
+        if let Some(bad) = y.iter().find(|&&c| c >= k) {
+            return Err(param("y", format!("class {bad}; the models have {k} classes")));
+        }
+        if self.components.iter().any(|c| c.labels.len() != c.train.len()) {
+            return Err(param(
+                "models",
+                "these models were written without their training labels; learn them again to revise them",
+            ));
+        }
+        let components = (0..COMPONENTS.len())
+            .map(|c| {
+                let old = &self.components[c];
+                let mut x = old.train.clone();
+                x.extend(features.iter().map(|f| f.components[c].clone()));
+                let mut labels = old.labels.clone();
+                labels.extend_from_slice(y);
+                ComponentClassifier::fit(&x, &labels, k, &self.params.ridges)
+            })
+            .collect::<Result<Vec<ComponentClassifier>>>()?;
+        let labels = components.first().map(|c| c.labels.clone()).unwrap_or_default();
+        self.weights = merge_weights(&components, &labels);
+        self.components = components;
+        Ok(())
+    }
+
     /// Recognises one image file with every component.
     pub fn recognise_file(&self, path: &Path) -> Result<Recognition> {
         let raw = raw_features(path, &self.params)?;
@@ -715,5 +754,53 @@ impl ObjectModels {
                 Recognition { components: comps, merged, vote }
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod revision_tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// Two classes of random histograms, class 1 heavier in the first half of each vector.
+    fn images(n: usize, seed: u64) -> (Vec<Features>, Vec<usize>) {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let y: Vec<usize> = (0..n).map(|i| i % 2).collect();
+        let f = y
+            .iter()
+            .map(|&c| Features {
+                components: (0..COMPONENTS.len())
+                    .map(|_| {
+                        (0..8)
+                            .map(|j| rng.random::<f64>() + if c == 1 && j < 4 { 0.8 } else { 0.0 })
+                            .collect()
+                    })
+                    .collect(),
+            })
+            .collect();
+        (f, y)
+    }
+
+    #[test]
+    fn revising_with_new_images_gives_the_models_learned_from_all_of_them() {
+        let params = ObjectParams::default();
+        let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new() };
+        let classes = vec!["a".to_string(), "b".to_string()];
+        let (f1, y1) = images(20, 1);
+        let (f2, y2) = images(16, 2);
+        let mut revised = ObjectModels::learn(classes.clone(), vocab.clone(), &f1, &y1, &params).unwrap();
+        revised.revise(&f2, &y2).unwrap();
+        let all_f: Vec<Features> = f1.iter().chain(&f2).cloned().collect();
+        let all_y: Vec<usize> = y1.iter().chain(&y2).copied().collect();
+        let at_once = ObjectModels::learn(classes, vocab, &all_f, &all_y, &params).unwrap();
+        assert_eq!(revised, at_once);
+        let e = revised.revise(&f2, &[0]).unwrap_err().to_string();
+        assert!(e.contains("1 labels for 16 images"), "{e}");
+        let e = revised.revise(&f2[..1], &[2]).unwrap_err().to_string();
+        assert!(e.contains("class 2"), "{e}");
+        let mut old = at_once.clone();
+        old.components.iter_mut().for_each(|c| c.labels.clear());
+        let e = old.revise(&f2, &y2).unwrap_err().to_string();
+        assert!(e.contains("learn them again"), "{e}");
     }
 }

@@ -77,6 +77,11 @@ pub struct T1Summary {
     pub confusion: Vec<Vec<usize>>,
     /// Bootstrap learning: (human labels, labels in use including self-labelled, accuracy).
     pub bootstrap: Vec<(usize, usize, f64)>,
+    /// Incremental revision: accuracy of models learned from half the training images (every other image
+    /// of each class), then after [`ObjectModels::revise`] with the other half (the vocabulary learned from
+    /// all of them, as in `accuracy`).
+    #[serde(default)]
+    pub revision: (f64, f64),
     /// Images trained on and measured on.
     pub images: (usize, usize),
     /// Per component, `confusion[truth][predicted]` counts of the component alone on the evaluation images
@@ -293,6 +298,28 @@ impl T1 {
                 }
             }
         }
+        // Incremental revision: learn from every other training image of each class, then revise with the rest.
+        progress("incremental revision");
+        let (mut first, mut rest) = (Vec::new(), Vec::new());
+        for c in 0..k {
+            for (j, i) in (0..train.len()).filter(|&i| ytr[i] == c).enumerate() {
+                if j % 2 == 0 { first.push(i) } else { rest.push(i) }
+            }
+        }
+        let pick = |idx: &[usize]| -> (Vec<Features>, Vec<usize>) {
+            (idx.iter().map(|&i| ftr[i].clone()).collect(), idx.iter().map(|&i| ytr[i]).collect())
+        };
+        let (f1, y1) = pick(&first);
+        let mut revised = ObjectModels::learn(classes.clone(), vocab.clone(), &f1, &y1, &self.params)?;
+        let score = |m: &ObjectModels| -> f64 {
+            let p: Vec<usize> =
+                m.recognise(&fev, &all_components).iter().map(|r| argmax(&r.merged)).collect();
+            accuracy(&p, &yev)
+        };
+        let half = score(&revised);
+        let (f2, y2) = pick(&rest);
+        revised.revise(&f2, &y2)?;
+        let revision = (half, score(&revised));
         let mut rows = vec![
             Row::point("merged", 0.0, acc),
             Row::point("majority_vote", 0.0, vote),
@@ -305,6 +332,8 @@ impl T1 {
             rows.push(Row::point("bootstrap_learning", *n as f64, *a));
             let _ = h;
         }
+        rows.push(Row::point("revision_half", first.len() as f64, revision.0));
+        rows.push(Row::point("revision_revised", train.len() as f64, revision.1));
         let summary = T1Summary {
             accuracy: acc,
             accuracy_ci: ci,
@@ -318,6 +347,7 @@ impl T1 {
             classes,
             confusion,
             bootstrap,
+            revision,
             images: (train.len(), eval.len()),
             component_confusions,
             component_seconds,
@@ -351,6 +381,14 @@ impl T1 {
                     .map(|(_, n, a)| format!("{n} labels in use -> {a:.3}"))
                     .collect::<Vec<_>>()
                     .join(", ")
+            ),
+            format!(
+                "incremental revision: learned from {} training images {:.3}, revised with the other {} {:.3} (learned from all at once {:.3})",
+                first.len(),
+                summary.revision.0,
+                rest.len(),
+                summary.revision.1,
+                summary.accuracy
             ),
         ];
         let output = ExperimentOutput {
