@@ -13,6 +13,10 @@ use crate::arl::Method;
 pub const METHODS: [Method; 6] =
     [Method::ROnly, Method::HOnly, Method::Arl, Method::ArlGamma, Method::TamerRl, Method::PolicyShaping];
 
+/// The paired differences reported per block: `arl_gamma` minus each of these methods, seed by seed.
+pub const PAIRED: [(&str, Method); 2] =
+    [("arl_gamma_minus_arl", Method::Arl), ("arl_gamma_minus_tamer_rl", Method::TamerRl)];
+
 /// Per-episode records of one learner.
 pub(crate) struct Curve<'a> {
     /// Episode lengths.
@@ -41,6 +45,18 @@ pub(crate) fn curve_rows(
             let per_seed: Vec<f64> =
                 curves[m * seeds..(m + 1) * seeds].iter().map(|c| block_mean(c.length, b)).collect();
             rows.push(Row::of(method.name(), x, &per_seed));
+        }
+        // Paired by seed (every method trains on the same seeds: pieces or kick-offs, teacher noise): the
+        // difference says whether a gap is more than the spread between learners.
+        for (name, other) in &PAIRED {
+            let o = METHODS.iter().position(|m| m == other).unwrap_or(0);
+            let diff: Vec<f64> = (0..seeds)
+                .map(|k| {
+                    block_mean(curves[gamma * seeds + k].length, b)
+                        - block_mean(curves[o * seeds + k].length, b)
+                })
+                .collect();
+            rows.push(Row::of(*name, x, &diff));
         }
         let g = &curves[gamma * seeds..(gamma + 1) * seeds];
         rows.push(Row::of("w_h", x, &g.iter().map(|c| block_mean(c.w_h, b)).collect::<Vec<_>>()));
@@ -74,5 +90,22 @@ pub(crate) fn target_notes(rows: &[Row], block: usize, reference: &str) -> Vec<S
         met(best.mean >= tr.mean),
         met(best.mean >= ps.mean)
     ));
+    let paired: Vec<String> = PAIRED
+        .iter()
+        .filter_map(|(name, _)| end(name))
+        .map(|d| {
+            let verdict = if d.ci_low > 0.0 {
+                "above 0"
+            } else if d.ci_high < 0.0 {
+                "below 0"
+            } else {
+                "interval holds 0"
+            };
+            format!("{} {:.2} [{:.2}, {:.2}] ({verdict})", d.series, d.mean, d.ci_low, d.ci_high)
+        })
+        .collect();
+    if !paired.is_empty() {
+        notes.push(format!("paired by seed, last {block} episodes: {}", paired.join(", ")));
+    }
     notes
 }
