@@ -7,7 +7,8 @@
 //! ~1–2 ms, SIFT-500 12–19 ms, Felzenszwalb segmentation 40–60 ms); its confusion matrices are illustrative
 //! until the vision engine measures them.
 //!
-//! [`RoiPomdp`] is the LL-POMDP: states are the hypotheses about the ROI's content (plus `done`), actions
+//! [`RoiPomdp`] is the LL-POMDP: states are the hypotheses about the ROI's content (times the set of operators
+//! already run, with [`OperatorModels::once_per_roi`]; plus `done`), actions
 //! are the operators and one `declare` per hypothesis. [`RoiPolicy`] is its SARSOP solution together with
 //! what it achieves ([`RoiPolicy::evaluate`]: expected cost and the confusion of its declarations), which the
 //! intermediate level uses as the model of "analyse this ROI".
@@ -212,7 +213,8 @@ impl DecisionRewards {
 /// The LL-POMDP of one ROI.
 #[derive(Clone, Debug)]
 pub struct RoiPomdp {
-    /// The model: states = hypotheses + `done`; actions = operators, then one `declare` per hypothesis;
+    /// The model: states = hypotheses (per set of operators run, with `once_per_roi`) + `done`; actions =
+    /// operators, then one `declare` per hypothesis;
     /// observations = outcome indices (0..max outcomes).
     pub model: Pomdp,
     /// Number of hypotheses.

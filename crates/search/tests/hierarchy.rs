@@ -256,6 +256,13 @@ fn a_once_per_roi_ll_remembers_which_operators_ran_and_never_repeats_one() {
         RoiPomdp::build(&OperatorModels::default(), &rewards(), &prior).unwrap().model.states().len(),
         4
     );
+    // The hierarchy experiment draws fresh outcomes per run: it refuses once-per-ROI models.
+    let exp = hri_search::experiments::hierarchy::HierarchyExperiment {
+        models: models.clone(),
+        ..Default::default()
+    };
+    let e = exp.check().unwrap_err().to_string();
+    assert!(e.contains("once_per_roi"), "{e}");
     let mut many = models.clone();
     many.operators = (0..7).map(|_| models.operators[0].clone()).collect();
     let e = many.check().unwrap_err().to_string();

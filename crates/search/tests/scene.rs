@@ -247,7 +247,7 @@ fn the_kernel_experiment_is_deterministic_for_a_seed() {
 }
 
 #[test]
-fn a_far_detection_raises_the_cells_around_it_and_the_team_counts_it_once() {
+fn a_far_detection_raises_the_cells_around_it_and_the_exchange_carries_it() {
     let scene = SceneMap::new(OccupancyGrid::free(9, 9, 1.0).unwrap(), SensorModel::default()).unwrap();
     let grid = scene.grid();
     let mut belief = GridBelief::uniform(grid).unwrap();

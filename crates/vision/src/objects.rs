@@ -633,6 +633,14 @@ impl ObjectModels {
         if let Some(bad) = y.iter().find(|&&c| c >= k) {
             return Err(param("y", format!("class {bad}; the models have {k} classes")));
         }
+        if features.iter().any(|f| f.components.len() != COMPONENTS.len())
+            || self.components.len() != COMPONENTS.len()
+        {
+            return Err(param(
+                "features",
+                format!("each image needs {} component vectors", COMPONENTS.len()),
+            ));
+        }
         if self.components.iter().any(|c| c.labels.len() != c.train.len()) {
             return Err(param(
                 "models",

@@ -243,8 +243,11 @@ impl Blob {
 }
 
 /// The 8-connected blobs of `mask` (a `width` x `height` image) with at least `min_pixels` pixels, largest
-/// first (ties: the first in scan order).
+/// first (ties: the first in scan order). A mask of another size than `width` x `height` has none.
 pub fn blobs(mask: &[bool], width: usize, height: usize, min_pixels: usize) -> Vec<Blob> {
+    if mask.len() != width * height {
+        return Vec::new();
+    }
     let mut seen = vec![false; mask.len()];
     let mut out = Vec::new();
     let mut stack = Vec::new();

@@ -165,8 +165,20 @@ mod tests {
             "w_r",
             "random",
             "dellacherie",
+            "arl_gamma_minus_arl",
+            "arl_gamma_minus_tamer_rl",
         ] {
             assert_eq!(a.series(name).len(), 2, "{name}");
+        }
+        // The paired difference's mean is the difference of the means (same seeds on both sides).
+        for (d, g, o) in a
+            .series("arl_gamma_minus_arl")
+            .iter()
+            .zip(a.series("arl_gamma"))
+            .zip(a.series("arl"))
+            .map(|((d, g), o)| (d, g, o))
+        {
+            assert!((d.mean - (g.mean - o.mean)).abs() < 1e-9, "{d:?} {g:?} {o:?}");
         }
         let b = cfg.run(&|_, _| {}).unwrap();
         assert_eq!(a.rows, b.rows);

@@ -55,8 +55,9 @@ pub struct PlannerParams {
     /// over the map, so rooms searched long ago come back into play. Single robots only (a team's belief
     /// is rebuilt from the shared evidence, which has no motion model yet).
     pub target_moves_per_hour: f64,
-    /// A detection beyond the scene analysis's field of view (the camera sees farther): the 3x3 scene cells
-    /// around it become this many times as likely as the rest (1: such detections are ignored).
+    /// A detection outside the scene analysis's modelled view (mostly farther: the camera sees up to 8 m):
+    /// the 3x3 scene cells around it become this many times as likely as the rest (1: such detections are
+    /// ignored).
     #[serde(default = "default_far_ratio")]
     pub far_detection_ratio: f64,
 }

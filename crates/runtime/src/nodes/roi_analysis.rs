@@ -15,8 +15,9 @@
 //! when to declare what it holds; the IL policy ([`ImagePolicy`], generated at run time for the image's ROI
 //! count from what the LL policy achieves) chooses which ROI to analyse and when to declare where the target
 //! is, or that it is absent. An operator gives the same answer twice on the same pixels, so within one image
-//! an operator runs at most once on a ROI and a ROI is analysed at most once: when a policy asks again, its
-//! most probable answer is taken.
+//! an operator runs at most once on a ROI (the LL-POMDP is built `once_per_roi` and knows it) and a ROI is
+//! analysed at most once. The IL-POMDP does not know the latter (it takes a second analysis of a ROI as fresh
+//! evidence): when it asks for one, its most probable answer is taken instead, an approximation.
 
 use std::time::Instant;
 
@@ -45,7 +46,7 @@ pub const HYPOTHESES: [&str; 3] = ["target", "other", "nothing"];
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct HierarchyParams {
-    /// Analyse ROIs with the IL/LL policies (`false`: the largest target-coloured area is the target).
+    /// Analyse ROIs with the IL/LL policies (`false`: every target-coloured pixel is the target's).
     pub enabled: bool,
     /// Run time charged for the `colour` and the `size` operator, seconds (the POMDPs' costs; fixed so that
     /// the policies do not depend on the machine: [`Calibration::measured_s`] reports what they took).
@@ -197,14 +198,16 @@ pub struct Calibration {
     pub models: OperatorModels,
     /// ROIs seen per hypothesis (`target`, `other`, `nothing`).
     pub rois: [usize; 3],
-    /// Mean wall-clock time each operator took on one ROI, seconds (a diagnostic: it varies by machine).
+    /// Mean wall-clock time each operator took on one ROI, seconds (a diagnostic for the caller: it varies by
+    /// machine, so it is not logged, because a recording must replay exactly).
     pub measured_s: [f64; 2],
 }
 
-/// Measures the operator models: `calibration_views` renders from random free poses of `map`, each with the target (its
-/// `colour` as the robot saw it; 3 views in 5) and up to two look-alikes (the target's colour within ±45 per channel, or 1 in 4 any colour;
-/// radius 0.08-0.35 m, height 0.2-1.2 m) in the field of view, under a light jittered by ±8% per channel.
-/// Each ROI's hypothesis is the renderer's label of most of its pixels; counts get one pseudo-count per cell.
+/// Measures the operator models: `calibration_views` renders from random free poses of `map`, each with
+/// the target (its `colour` as the robot saw it; 3 views in 5) and up to two look-alikes (three in views
+/// without the target: the target's colour within ±45 per channel, or 1 in 4 any colour; radius 0.08-0.35 m,
+/// height 0.2-1.2 m) in the field of view, under a light jittered by ±8% per channel. Each ROI's hypothesis
+/// is the renderer's label of most of its pixels; counts get one pseudo-count per cell.
 pub fn calibrate(
     map: &OccupancyGrid,
     ctx: &OperatorContext<'_>,
@@ -362,7 +365,8 @@ impl Hierarchy {
         self.ll.detection_rates()
     }
 
-    fn image_policy(&mut self, rois: usize) -> Result<&ImagePolicy> {
+    /// Solves the IL policy for `rois` ROIs if not done yet; returns its slot in `il`.
+    fn solve_image_policy(&mut self, rois: usize) -> Result<usize> {
         let slot = rois.clamp(1, self.params.max_rois) - 1;
         if self.il[slot].is_none() {
             let pomdp = ImagePomdp::build(slot + 1, &self.ll, &self.params.rewards, self.params.p_present)?;
@@ -370,7 +374,7 @@ impl Hierarchy {
                 ImagePolicy::solve(pomdp, self.params.precision, std::time::Duration::from_secs(30))?;
             self.il[slot] = Some(policy);
         }
-        self.il[slot].as_ref().ok_or_else(|| param("rois", "no image policy"))
+        Ok(slot)
     }
 
     /// Runs the IL policy over the blobs of `frame` (the largest `max_rois`), each analysis the LL policy.
@@ -384,8 +388,10 @@ impl Hierarchy {
         if n == 0 {
             return Ok(ImageReport { analysed: Vec::new(), declared: None });
         }
-        let ll = self.ll.clone();
-        let il = self.image_policy(n)?;
+        let slot = self.solve_image_policy(n)?;
+        let (ll, Some(il)) = (&self.ll, &self.il[slot]) else {
+            return Err(param("rois", "no image policy"));
+        };
         let mut belief = il.initial_belief();
         let mut analysed: Vec<RoiReport> = Vec::new();
         let most_probable = |b: &[f64]| -> Option<usize> {
@@ -399,7 +405,7 @@ impl Hierarchy {
                 ImageAction::Declare(d) => break d,
             };
             let Some(roi) = choice else { break most_probable(&belief) };
-            let report = run_ll(&ll, ctx, frame, &blobs[roi], roi)?;
+            let report = run_ll(ll, ctx, frame, &blobs[roi], roi)?;
             il.update(&mut belief, roi, report.declared == HYPOTHESES[0])?;
             analysed.push(report);
         };

@@ -305,10 +305,15 @@ impl VisionNode {
         let rel = ((w as f64 / 2.0 - (centre + 0.5)) / f).atan();
         let t = &self.target;
         let above = t.height - cam.eye_height;
+        // From the top row only where that puts the object in front (the top on the side of the middle
+        // that the object's height says); otherwise on to the width.
+        let from_top = (area.y0 > 0 && above.abs() > 0.02)
+            .then(|| f * above / (mid - (area.y0 as f64 + 0.5)))
+            .filter(|d| d.is_finite() && *d > 0.0);
         let depth = if let Some(d) = roi_analysis::floor_depth(cam, area) {
             d
-        } else if area.y0 > 0 && above.abs() > 0.02 {
-            f * above / (mid - (area.y0 as f64 + 0.5))
+        } else if let Some(d) = from_top {
+            d
         } else {
             let mut d = 2.0 * t.radius * f / (area.x1 + 1 - area.x0).max(1) as f64;
             if area.y1 + 1 >= h {
@@ -355,7 +360,7 @@ impl VisionNode {
         if self.hierarchy.is_none() {
             // Every target-coloured pixel is the target's.
             let total = mask.iter().filter(|t| **t).count();
-            if total < self.params.min_target_pixels {
+            if total == 0 || total < self.params.min_target_pixels {
                 return Ok(none);
             }
             let mut all = Blob { pixels: Vec::with_capacity(total), x0: w, x1: 0, y0: h, y1: 0 };

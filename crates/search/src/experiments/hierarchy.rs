@@ -106,6 +106,13 @@ impl HierarchyExperiment {
         {
             return Err(param("precision", "precision and joint_timeout_s must be positive"));
         }
+        if self.models.once_per_roi {
+            return Err(param(
+                "models.once_per_roi",
+                "the experiment draws a fresh outcome each time an operator runs (the published setting); \
+                 give models with once_per_roi false",
+            ));
+        }
         self.models.check()?;
         self.rewards.check()
     }
