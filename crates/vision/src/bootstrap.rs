@@ -174,14 +174,7 @@ pub fn learn_from_motion(frames: &[Frame], params: &BootstrapParams) -> Result<L
     let tracks = track_window(frames.iter().map(|f| Ok(Grey::from_frame(f))), &params.corners, &params.lk)?;
     let window = frames.len() - 1;
     let clusters = moving_clusters(&tracks.start, &tracks.end, window, &params.clusters);
-    let moving_tracks = tracks
-        .start
-        .iter()
-        .zip(&tracks.end)
-        .filter(|(a, b)| {
-            ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt() / window as f32 > params.clusters.min_speed
-        })
-        .count();
+    let moving_tracks = tracks.moving(params.clusters.min_speed);
     let background = median_image(frames);
     let last = &frames[window];
     let changed: Vec<bool> = last

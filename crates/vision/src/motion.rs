@@ -706,6 +706,20 @@ pub struct WindowTracks {
     pub corners: usize,
     /// The frames' width and height.
     pub size: (usize, usize),
+    /// Frame-to-frame steps tracked (frames less one).
+    pub steps: usize,
+}
+
+impl WindowTracks {
+    /// Tracks whose mean speed over the window exceeds `min_speed` (pixels per step).
+    pub fn moving(&self, min_speed: f32) -> usize {
+        let steps = self.steps.max(1) as f32;
+        self.start
+            .iter()
+            .zip(&self.end)
+            .filter(|(a, b)| ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt() / steps > min_speed)
+            .count()
+    }
 }
 
 /// Follows the corners of the first of `frames` through every frame (frame to frame, each step checked
@@ -723,8 +737,10 @@ pub fn track_window(
     let mut pts = start.clone();
     let mut alive = vec![true; pts.len()];
     let mut prev = Pyramid::new(&first, params);
+    let mut steps = 0;
     for img in frames {
         let img = img?;
+        steps += 1;
         if (img.width, img.height) != (first.width, first.height) {
             return Err(param(
                 "frames",
@@ -744,6 +760,7 @@ pub fn track_window(
         end: keep.iter().map(|&k| pts[k]).collect(),
         corners: start.len(),
         size: (first.width, first.height),
+        steps,
     })
 }
 

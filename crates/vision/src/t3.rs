@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::motion::{
-    ClusterParams, CornerParams, Grey, LkParams, Pyramid, WindowTracks, good_features, moving_clusters,
-    track_pyramids, track_window,
+    ClusterParams, CornerParams, Grey, LkParams, Pyramid, good_features, moving_clusters, track_pyramids,
+    track_window,
 };
 use crate::orb::{
     Descriptor, Homography, Keypoint, Match, Orb, OrbParams, descriptor_from_hex, match_descriptors,
@@ -453,14 +453,10 @@ impl T3 {
         while start + self.window < self.frame_count {
             let frames = (start..=start + self.window)
                 .map(|i| Grey::read(&self.frames.join(format!("frame_{i:04}.jpg"))));
-            let WindowTracks { start: s, end: e, size: (_, first_height), .. } =
-                track_window(frames, &self.corners, &self.lk)?;
-            let clusters = moving_clusters(&s, &e, self.window, &self.clusters);
-            let speed = |k: usize| {
-                ((e[k][0] - s[k][0]).powi(2) + (e[k][1] - s[k][1]).powi(2)).sqrt() / self.window as f32
-            };
-            let moving = (0..s.len()).filter(|&k| speed(k) > self.clusters.min_speed).count() as f64
-                / s.len().max(1) as f64;
+            let tracks = track_window(frames, &self.corners, &self.lk)?;
+            let (s, first_height) = (&tracks.start, tracks.size.1);
+            let clusters = moving_clusters(s, &tracks.end, self.window, &self.clusters);
+            let moving = tracks.moving(self.clusters.min_speed) as f64 / s.len().max(1) as f64;
             in_top += clusters.iter().filter(|c| c.region[3] < first_height as f32 * 0.1).count();
             rows.push(Row::point("moving_fraction", start as f64, moving));
             rows.push(Row::point("clusters", start as f64, clusters.len() as f64));

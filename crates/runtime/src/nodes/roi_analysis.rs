@@ -27,7 +27,7 @@ use hri_search::{
 };
 use hri_sim::camera::{self, Camera, OBJECT, SceneObject, render};
 pub use hri_vision::segment::{Blob, blobs};
-use hri_vision::{Frame, LookupTable};
+use hri_vision::{ColourSpace, Frame, LookupTable};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -35,10 +35,14 @@ use serde::{Deserialize, Serialize};
 use super::vision::TargetShape;
 use crate::{Result, param};
 
+/// The operators, in model order.
+pub const OPERATORS: [&str; 2] = ["colour", "size"];
 /// Outcomes of the `colour` operator.
 pub const COLOUR_OUTCOMES: [&str; 3] = ["close", "near", "far"];
 /// Outcomes of the `size` operator.
 pub const SIZE_OUTCOMES: [&str; 4] = ["match", "near", "off", "cut"];
+/// Each operator's outcomes, in [`OPERATORS`] order.
+const OUTCOMES: [&[&str]; 2] = [&COLOUR_OUTCOMES, &SIZE_OUTCOMES];
 /// The ROI hypotheses.
 pub const HYPOTHESES: [&str; 3] = ["target", "other", "nothing"];
 
@@ -141,15 +145,14 @@ pub struct OperatorContext<'a> {
     pub reference: [f64; 2],
 }
 
-/// The mean `(r, g)` chromaticity (`R/(R+G+B)`, `G/(R+G+B)`) of some pixels: the colour without its
-/// brightness, which falls with distance.
+/// The mean `(r, g)` chromaticity (`R/(R+G+B)`, `G/(R+G+B)`, `hri-vision`'s [`ColourSpace::Chromaticity`]
+/// without its brightness, which falls with distance) of some pixels.
 pub fn mean_chromaticity(pixels: impl Iterator<Item = [u8; 3]>) -> [f64; 2] {
     let (mut sum, mut n) = ([0.0; 2], 0usize);
     for p in pixels {
-        let [r, g, b] = p.map(f64::from);
-        let t = (r + g + b).max(1.0);
-        sum[0] += r / t;
-        sum[1] += g / t;
+        let [r, g, _] = ColourSpace::Chromaticity.convert(p);
+        sum[0] += r;
+        sum[1] += g;
         n += 1;
     }
     sum.map(|v| v / n.max(1) as f64)
@@ -297,14 +300,13 @@ pub fn calibrate(
             })
             .collect()
     };
-    let names = ["colour", "size"];
-    let outcomes: [&[&str]; 2] = [&COLOUR_OUTCOMES, &SIZE_OUTCOMES];
+    let outcomes = OUTCOMES;
     let models = OperatorModels {
         hypotheses: HYPOTHESES.map(String::from).to_vec(),
         target: 0,
         operators: (0..2)
             .map(|k| Operator {
-                name: names[k].into(),
+                name: OPERATORS[k].into(),
                 cost_s: params.operator_costs_s[k],
                 outcomes: outcomes[k].iter().map(|s| s.to_string()).collect(),
                 confusion: normalise(&counts[k]),
@@ -430,7 +432,7 @@ fn run_ll(
                 used |= 1 << k;
                 let o = ctx.run(k, frame, blob);
                 ll.update(&mut belief, k, o)?;
-                ran.push(if k == 0 { ("colour", COLOUR_OUTCOMES[o]) } else { ("size", SIZE_OUTCOMES[o]) });
+                ran.push((OPERATORS[k], OUTCOMES[k][o]));
             }
             Err(_) => break (0..belief.len()).max_by(|&i, &j| belief[i].total_cmp(&belief[j])).unwrap_or(2),
             Ok(d) => break d,

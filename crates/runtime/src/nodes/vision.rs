@@ -107,6 +107,13 @@ pub struct ImageAnalysis {
     pub summary: Option<String>,
 }
 
+impl ImageAnalysis {
+    /// Nothing found, nothing examined.
+    fn nothing() -> Self {
+        ImageAnalysis { detection: None, rois: Vec::new(), report: None, summary: None }
+    }
+}
+
 /// The upper half of an image: walls and ceiling, whatever the robot faces.
 fn upper_half(frame: &Frame) -> Frame {
     Frame {
@@ -338,17 +345,28 @@ impl VisionNode {
     /// Analyses one camera image: the target's detection in it, if any, the ROIs examined, and what the
     /// IL and LL policies did. An image of another size than the camera's is ignored (no detection).
     pub fn analyse_image(&mut self, img: &ImageMsg) -> Result<ImageAnalysis> {
-        let none = ImageAnalysis { detection: None, rois: Vec::new(), report: None, summary: None };
+        match self.camera_frame(img) {
+            Some(frame) => self.analyse_frame(&frame, img.id, img.yaw_offset),
+            None => Ok(ImageAnalysis::nothing()),
+        }
+    }
+
+    /// The image's pixels, when it is one of the camera's (its size).
+    fn camera_frame(&self, img: &ImageMsg) -> Option<Frame> {
         let cam = &self.params.camera;
         let (w, h) = (img.width as usize, img.height as usize);
-        if w != cam.width || h != cam.height || img.rgb.len() != w * h * 3 {
-            return Ok(none);
-        }
-        let frame = Frame {
+        (w == cam.width && h == cam.height && img.rgb.len() == w * h * 3).then(|| Frame {
             width: w,
             height: h,
             pixels: img.rgb.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
-        };
+        })
+    }
+
+    /// [`VisionNode::analyse_image`] on a camera frame (image `id`, taken at `yaw_offset` from the heading).
+    fn analyse_frame(&mut self, frame: &Frame, id: u64, yaw_offset: f64) -> Result<ImageAnalysis> {
+        let none = ImageAnalysis::nothing();
+        let cam = &self.params.camera;
+        let (w, h) = (frame.width, frame.height);
         let lut = &self.luts[self.current];
         let mask: Vec<bool> = frame.pixels.iter().map(|p| lut.label(*p) == OBJECT).collect();
         let roi_of = |b: &Blob| Roi {
@@ -371,7 +389,7 @@ impl VisionNode {
                 all.pixels.push(i);
             }
             let n = total as f64;
-            let detection = self.locate(&all, img.yaw_offset, n / (n + self.params.min_target_pixels as f64));
+            let detection = self.locate(&all, yaw_offset, n / (n + self.params.min_target_pixels as f64));
             return Ok(ImageAnalysis { detection, rois: vec![roi_of(&all)], ..none });
         }
         let areas = roi_analysis::blobs(&mask, w, h, self.params.hierarchy.min_pixels);
@@ -381,9 +399,9 @@ impl VisionNode {
         let (camera, target, reference) = (cam.clone(), self.target.clone(), self.references[self.current]);
         let ctx = OperatorContext { camera: &camera, target: &target, reference };
         let Some(hierarchy) = self.hierarchy.as_mut() else { return Ok(none) };
-        let report = hierarchy.analyse(&ctx, &frame, &areas)?;
+        let report = hierarchy.analyse(&ctx, frame, &areas)?;
         let rois: Vec<Roi> = report.analysed.iter().map(|r| roi_of(&areas[r.roi])).collect();
-        let mut line = format!("image {}: {} ROI(s)", img.id, areas.len());
+        let mut line = format!("image {id}: {} ROI(s)", areas.len());
         for r in &report.analysed {
             let ran: Vec<String> = r.ran.iter().map(|(op, o)| format!("{op} {o}")).collect();
             line += &format!("; ROI {}: {} -> {}", r.roi + 1, ran.join(", "), r.declared);
@@ -391,7 +409,7 @@ impl VisionNode {
         let detection = match report.declared {
             Some((i, p)) => {
                 line += &format!("; the {} is ROI {} ({p:.2})", self.target.class, i + 1);
-                self.locate(&areas[i], img.yaw_offset, p)
+                self.locate(&areas[i], yaw_offset, p)
             }
             None => {
                 line += &format!("; no {} here", self.target.class);
@@ -446,22 +464,17 @@ impl Node for VisionNode {
 
     fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
         let Message::Image(img) = msg else { return Ok(()) };
-        let cam = &self.params.camera;
-        if self.params.adapt_to_light
-            && img.width as usize == cam.width
-            && img.height as usize == cam.height
-            && img.rgb.len() == cam.width * cam.height * 3
+        // One conversion of the pixels for the light watch and the analysis.
+        let frame = self.camera_frame(img);
+        if let (true, Some(frame)) = (self.params.adapt_to_light, &frame)
+            && let Some(what) = self.watch_light(frame)?
         {
-            let frame = Frame {
-                width: cam.width,
-                height: cam.height,
-                pixels: img.rgb.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
-            };
-            if let Some(what) = self.watch_light(&frame)? {
-                ctx.log(what);
-            }
+            ctx.log(what);
         }
-        let ImageAnalysis { detection, rois, summary, .. } = self.analyse_image(img)?;
+        let ImageAnalysis { detection, rois, summary, .. } = match &frame {
+            Some(frame) => self.analyse_frame(frame, img.id, img.yaw_offset)?,
+            None => ImageAnalysis::nothing(),
+        };
         if let Some(line) = summary {
             ctx.log(line);
         }
