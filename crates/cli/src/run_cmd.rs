@@ -238,7 +238,8 @@ fn ros2_bridge(
     let inc: Vec<&str> = incoming.iter().map(String::as_str).collect();
     let params = hri_ros2::dds::DdsParams { domain, loopback_only: true };
     let bridge = hri_ros2::dds::DdsBridge::new(&params, &out, &inc, hri_runtime::msg::Time(100_000))
-        .context("starting the ROS 2 bridge")?;
+        .context("starting the ROS 2 bridge")?
+        .announcing(ros_nodes(nodes.iter().map(|n| (n.name(), n.interface()))))?;
     Ok((bridge, outgoing.len(), incoming))
 }
 
@@ -506,6 +507,20 @@ fn bridge_topics(iface: &hri_runtime::Interface) -> (Vec<String>, Vec<String>) {
     (outgoing, incoming)
 }
 
+/// The runtime nodes as ROS 2 tools should list them (`ros2 node list`), each with its topics and, like
+/// every ROS node, `rosout`.
+fn ros_nodes<'a>(
+    nodes: impl IntoIterator<Item = (&'a str, hri_runtime::Interface)>,
+) -> Vec<hri_ros2::dds::RosNode> {
+    nodes
+        .into_iter()
+        .map(|(name, mut iface)| {
+            iface.publishes.push("rosout".into());
+            hri_ros2::dds::RosNode::new(name, &iface)
+        })
+        .collect()
+}
+
 /// A `rosout` line as `hri run` prints it; a closed pipe (`| head`) stops the printing, not the run.
 fn print_log(t: hri_runtime::msg::Time, l: &hri_runtime::msg::LogMsg) {
     let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", t.secs(), l.node, l.text);
@@ -589,6 +604,7 @@ pub fn node(args: &NodeArgs) -> Result<()> {
     let dds = hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true };
     let bridge = hri_ros2::dds::DdsBridge::new(&dds, &out, &inc, hri_runtime::msg::Time(20_000))
         .context("starting the ROS 2 bridge")?
+        .announcing(ros_nodes(chosen.iter().map(|n| (n.name(), n.interface()))))?
         .stopping_on("planner/status")?;
     let bridge = match args.loss {
         Some(p) => bridge.with_loss(
@@ -753,6 +769,10 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     let dds = hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true };
     let recorder = hri_ros2::dds::DdsBridge::new(&dds, &[], &inc, hri_runtime::msg::Time(20_000))
         .context("starting the recorder")?
+        .announcing(ros_nodes([(
+            "hri_recorder",
+            hri_runtime::Interface { subscribes: topics.clone(), ..Default::default() },
+        )]))?
         .stopping_on("planner/status")?;
     let records = std::cell::RefCell::new(Vec::new());
     let outcome = {

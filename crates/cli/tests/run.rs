@@ -200,6 +200,49 @@ fn with_bus_ros2_a_dds_participant_sees_the_robot_and_the_run_is_the_same() {
 }
 
 #[test]
+fn a_ros_2_node_lists_the_robots_nodes_and_receives_its_topics() {
+    // A real ROS 2 node (rclpy on Fast DDS, from scripts/ros2-venv) watching `hri run --bus ros2`.
+    let python = {
+        let out = Command::new(root().join("scripts/ros2-venv")).output().unwrap();
+        assert!(out.status.success(), "scripts/ros2-venv: {}", String::from_utf8_lossy(&out.stderr));
+        PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
+    };
+    let dir = tempdir("bus-rclpy");
+    let robot = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(["run", "--seed", "2", "--bus", "ros2", "--domain", "18", "--realtime", "5", "--out"])
+        .arg(&dir)
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let watcher = Command::new(python)
+        .arg(root().join("scripts/ros2_rclpy_interop.py"))
+        .arg("40")
+        .env("ROS_DOMAIN_ID", "18")
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let done = robot.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&watcher.stdout).to_string();
+    assert!(watcher.status.success(), "rclpy: {text}{}", String::from_utf8_lossy(&watcher.stderr));
+    assert!(done.status.success());
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let map = &lines.iter().find(|v| v["topic"] == "/map").unwrap()["value"];
+    assert_eq!((map["info"]["width"].as_u64(), map["info"]["height"].as_u64()), (Some(240), Some(160)));
+    let graph = &lines.iter().find(|v| v.get("graph").is_some()).unwrap()["graph"];
+    let nodes = graph["nodes"].as_array().unwrap();
+    for n in ["/vs_planner", "/vs_vision", "/amcl", "/move_base", "/map_server", "/sim", "/human"] {
+        assert!(nodes.contains(&serde_json::json!(n)), "{n} not in {nodes:?}");
+    }
+    for (topic, node) in
+        [("/amcl_pose", "amcl"), ("/cmd_vel", "move_base"), ("/map", "map_server"), ("/scan", "sim")]
+    {
+        assert_eq!(graph["publishers"][topic][0]["node"], node, "{topic}: {}", graph["publishers"][topic]);
+    }
+    assert_eq!(graph["topics"]["/v_pack"], serde_json::json!(["hri_msgs/msg/VPack"]));
+}
+
+#[test]
 fn every_node_in_its_own_process_over_dds_finds_the_target() {
     let dir = tempdir("processes");
     let (ok, text) = hri(&[

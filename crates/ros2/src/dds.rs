@@ -1,8 +1,9 @@
 //! The runtime's topics on DDS (pure-Rust `rustdds`, no ROS installation): [`Dds`] holds one participant
 //! with a writer or reader per topic, carrying the CDR bytes of [`crate::encode`] untouched (a raw-payload
 //! adapter, so what goes on the wire is exactly what the interoperability test checked against Cyclone),
-//! with the topic's ROS 2 QoS. [`DdsBridge`] is a runtime node that mirrors bus topics to DDS and brings
-//! DDS topics onto the bus.
+//! with the topic's ROS 2 QoS, and announces the runtime nodes it carries on `ros_discovery_info`
+//! ([`Dds::announce`]) so that ROS 2 tools list them. [`DdsBridge`] is a runtime node that mirrors bus
+//! topics to DDS and brings DDS topics onto the bus.
 
 use std::collections::BTreeMap;
 use std::net::{IpAddr, Ipv4Addr};
@@ -19,7 +20,7 @@ use rustdds::{
     TopicKind,
 };
 
-use crate::{Error, Result, ros_topic};
+use crate::{Error, Result, ros_topic, types};
 
 /// A CDR payload with its encapsulation header, as [`crate::encode`] makes it.
 #[derive(Clone, Debug, PartialEq)]
@@ -117,6 +118,49 @@ fn qos_of(topic: &str) -> Result<QosPolicies> {
         .build())
 }
 
+/// A runtime node as ROS 2 tools see it: its name (`robot2/vs_planner` is node `vs_planner` in namespace
+/// `/robot2`) and the runtime topics it publishes and subscribes to.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RosNode {
+    /// The runtime node's name, a namespace prefix included.
+    pub name: String,
+    /// Topics it publishes.
+    pub publishes: Vec<String>,
+    /// Topics it subscribes to.
+    pub subscribes: Vec<String>,
+}
+
+impl RosNode {
+    /// A node named `name` with a runtime node's interface.
+    pub fn new(name: &str, interface: &Interface) -> RosNode {
+        RosNode {
+            name: name.to_string(),
+            publishes: interface.publishes.clone(),
+            subscribes: interface.subscribes.clone(),
+        }
+    }
+
+    /// (namespace, name) as ROS 2 writes them: `("/robot2", "vs_planner")`, `("/", "amcl")`. Characters a
+    /// ROS name may not hold become `_`.
+    pub fn ros_name(&self) -> (String, String) {
+        let clean = |s: &str| -> String {
+            s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect()
+        };
+        match self.name.rsplit_once('/') {
+            Some((ns, name)) => {
+                let ns: Vec<String> = ns.split('/').filter(|p| !p.is_empty()).map(clean).collect();
+                (format!("/{}", ns.join("/")), clean(name))
+            }
+            None => ("/".to_string(), clean(&self.name)),
+        }
+    }
+}
+
+/// The DDS topic where ROS 2 participants say which nodes they host (no `rt/` prefix).
+pub const ROS_DISCOVERY_INFO: &str = "ros_discovery_info";
+/// Its type.
+pub const PARTICIPANT_ENTITIES_INFO: &str = "rmw_dds_common::msg::dds_::ParticipantEntitiesInfo_";
+
 /// One DDS participant with a writer or a reader per runtime topic.
 pub struct Dds {
     participant: DomainParticipant,
@@ -124,6 +168,8 @@ pub struct Dds {
     subscriber: rustdds::Subscriber,
     writers: BTreeMap<String, DataWriter<Payload, RawCdr>>,
     readers: BTreeMap<String, DataReader<Payload, RawCdr>>,
+    /// The `ros_discovery_info` writer and the nodes it announces, once [`Dds::announce`] was called.
+    graph: Option<(DataWriter<Payload, RawCdr>, Vec<RosNode>)>,
 }
 
 impl Dds {
@@ -138,7 +184,82 @@ impl Dds {
         let publisher = participant.create_publisher(&qos).map_err(|e| dds_err("creating a publisher", e))?;
         let subscriber =
             participant.create_subscriber(&qos).map_err(|e| dds_err("creating a subscriber", e))?;
-        Ok(Dds { participant, publisher, subscriber, writers: BTreeMap::new(), readers: BTreeMap::new() })
+        Ok(Dds {
+            participant,
+            publisher,
+            subscriber,
+            writers: BTreeMap::new(),
+            readers: BTreeMap::new(),
+            graph: None,
+        })
+    }
+
+    /// Tells ROS 2 which nodes this participant hosts, as an rmw implementation does on
+    /// `ros_discovery_info` (reliable, transient local, keep last 1): each node with the GUIDs of the
+    /// writers of the topics it publishes and the readers of the topics it subscribes to. Without this, ROS 2
+    /// tools list our topics but no node (`ros2 node list` is empty, a publisher's node is unknown).
+    /// Announced again whenever a writer or reader is added.
+    pub fn announce(&mut self, nodes: Vec<RosNode>) -> Result<()> {
+        if self.graph.is_none() {
+            let qos = QosPolicyBuilder::new()
+                .reliability(Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(0) })
+                .durability(Durability::TransientLocal)
+                .history(History::KeepLast { depth: 1 })
+                .build();
+            let topic = self
+                .participant
+                .create_topic(
+                    ROS_DISCOVERY_INFO.to_string(),
+                    PARTICIPANT_ENTITIES_INFO.to_string(),
+                    &qos,
+                    TopicKind::NoKey,
+                )
+                .map_err(|e| dds_err("creating topic ros_discovery_info", e))?;
+            let w = self
+                .publisher
+                .create_datawriter_no_key::<Payload, RawCdr>(&topic, Some(qos))
+                .map_err(|e| dds_err("creating the ros_discovery_info writer", e))?;
+            self.graph = Some((w, nodes));
+        } else if let Some((_, known)) = &mut self.graph {
+            *known = nodes;
+        }
+        self.publish_graph()
+    }
+
+    /// The `ros_discovery_info` sample for the announced nodes.
+    pub fn participant_info(&self) -> types::ParticipantEntitiesInfo {
+        let gid = |g: rustdds::GUID| types::Gid { data: g.to_bytes() };
+        let nodes = self.graph.as_ref().map(|(_, n)| n.as_slice()).unwrap_or_default();
+        let node_entities_info_seq = nodes
+            .iter()
+            .map(|n| {
+                let (node_namespace, node_name) = n.ros_name();
+                let writer_gid_seq = n
+                    .publishes
+                    .iter()
+                    .filter_map(|t| self.writers.get(t))
+                    .map(|w| gid(rustdds::RTPSEntity::guid(w)))
+                    .collect();
+                let reader_gid_seq = n
+                    .subscribes
+                    .iter()
+                    .filter_map(|t| self.readers.get(t))
+                    .map(|r| gid(rustdds::RTPSEntity::guid(r)))
+                    .collect();
+                types::NodeEntitiesInfo { node_namespace, node_name, reader_gid_seq, writer_gid_seq }
+            })
+            .collect();
+        types::ParticipantEntitiesInfo {
+            gid: gid(rustdds::RTPSEntity::guid(&self.participant)),
+            node_entities_info_seq,
+        }
+    }
+
+    fn publish_graph(&self) -> Result<()> {
+        let Some((w, _)) = &self.graph else { return Ok(()) };
+        let bytes = cdr::serialize::<_, _, cdr::CdrLe>(&self.participant_info(), cdr::Infinite)
+            .map_err(|e| dds_err("encoding ros_discovery_info", e))?;
+        w.write(Payload(bytes), None).map_err(|e| dds_err("writing ros_discovery_info", e))
     }
 
     fn topic(&self, topic: &str) -> Result<(rustdds::Topic, QosPolicies)> {
@@ -160,6 +281,7 @@ impl Dds {
                 .create_datawriter_no_key::<Payload, RawCdr>(&t, Some(qos))
                 .map_err(|e| dds_err(&format!("creating a writer for {topic}"), e))?;
             self.writers.insert(topic.to_string(), w);
+            self.publish_graph()?;
         }
         Ok(())
     }
@@ -173,6 +295,7 @@ impl Dds {
                 .create_datareader_no_key::<Payload, RawCdr>(&t, Some(qos))
                 .map_err(|e| dds_err(&format!("creating a reader for {topic}"), e))?;
             self.readers.insert(topic.to_string(), r);
+            self.publish_graph()?;
         }
         Ok(())
     }
@@ -274,6 +397,13 @@ impl DdsBridge {
     pub fn with_loss(mut self, suffix: &str, p: f64, seed: u64) -> DdsBridge {
         self.loss = Some((suffix.to_string(), p.clamp(0.0, 1.0), seed));
         self
+    }
+
+    /// Announces `nodes` to ROS 2 ([`Dds::announce`]), so that `ros2 node list` shows them and each of
+    /// their topics' publishers and subscribers is attributed to its node.
+    pub fn announcing(mut self, nodes: Vec<RosNode>) -> Result<DdsBridge> {
+        self.dds.announce(nodes)?;
+        Ok(self)
     }
 
     /// Ends the run when a message arrives from DDS on `topic` (passed onto the bus first when `topic` is
@@ -380,4 +510,45 @@ impl Node for DdsBridge {
 
 fn bridge_err(e: Error) -> hri_runtime::Error {
     hri_runtime::Error::Param { field: "ros2_bridge", message: e.to_string() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn node_names_split_into_a_ros_namespace_and_a_clean_name() {
+        let name = |n: &str| RosNode { name: n.into(), ..RosNode::default() }.ros_name();
+        assert_eq!(name("amcl"), ("/".into(), "amcl".into()));
+        assert_eq!(name("robot2/vs_planner"), ("/robot2".into(), "vs_planner".into()));
+        assert_eq!(name("a/b/c-d"), ("/a/b".into(), "c_d".into()));
+        assert_eq!(name("/x"), ("/".into(), "x".into()));
+    }
+
+    #[test]
+    fn the_announced_graph_lists_each_nodes_writers_and_readers_by_guid() {
+        let mut dds = Dds::new(&DdsParams { domain: 41, loopback_only: true }).unwrap();
+        dds.advertise("cmd_vel").unwrap();
+        dds.subscribe("scan").unwrap();
+        let iface = Interface {
+            publishes: vec!["cmd_vel".into(), "internal".into()],
+            subscribes: vec!["scan".into()],
+            period: None,
+        };
+        dds.announce(vec![
+            RosNode::new("robot1/move_base", &iface),
+            RosNode::new("idle", &Interface::default()),
+        ])
+        .unwrap();
+        let info = dds.participant_info();
+        let guid = |g: rustdds::GUID| types::Gid { data: g.to_bytes() };
+        assert_eq!(info.gid, guid(rustdds::RTPSEntity::guid(&dds.participant)));
+        let [mb, idle] = info.node_entities_info_seq.as_slice() else { panic!("{info:?}") };
+        assert_eq!((mb.node_namespace.as_str(), mb.node_name.as_str()), ("/robot1", "move_base"));
+        assert_eq!(mb.writer_gid_seq, vec![guid(rustdds::RTPSEntity::guid(&dds.writers["cmd_vel"]))]);
+        assert_eq!(mb.reader_gid_seq, vec![guid(rustdds::RTPSEntity::guid(&dds.readers["scan"]))]);
+        assert!(idle.writer_gid_seq.is_empty() && idle.reader_gid_seq.is_empty());
+        // Every writer's GUID shares the participant's prefix, as DDS requires.
+        assert_eq!(mb.writer_gid_seq[0].data[..12], info.gid.data[..12]);
+    }
 }

@@ -367,3 +367,28 @@ pub struct MissionStatus {
     #[serde(deserialize_with = "cdr_string")]
     pub reason: String,
 }
+
+/// `rmw_dds_common/Gid`: a DDS entity's GUID (12-byte prefix, 4-byte entity id).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Gid {
+    pub data: [u8; 16],
+}
+
+/// `rmw_dds_common/NodeEntitiesInfo`: one ROS node and the DDS readers and writers that carry its topics.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct NodeEntitiesInfo {
+    #[serde(deserialize_with = "cdr_string")]
+    pub node_namespace: String,
+    #[serde(deserialize_with = "cdr_string")]
+    pub node_name: String,
+    pub reader_gid_seq: Vec<Gid>,
+    pub writer_gid_seq: Vec<Gid>,
+}
+
+/// `rmw_dds_common/ParticipantEntitiesInfo` (DDS topic `ros_discovery_info`): the ROS nodes a participant
+/// hosts. ROS 2 tools (`ros2 node list`, `get_publishers_info_by_topic`) learn node names from it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ParticipantEntitiesInfo {
+    pub gid: Gid,
+    pub node_entities_info_seq: Vec<NodeEntitiesInfo>,
+}
