@@ -263,8 +263,8 @@ class MissionStatus(IdlStruct, typename="hri_msgs::msg::dds_::MissionStatus_"):
 
 TYPES = {cls.__idl_typename__: cls for cls in [Twist, OccupancyGrid, LaserScan, Image, Odometry,
                                                 PoseWithCovarianceStamped, VPack, Belief, HumanQuery,
-                                                HumanAnswer, MoveResult, Goal, Log, TFMessage, Capture,
-                                                Door, MissionStatus]}
+                                                HumanAnswer, MoveResult, Goal, PoseStamped, Log, TFMessage,
+                                                Capture, Door, MissionStatus]}
 
 
 def f32(x):

@@ -1,13 +1,15 @@
 """The other side of hri-ros2's ROS 2 test: a real ROS 2 node (rclpy on rmw_fastrtps_cpp, eProsima Fast DDS,
 installed from the ROS 2 wheels by scripts/ros2-venv), a third implementation beside rustdds and Cyclone.
 
-Usage: ros2_rclpy_interop.py SECONDS. On loopback only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; the tests
+Usage: ros2_rclpy_interop.py SECONDS [--goal X Y]. On loopback only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; the tests
 also run in a private network namespace), the node `hri_interop_check`:
 - subscribes, with ROS 2's usual QoS for each, to /cmd_vel (geometry_msgs/Twist), /map
   (nav_msgs/OccupancyGrid, reliable + transient local: the map must arrive although it was published
   before this node started), /scan (sensor_msgs/LaserScan, best effort) and /amcl_pose
   (geometry_msgs/PoseWithCovarianceStamped): what hri-ros2 publishes;
 - publishes the samples below on /test/cmd_vel, /test/map and /test/amcl_pose every 0.2 s;
+- with --goal, sends one goal on /goal_pose (geometry_msgs/PoseStamped in frame map, as RViz's "2D Goal
+  Pose" does) once a subscriber has matched;
 - reads the ROS graph as `ros2 topic list -t` and `ros2 node list` would (topic names and types, node
   names, and for each of our topics the node and QoS of its publisher).
 It stops when it has received one sample of each and a line arrives on stdin (the other side saying it has
@@ -25,7 +27,7 @@ os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 import rclpy  # noqa: E402
-from geometry_msgs.msg import PoseWithCovarianceStamped, Twist  # noqa: E402
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist  # noqa: E402
 from nav_msgs.msg import OccupancyGrid  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, QoSProfile, ReliabilityPolicy,  # noqa: E402
@@ -74,16 +76,25 @@ def qos_text(q):
 
 def main():
     limit = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
+    goal = [float(v) for v in sys.argv[sys.argv.index("--goal") + 1:][:2]] if "--goal" in sys.argv else None
     rclpy.init()
     node = Node("hri_interop_check")
     got = {}
     for name, (cls, qos) in OURS.items():
         node.create_subscription(cls, name, lambda m, name=name: got.setdefault(name, m), qos)
     writers = [(node.create_publisher(cls, name, qos), value) for name, (cls, value, qos) in samples().items()]
+    goal_writer = node.create_publisher(PoseStamped, "/goal_pose", 10) if goal else None
     done_at, start, peer_done = None, time.time(), False
     while time.time() - start < limit:
         for w, value in writers:
             w.publish(value)
+        if goal_writer is not None and goal_writer.get_subscription_count() > 0:
+            g = PoseStamped()
+            g.header.frame_id, g.header.stamp = "map", node.get_clock().now().to_msg()
+            g.pose.position.x, g.pose.position.y, g.pose.orientation.w = goal[0], goal[1], 1.0
+            goal_writer.publish(g)
+            print(json.dumps({"goal_sent": goal}))
+            goal_writer = None
         end = time.time() + 0.2
         while time.time() < end:
             rclpy.spin_once(node, timeout_sec=0.05)

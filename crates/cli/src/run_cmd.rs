@@ -39,8 +39,9 @@ pub enum BusKind {
     /// The in-process bus only.
     Inproc,
     /// The in-process bus, every bridged topic mirrored to ROS 2 over DDS (`rt/<topic>`, ROS 2 types and
-    /// QoS; loopback only) and `navigation_goals` taken from DDS, so a ROS 2 system sees the robot and can
-    /// send it goals.
+    /// QoS; loopback only) and `navigation_goals` taken from DDS, as well as `goal_pose`
+    /// (`geometry_msgs/PoseStamped` in the map frame, what RViz's "2D Goal Pose" sends), so a ROS 2 system
+    /// sees the robot and can send it goals.
     Ros2,
 }
 
@@ -169,7 +170,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if args.bus == BusKind::Ros2 {
         let bridge = ros2_bridge(&world, &params, args.world.seed, args.domain)?;
         println!(
-            "ROS 2 over DDS (domain {}, loopback): {} topics published as rt/<topic>, {} taken from DDS",
+            "ROS 2 over DDS (domain {}, loopback): {} topics published as rt/<topic>, {} taken from DDS (and goal_pose: geometry_msgs/PoseStamped goals, as RViz sends)",
             args.domain,
             bridge.1,
             bridge.2.join(", ")
@@ -240,6 +241,7 @@ fn ros2_bridge(
     let bridge = hri_ros2::dds::DdsBridge::new(&params, &out, &inc, hri_runtime::msg::Time(100_000))
         .context("starting the ROS 2 bridge")?
         .announcing(ros_nodes(nodes.iter().map(|n| (n.name(), n.interface()))))?;
+    let bridge = with_goal_poses(bridge, &incoming)?;
     Ok((bridge, outgoing.len(), incoming))
 }
 
@@ -507,6 +509,20 @@ fn bridge_topics(iface: &hri_runtime::Interface) -> (Vec<String>, Vec<String>) {
     (outgoing, incoming)
 }
 
+/// Goals a ROS 2 user sets (RViz's "2D Goal Pose" on `goal_pose`, a robot's `robotK/goal_pose` in a team)
+/// reach the `navigation_goals` this bridge brings in.
+fn with_goal_poses(
+    mut bridge: hri_ros2::dds::DdsBridge,
+    incoming: &[String],
+) -> Result<hri_ros2::dds::DdsBridge> {
+    for t in incoming {
+        if let Some(ns) = t.strip_suffix("navigation_goals") {
+            bridge = bridge.bringing_in_as(&format!("{ns}goal_pose"), t)?;
+        }
+    }
+    Ok(bridge)
+}
+
 /// The runtime nodes as ROS 2 tools should list them (`ros2 node list`), each with its topics and, like
 /// every ROS node, `rosout`.
 fn ros_nodes<'a>(
@@ -606,6 +622,7 @@ pub fn node(args: &NodeArgs) -> Result<()> {
         .context("starting the ROS 2 bridge")?
         .announcing(ros_nodes(chosen.iter().map(|n| (n.name(), n.interface()))))?
         .stopping_on("planner/status")?;
+    let bridge = with_goal_poses(bridge, &incoming)?;
     let bridge = match args.loss {
         Some(p) => bridge.with_loss(
             "belief",

@@ -200,8 +200,9 @@ fn with_bus_ros2_a_dds_participant_sees_the_robot_and_the_run_is_the_same() {
 }
 
 #[test]
-fn a_ros_2_node_lists_the_robots_nodes_and_receives_its_topics() {
-    // A real ROS 2 node (rclpy on Fast DDS, from scripts/ros2-venv) watching `hri run --bus ros2`.
+fn a_ros_2_node_lists_the_robots_nodes_receives_its_topics_and_sends_it_a_goal() {
+    // A real ROS 2 node (rclpy on Fast DDS, from scripts/ros2-venv) watching `hri run --bus ros2`, and
+    // setting a goal as RViz does.
     let python = {
         let out = Command::new(root().join("scripts/ros2-venv")).output().unwrap();
         assert!(out.status.success(), "scripts/ros2-venv: {}", String::from_utf8_lossy(&out.stderr));
@@ -212,20 +213,24 @@ fn a_ros_2_node_lists_the_robots_nodes_and_receives_its_topics() {
         .current_dir(root())
         .args(["run", "--seed", "2", "--bus", "ros2", "--domain", "18", "--realtime", "5", "--out"])
         .arg(&dir)
-        .stdout(Stdio::null())
+        .stdout(Stdio::piped())
         .spawn()
         .unwrap();
+    let robot = std::thread::spawn(move || robot.wait_with_output());
     let watcher = Command::new(python)
         .arg(root().join("scripts/ros2_rclpy_interop.py"))
-        .arg("40")
+        .args(["40", "--goal", "2.0", "3.0"])
         .env("ROS_DOMAIN_ID", "18")
         .stdin(Stdio::null())
         .output()
         .unwrap();
-    let done = robot.wait_with_output().unwrap();
+    let done = robot.join().unwrap().unwrap();
     let text = String::from_utf8_lossy(&watcher.stdout).to_string();
     assert!(watcher.status.success(), "rclpy: {text}{}", String::from_utf8_lossy(&watcher.stderr));
     assert!(done.status.success());
+    let log = String::from_utf8_lossy(&done.stdout);
+    assert!(text.contains("goal_sent"), "{text}");
+    assert!(log.contains("goal_pose calls the robot to (2.0, 3.0)"), "{log}");
     let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     let map = &lines.iter().find(|v| v["topic"] == "/map").unwrap()["value"];
     assert_eq!((map["info"]["width"].as_u64(), map["info"]["height"].as_u64()), (Some(240), Some(160)));

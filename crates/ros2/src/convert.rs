@@ -34,6 +34,7 @@ pub const BRIDGED: &[(&str, &str)] = &[
     ("cmd_vel", "geometry_msgs::msg::dds_::Twist_"),
     ("move_base/goal", "hri_msgs::msg::dds_::Goal_"),
     ("navigation_goals", "hri_msgs::msg::dds_::Goal_"),
+    ("goal_pose", "geometry_msgs::msg::dds_::PoseStamped_"),
     ("move_base/result", "hri_msgs::msg::dds_::MoveResult_"),
     ("v_pack", "hri_msgs::msg::dds_::VPack_"),
     ("camera/image", "sensor_msgs::msg::dds_::Image_"),
@@ -176,6 +177,10 @@ pub fn encode(topic: &str, msg: &Message, t: Time) -> Result<Vec<u8>> {
         ("move_base/goal" | "navigation_goals", Message::Goal(g)) => {
             let pose = ros::PoseStamped { header: header(t, "map"), pose: pose(g.pose) };
             cdr(topic, ty, &ros::Goal { id: g.id, pose, sender: g.from.clone() })
+        }
+        // A bare pose: the id and sender do not travel (decode makes them from the stamp and the topic).
+        ("goal_pose", Message::Goal(g)) => {
+            cdr(topic, ty, &ros::PoseStamped { header: header(t, "map"), pose: pose(g.pose) })
         }
         ("move_base/result", Message::GoalResult(r)) => {
             let (status, reason) = match &r.result {
@@ -368,6 +373,19 @@ pub fn decode(topic: &str, bytes: &[u8]) -> Result<Message> {
         "move_base/goal" | "navigation_goals" => {
             let g: ros::Goal = uncdr(topic, ty, bytes)?;
             Message::Goal(Goal { id: g.id, pose: pose2(&g.pose.pose), from: g.sender })
+        }
+        "goal_pose" => {
+            let p: ros::PoseStamped = uncdr(topic, ty, bytes)?;
+            if !p.header.frame_id.is_empty() && p.header.frame_id != "map" {
+                return Err(value(format!(
+                    "a goal in frame `{}`: send goals in the `map` frame",
+                    p.header.frame_id
+                )));
+            }
+            // The stamp in microseconds is the goal's id (RViz stamps each goal with the time it was set).
+            let id = u64::from(p.header.stamp.sec.max(0) as u32) * 1_000_000
+                + u64::from(p.header.stamp.nanosec / 1000);
+            Message::Goal(Goal { id, pose: pose2(&p.pose), from: "goal_pose".into() })
         }
         "move_base/result" => {
             let r: ros::MoveResult = uncdr(topic, ty, bytes)?;

@@ -336,6 +336,8 @@ pub struct DdsBridge {
     dds: Dds,
     outgoing: Vec<String>,
     incoming: Vec<String>,
+    /// DDS topics brought onto the bus under another name (`goal_pose` as `navigation_goals`).
+    renamed: Vec<(String, String)>,
     period: Time,
     stop_on: Vec<String>,
     loss: Option<(String, f64, u64)>,
@@ -382,6 +384,7 @@ impl DdsBridge {
             dds,
             outgoing: outgoing.iter().map(|s| s.to_string()).collect(),
             incoming: incoming.iter().map(|s| s.to_string()).collect(),
+            renamed: Vec::new(),
             period,
             stop_on: Vec::new(),
             loss: None,
@@ -397,6 +400,25 @@ impl DdsBridge {
     pub fn with_loss(mut self, suffix: &str, p: f64, seed: u64) -> DdsBridge {
         self.loss = Some((suffix.to_string(), p.clamp(0.0, 1.0), seed));
         self
+    }
+
+    /// Brings what arrives on DDS topic `dds_topic` onto the bus as `bus_topic` (same message kind): how
+    /// a goal a ROS 2 user sets in RViz (`goal_pose`, a `geometry_msgs/PoseStamped`) reaches the robot's
+    /// `navigation_goals`.
+    pub fn bringing_in_as(mut self, dds_topic: &str, bus_topic: &str) -> Result<DdsBridge> {
+        let (a, b) = (hri_runtime::msg::topic_spec(dds_topic), hri_runtime::msg::topic_spec(bus_topic));
+        match (a, b) {
+            (Ok(a), Ok(b)) if a.kind == b.kind => {}
+            _ => {
+                return Err(Error::Value {
+                    topic: dds_topic.to_string(),
+                    message: format!("cannot bring it in as `{bus_topic}`: not the same kind of message"),
+                });
+            }
+        }
+        self.dds.subscribe(dds_topic)?;
+        self.renamed.push((dds_topic.to_string(), bus_topic.to_string()));
+        Ok(self)
     }
 
     /// Announces `nodes` to ROS 2 ([`Dds::announce`]), so that `ros2 node list` shows them and each of
@@ -424,7 +446,14 @@ impl Node for DdsBridge {
     fn interface(&self) -> Interface {
         Interface {
             subscribes: self.outgoing.clone(),
-            publishes: self.incoming.clone(),
+            publishes: self
+                .incoming
+                .iter()
+                .chain(self.renamed.iter().map(|(_, bus)| bus))
+                .cloned()
+                .collect::<std::collections::BTreeSet<_>>()
+                .into_iter()
+                .collect(),
             period: Some(self.period),
         }
     }
@@ -481,6 +510,20 @@ impl Node for DdsBridge {
                 .any(|b| !forget(sent, &(topic.clone(), digest(b))) && crate::decode(&topic, b).is_ok())
             {
                 ctx.stop(format!("{topic} arrived from DDS"));
+            }
+        }
+        for (dds_topic, bus_topic) in self.renamed.clone() {
+            for bytes in self.dds.take_bytes(&dds_topic).map_err(bridge_err)? {
+                match crate::decode(&dds_topic, &bytes) {
+                    Ok(m) => {
+                        remember(
+                            &mut self.injected,
+                            (bus_topic.clone(), digest(format!("{m:?}").as_bytes())),
+                        );
+                        ctx.publish(&bus_topic, m)?;
+                    }
+                    Err(e) => ctx.log(format!("dropped a sample on {dds_topic}: {e}")),
+                }
             }
         }
         for topic in self.incoming.clone() {

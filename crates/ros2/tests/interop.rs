@@ -75,6 +75,15 @@ fn samples() -> Vec<(&'static str, Message)> {
             Message::Goal(Goal { id: 1, pose: Pose2 { x: 0.5, y: 0.5, yaw: 1.57 }, from: "a person".into() }),
         ),
         (
+            "goal_pose",
+            // Decoding makes the id from the stamp the test encodes with (12.345678 s).
+            Message::Goal(Goal {
+                id: 12_345_678,
+                pose: Pose2 { x: -1.5, y: 2.0, yaw: -2.5 },
+                from: "goal_pose".into(),
+            }),
+        ),
+        (
             "v_pack",
             Message::VPack(VPack {
                 image_id: 12,
@@ -163,6 +172,7 @@ fn value_of(type_name: &str, bytes: &[u8]) -> serde_json::Value {
             json_of::<ros::PoseWithCovarianceStamped>(bytes)
         }
         "hri_msgs::msg::dds_::Goal_" => json_of::<ros::Goal>(bytes),
+        "geometry_msgs::msg::dds_::PoseStamped_" => json_of::<ros::PoseStamped>(bytes),
         "hri_msgs::msg::dds_::MoveResult_" => json_of::<ros::MoveResult>(bytes),
         "hri_msgs::msg::dds_::VPack_" => json_of::<ros::VPack>(bytes),
         "sensor_msgs::msg::dds_::Image_" => json_of::<ros::Image>(bytes),

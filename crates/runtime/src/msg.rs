@@ -406,6 +406,9 @@ pub const TOPICS: &[TopicSpec] = &[
     TopicSpec { name: "move_base/goal", kind: MessageKind::Goal, qos: Qos::DEFAULT },
     TopicSpec { name: "move_base/result", kind: MessageKind::GoalResult, qos: Qos::DEFAULT },
     TopicSpec { name: "navigation_goals", kind: MessageKind::Goal, qos: Qos::DEFAULT },
+    // A goal from a ROS 2 tool (RViz's "2D Goal Pose", Nav2's convention); bridges bring it in as
+    // `navigation_goals`.
+    TopicSpec { name: "goal_pose", kind: MessageKind::Goal, qos: Qos::DEFAULT },
     TopicSpec { name: "v_pack", kind: MessageKind::VPack, qos: Qos::DEFAULT },
     TopicSpec { name: "camera/capture", kind: MessageKind::Capture, qos: Qos::DEFAULT },
     TopicSpec { name: "camera/image", kind: MessageKind::Image, qos: Qos::SENSOR },
