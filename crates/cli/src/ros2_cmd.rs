@@ -7,11 +7,18 @@ use clap::Subcommand;
 #[derive(Subcommand, Debug)]
 pub enum Ros2Command {
     /// Message rate and latency of a VPack, a 640x480 image and a 100x100 occupancy grid over DDS on
-    /// loopback, side by side with the in-process bus (ping-pong, one message in flight).
+    /// loopback, side by side with the in-process bus: ping-pong (one message in flight: latency), then a
+    /// one-way stream (up to `--window` unreceived: the rate a subscriber sees).
     Bench {
         /// Round trips per payload and bus.
         #[arg(long, default_value_t = 500)]
         round_trips: usize,
+        /// Messages per payload and bus in the stream.
+        #[arg(long, default_value_t = 2000)]
+        stream: usize,
+        /// At most this many messages sent and not yet received in the stream.
+        #[arg(long, default_value_t = 8)]
+        window: usize,
         /// The DDS domain to use (pick one no other test uses).
         #[arg(long, default_value_t = 42)]
         domain: u16,
@@ -20,7 +27,10 @@ pub enum Ros2Command {
 
 pub fn run(command: Ros2Command) -> Result<()> {
     match command {
-        Ros2Command::Bench { round_trips, domain } => bench(round_trips, domain),
+        Ros2Command::Bench { round_trips, stream, window, domain } => {
+            bench(round_trips, domain)?;
+            bench_stream(stream, window, domain)
+        }
     }
 }
 
@@ -46,6 +56,38 @@ fn bench(n: usize, domain: u16) -> Result<()> {
         }
         if dds.round_trips < n {
             println!("  ({} of {n} DDS pings got no echo within 2 s)", n - dds.round_trips);
+        }
+    }
+    Ok(())
+}
+
+fn bench_stream(n: usize, window: usize, domain: u16) -> Result<()> {
+    use hri_ros2::bench::{bench_payloads, stream_dds, stream_inprocess};
+    anyhow::ensure!(n > 0 && window > 0, "--stream and --window must be at least 1");
+    println!("\none-way stream, {n} messages, at most {window} unreceived (DDS: the topic's ROS 2 QoS)");
+    println!(
+        "{:<22} {:>9}  {:<13} {:>9} {:>12} {:>10}  {:>14}",
+        "payload", "bytes", "bus", "received", "msgs /s", "MB/s", "DDS/in-process"
+    );
+    for (name, topic, msg) in bench_payloads() {
+        let inproc = stream_inprocess(name, topic, &msg, n, window)?;
+        let dds = stream_dds(name, topic, &msg, n, window, domain)?;
+        for r in [&inproc, &dds] {
+            let ratio = if r.bus == "DDS loopback" {
+                format!("{:.3}x rate", r.rate_per_s / inproc.rate_per_s.max(1e-9))
+            } else {
+                String::new()
+            };
+            println!(
+                "{:<22} {:>9}  {:<13} {:>9} {:>12.0} {:>10.1}  {:>14}",
+                r.payload,
+                r.bytes,
+                r.bus,
+                format!("{}/{}", r.received, r.sent),
+                r.rate_per_s,
+                r.mb_per_s,
+                ratio
+            );
         }
     }
     Ok(())

@@ -2,7 +2,10 @@
 //! `VPack`, a 640x480 RGB image and a 100x100 occupancy grid ([`bench_payloads`]). Each is a ping-pong:
 //! one side publishes, the other echoes on a second topic, the first waits for the echo before the next
 //! ping; latency is half the median round trip, the rate is round trips per second with one message in
-//! flight. The DDS pair is two participants in one process (one clock, so no clock skew in the figures).
+//! flight. Then a one-way stream ([`stream_inprocess`], [`stream_dds`]): messages per second a subscriber
+//! receives with up to a window of them sent and not yet received, and how many arrived (on DDS with the
+//! topic's ROS 2 QoS: a best-effort image or a keep-last-1 map may lose some). The DDS pair is two
+//! participants in one process (one clock, so no clock skew in the figures).
 
 use std::time::{Duration, Instant};
 
@@ -219,4 +222,204 @@ pub fn bench_dds(
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     echo.join().map_err(|_| Error::Dds("the echo thread panicked".into()))??;
     Ok(row(payload, bytes, "DDS loopback", trips, total))
+}
+
+/// One row of the streaming table: messages sent one way with up to `window` unacknowledged.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StreamRow {
+    /// The payload.
+    pub payload: String,
+    /// Bytes of its CDR encoding.
+    pub bytes: usize,
+    /// "in-process" or "DDS loopback".
+    pub bus: &'static str,
+    /// Messages sent.
+    pub sent: usize,
+    /// Messages received.
+    pub received: usize,
+    /// Messages received per second, first send to last receipt.
+    pub rate_per_s: f64,
+    /// Payload megabytes received per second.
+    pub mb_per_s: f64,
+}
+
+fn stream_row(
+    payload: &str,
+    bytes: usize,
+    bus: &'static str,
+    sent: usize,
+    received: usize,
+    t: Duration,
+) -> StreamRow {
+    let secs = t.as_secs_f64().max(1e-9);
+    StreamRow {
+        payload: payload.to_string(),
+        bytes,
+        bus,
+        sent,
+        received,
+        rate_per_s: received as f64 / secs,
+        mb_per_s: (received * bytes) as f64 / secs / 1e6,
+    }
+}
+
+/// Sends `n` copies of a message, at most `window` of them not yet acknowledged by [`Counter`].
+struct Streamer {
+    topic: String,
+    msg: Message,
+    n: usize,
+    window: usize,
+    sent: usize,
+}
+
+impl Streamer {
+    fn send(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
+        self.sent += 1;
+        ctx.publish(&format!("stream/{}", self.topic), self.msg.clone())
+    }
+}
+
+impl Node for Streamer {
+    fn name(&self) -> &str {
+        "streamer"
+    }
+    fn interface(&self) -> Interface {
+        Interface {
+            subscribes: vec!["ack/camera/capture".into()],
+            publishes: vec![format!("stream/{}", self.topic)],
+            period: None,
+        }
+    }
+    fn on_start(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
+        while self.sent < self.window.min(self.n) {
+            self.send(ctx)?;
+        }
+        Ok(())
+    }
+    fn on_message(&mut self, ctx: &mut Context, _: &str, _: &Message) -> hri_runtime::Result<()> {
+        if self.sent < self.n { self.send(ctx) } else { Ok(()) }
+    }
+}
+
+/// Counts what [`Streamer`] sends and acknowledges each.
+struct Counter(String, std::rc::Rc<std::cell::Cell<usize>>);
+
+impl Node for Counter {
+    fn name(&self) -> &str {
+        "counter"
+    }
+    fn interface(&self) -> Interface {
+        Interface {
+            subscribes: vec![format!("stream/{}", self.0)],
+            publishes: vec!["ack/camera/capture".into()],
+            period: None,
+        }
+    }
+    fn on_message(&mut self, ctx: &mut Context, _: &str, _: &Message) -> hri_runtime::Result<()> {
+        self.1.set(self.1.get() + 1);
+        ctx.publish(
+            "ack/camera/capture",
+            Message::Capture(hri_runtime::msg::Capture { id: self.1.get() as u64, views: 1 }),
+        )
+    }
+}
+
+/// The in-process streaming row: `n` messages, at most `window` unacknowledged, as [`stream_dds`] sends
+/// them.
+pub fn stream_inprocess(
+    payload: &str,
+    topic: &str,
+    msg: &Message,
+    n: usize,
+    window: usize,
+) -> Result<StreamRow> {
+    let bytes = crate::encode(topic, msg, Time::ZERO)?.len();
+    let count = std::rc::Rc::new(std::cell::Cell::new(0));
+    let start = Instant::now();
+    let mut ex = Executor::new(ExecutorParams::default()).map_err(|e| Error::Dds(e.to_string()))?;
+    let streamer = Streamer { topic: topic.to_string(), msg: msg.clone(), n, window: window.max(1), sent: 0 };
+    ex.add(Box::new(streamer)).map_err(|e| Error::Dds(e.to_string()))?;
+    ex.add(Box::new(Counter(topic.to_string(), count.clone()))).map_err(|e| Error::Dds(e.to_string()))?;
+    ex.run(Time::from_secs(1e6), None).map_err(|e| Error::Dds(e.to_string()))?;
+    Ok(stream_row(payload, bytes, "in-process", n, count.get(), start.elapsed()))
+}
+
+/// The DDS streaming row: `n` messages from one participant to another in `domain` with the topic's QoS,
+/// at most `window` sent and not yet received (a sender waits up to 100 ms for the window to open, then
+/// sends anyway: on a best-effort topic a lost sample must not stall the stream).
+pub fn stream_dds(
+    payload: &str,
+    topic: &str,
+    msg: &Message,
+    n: usize,
+    window: usize,
+    domain: u16,
+) -> Result<StreamRow> {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let encoded = crate::encode(topic, msg, Time::ZERO)?;
+    let bytes = encoded.len();
+    let params = DdsParams { domain, loopback_only: true };
+    let data = format!("stream/{topic}");
+    let mut a = Dds::new(&params)?;
+    a.advertise(&data)?;
+    let received = Arc::new(AtomicUsize::new(0));
+    let stop = Arc::new(AtomicBool::new(false));
+    let last = Arc::new(std::sync::Mutex::new(None::<Instant>));
+    let reader = {
+        let (data, received, stop, last) = (data.clone(), received.clone(), stop.clone(), last.clone());
+        let mut b = Dds::new(&params)?;
+        b.subscribe(&data)?;
+        std::thread::spawn(move || -> Result<()> {
+            while !stop.load(Ordering::Relaxed) {
+                let k = b.take_bytes(&data)?.len();
+                if k > 0 {
+                    received.fetch_add(k, Ordering::Relaxed);
+                    if let Ok(mut l) = last.lock() {
+                        *l = Some(Instant::now());
+                    }
+                } else {
+                    std::thread::sleep(Duration::from_micros(20));
+                }
+            }
+            Ok(())
+        })
+    };
+    // Wait for discovery: send until something arrives, then let the stragglers in before counting.
+    let found = Instant::now();
+    while received.load(Ordering::Relaxed) == 0 {
+        a.publish_bytes(&data, encoded.clone())?;
+        std::thread::sleep(Duration::from_millis(20));
+        if found.elapsed() > Duration::from_secs(20) {
+            stop.store(true, Ordering::Relaxed);
+            return Err(Error::Dds("the reading participant was not discovered in 20 s".into()));
+        }
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let base = received.load(Ordering::Relaxed);
+    let start = Instant::now();
+    for sent in 1..=n {
+        let wait = Instant::now();
+        while sent > window + received.load(Ordering::Relaxed) - base
+            && wait.elapsed() < Duration::from_millis(100)
+        {
+            std::hint::spin_loop();
+        }
+        a.publish_bytes(&data, encoded.clone())?;
+    }
+    // Stragglers: wait until nothing more arrives for 200 ms.
+    let mut seen = received.load(Ordering::Relaxed);
+    loop {
+        std::thread::sleep(Duration::from_millis(200));
+        let now = received.load(Ordering::Relaxed);
+        if now == seen {
+            break;
+        }
+        seen = now;
+    }
+    stop.store(true, Ordering::Relaxed);
+    reader.join().map_err(|_| Error::Dds("the reading thread panicked".into()))??;
+    let got = received.load(Ordering::Relaxed) - base;
+    let end = last.lock().ok().and_then(|l| *l).unwrap_or(start);
+    Ok(stream_row(payload, bytes, "DDS loopback", n, got.min(n), end.saturating_duration_since(start)))
 }

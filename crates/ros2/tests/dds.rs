@@ -141,5 +141,10 @@ fn the_benchmark_measures_every_payload_on_both_buses() {
         assert!(a.latency_us > 0.0 && a.rate_per_s > 0.0 && a.bytes > 200);
         let b = bench_dds(name, topic, &msg, 3, 43, Duration::from_secs(5)).unwrap();
         assert_eq!((b.round_trips, b.bytes), (3, a.bytes), "{name}");
+        let s = hri_ros2::bench::stream_inprocess(name, topic, &msg, 20, 4).unwrap();
+        assert_eq!((s.sent, s.received, s.bytes), (20, 20, a.bytes), "{name}");
+        let d = hri_ros2::bench::stream_dds(name, topic, &msg, 20, 4, 43).unwrap();
+        assert_eq!((d.sent, d.bytes), (20, a.bytes), "{name}");
+        assert!(d.received > 0 && d.received <= 20 && d.rate_per_s > 0.0, "{name}: {d:?}");
     }
 }
