@@ -9,7 +9,7 @@ also run in a private network namespace), the node `hri_interop_check`:
   (geometry_msgs/PoseWithCovarianceStamped): what hri-ros2 publishes;
 - publishes the samples below on /test/cmd_vel, /test/map and /test/amcl_pose every 0.2 s;
 - with --goal, sends one goal on /goal_pose (geometry_msgs/PoseStamped in frame map, as RViz's "2D Goal
-  Pose" does) once a subscriber has matched;
+  Pose" does) once the robot runs (its /amcl_pose arrives) and the subscriber has matched;
 - reads the ROS graph as `ros2 topic list -t` and `ros2 node list` would (topic names and types, node
   names, and for each of our topics the node and QoS of its publisher).
 It stops when it has received one sample of each and a line arrives on stdin (the other side saying it has
@@ -84,11 +84,16 @@ def main():
         node.create_subscription(cls, name, lambda m, name=name: got.setdefault(name, m), qos)
     writers = [(node.create_publisher(cls, name, qos), value) for name, (cls, value, qos) in samples().items()]
     goal_writer = node.create_publisher(PoseStamped, "/goal_pose", 10) if goal else None
-    done_at, start, peer_done = None, time.time(), False
+    done_at, start, peer_done, matched_at = None, time.time(), False, None
     while time.time() - start < limit:
         for w, value in writers:
             w.publish(value)
-        if goal_writer is not None and goal_writer.get_subscription_count() > 0:
+        # Once the robot runs (its pose estimate arrives) and the goal's subscriber has matched for half a
+        # second (a sample written right after matching can be lost: ROS2.md).
+        if goal_writer is not None and goal_writer.get_subscription_count() > 0 and matched_at is None:
+            matched_at = time.time()
+        if (goal_writer is not None and matched_at is not None and time.time() - matched_at > 0.5
+                and "/amcl_pose" in got):
             g = PoseStamped()
             g.header.frame_id, g.header.stamp = "map", node.get_clock().now().to_msg()
             g.pose.position.x, g.pose.position.y, g.pose.orientation.w = goal[0], goal[1], 1.0
@@ -98,7 +103,7 @@ def main():
         end = time.time() + 0.2
         while time.time() < end:
             rclpy.spin_once(node, timeout_sec=0.05)
-        if len(got) == len(OURS) and done_at is None:
+        if len(got) == len(OURS) and goal_writer is None and done_at is None:
             done_at = time.time()
         if not peer_done and select.select([sys.stdin], [], [], 0)[0]:
             peer_done = True

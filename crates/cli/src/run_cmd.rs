@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use hri_runtime::mission::{MissionOutcome, MissionParams, mission_nodes, run_mission_with};
+use hri_runtime::mission::{
+    HlSensorSource, MissionOutcome, MissionParams, measure_hl_sensor, mission_nodes, run_mission_with,
+};
 use hri_runtime::msg::Message;
 use hri_runtime::nodes::Person;
 use hri_runtime::{Executor, ExecutorParams, Record, Recording};
@@ -31,6 +33,16 @@ pub enum Analysis {
     FlatVision,
     /// No images: the HL sensor model draws each analysis from the true target position.
     HlModel,
+}
+
+/// Where the planner's HL sensor rates come from (with camera images).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum HlSensor {
+    /// Measured at start-up through the vision node on 300 rendered captures of the map (about 1.5 s), the
+    /// hand-set rates as a prior.
+    Measured,
+    /// The hand-set rates (detection 0.9/0.8/0.6/0.4 by scene distance, false positives 0.03).
+    HandSet,
 }
 
 /// Where the nodes' messages go.
@@ -61,6 +73,14 @@ pub struct WorldArgs {
     /// `flat-vision` (camera images, no IL/LL), `hl-model` (the HL sensor model, no images).
     #[arg(long, value_enum, default_value_t = Analysis::Vision)]
     pub analysis: Analysis,
+    /// With camera images, where the planner's HL detection and false-positive rates come from:
+    /// `measured` through the vision node at start-up, or `hand-set`.
+    #[arg(long, value_enum, default_value_t = HlSensor::Measured)]
+    pub hl_sensor: HlSensor,
+    /// The HL sensor measurement to use instead of measuring (a `hl_sensor.json` that `hri run` writes):
+    /// how the processes of a distributed run share the parent's one measurement.
+    #[arg(long, value_name = "FILE")]
+    pub hl_sensor_file: Option<PathBuf>,
     /// What the person told the robot before the start: "it is in ROOM" (the prior puts most of the belief
     /// there).
     #[arg(long, value_name = "ROOM")]
@@ -120,6 +140,9 @@ fn load_world(args: &WorldArgs) -> Result<World> {
 fn params_for(args: &WorldArgs, max_seconds: f64, realtime: Option<f64>, world: &World) -> MissionParams {
     let mut p = MissionParams { vision: args.analysis != Analysis::HlModel, ..MissionParams::default() };
     p.vision_params.hierarchy.enabled = args.analysis == Analysis::Vision;
+    if args.hl_sensor == HlSensor::HandSet {
+        p.hl_sensor = HlSensorSource::HandSet;
+    }
     p.planner.max_seconds = max_seconds;
     p.planner.target = world.target_object().class.clone();
     p.planner.told_room = args.told.clone();
@@ -127,6 +150,45 @@ fn params_for(args: &WorldArgs, max_seconds: f64, realtime: Option<f64>, world: 
     p.robots = args.robots;
     p.executor = ExecutorParams { realtime, ..ExecutorParams::default() };
     p
+}
+
+/// `params` with the HL sensor measured now (or read from `--hl-sensor-file`), so that every
+/// `mission_nodes` of this process uses one measurement; says how long measuring took.
+fn with_hl_sensor(args: &WorldArgs, mut params: MissionParams, world: &World) -> Result<MissionParams> {
+    if let Some(file) = &args.hl_sensor_file {
+        let text = std::fs::read_to_string(file)
+            .with_context(|| format!("reading the HL sensor measurement {}", file.display()))?;
+        let cal = serde_json::from_str(&text).with_context(|| {
+            format!(
+                "{}: not an HL sensor measurement (write one with `hri run`: hl_sensor.json)",
+                file.display()
+            )
+        })?;
+        params.hl_sensor = HlSensorSource::Measured(cal);
+        return Ok(params);
+    }
+    if !matches!(params.hl_sensor, HlSensorSource::Measure(_)) || !params.vision {
+        return Ok(params);
+    }
+    let start = std::time::Instant::now();
+    if let Some(cal) = measure_hl_sensor(world, &params, args.seed).context("measuring the HL sensor")? {
+        println!(
+            "HL sensor measured through the vision node on {} rendered captures in {:.1} s (the rates: vs_vision's first line; --hl-sensor hand-set skips this)",
+            cal.captures,
+            start.elapsed().as_secs_f64()
+        );
+        params.hl_sensor = HlSensorSource::Measured(cal);
+    }
+    Ok(params)
+}
+
+/// Writes the measurement in `params` (if any) to `dir/hl_sensor.json`; says where.
+fn write_hl_sensor(dir: &Path, params: &MissionParams) -> Result<Option<PathBuf>> {
+    let HlSensorSource::Measured(cal) = &params.hl_sensor else { return Ok(None) };
+    let path = dir.join("hl_sensor.json");
+    std::fs::write(&path, serde_json::to_string_pretty(cal)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(Some(path))
 }
 
 pub fn run(args: &RunArgs) -> Result<()> {
@@ -137,6 +199,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let mut params = params_for(&args.world, args.max_seconds, args.realtime, &world);
     params.planner.declare_at = args.declare_at;
     params.check().context("--robots, --declare-at, --max-seconds, --target-moves-per-hour")?;
+    let params = with_hl_sensor(&args.world, params, &world)?;
     let target_room = world.target_room(0.0).unwrap_or("?").to_string();
     println!(
         "world {} (seed {}): looking for the {} (it is in {target_room}); {} doors scheduled; {} answers",
@@ -153,6 +216,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     );
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    write_hl_sensor(&dir, &params)?;
     let person = match args.human {
         HumanKind::Simulated => Person::simulated(&world, args.world.seed ^ 0x9e0),
         HumanKind::Terminal => Person::Terminal {
@@ -178,8 +242,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
         extra.push(Box::new(bridge.0));
     }
     let outcome = run_mission_with(&world, &params, args.world.seed, person, extra, &mut print)?;
+    // The report first: a closed pipe (`| head`) must not lose it.
+    write_report(&dir, args, &world, &params, &outcome)?;
     let r = &outcome.report;
-    println!(
+    say(format_args!(
         "\n{}: {:.0} virtual s ({:.1} s of computing), {:.1} m driven, {} scene analyses, {} questions, {} navigation goals ({} arrived), largest localisation error {:.2} m",
         match (r.found, r.declared_point) {
             (true, Some((_, e))) => format!(
@@ -197,13 +263,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
         r.goals.len(),
         r.goals.iter().filter(|g| **g == hri_nav::MoveResult::Arrived).count(),
         r.max_localisation_error_m
-    );
-    write_report(&dir, args, &world, &params, &outcome)?;
-    println!(
+    ));
+    say(format_args!(
         "report: {0}/summary.json, {0}/map.png, {0}/events.jsonl, {0}/recording.jsonl ({1} messages; `hri replay {0}/recording.jsonl` checks it), {0}/graph.svg",
         dir.display(),
         outcome.recording.records.len()
-    );
+    ));
     Ok(())
 }
 
@@ -537,6 +602,11 @@ fn ros_nodes<'a>(
         .collect()
 }
 
+/// Prints a line; a closed pipe (`| head`) ends the printing, not the command.
+fn say(text: std::fmt::Arguments<'_>) {
+    let _ = writeln!(std::io::stdout(), "{text}");
+}
+
 /// A `rosout` line as `hri run` prints it; a closed pipe (`| head`) stops the printing, not the run.
 fn print_log(t: hri_runtime::msg::Time, l: &hri_runtime::msg::LogMsg) {
     let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", t.secs(), l.node, l.text);
@@ -579,6 +649,7 @@ pub fn node(args: &NodeArgs) -> Result<()> {
     let world = load_world(&args.world)?;
     let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime), &world);
     params.planner.declare_at = args.declare_at;
+    let mut params = with_hl_sensor(&args.world, params, &world)?;
     params.executor.epoch_unix_ms = Some(args.epoch.unwrap_or_else(now_unix_ms));
     params.check().context("--realtime, --declare-at, --max-seconds")?;
     let seed = args.world.seed;
@@ -690,6 +761,7 @@ fn node_command(
     unit: &str,
     epoch: u64,
     loss: Option<f64>,
+    hl_sensor: Option<&Path>,
 ) -> std::process::Command {
     let mut cmd = std::process::Command::new(exe);
     cmd.args(["node", unit, "--world"]).arg(&args.world.world);
@@ -699,6 +771,12 @@ fn node_command(
     cmd.args(["--max-seconds", &args.max_seconds.to_string(), "--declare-at", &args.declare_at.to_string()]);
     if let Some(a) = args.world.analysis.to_possible_value() {
         cmd.args(["--analysis", a.get_name()]);
+    }
+    if let Some(s) = args.world.hl_sensor.to_possible_value() {
+        cmd.args(["--hl-sensor", s.get_name()]);
+    }
+    if let Some(f) = hl_sensor {
+        cmd.arg("--hl-sensor-file").arg(f);
     }
     if let Some(t) = &args.world.target {
         cmd.args(["--target", t]);
@@ -723,14 +801,20 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     params.planner.declare_at = args.declare_at;
     params.check().context("--robots, --declare-at, --max-seconds, --realtime, --target-moves-per-hour")?;
     let seed = args.world.seed;
+    // One HL sensor measurement, here, for every process (they read it from the report folder).
+    let mut params = with_hl_sensor(&args.world, params, &world)?;
+    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let hl_file = write_hl_sensor(&dir, &params)?;
     let nodes = mission_nodes(&world, &params, seed, Person::simulated(&world, 0))?;
     // Start in 4 s: time for every process to come up and discover the others.
     let epoch = now_unix_ms() + 4000;
     params.executor.epoch_unix_ms = Some(epoch);
     let exe = std::env::current_exe().context("finding the hri executable")?;
     let children = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let hl = hl_file.as_deref();
     for unit in units {
-        let child = node_command(&exe, args, unit, epoch, loss.filter(|_| unit.starts_with("robot")))
+        let child = node_command(&exe, args, unit, epoch, loss.filter(|_| unit.starts_with("robot")), hl)
             .spawn()
             .with_context(|| format!("starting `hri node {unit}`"))?;
         children.lock().map_err(|_| anyhow::anyhow!("process table poisoned"))?.push((unit.clone(), child));
@@ -743,7 +827,7 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     };
     for f in faults.iter().cloned() {
         let (children, exe) = (children.clone(), exe.clone());
-        let restart = f.restart_at.map(|_| node_command(&exe, args, &f.unit, epoch, loss));
+        let restart = f.restart_at.map(|_| node_command(&exe, args, &f.unit, epoch, loss, hl));
         std::thread::spawn(move || {
             let wait_until = |when: std::time::SystemTime| {
                 if let Ok(d) = when.duration_since(std::time::SystemTime::now()) {

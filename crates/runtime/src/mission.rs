@@ -4,12 +4,14 @@
 //! the messages alone).
 
 use hri_nav::{AmclParams, Cell, MoveBaseParams, MoveResult, Pose2, PoseEstimate};
+use hri_search::SceneMap;
 use hri_sim::camera::{CEILING, FLOOR, OBJECT, WALL, render};
 use hri_sim::{BodyParams, World};
 use serde::{Deserialize, Serialize};
 
 use crate::graph::Graph;
 use crate::msg::{Message, Time};
+use crate::nodes::scene_sensor::{SceneSensorCalibration, SceneSensorParams, measure_scene_sensor};
 use crate::nodes::vision::TargetShape;
 use crate::nodes::{
     AmclNode, DetectorModel, HumanNode, MapServer, MoveBaseNode, Person, Planner, PlannerParams, Simulator,
@@ -40,6 +42,28 @@ pub struct MissionParams {
     pub executor: ExecutorParams,
     /// Robots in the team (each under its namespace `robotK/` when more than one).
     pub robots: usize,
+    /// With `vision`, where the planner's HL detection and false-positive rates come from.
+    #[serde(default)]
+    pub hl_sensor: HlSensorSource,
+}
+
+/// Where the planner's HL sensor rates come from when scenes are analysed from camera images.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HlSensorSource {
+    /// `planner.sensor` as set.
+    HandSet,
+    /// Measured through the vision node on rendered captures of the map
+    /// ([`crate::nodes::scene_sensor`]), `planner.sensor`'s rates as the prior and its range kept.
+    Measure(SceneSensorParams),
+    /// Measured before ([`measure_hl_sensor`]): every process of a distributed run uses one measurement.
+    Measured(SceneSensorCalibration),
+}
+
+impl Default for HlSensorSource {
+    fn default() -> Self {
+        HlSensorSource::Measure(SceneSensorParams::default())
+    }
 }
 
 impl Default for MissionParams {
@@ -54,6 +78,7 @@ impl Default for MissionParams {
             analysis_seconds: 2.0,
             executor: ExecutorParams::default(),
             robots: 1,
+            hl_sensor: HlSensorSource::default(),
         }
     }
 }
@@ -66,6 +91,9 @@ impl MissionParams {
         self.amcl.check()?;
         self.body.check()?;
         self.executor.check()?;
+        if let HlSensorSource::Measure(s) = &self.hl_sensor {
+            s.check()?;
+        }
         if !(1..=8).contains(&self.robots) {
             return Err(crate::param("robots", format!("{}: use 1 to 8 robots", self.robots)));
         }
@@ -140,6 +168,87 @@ pub struct MissionOutcome {
     pub graph: Graph,
 }
 
+/// Images per scene analysis: with the camera, enough views to cover the full turn (the field of view is
+/// 60° by default: six); one with the HL detector model.
+fn views(params: &MissionParams) -> u32 {
+    let fov = params.vision_params.camera.fov;
+    if params.vision { (std::f64::consts::TAU / fov).ceil().clamp(1.0, 16.0) as u32 } else { 1 }
+}
+
+/// The vision node, when scenes are analysed from images: the person shows the robot the target before
+/// the search (a view of it 1 m ahead, labelled by the renderer, teaches the colour models: target, wall,
+/// floor, ceiling); then it measures its operators on rendered views of the map and solves the LL policy
+/// (once; every robot gets the same).
+fn taught_vision(world: &World, params: &MissionParams, seed: u64) -> Result<Option<VisionNode>> {
+    if !params.vision {
+        return Ok(None);
+    }
+    let p = world.start;
+    let mut shown = world.target_object().clone();
+    shown.x = p.x + p.yaw.cos();
+    shown.y = p.y + p.yaw.sin();
+    let cam = &params.vision_params.camera;
+    let (frame, labels) = render(&world.map, cam, p, std::slice::from_ref(&shown), [1.0; 3], seed ^ 0x7eac);
+    let labels: Vec<u8> =
+        labels.into_iter().map(|l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 }).collect();
+    let target = TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
+    let mut vp = params.vision_params.clone();
+    vp.seconds_per_image = params.analysis_seconds / f64::from(views(params));
+    Ok(Some(VisionNode::learn(&frame, &labels, target, vp)?.calibrate(&world.map)?))
+}
+
+/// The HL sensor calibration `params.hl_sensor` asks for, through `vision` (`None`: the hand-set rates).
+fn hl_sensor_of(
+    vision: &VisionNode,
+    world: &World,
+    params: &MissionParams,
+) -> Result<Option<SceneSensorCalibration>> {
+    let planner = &params.planner;
+    match &params.hl_sensor {
+        HlSensorSource::HandSet => Ok(None),
+        HlSensorSource::Measured(cal) => {
+            if cal.sensor.range != planner.sensor.range {
+                return Err(crate::param(
+                    "hl_sensor",
+                    format!(
+                        "a measurement for range {}, the planner's is {}: measure again",
+                        cal.sensor.range, planner.sensor.range
+                    ),
+                ));
+            }
+            Ok(Some(cal.clone()))
+        }
+        HlSensorSource::Measure(sp) => {
+            let scene = SceneMap::from_map(&world.map, planner.scene_block, planner.sensor.clone())?;
+            let cal = measure_scene_sensor(
+                vision,
+                &world.map,
+                &scene,
+                planner.scene_block,
+                views(params),
+                planner.robot_radius,
+                sp,
+            )?;
+            Ok(Some(cal))
+        }
+    }
+}
+
+/// The HL sensor model `params` ask for, measured now when they ask for a measurement (`None`: no camera,
+/// or the hand-set rates). Give the result back as [`HlSensorSource::Measured`] so that every process and
+/// every call of [`mission_nodes`] uses the one measurement.
+pub fn measure_hl_sensor(
+    world: &World,
+    params: &MissionParams,
+    seed: u64,
+) -> Result<Option<SceneSensorCalibration>> {
+    params.check()?;
+    match taught_vision(world, params, seed)? {
+        Some(vision) => hl_sensor_of(&vision, world, params),
+        None => Ok(None),
+    }
+}
+
 /// The nodes of the mission for `world`, seeded from `seed`, with the person who answers.
 pub fn mission_nodes(
     world: &World,
@@ -149,10 +258,7 @@ pub fn mission_nodes(
 ) -> Result<Vec<Box<dyn Node>>> {
     params.check()?;
     let mut planner = params.planner.clone();
-    // With the camera, enough views to cover the full turn (the field of view is 60° by default: six).
-    let fov = params.vision_params.camera.fov;
-    planner.views =
-        if params.vision { (std::f64::consts::TAU / fov).ceil().clamp(1.0, 16.0) as u32 } else { 1 };
+    planner.views = views(params);
     let mut nodes: Vec<Box<dyn Node>> = vec![
         Box::new(MapServer::new(world.map.clone(), world.layout.clone())),
         // A person's calls go to the first robot.
@@ -162,34 +268,14 @@ pub fn mission_nodes(
             "navigation_goals"
         })),
     ];
-    // The person shows the robot the target before the search: a view of it 1 m ahead, labelled by the
-    // renderer, teaches the colour models (target, wall, floor, ceiling).
-    let shown = if params.vision {
-        let p = world.start;
-        let mut shown = world.target_object().clone();
-        shown.x = p.x + p.yaw.cos();
-        shown.y = p.y + p.yaw.sin();
-        let cam = &params.vision_params.camera;
-        let (frame, labels) =
-            render(&world.map, cam, p, std::slice::from_ref(&shown), [1.0; 3], seed ^ 0x7eac);
-        let labels: Vec<u8> = labels
-            .into_iter()
-            .map(|l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 })
-            .collect();
-        Some((frame, labels, shown))
-    } else {
-        None
-    };
-    // The vision node learns the colours from the view, then measures its operators on rendered views of
-    // the map and solves the LL policy (once; every robot gets the same).
-    let vision = match &shown {
-        Some((frame, labels, shown)) => {
-            let target =
-                TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
-            let mut vp = params.vision_params.clone();
-            vp.seconds_per_image = params.analysis_seconds / f64::from(planner.views);
-            Some(VisionNode::learn(frame, labels, target, vp)?.calibrate(&world.map)?)
-        }
+    let vision = match taught_vision(world, params, seed)? {
+        Some(vision) => match hl_sensor_of(&vision, world, params)? {
+            Some(cal) => {
+                planner.sensor = cal.sensor.clone();
+                Some(vision.with_scene_sensor(cal))
+            }
+            None => Some(vision),
+        },
         None => None,
     };
     let n = params.robots;

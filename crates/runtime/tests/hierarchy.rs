@@ -119,3 +119,53 @@ fn the_operator_models_are_measured_the_same_way_every_time() {
     let e = taught(&world, bad).calibrate(&world.map).unwrap_err().to_string();
     assert!(e.contains("hierarchy.prior"), "{e}");
 }
+
+#[test]
+fn the_hl_sensor_measured_through_the_vision_node_is_deterministic_and_informative() {
+    use hri_runtime::nodes::scene_sensor::{SceneSensorParams, measure_scene_sensor};
+    use hri_search::{SceneMap, SensorModel};
+    let world = office();
+    let node = taught(&world, VisionParams::default()).calibrate(&world.map).unwrap();
+    let prior = SensorModel { range: 3, detection: vec![0.9, 0.8, 0.6, 0.4], false_positive: 0.03 };
+    let scene = SceneMap::from_map(&world.map, 12, prior).unwrap();
+    let p = SceneSensorParams { samples: 80, ..SceneSensorParams::default() };
+    let a = measure_scene_sensor(&node, &world.map, &scene, 12, 6, 0.2, &p).unwrap();
+    let b = measure_scene_sensor(&node, &world.map, &scene, 12, 6, 0.2, &p).unwrap();
+    assert_eq!(a, b, "same seed, same measurement");
+    assert_eq!((a.captures, a.images, a.sensor.range), (80, 480, 3));
+    // Every capture is counted once: a right detection at some distance, or a miss.
+    let hits: usize = a.hits.iter().sum();
+    assert_eq!(hits + a.misses, 80);
+    assert!(a.trials.iter().sum::<usize>() > 40, "{a:?}");
+    a.sensor.check().unwrap();
+    // The pipeline carries information: near the viewpoint it finds the target far more often than it
+    // reports something in a wrong cell.
+    let near = (a.hits[1] + a.hits[2]) as f64 / (a.trials[1] + a.trials[2]).max(1) as f64;
+    assert!(near > 0.6 && a.sensor.false_positive < 0.25, "{}", a.summary());
+    assert!(a.summary().contains("80 rendered captures (480 images)"), "{}", a.summary());
+    // Another seed draws other captures.
+    let c = measure_scene_sensor(
+        &node,
+        &world.map,
+        &scene,
+        12,
+        6,
+        0.2,
+        &SceneSensorParams { seed: 9, ..p.clone() },
+    )
+    .unwrap();
+    assert_ne!(a.trials, c.trials);
+    // Bad parameters are named.
+    let e = measure_scene_sensor(
+        &node,
+        &world.map,
+        &scene,
+        12,
+        6,
+        0.2,
+        &SceneSensorParams { target_share: 1.0, ..p },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("scene_sensor.target_share"), "{e}");
+}

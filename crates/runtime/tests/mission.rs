@@ -181,19 +181,21 @@ fn with_the_camera_a_light_change_is_detected_adapted_to_and_the_target_still_fo
             events(&o)
         );
     }
-    // Seed 3 puts the blue box in room 3, whose light turns orange at 30 s, before the robot gets there.
+    // Seed 10 puts the blue box in room 3, whose light turns orange at 30 s, before the robot gets there
+    // (seed 3 puts it there too, but the robot, with the measured HL sensor, declares it from the doorway,
+    // under the corridor's light).
     file.lights.push(hri_sim::world::LightSpec {
         room: "room 3".into(),
         gains: [1.3, 1.0, 0.6],
         from_s: 30.0,
     });
-    let (world, o) = run(&file, &path, &params, 3);
+    let (world, o) = run(&file, &path, &params, 10);
     assert_eq!(world.target_room(0.0), Some("room 3"));
     let ev = events(&o);
     assert!(ev.iter().any(|e| e.contains("vs_vision: light change detected")), "{ev:#?}");
     assert!(o.report.found, "{ev:#?}");
     // The vision node replays exactly from the recording, light changes and all.
-    let nodes = mission_nodes(&world, &params, 3, Person::simulated(&world, 0)).unwrap();
+    let nodes = mission_nodes(&world, &params, 10, Person::simulated(&world, 0)).unwrap();
     let vision = nodes.into_iter().find(|n| n.name() == "vs_vision").unwrap();
     assert!(replay(vision, &o.recording).unwrap().identical());
 }

@@ -18,6 +18,7 @@ mod map_server;
 mod move_base;
 mod planner;
 pub mod roi_analysis;
+pub mod scene_sensor;
 mod simulator;
 pub(crate) mod vision;
 

@@ -64,7 +64,9 @@ pub struct HierarchyParams {
     pub rewards: DecisionRewards,
     /// SARSOP precision for the LL and IL policies.
     pub precision: f64,
-    /// The most ROIs analysed per image (the largest blobs).
+    /// The most ROIs analysed per image (the largest blobs). The IL policy of an image with n ROIs is
+    /// solved when first needed, and its cost grows fast with n (measured with the office's calibration:
+    /// 4 ROIs 92 ms, 5 ROIs 0.9 s, 6 ROIs 6.9 s), which would stall the node mid-run; hence 4.
     pub max_rois: usize,
     /// Pixels a blob needs to be a ROI.
     pub min_pixels: usize,
@@ -83,7 +85,7 @@ impl Default for HierarchyParams {
             p_present: 0.5,
             rewards: DecisionRewards::default(),
             precision: 0.01,
-            max_rois: 6,
+            max_rois: 4,
             min_pixels: 8,
             calibration_views: 400,
             seed: 7,

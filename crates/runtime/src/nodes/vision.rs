@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::roi_analysis::{
     self, Blob, Calibration, Hierarchy, HierarchyParams, ImageReport, OperatorContext,
 };
+use super::scene_sensor::SceneSensorCalibration;
 use crate::msg::{Detection, ImageMsg, Message, Roi, Time, VPack};
 use crate::{Context, Interface, Node, Result, param};
 
@@ -86,6 +87,8 @@ pub struct VisionNode {
     /// The mean colour of the target in the view it was shown in.
     taught_colour: [u8; 3],
     hierarchy: Option<Hierarchy>,
+    /// The HL sensor model measured through this node, said at the start.
+    scene_sensor: Option<SceneSensorCalibration>,
 }
 
 /// The `colour` operator's reference for a light: the mean chromaticity of its target samples.
@@ -186,6 +189,7 @@ impl VisionNode {
             current: 0,
             taught_colour,
             hierarchy: None,
+            scene_sensor: None,
         })
     }
 
@@ -204,6 +208,28 @@ impl VisionNode {
         let calibration = roi_analysis::calibrate(map, &ctx, &self.luts[0], self.taught_colour, h)?;
         self.hierarchy = Some(Hierarchy::new(calibration, h.clone())?);
         Ok(self)
+    }
+
+    /// Remembers the HL sensor model measured through this node ([`super::scene_sensor`]), to say at the
+    /// start.
+    pub fn with_scene_sensor(mut self, calibration: SceneSensorCalibration) -> VisionNode {
+        self.scene_sensor = Some(calibration);
+        self
+    }
+
+    /// The camera its images come from.
+    pub fn camera(&self) -> &Camera {
+        &self.params.camera
+    }
+
+    /// What it looks for.
+    pub fn target(&self) -> &TargetShape {
+        &self.target
+    }
+
+    /// The target's mean colour in the view it was shown in.
+    pub fn taught_colour(&self) -> [u8; 3] {
+        self.taught_colour
     }
 
     /// The measured operator models, when calibrated.
@@ -430,6 +456,9 @@ impl Node for VisionNode {
     }
 
     fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
+        if let Some(s) = &self.scene_sensor {
+            ctx.log(s.summary());
+        }
         let Some(h) = &self.hierarchy else { return Ok(()) };
         let c = &h.calibration;
         let (tp, fp) = h.rates();
