@@ -286,6 +286,35 @@ fn a_person_carries_the_target_to_a_room_already_searched_and_the_robot_finds_it
 }
 
 #[test]
+fn a_team_with_the_motion_model_finds_the_target_a_person_carried_into_a_searched_room() {
+    let (mut file, path) = office();
+    file.doors.clear();
+    file.objects[0].place = Place { room: Some("room 4".into()), ..Default::default() };
+    file.objects[1].place = Place { room: Some("room 2".into()), ..Default::default() };
+    file.objects[2].place = Place { room: Some("room 3".into()), ..Default::default() };
+    file.people[0].moves = vec![hri_sim::world::MoveSpec {
+        object: "blue box".into(),
+        at_s: 22.0,
+        to: Place { room: Some("room 1".into()), ..Default::default() },
+    }];
+    let mut params = MissionParams { robots: 2, ..MissionParams::default() };
+    params.planner.target_moves_per_hour = 4.0;
+    let (world, out) = run(&file, &path, &params, 4);
+    let r = &out.report;
+    assert!(r.found, "{:#?}", events(&out));
+    let ((x, y), _) = r.declared_point.unwrap();
+    assert_eq!(
+        world.room_at(x, y),
+        Some("room 1"),
+        "declared where the box was carried: {:#?}",
+        events(&out)
+    );
+    // Same seed, same run.
+    let (_, again) = run(&file, &path, &params, 4);
+    assert_eq!(again.report.events, out.report.events);
+}
+
+#[test]
 fn a_person_calls_the_robot_over_and_the_search_waits_then_goes_on() {
     let (mut file, path) = office();
     let call = |at_s: f64, room: &str| hri_sim::world::CallSpec {

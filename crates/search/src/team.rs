@@ -5,6 +5,14 @@
 //! carry the sender's *cumulative own* evidence with a sequence number, so a lost message is made good by
 //! the next one, duplicates and late arrivals are ignored (lower or equal sequence), and nothing is counted
 //! twice: the belief is `prior · exp(own + Σ_teammates latest)`.
+//!
+//! When the target may be moved ([`BeliefExchange::with_motion`]), that product no longer holds: old
+//! evidence must fade as the belief spreads. The exchange then also keeps a running belief: each own
+//! observation and each teammate's *new* evidence (its cumulative evidence minus what was merged from it
+//! before) multiply into it when they arrive, and [`BeliefExchange::spread`] mixes it with a distribution of
+//! where the target could have been taken. Evidence still counts once (the increments of a sender add up to
+//! its latest cumulative evidence, whatever was lost or repeated); it is aged from when it arrived rather
+//! than from when it was observed, which differs by the message delay.
 
 use hri_nav::{Cell, OccupancyGrid};
 use serde::{Deserialize, Serialize};
@@ -37,6 +45,8 @@ pub struct BeliefExchange {
     received: Vec<Option<(u64, Vec<f64>)>>,
     positions: Vec<Option<Cell>>,
     sequence: u64,
+    /// With a motion model: the running belief (unnormalised probabilities).
+    running: Option<Vec<f64>>,
 }
 
 impl BeliefExchange {
@@ -50,7 +60,66 @@ impl BeliefExchange {
             received: vec![None; team],
             positions: vec![None; team],
             sequence: 0,
+            running: None,
         }
+    }
+
+    /// Keeps a running belief for a target that may be moved (see the module's documentation); without
+    /// it [`BeliefExchange::spread`] does nothing.
+    pub fn with_motion(mut self) -> Self {
+        self.running = Some(self.prior.clone());
+        self
+    }
+
+    /// Whether it keeps a running belief.
+    pub fn has_motion(&self) -> bool {
+        self.running.is_some()
+    }
+
+    /// Multiplies `exp(log_factor)` into the running belief, if any.
+    fn multiply(&mut self, log_factor: &[f64]) {
+        let Some(run) = &mut self.running else { return };
+        let top = log_factor.iter().copied().filter(|l| l.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+        if !top.is_finite() {
+            return;
+        }
+        for (p, l) in run.iter_mut().zip(log_factor) {
+            *p *= (l - top).exp();
+        }
+        let sum: f64 = run.iter().sum();
+        if sum > 0.0 && sum.is_finite() {
+            run.iter_mut().for_each(|p| *p /= sum);
+        }
+    }
+
+    /// The motion model's step: a share `moved` of the running belief goes to `anywhere` (where the target
+    /// could have been taken). Only with [`BeliefExchange::with_motion`]; `moved` outside [0, 1] is an
+    /// error.
+    pub fn spread(&mut self, moved: f64, anywhere: &GridBelief) -> Result<()> {
+        if !(0.0..=1.0).contains(&moved) {
+            return Err(Error::Param {
+                field: "moved",
+                message: format!("{moved} is not a share in [0, 1]"),
+            });
+        }
+        let Some(run) = &mut self.running else { return Ok(()) };
+        if anywhere.probs().len() != run.len() {
+            return Err(Error::Param {
+                field: "anywhere",
+                message: format!("{} cells for a belief over {}", anywhere.probs().len(), run.len()),
+            });
+        }
+        let sum: f64 = run.iter().sum();
+        for (p, u) in run.iter_mut().zip(anywhere.probs()) {
+            *p = (1.0 - moved) * *p / sum.max(f64::MIN_POSITIVE) + moved * u;
+        }
+        Ok(())
+    }
+
+    /// The running belief's probabilities, to update with evidence only this robot has (for example a
+    /// person's answer every teammate hears for itself); `None` without a motion model.
+    pub fn running_mut(&mut self) -> Option<&mut [f64]> {
+        self.running.as_deref_mut()
     }
 
     /// This robot's id.
@@ -67,7 +136,8 @@ impl BeliefExchange {
         view: &[u32],
         obs: SceneObservation,
     ) -> Result<()> {
-        sensor.likelihood(grid, from, view, obs)?.add_log(&mut self.own);
+        let l = sensor.likelihood(grid, from, view, obs)?;
+        self.observe_likelihood(&l);
         Ok(())
     }
 
@@ -75,6 +145,11 @@ impl BeliefExchange {
     /// [`GridBelief::update_with_likelihood`]).
     pub fn observe_likelihood(&mut self, likelihood: &Likelihood) {
         likelihood.add_log(&mut self.own);
+        if self.running.is_some() {
+            let mut log = vec![0.0; self.own.len()];
+            likelihood.add_log(&mut log);
+            self.multiply(&log);
+        }
     }
 
     /// The message to send now (cumulative own evidence, next sequence number, where the robot is).
@@ -104,16 +179,31 @@ impl BeliefExchange {
         if slot.as_ref().is_some_and(|(seq, _)| *seq >= message.sequence) {
             return false;
         }
+        // What is new since the last merged message of this sender (all of it the first time).
+        let increment: Option<Vec<f64>> = self.running.is_some().then(|| match slot {
+            Some((_, before)) => message.evidence.iter().zip(before.iter()).map(|(a, b)| a - b).collect(),
+            None => message.evidence.clone(),
+        });
         *slot = Some((message.sequence, message.evidence.clone()));
+        if let Some(inc) = increment {
+            self.multiply(&inc);
+        }
         if let Some(p) = self.positions.get_mut(message.sender) {
             *p = message.position;
         }
         true
     }
 
-    /// The merged belief: the prior times the own and the latest received evidence.
+    /// The merged belief: the prior times the own and the latest received evidence; with a motion model,
+    /// the running belief.
     pub fn belief(&self, grid: &OccupancyGrid) -> Result<GridBelief> {
-        self.combine(grid, true)
+        match &self.running {
+            Some(run) if run.iter().sum::<f64>() > 0.0 => GridBelief::from_weights(grid, run),
+            Some(_) => {
+                Err(Error::EmptyBelief("the team's evidence rules out every cell; reset the exchange".into()))
+            }
+            None => self.combine(grid, true),
+        }
     }
 
     /// The belief from this robot's own evidence only.

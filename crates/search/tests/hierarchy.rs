@@ -208,6 +208,65 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// The running belief of the motion model counts each observation once too: without spreading it is
+    /// the static exchange's belief, however messages are lost, repeated or reordered; spreading all of it
+    /// gives the distribution it spreads to.
+    #[test]
+    fn the_motion_models_running_belief_counts_evidence_once(seed in 0u64..1000, drops in proptest::collection::vec(any::<bool>(), 8)) {
+        let scene = SceneMap::new(OccupancyGrid::free(6, 6, 1.0).unwrap(), SensorModel::default()).unwrap();
+        let prior = GridBelief::uniform(scene.grid()).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let target = Cell::new(rng.random_range(0..6), rng.random_range(0..6));
+        let look = |rng: &mut Xoshiro256PlusPlus| {
+            let c = Cell::new(rng.random_range(0..6), rng.random_range(0..6));
+            (c, scene.sensor().sample(scene.grid(), c, target, rng))
+        };
+        let mut a_static = BeliefExchange::new(0, 2, &prior);
+        let mut a_moving = BeliefExchange::new(0, 2, &prior).with_motion();
+        let mut b = BeliefExchange::new(1, 2, &prior);
+        let mut late = Vec::new();
+        for &drop in &drops {
+            let l = look(&mut rng);
+            observe_all(&mut b, &scene, &[l]);
+            let m = b.message(0.0, None);
+            let mine = look(&mut rng);
+            observe_all(&mut a_static, &scene, &[mine]);
+            observe_all(&mut a_moving, &scene, &[mine]);
+            if drop {
+                late.push(m);
+            } else {
+                for a in [&mut a_static, &mut a_moving] {
+                    a.receive(&m);
+                    a.receive(&m);
+                }
+            }
+        }
+        // Dropped messages arrive late, out of order: all older than what was merged, so ignored.
+        for m in late.iter().rev() {
+            a_static.receive(m);
+            a_moving.receive(m);
+        }
+        let last = b.message(1.0, None);
+        a_static.receive(&last);
+        a_moving.receive(&last);
+        let (x, y) = (a_static.belief(scene.grid()).unwrap(), a_moving.belief(scene.grid()).unwrap());
+        for (p, q) in x.probs().iter().zip(y.probs()) {
+            prop_assert!((p - q).abs() < 1e-9, "static {} vs running {}", p, q);
+        }
+        a_static.spread(1.0, &prior).unwrap();
+        let unspread = a_static.belief(scene.grid()).unwrap();
+        prop_assert_eq!(unspread.probs(), x.probs(), "no motion model: no spreading");
+        a_moving.spread(1.0, &prior).unwrap();
+        for (p, u) in a_moving.belief(scene.grid()).unwrap().probs().iter().zip(prior.probs()) {
+            prop_assert!((p - u).abs() < 1e-12);
+        }
+        prop_assert!(a_moving.spread(1.5, &prior).is_err());
+    }
+}
+
 #[test]
 fn the_team_experiment_is_deterministic_and_grouped_by_team_size() {
     let config = TeamExperiment { trials: 12, losses: vec![0.0, 0.5], ..TeamExperiment::quick() };

@@ -52,8 +52,9 @@ pub struct PlannerParams {
     pub told_room: Option<String>,
     /// How often people are expected to carry the target elsewhere (per hour; 0: it stays put). The
     /// belief's motion model: before each decision a share `1 - exp(-rate · Δt)` of it spreads uniformly
-    /// over the map, so rooms searched long ago come back into play. Single robots only (a team's belief
-    /// is rebuilt from the shared evidence, which has no motion model yet).
+    /// over the map, so rooms searched long ago come back into play. In a team the exchange keeps a
+    /// running belief that spreads alike (`BeliefExchange::with_motion`): teammates' evidence multiplies
+    /// in when it arrives, and a person's answers when they come.
     pub target_moves_per_hour: f64,
     /// A detection outside the scene analysis's modelled view (mostly farther: the camera sees up to 8 m):
     /// the 3x3 scene cells around it become this many times as likely as the rest (1: such detections are
@@ -267,11 +268,16 @@ impl Planner {
             return Ok(());
         };
         let dt = now.secs() - last.secs();
-        if rate <= 0.0 || dt <= 0.0 || self.team.is_some() {
+        if rate <= 0.0 || dt <= 0.0 {
             return Ok(());
         }
         let moved = 1.0 - (-rate * dt).exp();
         let anywhere = GridBelief::uniform(scene.grid())?;
+        // A team spreads the running belief of its exchange (the evidence merged so far fades alike).
+        if let Some(ex) = self.team.as_mut().and_then(|t| t.exchange.as_mut()) {
+            ex.spread(moved, &anywhere)?;
+            return self.recompute();
+        }
         let probs: Vec<f64> =
             belief.probs().iter().zip(anywhere.probs()).map(|(p, u)| (1.0 - moved) * p + moved * u).collect();
         belief.set_probs(scene.grid(), &probs)?;
@@ -294,6 +300,21 @@ impl Planner {
             });
         }
         self
+    }
+
+    /// A person's answer about `room` (1: yes) in team mode: kept to apply on top of the team's evidence,
+    /// or, with a motion model, applied once to the exchange's running belief (so that it fades as the
+    /// belief spreads); then the belief is recomputed.
+    fn team_answer(&mut self, room: usize, answer: usize) -> Result<()> {
+        let Some(t) = &mut self.team else { return Ok(()) };
+        match t.exchange.as_mut().and_then(|ex| ex.running_mut()) {
+            Some(probs) => {
+                let q = Question::YesNo { text: String::new(), states: self.rooms[room].1.clone() };
+                self.query.update(probs, &q, answer)?;
+            }
+            None => t.answers.push((room, answer)),
+        }
+        self.recompute()
     }
 
     /// The belief from the team's evidence and every answer (team mode).
@@ -625,7 +646,10 @@ impl Planner {
                 self.asked.push(room.clone());
             }
             if let Some(t) = &mut self.team {
-                t.exchange = Some(BeliefExchange::new(t.index, t.size, &belief));
+                let ex = BeliefExchange::new(t.index, t.size, &belief);
+                // With a motion model the exchange keeps a running belief that spreads.
+                t.exchange =
+                    Some(if self.params.target_moves_per_hour > 0.0 { ex.with_motion() } else { ex });
             }
             self.belief = Some(belief);
         }
@@ -692,11 +716,10 @@ impl Node for Planner {
                 if self.team.as_ref().is_some_and(|t| t.queries.iter().any(|(id, _)| *id == a.id))
                     && !matches!(self.state, State::Asking { id, .. } if id == a.id) =>
             {
-                if let (Some(t), Some(choice)) = (&mut self.team, a.choice) {
-                    if let Some(&(_, room)) = t.queries.iter().find(|(id, _)| *id == a.id) {
-                        t.answers.push((room, usize::from(choice == 0)));
-                    }
-                    self.recompute()?;
+                if let (Some(t), Some(choice)) = (&self.team, a.choice)
+                    && let Some(&(_, room)) = t.queries.iter().find(|(id, _)| *id == a.id)
+                {
+                    self.team_answer(room, usize::from(choice == 0))?;
                 }
             }
             Message::Belief(b) if b.sender != self.robot => {
@@ -749,9 +772,8 @@ impl Node for Planner {
                 };
                 let (name, cells) = self.rooms[room].clone();
                 let q = Question::YesNo { text: name.clone(), states: cells };
-                if let Some(t) = &mut self.team {
-                    t.answers.push((room, usize::from(choice == 0)));
-                    self.recompute()?;
+                if self.team.is_some() {
+                    self.team_answer(room, usize::from(choice == 0))?;
                 } else if let (Some(b), Some(scene)) = (&mut self.belief, &self.scene) {
                     let mut probs = b.probs().to_vec();
                     // The choices are ["yes", "no"]; the question model's answer 1 is "yes".
