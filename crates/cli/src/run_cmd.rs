@@ -623,6 +623,10 @@ pub struct NodeArgs {
     pub name: String,
     #[command(flatten)]
     pub world: WorldArgs,
+    /// Where its messages go: a node in its own process talks to the others over ROS 2 (DDS), the only
+    /// choice.
+    #[arg(long, value_enum, default_value_t = BusKind::Ros2)]
+    pub bus: BusKind,
     /// The DDS domain.
     #[arg(long, default_value_t = 0)]
     pub domain: u16,
@@ -646,6 +650,15 @@ pub struct NodeArgs {
 
 /// `hri node NAME --bus ros2`: one of the robot's nodes in this process, its topics on DDS.
 pub fn node(args: &NodeArgs) -> Result<()> {
+    if args.bus != BusKind::Ros2 {
+        bail!("a node in its own process talks to the others over DDS: use --bus ros2 (the default)");
+    }
+    // `vision` and `planner` are short for the nodes `vs_vision` and `vs_planner` (also in a namespace).
+    let name = match args.name.rsplit_once('/') {
+        Some((ns, n)) if ["vision", "planner"].contains(&n) => format!("{ns}/vs_{n}"),
+        None if ["vision", "planner"].contains(&args.name.as_str()) => format!("vs_{}", args.name),
+        _ => args.name.clone(),
+    };
     let world = load_world(&args.world)?;
     let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime), &world);
     params.planner.declare_at = args.declare_at;
@@ -657,25 +670,25 @@ pub fn node(args: &NodeArgs) -> Result<()> {
     let names: Vec<String> = nodes.iter().map(|n| n.name().to_string()).collect();
     // A node by name, a robot of a team by its namespace (`robot2`: all its nodes), or `world` (the
     // nodes every robot shares: map_server, human).
-    let prefix = format!("{}/", args.name);
-    let exact = names.contains(&args.name);
+    let prefix = format!("{}/", name);
+    let exact = names.contains(&name);
     let chosen: Vec<Box<dyn hri_runtime::Node>> = nodes
         .into_iter()
         .filter(|n| {
-            let name = n.name();
+            let node = n.name();
             if exact {
-                name == args.name
-            } else if args.name == "world" {
-                !name.contains('/')
+                node == name
+            } else if name == "world" {
+                !node.contains('/')
             } else {
-                name.starts_with(&prefix)
+                node.starts_with(&prefix)
             }
         })
         .collect();
     if chosen.is_empty() {
         bail!(
             "no node `{}` in this robot; its nodes are {} (or, in a team, a robot's namespace such as robot2, or `world`)",
-            args.name,
+            name,
             names.join(", ")
         );
     }

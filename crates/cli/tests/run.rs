@@ -134,6 +134,12 @@ fn bad_input_gets_an_error_naming_the_file_and_the_field() {
     assert!(!ok && text.contains("--robots") && text.contains("use 1 to 8 robots"), "{text}");
     let (ok, text) = hri(&["run", "--declare-at", "1.2"]);
     assert!(!ok && text.contains("declare_at"), "{text}");
+    let (ok, text) = hri(&["node", "nope", "--hl-sensor", "hand-set"]);
+    assert!(!ok && text.contains("no node `nope`") && text.contains("vs_vision"), "{text}");
+    let (ok, text) = hri(&["node", "vision", "--bus", "inproc"]);
+    assert!(!ok && text.contains("--bus ros2"), "{text}");
+    let (ok, text) = hri(&["run", "--hl-sensor-file", "/missing/hl.json"]);
+    assert!(!ok && text.contains("/missing/hl.json"), "{text}");
 }
 
 #[test]
