@@ -327,3 +327,37 @@ fn a_once_per_roi_ll_remembers_which_operators_ran_and_never_repeats_one() {
     let e = many.check().unwrap_err().to_string();
     assert!(e.contains("at most 6"), "{e}");
 }
+
+#[test]
+fn a_once_per_roi_il_remembers_which_rois_were_analysed_and_never_repeats_one() {
+    let models = OperatorModels::default();
+    let ll = RoiPolicy::solve(&models, &rewards(), &[0.25, 0.375, 0.375], 0.05).unwrap();
+    for n in 1..=4usize {
+        let pomdp = ImagePomdp::build_once_per_roi(n, &ll, &rewards(), 0.7).unwrap();
+        // Each location (n ROIs and `absent`) under each of the 2^n sets of analysed ROIs, and `done`.
+        assert_eq!(pomdp.model.states().len(), (n + 1) * (1 << n) + 1);
+        assert!(!check_model(&pomdp.model).has_errors(), "{n} ROIs");
+        let il = ImagePolicy::solve(pomdp, 0.01, std::time::Duration::from_secs(30)).unwrap();
+        // Walk every answer sequence: a ROI asked for is one not analysed yet, and it ends within n.
+        fn walk(il: &ImagePolicy, belief: Vec<f64>, analysed: u32, depth: usize, n: usize) {
+            assert!(depth <= n, "more analyses than ROIs");
+            if let ImageAction::Analyse(i) = il.decide_after(&belief, analysed).unwrap() {
+                assert_eq!(analysed & (1 << i), 0, "ROI {i} asked for again after {analysed:b}");
+                for said in [false, true] {
+                    let mut b = belief.clone();
+                    if il.update(&mut b, i, said).is_ok() {
+                        walk(il, b, analysed | 1 << i, depth + 1, n);
+                    }
+                }
+            }
+        }
+        walk(&il, il.initial_belief(), 0, 0, n);
+    }
+    assert!(
+        ImagePomdp::build_once_per_roi(9, &ll, &rewards(), 0.7)
+            .unwrap_err()
+            .to_string()
+            .contains("at most 8")
+    );
+    assert_eq!(ImagePomdp::build(3, &ll, &rewards(), 0.7).unwrap().model.states().len(), 5);
+}

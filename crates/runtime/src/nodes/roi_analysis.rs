@@ -16,8 +16,8 @@
 //! count from what the LL policy achieves) chooses which ROI to analyse and when to declare where the target
 //! is, or that it is absent. An operator gives the same answer twice on the same pixels, so within one image
 //! an operator runs at most once on a ROI (the LL-POMDP is built `once_per_roi` and knows it) and a ROI is
-//! analysed at most once. The IL-POMDP does not know the latter (it takes a second analysis of a ROI as fresh
-//! evidence): when it asks for one, its most probable answer is taken instead, an approximation.
+//! analysed at most once (the IL-POMDP too: `ImagePomdp::build_once_per_roi`, whose states remember which
+//! ROIs were analysed).
 
 use std::time::Instant;
 
@@ -65,8 +65,8 @@ pub struct HierarchyParams {
     /// SARSOP precision for the LL and IL policies.
     pub precision: f64,
     /// The most ROIs analysed per image (the largest blobs). The IL policy of an image with n ROIs is
-    /// solved when first needed, and its cost grows fast with n (measured with the office's calibration:
-    /// 4 ROIs 92 ms, 5 ROIs 0.9 s, 6 ROIs 6.9 s), which would stall the node mid-run; hence 4.
+    /// solved when first needed (measured with the office's calibration: 6 ROIs 157 ms; before the IL
+    /// knew that a ROI is analysed once, 6.9 s).
     pub max_rois: usize,
     /// Pixels a blob needs to be a ROI.
     pub min_pixels: usize,
@@ -85,7 +85,7 @@ impl Default for HierarchyParams {
             p_present: 0.5,
             rewards: DecisionRewards::default(),
             precision: 0.01,
-            max_rois: 4,
+            max_rois: 6,
             min_pixels: 8,
             calibration_views: 400,
             seed: 7,
@@ -373,7 +373,14 @@ impl Hierarchy {
     fn solve_image_policy(&mut self, rois: usize) -> Result<usize> {
         let slot = rois.clamp(1, self.params.max_rois) - 1;
         if self.il[slot].is_none() {
-            let pomdp = ImagePomdp::build(slot + 1, &self.ll, &self.params.rewards, self.params.p_present)?;
+            // The LL runs on fixed pixels: a ROI analysed again would say the same, so each is analysed
+            // once and the IL's states remember which were.
+            let pomdp = ImagePomdp::build_once_per_roi(
+                slot + 1,
+                &self.ll,
+                &self.params.rewards,
+                self.params.p_present,
+            )?;
             let policy =
                 ImagePolicy::solve(pomdp, self.params.precision, std::time::Duration::from_secs(30))?;
             self.il[slot] = Some(policy);
@@ -403,7 +410,8 @@ impl Hierarchy {
             (best < n).then_some(best)
         };
         let declared = loop {
-            let choice = match il.decide(&belief)? {
+            let done: u32 = analysed.iter().map(|r| 1u32 << r.roi).sum();
+            let choice = match il.decide_after(&belief, done)? {
                 ImageAction::Analyse(i) if i < n && analysed.iter().all(|r| r.roi != i) => Some(i),
                 ImageAction::Analyse(_) => None,
                 ImageAction::Declare(d) => break d,
