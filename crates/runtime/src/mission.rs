@@ -259,6 +259,10 @@ pub fn mission_nodes(
     params.check()?;
     let mut planner = params.planner.clone();
     planner.views = views(params);
+    // Forward views while driving need the camera (the HL detector model only answers whole captures).
+    if !params.vision {
+        planner.glance_every_s = 0.0;
+    }
     let mut nodes: Vec<Box<dyn Node>> = vec![
         Box::new(MapServer::new(world.map.clone(), world.layout.clone())),
         // A person's calls go to the first robot.

@@ -374,3 +374,26 @@ fn a_target_seen_beyond_the_modelled_view_draws_the_search_there() {
     let (_, ignoring) = run(&file, &path, &params, 1);
     assert!(!ignoring.report.found, "{:#?}", events(&ignoring));
 }
+
+#[test]
+fn with_the_camera_the_target_seen_while_driving_updates_the_belief_and_the_robot_replans() {
+    let (file, path) = office();
+    let params = MissionParams { vision: true, ..MissionParams::default() };
+    // Seed 1: the box is in room 2; driving down the corridor the robot glimpses it.
+    let (_, o) = run(&file, &path, &params, 1);
+    let ev = events(&o);
+    let seen = ev.iter().position(|e| e.contains("sees the blue box while moving")).expect("no glimpse");
+    assert!(ev[seen + 1].contains("re-plans: the most likely cell changed"), "{ev:#?}");
+    assert!(o.report.found, "{ev:#?}");
+    // Without forward views it takes longer.
+    let mut blind = params.clone();
+    blind.planner.glance_every_s = 0.0;
+    let (_, b) = run(&file, &path, &blind, 1);
+    assert!(!events(&b).iter().any(|e| e.contains("while moving")));
+    assert!(b.report.seconds > o.report.seconds, "{} vs {}", b.report.seconds, o.report.seconds);
+    // A bad period is named.
+    let mut bad = params;
+    bad.planner.glance_every_s = -1.0;
+    let world = World::build(&file, &path, 1).unwrap();
+    assert!(run_mission(&world, &bad, 1, &mut |_| {}).unwrap_err().to_string().contains("glance_every_s"));
+}

@@ -61,10 +61,19 @@ pub struct PlannerParams {
     /// ignored).
     #[serde(default = "default_far_ratio")]
     pub far_detection_ratio: f64,
+    /// While driving to a viewpoint, ask for one forward camera view this often (virtual seconds; 0: never).
+    /// The target seen in it updates the belief as a detection beyond the view does
+    /// (`far_detection_ratio`), and when that changes the most likely cell the robot re-plans at once.
+    #[serde(default = "default_glance")]
+    pub glance_every_s: f64,
 }
 
 fn default_far_ratio() -> f64 {
     10.0
+}
+
+fn default_glance() -> f64 {
+    2.0
 }
 
 impl Default for PlannerParams {
@@ -89,6 +98,7 @@ impl Default for PlannerParams {
             ask_for_help: true,
             target_moves_per_hour: 0.0,
             far_detection_ratio: default_far_ratio(),
+            glance_every_s: 2.0,
         }
     }
 }
@@ -121,6 +131,12 @@ impl PlannerParams {
             return Err(param(
                 "target_moves_per_hour",
                 format!("{} must be in [0, 3600]", self.target_moves_per_hour),
+            ));
+        }
+        if !(self.glance_every_s >= 0.0 && self.glance_every_s.is_finite()) {
+            return Err(param(
+                "glance_every_s",
+                format!("{} must be 0 (never) or positive", self.glance_every_s),
             ));
         }
         if !(self.far_detection_ratio >= 1.0 && self.far_detection_ratio.is_finite()) {
@@ -201,6 +217,8 @@ pub struct Planner {
     spread_at: Option<Time>,
     /// A question whose answer is still to come after a person's call interrupted the wait (id, room).
     pending_question: Option<(u64, usize)>,
+    /// The forward view asked for while driving (its capture id) and when the last one was asked for.
+    glance: (Option<u64>, Time),
 }
 
 /// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
@@ -256,6 +274,7 @@ impl Planner {
             heard_team: false,
             spread_at: None,
             pending_question: None,
+            glance: (None, Time::ZERO),
         })
     }
 
@@ -609,6 +628,46 @@ impl Planner {
         self.publish_belief(ctx)
     }
 
+    /// A forward view taken while driving: the target seen in it raises the cells around where it was seen
+    /// (as a detection beyond the view does); when the most likely cell changes, the robot re-plans now.
+    fn glanced(&mut self, ctx: &mut Context, pack: &VPack) -> Result<()> {
+        let (Some(scene), Some(pose)) = (&self.scene, self.pose.pose()) else { return Ok(()) };
+        if self.params.far_detection_ratio <= 1.0 {
+            return Ok(());
+        }
+        let Some(d) =
+            pack.detections.iter().filter(|d| d.class == self.params.target).max_by(|a, b| {
+                a.probability.total_cmp(&b.probability).then(b.distance.total_cmp(&a.distance))
+            })
+        else {
+            return Ok(());
+        };
+        let a = pose.yaw + d.bearing;
+        let (x, y) = (pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin());
+        let Some(c) = self.to_scene(x, y) else { return Ok(()) };
+        let l = scene.sensor().far_detection(scene.grid(), c, self.params.far_detection_ratio)?;
+        if let Some(ex) = self.team.as_mut().and_then(|t| t.exchange.as_mut()) {
+            ex.observe_likelihood(&l);
+        }
+        let Some(belief) = &mut self.belief else { return Ok(()) };
+        let before = belief.best().0;
+        belief
+            .update_with_likelihood(&l, || format!("the target seen while moving, in ({}, {})", c.x, c.y))?;
+        // Not kept for the declared point: a glance sees from afar and on the move, and the analyses that
+        // follow place the target better.
+        let (after, p) = belief.best();
+        ctx.log(format!(
+            "sees the {} while moving, around ({x:.1}, {y:.1}) in scene cell ({}, {}); best cell now {p:.3}",
+            self.params.target, c.x, c.y
+        ));
+        self.publish_belief(ctx)?;
+        if after != before && matches!(self.state, State::Navigating { .. }) {
+            ctx.log("re-plans: the most likely cell changed");
+            self.state = State::Idle;
+        }
+        Ok(())
+    }
+
     fn set_map(&mut self, map: OccupancyGrid) -> Result<()> {
         let scene = SceneMap::from_map(&map, self.params.scene_block, self.params.sensor.clone())?;
         if self.belief.is_none() {
@@ -826,6 +885,10 @@ impl Node for Planner {
                     self.state = State::Waiting { until: ctx.now().after(Time::from_secs(1.0)) };
                 }
             }
+            Message::VPack(p) if self.glance.0 == Some(p.capture_id) => {
+                self.glance.0 = None;
+                self.glanced(ctx, p)?;
+            }
             Message::VPack(p) => {
                 let State::Analysing { id, look, packs, .. } = &mut self.state else { return Ok(()) };
                 if p.capture_id != *id {
@@ -855,6 +918,15 @@ impl Node for Planner {
         // Teammates start one second apart, so that they do not all choose the same first viewpoint.
         if self.team.as_ref().is_some_and(|t| now.secs() < t.index as f64) {
             return Ok(());
+        }
+        if matches!(self.state, State::Navigating { .. })
+            && self.params.glance_every_s > 0.0
+            && self.glance.0.is_none()
+            && now.secs() - self.glance.1.secs() >= self.params.glance_every_s
+        {
+            let id = self.id();
+            self.glance = (Some(id), now);
+            ctx.publish("camera/capture", Message::Capture(Capture { id, views: 1 }))?;
         }
         match &mut self.state {
             State::Idle => self.decide(ctx),
