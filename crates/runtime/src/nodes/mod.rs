@@ -59,5 +59,22 @@ impl Localiser {
     }
 }
 
+/// Where the robot stands to look from scene cell `c` (blocks of `block` cells of `grid`): the cell of the
+/// block nearest its centre that `ok` accepts (free on the inflated map, reachable, ...).
+pub(crate) fn stand_cell(
+    grid: &hri_nav::OccupancyGrid,
+    c: hri_nav::Cell,
+    block: usize,
+    ok: impl Fn(hri_nav::Cell) -> bool,
+) -> Option<hri_nav::Cell> {
+    let centre = (c.x * block + block / 2, c.y * block + block / 2);
+    (c.y * block..((c.y + 1) * block).min(grid.height()))
+        .flat_map(|y| {
+            (c.x * block..((c.x + 1) * block).min(grid.width())).map(move |x| hri_nav::Cell::new(x, y))
+        })
+        .filter(|f| ok(*f))
+        .min_by_key(|f| f.x.abs_diff(centre.0).pow(2) + f.y.abs_diff(centre.1).pow(2))
+}
+
 /// 10 Hz, the rate of the base, the controller and the planner.
 pub(crate) const CYCLE: Time = Time(100_000);

@@ -472,13 +472,7 @@ impl Planner {
         };
         let fine = hri_nav::DistanceField::new(inflated, start);
         let b = self.params.scene_block;
-        let goal_of = |c: Cell| -> Option<Cell> {
-            let centre = (c.x * b + b / 2, c.y * b + b / 2);
-            (c.y * b..((c.y + 1) * b).min(inflated.height()))
-                .flat_map(|y| (c.x * b..((c.x + 1) * b).min(inflated.width())).map(move |x| Cell::new(x, y)))
-                .filter(|f| fine.reachable(*f))
-                .min_by_key(|f| f.x.abs_diff(centre.0).pow(2) + f.y.abs_diff(centre.1).pow(2))
-        };
+        let goal_of = |c: Cell| super::stand_cell(inflated, c, b, |f| fine.reachable(f));
         let goals: Vec<Option<Cell>> =
             (0..scene.grid().len()).map(|i| goal_of(scene.grid().cell(i))).collect();
         let mut seen = vec![false; scene.grid().len()];

@@ -165,16 +165,7 @@ pub fn measure_scene_sensor(
     let viewpoints: Vec<(Cell, Cell)> = (0..grid.len())
         .map(|i| grid.cell(i))
         .filter(|&c| !scene.view(c).is_empty())
-        .filter_map(|c| {
-            let centre = (c.x * block + block / 2, c.y * block + block / 2);
-            (c.y * block..((c.y + 1) * block).min(inflated.height()))
-                .flat_map(|y| {
-                    (c.x * block..((c.x + 1) * block).min(inflated.width())).map(move |x| Cell::new(x, y))
-                })
-                .filter(|f| inflated.is_free(*f))
-                .min_by_key(|f| f.x.abs_diff(centre.0).pow(2) + f.y.abs_diff(centre.1).pow(2))
-                .map(|f| (c, f))
-        })
+        .filter_map(|c| super::stand_cell(&inflated, c, block, |f| inflated.is_free(f)).map(|f| (c, f)))
         .collect();
     if viewpoints.is_empty() {
         return Err(param("map", "no scene cell the robot can stand in to measure the HL sensor from"));
