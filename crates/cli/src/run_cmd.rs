@@ -79,7 +79,7 @@ pub struct WorldArgs {
     pub hl_sensor: HlSensor,
     /// The HL sensor measurement to use instead of measuring (a `hl_sensor.json` that `hri run` writes):
     /// how the processes of a distributed run share the parent's one measurement.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "hl_sensor")]
     pub hl_sensor_file: Option<PathBuf>,
     /// What the person told the robot before the start: "it is in ROOM" (the prior puts most of the belief
     /// there).
@@ -711,7 +711,7 @@ pub fn node(args: &NodeArgs) -> Result<()> {
         Some(p) => bridge.with_loss(
             "belief",
             p,
-            seed ^ args.name.bytes().fold(0u64, |h, b| h.wrapping_mul(31) ^ u64::from(b)),
+            seed ^ name.bytes().fold(0u64, |h, b| h.wrapping_mul(31) ^ u64::from(b)),
         ),
         None => bridge,
     };
@@ -785,11 +785,15 @@ fn node_command(
     if let Some(a) = args.world.analysis.to_possible_value() {
         cmd.args(["--analysis", a.get_name()]);
     }
-    if let Some(s) = args.world.hl_sensor.to_possible_value() {
-        cmd.args(["--hl-sensor", s.get_name()]);
-    }
-    if let Some(f) = hl_sensor {
-        cmd.arg("--hl-sensor-file").arg(f);
+    // The parent's measurement when it made one, else how to get the rates (the two exclude each other).
+    match (hl_sensor, args.world.hl_sensor.to_possible_value()) {
+        (Some(f), _) => {
+            cmd.arg("--hl-sensor-file").arg(f);
+        }
+        (None, Some(s)) => {
+            cmd.args(["--hl-sensor", s.get_name()]);
+        }
+        (None, None) => {}
     }
     if let Some(t) = &args.world.target {
         cmd.args(["--target", t]);
@@ -831,6 +835,35 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
             .spawn()
             .with_context(|| format!("starting `hri node {unit}`"))?;
         children.lock().map_err(|_| anyhow::anyhow!("process table poisoned"))?.push((unit.clone(), child));
+    }
+    // A process that fails at start (bad arguments, a world it cannot read) would leave the run waiting
+    // for a verdict that never comes: say so, and end the run when every process has failed.
+    {
+        let children = children.clone();
+        let injected = !faults.is_empty();
+        let killed: Vec<String> = faults.iter().map(|f| f.unit.clone()).collect();
+        std::thread::spawn(move || {
+            let mut told = Vec::new();
+            loop {
+                std::thread::sleep(std::time::Duration::from_millis(500));
+                let Ok(mut c) = children.lock() else { return };
+                let total = c.len();
+                for (unit, child) in c.iter_mut() {
+                    if let Ok(Some(status)) = child.try_wait()
+                        && !status.success()
+                        && !told.contains(unit)
+                        && !killed.contains(unit)
+                    {
+                        eprintln!("`hri node {unit}` exited early ({status}); see its error above");
+                        told.push(unit.clone());
+                    }
+                }
+                if !injected && total > 0 && told.len() == total {
+                    eprintln!("every node process failed; stopping");
+                    std::process::exit(1);
+                }
+            }
+        });
     }
     // Faults on the shared clock: kill, and maybe start again, at virtual times.
     let at = move |t: f64| {

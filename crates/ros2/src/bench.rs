@@ -335,11 +335,11 @@ pub fn stream_inprocess(
 ) -> Result<StreamRow> {
     let bytes = crate::encode(topic, msg, Time::ZERO)?.len();
     let count = std::rc::Rc::new(std::cell::Cell::new(0));
-    let start = Instant::now();
     let mut ex = Executor::new(ExecutorParams::default()).map_err(|e| Error::Dds(e.to_string()))?;
     let streamer = Streamer { topic: topic.to_string(), msg: msg.clone(), n, window: window.max(1), sent: 0 };
     ex.add(Box::new(streamer)).map_err(|e| Error::Dds(e.to_string()))?;
     ex.add(Box::new(Counter(topic.to_string(), count.clone()))).map_err(|e| Error::Dds(e.to_string()))?;
+    let start = Instant::now();
     ex.run(Time::from_secs(1e6), None).map_err(|e| Error::Dds(e.to_string()))?;
     Ok(stream_row(payload, bytes, "in-process", n, count.get(), start.elapsed()))
 }
@@ -359,6 +359,7 @@ pub fn stream_dds(
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let encoded = crate::encode(topic, msg, Time::ZERO)?;
     let bytes = encoded.len();
+    let window = window.max(1);
     let params = DdsParams { domain, loopback_only: true };
     let data = format!("stream/{topic}");
     let mut a = Dds::new(&params)?;
@@ -366,6 +367,14 @@ pub fn stream_dds(
     let received = Arc::new(AtomicUsize::new(0));
     let stop = Arc::new(AtomicBool::new(false));
     let last = Arc::new(std::sync::Mutex::new(None::<Instant>));
+    // Stops the reading thread however this function returns (an error from a write included).
+    struct StopOnDrop(Arc<AtomicBool>);
+    impl Drop for StopOnDrop {
+        fn drop(&mut self) {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
+    let _stop = StopOnDrop(stop.clone());
     let reader = {
         let (data, received, stop, last) = (data.clone(), received.clone(), stop.clone(), last.clone());
         let mut b = Dds::new(&params)?;
@@ -391,7 +400,6 @@ pub fn stream_dds(
         a.publish_bytes(&data, encoded.clone())?;
         std::thread::sleep(Duration::from_millis(20));
         if found.elapsed() > Duration::from_secs(20) {
-            stop.store(true, Ordering::Relaxed);
             return Err(Error::Dds("the reading participant was not discovered in 20 s".into()));
         }
     }
@@ -419,7 +427,8 @@ pub fn stream_dds(
     }
     stop.store(true, Ordering::Relaxed);
     reader.join().map_err(|_| Error::Dds("the reading thread panicked".into()))??;
+    // Late discovery-phase samples could count too; the row says what arrived, even above `n`.
     let got = received.load(Ordering::Relaxed) - base;
     let end = last.lock().ok().and_then(|l| *l).unwrap_or(start);
-    Ok(stream_row(payload, bytes, "DDS loopback", n, got.min(n), end.saturating_duration_since(start)))
+    Ok(stream_row(payload, bytes, "DDS loopback", n, got, end.saturating_duration_since(start)))
 }

@@ -376,13 +376,13 @@ pub fn decode(topic: &str, bytes: &[u8]) -> Result<Message> {
         }
         "goal_pose" => {
             let p: ros::PoseStamped = uncdr(topic, ty, bytes)?;
-            if !p.header.frame_id.is_empty() && p.header.frame_id != "map" {
+            if !["", "map", "/map"].contains(&p.header.frame_id.as_str()) {
                 return Err(value(format!(
                     "a goal in frame `{}`: send goals in the `map` frame",
                     p.header.frame_id
                 )));
             }
-            // The stamp in microseconds is the goal's id (RViz stamps each goal with the time it was set).
+            // The stamp in microseconds is the goal's id here; a bridge renumbers the goals it brings in.
             let id = u64::from(p.header.stamp.sec.max(0) as u32) * 1_000_000
                 + u64::from(p.header.stamp.nanosec / 1000);
             Message::Goal(Goal { id, pose: pose2(&p.pose), from: "goal_pose".into() })

@@ -156,6 +156,10 @@ impl RosNode {
     }
 }
 
+/// Ids of the goals a bridge brings in from a bare pose topic (`goal_pose`): from here up (planners number
+/// theirs from 1, a team's robot k from k·2^32).
+pub const BRIDGED_GOAL_IDS: u64 = 1 << 62;
+
 /// The DDS topic where ROS 2 participants say which nodes they host (no `rt/` prefix).
 pub const ROS_DISCOVERY_INFO: &str = "ros_discovery_info";
 /// Its type.
@@ -196,7 +200,9 @@ impl Dds {
 
     /// Tells ROS 2 which nodes this participant hosts, as an rmw implementation does on
     /// `ros_discovery_info` (reliable, transient local, keep last 1): each node with the GUIDs of the
-    /// writers of the topics it publishes and the readers of the topics it subscribes to. Without this, ROS 2
+    /// writers of the topics it publishes and the readers of the topics it subscribes to. The GUIDs go as
+    /// the 16-byte `rmw_dds_common/Gid` of ROS 2 Iron and later (checked against rclpy 9.1.2 on Fast DDS);
+    /// Humble's 24-byte Gid is not written. Without this, ROS 2
     /// tools list our topics but no node (`ros2 node list` is empty, a publisher's node is unknown).
     /// Announced again whenever a writer or reader is added.
     pub fn announce(&mut self, nodes: Vec<RosNode>) -> Result<()> {
@@ -338,6 +344,8 @@ pub struct DdsBridge {
     incoming: Vec<String>,
     /// DDS topics brought onto the bus under another name (`goal_pose` as `navigation_goals`).
     renamed: Vec<(String, String)>,
+    /// Goals brought in so far: a goal's id on the bus is [`BRIDGED_GOAL_IDS`] + this count.
+    goals_in: u64,
     period: Time,
     stop_on: Vec<String>,
     loss: Option<(String, f64, u64)>,
@@ -385,6 +393,7 @@ impl DdsBridge {
             outgoing: outgoing.iter().map(|s| s.to_string()).collect(),
             incoming: incoming.iter().map(|s| s.to_string()).collect(),
             renamed: Vec::new(),
+            goals_in: 0,
             period,
             stop_on: Vec::new(),
             loss: None,
@@ -416,7 +425,14 @@ impl DdsBridge {
                 });
             }
         }
+        // ROS 2 tools should see who reads it: the announced nodes that take `bus_topic`.
+        if let Some((_, nodes)) = &mut self.dds.graph {
+            for n in nodes.iter_mut().filter(|n| n.subscribes.iter().any(|t| t == bus_topic)) {
+                n.subscribes.push(dds_topic.to_string());
+            }
+        }
         self.dds.subscribe(dds_topic)?;
+        self.dds.publish_graph()?;
         self.renamed.push((dds_topic.to_string(), bus_topic.to_string()));
         Ok(self)
     }
@@ -515,7 +531,13 @@ impl Node for DdsBridge {
         for (dds_topic, bus_topic) in self.renamed.clone() {
             for bytes in self.dds.take_bytes(&dds_topic).map_err(bridge_err)? {
                 match crate::decode(&dds_topic, &bytes) {
-                    Ok(m) => {
+                    Ok(mut m) => {
+                        // A bare pose carries no id: the bridge numbers the goals it brings in, in a range
+                        // no node uses (a stamp-derived id can repeat, e.g. `ros2 topic pub`'s zero stamp).
+                        if let Message::Goal(g) = &mut m {
+                            g.id = BRIDGED_GOAL_IDS + self.goals_in;
+                            self.goals_in += 1;
+                        }
                         remember(
                             &mut self.injected,
                             (bus_topic.clone(), digest(format!("{m:?}").as_bytes())),

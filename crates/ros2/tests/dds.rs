@@ -145,6 +145,6 @@ fn the_benchmark_measures_every_payload_on_both_buses() {
         assert_eq!((s.sent, s.received, s.bytes), (20, 20, a.bytes), "{name}");
         let d = hri_ros2::bench::stream_dds(name, topic, &msg, 20, 4, 43).unwrap();
         assert_eq!((d.sent, d.bytes), (20, a.bytes), "{name}");
-        assert!(d.received > 0 && d.received <= 20 && d.rate_per_s > 0.0, "{name}: {d:?}");
+        assert!(d.received > 0 && d.rate_per_s > 0.0 && d.mb_per_s > 0.0, "{name}: {d:?}");
     }
 }

@@ -207,6 +207,7 @@ fn hl_sensor_of(
     match &params.hl_sensor {
         HlSensorSource::HandSet => Ok(None),
         HlSensorSource::Measured(cal) => {
+            cal.sensor.check().map_err(|e| crate::param("hl_sensor", e.to_string()))?;
             if cal.sensor.range != planner.sensor.range {
                 return Err(crate::param(
                     "hl_sensor",

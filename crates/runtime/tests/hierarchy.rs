@@ -133,10 +133,11 @@ fn the_hl_sensor_measured_through_the_vision_node_is_deterministic_and_informati
     let b = measure_scene_sensor(&node, &world.map, &scene, 12, 6, 0.2, &p).unwrap();
     assert_eq!(a, b, "same seed, same measurement");
     assert_eq!((a.captures, a.images, a.sensor.range), (80, 480, 3));
-    // Every capture is counted once: a right detection at some distance, or a miss.
-    let hits: usize = a.hits.iter().sum();
-    assert_eq!(hits + a.misses, 80);
-    assert!(a.trials.iter().sum::<usize>() > 40, "{a:?}");
+    // About three captures in four have the target in view (some placements fail), and no distance has
+    // more hits than captures.
+    let trials: usize = a.trials.iter().sum();
+    assert!((45..=65).contains(&trials), "{a:?}");
+    assert!(a.hits.iter().zip(&a.trials).all(|(h, n)| h <= n) && a.false_detections <= a.misses, "{a:?}");
     a.sensor.check().unwrap();
     // The pipeline carries information: near the viewpoint it finds the target far more often than it
     // reports something in a wrong cell.

@@ -42,7 +42,7 @@ pub mod team;
 pub use belief::GridBelief;
 pub use error::{Error, Result};
 pub use exact::{ExactScenePolicy, ScenePomdp, SceneProblem};
-pub use image::{ImageAction, ImagePolicy, ImagePomdp};
+pub use image::{ImageAction, ImagePolicy, ImagePomdp, MAX_ONCE_ROIS};
 pub use joint::{JointAction, JointPolicy, JointPomdp};
 pub use kernel::{FitMethod, KernelFitInfo, KernelFitParams, LearnedKernel};
 pub use policy::{

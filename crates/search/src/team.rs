@@ -181,7 +181,13 @@ impl BeliefExchange {
         }
         // What is new since the last merged message of this sender (all of it the first time).
         let increment: Option<Vec<f64>> = self.running.is_some().then(|| match slot {
-            Some((_, before)) => message.evidence.iter().zip(before.iter()).map(|(a, b)| a - b).collect(),
+            // Equal values add nothing, also where both rule the cell out (-inf - -inf would be NaN).
+            Some((_, before)) => message
+                .evidence
+                .iter()
+                .zip(before.iter())
+                .map(|(a, b)| if a == b { 0.0 } else { a - b })
+                .collect(),
             None => message.evidence.clone(),
         });
         *slot = Some((message.sequence, message.evidence.clone()));
@@ -199,9 +205,9 @@ impl BeliefExchange {
     pub fn belief(&self, grid: &OccupancyGrid) -> Result<GridBelief> {
         match &self.running {
             Some(run) if run.iter().sum::<f64>() > 0.0 => GridBelief::from_weights(grid, run),
-            Some(_) => {
-                Err(Error::EmptyBelief("the team's evidence rules out every cell; reset the exchange".into()))
-            }
+            Some(_) => Err(Error::EmptyBelief(
+                "the team's evidence rules out every cell; start a new exchange (BeliefExchange::new)".into(),
+            )),
             None => self.combine(grid, true),
         }
     }
@@ -226,7 +232,7 @@ impl BeliefExchange {
             .fold(f64::NEG_INFINITY, f64::max);
         if !top.is_finite() {
             return Err(Error::EmptyBelief(
-                "the team's evidence rules out every cell; reset the exchange".into(),
+                "the team's evidence rules out every cell; start a new exchange (BeliefExchange::new)".into(),
             ));
         }
         let weights: Vec<f64> = log.iter().zip(&self.prior).map(|(l, p)| p * (l - top).exp()).collect();

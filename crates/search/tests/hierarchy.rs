@@ -244,7 +244,8 @@ proptest! {
                 }
             }
         }
-        // Dropped messages arrive late, out of order: all older than what was merged, so ignored.
+        // Dropped messages arrive late, out of order: each older than a merged one is ignored, and the
+        // newest of those merged after the last delivered one brings what they held.
         for m in late.iter().rev() {
             a_static.receive(m);
             a_moving.receive(m);
@@ -360,4 +361,26 @@ fn a_once_per_roi_il_remembers_which_rois_were_analysed_and_never_repeats_one() 
             .contains("at most 8")
     );
     assert_eq!(ImagePomdp::build(3, &ll, &rewards(), 0.7).unwrap().model.states().len(), 5);
+}
+
+#[test]
+fn a_running_belief_stays_finite_when_evidence_rules_cells_out() {
+    // A perfect sensor: seeing nothing rules the cells in view out (log-likelihood -inf there).
+    let sensor = SensorModel { range: 1, detection: vec![1.0, 1.0], false_positive: 0.0 };
+    let scene = SceneMap::new(OccupancyGrid::free(5, 5, 1.0).unwrap(), sensor).unwrap();
+    let prior = GridBelief::uniform(scene.grid()).unwrap();
+    let mut b = BeliefExchange::new(1, 2, &prior);
+    let mut a_static = BeliefExchange::new(0, 2, &prior);
+    let mut a_moving = BeliefExchange::new(0, 2, &prior).with_motion();
+    for from in [Cell::new(0, 0), Cell::new(4, 4)] {
+        observe_all(&mut b, &scene, &[(from, SceneObservation::Nothing)]);
+        let m = b.message(0.0, None);
+        a_static.receive(&m);
+        a_moving.receive(&m);
+    }
+    let (x, y) = (a_static.belief(scene.grid()).unwrap(), a_moving.belief(scene.grid()).unwrap());
+    for (p, q) in x.probs().iter().zip(y.probs()) {
+        assert!(q.is_finite() && (p - q).abs() < 1e-12, "static {p} vs running {q}");
+    }
+    assert_eq!(y.probs()[scene.grid().index(Cell::new(0, 0))], 0.0);
 }

@@ -62,6 +62,8 @@ pub struct PlannerParams {
     #[serde(default = "default_far_ratio")]
     pub far_detection_ratio: f64,
     /// While driving to a viewpoint, ask for one forward camera view this often (virtual seconds; 0: never).
+    /// It needs a camera: the HL detector model answers any capture with a whole scene's draw, so
+    /// `mission_nodes` sets 0 without images.
     /// The target seen in it updates the belief as a detection beyond the view does
     /// (`far_detection_ratio`), and when that changes the most likely cell the robot re-plans at once.
     #[serde(default = "default_glance")]
@@ -98,7 +100,7 @@ impl Default for PlannerParams {
             ask_for_help: true,
             target_moves_per_hour: 0.0,
             far_detection_ratio: default_far_ratio(),
-            glance_every_s: 2.0,
+            glance_every_s: default_glance(),
         }
     }
 }
@@ -217,8 +219,27 @@ pub struct Planner {
     spread_at: Option<Time>,
     /// A question whose answer is still to come after a person's call interrupted the wait (id, room).
     pending_question: Option<(u64, usize)>,
-    /// The forward view asked for while driving (its capture id) and when the last one was asked for.
-    glance: (Option<u64>, Time),
+    /// The forward view asked for while driving (its capture id and the robot's pose then) and when the
+    /// last one was asked for.
+    glance: (Option<(u64, Pose2)>, Time),
+}
+
+/// Of the detections of `class`, the most probable; of equally probable ones the nearest (its distance is
+/// measured best).
+pub(crate) fn best_detection<'a>(
+    detections: impl IntoIterator<Item = &'a crate::msg::Detection>,
+    class: &str,
+) -> Option<&'a crate::msg::Detection> {
+    detections
+        .into_iter()
+        .filter(|d| d.class == class)
+        .max_by(|a, b| a.probability.total_cmp(&b.probability).then(b.distance.total_cmp(&a.distance)))
+}
+
+/// Where a detection puts the object, seen from `pose`.
+pub(crate) fn seen_at(pose: Pose2, d: &crate::msg::Detection) -> (f64, f64) {
+    let a = pose.yaw + d.bearing;
+    (pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin())
 }
 
 /// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
@@ -573,16 +594,8 @@ impl Planner {
     fn analyse(&mut self, ctx: &mut Context, look: Cell, packs: &[VPack]) -> Result<()> {
         let (Some(scene), Some(pose)) = (&self.scene, self.pose.pose()) else { return Ok(()) };
         let view = scene.view(look).to_vec();
-        let seen = packs
-            .iter()
-            .flat_map(|p| &p.detections)
-            .filter(|d| d.class == self.params.target)
-            // The most probable; of equally probable ones the nearest (its distance is measured best).
-            .max_by(|a, b| a.probability.total_cmp(&b.probability).then(b.distance.total_cmp(&a.distance)));
-        let point = seen.map(|d| {
-            let a = pose.yaw + d.bearing;
-            (pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin())
-        });
+        let point = best_detection(packs.iter().flat_map(|p| &p.detections), &self.params.target)
+            .map(|d| seen_at(pose, d));
         let mut far = None;
         let obs = match point.and_then(|(x, y)| self.to_scene(x, y).map(|c| (c, x, y))) {
             Some((c, x, y)) if view.contains(&(scene.grid().index(c) as u32)) => {
@@ -624,20 +637,14 @@ impl Planner {
 
     /// A forward view taken while driving: the target seen in it raises the cells around where it was seen
     /// (as a detection beyond the view does); when the most likely cell changes, the robot re-plans now.
-    fn glanced(&mut self, ctx: &mut Context, pack: &VPack) -> Result<()> {
-        let (Some(scene), Some(pose)) = (&self.scene, self.pose.pose()) else { return Ok(()) };
+    /// `pose`: where the robot was when it asked for the view (it has driven on since).
+    fn glanced(&mut self, ctx: &mut Context, pack: &VPack, pose: Pose2) -> Result<()> {
+        let Some(scene) = &self.scene else { return Ok(()) };
         if self.params.far_detection_ratio <= 1.0 {
             return Ok(());
         }
-        let Some(d) =
-            pack.detections.iter().filter(|d| d.class == self.params.target).max_by(|a, b| {
-                a.probability.total_cmp(&b.probability).then(b.distance.total_cmp(&a.distance))
-            })
-        else {
-            return Ok(());
-        };
-        let a = pose.yaw + d.bearing;
-        let (x, y) = (pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin());
+        let Some(d) = best_detection(&pack.detections, &self.params.target) else { return Ok(()) };
+        let (x, y) = seen_at(pose, d);
         let Some(c) = self.to_scene(x, y) else { return Ok(()) };
         let l = scene.sensor().far_detection(scene.grid(), c, self.params.far_detection_ratio)?;
         if let Some(ex) = self.team.as_mut().and_then(|t| t.exchange.as_mut()) {
@@ -879,9 +886,10 @@ impl Node for Planner {
                     self.state = State::Waiting { until: ctx.now().after(Time::from_secs(1.0)) };
                 }
             }
-            Message::VPack(p) if self.glance.0 == Some(p.capture_id) => {
-                self.glance.0 = None;
-                self.glanced(ctx, p)?;
+            Message::VPack(p) if self.glance.0.is_some_and(|(id, _)| id == p.capture_id) => {
+                if let Some((_, pose)) = self.glance.0.take() {
+                    self.glanced(ctx, p, pose)?;
+                }
             }
             Message::VPack(p) => {
                 let State::Analysing { id, look, packs, .. } = &mut self.state else { return Ok(()) };
@@ -913,13 +921,19 @@ impl Node for Planner {
         if self.team.as_ref().is_some_and(|t| now.secs() < t.index as f64) {
             return Ok(());
         }
+        // A forward view while driving; one whose answer never came (a lost image) is given up after
+        // the analysis timeout.
+        if self.glance.0.is_some() && now.secs() - self.glance.1.secs() >= self.params.analysis_timeout_s {
+            self.glance.0 = None;
+        }
         if matches!(self.state, State::Navigating { .. })
             && self.params.glance_every_s > 0.0
             && self.glance.0.is_none()
             && now.secs() - self.glance.1.secs() >= self.params.glance_every_s
+            && let Some(pose) = self.pose.pose()
         {
             let id = self.id();
-            self.glance = (Some(id), now);
+            self.glance = (Some((id, pose)), now);
             ctx.publish("camera/capture", Message::Capture(Capture { id, views: 1 }))?;
         }
         match &mut self.state {

@@ -111,8 +111,11 @@ impl HierarchyParams {
         if !(self.precision > 0.0 && self.precision.is_finite()) {
             return Err(param("hierarchy.precision", format!("{} must be positive", self.precision)));
         }
-        if !(1..=8).contains(&self.max_rois) {
-            return Err(param("hierarchy.max_rois", format!("{}: use 1 to 8", self.max_rois)));
+        if !(1..=hri_search::MAX_ONCE_ROIS).contains(&self.max_rois) {
+            return Err(param(
+                "hierarchy.max_rois",
+                format!("{}: use 1 to {}", self.max_rois, hri_search::MAX_ONCE_ROIS),
+            ));
         }
         if self.min_pixels == 0 {
             return Err(param("hierarchy.min_pixels", "must be at least 1"));

@@ -240,13 +240,9 @@ pub fn measure_scene_sensor(
             seen.extend(node.analyse_image(&img)?.detection);
         }
         // As the planner reads a capture: the most probable detection, of equal ones the nearest.
-        let best = seen
-            .iter()
-            .filter(|d| d.class == target.class)
-            .max_by(|a, b| a.probability.total_cmp(&b.probability).then(b.distance.total_cmp(&a.distance)));
-        let observed = best.and_then(|d| {
-            let a = pose.yaw + d.bearing;
-            let c = map.world_to_cell(pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin())?;
+        let observed = super::planner::best_detection(&seen, &target.class).and_then(|d| {
+            let (x, y) = super::planner::seen_at(pose, d);
+            let c = map.world_to_cell(x, y)?;
             let s = grid.checked_cell((c.x / block) as i64, (c.y / block) as i64)?;
             view.contains(&(grid.index(s) as u32)).then_some(s)
         });
