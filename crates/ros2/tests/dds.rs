@@ -4,17 +4,15 @@
 #![cfg(feature = "dds")]
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::PathBuf;
+mod common;
+use common::{python, root};
+
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use hri_nav::{Pose2, Twist};
 use hri_ros2::dds::{Dds, DdsParams};
 use hri_runtime::msg::*;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn ours() -> Vec<(&'static str, Message)> {
     vec![
@@ -48,11 +46,7 @@ fn ours() -> Vec<(&'static str, Message)> {
 
 #[test]
 fn cyclone_dds_and_we_exchange_twist_occupancy_grid_and_v_pack_on_loopback() {
-    let python = {
-        let out = Command::new(root().join("scripts/ros2-venv")).output().expect("run scripts/ros2-venv");
-        assert!(out.status.success(), "scripts/ros2-venv failed: {}", String::from_utf8_lossy(&out.stderr));
-        PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
-    };
+    let python = python();
     let mut dds = Dds::new(&DdsParams::default()).unwrap();
     for (topic, _) in ours() {
         dds.advertise(topic).unwrap();

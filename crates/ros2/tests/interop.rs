@@ -3,7 +3,9 @@
 //! encodes the same values, which must be our bytes exactly; our decoder reads its bytes back.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::PathBuf;
+mod common;
+use common::{python, root};
+
 use std::process::Command;
 
 use hri_nav::{Cell, LaserScan, MoveResult, Pose2, PoseEstimate, Twist};
@@ -11,10 +13,6 @@ use hri_ros2::types as ros;
 use hri_runtime::msg::*;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// Every bridged topic with a message that exercises its fields.
 fn samples() -> Vec<(&'static str, Message)> {
@@ -186,12 +184,6 @@ fn value_of(type_name: &str, bytes: &[u8]) -> serde_json::Value {
         "hri_msgs::msg::dds_::MissionStatus_" => json_of::<ros::MissionStatus>(bytes),
         other => panic!("no sample type for {other}"),
     }
-}
-
-fn python() -> PathBuf {
-    let out = Command::new(root().join("scripts/ros2-venv")).output().expect("run scripts/ros2-venv");
-    assert!(out.status.success(), "scripts/ros2-venv failed: {}", String::from_utf8_lossy(&out.stderr));
-    PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
 }
 
 #[test]

@@ -7,7 +7,9 @@
 #![cfg(feature = "dds")]
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::PathBuf;
+mod common;
+use common::{python, root};
+
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -15,10 +17,6 @@ use hri_nav::{LaserScan, Pose2, PoseEstimate, Twist};
 use hri_ros2::dds::{Dds, DdsParams, RosNode};
 use hri_runtime::msg::*;
 use serde_json::{Value, json};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn map() -> Message {
     Message::Map(MapMsg {
@@ -54,11 +52,7 @@ fn ours() -> Vec<(&'static str, Message)> {
 
 #[test]
 fn a_ros_2_node_and_we_exchange_messages_and_it_sees_our_topics_nodes_and_qos() {
-    let python = {
-        let out = Command::new(root().join("scripts/ros2-venv")).output().expect("run scripts/ros2-venv");
-        assert!(out.status.success(), "scripts/ros2-venv failed: {}", String::from_utf8_lossy(&out.stderr));
-        PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
-    };
+    let python = python();
     let mut dds = Dds::new(&DdsParams { domain: 5, ..DdsParams::default() }).unwrap();
     let mut publishes = vec!["map".to_string(), "v_pack".to_string()];
     publishes.extend(ours().iter().map(|(t, _)| t.to_string()));

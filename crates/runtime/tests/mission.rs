@@ -256,20 +256,26 @@ fn a_team_shares_the_map_the_person_and_its_evidence_and_finds_the_target_sooner
     assert!(team < alone, "three robots took {team:.0} s over seeds 1-3, one robot {alone:.0} s");
 }
 
-#[test]
-fn a_person_carries_the_target_to_a_room_already_searched_and_the_robot_finds_it_there() {
+/// The office without doors, the box in room 4, and a person who carries it to room 1 at 22 s.
+fn box_carried_to_room_1() -> (WorldFile, PathBuf) {
     let (mut file, path) = office();
     file.doors.clear();
     file.objects[0].place = Place { room: Some("room 4".into()), ..Default::default() };
     file.objects[1].place = Place { room: Some("room 2".into()), ..Default::default() };
     file.objects[2].place = Place { room: Some("room 3".into()), ..Default::default() };
-    // The robot looks into room 1 first and the person, asked then, rightly says no; at 22 s they carry
-    // the box there.
     file.people[0].moves = vec![hri_sim::world::MoveSpec {
         object: "blue box".into(),
         at_s: 22.0,
         to: Place { room: Some("room 1".into()), ..Default::default() },
     }];
+    (file, path)
+}
+
+#[test]
+fn a_person_carries_the_target_to_a_room_already_searched_and_the_robot_finds_it_there() {
+    // The robot looks into room 1 first and the person, asked then, rightly says no; at 22 s they carry
+    // the box there.
+    let (file, path) = box_carried_to_room_1();
     let mut params = MissionParams::default();
     params.planner.target_moves_per_hour = 4.0;
     let (world, out) = run(&file, &path, &params, 4);
@@ -287,16 +293,7 @@ fn a_person_carries_the_target_to_a_room_already_searched_and_the_robot_finds_it
 
 #[test]
 fn a_team_with_the_motion_model_finds_the_target_a_person_carried_into_a_searched_room() {
-    let (mut file, path) = office();
-    file.doors.clear();
-    file.objects[0].place = Place { room: Some("room 4".into()), ..Default::default() };
-    file.objects[1].place = Place { room: Some("room 2".into()), ..Default::default() };
-    file.objects[2].place = Place { room: Some("room 3".into()), ..Default::default() };
-    file.people[0].moves = vec![hri_sim::world::MoveSpec {
-        object: "blue box".into(),
-        at_s: 22.0,
-        to: Place { room: Some("room 1".into()), ..Default::default() },
-    }];
+    let (file, path) = box_carried_to_room_1();
     let mut params = MissionParams { robots: 2, ..MissionParams::default() };
     params.planner.target_moves_per_hour = 4.0;
     let (world, out) = run(&file, &path, &params, 4);
