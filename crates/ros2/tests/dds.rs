@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
-use common::{python, root};
+use common::{check_peer_twist_and_map, python, root};
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -101,15 +101,9 @@ fn cyclone_dds_and_we_exchange_twist_occupancy_grid_and_v_pack_on_loopback() {
     assert_eq!(vp["detections"][0]["probability"].as_f64(), Some(0.93));
     assert_eq!(vp["rois"][0]["width"].as_u64(), Some(30));
     // What we received from Cyclone, field by field.
-    let ours_got = |t: &str| {
-        got.iter().find(|(n, _)| n == t).map(|(_, m)| m.clone()).unwrap_or_else(|| panic!("nothing on {t}"))
-    };
-    assert_eq!(ours_got("test/cmd_vel"), Message::Twist(Twist { linear: -0.75, angular: 0.5 }));
-    let Message::Map(m) = ours_got("test/map") else { panic!("not a map") };
-    assert_eq!((m.width, m.height, m.data.clone()), (4, 2, vec![0, 100, -1, 50, 0, 0, 100, 100]));
-    assert_eq!((m.resolution as f32, m.origin), (0.1f32, Pose2 { x: 1.0, y: -2.0, yaw: 0.0 }));
+    check_peer_twist_and_map(&got);
     assert_eq!(
-        ours_got("test/v_pack"),
+        common::received(&got, "test/v_pack"),
         Message::VPack(VPack {
             image_id: 21,
             capture_id: 5,

@@ -8,7 +8,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
-use common::{python, root};
+use common::{check_peer_twist_and_map, python, received, root};
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -160,14 +160,8 @@ fn a_ros_2_node_and_we_exchange_messages_and_it_sees_our_topics_nodes_and_qos() 
     );
 
     // What we received from the ROS 2 node, field by field.
-    let ours_got = |t: &str| {
-        got.iter().find(|(n, _)| n == t).map(|(_, m)| m.clone()).unwrap_or_else(|| panic!("nothing on {t}"))
-    };
-    assert_eq!(ours_got("test/cmd_vel"), Message::Twist(Twist { linear: -0.75, angular: 0.5 }));
-    let Message::Map(m) = ours_got("test/map") else { panic!("not a map") };
-    assert_eq!((m.width, m.height, m.data.clone()), (4, 2, vec![0, 100, -1, 50, 0, 0, 100, 100]));
-    assert_eq!((m.resolution as f32, m.origin), (0.1f32, Pose2 { x: 1.0, y: -2.0, yaw: 0.0 }));
-    let Message::PoseEstimate(e) = ours_got("test/amcl_pose") else { panic!("not a pose estimate") };
+    check_peer_twist_and_map(&got);
+    let Message::PoseEstimate(e) = received(&got, "test/amcl_pose") else { panic!("not a pose estimate") };
     assert_eq!((e.pose.x, e.pose.y), (2.5, -1.25));
     assert!((e.pose.yaw - 0.5).abs() < 1e-12, "yaw {}", e.pose.yaw);
     assert_eq!((e.covariance[0][0], e.covariance[1][1], e.covariance[2][2]), (0.04, 0.09, 0.01));

@@ -15,3 +15,21 @@ pub fn python() -> PathBuf {
     assert!(out.status.success(), "scripts/ros2-venv failed: {}", String::from_utf8_lossy(&out.stderr));
     PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
 }
+
+/// What arrived first on `topic` among `got`; a panic names the topic when nothing did.
+pub fn received(got: &[(String, hri_runtime::msg::Message)], topic: &str) -> hri_runtime::msg::Message {
+    got.iter()
+        .find(|(n, _)| n == topic)
+        .map(|(_, m)| m.clone())
+        .unwrap_or_else(|| panic!("nothing on {topic}"))
+}
+
+/// The `test/cmd_vel` Twist and `test/map` OccupancyGrid that both peer scripts (Cyclone's and rclpy's)
+/// publish, field by field.
+pub fn check_peer_twist_and_map(got: &[(String, hri_runtime::msg::Message)]) {
+    use hri_runtime::msg::Message;
+    assert_eq!(received(got, "test/cmd_vel"), Message::Twist(hri_nav::Twist { linear: -0.75, angular: 0.5 }));
+    let Message::Map(m) = received(got, "test/map") else { panic!("not a map") };
+    assert_eq!((m.width, m.height, m.data.clone()), (4, 2, vec![0, 100, -1, 50, 0, 0, 100, 100]));
+    assert_eq!((m.resolution as f32, m.origin), (0.1f32, hri_nav::Pose2 { x: 1.0, y: -2.0, yaw: 0.0 }));
+}
