@@ -279,6 +279,10 @@ pub struct T2Args {
     /// Output folder (default results/vision-t2).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Adaptation by matching regions: weight of the squared brightness difference against the
+    /// chromaticity ones when patches are matched to regions of the new frame.
+    #[arg(long, default_value_t = hri_vision::MatchParams::default().brightness_weight)]
+    pub brightness_weight: f64,
 }
 
 pub fn run(command: VisionCommand) -> Result<()> {
@@ -829,6 +833,8 @@ fn eval_t2(args: &T2Args) -> Result<()> {
     if let Some(d) = &args.data {
         config.data = d.clone();
     }
+    config.matching.brightness_weight = args.brightness_weight;
+    config.matching.check()?;
     println!("T2 on {} ...", config.data.display());
     let (summary, output) = config.run().with_context(|| format!("T2 on {}", config.data.display()))?;
     println!("{:<24} {:>10} {:>10}", "tile", "chosen", "1 gaussian");
@@ -865,7 +871,14 @@ fn eval_t2(args: &T2Args) -> Result<()> {
             (
                 "relabelling patches 7-18 from the known objects only",
                 "class-balanced accuracy",
-                &["none", "channel_gain", "linear", "cross_validated", "cross_validated_em"],
+                &[
+                    "none",
+                    "channel_gain",
+                    "linear",
+                    "cross_validated",
+                    "cross_validated_em",
+                    "matched_regions",
+                ],
             ),
             (
                 "model choice under the same light",

@@ -106,6 +106,9 @@ fn tracking_vtest_frames_finds_moving_clusters_and_t2_writes_its_summary() {
     // Without the reference, t3 says what to run.
     let (ok, text) = hri(&["vision", "eval", "t3", "--reference", &dir.join("none").display().to_string()]);
     assert!(!ok && text.contains("scripts/vision-reference"), "{text}");
+    // A bad matching parameter is refused by name before any work.
+    let (ok, text) = hri(&["vision", "eval", "t2", "--brightness-weight=-1", "--out", &t2]);
+    assert!(!ok && text.contains("brightness_weight"), "{text}");
 }
 
 #[test]

@@ -131,7 +131,8 @@ pub enum Columns {
 }
 
 impl Columns {
-    fn takes(self, x: usize) -> bool {
+    /// Whether column `x` is one of these.
+    pub fn takes(self, x: usize) -> bool {
         match self {
             Columns::Even => x.is_multiple_of(2),
             Columns::Odd => x % 2 == 1,

@@ -206,16 +206,20 @@ pub enum Adaptation {
     /// [`Adaptation::CrossValidated`], then EM on the new frame's unlabelled pixels with the mapped models as
     /// the prior.
     CrossValidatedEm,
+    /// The targets found again as regions of the new frame, one region each, and their models refitted
+    /// there ([`crate::matching`]). It needs the frame itself: call [`crate::adapt_by_matching`].
+    MatchedRegions,
 }
 
 impl Adaptation {
     /// Every method.
-    pub const ALL: [Adaptation; 5] = [
+    pub const ALL: [Adaptation; 6] = [
         Adaptation::None,
         Adaptation::ChannelGain,
         Adaptation::Linear,
         Adaptation::CrossValidated,
         Adaptation::CrossValidatedEm,
+        Adaptation::MatchedRegions,
     ];
 
     /// The name used in tables.
@@ -226,6 +230,7 @@ impl Adaptation {
             Adaptation::Linear => "linear",
             Adaptation::CrossValidated => "cross_validated",
             Adaptation::CrossValidatedEm => "cross_validated_em",
+            Adaptation::MatchedRegions => "matched_regions",
         }
     }
 }
@@ -263,7 +268,7 @@ const SATURATED: u8 = 250;
 
 /// The mean of `f` over the pixels of an object with no clipped channel (all pixels when every one is
 /// clipped somewhere).
-fn mean_of(pixels: &[[u8; 3]], f: impl Fn(u8) -> f64) -> [f64; 3] {
+pub(crate) fn mean_of(pixels: &[[u8; 3]], f: impl Fn(u8) -> f64) -> [f64; 3] {
     let unclipped: Vec<&[u8; 3]> = pixels.iter().filter(|p| p.iter().all(|&c| c < SATURATED)).collect();
     let use_all = unclipped.is_empty();
     let mut m = [0.0; 3];
@@ -457,6 +462,12 @@ pub fn adapt(
         return Err(param("known", "at least two known objects must be seen in the new frame to adapt"));
     }
     let map = match params.method {
+        Adaptation::MatchedRegions => {
+            return Err(param(
+                "method",
+                "matched_regions works on the new frame itself, not on pixel lists: call adapt_by_matching",
+            ));
+        }
         Adaptation::None => None,
         Adaptation::ChannelGain => Some(ColourMap::fit_gain(&old, &new)),
         Adaptation::Linear => Some(

@@ -5,7 +5,8 @@
 //! bootstrap test ([`choose_model`]), a pixel → label [`LookupTable`], and illuminations ([`Illumination`],
 //! [`IlluminationSet`]): change detection by the distance of a frame's chromaticity distribution to each
 //! known light against the distances expected under it, and adaptation of the colour models to a new light
-//! from the objects still recognised ([`adapt`]).
+//! from the objects still recognised ([`adapt`]), or by finding the objects again as regions of the new frame
+//! ([`adapt_by_matching`]).
 //!
 //! Candidates from motion ([`motion`]): Shi-Tomasi corners ([`good_features`]), pyramidal Lucas-Kanade
 //! ([`track`]) and clusters of tracks by relative velocity ([`moving_clusters`]). Keypoints with binary
@@ -42,6 +43,7 @@ pub mod error;
 pub mod gmm;
 pub mod histogram;
 pub mod illumination;
+pub mod matching;
 pub mod model;
 pub mod motion;
 pub mod objects;
@@ -58,6 +60,9 @@ pub use gmm::{Gaussian, Gmm, GmmParams};
 pub use histogram::{Distance, Histogram};
 pub use illumination::{
     AdaptParams, Adaptation, ColourMap, DetectorParams, Illumination, IlluminationSet, Judgement, adapt,
+};
+pub use matching::{
+    CandidateRegion, KnownRegions, MatchDiagnostics, MatchParams, RegionMatch, adapt_by_matching,
 };
 pub use model::{
     CandidateScore, ChoiceParams, ColourModel, LabelModels, LookupTable, ModelChoice, ModelKind, Selection,

@@ -12,6 +12,7 @@ use crate::error::Result;
 use crate::illumination::{
     AdaptParams, Adaptation, DetectorParams, Illumination, IlluminationSet, Judgement, adapt,
 };
+use crate::matching::{KnownRegions, MatchParams, adapt_by_matching};
 use crate::model::{ChoiceParams, LabelModels, ModelKind, Selection};
 use hri_pomdp::report::{ExperimentOutput, Row};
 
@@ -39,6 +40,8 @@ pub struct T2 {
     pub detector: DetectorParams,
     /// Adaptation.
     pub adapt: AdaptParams,
+    /// Adaptation by matching regions ([`Adaptation::MatchedRegions`]).
+    pub matching: MatchParams,
     /// Pairs of frames under unchanged light, for false alarms (stored frame, then the others).
     pub same_light: Vec<Vec<PathBuf>>,
 }
@@ -55,13 +58,34 @@ impl T2 {
             space: ColourSpace::Chromaticity,
             choice: ChoiceParams::default(),
             detector: DetectorParams::default(),
-            adapt: AdaptParams::default(),
+            adapt: AdaptParams { method: Adaptation::MatchedRegions, ..AdaptParams::default() },
+            matching: MatchParams::default(),
             same_light: vec![
                 vec![vt(0), vt(10), vt(99)],
                 vec![samples.join("leuvenA.jpg"), samples.join("leuvenB.jpg")],
             ],
         }
     }
+}
+
+/// The patches' models carried from `stored` to `tile`'s light by matching regions, from the known objects'
+/// regions only (even columns usable, odd ones held out for scoring).
+pub fn matched_models(
+    stored: &Illumination,
+    tile: &Tile,
+    space: ColourSpace,
+    params: &MatchParams,
+) -> Result<LabelModels> {
+    let w = tile.frame.width;
+    let mut objects: Vec<(u8, Vec<usize>)> = KNOWN.iter().map(|&l| (l, Vec::new())).collect();
+    for (i, l) in tile.labels.labels.iter().enumerate() {
+        if let Some(o) = objects.iter_mut().find(|o| o.0 == *l) {
+            o.1.push(i);
+        }
+    }
+    let usable: Vec<bool> = (0..tile.frame.pixels.len()).map(|i| Columns::Even.takes(i % w)).collect();
+    let known = KnownRegions { objects: &objects, usable: Some(&usable) };
+    Ok(adapt_by_matching(stored, &tile.frame, &known, &PATCHES, space, params)?.models)
 }
 
 /// Class-balanced accuracy of `models` on the labelled pixels of `tile` (odd columns) among `labels`.
@@ -209,8 +233,12 @@ impl T2 {
                 let accs = Adaptation::ALL
                     .iter()
                     .map(|&method| {
-                        let params = AdaptParams { method, ..self.adapt.clone() };
-                        let models = adapt(&stored, &known, &unlabelled, &PATCHES, self.space, &params)?;
+                        let models = if method == Adaptation::MatchedRegions {
+                            matched_models(&stored, t, self.space, &self.matching)?
+                        } else {
+                            let params = AdaptParams { method, ..self.adapt.clone() };
+                            adapt(&stored, &known, &unlabelled, &PATCHES, self.space, &params)?
+                        };
                         Ok(balanced_accuracy(&models, t, &PATCHES))
                     })
                     .collect::<Result<Vec<f64>>>()?;

@@ -116,6 +116,120 @@ fn adapting_from_the_known_objects_beats_keeping_the_old_models() {
     assert!(e.unwrap_err().to_string().contains("two known objects"));
 }
 
+#[test]
+fn matching_regions_finds_the_patches_again_and_beats_the_gains_on_strong_changes() {
+    let data = mls();
+    let from = data.tile("2HAL_DESK").unwrap();
+    let stored = Illumination::learn(
+        &from.name,
+        &from.frame,
+        None,
+        from.samples(&ALL_LABELS, Columns::Even),
+        &DetectorParams::default(),
+    )
+    .unwrap();
+    let params = MatchParams::default();
+    for (name, gain_accuracy) in [("RG050", 0.583), ("BG050", 0.255), ("RG025", 0.750)] {
+        let to = data.tile(name).unwrap();
+        let matched =
+            hri_vision::t2::matched_models(&stored, to, ColourSpace::Chromaticity, &params).unwrap();
+        let acc = balanced_accuracy(&matched, to, &PATCHES);
+        let gain = AdaptParams { method: Adaptation::ChannelGain, ..AdaptParams::default() };
+        let known = to.samples(&KNOWN, Columns::Even);
+        let by_gain = adapt(&stored, &known, &[], &PATCHES, ColourSpace::Chromaticity, &gain).unwrap();
+        let by_gain = balanced_accuracy(&by_gain, to, &PATCHES);
+        // The gain figure is the one `hri vision eval t2` prints; matching must beat it clearly.
+        assert!((by_gain - gain_accuracy).abs() < 0.01, "{name}: gains {by_gain}");
+        assert!(acc > by_gain + 0.15, "{name}: matched {acc} vs gains {by_gain}");
+    }
+    // The frame itself is needed: the pixel-list entry point says where to go.
+    let to = data.tile("RG050").unwrap();
+    let known = to.samples(&KNOWN, Columns::Even);
+    let m = AdaptParams { method: Adaptation::MatchedRegions, ..AdaptParams::default() };
+    let e = adapt(&stored, &known, &[], &PATCHES, ColourSpace::Chromaticity, &m).unwrap_err().to_string();
+    assert!(e.contains("adapt_by_matching"), "{e}");
+}
+
+/// A synthetic scene: two grey known objects and three coloured squares on a dark ground, photographed
+/// under a light that halves blue and raises red.
+fn squares(light: [f64; 3]) -> (Frame, Vec<(u8, Vec<usize>)>) {
+    let (w, h) = (80, 16);
+    let colours: [(u8, [f64; 3]); 5] = [
+        (1, [200.0, 200.0, 200.0]),
+        (2, [90.0, 90.0, 90.0]),
+        (7, [200.0, 40.0, 40.0]),
+        (8, [40.0, 180.0, 60.0]),
+        (9, [50.0, 60.0, 190.0]),
+    ];
+    let mut pixels = vec![[10u8, 10, 10]; w * h];
+    let mut known = vec![(1u8, Vec::new()), (2u8, Vec::new())];
+    for (k, (label, c)) in colours.iter().enumerate() {
+        for y in 2..14 {
+            for x in (2 + 16 * k)..(14 + 16 * k) {
+                let i = y * w + x;
+                // A little texture so that every region has a spread.
+                let jitter = ((x * 7 + y * 13) % 5) as f64 - 2.0;
+                pixels[i] = [0, 1, 2].map(|ch| (c[ch] * light[ch] + jitter).round().clamp(0.0, 255.0) as u8);
+                if *label <= 2 {
+                    known[usize::from(*label) - 1].1.push(i);
+                }
+            }
+        }
+    }
+    (Frame { width: w, height: h, pixels }, known)
+}
+
+#[test]
+fn matching_assigns_each_target_its_own_region_under_a_new_light() {
+    let (before, known_before) = squares([1.0, 1.0, 1.0]);
+    let (after, known_after) = squares([1.2, 1.0, 0.5]);
+    let (_, truth) = {
+        let mut truth = Vec::new();
+        for (k, label) in [7u8, 8, 9].iter().enumerate() {
+            let i: Vec<usize> = (2..14)
+                .flat_map(|y| ((2 + 16 * (k + 2))..(14 + 16 * (k + 2))).map(move |x| y * 80 + x))
+                .collect();
+            truth.push((*label, i));
+        }
+        ((), truth)
+    };
+    let samples: Vec<(u8, Vec<[u8; 3]>)> = known_before
+        .iter()
+        .chain(&truth)
+        .map(|(l, idx)| (*l, idx.iter().map(|&i| before.pixels[i]).collect()))
+        .collect();
+    let stored = Illumination::learn("before", &before, None, samples, &DetectorParams::default()).unwrap();
+    let params = MatchParams { min_area: 0.5, max_area: 2.0, ..MatchParams::default() };
+    let known = KnownRegions { objects: &known_after, usable: None };
+    let found =
+        adapt_by_matching(&stored, &after, &known, &[7, 8, 9], ColourSpace::Chromaticity, &params).unwrap();
+    assert_eq!(found.diagnostics.candidates.len(), 3, "{:?}", found.diagnostics);
+    assert!(found.diagnostics.converged);
+    for ((label, region), (_, pixels)) in found.assignment.iter().zip(&truth) {
+        let region = &found.diagnostics.candidates[region.expect("every target has a region")];
+        // The region lies inside the square and covers most of it (smoothing gives its rim to the ground).
+        assert!(region.indices.iter().all(|i| pixels.contains(i)), "label {label}");
+        assert!(
+            region.indices.len() * 2 > pixels.len(),
+            "label {label}: {} pixels; {:?}",
+            region.indices.len(),
+            found.diagnostics.candidates.iter().map(|c| (c.segment, c.indices.len())).collect::<Vec<_>>()
+        );
+    }
+    // Each square's pixels are labelled as that square.
+    for (label, pixels) in &truth {
+        assert!(pixels.iter().all(|&i| found.models.classify(after.pixels[i]).0 == *label));
+    }
+    // Bad input is an error naming what is wrong, not a panic.
+    let outside = [(1u8, vec![after.pixels.len()]), (2u8, vec![0])];
+    let bad = KnownRegions { objects: &outside, usable: None };
+    let e = adapt_by_matching(&stored, &after, &bad, &[7], ColourSpace::Chromaticity, &params).unwrap_err();
+    assert!(e.to_string().contains("outside"), "{e}");
+    let e =
+        adapt_by_matching(&stored, &after, &known, &[42], ColourSpace::Chromaticity, &params).unwrap_err();
+    assert!(e.to_string().contains("label 42"), "{e}");
+}
+
 proptest! {
     #[test]
     fn colour_conversions_are_finite_and_in_range(r in 0u8..=255, g in 0u8..=255, b in 0u8..=255) {
