@@ -476,6 +476,20 @@ fn learn_objects(args: &LearnObjectsArgs) -> Result<()> {
     {
         println!("{name:<18} leave-one-out accuracy {:.3}, merge weight {w}", c.loo_accuracy);
     }
+    let per_class = models.subcategories.per_class(models.classes.len());
+    let split: Vec<String> = models
+        .classes
+        .iter()
+        .zip(&per_class)
+        .filter(|(_, n)| **n > 1)
+        .map(|(c, n)| format!("{c} {n}"))
+        .collect();
+    println!(
+        "sub-category models: {} for {} classes{}",
+        per_class.iter().sum::<usize>(),
+        models.classes.len(),
+        if split.is_empty() { String::new() } else { format!(" (split: {})", split.join(", ")) }
+    );
     models.write(&args.out)?;
     println!("object models: {}", args.out.display());
     Ok(())

@@ -93,6 +93,52 @@ pub struct ObjectParams {
     pub ridges: Vec<f64>,
     /// Seed of the sampling and k-means.
     pub seed: u64,
+    /// Sub-category models per category at most (1: one model per category).
+    #[serde(default = "default_max_subcategories")]
+    pub max_subcategories: usize,
+    /// A sub-category holds at least this many training images.
+    #[serde(default = "default_min_subcategory_images")]
+    pub min_subcategory_images: usize,
+    /// A category is split only when that raises the keypoint-layout classifier's leave-one-out
+    /// log-likelihood of the training labels by more than this many nats (a large negative value: whenever the clusters
+    /// are large enough).
+    #[serde(default = "default_min_subcategory_gain")]
+    pub min_subcategory_gain: f64,
+}
+
+fn default_min_subcategory_gain() -> f64 {
+    1.0
+}
+
+impl ObjectParams {
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        let positive = |field: &'static str, v: usize| {
+            if v == 0 { Err(param(field, "must be at least 1")) } else { Ok(()) }
+        };
+        positive("long_side", self.long_side as usize)?;
+        positive("step", self.step)?;
+        positive("patch", self.patch)?;
+        positive("words", self.words)?;
+        positive("segment_words", self.segment_words)?;
+        positive("max_subcategories", self.max_subcategories)?;
+        positive("min_subcategory_images", self.min_subcategory_images)?;
+        if self.ridges.is_empty() || self.ridges.iter().any(|r| !(*r > 0.0 && r.is_finite())) {
+            return Err(param("ridges", format!("{:?}: give one or more positive ridges", self.ridges)));
+        }
+        if self.min_subcategory_gain.is_nan() {
+            return Err(param("min_subcategory_gain", "NaN; give a number of nats"));
+        }
+        Ok(())
+    }
+}
+
+fn default_max_subcategories() -> usize {
+    3
+}
+
+fn default_min_subcategory_images() -> usize {
+    8
 }
 
 impl Default for ObjectParams {
@@ -107,6 +153,9 @@ impl Default for ObjectParams {
             samples_per_image: 150,
             ridges: vec![0.01, 0.03, 0.1, 0.3, 1.0, 3.0],
             seed: 1,
+            max_subcategories: default_max_subcategories(),
+            min_subcategory_images: default_min_subcategory_images(),
+            min_subcategory_gain: default_min_subcategory_gain(),
         }
     }
 }
@@ -431,23 +480,28 @@ fn spd_inverse(m: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
     Some(inv)
 }
 
-/// One component's classifier: kernel ridge regression onto ±1 per class.
+/// One component's classifier: kernel ridge regression onto ±1 per sub-category (one-vs-rest), each
+/// category's probability the sum of its sub-categories'.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ComponentClassifier {
     train: Vec<Vec<f64>>,
-    /// The training images' classes (kept so that [`ObjectModels::revise`] can refit with new images;
-    /// empty in models written before it existed).
+    /// The training images' sub-categories (kept so that [`ObjectModels::revise`] can refit with new
+    /// images; empty in models written before it existed).
     #[serde(default)]
     labels: Vec<usize>,
+    /// The category of each sub-category (each column of `alpha`); empty: one sub-category per category,
+    /// as in models written before sub-categories existed.
+    #[serde(default)]
+    groups: Vec<usize>,
     gamma: f64,
     alpha: Vec<Vec<f64>>,
     /// The chosen ridge.
     pub ridge: f64,
     /// The softmax temperature fitted on the leave-one-out scores.
     pub temperature: f64,
-    /// Leave-one-out accuracy on the training images.
+    /// Leave-one-out accuracy on the training images (categories).
     pub loo_accuracy: f64,
-    /// Leave-one-out class probabilities of the training images (for learning the merge's weights).
+    /// Leave-one-out category probabilities of the training images (for learning the merge's weights).
     pub loo_probabilities: Vec<Vec<f64>>,
 }
 
@@ -458,9 +512,39 @@ fn softmax(v: &[f64], t: f64) -> Vec<f64> {
     e.into_iter().map(|x| x / z).collect()
 }
 
-impl ComponentClassifier {
-    /// Fits on `x` with class indices `y` of `classes` classes.
-    pub fn fit(x: &[Vec<f64>], y: &[usize], classes: usize, ridges: &[f64]) -> Result<Self> {
+/// Sub-category probabilities summed into category probabilities.
+fn grouped(p: Vec<f64>, groups: &[usize], classes: usize) -> Vec<f64> {
+    if groups.is_empty() {
+        return p;
+    }
+    let mut out = vec![0.0; classes];
+    for (v, &g) in p.into_iter().zip(groups) {
+        out[g] += v;
+    }
+    out
+}
+
+/// The kernel system of one component's training images, inverted once per ridge, so that different
+/// targets (sub-category splits) are cheap to try: the leave-one-out residual of image i is α_i / inv_ii.
+struct Gram {
+    gamma: f64,
+    inverses: Vec<(f64, Vec<Vec<f64>>)>,
+}
+
+/// A kernel ridge solution for one set of targets.
+struct Solved {
+    loo_accuracy: f64,
+    ridge: f64,
+    alpha: Vec<Vec<f64>>,
+    temperature: f64,
+    /// Leave-one-out category probabilities.
+    loo: Vec<Vec<f64>>,
+    /// Their log-likelihood of the true categories.
+    log_likelihood: f64,
+}
+
+impl Gram {
+    fn new(x: &[Vec<f64>], ridges: &[f64]) -> Self {
         let n = x.len();
         // The kernel exp(−γ χ²) with γ = 1 / the mean χ² distance between training images.
         let dist = chi2_distances(x, x);
@@ -468,71 +552,267 @@ impl ComponentClassifier {
         let gamma = 1.0 / mean.max(1e-12);
         let d: Vec<Vec<f64>> =
             dist.into_iter().map(|r| r.into_iter().map(|v| (-gamma * v).exp()).collect()).collect();
+        let inverses = ridges
+            .iter()
+            .filter_map(|&ridge| {
+                let mut m = d.clone();
+                for (i, row) in m.iter_mut().enumerate() {
+                    row[i] += ridge;
+                }
+                spd_inverse(&m).map(|inv| (ridge, inv))
+            })
+            .collect();
+        Gram { gamma, inverses }
+    }
+
+    /// Solves for sub-category targets `y` (column indices), `groups` mapping columns to categories (empty:
+    /// columns are categories): the ridge with the best leave-one-out category accuracy, then the
+    /// temperature with the best leave-one-out log-likelihood.
+    fn solve(&self, y: &[usize], groups: &[usize], classes: usize) -> Option<Solved> {
+        let n = y.len();
+        let columns = if groups.is_empty() { classes } else { groups.len() };
+        let class_of = |col: usize| if groups.is_empty() { col } else { groups[col] };
         let targets: Vec<Vec<f64>> =
-            (0..n).map(|i| (0..classes).map(|c| if y[i] == c { 1.0 } else { -1.0 }).collect()).collect();
+            (0..n).map(|i| (0..columns).map(|c| if y[i] == c { 1.0 } else { -1.0 }).collect()).collect();
         // (leave-one-out accuracy, ridge, α, leave-one-out scores) of the best ridge so far.
         type Fit = (f64, f64, Vec<Vec<f64>>, Vec<Vec<f64>>);
         let mut best: Option<Fit> = None;
-        for &ridge in ridges {
-            let mut m = d.clone();
-            for (i, row) in m.iter_mut().enumerate() {
-                row[i] += ridge;
-            }
-            let Some(inv) = spd_inverse(&m) else { continue };
-            // α = (K + λI)⁻¹ Y; leave-one-out residual of i: α_i / inv_ii.
+        for (ridge, inv) in &self.inverses {
             let alpha: Vec<Vec<f64>> = (0..n)
-                .map(|i| (0..classes).map(|c| (0..n).map(|k| inv[i][k] * targets[k][c]).sum()).collect())
+                .into_par_iter()
+                .map(|i| (0..columns).map(|c| (0..n).map(|k| inv[i][k] * targets[k][c]).sum()).collect())
                 .collect();
             let loo: Vec<Vec<f64>> = (0..n)
-                .map(|i| (0..classes).map(|c| targets[i][c] - alpha[i][c] / inv[i][i]).collect())
+                .map(|i| (0..columns).map(|c| targets[i][c] - alpha[i][c] / inv[i][i]).collect())
                 .collect();
             let acc = (0..n)
-                .filter(|&i| (0..classes).max_by(|&a, &b| loo[i][a].total_cmp(&loo[i][b])) == Some(y[i]))
+                .filter(|&i| {
+                    (0..columns).max_by(|&a, &b| loo[i][a].total_cmp(&loo[i][b])).map(class_of)
+                        == Some(class_of(y[i]))
+                })
                 .count() as f64
                 / n as f64;
             if best.as_ref().is_none_or(|b| acc > b.0) {
-                best = Some((acc, ridge, alpha, loo));
+                best = Some((acc, *ridge, alpha, loo));
             }
         }
-        let (loo_accuracy, ridge, alpha, loo) =
-            best.ok_or_else(|| param("ridges", "no ridge gave a positive-definite system"))?;
+        let (loo_accuracy, ridge, alpha, scores) = best?;
+        let probs = |t: f64| -> Vec<Vec<f64>> {
+            scores.iter().map(|s| grouped(softmax(s, t), groups, classes)).collect()
+        };
+        let ll = |p: &[Vec<f64>]| (0..n).map(|i| p[i][class_of(y[i])].max(1e-12).ln()).sum::<f64>();
         // Temperature: maximise the leave-one-out log-likelihood over a grid.
-        let temperature = [0.05, 0.1, 0.2, 0.3, 0.5, 0.8, 1.2, 2.0]
+        let (temperature, loo, log_likelihood) = [0.05, 0.1, 0.2, 0.3, 0.5, 0.8, 1.2, 2.0]
             .into_iter()
-            .max_by(|&a, &b| {
-                let ll = |t: f64| (0..n).map(|i| softmax(&loo[i], t)[y[i]].max(1e-12).ln()).sum::<f64>();
-                ll(a).total_cmp(&ll(b))
+            .map(|t| {
+                let p = probs(t);
+                let l = ll(&p);
+                (t, p, l)
             })
-            .unwrap_or(0.3);
-        let loo_probabilities = (0..n).map(|i| softmax(&loo[i], temperature)).collect();
+            .max_by(|a, b| a.2.total_cmp(&b.2))?;
+        Some(Solved { loo_accuracy, ridge, alpha, temperature, loo, log_likelihood })
+    }
+}
+
+impl ComponentClassifier {
+    /// Fits on `x` with class indices `y` of `classes` classes (one sub-category per class).
+    pub fn fit(x: &[Vec<f64>], y: &[usize], classes: usize, ridges: &[f64]) -> Result<Self> {
+        Self::fit_grouped(x, y, &[], classes, ridges)
+    }
+
+    /// Fits on `x` with sub-category indices `y`; `groups[s]` is sub-category s's class (empty: the
+    /// sub-categories are the classes).
+    pub fn fit_grouped(
+        x: &[Vec<f64>],
+        y: &[usize],
+        groups: &[usize],
+        classes: usize,
+        ridges: &[f64],
+    ) -> Result<Self> {
+        let columns = if groups.is_empty() { classes } else { groups.len() };
+        if x.len() != y.len() || y.iter().any(|&s| s >= columns) || groups.iter().any(|&g| g >= classes) {
+            return Err(param(
+                "y",
+                format!("{} labels for {} images, {columns} sub-categories", y.len(), x.len()),
+            ));
+        }
+        let gram = Gram::new(x, ridges);
+        let s = gram
+            .solve(y, groups, classes)
+            .ok_or_else(|| param("ridges", "no ridge gave a positive-definite system"))?;
         Ok(ComponentClassifier {
             train: x.to_vec(),
             labels: y.to_vec(),
-            gamma,
-            alpha,
-            ridge,
-            temperature,
-            loo_accuracy,
-            loo_probabilities,
+            groups: groups.to_vec(),
+            gamma: gram.gamma,
+            alpha: s.alpha,
+            ridge: s.ridge,
+            temperature: s.temperature,
+            loo_accuracy: s.loo_accuracy,
+            loo_probabilities: s.loo,
         })
     }
 
-    /// Class probabilities for each of `x`.
+    /// Its number of categories.
+    fn classes(&self) -> usize {
+        if self.groups.is_empty() {
+            self.alpha.first().map_or(0, Vec::len)
+        } else {
+            self.groups.iter().max().map_or(0, |g| g + 1)
+        }
+    }
+
+    /// Category probabilities for each of `x`.
     pub fn probabilities(&self, x: &[Vec<f64>]) -> Vec<Vec<f64>> {
         let k: Vec<Vec<f64>> = chi2_distances(x, &self.train)
             .into_iter()
             .map(|r| r.into_iter().map(|v| (-self.gamma * v).exp()).collect())
             .collect();
-        let classes = self.alpha.first().map_or(0, Vec::len);
+        let columns = self.alpha.first().map_or(0, Vec::len);
+        let classes = self.classes();
         k.iter()
             .map(|row| {
-                let s: Vec<f64> = (0..classes)
+                let s: Vec<f64> = (0..columns)
                     .map(|c| row.iter().zip(&self.alpha).map(|(kv, a)| kv * a[c]).sum())
                     .collect();
-                softmax(&s, self.temperature)
+                grouped(softmax(&s, self.temperature), &self.groups, classes)
             })
             .collect()
     }
+}
+
+/// The sub-categories of the object models: several per category where splitting a category's training
+/// images (k-means on their keypoint layouts) makes its images better told apart from the others
+/// (leave-one-out log-likelihood of the keypoint-layout classifier), one elsewhere.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Subcategories {
+    /// Per sub-category, its category.
+    pub classes: Vec<usize>,
+    /// Per sub-category, the centre of its images in the clustering space (square-rooted layout vectors);
+    /// new images of a category join its nearest sub-category.
+    pub centres: Vec<Vec<f32>>,
+    /// Per sub-category, its training images.
+    pub images: Vec<usize>,
+}
+
+impl Subcategories {
+    /// Sub-categories per category.
+    pub fn per_class(&self, classes: usize) -> Vec<usize> {
+        let mut n = vec![0; classes];
+        for &c in &self.classes {
+            if c < classes {
+                n[c] += 1;
+            }
+        }
+        n
+    }
+
+    /// The sub-category of an image of class `class` with features `f` (its category's nearest centre).
+    fn of(&self, class: usize, f: &Features) -> Option<usize> {
+        let p = cluster_point(f);
+        self.classes
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c == class)
+            .min_by(|a, b| sq_dist(&self.centres[a.0], &p).total_cmp(&sq_dist(&self.centres[b.0], &p)))
+            .map(|(s, _)| s)
+    }
+}
+
+/// The component whose vectors sub-categories are found from: the keypoint layout (what is where).
+const SUBCATEGORY_COMPONENT: usize = 1;
+
+fn cluster_point(f: &Features) -> Vec<f32> {
+    f.components[SUBCATEGORY_COMPONENT].iter().map(|v| v.max(0.0).sqrt() as f32).collect()
+}
+
+fn sq_dist(a: &[f32], b: &[f32]) -> f32 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
+/// Per sub-category: its category and its training images.
+type Members = Vec<(usize, Vec<usize>)>;
+
+/// Chooses each category's sub-categories greedily, category by category: k = 2..=max clusters of its
+/// images, kept when every cluster has `min_subcategory_images` images and the keypoint-layout
+/// classifier's leave-one-out log-likelihood rises. Returns them with every image's sub-category.
+fn choose_subcategories(
+    features: &[Features],
+    y: &[usize],
+    classes: usize,
+    params: &ObjectParams,
+) -> (Subcategories, Vec<usize>) {
+    let points: Vec<Vec<f32>> = features.iter().map(cluster_point).collect();
+    let mean_of = |idx: &[usize]| -> Vec<f32> {
+        let dim = points.first().map_or(0, Vec::len);
+        let mut m = vec![0.0f32; dim];
+        for &i in idx {
+            for (a, b) in m.iter_mut().zip(&points[i]) {
+                *a += b;
+            }
+        }
+        m.iter().map(|v| v / idx.len().max(1) as f32).collect()
+    };
+    // Start: one sub-category per category.
+    let mut members: Members =
+        (0..classes).map(|c| (c, (0..y.len()).filter(|&i| y[i] == c).collect())).collect();
+    let labels_of = |members: &[(usize, Vec<usize>)]| -> (Vec<usize>, Vec<usize>) {
+        let mut sub = vec![0; y.len()];
+        for (s, (_, idx)) in members.iter().enumerate() {
+            for &i in idx {
+                sub[i] = s;
+            }
+        }
+        (sub, members.iter().map(|m| m.0).collect())
+    };
+    if params.max_subcategories > 1 {
+        let x: Vec<Vec<f64>> = features.iter().map(|f| f.components[SUBCATEGORY_COMPONENT].clone()).collect();
+        let gram = Gram::new(&x, &params.ridges);
+        let score = |members: &[(usize, Vec<usize>)]| {
+            let (sub, groups) = labels_of(members);
+            gram.solve(&sub, &groups, classes).map_or(f64::NEG_INFINITY, |s| s.log_likelihood)
+        };
+        let mut current = score(&members);
+        for c in 0..classes {
+            let Some(at) = members.iter().position(|m| m.0 == c) else { continue };
+            let idx = members[at].1.clone();
+            let mut best: Option<(f64, Members)> = None;
+            for k in 2..=params.max_subcategories {
+                if idx.len() < k * params.min_subcategory_images {
+                    break;
+                }
+                let pts: Vec<Vec<f32>> = idx.iter().map(|&i| points[i].clone()).collect();
+                let centres = kmeans(&pts, k, params.kmeans_iterations, params.seed + 100 + c as u64);
+                let mut split: Vec<Vec<usize>> = vec![Vec::new(); k];
+                for (&i, p) in idx.iter().zip(&pts) {
+                    split[nearest(&centres, p)].push(i);
+                }
+                if split.iter().any(|s| s.len() < params.min_subcategory_images) {
+                    continue;
+                }
+                let mut trial = members.clone();
+                trial[at].1 = split[0].clone();
+                trial.extend(split.into_iter().skip(1).map(|s| (c, s)));
+                let sc = score(&trial);
+                if sc > current + params.min_subcategory_gain && best.as_ref().is_none_or(|b| sc > b.0) {
+                    best = Some((sc, trial));
+                }
+            }
+            if let Some((sc, trial)) = best {
+                current = sc;
+                members = trial;
+            }
+        }
+        // Sub-categories of one category side by side.
+        members.sort_by_key(|m| m.0);
+    }
+    let (sub, _) = labels_of(&members);
+    let subs = Subcategories {
+        classes: members.iter().map(|m| m.0).collect(),
+        centres: members.iter().map(|m| mean_of(&m.1)).collect(),
+        images: members.iter().map(|m| m.1.len()).collect(),
+    };
+    (subs, sub)
 }
 
 /// The learned object models: vocabularies and one classifier per component.
@@ -550,6 +830,10 @@ pub struct ObjectModels {
     /// probabilities of the training images (the components are not independent: equal weights would count
     /// shared evidence several times).
     pub weights: Vec<f64>,
+    /// The sub-categories every component's classifier is trained on (empty in models written before
+    /// they existed: one per category).
+    #[serde(default)]
+    pub subcategories: Subcategories,
 }
 
 /// The merge's weights: coordinate ascent over a grid, maximising the leave-one-out log-likelihood of the
@@ -611,14 +895,23 @@ impl ObjectModels {
         y: &[usize],
         params: &ObjectParams,
     ) -> Result<Self> {
+        params.check()?;
+        let k = classes.len();
+        if features.len() != y.len() || y.iter().any(|&c| c >= k) {
+            return Err(param(
+                "y",
+                format!("{} labels for {} images of {k} classes", y.len(), features.len()),
+            ));
+        }
+        let (subcategories, sub) = choose_subcategories(features, y, k, params);
         let components = (0..COMPONENTS.len())
             .map(|c| {
                 let x: Vec<Vec<f64>> = features.iter().map(|f| f.components[c].clone()).collect();
-                ComponentClassifier::fit(&x, y, classes.len(), &params.ridges)
+                ComponentClassifier::fit_grouped(&x, &sub, &subcategories.classes, k, &params.ridges)
             })
             .collect::<Result<Vec<ComponentClassifier>>>()?;
         let weights = merge_weights(&components, y);
-        Ok(ObjectModels { classes, vocabulary, components, params: params.clone(), weights })
+        Ok(ObjectModels { classes, vocabulary, components, params: params.clone(), weights, subcategories })
     }
 
     /// Revises the models with new labelled images (encoded with these models' vocabulary, which stays):
@@ -647,18 +940,48 @@ impl ObjectModels {
                 "these models were written without their training labels; learn them again to revise them",
             ));
         }
+        // New images join their category's nearest sub-category (models without sub-categories: the
+        // category itself).
+        let subs = &self.subcategories;
+        let new_sub: Vec<usize> = if subs.classes.is_empty() {
+            y.to_vec()
+        } else {
+            features.iter().zip(y).map(|(f, &c)| subs.of(c, f).unwrap_or(c)).collect()
+        };
+        let groups = subs.classes.clone();
         let components = (0..COMPONENTS.len())
             .map(|c| {
                 let old = &self.components[c];
                 let mut x = old.train.clone();
                 x.extend(features.iter().map(|f| f.components[c].clone()));
                 let mut labels = old.labels.clone();
-                labels.extend_from_slice(y);
-                ComponentClassifier::fit(&x, &labels, k, &self.params.ridges)
+                labels.extend_from_slice(&new_sub);
+                ComponentClassifier::fit_grouped(&x, &labels, &groups, k, &self.params.ridges)
             })
             .collect::<Result<Vec<ComponentClassifier>>>()?;
-        let labels = components.first().map(|c| c.labels.clone()).unwrap_or_default();
-        self.weights = merge_weights(&components, &labels);
+        let class_labels: Vec<usize> = components
+            .first()
+            .map(|c| c.labels.iter().map(|&s| if groups.is_empty() { s } else { groups[s] }).collect())
+            .unwrap_or_default();
+        self.weights = merge_weights(&components, &class_labels);
+        // Each sub-category's centre becomes the mean of its old and new images.
+        let subs = &mut self.subcategories;
+        for s in 0..subs.classes.len() {
+            let joined: Vec<Vec<f32>> = features
+                .iter()
+                .zip(&new_sub)
+                .filter(|(_, x)| **x == s)
+                .map(|(f, _)| cluster_point(f))
+                .collect();
+            if joined.is_empty() {
+                continue;
+            }
+            let (old, total) = (subs.images[s] as f32, (subs.images[s] + joined.len()) as f32);
+            for (d, c) in subs.centres[s].iter_mut().enumerate() {
+                *c = (*c * old + joined.iter().map(|p| p[d]).sum::<f32>()) / total;
+            }
+            subs.images[s] += joined.len();
+        }
         self.components = components;
         Ok(())
     }
@@ -707,12 +1030,20 @@ impl ObjectModels {
         }
         let m = file.models;
         let k = m.classes.len();
+        let subs = &m.subcategories;
+        let columns = if subs.classes.is_empty() { k } else { subs.classes.len() };
         let consistent = m.components.len() == COMPONENTS.len()
             && m.weights.len() == COMPONENTS.len()
             && k >= 2
-            && m.components
-                .iter()
-                .all(|c| c.alpha.len() == c.train.len() && c.alpha.iter().all(|a| a.len() == k));
+            && subs.classes.iter().all(|&c| c < k)
+            && subs.centres.len() == subs.classes.len()
+            && subs.images.len() == subs.classes.len()
+            && m.components.iter().all(|c| {
+                c.alpha.len() == c.train.len()
+                    && c.alpha.iter().all(|a| a.len() == columns)
+                    && c.groups == subs.classes
+                    && c.labels.iter().all(|&l| l < columns)
+            });
         if !consistent {
             return Err(Error::Data {
                 path: path.to_path_buf(),
@@ -791,7 +1122,8 @@ mod revision_tests {
 
     #[test]
     fn revising_with_new_images_gives_the_models_learned_from_all_of_them() {
-        let params = ObjectParams::default();
+        // With the sub-categories fixed (one per class): learning again re-chooses them, revising keeps them.
+        let params = ObjectParams { max_subcategories: 1, ..ObjectParams::default() };
         let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new() };
         let classes = vec!["a".to_string(), "b".to_string()];
         let (f1, y1) = images(20, 1);
@@ -801,7 +1133,13 @@ mod revision_tests {
         let all_f: Vec<Features> = f1.iter().chain(&f2).cloned().collect();
         let all_y: Vec<usize> = y1.iter().chain(&y2).copied().collect();
         let at_once = ObjectModels::learn(classes, vocab, &all_f, &all_y, &params).unwrap();
-        assert_eq!(revised, at_once);
+        assert_eq!(revised.components, at_once.components);
+        assert_eq!(revised.weights, at_once.weights);
+        assert_eq!(revised.subcategories.classes, at_once.subcategories.classes);
+        assert_eq!(revised.subcategories.images, at_once.subcategories.images);
+        for (a, b) in revised.subcategories.centres.iter().zip(&at_once.subcategories.centres) {
+            assert!(a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-5), "{a:?} vs {b:?}");
+        }
         let e = revised.revise(&f2, &[0]).unwrap_err().to_string();
         assert!(e.contains("1 labels for 16 images"), "{e}");
         let e = revised.revise(&f2[..1], &[2]).unwrap_err().to_string();
@@ -810,5 +1148,82 @@ mod revision_tests {
         old.components.iter_mut().for_each(|c| c.labels.clear());
         let e = old.revise(&f2, &y2).unwrap_err().to_string();
         assert!(e.contains("learn them again"), "{e}");
+        let bad = ObjectParams { max_subcategories: 0, ..ObjectParams::default() };
+        let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new() };
+        let e = ObjectModels::learn(vec!["a".into(), "b".into()], vocab, &f1, &y1, &bad).unwrap_err();
+        assert!(e.to_string().contains("max_subcategories"), "{e}");
+    }
+
+    /// Class 1 in two kinds at either end of an axis, class 0 between them, with noise that makes them
+    /// overlap: one smooth score for class 1 has to rise at both ends, two sub-categories each rise at one.
+    fn two_kinds(n: usize, seed: u64) -> (Vec<Features>, Vec<usize>) {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let y: Vec<usize> = (0..n).map(|i| i % 2).collect();
+        let f = (0..n)
+            .map(|i| {
+                let centre = match (y[i], (i / 2) % 2) {
+                    (0, _) => 0.5,
+                    (_, 0) => 0.15,
+                    _ => 0.85,
+                };
+                Features {
+                    components: (0..COMPONENTS.len())
+                        .map(|_| {
+                            let a: f64 = (centre + 0.8 * (rng.random::<f64>() - 0.5)).clamp(0.0, 1.0);
+                            vec![a, 1.0 - a]
+                        })
+                        .collect(),
+                }
+            })
+            .collect();
+        (f, y)
+    }
+
+    #[test]
+    fn a_category_is_split_only_on_evidence_and_its_sub_categories_follow_its_kinds() {
+        let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new() };
+        let classes = vec!["between".to_string(), "two kinds".to_string()];
+        let (f, y) = two_kinds(120, 3);
+        // Here one kernel score per class already tells the kinds from the middle: no split.
+        let params = ObjectParams { min_subcategory_images: 6, ..ObjectParams::default() };
+        let models = ObjectModels::learn(classes.clone(), vocab.clone(), &f, &y, &params).unwrap();
+        assert_eq!(models.subcategories.per_class(2), vec![1, 1]);
+        // Split whenever the clusters are large enough: class 1's sub-categories are its two kinds.
+        let params = ObjectParams {
+            max_subcategories: 2,
+            min_subcategory_images: 6,
+            min_subcategory_gain: -1e9,
+            ..ObjectParams::default()
+        };
+        let mut models = ObjectModels::learn(classes, vocab, &f, &y, &params).unwrap();
+        let subs = models.subcategories.clone();
+        assert_eq!(subs.per_class(2), vec![2, 2], "{subs:?}");
+        let of = |i: usize| subs.of(1, &f[i]).unwrap();
+        for kind in 0..2 {
+            let members: Vec<usize> = (0..120).filter(|&i| y[i] == 1 && (i / 2) % 2 == kind).collect();
+            let first = of(members[0]);
+            let same = members.iter().filter(|&&i| of(i) == first).count();
+            // The kinds overlap (noise of width 0.8 around 0.15 and 0.85): most, not all, go together.
+            assert!(same * 10 >= members.len() * 8, "kind {kind}: {same} of {}", members.len());
+        }
+        assert_ne!(of(1), of(3));
+        // Probabilities are over the categories, summing to one.
+        let p = models.recognise(&f[..4], &[0, 1, 2, 3, 4]);
+        assert!(p.iter().all(|r| r.merged.len() == 2 && (r.merged.iter().sum::<f64>() - 1.0).abs() < 1e-9));
+        // Revising keeps the sub-categories and counts the new images in their own.
+        let (g, z) = two_kinds(8, 4);
+        models.revise(&g, &z).unwrap();
+        assert_eq!(models.subcategories.classes, subs.classes);
+        assert_eq!(models.subcategories.images.iter().sum::<usize>(), 128);
+        // A models file with sub-categories round-trips; one whose sizes disagree is refused.
+        let dir = std::env::temp_dir().join(format!("hri-subcat-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("models.json");
+        models.write(&path).unwrap();
+        assert_eq!(ObjectModels::read(&path).unwrap(), models);
+        let mut bad = models.clone();
+        bad.subcategories.classes.pop();
+        bad.write(&path).unwrap();
+        assert!(ObjectModels::read(&path).unwrap_err().to_string().contains("do not agree"));
     }
 }

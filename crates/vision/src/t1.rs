@@ -82,6 +82,12 @@ pub struct T1Summary {
     /// all of them, as in `accuracy`).
     #[serde(default)]
     pub revision: (f64, f64),
+    /// Per class: (class, sub-category models, training images in each).
+    #[serde(default)]
+    pub subcategories: Vec<(String, usize, Vec<usize>)>,
+    /// Accuracy of the same components with one model per class (an ablation of the sub-categories).
+    #[serde(default)]
+    pub one_model_per_class: f64,
     /// Images trained on and measured on.
     pub images: (usize, usize),
     /// Per component, `confusion[truth][predicted]` counts of the component alone on the evaluation images
@@ -221,6 +227,29 @@ impl T1 {
             merged_seconds = t.elapsed().as_secs_f64() / timed.len().max(1) as f64;
             Ok(())
         })?;
+        // One model per class: an ablation of the sub-categories.
+        progress("one model per class");
+        let single_params = ObjectParams { max_subcategories: 1, ..self.params.clone() };
+        let single = ObjectModels::learn(classes.clone(), vocab.clone(), &ftr, &ytr, &single_params)?;
+        let one_model_per_class = accuracy(
+            &single.recognise(&fev, &all_components).iter().map(|r| argmax(&r.merged)).collect::<Vec<_>>(),
+            &yev,
+        );
+        let subs = &models.subcategories;
+        let subcategories: Vec<(String, usize, Vec<usize>)> = classes
+            .iter()
+            .enumerate()
+            .map(|(c, name)| {
+                let sizes: Vec<usize> = subs
+                    .classes
+                    .iter()
+                    .zip(&subs.images)
+                    .filter(|(k, _)| **k == c)
+                    .map(|(_, n)| *n)
+                    .collect();
+                (name.clone(), sizes.len(), sizes)
+            })
+            .collect();
         // The same merge with equal weights: an ablation of the learned weights.
         let equal = ObjectModels { weights: vec![1.0; COMPONENTS.len()], ..models.clone() };
         let equal_weight_merge = accuracy(
@@ -348,6 +377,8 @@ impl T1 {
             confusion,
             bootstrap,
             revision,
+            subcategories,
+            one_model_per_class,
             images: (train.len(), eval.len()),
             component_confusions,
             component_seconds,
@@ -388,6 +419,17 @@ impl T1 {
                 summary.revision.0,
                 rest.len(),
                 summary.revision.1,
+                summary.accuracy
+            ),
+            format!(
+                "sub-categories: {}; one model per class {:.3} (with sub-categories {:.3})",
+                summary
+                    .subcategories
+                    .iter()
+                    .map(|(c, n, sizes)| if *n > 1 { format!("{c} {n} {sizes:?}") } else { format!("{c} 1") })
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                summary.one_model_per_class,
                 summary.accuracy
             ),
         ];

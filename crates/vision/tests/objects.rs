@@ -41,6 +41,10 @@ fn a_small_subset_is_learned_and_recognised_well_above_chance() {
     assert_eq!(summary.components.len(), 5);
     assert_eq!(summary.confusion.iter().flatten().sum::<usize>(), 15);
     assert_eq!(summary.bootstrap.len(), 2);
+    // Every class has at least one sub-category model, and the one-model ablation is measured.
+    assert_eq!(summary.subcategories.len(), 3);
+    assert!(summary.subcategories.iter().all(|(_, n, sizes)| *n >= 1 && sizes.len() == *n));
+    assert!((0.0..=1.0).contains(&summary.one_model_per_class));
     assert!(!out.series("merged").is_empty());
     // A split that does not exist is an error that says so.
     t1.eval_splits = vec!["nope".into()];
