@@ -283,6 +283,9 @@ pub struct T2Args {
     /// chromaticity ones when patches are matched to regions of the new frame.
     #[arg(long, default_value_t = hri_vision::MatchParams::default().brightness_weight)]
     pub brightness_weight: f64,
+    /// Adaptation by matching regions: a candidate region fills at least this fraction of its bounding box.
+    #[arg(long, default_value_t = hri_vision::MatchParams::default().min_fill)]
+    pub min_fill: f64,
 }
 
 pub fn run(command: VisionCommand) -> Result<()> {
@@ -848,6 +851,7 @@ fn eval_t2(args: &T2Args) -> Result<()> {
         config.data = d.clone();
     }
     config.matching.brightness_weight = args.brightness_weight;
+    config.matching.min_fill = args.min_fill;
     config.matching.check()?;
     println!("T2 on {} ...", config.data.display());
     let (summary, output) = config.run().with_context(|| format!("T2 on {}", config.data.display()))?;

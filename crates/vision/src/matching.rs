@@ -9,9 +9,10 @@
 //! predict where each object's colour has gone, and finds the pixels themselves in the new frame:
 //!
 //! 1. The frame is cut into graph-based segments ([`felzenszwalb`]). A segment is a candidate when it
-//!    overlaps the known objects little, has about the size an object should have (the stored object's
-//!    pixel count, scaled by how the known objects' sizes changed), and its mean colour is not one of the
-//!    known objects' (Mahalanobis distance to each known object's Gaussian in the new light).
+//!    overlaps the known objects little, is compact (fills half its bounding box or more), has about the
+//!    size an object should have (the stored object's pixel count, scaled by how the known objects' sizes
+//!    changed), and its mean colour is not one of the known objects' (Mahalanobis distance to each known
+//!    object's Gaussian in the new light).
 //! 2. Per-channel gains are fitted to the known objects; each target's predicted colour is its stored mean
 //!    colour under the gains.
 //! 3. Targets are assigned to distinct candidates by minimum total cost (Kuhn-Munkres): the squared
@@ -47,6 +48,9 @@ pub struct MatchParams {
     pub max_area: f64,
     /// A segment with more than this fraction of its pixels on known objects is not a candidate.
     pub max_known_overlap: f64,
+    /// A candidate fills at least this fraction of its bounding box: objects are compact, the thin strips
+    /// between them (borders, gaps, edges) are not.
+    pub min_fill: f64,
     /// A segment whose mean colour is within this squared Mahalanobis distance of a known object's colour
     /// in the new light is taken for part of that object (wall, table, ...), not a candidate.
     pub known_mahalanobis2: f64,
@@ -65,6 +69,7 @@ impl Default for MatchParams {
             min_area: 0.7,
             max_area: 4.0,
             max_known_overlap: 0.2,
+            min_fill: 0.5,
             known_mahalanobis2: 25.0,
             brightness_weight: 0.5,
             iterations: 5,
@@ -90,6 +95,9 @@ impl MatchParams {
                 "max_area",
                 format!("{} must be at least min_area {}", self.max_area, self.min_area),
             ));
+        }
+        if !(0.0..=1.0).contains(&self.min_fill) {
+            return Err(param("min_fill", format!("{} must be in [0, 1]", self.min_fill)));
         }
         if !(0.0..=1.0).contains(&self.max_known_overlap) {
             return Err(param("max_known_overlap", format!("{} must be in [0, 1]", self.max_known_overlap)));
@@ -248,6 +256,14 @@ pub fn adapt_by_matching(
         .filter_map(|(s, idx)| {
             let overlap = idx.iter().filter(|&&i| on_known[i]).count() as f64 / idx.len().max(1) as f64;
             if idx.is_empty() || overlap > params.max_known_overlap {
+                return None;
+            }
+            let (mut x0, mut x1, mut y0, mut y1) = (usize::MAX, 0, usize::MAX, 0);
+            for &i in idx {
+                let (x, y) = (i % frame.width, i / frame.width);
+                (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+            }
+            if (idx.len() as f64) < params.min_fill * ((x1 - x0 + 1) * (y1 - y0 + 1)) as f64 {
                 return None;
             }
             let indices: Vec<usize> = idx.iter().copied().filter(|&i| usable(i) && !on_known[i]).collect();
