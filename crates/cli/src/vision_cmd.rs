@@ -477,7 +477,7 @@ fn learn_objects(args: &LearnObjectsArgs) -> Result<()> {
     for (name, (c, w)) in
         hri_vision::objects::COMPONENTS.iter().zip(models.components.iter().zip(&models.weights))
     {
-        println!("{name:<18} leave-one-out accuracy {:.3}, merge weight {w}", c.loo_accuracy);
+        println!("{name:<22} leave-one-out accuracy {:.3}, merge weight {w}", c.loo_accuracy);
     }
     let per_class = models.subcategories.per_class(models.classes.len());
     let split: Vec<String> = models
@@ -504,13 +504,13 @@ fn recognize(args: &RecognizeArgs) -> Result<()> {
     let best = (0..models.classes.len()).max_by(|&a, &b| r.merged[a].total_cmp(&r.merged[b])).unwrap_or(0);
     print!("{:<14}", "class");
     for name in hri_vision::objects::COMPONENTS {
-        print!(" {name:>17}");
+        print!(" {name:>21}");
     }
     println!(" {:>10}", "merged");
     for (i, class) in models.classes.iter().enumerate() {
         print!("{class:<14}");
         for c in &r.components {
-            print!(" {:>17.3}", c[i]);
+            print!(" {:>21.3}", c[i]);
         }
         println!(" {:>10.3}{}", r.merged[i], if i == best { "  <-" } else { "" });
     }
@@ -578,7 +578,7 @@ fn operators(args: &OperatorsArgs) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     models.write(&args.out)?;
-    println!("\n{:<18} {:>10} {:>12} {:>14}", "operator", "ms/image", "accuracy", "P(target|target)");
+    println!("\n{:<22} {:>10} {:>12} {:>14}", "operator", "ms/image", "accuracy", "P(target|target)");
     for (op, m) in models
         .operators
         .iter()
@@ -587,7 +587,7 @@ fn operators(args: &OperatorsArgs) -> Result<()> {
         let right: usize = (0..m.len()).map(|i| m[i][i]).sum();
         let total: usize = m.iter().flatten().sum();
         println!(
-            "{:<18} {:>10.2} {:>12.3} {:>14.3}",
+            "{:<22} {:>10.2} {:>12.3} {:>14.3}",
             op.name,
             op.cost_s * 1e3,
             right as f64 / total.max(1) as f64,

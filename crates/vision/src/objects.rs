@@ -2,10 +2,14 @@
 //! ([`crate::t1::T1::run`]).
 //!
 //! Layer 1 components describe an image on their own: `keypoints` (dense RootSIFT-like gradient descriptors
-//! quantised against a learned vocabulary), `colour` (an HSV histogram) and `segments` (Felzenszwalb
-//! segments described by their mean colour, quantised into a vocabulary of segment types). Layer 2 adds the
-//! relative spatial arrangement of the keypoints (a 2x2 spatial pyramid over the keypoint words) and
-//! second-order colour statistics (the colour covariance). Each component is a kernel classifier (kernel
+//! quantised against a learned vocabulary), `colour` (an HSV histogram), `segments` (Felzenszwalb
+//! segments described by their mean colour, quantised into a vocabulary of segment types) and
+//! `keypoint_connections` (connection potentials: how often two coarse keypoint words are neighbours on the
+//! sampling grid). Layer 2 adds the relative spatial arrangement of the keypoints (`keypoint_layout`, a 2x2
+//! spatial pyramid over the keypoint words), neighbourhood relations between segments (`segment_neighbours`:
+//! the pairwise statistics of an MRF over segment types, adjacent types weighted by their shared boundary),
+//! part-based models of segments (`segment_parts`: each segment type at its place on a 3x3 grid) and
+//! second-order colour statistics (`colour_covariance`). Each component is a kernel classifier (kernel
 //! ridge regression with the χ² kernel, one-vs-rest, the ridge chosen by exact leave-one-out on the training
 //! images) whose scores are turned into class probabilities by a softmax with a temperature fitted on the
 //! leave-one-out scores; the components' evidence is merged by summing their log-probabilities (a naive-Bayes
@@ -163,13 +167,27 @@ impl Default for ObjectParams {
 const OBJECT_MODELS_FORMAT: &str = "hri-vision object models";
 
 /// The components, in the order of [`Features::components`].
-pub const COMPONENTS: [&str; 5] = ["keypoints", "keypoint_layout", "colour", "colour_covariance", "segments"];
+pub const COMPONENTS: [&str; 8] = [
+    "keypoints",
+    "keypoint_layout",
+    "colour",
+    "colour_covariance",
+    "segments",
+    "keypoint_connections",
+    "segment_neighbours",
+    "segment_parts",
+];
+
+/// Coarse keypoint words for the connection statistics (pairs of coarse words: 24·25/2 bins).
+const COARSE_WORDS: usize = 24;
 
 /// What an image gives the components (before the vocabularies).
 #[derive(Clone, Debug)]
 pub struct RawFeatures {
     /// RootSIFT descriptors with their positions (fractions of width and height).
     pub descriptors: Vec<(Vec<f32>, [f32; 2])>,
+    /// Each descriptor's place on the sampling grid (column, row): neighbours differ by one.
+    pub grid: Vec<[u32; 2]>,
     /// The HSV histogram (8 x 4 x 4), normalised.
     pub hsv: Vec<f64>,
     /// Colour covariance: the 6 distinct entries of the Lab covariance and the 3 means, as a non-negative
@@ -177,6 +195,10 @@ pub struct RawFeatures {
     pub colour_stats: Vec<f64>,
     /// Segments: mean Lab colour and relative size.
     pub segments: Vec<([f64; 3], f64)>,
+    /// Each segment's centre (fractions of width and height), in the order of `segments`.
+    pub segment_centres: Vec<[f64; 2]>,
+    /// Adjacent segments `(a, b, shared boundary / all boundary pixels)`, `a < b`, indices into `segments`.
+    pub segment_adjacency: Vec<(usize, usize, f64)>,
 }
 
 fn resize(frame: &Frame, long: u32) -> Frame {
@@ -191,7 +213,7 @@ fn resize(frame: &Frame, long: u32) -> Frame {
 
 /// Dense gradient descriptors: 4x4 cells of 8 orientation bins over a `patch`-pixel square every `step`
 /// pixels, Gaussian-weighted, L1-normalised and square-rooted (RootSIFT).
-fn dense_descriptors(frame: &Frame, step: usize, patch: usize) -> Vec<(Vec<f32>, [f32; 2])> {
+fn dense_descriptors(frame: &Frame, step: usize, patch: usize) -> Vec<(Vec<f32>, [f32; 2], [u32; 2])> {
     let (w, h) = (frame.width, frame.height);
     let g: Vec<f32> = frame
         .pixels
@@ -232,7 +254,8 @@ fn dense_descriptors(frame: &Frame, step: usize, patch: usize) -> Vec<(Vec<f32>,
             let s: f32 = d.iter().sum();
             if s > 1e-3 {
                 d.iter_mut().for_each(|v| *v = (*v / s).sqrt());
-                out.push((d, [(x0 as f32 + c) / w as f32, (y0 as f32 + c) / h as f32]));
+                let place = [(x0 / step) as u32, (y0 / step) as u32];
+                out.push((d, [(x0 as f32 + c) / w as f32, (y0 as f32 + c) / h as f32], place));
             }
             x0 += step;
         }
@@ -277,18 +300,65 @@ fn colour_statistics(lab: &[[f64; 3]]) -> Vec<f64> {
     stats
 }
 
-fn segment_colours(frame: &Frame, lab: &[[f64; 3]]) -> Result<Vec<([f64; 3], f64)>> {
+/// An image's Felzenszwalb segments: per segment its mean Lab colour, relative size and centre, and the
+/// adjacent pairs with their share of the boundary.
+struct SegmentDescription {
+    parts: Vec<([f64; 3], f64)>,
+    centres: Vec<[f64; 2]>,
+    adjacency: Vec<(usize, usize, f64)>,
+}
+
+fn describe_segments(frame: &Frame, lab: &[[f64; 3]]) -> Result<SegmentDescription> {
     let seg = felzenszwalb(frame, &SegmentParams { scale: 200.0, sigma: 0.8, min_size: 30 })?;
+    let (w, h) = (frame.width, frame.height);
     let n = lab.len().max(1) as f64;
-    let mut sums = vec![([0.0f64; 3], 0usize); seg.count];
-    for (l, p) in seg.labels.iter().zip(lab) {
+    let mut sums = vec![([0.0f64; 3], [0.0f64; 2], 0usize); seg.count];
+    for (i, (l, p)) in seg.labels.iter().zip(lab).enumerate() {
         let s = &mut sums[*l as usize];
         for c in 0..3 {
             s.0[c] += p[c];
         }
-        s.1 += 1;
+        s.1[0] += (i % w) as f64 + 0.5;
+        s.1[1] += (i / w) as f64 + 0.5;
+        s.2 += 1;
     }
-    Ok(sums.into_iter().filter(|s| s.1 > 0).map(|(m, k)| (m.map(|v| v / k as f64), k as f64 / n)).collect())
+    // Boundary pixels between 4-neighbours of different segments, per unordered pair.
+    let mut shared: std::collections::BTreeMap<(u32, u32), usize> = std::collections::BTreeMap::new();
+    let mut boundary = 0usize;
+    for y in 0..h {
+        for x in 0..w {
+            let a = seg.labels[y * w + x];
+            for (nx, ny) in [(x + 1, y), (x, y + 1)] {
+                if nx < w && ny < h {
+                    let b = seg.labels[ny * w + nx];
+                    if a != b {
+                        *shared.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+                        boundary += 1;
+                    }
+                }
+            }
+        }
+    }
+    // Segments are numbered densely (0..count), so indices into the kept list are the segment numbers
+    // of the non-empty ones, renumbered.
+    let mut index = vec![usize::MAX; seg.count];
+    let mut parts = Vec::new();
+    let mut centres = Vec::new();
+    for (s, (m, c, k)) in sums.into_iter().enumerate() {
+        if k > 0 {
+            index[s] = parts.len();
+            parts.push((m.map(|v| v / k as f64), k as f64 / n));
+            centres.push([c[0] / k as f64 / w as f64, c[1] / k as f64 / h as f64]);
+        }
+    }
+    let adjacency = shared
+        .into_iter()
+        .filter_map(|((a, b), len)| {
+            let (ia, ib) = (index[a as usize], index[b as usize]);
+            (ia != usize::MAX && ib != usize::MAX).then(|| (ia, ib, len as f64 / boundary.max(1) as f64))
+        })
+        .collect();
+    Ok(SegmentDescription { parts, centres, adjacency })
 }
 
 /// Reads an image and brings it to the models' fixed long side.
@@ -300,20 +370,27 @@ pub fn prepare(path: &Path, params: &ObjectParams) -> Result<Frame> {
 pub fn raw_features(path: &Path, params: &ObjectParams) -> Result<RawFeatures> {
     let frame = prepare(path, params)?;
     let lab = lab_of(&frame);
+    let (descriptors, grid) =
+        dense_descriptors(&frame, params.step, params.patch).into_iter().map(|(d, p, g)| ((d, p), g)).unzip();
+    let segments = describe_segments(&frame, &lab)?;
     Ok(RawFeatures {
-        descriptors: dense_descriptors(&frame, params.step, params.patch),
+        descriptors,
+        grid,
         hsv: hsv_histogram(&frame),
         colour_stats: colour_statistics(&lab),
-        segments: segment_colours(&frame, &lab)?,
+        segments: segments.parts,
+        segment_centres: segments.centres,
+        segment_adjacency: segments.adjacency,
     })
 }
 
 /// Seconds to compute component `c`'s own input from a prepared frame (what running that operator alone
-/// costs before its classifier; the two keypoint components share their descriptors).
+/// costs before its classifier; the keypoint components share their descriptors, the segment components
+/// their segmentation).
 pub fn component_extraction_seconds(frame: &Frame, c: usize, params: &ObjectParams) -> Result<f64> {
     let t = std::time::Instant::now();
     match COMPONENTS.get(c).copied() {
-        Some("keypoints" | "keypoint_layout") => {
+        Some("keypoints" | "keypoint_layout" | "keypoint_connections") => {
             std::hint::black_box(dense_descriptors(frame, params.step, params.patch));
         }
         Some("colour") => {
@@ -322,8 +399,8 @@ pub fn component_extraction_seconds(frame: &Frame, c: usize, params: &ObjectPara
         Some("colour_covariance") => {
             std::hint::black_box(colour_statistics(&lab_of(frame)));
         }
-        Some("segments") => {
-            std::hint::black_box(segment_colours(frame, &lab_of(frame))?);
+        Some("segments" | "segment_neighbours" | "segment_parts") => {
+            std::hint::black_box(describe_segments(frame, &lab_of(frame))?);
         }
         _ => {
             return Err(param("component", format!("{c} is not one of the {} components", COMPONENTS.len())));
@@ -381,6 +458,9 @@ pub struct Features {
 pub struct Vocabulary {
     keypoints: Vec<Vec<f32>>,
     segments: Vec<Vec<f32>>,
+    /// Each keypoint word's coarse word (k-means of the word centres), for the connection statistics.
+    #[serde(default)]
+    coarse: Vec<usize>,
 }
 
 impl Vocabulary {
@@ -395,9 +475,18 @@ impl Vocabulary {
             }
             segs.extend(r.segments.iter().map(|(m, _)| m.iter().map(|v| *v as f32).collect::<Vec<f32>>()));
         }
+        let keypoints = kmeans(&sample, params.words, params.kmeans_iterations, params.seed);
+        let coarse_centres = kmeans(
+            &keypoints,
+            COARSE_WORDS.min(keypoints.len().max(1)),
+            params.kmeans_iterations,
+            params.seed + 2,
+        );
+        let coarse = keypoints.iter().map(|w| nearest(&coarse_centres, w)).collect();
         Vocabulary {
-            keypoints: kmeans(&sample, params.words, params.kmeans_iterations, params.seed),
+            keypoints,
             segments: kmeans(&segs, params.segment_words, params.kmeans_iterations, params.seed + 1),
+            coarse,
         }
     }
 
@@ -406,11 +495,29 @@ impl Vocabulary {
         let k = self.keypoints.len();
         let mut bow = vec![0.0f64; k];
         let mut layout = vec![0.0f64; 4 * k];
+        let mut words = Vec::with_capacity(r.descriptors.len());
         for (d, pos) in &r.descriptors {
             let word = nearest(&self.keypoints, d);
+            words.push(word);
             bow[word] += 1.0;
             let quad = usize::from(pos[0] >= 0.5) + 2 * usize::from(pos[1] >= 0.5);
             layout[quad * k + word] += 1.0;
+        }
+        // Connection potentials: how often two coarse words sit side by side on the sampling grid.
+        let pair = |a: usize, b: usize| {
+            let (lo, hi) = (a.min(b), a.max(b));
+            hi * (hi + 1) / 2 + lo
+        };
+        let mut connections = vec![0.0f64; COARSE_WORDS * (COARSE_WORDS + 1) / 2];
+        let at: std::collections::HashMap<[u32; 2], usize> =
+            r.grid.iter().zip(&words).map(|(g, w)| (*g, *w)).collect();
+        let coarse = |w: usize| self.coarse.get(w).copied().unwrap_or(0).min(COARSE_WORDS - 1);
+        for (g, &w) in r.grid.iter().zip(&words) {
+            for n in [[g[0] + 1, g[1]], [g[0], g[1] + 1]] {
+                if let Some(&v) = at.get(&n) {
+                    connections[pair(coarse(w), coarse(v))] += 1.0;
+                }
+            }
         }
         let norm = |v: &mut Vec<f64>| {
             let s: f64 = v.iter().sum();
@@ -420,13 +527,47 @@ impl Vocabulary {
         };
         norm(&mut bow);
         norm(&mut layout);
-        let mut segs = vec![0.0f64; self.segments.len()];
-        for (m, size) in &r.segments {
-            let p: Vec<f32> = m.iter().map(|v| *v as f32).collect();
-            segs[nearest(&self.segments, &p)] += size.sqrt();
+        let t = self.segments.len();
+        let mut segs = vec![0.0f64; t];
+        // Part-based: each segment's type at its place (3x3 grid of its centre), weighted by √size.
+        let mut parts = vec![0.0f64; 9 * t];
+        let types: Vec<usize> = r
+            .segments
+            .iter()
+            .map(|(m, _)| nearest(&self.segments, &m.iter().map(|v| *v as f32).collect::<Vec<f32>>()))
+            .collect();
+        for (i, ((_, size), &ty)) in r.segments.iter().zip(&types).enumerate() {
+            segs[ty] += size.sqrt();
+            if let Some(c) = r.segment_centres.get(i) {
+                let cell = ((c[0] * 3.0) as usize).min(2) + 3 * ((c[1] * 3.0) as usize).min(2);
+                parts[cell * t + ty] += size.sqrt();
+            }
+        }
+        // Neighbourhood relations: the pairwise statistics of an MRF over segment types (adjacent types,
+        // weighted by their shared boundary).
+        let mut neighbours = vec![0.0f64; t * (t + 1) / 2];
+        for &(a, b, share) in &r.segment_adjacency {
+            if let (Some(&ta), Some(&tb)) = (types.get(a), types.get(b)) {
+                let (lo, hi) = (ta.min(tb), ta.max(tb));
+                neighbours[hi * (hi + 1) / 2 + lo] += share;
+            }
         }
         norm(&mut segs);
-        Features { components: vec![bow, layout, r.hsv.clone(), r.colour_stats.clone(), segs] }
+        norm(&mut connections);
+        norm(&mut neighbours);
+        norm(&mut parts);
+        Features {
+            components: vec![
+                bow,
+                layout,
+                r.hsv.clone(),
+                r.colour_stats.clone(),
+                segs,
+                connections,
+                neighbours,
+                parts,
+            ],
+        }
     }
 }
 
@@ -1030,6 +1171,18 @@ impl ObjectModels {
         }
         let m = file.models;
         let k = m.classes.len();
+        if m.components.len() != COMPONENTS.len() {
+            return Err(Error::Data {
+                path: path.to_path_buf(),
+                line: 0,
+                message: format!(
+                    "{} components, this version has {} ({}): learn the models again with `hri vision learn`",
+                    m.components.len(),
+                    COMPONENTS.len(),
+                    COMPONENTS.join(", ")
+                ),
+            });
+        }
         let subs = &m.subcategories;
         let columns = if subs.classes.is_empty() { k } else { subs.classes.len() };
         let consistent = m.components.len() == COMPONENTS.len()
@@ -1124,7 +1277,7 @@ mod revision_tests {
     fn revising_with_new_images_gives_the_models_learned_from_all_of_them() {
         // With the sub-categories fixed (one per class): learning again re-chooses them, revising keeps them.
         let params = ObjectParams { max_subcategories: 1, ..ObjectParams::default() };
-        let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new() };
+        let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new(), coarse: Vec::new() };
         let classes = vec!["a".to_string(), "b".to_string()];
         let (f1, y1) = images(20, 1);
         let (f2, y2) = images(16, 2);
@@ -1149,7 +1302,7 @@ mod revision_tests {
         let e = old.revise(&f2, &y2).unwrap_err().to_string();
         assert!(e.contains("learn them again"), "{e}");
         let bad = ObjectParams { max_subcategories: 0, ..ObjectParams::default() };
-        let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new() };
+        let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new(), coarse: Vec::new() };
         let e = ObjectModels::learn(vec!["a".into(), "b".into()], vocab, &f1, &y1, &bad).unwrap_err();
         assert!(e.to_string().contains("max_subcategories"), "{e}");
     }
@@ -1180,14 +1333,65 @@ mod revision_tests {
     }
 
     #[test]
+    fn segments_know_their_neighbours_and_places_and_keypoints_their_connections() {
+        // Left half red, right half blue: two segments side by side, sharing the whole boundary.
+        let (w, h) = (60, 40);
+        let pixels = (0..w * h).map(|i| if i % w < w / 2 { [200, 30, 30] } else { [30, 30, 200] }).collect();
+        let frame = Frame { width: w, height: h, pixels };
+        let d = describe_segments(&frame, &lab_of(&frame)).unwrap();
+        // Smoothing leaves thin strips of blended colour along the edge; the two halves are the big ones.
+        let mut by_size: Vec<usize> = (0..d.parts.len()).collect();
+        by_size.sort_by(|a, b| d.parts[*b].1.total_cmp(&d.parts[*a].1));
+        let mut xs: Vec<f64> = by_size[..2].iter().map(|&i| d.centres[i][0]).collect();
+        xs.sort_by(f64::total_cmp);
+        assert!((xs[0] - 0.25).abs() < 0.05 && (xs[1] - 0.75).abs() < 0.05, "{:?}", d.centres);
+        assert!(d.centres.iter().all(|c| (c[1] - 0.5).abs() < 1e-9));
+        assert!(d.adjacency.iter().all(|&(a, b, _)| a < b && b < d.parts.len()));
+        assert!((d.adjacency.iter().map(|p| p.2).sum::<f64>() - 1.0).abs() < 1e-9);
+        // Encoding: the pair of types is one neighbourhood bin; each type sits in its own column of places.
+        let vocab = Vocabulary {
+            keypoints: vec![vec![0.0; 128], vec![1.0; 128]],
+            segments: vec![vec![50.0, 60.0, 40.0], vec![30.0, 60.0, -90.0]],
+            coarse: vec![0, 1],
+        };
+        let raw = RawFeatures {
+            // Three descriptors in a row on the grid, of words 0, 1, 1.
+            descriptors: vec![
+                (vec![0.0; 128], [0.1, 0.5]),
+                (vec![1.0; 128], [0.5, 0.5]),
+                (vec![1.0; 128], [0.9, 0.5]),
+            ],
+            grid: vec![[0, 0], [1, 0], [2, 0]],
+            hsv: vec![1.0],
+            colour_stats: vec![1.0],
+            segments: d.parts.clone(),
+            segment_centres: d.centres.clone(),
+            segment_adjacency: d.adjacency.clone(),
+        };
+        let f = vocab.encode(&raw);
+        assert_eq!(f.components.len(), COMPONENTS.len());
+        let nonzero = |v: &[f64]| v.iter().filter(|x| **x > 0.0).count();
+        // Connections: (0,1) once and (1,1) once.
+        assert_eq!(nonzero(&f.components[5]), 2);
+        assert!((f.components[5].iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        // Neighbouring pairs of segment types, and parts in the left and right columns of places only.
+        assert!(nonzero(&f.components[6]) >= 1);
+        let t = vocab.segments.len();
+        let placed: Vec<usize> =
+            (0..9 * t).filter(|&i| f.components[7][i] > 0.0).map(|i| (i / t) % 3).collect();
+        assert!(placed.contains(&0) && placed.contains(&2), "{placed:?}");
+    }
+
+    #[test]
     fn a_category_is_split_only_on_evidence_and_its_sub_categories_follow_its_kinds() {
-        let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new() };
+        let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new(), coarse: Vec::new() };
         let classes = vec!["between".to_string(), "two kinds".to_string()];
-        let (f, y) = two_kinds(120, 3);
-        // Here one kernel score per class already tells the kinds from the middle: no split.
+        // Classes already told apart leave nothing for a split to gain: one model each.
+        let (e, z) = images(40, 1);
         let params = ObjectParams { min_subcategory_images: 6, ..ObjectParams::default() };
-        let models = ObjectModels::learn(classes.clone(), vocab.clone(), &f, &y, &params).unwrap();
+        let models = ObjectModels::learn(classes.clone(), vocab.clone(), &e, &z, &params).unwrap();
         assert_eq!(models.subcategories.per_class(2), vec![1, 1]);
+        let (f, y) = two_kinds(120, 3);
         // Split whenever the clusters are large enough: class 1's sub-categories are its two kinds.
         let params = ObjectParams {
             max_subcategories: 2,
