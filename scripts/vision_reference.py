@@ -110,6 +110,30 @@ def main():
     gm, t = best_of(lambda: GaussianMixture(3, covariance_type="full", reg_covar=1e-6, random_state=0).fit(train), 3)
     report["gmm"] = {"image": "fruits_rgb.png", "pixels": 34000, "k": 3, "train_pixels": len(train),
                      "test_mean_log_likelihood": float(gm.score(test)), "seconds": t}
+    # Look-up labelling: a 7-bit pixel -> label table (nearest of 8 colours at each cell's centre) applied
+    # to a 640x480 frame by numpy indexing, the idiom a Python user would write; the table goes to our side
+    # as raw bytes, so both label with the very same table.
+    frame = cv2.resize(cv2.imread(str(samples / "vtest_frames" / "frame_0000.jpg")), (640, 480),
+                       interpolation=cv2.INTER_AREA)
+    cv2.imwrite(str(out / "lut_frame.png"), frame)
+    rgb = cv2.cvtColor(frame, cv2.COLOR_BGR2RGB)
+    bits, shift = 7, 1
+    levels = np.arange(1 << bits) * (1 << shift) + (1 << shift) // 2
+    r, g, b = np.meshgrid(levels, levels, levels, indexing="ij")
+    cells = np.stack([r, g, b], -1).reshape(-1, 3).astype(np.float32)
+    colours = np.array([[20, 20, 20], [230, 230, 230], [200, 40, 40], [40, 180, 60], [50, 60, 190],
+                        [210, 200, 60], [120, 80, 50], [130, 130, 140]], np.float32)
+    table = np.argmin(((cells[:, None, :] - colours[None]) ** 2).sum(-1), 1).astype(np.uint8)
+    (out / "lut_table.bin").write_bytes(table.tobytes())
+    r8, g8, b8 = (rgb[..., c].astype(np.intp) >> shift for c in range(3))
+
+    def label():
+        return table[(r8 << (2 * bits)) | (g8 << bits) | b8]
+
+    labels, t = best_of(label)
+    cv2.imwrite(str(out / "lut_labels.png"), labels)
+    report["lut"] = {"image": "lut_frame.png", "table": "lut_table.bin", "labels": "lut_labels.png", "bits": bits,
+                     "seconds": t}
     (out / "opencv.json").write_text(json.dumps(report))
     print(f"wrote {out / 'opencv.json'} (OpenCV {cv2.__version__})")
 

@@ -9,6 +9,7 @@ use crate::colour::ColourSpace;
 use crate::data::Frame;
 use crate::error::{Error, Result};
 use crate::gmm::{Gmm, GmmParams};
+use crate::model::LookupTable;
 use crate::motion::LkParams;
 use crate::orb::OrbParams;
 use crate::segment::{SegmentParams, adjusted_rand_index, felzenszwalb};
@@ -127,6 +128,42 @@ pub fn reference_bench(dir: &Path) -> Result<Vec<BenchRow>> {
                 value: ll - g.test_mean_log_likelihood,
                 ours_s: t,
                 reference_s: g.seconds,
+            });
+        }
+        if let Some(l) = &reference.lut {
+            let frame = Frame::read(&dir.join(&l.image))?;
+            let table_path = dir.join(&l.table);
+            let table =
+                std::fs::read(&table_path).map_err(|e| Error::Io { path: table_path.clone(), source: e })?;
+            if !(1..=8).contains(&l.bits) || table.len() != 1 << (3 * l.bits) {
+                return Err(Error::Data {
+                    path: table_path,
+                    line: 0,
+                    message: format!(
+                        "{} bytes for {} bits per channel; run scripts/vision-reference again",
+                        table.len(),
+                        l.bits
+                    ),
+                });
+            }
+            let lut = LookupTable { bits: l.bits, table };
+            let rgb: Vec<u8> = frame.pixels.iter().flatten().copied().collect();
+            let mut out = Vec::with_capacity(frame.pixels.len());
+            let ((), t) = best_of(7, || lut.label_into(&rgb, &mut out));
+            let theirs = image::open(dir.join(&l.labels))
+                .map_err(|e| Error::Image { path: dir.join(&l.labels), message: e.to_string() })?
+                .to_luma8()
+                .into_raw();
+            let same =
+                out.iter().zip(&theirs).filter(|(a, b)| a == b).count() as f64 / theirs.len().max(1) as f64;
+            rows.push(BenchRow {
+                step: "lut".into(),
+                case: format!("{}x{} frame, {} bits per channel", frame.width, frame.height, l.bits),
+                reference: "numpy table indexing".into(),
+                metric: "pixels labelled as numpy labels them".into(),
+                value: if out.len() == theirs.len() { same } else { 0.0 },
+                ours_s: t,
+                reference_s: l.seconds,
             });
         }
         Ok(rows)

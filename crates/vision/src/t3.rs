@@ -154,6 +154,24 @@ pub struct Reference {
     /// graf1 -> graf3.
     #[serde(default)]
     pub graf: Option<ReferenceGraf>,
+    /// Look-up labelling.
+    #[serde(default)]
+    pub lut: Option<ReferenceLut>,
+}
+
+/// The look-up labelling reference: numpy indexing of a pixel -> label table over a 640x480 frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceLut {
+    /// The frame (RGB PNG in the reference folder).
+    pub image: String,
+    /// The table, raw bytes in [`crate::LookupTable`]'s order.
+    pub table: String,
+    /// numpy's labels (8-bit PNG).
+    pub labels: String,
+    /// Bits per channel.
+    pub bits: u32,
+    /// Best-of-7 seconds, one thread.
+    pub seconds: f64,
 }
 
 /// Reads `opencv.json` of a reference folder, saying how to make it when it is missing.
