@@ -1044,6 +1044,12 @@ impl ObjectModels {
                 format!("{} labels for {} images of {k} classes", y.len(), features.len()),
             ));
         }
+        if features.iter().any(|f| f.components.len() != COMPONENTS.len()) {
+            return Err(param(
+                "features",
+                format!("each image needs {} component vectors", COMPONENTS.len()),
+            ));
+        }
         let (subcategories, sub) = choose_subcategories(features, y, k, params);
         let components = (0..COMPONENTS.len())
             .map(|c| {
@@ -1303,8 +1309,12 @@ mod revision_tests {
         assert!(e.contains("learn them again"), "{e}");
         let bad = ObjectParams { max_subcategories: 0, ..ObjectParams::default() };
         let vocab = Vocabulary { keypoints: Vec::new(), segments: Vec::new(), coarse: Vec::new() };
-        let e = ObjectModels::learn(vec!["a".into(), "b".into()], vocab, &f1, &y1, &bad).unwrap_err();
+        let e = ObjectModels::learn(vec!["a".into(), "b".into()], vocab.clone(), &f1, &y1, &bad).unwrap_err();
         assert!(e.to_string().contains("max_subcategories"), "{e}");
+        let short = vec![Features { components: vec![vec![1.0]] }; 2];
+        let e =
+            ObjectModels::learn(vec!["a".into(), "b".into()], vocab, &short, &[0, 1], &params).unwrap_err();
+        assert!(e.to_string().contains("component vectors"), "{e}");
     }
 
     /// Class 1 in two kinds at either end of an axis, class 0 between them, with noise that makes them
