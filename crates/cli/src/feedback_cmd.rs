@@ -42,6 +42,9 @@ pub enum ExperimentName {
     Keepaway,
     /// The same with a teacher that is intentionally wrong for the middle third of training.
     WrongTeacher,
+    /// The same with a teacher who leaves after the first third: ARL + gamma with and without invoking its
+    /// kept best policies when no feedback is present.
+    TeacherLeaves,
     /// Tetris 10x10: lines per game for R only, H only, ARL and the baselines, beside random and Dellacherie.
     Tetris,
 }
@@ -121,6 +124,10 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
             config.arl.teacher.wrong_until = Some(2 * config.episodes / 3);
             "wrong-teacher"
         }
+        ExperimentName::TeacherLeaves => {
+            config.arl.teacher.leaves_after = Some(config.episodes / 3);
+            "teacher-leaves"
+        }
     };
     config.check()?;
     println!(
@@ -131,8 +138,15 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
     let out = config.run(&|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
     print_curves(&out, "episodes", &["random", "hold", "hand_coded"], "s");
-    let title = match (config.arl.teacher.wrong_from, config.arl.teacher.wrong_until) {
-        (Some(a), Some(b)) => format!("Keepaway 3v2: the teacher is wrong on purpose in episodes {a}..{b}"),
+    let title = match (
+        config.arl.teacher.wrong_from,
+        config.arl.teacher.wrong_until,
+        config.arl.teacher.leaves_after,
+    ) {
+        (Some(a), Some(b), _) => {
+            format!("Keepaway 3v2: the teacher is wrong on purpose in episodes {a}..{b}")
+        }
+        (_, _, Some(l)) => format!("Keepaway 3v2: the teacher leaves at episode {l}"),
         _ => "Keepaway 3v2: reward, human feedback and their merge".to_string(),
     };
     let series = [
@@ -142,6 +156,7 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
         ("arl_gamma", "ARL + gamma credit"),
         ("tamer_rl", "TAMER+RL"),
         ("policy_shaping", "Policy Shaping"),
+        ("arl_gamma_no_archive", "ARL + gamma, no kept policies"),
         ("hand_coded", "hand-coded"),
         ("random", "random"),
     ];

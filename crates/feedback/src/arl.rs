@@ -6,9 +6,12 @@
 //! action values and scales it to [−1, 1], so both signals share a range. After each episode the weights
 //! move: towards H when H's preferred actions agree with R's more often than chance, and towards the
 //! signal whose choices were followed in episodes longer than the running mean (each signal's measured
-//! contribution to the performance measure).
+//! contribution to the performance measure). While the teacher gives feedback, ARL offers its policy (the
+//! reward learner's values, the feedback model, the weights) to a [`PolicyArchive`] of the top N every few
+//! dozen episodes; once no feedback has come for a few episodes, each episode is played by a policy drawn
+//! from the archive, the current one among them, in proportion to its performance.
 
-use rand::{RngExt, SeedableRng};
+use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
@@ -137,6 +140,30 @@ pub struct ArlParams {
     pub calibration_trials: usize,
     /// The delay model used for credit when calibration gives nothing.
     pub delay_prior: GammaDelay,
+    /// ARL: the best policies kept for when no feedback is present ([`PolicyArchive`]; 0: none kept).
+    #[serde(default = "default_top_n")]
+    pub top_n: usize,
+    /// ARL: a policy is offered to the archive every this many episodes with feedback, scored by their
+    /// mean length.
+    #[serde(default = "default_snapshot_every")]
+    pub snapshot_every: usize,
+    /// ARL: after this many episodes in a row without feedback, the teacher is taken to be absent and each
+    /// episode is played by a policy drawn from the archive (the current one among them) in proportion to
+    /// its performance.
+    #[serde(default = "default_absent_after")]
+    pub absent_after: usize,
+}
+
+fn default_top_n() -> usize {
+    5
+}
+
+fn default_snapshot_every() -> usize {
+    50
+}
+
+fn default_absent_after() -> usize {
+    3
 }
 
 impl Default for ArlParams {
@@ -150,6 +177,9 @@ impl Default for ArlParams {
             bias_decay: 0.999,
             calibration_trials: 30,
             delay_prior: GammaDelay { shape: 2, scale: 0.5 },
+            top_n: default_top_n(),
+            snapshot_every: default_snapshot_every(),
+            absent_after: default_absent_after(),
         }
     }
 }
@@ -165,7 +195,99 @@ impl ArlParams {
         if !(self.h_step > 0.0 && self.h_step <= 1.0) {
             return Err(param("h_step", format!("{} must be in (0, 1]", self.h_step)));
         }
+        if self.snapshot_every == 0 {
+            return Err(param("snapshot_every", "must be at least 1 episode"));
+        }
+        if self.absent_after == 0 {
+            return Err(param("absent_after", "must be at least 1 episode"));
+        }
         self.delay_prior.check()
+    }
+}
+
+/// One kept policy: the reward learner's values, the feedback model and the merge weights it acted with,
+/// and how long its episodes last.
+#[derive(Clone, Debug)]
+struct ArchivedPolicy {
+    q: SarsaLambda,
+    h: FeedbackModel,
+    merge: Merge,
+    score: f64,
+    episode: usize,
+}
+
+/// The best policies met while a teacher gave feedback, for when none is present: ARL then invokes them
+/// in proportion to their performance (mean episode length) instead of leaning on one current policy
+/// whose feedback model no longer learns. Each invocation updates the invoked policy's score (a running
+/// mean), so policies that do worse without their teacher are drawn less.
+#[derive(Clone, Debug, Default)]
+pub struct PolicyArchive {
+    capacity: usize,
+    entries: Vec<ArchivedPolicy>,
+}
+
+impl PolicyArchive {
+    /// An archive keeping at most `capacity` policies.
+    pub fn new(capacity: usize) -> Self {
+        PolicyArchive { capacity, entries: Vec::new() }
+    }
+
+    /// Policies kept.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether none is kept.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// The kept policies' (episode offered, score), best first.
+    pub fn scores(&self) -> Vec<(usize, f64)> {
+        self.entries.iter().map(|e| (e.episode, e.score)).collect()
+    }
+
+    /// Offers a policy with its measured performance; kept when it is among the best `capacity`.
+    fn offer(&mut self, q: &SarsaLambda, h: &FeedbackModel, merge: &Merge, score: f64, episode: usize) {
+        if self.capacity == 0 || !score.is_finite() {
+            return;
+        }
+        if self.entries.len() == self.capacity && self.entries.last().is_some_and(|w| w.score >= score) {
+            return;
+        }
+        self.entries.push(ArchivedPolicy {
+            q: q.clone(),
+            h: h.clone(),
+            merge: merge.clone(),
+            score,
+            episode,
+        });
+        self.entries.sort_by(|a, b| b.score.total_cmp(&a.score));
+        self.entries.truncate(self.capacity);
+    }
+
+    /// Draws the policy for an episode in proportion to performance: `Some(i)` a kept one, `None` the
+    /// current one (of score `current`).
+    fn draw<R: Rng + ?Sized>(&self, current: f64, rng: &mut R) -> Option<usize> {
+        let total = current.max(0.0) + self.entries.iter().map(|e| e.score.max(0.0)).sum::<f64>();
+        if total.is_nan() || total <= 0.0 {
+            return None;
+        }
+        let mut u = rng.random::<f64>() * total;
+        for (i, e) in self.entries.iter().enumerate() {
+            u -= e.score.max(0.0);
+            if u < 0.0 {
+                return Some(i);
+            }
+        }
+        None
+    }
+
+    /// Folds an invoked policy's episode length into its score.
+    fn update(&mut self, i: usize, length: f64) {
+        if let Some(e) = self.entries.get_mut(i) {
+            e.score = 0.9 * e.score + 0.1 * length;
+        }
     }
 }
 
@@ -182,6 +304,12 @@ pub struct ArlRun {
     pub feedback: usize,
     /// The delay model used for credit (fitted in calibration; `None` for methods without gamma credit).
     pub delay: Option<GammaDelay>,
+    /// Episodes played by a kept policy from the archive (the teacher absent).
+    #[serde(default)]
+    pub archived_episodes: usize,
+    /// Episodes played with the teacher taken to be absent.
+    #[serde(default)]
+    pub absent_episodes: usize,
 }
 
 #[derive(Default)]
@@ -257,7 +385,16 @@ pub fn train_keepaway_arl(
     let mut beta = 1.0;
     let mut run = ArlRun { delay: gamma, ..ArlRun::default() };
     let mut mean_len: Option<f64> = None;
+    let archiving = matches!(params.method, Method::Arl | Method::ArlGamma) && params.top_n > 0;
+    let mut archive = PolicyArchive::new(if archiving { params.top_n } else { 0 });
+    let mut quiet_episodes = 0usize;
+    let (mut window, mut current_score): (Vec<f64>, Option<f64>) = (Vec::new(), None);
     for e in 0..episodes {
+        // No feedback for a while: the teacher is taken to be absent, and a kept policy may play.
+        let absent = archiving && quiet_episodes >= params.absent_after;
+        let pick =
+            if absent { archive.draw(current_score.or(mean_len).unwrap_or(0.0), &mut rng) } else { None };
+        let feedback_before = run.feedback;
         let obs = env.reset(seed.wrapping_mul(1_000_003).wrapping_add(e as u64));
         let (mut times, mut xs, mut acts): (Vec<f64>, Vec<[f64; 13]>, Vec<usize>) = (vec![], vec![], vec![]);
         let mut queue = FeedbackQueue::default();
@@ -277,7 +414,21 @@ pub fn train_keepaway_arl(
         if !env.legal_actions().is_empty() {
             let mut counts = Counts::default();
             let mut x = obs.vars;
-            let mut a = decide(params, &mut learner, &hmodel, &counts_h, &merge, &mut rng, &x, &mut counts);
+            // The acting policy: a kept one when drawn, else the current one.
+            let mut act = |learner: &mut SarsaLambda,
+                           hmodel: &FeedbackModel,
+                           counts_h: &FeedbackCounts,
+                           merge: &Merge,
+                           rng: &mut Xoshiro256PlusPlus,
+                           x: &[f64],
+                           counts: &mut Counts| match pick {
+                Some(i) => {
+                    let kept = &mut archive.entries[i];
+                    decide(params, &mut kept.q, &kept.h, counts_h, &kept.merge, rng, x, counts)
+                }
+                None => decide(params, learner, hmodel, counts_h, merge, rng, x, counts),
+            };
+            let mut a = act(&mut learner, &hmodel, &counts_h, &merge, &mut rng, &x, &mut counts);
             if uses_r {
                 learner.start_with(&x, a);
             }
@@ -298,7 +449,7 @@ pub fn train_keepaway_arl(
                     break;
                 }
                 x = t.obs.vars;
-                a = decide(params, &mut learner, &hmodel, &counts_h, &merge, &mut rng, &x, &mut counts);
+                a = act(&mut learner, &hmodel, &counts_h, &merge, &mut rng, &x, &mut counts);
                 if uses_r {
                     learner.step_with(t.reward, t.duration, &x, a);
                 }
@@ -316,7 +467,28 @@ pub fn train_keepaway_arl(
             merge.w_r = 1.0 / (1.0 + beta);
             merge.w_h = beta / (1.0 + beta);
         }
-        if matches!(params.method, Method::Arl | Method::ArlGamma) {
+        // The archive: policies offered while the teacher is present, scores updated when they play.
+        let heard = run.feedback > feedback_before;
+        quiet_episodes = if heard { 0 } else { quiet_episodes + 1 };
+        if absent {
+            run.absent_episodes += 1;
+        }
+        match pick {
+            Some(i) => {
+                archive.update(i, len);
+                run.archived_episodes += 1;
+            }
+            None => current_score = Some(current_score.map_or(len, |s| 0.9 * s + 0.1 * len)),
+        }
+        if archiving && !absent {
+            window.push(len);
+            if window.len() == params.snapshot_every {
+                let score = window.iter().sum::<f64>() / window.len() as f64;
+                archive.offer(&learner, &hmodel, &merge, score, e);
+                window.clear();
+            }
+        }
+        if matches!(params.method, Method::Arl | Method::ArlGamma) && !absent {
             merge.revise(
                 agree as f64 / decisions,
                 1.0 / 3.0,
@@ -330,4 +502,75 @@ pub fn train_keepaway_arl(
         run.w_h.push(merge.w_h);
     }
     Ok(run)
+}
+
+#[cfg(test)]
+mod archive_tests {
+    use super::*;
+
+    fn policy() -> (SarsaLambda, FeedbackModel) {
+        let q = SarsaLambda::new(TileCoder::keepaway(), 3, SarsaParams::default()).unwrap();
+        (q, FeedbackModel::new(TileCoder::keepaway(), 3, 0.2))
+    }
+
+    #[test]
+    fn the_archive_keeps_the_best_and_draws_in_proportion_to_performance() {
+        let (q, h) = policy();
+        let mut archive = PolicyArchive::new(2);
+        for (e, score) in [(0, 1.0), (1, 3.0), (2, 2.0), (3, 0.5), (4, f64::NAN)] {
+            archive.offer(&q, &h, &Merge::default(), score, e);
+        }
+        assert_eq!(archive.scores(), vec![(1, 3.0), (2, 2.0)]);
+        // Scores 3 and 2 against a current policy of 5: drawn about 30%, 20% and 50% of the time.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut counts = [0usize; 3];
+        for _ in 0..10_000 {
+            counts[archive.draw(5.0, &mut rng).map_or(2, |i| i)] += 1;
+        }
+        let share = |i: usize| counts[i] as f64 / 10_000.0;
+        assert!(
+            (share(0) - 0.3).abs() < 0.02 && (share(1) - 0.2).abs() < 0.02 && (share(2) - 0.5).abs() < 0.02
+        );
+        // A kept policy that plays badly is drawn less.
+        for _ in 0..50 {
+            archive.update(0, 0.1);
+        }
+        assert!(archive.scores()[0].1 < 0.2);
+        // Nothing kept, or no performance at all: the current policy plays.
+        assert_eq!(PolicyArchive::new(0).draw(1.0, &mut rng), None);
+        assert_eq!(PolicyArchive::default().draw(0.0, &mut rng), None);
+    }
+
+    #[test]
+    fn when_the_teacher_leaves_arl_invokes_its_kept_policies_and_replays_exactly() {
+        let mut oracle = SarsaLambda::new(TileCoder::keepaway(), 3, SarsaParams::default()).unwrap();
+        crate::keepaway::train_keepaway(&mut oracle, 300, 5).unwrap();
+        let mut params = ArlParams { method: Method::ArlGamma, snapshot_every: 20, ..ArlParams::default() };
+        params.teacher.leaves_after = Some(100);
+        let run = train_keepaway_arl(&params, &mut oracle.clone(), 200, 3).unwrap();
+        // Three quiet episodes after the teacher's last feedback (in episode 99 or a little before), it is taken
+        // to be gone.
+        assert!(
+            (200 - 100 - params.absent_after..=100).contains(&run.absent_episodes),
+            "{}",
+            run.absent_episodes
+        );
+        assert!(run.archived_episodes > 0 && run.archived_episodes <= run.absent_episodes);
+        assert_eq!(train_keepaway_arl(&params, &mut oracle.clone(), 200, 3).unwrap(), run);
+        // Without an archive nothing is invoked, and R only never keeps one.
+        let none = train_keepaway_arl(&ArlParams { top_n: 0, ..params.clone() }, &mut oracle.clone(), 200, 3)
+            .unwrap();
+        assert_eq!(none.archived_episodes, 0);
+        let r =
+            train_keepaway_arl(&ArlParams { method: Method::ROnly, ..params.clone() }, &mut oracle, 200, 3)
+                .unwrap();
+        assert_eq!((r.absent_episodes, r.archived_episodes), (0, 0));
+        assert!(
+            ArlParams { snapshot_every: 0, ..ArlParams::default() }
+                .check()
+                .unwrap_err()
+                .to_string()
+                .contains("snapshot_every")
+        );
+    }
 }

@@ -113,6 +113,9 @@ pub struct TeacherParams {
     pub wrong_from: Option<usize>,
     /// End (exclusive) of the wrong period.
     pub wrong_until: Option<usize>,
+    /// From this episode on, the teacher is gone: no more feedback.
+    #[serde(default)]
+    pub leaves_after: Option<usize>,
 }
 
 impl Default for TeacherParams {
@@ -123,6 +126,7 @@ impl Default for TeacherParams {
             delay: GammaDelay::default(),
             wrong_from: None,
             wrong_until: None,
+            leaves_after: None,
         }
     }
 }
@@ -277,6 +281,9 @@ impl SimulatedTeacher {
         oracle: usize,
         rng: &mut R,
     ) -> Option<Feedback> {
+        if self.params.leaves_after.is_some_and(|l| episode >= l) {
+            return None;
+        }
         if rng.random::<f64>() >= self.params.rate {
             return None;
         }

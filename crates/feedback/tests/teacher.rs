@@ -152,3 +152,13 @@ fn a_panel_of_teachers_with_different_consistency_and_delay_teaches_tetris() {
     assert!(TeacherPanel::new(vec![]).is_err());
     assert!(TeacherPanel::new(vec![TeacherParams { consistency: 2.0, ..TeacherParams::default() }]).is_err());
 }
+
+#[test]
+fn a_teacher_who_leaves_says_nothing_from_then_on() {
+    let t = SimulatedTeacher {
+        params: TeacherParams { rate: 1.0, leaves_after: Some(5), ..TeacherParams::default() },
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
+    assert!(t.watch(4, 0.0, 0, 0, &mut rng).is_some());
+    assert!((5..10).all(|e| t.watch(e, 0.0, 0, 0, &mut rng).is_none()));
+}

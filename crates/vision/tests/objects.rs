@@ -38,7 +38,7 @@ fn a_small_subset_is_learned_and_recognised_well_above_chance() {
     let (summary, out) = t1.run(&|_| {}).unwrap();
     assert_eq!(summary.images, (30, 15));
     assert!(summary.accuracy > 0.6, "{summary:?}");
-    assert_eq!(summary.components.len(), 5);
+    assert_eq!(summary.components.len(), hri_vision::objects::COMPONENTS.len());
     assert_eq!(summary.confusion.iter().flatten().sum::<usize>(), 15);
     assert_eq!(summary.bootstrap.len(), 2);
     // Every class has at least one sub-category model, and the one-model ablation is measured.

@@ -13,8 +13,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{Curve, ExperimentOutput, METHODS, Progress, curve_rows, target_notes};
-use crate::arl::{ArlParams, ArlRun, train_keepaway_arl};
+use super::{Curve, ExperimentOutput, METHODS, Progress, Row, curve_rows, target_notes};
+use crate::arl::{ArlParams, ArlRun, Method, train_keepaway_arl};
 use crate::error::{Result, param};
 use crate::keepaway::{Keepaway, KeepawayObs, hand_coded, play_keepaway, train_keepaway};
 use crate::learn::{SarsaLambda, TileCoder};
@@ -111,6 +111,20 @@ impl KeepawayExperiment {
                 Ok(run)
             })
             .collect::<Result<_>>()?;
+        // A teacher who leaves: ARL + gamma once more without its archive of kept policies, to measure
+        // what invoking them when no feedback is present does.
+        let leaves = self.arl.teacher.leaves_after.is_some();
+        let without: Vec<ArlRun> = if leaves {
+            (0..self.seeds)
+                .into_par_iter()
+                .map(|k| {
+                    let params = ArlParams { method: Method::ArlGamma, top_n: 0, ..self.arl.clone() };
+                    train_keepaway_arl(&params, &mut oracle.clone(), self.episodes, self.seed + k as u64)
+                })
+                .collect::<Result<_>>()?
+        } else {
+            Vec::new()
+        };
         let random = self.baseline(&|_, s| (s.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 33) as usize % 3)?;
         let hold = self.baseline(&|_, _| 0)?;
         let hand = self.baseline(&|obs, _| hand_coded(obs))?;
@@ -123,7 +137,46 @@ impl KeepawayExperiment {
             self.block,
             &[("random", &random), ("hold", &hold), ("hand_coded", &hand)],
         );
-        let notes = target_notes(&rows, self.block, "hand_coded");
+        let mut rows = rows;
+        let mut notes = target_notes(&rows, self.block, "hand_coded");
+        if leaves {
+            let gamma = METHODS.iter().position(|m| *m == Method::ArlGamma).unwrap_or(0);
+            let with = &runs[gamma * self.seeds..(gamma + 1) * self.seeds];
+            let block_mean = |v: &[f64], b: usize| {
+                v[b * self.block..(b + 1) * self.block].iter().sum::<f64>() / self.block as f64
+            };
+            for b in 0..self.episodes / self.block {
+                let x = ((b + 1) * self.block) as f64;
+                let alone: Vec<f64> = without.iter().map(|r| block_mean(&r.durations, b)).collect();
+                rows.push(Row::of("arl_gamma_no_archive", x, &alone));
+                let diff: Vec<f64> = with
+                    .iter()
+                    .zip(&without)
+                    .map(|(w, o)| block_mean(&w.durations, b) - block_mean(&o.durations, b))
+                    .collect();
+                rows.push(Row::of("arl_gamma_minus_no_archive", x, &diff));
+            }
+            let x_end = (self.episodes / self.block * self.block) as f64;
+            let at_end = |name: &str| rows.iter().find(|r| r.series == name && r.x == x_end);
+            if let (Some(a), Some(d)) = (at_end("arl_gamma_no_archive"), at_end("arl_gamma_minus_no_archive"))
+            {
+                let absent: usize = with.iter().map(|r| r.absent_episodes).sum();
+                let archived: usize = with.iter().map(|r| r.archived_episodes).sum();
+                notes.push(format!(
+                    "the teacher leaves at episode {}: ARL + gamma without its archive {:.2} [{:.2}, {:.2}] in the last {} episodes; with minus without, paired by seed, {:.2} [{:.2}, {:.2}]; {} of {} episodes without the teacher were played by kept policies",
+                    self.arl.teacher.leaves_after.unwrap_or(0),
+                    a.mean,
+                    a.ci_low,
+                    a.ci_high,
+                    self.block,
+                    d.mean,
+                    d.ci_low,
+                    d.ci_high,
+                    archived,
+                    absent
+                ));
+            }
+        }
         Ok(ExperimentOutput {
             name: "keepaway".into(),
             rows,
