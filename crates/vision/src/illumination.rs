@@ -335,6 +335,11 @@ impl ColourMap {
 
     /// Fits per-channel gains (least squares through the origin on sRGB label means).
     pub fn fit_gain(old: &[Vec<[u8; 3]>], new: &[Vec<[u8; 3]>]) -> ColourMap {
+        ColourMap::Gain(Self::fit_gains(old, new))
+    }
+
+    /// The gains of [`ColourMap::fit_gain`] themselves (1 for a channel no object shows).
+    pub fn fit_gains(old: &[Vec<[u8; 3]>], new: &[Vec<[u8; 3]>]) -> [f64; 3] {
         let srgb = |c: u8| f64::from(c) / 255.0;
         let (mut num, mut den) = ([0.0; 3], [0.0; 3]);
         for (o, n) in old.iter().zip(new) {
@@ -344,7 +349,7 @@ impl ColourMap {
                 den[c] += mo[c] * mo[c];
             }
         }
-        ColourMap::Gain([0, 1, 2].map(|c| if den[c] > 0.0 { num[c] / den[c] } else { 1.0 }))
+        [0, 1, 2].map(|c| if den[c] > 0.0 { num[c] / den[c] } else { 1.0 })
     }
 
     /// Fits `A x + b` on linear-RGB label means, each row shrunk towards the per-channel gain (ridge).

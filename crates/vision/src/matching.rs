@@ -289,7 +289,7 @@ pub fn adapt_by_matching(
     // 2-4. Assign, refit the gains, repeat.
     let stored_means: Vec<[f64; 3]> =
         target_pixels.iter().map(|(_, p)| mean_of(p, |c| f64::from(c) / 255.0)).collect();
-    let mut gains = gain_of(&ColourMap::fit_gain(&old_known, &new_known));
+    let mut gains = ColourMap::fit_gains(&old_known, &new_known);
     let mut assignment: Vec<Option<usize>> = vec![None; targets.len()];
     let mut rounds = 0;
     let mut converged = false;
@@ -315,7 +315,7 @@ pub fn adapt_by_matching(
                 new.push(candidates[*c].pixels.clone());
             }
         }
-        gains = gain_of(&ColourMap::fit_gain(&old, &new));
+        gains = ColourMap::fit_gains(&old, &new);
     }
 
     // 5. Each target's model from its region (or carried by the gains).
@@ -341,13 +341,6 @@ pub fn adapt_by_matching(
             expected_pixels,
         },
     })
-}
-
-fn gain_of(map: &ColourMap) -> [f64; 3] {
-    match map {
-        ColourMap::Gain(g) => *g,
-        ColourMap::Linear { .. } => [1.0; 3],
-    }
 }
 
 fn mean_chromaticity(pixels: &[[u8; 3]]) -> [f64; 3] {

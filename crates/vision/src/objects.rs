@@ -770,6 +770,11 @@ impl ComponentClassifier {
         classes: usize,
         ridges: &[f64],
     ) -> Result<Self> {
+        Self::fit_with(x, Gram::new(x, ridges), y, groups, classes)
+    }
+
+    /// [`ComponentClassifier::fit_grouped`] with the kernel system of `x` already inverted.
+    fn fit_with(x: &[Vec<f64>], gram: Gram, y: &[usize], groups: &[usize], classes: usize) -> Result<Self> {
         let columns = if groups.is_empty() { classes } else { groups.len() };
         if x.len() != y.len() || y.iter().any(|&s| s >= columns) || groups.iter().any(|&g| g >= classes) {
             return Err(param(
@@ -777,7 +782,6 @@ impl ComponentClassifier {
                 format!("{} labels for {} images, {columns} sub-categories", y.len(), x.len()),
             ));
         }
-        let gram = Gram::new(x, ridges);
         let s = gram
             .solve(y, groups, classes)
             .ok_or_else(|| param("ridges", "no ridge gave a positive-definite system"))?;
@@ -876,13 +880,14 @@ type Members = Vec<(usize, Vec<usize>)>;
 
 /// Chooses each category's sub-categories greedily, category by category: k = 2..=max clusters of its
 /// images, kept when every cluster has `min_subcategory_images` images and the keypoint-layout
-/// classifier's leave-one-out log-likelihood rises. Returns them with every image's sub-category.
+/// classifier's leave-one-out log-likelihood rises. Returns them with every image's sub-category, and the
+/// keypoint-layout kernel system when it was built (its classifier reuses it).
 fn choose_subcategories(
     features: &[Features],
     y: &[usize],
     classes: usize,
     params: &ObjectParams,
-) -> (Subcategories, Vec<usize>) {
+) -> (Subcategories, Vec<usize>, Option<Gram>) {
     let points: Vec<Vec<f32>> = features.iter().map(cluster_point).collect();
     let mean_of = |idx: &[usize]| -> Vec<f32> {
         let dim = points.first().map_or(0, Vec::len);
@@ -906,6 +911,7 @@ fn choose_subcategories(
         }
         (sub, members.iter().map(|m| m.0).collect())
     };
+    let mut layout_gram = None;
     if params.max_subcategories > 1 {
         let x: Vec<Vec<f64>> = features.iter().map(|f| f.components[SUBCATEGORY_COMPONENT].clone()).collect();
         let gram = Gram::new(&x, &params.ridges);
@@ -946,6 +952,7 @@ fn choose_subcategories(
         }
         // Sub-categories of one category side by side.
         members.sort_by_key(|m| m.0);
+        layout_gram = Some(gram);
     }
     let (sub, _) = labels_of(&members);
     let subs = Subcategories {
@@ -953,7 +960,7 @@ fn choose_subcategories(
         centres: members.iter().map(|m| mean_of(&m.1)).collect(),
         images: members.iter().map(|m| m.1.len()).collect(),
     };
-    (subs, sub)
+    (subs, sub, layout_gram)
 }
 
 /// The learned object models: vocabularies and one classifier per component.
@@ -1050,11 +1057,13 @@ impl ObjectModels {
                 format!("each image needs {} component vectors", COMPONENTS.len()),
             ));
         }
-        let (subcategories, sub) = choose_subcategories(features, y, k, params);
+        let (subcategories, sub, mut layout_gram) = choose_subcategories(features, y, k, params);
         let components = (0..COMPONENTS.len())
             .map(|c| {
                 let x: Vec<Vec<f64>> = features.iter().map(|f| f.components[c].clone()).collect();
-                ComponentClassifier::fit_grouped(&x, &sub, &subcategories.classes, k, &params.ridges)
+                let gram = if c == SUBCATEGORY_COMPONENT { layout_gram.take() } else { None }
+                    .unwrap_or_else(|| Gram::new(&x, &params.ridges));
+                ComponentClassifier::fit_with(&x, gram, &sub, &subcategories.classes, k)
             })
             .collect::<Result<Vec<ComponentClassifier>>>()?;
         let weights = merge_weights(&components, y);

@@ -68,6 +68,12 @@ impl T2 {
     }
 }
 
+/// The light adaptation starts from: `tile`'s light with every label's pixels in the even columns kept as
+/// its samples.
+pub fn stored_light(tile: &Tile, detector: &DetectorParams) -> Result<Illumination> {
+    Illumination::learn(&tile.name, &tile.frame, None, tile.samples(&ALL_LABELS, Columns::Even), detector)
+}
+
 /// The patches' models carried from `stored` to `tile`'s light by matching regions, from the known objects'
 /// regions only (even columns usable, odd ones held out for scoring).
 pub fn matched_models(
@@ -216,13 +222,7 @@ impl T2 {
 
         // 3. Adaptation from the known objects only.
         let from = tile(&self.adapt_from)?;
-        let stored = Illumination::learn(
-            &from.name,
-            &from.frame,
-            None,
-            from.samples(&ALL_LABELS, Columns::Even),
-            &self.detector,
-        )?;
+        let stored = stored_light(from, &self.detector)?;
         let targets: Vec<&Tile> = data.tiles.iter().filter(|t| t.name != from.name).collect();
         // Every method on every tile (the ablation); the configured one is the system's.
         let per_method: Vec<(String, Vec<f64>)> = targets

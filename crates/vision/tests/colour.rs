@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use hri_vision::t2::{ALL_LABELS, KNOWN, PATCHES, balanced_accuracy};
+use hri_vision::t2::{ALL_LABELS, KNOWN, PATCHES, balanced_accuracy, stored_light};
 use hri_vision::*;
 use proptest::prelude::*;
 
@@ -90,15 +90,7 @@ fn the_known_lights_are_recognised_and_others_flagged_new() {
 #[test]
 fn adapting_from_the_known_objects_beats_keeping_the_old_models() {
     let data = mls();
-    let from = data.tile("2HAL_DESK").unwrap();
-    let stored = Illumination::learn(
-        &from.name,
-        &from.frame,
-        None,
-        from.samples(&ALL_LABELS, Columns::Even),
-        &DetectorParams::default(),
-    )
-    .unwrap();
+    let stored = stored_light(data.tile("2HAL_DESK").unwrap(), &DetectorParams::default()).unwrap();
     let to = data.tile("RG050").unwrap();
     let known = to.samples(&KNOWN, Columns::Even);
     let unlabelled = to.pixels_except(&KNOWN, Columns::Even);
@@ -119,15 +111,7 @@ fn adapting_from_the_known_objects_beats_keeping_the_old_models() {
 #[test]
 fn matching_regions_finds_the_patches_again_and_beats_the_gains_on_strong_changes() {
     let data = mls();
-    let from = data.tile("2HAL_DESK").unwrap();
-    let stored = Illumination::learn(
-        &from.name,
-        &from.frame,
-        None,
-        from.samples(&ALL_LABELS, Columns::Even),
-        &DetectorParams::default(),
-    )
-    .unwrap();
+    let stored = stored_light(data.tile("2HAL_DESK").unwrap(), &DetectorParams::default()).unwrap();
     let params = MatchParams::default();
     for (name, gain_accuracy) in [("RG050", 0.583), ("BG050", 0.255), ("RG025", 0.750)] {
         let to = data.tile(name).unwrap();

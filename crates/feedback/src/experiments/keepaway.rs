@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{Curve, ExperimentOutput, METHODS, Progress, Row, curve_rows, target_notes};
+use super::{Curve, ExperimentOutput, METHODS, Progress, Row, block_mean, curve_rows, target_notes};
 use crate::arl::{ArlParams, ArlRun, Method, train_keepaway_arl};
 use crate::error::{Result, param};
 use crate::keepaway::{Keepaway, KeepawayObs, hand_coded, play_keepaway, train_keepaway};
@@ -142,9 +142,7 @@ impl KeepawayExperiment {
         if leaves {
             let gamma = METHODS.iter().position(|m| *m == Method::ArlGamma).unwrap_or(0);
             let with = &runs[gamma * self.seeds..(gamma + 1) * self.seeds];
-            let block_mean = |v: &[f64], b: usize| {
-                v[b * self.block..(b + 1) * self.block].iter().sum::<f64>() / self.block as f64
-            };
+            let block_mean = |v: &[f64], b: usize| block_mean(v, b, self.block);
             for b in 0..self.episodes / self.block {
                 let x = ((b + 1) * self.block) as f64;
                 let alone: Vec<f64> = without.iter().map(|r| block_mean(&r.durations, b)).collect();

@@ -27,6 +27,11 @@ pub(crate) struct Curve<'a> {
     pub w_r: &'a [f64],
 }
 
+/// The mean of block `b` (of `block` episodes) of `v`.
+pub(crate) fn block_mean(v: &[f64], b: usize, block: usize) -> f64 {
+    v[b * block..(b + 1) * block].iter().sum::<f64>() / block as f64
+}
+
 /// Learning-curve rows: for each block of `block` episodes, one row per method (`curves` is method-major,
 /// `seeds` learners each), `w_h` and `w_r` of `arl_gamma`, and the fixed baselines drawn flat.
 pub(crate) fn curve_rows(
@@ -37,7 +42,7 @@ pub(crate) fn curve_rows(
     baselines: &[(&str, &[f64])],
 ) -> Vec<Row> {
     let mut rows = Vec::new();
-    let block_mean = |v: &[f64], b: usize| v[b * block..(b + 1) * block].iter().sum::<f64>() / block as f64;
+    let block_mean = |v: &[f64], b: usize| block_mean(v, b, block);
     let gamma = METHODS.iter().position(|m| *m == Method::ArlGamma).unwrap_or(0);
     for b in 0..episodes / block {
         let x = ((b + 1) * block) as f64;
