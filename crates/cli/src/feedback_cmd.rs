@@ -62,6 +62,10 @@ pub struct ExperimentArgs {
     /// Training episodes (games) per learner (Keepaway 3000, Tetris 400; fewer with --quick).
     #[arg(long)]
     pub episodes: Option<usize>,
+    /// The simulated teacher's feedback rate L: the probability of judging a decision (Keepaway 0.3, Tetris
+    /// 0.1 per placement).
+    #[arg(long, value_name = "L")]
+    pub feedback_rate: Option<f64>,
 }
 
 /// Which environment.
@@ -116,6 +120,9 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
     if let Some(n) = args.episodes {
         config.episodes = n;
         config.block = config.block.min(n);
+    }
+    if let Some(l) = args.feedback_rate {
+        config.arl.teacher.rate = l;
     }
     let name = match args.name {
         ExperimentName::Keepaway | ExperimentName::Tetris => "keepaway",
@@ -175,6 +182,9 @@ fn experiment_tetris(args: &ExperimentArgs) -> Result<()> {
     if let Some(n) = args.episodes {
         config.games = n;
         config.block = config.block.min(n);
+    }
+    if let Some(l) = args.feedback_rate {
+        config.arl.teacher.rate = l;
     }
     config.check()?;
     println!(
