@@ -60,4 +60,12 @@ fn the_tetris_experiment_writes_its_table_plot_and_config() {
         assert!(csv.lines().any(|l| l.starts_with(&format!("{series},"))), "{series} missing");
     }
     assert!(dir.join("plot.png").exists() && dir.join("config.json").exists());
+    // The teacher's rate reaches the configuration; a rate that is no probability is refused before any work.
+    let config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).unwrap()).unwrap();
+    assert_eq!(config["arl"]["teacher"]["rate"], 0.1);
+    let out =
+        hri().args(["feedback", "experiment", "tetris", "--quick", "--feedback-rate", "2"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && text.contains("not a probability"), "{text}");
 }
