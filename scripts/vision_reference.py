@@ -123,7 +123,14 @@ def main():
     cells = np.stack([r, g, b], -1).reshape(-1, 3).astype(np.float32)
     colours = np.array([[20, 20, 20], [230, 230, 230], [200, 40, 40], [40, 180, 60], [50, 60, 190],
                         [210, 200, 60], [120, 80, 50], [130, 130, 140]], np.float32)
-    table = np.argmin(((cells[:, None, :] - colours[None]) ** 2).sum(-1), 1).astype(np.uint8)
+    # Nearest colour, one colour at a time (a cells x colours x 3 array would take 200 MB); ties keep the
+    # first colour, as argmin does.
+    table = np.zeros(len(cells), np.uint8)
+    best = np.full(len(cells), np.inf, np.float32)
+    for k, c in enumerate(colours):
+        d = ((cells - c) ** 2).sum(-1)
+        closer = d < best
+        table[closer], best[closer] = k, d[closer]
     (out / "lut_table.bin").write_bytes(table.tobytes())
     r8, g8, b8 = (rgb[..., c].astype(np.intp) >> shift for c in range(3))
 

@@ -228,13 +228,23 @@ impl T1 {
             Ok(())
         })?;
         // One model per class: an ablation of the sub-categories.
-        progress("one model per class");
-        let single_params = ObjectParams { max_subcategories: 1, ..self.params.clone() };
-        let single = ObjectModels::learn(classes.clone(), vocab.clone(), &ftr, &ytr, &single_params)?;
-        let one_model_per_class = accuracy(
-            &single.recognise(&fev, &all_components).iter().map(|r| argmax(&r.merged)).collect::<Vec<_>>(),
-            &yev,
-        );
+        // With no category split, these are the models already measured: no need to learn them again.
+        let split = models.subcategories.per_class(classes.len()).iter().any(|&n| n > 1);
+        let one_model_per_class = if split {
+            progress("one model per class");
+            let single_params = ObjectParams { max_subcategories: 1, ..self.params.clone() };
+            let single = ObjectModels::learn(classes.clone(), vocab.clone(), &ftr, &ytr, &single_params)?;
+            accuracy(
+                &single
+                    .recognise(&fev, &all_components)
+                    .iter()
+                    .map(|r| argmax(&r.merged))
+                    .collect::<Vec<_>>(),
+                &yev,
+            )
+        } else {
+            acc
+        };
         let subs = &models.subcategories;
         let subcategories: Vec<(String, usize, Vec<usize>)> = classes
             .iter()

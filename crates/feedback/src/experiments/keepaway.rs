@@ -130,14 +130,13 @@ impl KeepawayExperiment {
         let hand = self.baseline(&|obs, _| hand_coded(obs))?;
         let curves: Vec<Curve<'_>> =
             runs.iter().map(|r| Curve { length: &r.durations, w_h: &r.w_h, w_r: &r.w_r }).collect();
-        let rows = curve_rows(
+        let mut rows = curve_rows(
             &curves,
             self.seeds,
             self.episodes,
             self.block,
             &[("random", &random), ("hold", &hold), ("hand_coded", &hand)],
         );
-        let mut rows = rows;
         let mut notes = target_notes(&rows, self.block, "hand_coded");
         if leaves {
             let gamma = METHODS.iter().position(|m| *m == Method::ArlGamma).unwrap_or(0);
