@@ -250,7 +250,13 @@ fn plot_curves(
     names: &[(&str, &str)],
 ) -> Result<()> {
     let pick = |names: &[(&str, &str)]| -> Vec<(String, Vec<&Row>)> {
-        names.iter().map(|(s, l)| (l.to_string(), out.series(s))).collect()
+        // A series the run did not produce (the no-archive runs come only with a teacher who leaves) gets
+        // no legend entry.
+        names
+            .iter()
+            .map(|(s, l)| (l.to_string(), out.series(s)))
+            .filter(|(_, rows)| !rows.is_empty())
+            .collect()
     };
     let series = pick(names);
     let weights = pick(&[("w_h", "w_h"), ("w_r", "w_r")]);

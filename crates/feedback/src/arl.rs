@@ -4,12 +4,17 @@
 //!
 //! The merge chooses `argmax_a w_r · n(Q_R(s, ·))_a + w_h · n(Ĥ(s, ·))_a`, where `n` centres a vector of
 //! action values and scales it to [−1, 1], so both signals share a range. After each episode the weights
-//! move: towards H when H's preferred actions agree with R's more often than chance, and towards the
-//! signal whose choices were followed in episodes longer than the running mean (each signal's measured
-//! contribution to the performance measure). While the teacher gives feedback, ARL offers its policy (the
-//! reward learner's values, the feedback model, the weights) to a [`PolicyArchive`] of the top N every few
-//! dozen episodes; once no feedback has come for a few episodes, each episode is played by a policy drawn
-//! from the archive, the current one among them, in proportion to its performance.
+//! move a step towards `w_h / w_r = ρ · e^tilt`: ρ is H's reliability judged by its agreement with R
+//! ([`AgreementReliability`]: agreement beyond chance against the best level it has reached, so a teacher
+//! who turns wrong drives ρ to 0 and H's weight away), and the tilt is each signal's measured
+//! contribution to the performance measure (how the episode length, against its running mean, went with
+//! following H rather than R where they disagreed). A fully reliable H weighs as much as R.
+//!
+//! While the teacher gives feedback, ARL offers its policy's feedback side (the feedback model and the
+//! merge weights) to a [`PolicyArchive`] of the top N every few dozen episodes; once no feedback has come
+//! for a few episodes, each episode is played by a policy drawn from the archive, the current one among
+//! them, in proportion to its performance. A kept policy acts on the current reward learner's values, which
+//! go on learning from every episode: a frozen copy of old values would play worse than they do now.
 
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -98,13 +103,13 @@ impl Merge {
         argmax(&merged)
     }
 
-    /// Revises the weights after an episode: `agreement` is the fraction of decisions where H's and R's
-    /// preferred actions were the same (chance is `1 / actions`), `gain` the episode's length relative to
-    /// the running mean (−1..), `follow_r` and `follow_h` the fractions of decisions that took each
-    /// signal's preferred action.
-    pub fn revise(&mut self, agreement: f64, chance: f64, gain: f64, follow_r: f64, follow_h: f64) {
-        let push = (agreement - chance) + gain.clamp(-1.0, 1.0) * (follow_h - follow_r);
-        self.w_h = (self.w_h + self.eta * push).clamp(0.05, 0.95);
+    /// Moves the weights a step (`eta`) towards the ratio `w_h / w_r = reliability · e^tilt`: H weighs as
+    /// much as R when it is fully reliable and nothing when it is not at all, and `tilt` (from the
+    /// performance measure, clamped to ±1) leans either way.
+    pub fn revise_towards(&mut self, reliability: f64, tilt: f64) {
+        let ratio = reliability.clamp(0.0, 1.0) * tilt.clamp(-1.0, 1.0).exp();
+        let target = ratio / (1.0 + ratio);
+        self.w_h = (self.w_h + self.eta * (target - self.w_h)).clamp(0.05, 0.95);
         self.w_r = 1.0 - self.w_h;
     }
 
@@ -119,6 +124,38 @@ impl Merge {
         self.w_r = 1.0 - self.w_h;
     }
 }
+
+/// How reliable the feedback model is, judged by how well its preferred actions agree with the reward
+/// learner's: Cohen's kappa (agreement beyond chance) of the two, followed by a fast running mean and
+/// compared with the best level a slow running mean has reached. While the two signals agree as well as
+/// they ever have, H is fully reliable (1); a teacher who turns wrong teaches a model that disagrees, and
+/// the reliability falls towards 0 as the agreement falls towards chance. Before R has learned anything
+/// the two agree only by chance and there is no evidence against H, so it counts as reliable.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AgreementReliability {
+    fast: f64,
+    slow: f64,
+    best: f64,
+}
+
+impl AgreementReliability {
+    /// Folds in one episode's agreement (fraction of decisions where both preferred the same action;
+    /// `chance` is the fraction expected of unrelated choices) and returns the reliability in [0, 1].
+    pub fn observe(&mut self, agreement: f64, chance: f64) -> f64 {
+        let kappa = ((agreement - chance) / (1.0 - chance).max(1e-9)).clamp(-1.0, 1.0);
+        // Both means start at chance level (kappa 0), so a first episode's lucky agreement is no record.
+        let fast = 0.9 * self.fast + 0.1 * kappa;
+        let slow = 0.98 * self.slow + 0.02 * kappa;
+        (self.fast, self.slow) = (fast, slow);
+        self.best = self.best.max(slow);
+        // Agreement not yet clearly beyond chance is no evidence either way.
+        if self.best < 0.1 { 1.0 } else { (fast / self.best).clamp(0.0, 1.0) }
+    }
+}
+
+/// How strongly the measured contribution (a running mean of relative episode length times the share of
+/// decisions that followed H over R) tilts the merge's log weight ratio.
+const CONTRIBUTION_SCALE: f64 = 20.0;
 
 /// Parameters of an ARL run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -205,11 +242,10 @@ impl ArlParams {
     }
 }
 
-/// One kept policy: the reward learner's values, the feedback model and the merge weights it acted with,
-/// and how long its episodes last.
+/// One kept policy: the feedback model and the merge weights it acted with, and how long its episodes
+/// last (it acts on the current reward learner's values).
 #[derive(Clone, Debug)]
 struct ArchivedPolicy {
-    q: SarsaLambda,
     h: FeedbackModel,
     merge: Merge,
     score: f64,
@@ -248,20 +284,14 @@ impl PolicyArchive {
     }
 
     /// Offers a policy with its measured performance; kept when it is among the best `capacity`.
-    fn offer(&mut self, q: &SarsaLambda, h: &FeedbackModel, merge: &Merge, score: f64, episode: usize) {
+    fn offer(&mut self, h: &FeedbackModel, merge: &Merge, score: f64, episode: usize) {
         if self.capacity == 0 || !score.is_finite() {
             return;
         }
         if self.entries.len() == self.capacity && self.entries.last().is_some_and(|w| w.score >= score) {
             return;
         }
-        self.entries.push(ArchivedPolicy {
-            q: q.clone(),
-            h: h.clone(),
-            merge: merge.clone(),
-            score,
-            episode,
-        });
+        self.entries.push(ArchivedPolicy { h: h.clone(), merge: merge.clone(), score, episode });
         self.entries.sort_by(|a, b| b.score.total_cmp(&a.score));
         self.entries.truncate(self.capacity);
     }
@@ -388,6 +418,8 @@ pub fn train_keepaway_arl(
     let archiving = matches!(params.method, Method::Arl | Method::ArlGamma) && params.top_n > 0;
     let mut archive = PolicyArchive::new(if archiving { params.top_n } else { 0 });
     let mut quiet_episodes = 0usize;
+    let mut reliability = AgreementReliability::default();
+    let mut contribution = 0.0;
     let (mut window, mut current_score): (Vec<f64>, Option<f64>) = (Vec::new(), None);
     for e in 0..episodes {
         // No feedback for a while: the teacher is taken to be absent, and a kept policy may play.
@@ -414,17 +446,18 @@ pub fn train_keepaway_arl(
         if !env.legal_actions().is_empty() {
             let mut counts = Counts::default();
             let mut x = obs.vars;
-            // The acting policy: a kept one when drawn, else the current one.
-            let mut act = |learner: &mut SarsaLambda,
-                           hmodel: &FeedbackModel,
-                           counts_h: &FeedbackCounts,
-                           merge: &Merge,
-                           rng: &mut Xoshiro256PlusPlus,
-                           x: &[f64],
-                           counts: &mut Counts| match pick {
+            // The acting policy: a kept feedback model and weights when drawn, else the current ones; both
+            // act on the current reward learner's values.
+            let act = |learner: &mut SarsaLambda,
+                       hmodel: &FeedbackModel,
+                       counts_h: &FeedbackCounts,
+                       merge: &Merge,
+                       rng: &mut Xoshiro256PlusPlus,
+                       x: &[f64],
+                       counts: &mut Counts| match pick {
                 Some(i) => {
-                    let kept = &mut archive.entries[i];
-                    decide(params, &mut kept.q, &kept.h, counts_h, &kept.merge, rng, x, counts)
+                    let kept = &archive.entries[i];
+                    decide(params, learner, &kept.h, counts_h, &kept.merge, rng, x, counts)
                 }
                 None => decide(params, learner, hmodel, counts_h, merge, rng, x, counts),
             };
@@ -484,18 +517,18 @@ pub fn train_keepaway_arl(
             window.push(len);
             if window.len() == params.snapshot_every {
                 let score = window.iter().sum::<f64>() / window.len() as f64;
-                archive.offer(&learner, &hmodel, &merge, score, e);
+                archive.offer(&hmodel, &merge, score, e);
                 window.clear();
             }
         }
         if matches!(params.method, Method::Arl | Method::ArlGamma) && !absent {
-            merge.revise(
-                agree as f64 / decisions,
-                1.0 / 3.0,
-                gain,
-                follow_r as f64 / decisions,
-                follow_h as f64 / decisions,
-            );
+            let rho = reliability.observe(agree as f64 / decisions, 1.0 / 3.0);
+            // Each signal's measured contribution: how the episode's length (relative to the running
+            // mean) went with following H rather than R where they disagreed, averaged over a hundred
+            // episodes or so.
+            let c = gain.clamp(-1.0, 1.0) * (follow_h - follow_r) as f64 / decisions;
+            contribution = 0.99 * contribution + 0.01 * c;
+            merge.revise_towards(rho, CONTRIBUTION_SCALE * contribution);
         }
         run.durations.push(len);
         run.w_r.push(merge.w_r);
@@ -508,17 +541,12 @@ pub fn train_keepaway_arl(
 mod archive_tests {
     use super::*;
 
-    fn policy() -> (SarsaLambda, FeedbackModel) {
-        let q = SarsaLambda::new(TileCoder::keepaway(), 3, SarsaParams::default()).unwrap();
-        (q, FeedbackModel::new(TileCoder::keepaway(), 3, 0.2))
-    }
-
     #[test]
     fn the_archive_keeps_the_best_and_draws_in_proportion_to_performance() {
-        let (q, h) = policy();
+        let h = FeedbackModel::new(TileCoder::keepaway(), 3, 0.2);
         let mut archive = PolicyArchive::new(2);
         for (e, score) in [(0, 1.0), (1, 3.0), (2, 2.0), (3, 0.5), (4, f64::NAN)] {
-            archive.offer(&q, &h, &Merge::default(), score, e);
+            archive.offer(&h, &Merge::default(), score, e);
         }
         assert_eq!(archive.scores(), vec![(1, 3.0), (2, 2.0)]);
         // Scores 3 and 2 against a current policy of 5: drawn about 30%, 20% and 50% of the time.

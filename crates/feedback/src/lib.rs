@@ -31,7 +31,7 @@ pub mod teacher;
 pub mod tetris;
 pub mod tetris_arl;
 
-pub use arl::{ArlParams, ArlRun, Merge, Method, train_keepaway_arl};
+pub use arl::{AgreementReliability, ArlParams, ArlRun, Merge, Method, train_keepaway_arl};
 pub use env::{Env, EnvFinding, EnvReport, Episode, Transition, check_env, run_episode};
 pub use error::{Error, Result};
 pub use keepaway::{Field, Keepaway, KeepawayObs, Vec2, hand_coded, play_keepaway, train_keepaway};

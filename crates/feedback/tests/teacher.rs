@@ -67,15 +67,45 @@ fn the_merge_normalises_both_signals_and_moves_its_weights() {
     let mut merge = Merge::default();
     // R's values are large, H's small; normalised, H's strong preference for action 2 wins at equal weights.
     assert_eq!(merge.choose(&[100.0, 101.0, 100.5], &[-0.01, -0.01, 0.02]), 2);
-    merge.revise(0.9, 1.0 / 3.0, 0.0, 0.5, 0.5);
-    assert!(merge.w_h > 0.5 && (merge.w_h + merge.w_r - 1.0).abs() < 1e-12, "agreement raises w_h");
-    let mut merge = Merge::default();
-    merge.revise(1.0 / 3.0, 1.0 / 3.0, -0.5, 0.2, 0.9);
-    assert!(merge.w_h < 0.5, "short episodes that followed H lower w_h");
+    // A fully reliable H weighs as much as R; an unreliable one loses its weight, down to the floor.
+    merge.revise_towards(1.0, 0.0);
+    assert!((merge.w_h - 0.5).abs() < 1e-12 && (merge.w_h + merge.w_r - 1.0).abs() < 1e-12);
+    merge.revise_towards(0.2, 0.0);
+    assert!(merge.w_h < 0.5, "an unreliable H loses weight");
     for _ in 0..1000 {
-        merge.revise(0.0, 1.0 / 3.0, -1.0, 0.0, 1.0);
+        merge.revise_towards(0.0, -1.0);
     }
-    assert!(merge.w_h >= 0.05);
+    assert!((merge.w_h - 0.05).abs() < 1e-12, "{}", merge.w_h);
+    // Longer episodes when H was followed tilt the merge towards H.
+    let mut tilted = Merge::default();
+    tilted.revise_towards(1.0, 0.5);
+    assert!(tilted.w_h > 0.5);
+}
+
+#[test]
+fn agreement_reliability_falls_when_h_stops_agreeing_with_r_and_recovers() {
+    let mut rel = AgreementReliability::default();
+    // Chance-level agreement at first (R has learned nothing): no evidence against H.
+    for _ in 0..50 {
+        assert_eq!(rel.observe(1.0 / 3.0, 1.0 / 3.0), 1.0);
+    }
+    // The two come to agree: H stays reliable.
+    let mut rho = 0.0;
+    for _ in 0..300 {
+        rho = rel.observe(0.85, 1.0 / 3.0);
+    }
+    assert!(rho > 0.95, "{rho}");
+    // The teacher turns wrong: H's model prefers other actions than R's, and within a few dozen episodes
+    // its reliability is gone.
+    for _ in 0..40 {
+        rho = rel.observe(0.1, 1.0 / 3.0);
+    }
+    assert_eq!(rho, 0.0);
+    // Right again: the agreement, and the reliability, come back.
+    for _ in 0..60 {
+        rho = rel.observe(0.85, 1.0 / 3.0);
+    }
+    assert!(rho > 0.95, "{rho}");
 }
 
 #[test]

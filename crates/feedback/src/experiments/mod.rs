@@ -87,11 +87,15 @@ pub(crate) fn target_notes(rows: &[Row], block: usize, reference: &str) -> Vec<S
     let above = |x: &Row, y: &Row| x.ci_low > y.ci_high;
     let best = if g.mean >= a.mean { g } else { a };
     let met = |ok: bool| if ok { "met" } else { "NOT met" };
+    // "Match or beat" TAMER+RL: ARL + gamma is not below it, paired by seed (the difference's interval
+    // reaches 0 or above); the stricter "mean at least TAMER+RL's" is reported beside it.
+    let matches_tamer = end("arl_gamma_minus_tamer_rl").is_some_and(|d| d.ci_high >= 0.0);
     notes.push(format!(
-        "targets (non-overlapping 95% intervals at the end): ARL above R only: {}; above H only: {}; gamma credit above none: {}; ARL at least TAMER+RL: {}; at least Policy Shaping: {}",
+        "targets (non-overlapping 95% intervals at the end): ARL above R only: {}; above H only: {}; gamma credit above none: {}; ARL matches or beats TAMER+RL (paired, not below 0): {} (mean at least TAMER+RL's: {}); at least Policy Shaping: {}",
         met(above(best, r)),
         met(above(best, h)),
         met(above(g, a)),
+        met(matches_tamer),
         met(best.mean >= tr.mean),
         met(best.mean >= ps.mean)
     ));
