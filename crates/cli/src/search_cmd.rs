@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use hri_search::OperatorModels;
 use hri_search::experiments::ExperimentOutput;
@@ -48,6 +48,13 @@ pub struct ExperimentArgs {
     /// hierarchy: time limit of each joint-POMDP solve, seconds (default 120, 10 with --quick).
     #[arg(long)]
     pub joint_timeout: Option<f64>,
+    /// kernel: the scene sensor's detection probability at each Chebyshev distance from the viewpoint,
+    /// comma-separated (its length sets the range; default 0.9,0.7,0.4).
+    #[arg(long, value_delimiter = ',', value_name = "P,P,...")]
+    pub detection: Option<Vec<f64>>,
+    /// kernel: the scene sensor's false-positive rate (default 0.05).
+    #[arg(long)]
+    pub false_positive: Option<f64>,
 }
 
 pub fn run(command: SearchCommand) -> Result<()> {
@@ -75,6 +82,16 @@ fn kernel(args: &ExperimentArgs) -> Result<ExperimentOutput> {
     config.seed = args.output.seed;
     if let Some(t) = args.trials {
         config.trials = t;
+    }
+    if let Some(d) = &args.detection {
+        if d.is_empty() {
+            bail!("--detection needs at least one probability (the viewpoint cell's)");
+        }
+        config.sensor.range = d.len() - 1;
+        config.sensor.detection = d.clone();
+    }
+    if let Some(f) = args.false_positive {
+        config.sensor.false_positive = f;
     }
     config.check()?;
     println!(
@@ -332,6 +349,6 @@ fn plot(output: &ExperimentOutput, path: &std::path::Path) -> Result<()> {
                 &panels,
             )
         }
-        other => anyhow::bail!("no plot for experiment {other}"),
+        other => bail!("no plot for experiment {other}"),
     }
 }

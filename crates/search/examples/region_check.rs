@@ -1,4 +1,6 @@
 //! On the 5x5 training region itself: exact vs convolutional vs greedy, actions to each accuracy.
+//! `cargo run --release -p hri-search --example region_check TRIALS`; `DETECTION=0.9,0.6` sets the sensor's
+//! detection rates by distance (and so its range).
 use hri_nav::OccupancyGrid;
 use hri_search::experiments::kernel::KernelExperiment;
 use hri_search::*;
@@ -6,7 +8,16 @@ use std::time::Duration;
 
 fn main() -> Result<()> {
     let trials: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(300);
-    let cfg = KernelExperiment { trials, size: 5, ..KernelExperiment::default() };
+    let mut cfg = KernelExperiment { trials, size: 5, ..KernelExperiment::default() };
+    if let Ok(det) = std::env::var("DETECTION") {
+        let rates: std::result::Result<Vec<f64>, _> = det.split(',').map(|x| x.trim().parse()).collect();
+        cfg.sensor.detection = rates.map_err(|e| Error::Param {
+            field: "DETECTION",
+            message: format!("{det:?}: {e}; give comma-separated probabilities"),
+        })?;
+        cfg.sensor.range = cfg.sensor.detection.len().saturating_sub(1);
+        cfg.check()?;
+    }
     let scene = SceneMap::new(OccupancyGrid::free(5, 5, 1.0)?, cfg.sensor.clone())?;
     let exact = ExactScenePolicy::solve(
         &scene,
