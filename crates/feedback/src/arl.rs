@@ -526,7 +526,7 @@ pub fn train_keepaway_arl(
             // Each signal's measured contribution: how the episode's length (relative to the running
             // mean) went with following H rather than R where they disagreed, averaged over a hundred
             // episodes or so.
-            let c = gain.clamp(-1.0, 1.0) * (follow_h - follow_r) as f64 / decisions;
+            let c = gain.clamp(-1.0, 1.0) * (follow_h as f64 - follow_r as f64) / decisions;
             contribution = 0.99 * contribution + 0.01 * c;
             merge.revise_towards(rho, CONTRIBUTION_SCALE * contribution);
         }
