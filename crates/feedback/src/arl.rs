@@ -104,8 +104,8 @@ impl Merge {
     }
 
     /// Moves the weights a step (`eta`) towards the ratio `w_h / w_r = reliability · e^tilt`: H weighs as
-    /// much as R when it is fully reliable and nothing when it is not at all, and `tilt` (from the
-    /// performance measure, clamped to ±1) leans either way.
+    /// much as R when it is fully reliable and down to the floor (0.05) when it is not at all, and `tilt`
+    /// (from the performance measure, clamped to ±1) leans either way.
     pub fn revise_towards(&mut self, reliability: f64, tilt: f64) {
         let ratio = reliability.clamp(0.0, 1.0) * tilt.clamp(-1.0, 1.0).exp();
         let target = ratio / (1.0 + ratio);
@@ -125,6 +125,12 @@ impl Merge {
     }
 }
 
+/// Cohen's kappa of two choosers: their `agreement` beyond the `chance` level, scaled so that full
+/// agreement is 1 and chance is 0.
+pub(crate) fn kappa(agreement: f64, chance: f64) -> f64 {
+    (agreement - chance) / (1.0 - chance).max(1e-9)
+}
+
 /// How reliable the feedback model is, judged by how well its preferred actions agree with the reward
 /// learner's: Cohen's kappa (agreement beyond chance) of the two, followed by a fast running mean and
 /// compared with the best level a slow running mean has reached. While the two signals agree as well as
@@ -142,7 +148,7 @@ impl AgreementReliability {
     /// Folds in one episode's agreement (fraction of decisions where both preferred the same action;
     /// `chance` is the fraction expected of unrelated choices) and returns the reliability in [0, 1].
     pub fn observe(&mut self, agreement: f64, chance: f64) -> f64 {
-        let kappa = ((agreement - chance) / (1.0 - chance).max(1e-9)).clamp(-1.0, 1.0);
+        let kappa = kappa(agreement, chance).clamp(-1.0, 1.0);
         // Both means start at chance level (kappa 0), so a first episode's lucky agreement is no record.
         let fast = 0.9 * self.fast + 0.1 * kappa;
         let slow = 0.98 * self.slow + 0.02 * kappa;

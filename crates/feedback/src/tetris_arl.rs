@@ -21,7 +21,7 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use crate::arl::{Merge, Method, argmax, normalise, spread};
+use crate::arl::{Merge, Method, argmax, kappa, normalise, spread};
 use crate::env::Env;
 use crate::error::{Result, param};
 use crate::learn::{FeedbackCounts, TileCoder};
@@ -488,8 +488,7 @@ pub fn train_tetris_with(
         if matches!(params.method, Method::Arl | Method::ArlGamma) {
             // Agreement beyond chance (a kappa), against its running mean: H agreeing with R more than it
             // used to raises w_h, a teacher turning wrong lowers it; steady agreement is neutral.
-            let kappa =
-                (agree as f64 / decisions - chance / decisions) / (1.0 - chance / decisions).max(1e-9);
+            let kappa = kappa(agree as f64 / decisions, chance / decisions);
             let expected = *mean_kappa.get_or_insert(kappa);
             merge.revise_by_gradient(kappa, expected, contribution);
             mean_kappa = Some(0.9 * expected + 0.1 * kappa);
