@@ -4,11 +4,11 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use hri_search::OperatorModels;
 use hri_search::experiments::ExperimentOutput;
 use hri_search::experiments::hierarchy::HierarchyExperiment;
 use hri_search::experiments::kernel::KernelExperiment;
 use hri_search::experiments::team::TeamExperiment;
+use hri_search::{OperatorModels, SensorModel};
 
 use crate::experiment::{OutputArgs, finish, progress_bar};
 use crate::plot::{Panel, write_plot};
@@ -87,8 +87,7 @@ fn kernel(args: &ExperimentArgs) -> Result<ExperimentOutput> {
         if d.is_empty() {
             bail!("--detection needs at least one probability (the viewpoint cell's)");
         }
-        config.sensor.range = d.len() - 1;
-        config.sensor.detection = d.clone();
+        config.sensor = SensorModel::by_distance(d.clone(), config.sensor.false_positive)?;
     }
     if let Some(f) = args.false_positive {
         config.sensor.false_positive = f;

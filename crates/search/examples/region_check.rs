@@ -11,12 +11,11 @@ fn main() -> Result<()> {
     let mut cfg = KernelExperiment { trials, size: 5, ..KernelExperiment::default() };
     if let Ok(det) = std::env::var("DETECTION") {
         let rates: std::result::Result<Vec<f64>, _> = det.split(',').map(|x| x.trim().parse()).collect();
-        cfg.sensor.detection = rates.map_err(|e| Error::Param {
+        let rates = rates.map_err(|e| Error::Param {
             field: "DETECTION",
             message: format!("{det:?}: {e}; give comma-separated probabilities"),
         })?;
-        cfg.sensor.range = cfg.sensor.detection.len().saturating_sub(1);
-        cfg.check()?;
+        cfg.sensor = SensorModel::by_distance(rates, cfg.sensor.false_positive)?;
     }
     let scene = SceneMap::new(OccupancyGrid::free(5, 5, 1.0)?, cfg.sensor.clone())?;
     let exact = ExactScenePolicy::solve(

@@ -85,6 +85,17 @@ impl SensorModel {
         }
     }
 
+    /// The default field of view's shape with the given detection rates by Chebyshev distance (their number
+    /// sets the range) and false-positive rate, checked.
+    pub fn by_distance(detection: Vec<f64>, false_positive: f64) -> Result<Self> {
+        if detection.is_empty() {
+            return Err(param("detection", "give at least the viewpoint cell's detection rate"));
+        }
+        let sensor = SensorModel { range: detection.len() - 1, detection, false_positive };
+        sensor.check()?;
+        Ok(sensor)
+    }
+
     /// Checks the fields; the error names the bad one.
     pub fn check(&self) -> Result<()> {
         if self.detection.len() != self.range + 1 {
