@@ -135,8 +135,10 @@ pub(crate) fn kappa(agreement: f64, chance: f64) -> f64 {
 /// learner's: Cohen's kappa (agreement beyond chance) of the two, followed by a fast running mean and
 /// compared with the best level a slow running mean has reached. While the two signals agree as well as
 /// they ever have, H is fully reliable (1); a teacher who turns wrong teaches a model that disagrees, and
-/// the reliability falls towards 0 as the agreement falls towards chance. Before R has learned anything
-/// the two agree only by chance and there is no evidence against H, so it counts as reliable.
+/// the reliability falls towards 0 as the agreement falls towards chance. Until their agreement has once
+/// been established ((kappa 0.2, fair agreement)) there is no evidence against H, so it counts as reliable: before R has
+/// learned anything the two agree only by chance, and an R that disagrees with the teacher from the start
+/// may be the one that is wrong (then only the measured contribution moves the weights).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct AgreementReliability {
     fast: f64,
@@ -154,10 +156,18 @@ impl AgreementReliability {
         let slow = 0.98 * self.slow + 0.02 * kappa;
         (self.fast, self.slow) = (fast, slow);
         self.best = self.best.max(slow);
-        // Agreement not yet clearly beyond chance is no evidence either way.
-        if self.best < 0.1 { 1.0 } else { (fast / self.best).clamp(0.0, 1.0) }
+        // Agreement that has never been established is no evidence either way: H may disagree with an R
+        // that has learned little, or learned wrongly (a reward learner stuck in a poor policy disagrees with
+        // a good teacher from the start, and trusting it would lock H out for good).
+        if self.best < ESTABLISHED { 1.0 } else { (fast / self.best).clamp(0.0, 1.0) }
     }
 }
+
+/// The level of agreement (kappa of a slow running mean) from which H's agreement with R counts as
+/// established and a fall from it as evidence against H: 0.2, where "slight" agreement ends and "fair" begins
+/// on Landis and Koch's scale (1977). Below it nothing has been established: a reward learner that never
+/// agreed with the teacher may be the one that is wrong.
+const ESTABLISHED: f64 = 0.2;
 
 /// How strongly the measured contribution (a running mean of relative episode length times the share of
 /// decisions that followed H over R) tilts the merge's log weight ratio.

@@ -109,6 +109,26 @@ fn agreement_reliability_falls_when_h_stops_agreeing_with_r_and_recovers() {
 }
 
 #[test]
+fn agreement_never_established_is_no_evidence_against_h() {
+    // A reward learner that disagrees with the teacher from the start (kappa below 0, or only slight
+    // agreement) may be the one that is wrong: H keeps its full reliability.
+    let mut rel = AgreementReliability::default();
+    for e in 0..500 {
+        let agreement = if e % 2 == 0 { 0.0 } else { 0.45 };
+        assert_eq!(rel.observe(agreement, 1.0 / 3.0), 1.0, "episode {e}");
+    }
+    // A lucky first stretch does not count as a record either: ten episodes of full agreement lift the slow
+    // mean to about 0.18, short of fair agreement, so the disagreement that follows takes nothing from H.
+    let mut rel = AgreementReliability::default();
+    for _ in 0..10 {
+        rel.observe(1.0, 1.0 / 3.0);
+    }
+    for e in 0..100 {
+        assert_eq!(rel.observe(0.0, 1.0 / 3.0), 1.0, "episode {e}");
+    }
+}
+
+#[test]
 fn the_delay_model_is_fitted_by_maximum_likelihood_to_reaction_times() {
     let truth = GammaDelay { shape: 2, scale: 0.28 };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
