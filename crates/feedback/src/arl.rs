@@ -136,9 +136,9 @@ pub(crate) fn kappa(agreement: f64, chance: f64) -> f64 {
 /// compared with the best level a slow running mean has reached. While the two signals agree as well as
 /// they ever have, H is fully reliable (1); a teacher who turns wrong teaches a model that disagrees, and
 /// the reliability falls towards 0 as the agreement falls towards chance. Until their agreement has once
-/// been established ((kappa 0.2, fair agreement)) there is no evidence against H, so it counts as reliable: before R has
-/// learned anything the two agree only by chance, and an R that disagrees with the teacher from the start
-/// may be the one that is wrong (then only the measured contribution moves the weights).
+/// been fair (the slow mean at kappa 0.2) there is no evidence against H, so it counts as reliable: before
+/// R has learned anything the two agree only by chance, and an R that disagrees with the teacher from the
+/// start may be the one that is wrong (then only the measured contribution moves the weights).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct AgreementReliability {
     fast: f64,
