@@ -11,7 +11,7 @@ use hri_feedback::experiments::keepaway::KeepawayExperiment;
 use hri_feedback::experiments::tetris::TetrisExperiment;
 use hri_feedback::experiments::{ExperimentOutput, Row};
 use hri_feedback::{
-    Dellacherie, Keepaway, RandomPlayer, Tetris, TetrisPlayer, hand_coded, play, play_keepaway,
+    Dellacherie, Keepaway, Merge, RandomPlayer, Tetris, TetrisPlayer, hand_coded, play, play_keepaway,
 };
 use hri_pomdp::MeanCi;
 use rayon::prelude::*;
@@ -66,6 +66,10 @@ pub struct ExperimentArgs {
     /// 0.1 per placement).
     #[arg(long, value_name = "L")]
     pub feedback_rate: Option<f64>,
+    /// An ablation: hold the ARL merge's weights at `w_h` = W_H (and `w_r` = 1 − W_H, W_H in [0.05, 0.95])
+    /// instead of revising them; TAMER+RL keeps its own annealed bias.
+    #[arg(long, value_name = "W_H")]
+    pub fixed_weights: Option<f64>,
 }
 
 /// Which environment.
@@ -123,6 +127,9 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
     }
     if let Some(l) = args.feedback_rate {
         config.arl.teacher.rate = l;
+    }
+    if let Some(w) = args.fixed_weights {
+        config.arl.merge = Merge::fixed(w);
     }
     let name = match args.name {
         ExperimentName::Keepaway | ExperimentName::Tetris => "keepaway",
@@ -185,6 +192,9 @@ fn experiment_tetris(args: &ExperimentArgs) -> Result<()> {
     }
     if let Some(l) = args.feedback_rate {
         config.arl.teacher.rate = l;
+    }
+    if let Some(w) = args.fixed_weights {
+        config.arl.merge = Merge::fixed(w);
     }
     config.check()?;
     println!(

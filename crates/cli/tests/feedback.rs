@@ -69,3 +69,33 @@ fn the_tetris_experiment_writes_its_table_plot_and_config() {
     let text = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && text.contains("not a probability"), "{text}");
 }
+
+#[test]
+fn the_merge_weights_can_be_held_fixed_as_an_ablation() {
+    let dir = tempdir("tetris-fixed");
+    let out = hri()
+        .args(["feedback", "experiment", "tetris", "--quick", "--seeds", "2", "--episodes", "20"])
+        .args(["--fixed-weights", "0.3", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).unwrap()).unwrap();
+    assert_eq!(config["arl"]["merge"]["eta"], 0.0);
+    // ARL + gamma's weight on H stays where it was put in every block.
+    let csv = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    let w_h: Vec<f64> = csv
+        .lines()
+        .filter(|l| l.starts_with("w_h,"))
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert!(!w_h.is_empty() && w_h.iter().all(|w| (w - 0.3).abs() < 1e-9), "{w_h:?}");
+    // A weight the revision would never allow is refused by name before any work.
+    let out = hri()
+        .args(["feedback", "experiment", "keepaway", "--quick", "--fixed-weights", "0.99"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && text.contains("merge.w_h"), "{text}");
+}

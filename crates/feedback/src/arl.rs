@@ -96,6 +96,29 @@ pub(crate) fn argmax(v: &[f64]) -> usize {
 }
 
 impl Merge {
+    /// Weights held at `w_h` (and `w_r = 1 − w_h`), never revised (`eta` 0): the ablation that shows what
+    /// the weight revision is worth.
+    pub fn fixed(w_h: f64) -> Self {
+        Merge { w_r: 1.0 - w_h, w_h, eta: 0.0 }
+    }
+
+    /// Checks the fields: both weights within the revision's bounds [0.05, 0.95] and summing to 1, the step
+    /// in [0, 1].
+    pub fn check(&self) -> Result<()> {
+        for (name, w) in [("merge.w_h", self.w_h), ("merge.w_r", self.w_r)] {
+            if !(0.05..=0.95).contains(&w) {
+                return Err(param(name, format!("{w} must be in [0.05, 0.95], where the revision keeps it")));
+            }
+        }
+        if (self.w_h + self.w_r - 1.0).abs() > 1e-9 {
+            return Err(param("merge.w_r", format!("{} + {} must sum to 1", self.w_h, self.w_r)));
+        }
+        if !(0.0..=1.0).contains(&self.eta) {
+            return Err(param("merge.eta", format!("{} must be in [0, 1] (0: weights held)", self.eta)));
+        }
+        Ok(())
+    }
+
     /// The merged choice.
     pub fn choose(&self, q: &[f64], h: &[f64]) -> usize {
         let (q, h) = (normalise(q), normalise(h));
@@ -254,6 +277,7 @@ impl ArlParams {
         if self.absent_after == 0 {
             return Err(param("absent_after", "must be at least 1 episode"));
         }
+        self.merge.check()?;
         self.delay_prior.check()
     }
 }

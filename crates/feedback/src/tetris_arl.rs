@@ -270,6 +270,7 @@ impl TetrisArlParams {
         if !(self.bias_decay > 0.0 && self.bias_decay <= 1.0) {
             return Err(param("bias_decay", format!("{} must be in (0, 1]", self.bias_decay)));
         }
+        self.merge.check()?;
         self.delay_prior.check()
     }
 }

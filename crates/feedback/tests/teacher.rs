@@ -83,6 +83,21 @@ fn the_merge_normalises_both_signals_and_moves_its_weights() {
 }
 
 #[test]
+fn fixed_merge_weights_hold_and_bad_weights_are_named() {
+    let mut fixed = Merge::fixed(0.3);
+    assert!(fixed.check().is_ok());
+    fixed.revise_towards(1.0, 1.0);
+    fixed.revise_by_gradient(1.0, 0.0, 1.0);
+    assert!((fixed.w_h - 0.3).abs() < 1e-12 && (fixed.w_r - 0.7).abs() < 1e-12, "{fixed:?}");
+    let named = |m: Merge| m.check().unwrap_err().to_string();
+    assert!(named(Merge::fixed(0.99)).contains("merge.w_h"));
+    assert!(named(Merge { w_r: 0.6, ..Merge::default() }).contains("sum to 1"));
+    assert!(named(Merge { eta: -0.1, ..Merge::default() }).contains("merge.eta"));
+    let params = ArlParams { merge: Merge::fixed(0.01), ..ArlParams::default() };
+    assert!(params.check().unwrap_err().to_string().contains("merge.w_h"));
+}
+
+#[test]
 fn agreement_reliability_falls_when_h_stops_agreeing_with_r_and_recovers() {
     let mut rel = AgreementReliability::default();
     // Chance-level agreement at first (R has learned nothing): no evidence against H.
