@@ -11,7 +11,8 @@ use hri_feedback::experiments::keepaway::KeepawayExperiment;
 use hri_feedback::experiments::tetris::TetrisExperiment;
 use hri_feedback::experiments::{ExperimentOutput, Row};
 use hri_feedback::{
-    Dellacherie, Keepaway, Merge, RandomPlayer, Tetris, TetrisPlayer, hand_coded, play, play_keepaway,
+    Dellacherie, Keepaway, Merge, RandomPlayer, TeacherParams, Tetris, TetrisPlayer, hand_coded, play,
+    play_keepaway,
 };
 use hri_pomdp::MeanCi;
 use rayon::prelude::*;
@@ -72,6 +73,18 @@ pub struct ExperimentArgs {
     pub fixed_weights: Option<f64>,
 }
 
+impl ExperimentArgs {
+    /// The teacher's rate and the merge weights the options ask for, alike in every experiment.
+    fn apply_to(&self, teacher: &mut TeacherParams, merge: &mut Merge) {
+        if let Some(l) = self.feedback_rate {
+            teacher.rate = l;
+        }
+        if let Some(w) = self.fixed_weights {
+            *merge = Merge::fixed(w);
+        }
+    }
+}
+
 /// Which environment.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum EnvName {
@@ -125,12 +138,7 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
         config.episodes = n;
         config.block = config.block.min(n);
     }
-    if let Some(l) = args.feedback_rate {
-        config.arl.teacher.rate = l;
-    }
-    if let Some(w) = args.fixed_weights {
-        config.arl.merge = Merge::fixed(w);
-    }
+    args.apply_to(&mut config.arl.teacher, &mut config.arl.merge);
     let name = match args.name {
         ExperimentName::Keepaway | ExperimentName::Tetris => "keepaway",
         ExperimentName::WrongTeacher => {
@@ -190,12 +198,7 @@ fn experiment_tetris(args: &ExperimentArgs) -> Result<()> {
         config.games = n;
         config.block = config.block.min(n);
     }
-    if let Some(l) = args.feedback_rate {
-        config.arl.teacher.rate = l;
-    }
-    if let Some(w) = args.fixed_weights {
-        config.arl.merge = Merge::fixed(w);
-    }
+    args.apply_to(&mut config.arl.teacher, &mut config.arl.merge);
     config.check()?;
     println!(
         "Tetris {}x{}: {} players per method (R only, H only, ARL, ARL + gamma credit, TAMER+RL, Policy Shaping) for {} games each, games cut at {} placements...",

@@ -95,6 +95,9 @@ pub(crate) fn argmax(v: &[f64]) -> usize {
     (0..v.len()).fold(0, |b, a| if v[a] > v[b] { a } else { b })
 }
 
+/// The least weight either signal keeps: the revision stops there, so a signal written off can still come back.
+const WEIGHT_FLOOR: f64 = 0.05;
+
 impl Merge {
     /// Weights held at `w_h` (and `w_r = 1 − w_h`), never revised (`eta` 0): the ablation that shows what
     /// the weight revision is worth.
@@ -106,8 +109,9 @@ impl Merge {
     /// in [0, 1].
     pub fn check(&self) -> Result<()> {
         for (name, w) in [("merge.w_h", self.w_h), ("merge.w_r", self.w_r)] {
-            if !(0.05..=0.95).contains(&w) {
-                return Err(param(name, format!("{w} must be in [0.05, 0.95], where the revision keeps it")));
+            if !(WEIGHT_FLOOR..=1.0 - WEIGHT_FLOOR).contains(&w) {
+                let bounds = format!("[{WEIGHT_FLOOR}, {}]", 1.0 - WEIGHT_FLOOR);
+                return Err(param(name, format!("{w} must be in {bounds}, where the revision keeps it")));
             }
         }
         if (self.w_h + self.w_r - 1.0).abs() > 1e-9 {
@@ -132,7 +136,7 @@ impl Merge {
     pub fn revise_towards(&mut self, reliability: f64, tilt: f64) {
         let ratio = reliability.clamp(0.0, 1.0) * tilt.clamp(-1.0, 1.0).exp();
         let target = ratio / (1.0 + ratio);
-        self.w_h = (self.w_h + self.eta * (target - self.w_h)).clamp(0.05, 0.95);
+        self.w_h = (self.w_h + self.eta * (target - self.w_h)).clamp(WEIGHT_FLOOR, 1.0 - WEIGHT_FLOOR);
         self.w_r = 1.0 - self.w_h;
     }
 
@@ -143,7 +147,7 @@ impl Merge {
         let push = (agreement - expected) + contribution.clamp(-1.0, 1.0);
         let log_ratio = (self.w_h / self.w_r).ln() + self.eta * push;
         let ratio = log_ratio.exp();
-        self.w_h = (ratio / (1.0 + ratio)).clamp(0.05, 0.95);
+        self.w_h = (ratio / (1.0 + ratio)).clamp(WEIGHT_FLOOR, 1.0 - WEIGHT_FLOOR);
         self.w_r = 1.0 - self.w_h;
     }
 }
