@@ -95,7 +95,8 @@ pub(crate) fn argmax(v: &[f64]) -> usize {
     (0..v.len()).fold(0, |b, a| if v[a] > v[b] { a } else { b })
 }
 
-/// The least weight either signal keeps: the revision stops there, so a signal written off can still come back.
+/// The least weight either signal keeps: the revision stops there, so a signal written off can still
+/// come back.
 const WEIGHT_FLOOR: f64 = 0.05;
 
 impl Merge {

@@ -9,8 +9,9 @@
 //! example weighted by the credit it gets ([`crate::credit`]). The methods are those of Keepaway
 //! ([`Method`]): R only samples from `π`; H only is TAMER (greedy on `Ĥ`); ARL samples from the softmax of
 //! `w_r θ·φ + w_h σ n(Ĥ)` (`n` scales the feedback to [−1, 1], `σ` puts it on the policy's logit scale),
-//! its weights revised after each episode by [`Merge::revise_by_gradient`]; TAMER+RL biases the logits by `β σ n(Ĥ)`
-//! with `β` annealed; Policy Shaping multiplies `π` with Advise's feedback policy from credited counts.
+//! its weights revised after each episode by [`Merge::revise_by_gradient`]; TAMER+RL biases the logits by
+//! `β σ n(Ĥ)` with `β` annealed; Policy Shaping multiplies `π` with Advise's feedback policy from credited
+//! counts.
 //! In every case the policy gradient is taken through the policy actually followed (the feedback term is a
 //! fixed bias of its logits), so the reward learner stays on-policy.
 //!
