@@ -16,7 +16,8 @@ use serde_json::Value;
 
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
-    /// Folder of `.pomdp` files with a REFERENCE.md (default: ../shared/pomdp-models beside the project).
+    /// Folder of `.pomdp` files with a REFERENCE.md (default: `pomdp-models` of $HRI_DATA, else of the
+    /// repository's testdata/, which lacks RockSample_7_8: pass the full corpus's folder for the real table).
     #[arg(long)]
     pub models: Option<PathBuf>,
     /// Seconds per model for the solver.
@@ -81,16 +82,6 @@ struct Row {
     ub_ok: Option<bool>,
     closed_ok: Option<bool>,
     sim_ok: Option<bool>,
-}
-
-fn default_models() -> PathBuf {
-    for base in [".", "..", "../.."] {
-        let p = Path::new(base).join("../shared/pomdp-models");
-        if p.join("REFERENCE.md").exists() {
-            return p;
-        }
-    }
-    PathBuf::from("../shared/pomdp-models")
 }
 
 fn num(s: &str) -> Option<f64> {
@@ -174,7 +165,10 @@ fn f(v: &Value, key: &str) -> f64 {
 }
 
 pub fn run(args: &BenchArgs) -> Result<()> {
-    let dir = args.models.clone().unwrap_or_else(default_models);
+    let dir = match &args.models {
+        Some(d) => d.clone(),
+        None => crate::data::root(None).join("pomdp-models"),
+    };
     let refs = read_reference(&dir.join("REFERENCE.md")).unwrap_or_default();
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create `{}`", args.out.display()))?;
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
@@ -396,9 +390,24 @@ fn write_results(out: &Path, rows: &[Row]) -> Result<()> {
 }
 
 fn pomcp_bench(dir: &Path, args: &BenchArgs) -> Result<()> {
-    let model = dir.join("RockSample_7_8.pomdp");
-    if !model.exists() {
-        bail!("POMCP benchmark: `{}` not found", model.display());
+    // The file when the folder has it (checked against the generator), else the generated model written out.
+    let rs = hri_pomdp::problems::RockSample::rs_7_8();
+    let mut model = dir.join("RockSample_7_8.pomdp");
+    if model.exists() {
+        let file =
+            hri_pomdp::Pomdp::from_path(&model).with_context(|| format!("loading {}", model.display()))?;
+        rs.matches(&file).with_context(|| {
+            format!("{} is not the model RockSample::rs_7_8() generates", model.display())
+        })?;
+        println!("{}: the generated RockSample(7,8) matches it", model.display());
+    } else {
+        model = args.out.join("RockSample_7_8.pomdp");
+        rs.to_pomdp()?.write_path(&model).with_context(|| format!("writing {}", model.display()))?;
+        println!(
+            "{} is not there: generated RockSample(7,8) written to {}",
+            dir.join("RockSample_7_8.pomdp").display(),
+            model.display()
+        );
     }
     println!();
     println!(

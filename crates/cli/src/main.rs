@@ -1,6 +1,7 @@
 //! The `hri` command line. Thin: it parses arguments, calls library code and prints.
 
 mod bench;
+mod data;
 mod experiment;
 mod feedback_cmd;
 mod plot;

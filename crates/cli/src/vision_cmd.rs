@@ -116,12 +116,12 @@ pub struct IllumArgs {
 /// Arguments of `hri vision learn`.
 #[derive(Args, Debug)]
 pub struct LearnObjectsArgs {
-    /// The dataset folder; default ../shared/vision-data/caltech101-10.
+    /// The dataset folder (`labels.csv` with `path,label,split`); default DATA/vision-data/caltech101-10.
+    #[arg(long)]
+    pub dataset: Option<PathBuf>,
+    /// The data root (default: $HRI_DATA, else the repository's small testdata/; pass the full corpus for real figures).
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// The shared data folder.
-    #[arg(long, default_value = "../shared")]
-    pub shared: PathBuf,
     /// Comma-separated splits to learn from.
     #[arg(long, default_value = "train")]
     pub split: String,
@@ -154,12 +154,12 @@ pub struct OperatorsArgs {
     /// The class being searched for (the LL-POMDP's target hypothesis).
     #[arg(long, default_value = "cup")]
     pub target: String,
-    /// The dataset folder; default ../shared/vision-data/caltech101-10.
+    /// The dataset folder (`labels.csv` with `path,label,split`); default DATA/vision-data/caltech101-10.
+    #[arg(long)]
+    pub dataset: Option<PathBuf>,
+    /// The data root (default: $HRI_DATA, else the repository's small testdata/; pass the full corpus for real figures).
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// The shared data folder.
-    #[arg(long, default_value = "../shared")]
-    pub shared: PathBuf,
     /// Pseudo-count added to every confusion cell before normalising (few validation images per class).
     #[arg(long, default_value_t = 0.1)]
     pub pseudo_count: f64,
@@ -236,12 +236,12 @@ pub enum EvalCommand {
 /// Arguments of `hri vision eval t1`.
 #[derive(Args, Debug)]
 pub struct T1Args {
-    /// The dataset folder (`labels.csv` with `path,label,split`); default ../shared/vision-data/caltech101-10.
+    /// The dataset folder (`labels.csv` with `path,label,split`); default DATA/vision-data/caltech101-10.
+    #[arg(long)]
+    pub dataset: Option<PathBuf>,
+    /// The data root (default: $HRI_DATA, else the repository's small testdata/; pass the full corpus for real figures).
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// The shared data folder.
-    #[arg(long, default_value = "../shared")]
-    pub shared: PathBuf,
     /// Comma-separated splits to train on.
     #[arg(long, default_value = "train")]
     pub train_split: String,
@@ -259,9 +259,10 @@ pub struct T3Args {
     /// What scripts/vision-reference wrote (opencv.json and the grey images).
     #[arg(long, default_value = "results/vision-reference")]
     pub reference: PathBuf,
-    /// The shared data folder (for the vtest frames).
-    #[arg(long, default_value = "../shared")]
-    pub shared: PathBuf,
+    /// The data root, for the vtest frames (default: $HRI_DATA, else the repository's testdata/, which has
+    /// only 12 of the 100 frames T3 reads: pass the full corpus).
+    #[arg(long)]
+    pub data: Option<PathBuf>,
     /// Output folder (default results/vision-t3).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -270,12 +271,13 @@ pub struct T3Args {
 /// Arguments of `hri vision eval t2`.
 #[derive(Args, Debug)]
 pub struct T2Args {
-    /// The MLS folder (`illuminations.csv`, `images/`, `labels/`); default ../shared/vision-data/mls-colorchecker-illum.
+    /// The MLS folder (`illuminations.csv`, `images/`, `labels/`); default DATA/vision-data/mls-colorchecker-illum.
+    #[arg(long)]
+    pub dataset: Option<PathBuf>,
+    /// The data root, also for the same-light frames of opencv-samples (default: $HRI_DATA, else the
+    /// repository's testdata/, which holds every file T2 reads).
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// The shared data folder (for the same-light frames of opencv-samples).
-    #[arg(long, default_value = "../shared")]
-    pub shared: PathBuf,
     /// Output folder (default results/vision-t2).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -421,7 +423,10 @@ fn colors_illum(args: &IllumArgs) -> Result<()> {
 }
 
 fn learn_objects(args: &LearnObjectsArgs) -> Result<()> {
-    let data = args.data.clone().unwrap_or_else(|| args.shared.join("vision-data/caltech101-10"));
+    let data = args
+        .dataset
+        .clone()
+        .unwrap_or_else(|| crate::data::root(args.data.as_deref()).join("vision-data/caltech101-10"));
     let splits: Vec<&str> = args.split.split(',').map(str::trim).collect();
     let images: Vec<_> = hri_vision::objects::read_labels(&data)?
         .into_iter()
@@ -533,8 +538,8 @@ fn recognize(args: &RecognizeArgs) -> Result<()> {
 
 fn operators(args: &OperatorsArgs) -> Result<()> {
     use hri_search::{DecisionRewards, Operator, OperatorModels, RoiPolicy};
-    let mut config = hri_vision::t1::T1::standard(&args.shared);
-    if let Some(d) = &args.data {
+    let mut config = hri_vision::t1::T1::standard(&crate::data::root(args.data.as_deref()));
+    if let Some(d) = &args.dataset {
         config.data = d.clone();
     }
     config.bootstrap_rounds = 0;
@@ -813,8 +818,8 @@ fn track(args: &TrackArgs) -> Result<()> {
 }
 
 fn eval_t1(args: &T1Args) -> Result<()> {
-    let mut config = hri_vision::t1::T1::standard(&args.shared);
-    if let Some(d) = &args.data {
+    let mut config = hri_vision::t1::T1::standard(&crate::data::root(args.data.as_deref()));
+    if let Some(d) = &args.dataset {
         config.data = d.clone();
     }
     let split =
@@ -846,8 +851,8 @@ fn eval_t1(args: &T1Args) -> Result<()> {
 }
 
 fn eval_t2(args: &T2Args) -> Result<()> {
-    let mut config = T2::standard(&args.shared);
-    if let Some(d) = &args.data {
+    let mut config = T2::standard(&crate::data::root(args.data.as_deref()));
+    if let Some(d) = &args.dataset {
         config.data = d.clone();
     }
     config.matching.brightness_weight = args.brightness_weight;
@@ -908,7 +913,7 @@ fn eval_t2(args: &T2Args) -> Result<()> {
 }
 
 fn eval_t3(args: &T3Args) -> Result<()> {
-    let config = hri_vision::t3::T3::standard(&args.shared, &args.reference);
+    let config = hri_vision::t3::T3::standard(&crate::data::root(args.data.as_deref()), &args.reference);
     println!(
         "T3: parity with OpenCV from {}, clusters on {} ...",
         config.reference.display(),

@@ -16,7 +16,7 @@ fn hri(args: &[&str]) -> (bool, String) {
 
 #[test]
 fn pomcp_with_the_rock_rollout_and_the_exact_belief_reports_its_return() {
-    let model = root().join("../shared/pomdp-models/RockSample_4_4.pomdp");
+    let model = hri_data::test_file("pomdp-models/RockSample_4_4.pomdp");
     let model = model.display().to_string();
     let (ok, text) = hri(&[
         "pomdp",

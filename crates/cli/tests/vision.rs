@@ -1,11 +1,12 @@
-//! The `hri vision` commands as a user runs them, on the shared data.
+//! The `hri vision` commands as a user runs them, on the data root (testdata/, or $HRI_DATA).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::PathBuf;
 use std::process::Command;
 
-fn shared() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
+/// A file of the data root; a test that needs one that is not there fails and says what to do.
+fn data(rel: &str) -> PathBuf {
+    hri_data::test_file(rel)
 }
 
 fn tempdir(tag: &str) -> PathBuf {
@@ -24,7 +25,7 @@ fn hri(args: &[&str]) -> (bool, String) {
 #[test]
 fn colour_models_are_learned_saved_used_and_the_light_judged() {
     let dir = tempdir("colors");
-    let mls = shared().join("vision-data/mls-colorchecker-illum");
+    let mls = data("vision-data/mls-colorchecker-illum");
     let s = |p: PathBuf| p.display().to_string();
     let models = s(dir.join("m.json"));
     let (ok, text) = hri(&[
@@ -79,10 +80,7 @@ fn tracking_vtest_frames_finds_moving_clusters_and_t2_writes_its_summary() {
     let dir = tempdir("track");
     let frames: Vec<String> = (0..=5)
         .map(|i| {
-            shared()
-                .join(format!("vision-data/opencv-samples/vtest_frames/frame_{i:04}.jpg"))
-                .display()
-                .to_string()
+            data(&format!("vision-data/opencv-samples/vtest_frames/frame_{i:04}.jpg")).display().to_string()
         })
         .collect();
     let out = dir.join("tracks.png").display().to_string();
@@ -92,8 +90,8 @@ fn tracking_vtest_frames_finds_moving_clusters_and_t2_writes_its_summary() {
     assert!(ok && text.contains("moving clusters"), "{text}");
     assert!(dir.join("tracks.png").exists());
     let t2 = dir.join("t2").display().to_string();
-    let (ok, text) =
-        hri(&["vision", "eval", "t2", "--shared", &shared().display().to_string(), "--out", &t2]);
+    // On the default data root: every file T2 reads is in testdata/.
+    let (ok, text) = hri(&["vision", "eval", "t2", "--out", &t2]);
     assert!(ok, "{text}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("t2/summary.json")).unwrap()).unwrap();
@@ -114,7 +112,7 @@ fn tracking_vtest_frames_finds_moving_clusters_and_t2_writes_its_summary() {
 #[test]
 fn object_models_are_learned_saved_and_recognise_an_image_with_their_evidence_chart() {
     let dir = tempdir("objects");
-    let data = shared().join("vision-data/caltech101-10");
+    let data = data("vision-data/caltech101-10");
     let all = hri_vision::objects::read_labels(&data).unwrap();
     let mut csv = String::from("path,label,split\n");
     for class in ["Motorbikes", "stop_sign"] {
@@ -124,7 +122,7 @@ fn object_models_are_learned_saved_and_recognise_an_image_with_their_evidence_ch
     }
     std::fs::write(dir.join("labels.csv"), csv).unwrap();
     let models = dir.join("models.json").display().to_string();
-    let (ok, text) = hri(&["vision", "learn", "--data", &dir.display().to_string(), "--out", &models]);
+    let (ok, text) = hri(&["vision", "learn", "--dataset", &dir.display().to_string(), "--out", &models]);
     assert!(ok && text.contains("merge weight"), "{text}");
     let probe = all.iter().find(|i| i.label == "stop_sign" && i.split == "val").unwrap();
     let chart = dir.join("chart.png").display().to_string();
@@ -153,7 +151,7 @@ fn object_models_are_learned_saved_and_recognise_an_image_with_their_evidence_ch
     std::fs::write(more.join("labels.csv"), &csv).unwrap();
     let revised = dir.join("revised.json").display().to_string();
     let more_s = more.display().to_string();
-    let (ok, text) = hri(&["vision", "learn", "--data", &more_s, "--revise", &models, "--out", &revised]);
+    let (ok, text) = hri(&["vision", "learn", "--dataset", &more_s, "--revise", &models, "--out", &revised]);
     assert!(
         ok && text.contains("revising")
             && text.contains("8 images (24 training images in the models), 2 classes"),
@@ -161,20 +159,20 @@ fn object_models_are_learned_saved_and_recognise_an_image_with_their_evidence_ch
     );
     let m = hri_vision::ObjectModels::read(std::path::Path::new(&revised)).unwrap();
     assert_eq!(m.classes, vec!["Motorbikes".to_string(), "stop_sign".to_string()]);
-    let other = all.iter().find(|i| i.label == "car_side").unwrap();
+    let other = all.iter().find(|i| i.label == "soccer_ball").unwrap();
     std::fs::write(
         more.join("labels.csv"),
-        format!("path,label,split\n{},car_side,train\n", other.path.display()),
+        format!("path,label,split\n{},soccer_ball,train\n", other.path.display()),
     )
     .unwrap();
-    let (ok, text) = hri(&["vision", "learn", "--data", &more_s, "--revise", &models, "--out", &revised]);
-    assert!(!ok && text.contains("class `car_side` is not one of the models'"), "{text}");
+    let (ok, text) = hri(&["vision", "learn", "--dataset", &more_s, "--revise", &models, "--out", &revised]);
+    assert!(!ok && text.contains("class `soccer_ball` is not one of the models'"), "{text}");
 }
 
 #[test]
 fn keypoints_of_graf1_match_graf3_through_its_homography() {
     let dir = tempdir("keypoints");
-    let samples = shared().join("vision-data/opencv-samples");
+    let samples = data("vision-data/opencv-samples");
     let s = |p: PathBuf| p.display().to_string();
     let (png, json) = (s(dir.join("kp.png")), s(dir.join("kp.json")));
     let (ok, text) = hri(&[

@@ -1,4 +1,4 @@
-//! Map files (ROS map_server YAML + PGM/PNG), layouts, doors and paths, on the shared real maps and the
+//! Map files (ROS map_server YAML + PGM/PNG), layouts, doors and paths, on the real SLAM maps of the data root and the
 //! maps shipped in `maps/`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -9,8 +9,9 @@ use hri_nav::{
 };
 use proptest::prelude::*;
 
-fn shared(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared").join(rel)
+/// A file of the data root (testdata/, or $HRI_DATA).
+fn data(rel: &str) -> PathBuf {
+    hri_data::test_file(rel)
 }
 
 fn shipped(rel: &str) -> PathBuf {
@@ -33,7 +34,7 @@ fn counts(grid: &OccupancyGrid) -> (usize, usize, usize) {
 #[test]
 fn real_slam_maps_read_and_round_trip() {
     for (name, size, origin) in [("small-house", 500, -12.5), ("turtlebot3-world", 384, -10.0)] {
-        let grid = read_map(shared(&format!("maps/{name}/map.yaml"))).unwrap();
+        let grid = read_map(data(&format!("maps/{name}/map.yaml"))).unwrap();
         assert_eq!((grid.width(), grid.height()), (size, size), "{name}");
         assert_eq!(grid.origin(), Pose2 { x: origin, y: origin, yaw: 0.0 });
         assert!((grid.resolution() - 0.05).abs() < 1e-12);
@@ -49,7 +50,7 @@ fn real_slam_maps_read_and_round_trip() {
 
 #[test]
 fn world_and_cell_coordinates_agree_on_a_real_map() {
-    let grid = read_map(shared("maps/turtlebot3-world/map.yaml")).unwrap();
+    let grid = read_map(data("maps/turtlebot3-world/map.yaml")).unwrap();
     // The world origin (0, 0) is the map's centre: cell (200, 200) of a 384-cell map with origin -10 m.
     assert_eq!(grid.world_to_cell(0.0, 0.0), Some(Cell::new(200, 200)));
     let c = Cell::new(17, 301);
@@ -91,7 +92,7 @@ fn shipped_offices_have_reachable_rooms_and_doors_that_close() {
 
 #[test]
 fn astar_agrees_with_the_distance_field_on_a_real_map() {
-    let grid = read_map(shared("maps/small-house/map.yaml")).unwrap();
+    let grid = read_map(data("maps/small-house/map.yaml")).unwrap();
     let free: Vec<Cell> = grid.free_cells().collect();
     let start = free[free.len() / 2];
     let field = DistanceField::new(&grid, start);

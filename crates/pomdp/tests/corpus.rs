@@ -1,5 +1,6 @@
-//! The real corpus: every model of ../shared/pomdp-models parses, has the sizes SOURCES.md gives, passes the
-//! conformance check, and SARSOP's own policies read back with the value REFERENCE.md reports.
+//! The real corpus: every model of the data root's `pomdp-models` (the repository's `testdata/`, or
+//! `$HRI_DATA`) parses, has the sizes SOURCES.md gives, passes the conformance check, and SARSOP's own policies
+//! read back with the value REFERENCE.md reports.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
@@ -39,8 +40,15 @@ fn every_model_parses_with_the_sizes_of_sources_md() {
     let sources = sources();
     assert!(sources.len() >= 12, "SOURCES.md lists {} models", sources.len());
     for src in &sources {
-        let model =
-            Pomdp::from_path(common::model_path(&src.file)).unwrap_or_else(|e| panic!("{}: {e}", src.file));
+        // testdata/ leaves out the 19 MB RockSample_7_8 file: the generated model stands for it there (the
+        // generator is checked against the file by `hri pomdp bench` and, with the corpus, by `problems.rs`).
+        let model = if src.file == "RockSample_7_8.pomdp"
+            && hri_data::path("pomdp-models/RockSample_7_8.pomdp").is_err()
+        {
+            hri_pomdp::problems::RockSample::rs_7_8().to_pomdp().unwrap()
+        } else {
+            Pomdp::from_path(common::model_path(&src.file)).unwrap_or_else(|e| panic!("{}: {e}", src.file))
+        };
         assert_eq!(model.n_states(), src.states, "{}", src.file);
         assert_eq!(model.n_actions(), src.actions, "{}", src.file);
         assert_eq!(model.n_observations(), src.observations, "{}", src.file);
@@ -150,3 +158,4 @@ fn sarsop_policy_simulates_inside_the_reference_interval() {
     let mean = eval.discounted_return.mean;
     assert!((3.46214..=3.50452).contains(&mean), "{:?}", eval.discounted_return);
 }
+

@@ -10,20 +10,27 @@ use hri_pomdp::{
 };
 
 #[test]
-fn rocksample_instances_are_the_files() {
-    for (rs, file) in
-        [(RockSample::rs_4_4(), "RockSample_4_4.pomdp"), (RockSample::rs_7_8(), "RockSample_7_8.pomdp")]
-    {
-        let ours = rs.to_pomdp().unwrap();
-        assert!(!check_model(&ours).has_errors());
-        let file = Pomdp::from_path(common::model_path(file)).unwrap();
-        rs.matches(&file).unwrap();
-        // And the check can fail: the same grid with another sensor is not this file.
-        let sensor =
-            if rs.sensor == Sensor::Exponential { Sensor::HalfDistance(20.0) } else { Sensor::Exponential };
-        let err = RockSample { sensor, ..rs.clone() }.matches(&file).unwrap_err().to_string();
-        assert!(err.contains("in O at action 4"), "{err}");
-    }
+fn rocksample_4_4_is_the_file() {
+    instance_is_the_file(RockSample::rs_4_4(), "RockSample_4_4.pomdp");
+}
+
+/// The 19 MB file is in the full corpus only (not in testdata/).
+#[test]
+#[ignore = "reads the full corpus's RockSample_7_8.pomdp: HRI_DATA=../shared cargo test -p hri-pomdp --test problems -- --ignored"]
+fn rocksample_7_8_is_the_file() {
+    instance_is_the_file(RockSample::rs_7_8(), "RockSample_7_8.pomdp");
+}
+
+fn instance_is_the_file(rs: RockSample, file: &str) {
+    let ours = rs.to_pomdp().unwrap();
+    assert!(!check_model(&ours).has_errors());
+    let file = Pomdp::from_path(common::model_path(file)).unwrap();
+    rs.matches(&file).unwrap();
+    // And the check can fail: the same grid with another sensor is not this file.
+    let sensor =
+        if rs.sensor == Sensor::Exponential { Sensor::HalfDistance(20.0) } else { Sensor::Exponential };
+    let err = RockSample { sensor, ..rs.clone() }.matches(&file).unwrap_err().to_string();
+    assert!(err.contains("in O at action 4"), "{err}");
 }
 
 #[test]

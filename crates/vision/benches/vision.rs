@@ -3,16 +3,13 @@
 //! pyramids, Lucas-Kanade and corners on a 640x480 pair, ORB on graf1 and Hamming matching.
 #![allow(missing_docs, clippy::unwrap_used)]
 
-use std::path::PathBuf;
-
 use criterion::{Criterion, criterion_group, criterion_main};
 use hri_vision::orb::{Orb, OrbParams, match_descriptors};
 use hri_vision::t2::ALL_LABELS;
 use hri_vision::*;
 
 fn bench(c: &mut Criterion) {
-    let dir =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/vision-data/mls-colorchecker-illum");
+    let dir = hri_data::test_file("vision-data/mls-colorchecker-illum");
     let data = MlsDataset::read(&dir).unwrap();
     let tile = data.tile("2HAL_DESK").unwrap();
     let samples = tile.samples(&ALL_LABELS, Columns::Even);
@@ -42,7 +39,7 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
     // Motion: a 640x480 pair (OpenCV's basketball frames, as the reference script decoded them when present).
-    let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/vision-data/opencv-samples");
+    let shared = hri_data::test_file("vision-data/opencv-samples");
     let a = Grey::read(&shared.join("basketball1.png")).unwrap();
     let b = Grey::read(&shared.join("basketball2.png")).unwrap();
     let params = LkParams { fb_max_error: None, ..LkParams::default() };

@@ -1083,9 +1083,8 @@ mod tests {
     }
 
     #[test]
-    fn homography_xml_reads_the_shared_file_and_round_trips() {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../../shared/vision-data/opencv-samples/H1to3p.xml");
+    fn homography_xml_reads_the_oxford_file_and_round_trips() {
+        let path = hri_data::test_file("vision-data/opencv-samples/H1to3p.xml");
         let h = Homography::read_opencv_xml(&path).unwrap();
         assert!((h.0[0][2] - 225.67123).abs() < 1e-4 && (h.0[2][2] - 1.0).abs() < 1e-12);
         let back = Homography::parse_opencv_xml(&h.to_opencv_xml("H13"), Path::new("x.xml")).unwrap();

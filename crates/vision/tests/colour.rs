@@ -1,16 +1,13 @@
 //! Colour models, the look-up table, illumination judgement and adaptation on the real MLS tiles in
-//! `../shared/vision-data` (small: 161x132 and 268x220 pixels).
+//! the data root's `vision-data` (testdata/, or $HRI_DATA) (small: 161x132 and 268x220 pixels).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
-use std::path::PathBuf;
 
 use hri_vision::t2::{ALL_LABELS, KNOWN, PATCHES, balanced_accuracy, stored_light};
 use hri_vision::*;
 use proptest::prelude::*;
 
 fn mls() -> MlsDataset {
-    let dir =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/vision-data/mls-colorchecker-illum");
+    let dir = hri_data::test_file("vision-data/mls-colorchecker-illum");
     MlsDataset::read(&dir).unwrap()
 }
 

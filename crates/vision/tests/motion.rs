@@ -1,4 +1,4 @@
-//! Corners, pyramidal Lucas-Kanade and moving clusters on the real OpenCV sample frames in `../shared`.
+//! Corners, pyramidal Lucas-Kanade and moving clusters on the real OpenCV sample frames of the data root (testdata/, or $HRI_DATA).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::PathBuf;
@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use hri_vision::*;
 
 fn samples() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/vision-data/opencv-samples")
+    hri_data::test_file("vision-data/opencv-samples")
 }
 
 #[test]

@@ -1,15 +1,12 @@
 //! Layered object models on a small caltech101-10 subset (the full T1 is `hri vision eval t1`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::PathBuf;
-
 use hri_vision::objects::ObjectParams;
 use hri_vision::t1::T1;
 
 #[test]
 fn a_small_subset_is_learned_and_recognised_well_above_chance() {
-    let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared");
-    let data = shared.join("vision-data/caltech101-10");
+    let data = hri_data::test_file("vision-data/caltech101-10");
     let all = hri_vision::objects::read_labels(&data).unwrap();
     // Three classes, 10 training and 5 evaluation images each, written as a labels.csv of absolute paths.
     let mut csv = String::from("path,label,split\n");
@@ -24,7 +21,7 @@ fn a_small_subset_is_learned_and_recognised_well_above_chance() {
     let dir = std::env::temp_dir().join(format!("hri-vision-t1-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("labels.csv"), csv).unwrap();
-    let mut t1 = T1::standard(&shared);
+    let mut t1 = T1::standard(&hri_data::root());
     t1.data = dir.clone();
     t1.params = ObjectParams {
         words: 40,

@@ -1,4 +1,4 @@
-//! ORB on the real graf1 / graf3 pair of `../shared` (the Oxford affine data's 40-degree viewpoint change),
+//! ORB on the real graf1 / graf3 pair of the data root (the Oxford affine data's 40-degree viewpoint change),
 //! scored through the homography shipped with it.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -8,7 +8,7 @@ use hri_vision::orb::{match_precision, repeatability};
 use hri_vision::*;
 
 fn samples() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/vision-data/opencv-samples")
+    hri_data::test_file("vision-data/opencv-samples")
 }
 
 #[test]

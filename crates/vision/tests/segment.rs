@@ -1,15 +1,12 @@
-//! Felzenszwalb segmentation on the shared colour stills: scikit-image 0.26's segment counts (recorded by
+//! Felzenszwalb segmentation on a real colour still (OpenCV's smarties.png): scikit-image 0.26's segment counts (recorded by
 //! scripts/vision-reference on the same PNG) as regression anchors, and error handling.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
-
-use std::path::PathBuf;
 
 use hri_vision::*;
 
 #[test]
 fn smarties_segments_as_scikit_image_does() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/vision-data/opencv-samples/smarties.png");
+    let path = hri_data::test_file("vision-data/opencv-samples/smarties.png");
     let frame = Frame::read(&path).unwrap();
     // skimage.segmentation.felzenszwalb(rgb, scale, sigma=0.8, min_size): 126 and 50 segments.
     for (scale, min_size, expected) in [(100.0, 50, 126), (300.0, 100, 50)] {

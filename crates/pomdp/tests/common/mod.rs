@@ -3,11 +3,12 @@
 
 use std::path::PathBuf;
 
-/// `../shared/pomdp-models` beside the checkout (CI has it there).
+/// The models folder of the data root (`testdata/pomdp-models`, or `$HRI_DATA/pomdp-models`).
 pub fn models_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/pomdp-models")
+    hri_data::test_file("pomdp-models")
 }
 
+/// A file of the models folder; a test that needs one that is not there fails and says what to do.
 pub fn model_path(name: &str) -> PathBuf {
-    models_dir().join(name)
+    hri_data::test_file(&format!("pomdp-models/{name}"))
 }
