@@ -19,9 +19,13 @@ pub enum PomdpCommand {
     Info {
         /// A `.pomdp` file.
         model: PathBuf,
-        /// Print one JSON object on the last line.
+        /// Print one JSON object on stdout and nothing else (sizes, discount, memory, findings).
         #[arg(long)]
         json: bool,
+        /// Refuse rows that sum to 1 only within pomdp-solve's and SARSOP's 1e-5 (default: renormalise them,
+        /// with a warning naming each): for authors checking their own files.
+        #[arg(long)]
+        strict: bool,
     },
     /// Solve a model offline and write the policy.
     Solve(SolveArgs),
@@ -64,9 +68,12 @@ pub struct SolveArgs {
     /// Seconds between progress lines.
     #[arg(long, default_value_t = 1.0)]
     pub progress_every: f64,
-    /// Print one JSON object on the last line.
+    /// Print one JSON object on stdout and nothing else (progress and the summary line go to stderr).
     #[arg(long)]
     pub json: bool,
+    /// Refuse rows that sum to 1 only within pomdp-solve's and SARSOP's 1e-5 (see `hri pomdp info --strict`).
+    #[arg(long)]
+    pub strict: bool,
     /// No progress lines.
     #[arg(short, long)]
     pub quiet: bool,
@@ -170,14 +177,17 @@ pub struct SimulateArgs {
     /// `--time-per-step`, where the number of simulations depends on the clock).
     #[arg(long)]
     pub serial: bool,
-    /// Print one JSON object on the last line.
+    /// Print one JSON object on stdout and nothing else (the progress bar and the summary line go to stderr).
     #[arg(long)]
     pub json: bool,
+    /// Refuse rows that sum to 1 only within pomdp-solve's and SARSOP's 1e-5 (see `hri pomdp info --strict`).
+    #[arg(long)]
+    pub strict: bool,
 }
 
 pub fn run(cmd: PomdpCommand) -> Result<()> {
     match cmd {
-        PomdpCommand::Info { model, json } => info(&model, json),
+        PomdpCommand::Info { model, json, strict } => info(&model, json, strict),
         PomdpCommand::Solve(args) => solve(&args),
         PomdpCommand::Simulate(args) => simulate(&args),
         PomdpCommand::Bench(args) => crate::bench::run(&args),
@@ -190,19 +200,53 @@ fn seconds(option: &str, s: f64) -> Result<Duration> {
         .map_err(|_| anyhow::anyhow!("{option} {s}: expected a number of seconds >= 0"))
 }
 
-pub fn load(path: &Path) -> Result<(Pomdp, f64)> {
-    let t0 = Instant::now();
-    let model =
-        Pomdp::from_path(path).with_context(|| format!("cannot load the model `{}`", path.display()))?;
-    Ok((model, t0.elapsed().as_secs_f64()))
+/// A model read from a file, with the reader's warnings and the time it took.
+pub struct LoadedModel {
+    pub model: Pomdp,
+    pub warnings: hri_pomdp::ModelReport,
+    pub load_s: f64,
 }
 
-fn info(path: &Path, json: bool) -> Result<()> {
-    let (model, load_s) = load(path)?;
-    let report = hri_pomdp::check_model(&model);
+/// Reads a model; `strict` refuses rows that sum to 1 only within the reference parsers' 1e-5.
+pub fn load(path: &Path, strict: bool) -> Result<LoadedModel> {
+    let t0 = Instant::now();
+    let opts = if strict { hri_pomdp::ParseOptions::strict() } else { hri_pomdp::ParseOptions::default() };
+    let loaded = hri_pomdp::load_pomdp_path(path, &opts)
+        .with_context(|| format!("cannot load the model `{}`", path.display()))?;
+    Ok(LoadedModel { model: loaded.model, warnings: loaded.warnings, load_s: t0.elapsed().as_secs_f64() })
+}
+
+/// [`load`], the reader's warnings printed on stderr.
+fn load_and_warn(path: &Path, strict: bool) -> Result<(Pomdp, f64)> {
+    let l = load(path, strict)?;
+    for f in &l.warnings.findings {
+        eprintln!("{f}");
+    }
+    if l.warnings.omitted > 0 {
+        eprintln!("... and {} more warnings", l.warnings.omitted);
+    }
+    Ok((l.model, l.load_s))
+}
+
+fn info(path: &Path, json: bool, strict: bool) -> Result<()> {
+    let LoadedModel { model, warnings: report, load_s } = load(path, strict)?;
     let (rlo, rhi) = model.reward_range();
     let terminal = (0..model.n_states()).filter(|&s| model.is_terminal_state(s)).count();
     let rss = peak_rss_mb();
+    if json {
+        let findings: Vec<String> = report.findings.iter().map(ToString::to_string).collect();
+        println!(
+            "{}",
+            json!({
+                "model": path, "states": model.n_states(), "actions": model.n_actions(),
+                "observations": model.n_observations(), "discount": model.discount(), "nnz": model.nnz(),
+                "reward_min": rlo, "reward_max": rhi, "start_support": model.initial_belief().support().len(),
+                "terminal_states": terminal, "load_time_s": load_s, "model_mb": model.heap_bytes() as f64 / 1e6,
+                "peak_rss_mb": rss, "warnings": report.warnings().count() + report.omitted, "findings": findings,
+            })
+        );
+        return Ok(());
+    }
     println!("model        {}", path.display());
     println!("states       {}", model.n_states());
     println!("actions      {}", model.n_actions());
@@ -220,15 +264,8 @@ fn info(path: &Path, json: bool) -> Result<()> {
     for f in &report.findings {
         println!("{f}");
     }
-    if json {
-        println!(
-            "{}",
-            json!({
-                "states": model.n_states(), "actions": model.n_actions(), "observations": model.n_observations(),
-                "discount": model.discount(), "nnz": model.nnz(), "load_time_s": load_s, "peak_rss_mb": rss,
-                "warnings": report.warnings().count(),
-            })
-        );
+    if report.omitted > 0 {
+        println!("... and {} more warnings", report.omitted);
     }
     Ok(())
 }
@@ -238,7 +275,7 @@ fn fmt_mb(x: Option<f64>) -> String {
 }
 
 pub fn solve(args: &SolveArgs) -> Result<()> {
-    let (model, load_s) = load(&args.model)?;
+    let (model, load_s) = load_and_warn(&args.model, args.strict)?;
     let output = args.output.clone().unwrap_or_else(|| {
         let stem = args
             .model
@@ -309,7 +346,8 @@ pub fn solve(args: &SolveArgs) -> Result<()> {
         .with_context(|| format!("cannot write the policy to `{}`", output.display()))?;
     let gap = ub.map(|u| u - lb);
     if !args.quiet || !args.json {
-        println!(
+        // With --json stdout holds the JSON object only.
+        let line = format!(
             "solved {} in {time_s:.2} s (load {load_s:.2} s): lower {lb:.6}, upper {}, gap {}, {} alpha vectors -> {}",
             args.model.display(),
             ub.map_or("-".into(), |u| format!("{u:.6}")),
@@ -317,6 +355,7 @@ pub fn solve(args: &SolveArgs) -> Result<()> {
             policy.len(),
             output.display()
         );
+        if args.json { eprintln!("{line}") } else { println!("{line}") }
     }
     if args.json {
         let mut obj = json!({
@@ -335,7 +374,7 @@ pub fn solve(args: &SolveArgs) -> Result<()> {
 }
 
 pub fn simulate(args: &SimulateArgs) -> Result<()> {
-    let (model, _) = load(&args.model)?;
+    let (model, _) = load_and_warn(&args.model, args.strict)?;
     let sim = match args.max_steps {
         Some(n) => Simulation { max_steps: n, record_history: false },
         None => Simulation::for_model(&model, 1e-3)?,
@@ -446,7 +485,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
     };
     bar.finish_and_clear();
     let r = &eval.discounted_return;
-    println!(
+    let line = format!(
         "{} episodes in {:.1} s: discounted return {:.4} [95% CI {:.4}, {:.4}], mean {:.1} steps{}",
         r.n,
         t0.elapsed().as_secs_f64(),
@@ -456,6 +495,11 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
         eval.mean_steps,
         sims_per_s.map_or(String::new(), |s| format!(", {s:.0} simulations/s per thread"))
     );
+    if args.json {
+        eprintln!("{line}");
+    } else {
+        println!("{line}");
+    }
     if args.json {
         println!(
             "{}",

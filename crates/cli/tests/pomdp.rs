@@ -14,11 +14,28 @@ fn hri(args: &[&str]) -> (bool, String) {
     (out.status.success(), text)
 }
 
+/// Runs `hri ARGS --json` and returns its stdout, which must be exactly one JSON object (the progress and
+/// summary lines go to stderr).
+fn hri_json(args: &[&str]) -> serde_json::Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&stdout)
+        .unwrap_or_else(|e| panic!("stdout is not one JSON value ({e}): {stdout}"));
+    assert!(v.is_object(), "{v}");
+    v
+}
+
 #[test]
 fn pomcp_with_the_rock_rollout_and_the_exact_belief_reports_its_return() {
     let model = hri_data::test_file("pomdp-models/RockSample_4_4.pomdp");
     let model = model.display().to_string();
-    let (ok, text) = hri(&[
+    let v = hri_json(&[
         "pomdp",
         "simulate",
         &model,
@@ -36,11 +53,7 @@ fn pomcp_with_the_rock_rollout_and_the_exact_belief_reports_its_return() {
         "4",
         "--seed",
         "3",
-        "--json",
     ]);
-    assert!(ok, "{text}");
-    let last = text.lines().last().unwrap();
-    let v: serde_json::Value = serde_json::from_str(last).unwrap();
     assert_eq!(v["episodes"], 4);
     // RockSample(4,4)'s optimum is 17.9; a rollout that exits and samples known-good rocks is far above 0.
     assert!(v["mean"].as_f64().unwrap() > 5.0, "{v}");
@@ -56,4 +69,32 @@ fn the_rock_rollout_refuses_a_model_that_is_not_rocksample() {
         text.contains("`--rollout rocks` needs a RockSample model") && text.contains("use another rollout"),
         "{text}"
     );
+}
+
+#[test]
+fn info_and_solve_with_json_print_one_object_and_nothing_else() {
+    let v = hri_json(&["pomdp", "info", "models/tiger.pomdp"]);
+    assert_eq!(
+        (v["states"].as_u64(), v["actions"].as_u64(), v["observations"].as_u64()),
+        (Some(2), Some(3), Some(2))
+    );
+    let dir = std::env::temp_dir().join(format!("hri-cli-pomdp-solve-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let policy = dir.join("tiger.policy").display().to_string();
+    let v = hri_json(&["pomdp", "solve", "models/tiger.pomdp", "-o", &policy]);
+    assert!(v["gap"].as_f64().unwrap() <= 1e-3 && v["lower_bound"].as_f64().unwrap() > 19.0, "{v}");
+    // Rows that sum to 1 within pomdp-solve's 1e-5 load with a warning on stderr; --strict refuses them.
+    let model = dir.join("near.pomdp");
+    std::fs::write(
+        &model,
+        std::fs::read_to_string(root().join("models/tiger.pomdp"))
+            .unwrap()
+            .replace("0.85 0.15", "0.85 0.149996"),
+    )
+    .unwrap();
+    let m = model.display().to_string();
+    let v = hri_json(&["pomdp", "info", &m]);
+    assert!(v["findings"][0].as_str().unwrap().contains("renormalised"), "{v}");
+    let (ok, text) = hri(&["pomdp", "info", "--strict", &m]);
+    assert!(!ok && text.contains("sums to 0.999996"), "{text}");
 }

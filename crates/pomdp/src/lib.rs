@@ -67,7 +67,7 @@ pub mod stats;
 pub use belief::{Belief, Branch, DiscreteUpdater, ParticleBelief, ParticleUpdater, Propagator, Updater};
 pub use check::{Finding, FindingKind, MAX_FINDINGS, ModelReport, Severity, check_model, check_model_with};
 pub use error::{Error, Location, ParseError, Result};
-pub use format::{ParseOptions, read_pomdp_str};
+pub use format::{Loaded, ParseOptions, load_pomdp_path, read_pomdp_str};
 pub use generative::{Generative, Step};
 pub use model::{Pomdp, PomdpBuilder};
 pub use policy::{AlphaVector, AlphaVectorPolicy, Policy};

@@ -24,7 +24,7 @@ fn exact_update_matches_bayes_rule_on_tiger() {
 
 #[test]
 fn an_impossible_observation_is_an_error_not_nan() {
-    let src = "discount: 0.9\nstates: 2\nactions: 1\nobservations: 2\nT: 0 identity\nO: 0 : 0 : 0 1\nO: 0 : 1 : 1 1\n";
+    let src = "discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 2\nT: 0 identity\nO: 0 : 0 : 0 1\nO: 0 : 1 : 1 1\n";
     let m: Pomdp = src.parse().unwrap();
     let up = DiscreteUpdater::new(&m);
     let b = Belief::point(2, 0).unwrap();
@@ -69,7 +69,7 @@ fn particle_filter_follows_the_exact_belief() {
 
 #[test]
 fn particle_depletion_is_an_error() {
-    let src = "discount: 0.9\nstates: 2\nactions: 1\nobservations: 2\nstart: 1 0\nT: 0 identity\nO: 0 : 0 : 0 1\nO: 0 : 1 : 1 1\n";
+    let src = "discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 2\nstart: 1 0\nT: 0 identity\nO: 0 : 0 : 0 1\nO: 0 : 1 : 1 1\n";
     let m: Pomdp = src.parse().unwrap();
     let mut rng = episode_rng(1, 1);
     let b = ParticleBelief::from_initial(&m, 10, &mut rng).unwrap();

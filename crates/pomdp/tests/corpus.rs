@@ -159,3 +159,42 @@ fn sarsop_policy_simulates_inside_the_reference_interval() {
     assert!((3.46214..=3.50452).contains(&mean), "{:?}", eval.discounted_return);
 }
 
+/// pomdp-solve's own examples read as pomdp-solve reads them (its grammar is also SARSOP's): the 14 it
+/// accepts load (aloha-10max with its 42 rows that sum to 1 within 4e-6 renormalised, each named), the 4 it
+/// refuses are refused at the line and column of the fault.
+#[test]
+fn pomdp_solve_examples_load_as_pomdp_solve_reads_them() {
+    let dir = hri_data::testdata_file("pomdp-solve-examples");
+    let refused = ["ejs4.POMDP", "ejs5.POMDP", "ejs6.POMDP", "ejs7.POMDP"];
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "POMDP"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 18);
+    for path in &files {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let result = hri_pomdp::load_pomdp_path(path, &hri_pomdp::ParseOptions::default());
+        if refused.contains(&name.as_str()) {
+            let err = result.unwrap_err().to_string();
+            assert!(err.contains(&format!("{name}:3:9")) && err.contains("`reward` or `cost`"), "{err}");
+            continue;
+        }
+        let loaded = result.unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!check_model(&loaded.model).has_errors(), "{name}");
+        let renormalised = loaded.warnings.warnings().filter(|w| w.message.contains("renormalised")).count();
+        assert_eq!(renormalised, if name == "aloha-10max.POMDP" { 42 } else { 0 }, "{name}");
+    }
+    // The strict reading refuses aloha-10max, naming a row and its line.
+    let err = Pomdp::from_path(dir.join("aloha-10max.POMDP"))
+        .and_then(|_| {
+            hri_pomdp::format::read_pomdp_path(
+                &dir.join("aloha-10max.POMDP"),
+                &hri_pomdp::ParseOptions::strict(),
+            )
+        })
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("aloha-10max.POMDP:223:1") && err.contains("sums to 0.999996"), "{err}");
+}

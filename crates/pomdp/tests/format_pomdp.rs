@@ -2,7 +2,7 @@
 //! panic on arbitrary input.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use hri_pomdp::format::{ParseOptions, read_pomdp_str};
+use hri_pomdp::format::{ParseOptions, load_pomdp_str, read_pomdp_str};
 use hri_pomdp::{Belief, Error, Pomdp, PomdpBuilder, Space};
 use proptest::prelude::*;
 
@@ -110,8 +110,8 @@ fn errors_name_line_column_found_and_expected() {
         ("discount: 1.5\n", 1, 11, &["discount factor", "1.5"]),
         ("discount: 0.9\nvalues: money\n", 2, 9, &["`reward` or `cost`", "`money`"]),
         (
-            "discount: 0.9\nstates: 3\nactions: 2\nobservations: 2\nT: 2 identity\n",
-            5,
+            "discount: 0.9\nvalues: reward\nstates: 3\nactions: 2\nobservations: 2\nT: 2 identity\n",
+            6,
             4,
             &["action index below 2"],
         ),
@@ -159,12 +159,118 @@ fn errors_name_line_column_found_and_expected() {
     }
 }
 
+/// What pomdp-solve's and SARSOP's grammar (one and the same) accepts, we accept: signs apart from their
+/// numbers, tokens without spaces between them, numbers such as `5.` and `1E+3`.
+#[test]
+fn what_the_reference_parsers_accept_loads() {
+    let m =
+        parse(&full("T: * identity\nO: * uniform\nR: x : a : * : * - 5\nR:y:b:*:*-1\nR: x : c : * : * 5.\n"))
+            .unwrap();
+    assert_eq!((m.reward(0, 0), m.reward(1, 1), m.reward(0, 2)), (-5.0, -1.0, 5.0));
+    let m = parse(&full(
+        "T: * identity\nO: x\n0.5 0.5\n0.25 0.75\n1E+0 0\nO: y uniform\nR: x : a\n1 2\n3 4\n5 6\n",
+    ))
+    .unwrap();
+    assert_eq!(m.observation_row(0, 2).get(0), 1.0);
+    assert_eq!(m.reward(0, 0), 1.5);
+    let m = parse("discount: + 0.9\nvalues: reward\nstates: a-b c_d\nactions: 2\nobservations: o-left o-right\nT: * identity\nO: * uniform\n").unwrap();
+    assert_eq!(m.discount(), 0.9);
+    assert_eq!(m.states().name(0), "a-b");
+}
+
+/// Row sums within 1e-5 of 1, which both reference parsers accept, are renormalised with a warning that
+/// names the row and its line; the strict reading refuses them, and beyond 1e-5 both refuse.
+#[test]
+fn row_sums_within_the_reference_tolerance_are_renormalised_with_a_warning() {
+    let src =
+        full("start: 0.333333 0.333333 0.333331\nT: * identity\nT: x : b\n0.499996 0.5 0\nO: * uniform\n");
+    let loaded = load_pomdp_str(&src, Some("test.pomdp"), &ParseOptions::default()).unwrap();
+    let row = loaded.model.transition_row(0, 1);
+    assert!((row.sum() - 1.0).abs() < 1e-15 && (row.get(1) - 0.5 / 0.999996).abs() < 1e-15);
+    assert!((loaded.model.initial_belief().iter().map(|(_, p)| p).sum::<f64>() - 1.0).abs() < 1e-15);
+    let text: Vec<String> = loaded.warnings.warnings().map(|w| w.to_string()).collect();
+    assert_eq!(text.len(), 2, "{text:?}");
+    assert!(text[0].contains("start belief sums to 0.999997: renormalised"), "{text:?}");
+    assert!(
+        text[1].contains("test.pomdp:8")
+            && text[1].contains("T row for action `x`, state `b` sums to 0.999996"),
+        "{text:?}"
+    );
+    let err = read_pomdp_str(&src, Some("test.pomdp"), &ParseOptions::strict()).unwrap_err().to_string();
+    assert!(err.contains("sums to 0.999996") && err.contains("within 1e-6"), "{err}");
+    // 2e-5 off: refused by both readings, as by pomdp-solve and SARSOP.
+    let err = parse(&full("T: * identity\nT: x : b\n0.49998 0.5 0\nO: * uniform\n")).unwrap_err().to_string();
+    assert!(err.contains("sums to 0.99998"), "{err}");
+    let bad = ParseOptions { renormalise_within: 1e-7, ..ParseOptions::default() };
+    let err = read_pomdp_str(&src, None, &bad).unwrap_err().to_string();
+    assert!(err.contains("renormalise_within"), "{err}");
+}
+
+/// What the reference parsers refuse, we refuse, with the line, the column and what to write instead.
+#[test]
+fn what_the_reference_parsers_refuse_is_refused_with_a_hint() {
+    let cases: &[(&str, usize, usize, &[&str])] = &[
+        (
+            "values: reward\nstates: 2\nactions: 1\nobservations: 1\nT: * identity\nO: * uniform\n",
+            5,
+            1,
+            &["`discount:`", "require"],
+        ),
+        (
+            "discount: 0.9\nstates: 2\nactions: 1\nobservations: 1\nT: * identity\nO: * uniform\n",
+            5,
+            1,
+            &["`values:`", "values: reward"],
+        ),
+        (&full("T: x : a : b .5\n"), 6, 14, &["`.5`", "write `0.5`"]),
+        (&full("T: x : a : b +0.5\n"), 6, 14, &["probability", "no sign"]),
+        (&full("T: x : -1 : b 0.5\n"), 6, 8, &["state", "no sign"]),
+        (&full("start: 1\nT: * identity\n"), 7, 1, &["3 probabilities", "start include: 1"]),
+        (&full("start include: *\n"), 6, 16, &["`*`", "start: uniform"]),
+        (&full("T: * identity\nstart: uniform\n"), 7, 1, &["`start` comes right after the preamble"]),
+        (&full("T: * identity\ndiscount: 0.5\n"), 7, 1, &["preamble", "move this line above"]),
+        (&full("start: uniform\nvalues: cost\n"), 7, 1, &["preamble", "above `start`"]),
+        (&full("T: * identity\nO: x identity\n"), 7, 6, &["`identity` is for T matrices only"]),
+        ("discount: 0.9\nvalues: reward\nstates: a reset b\n", 3, 11, &["`reset` is a keyword"]),
+        ("discount: 0.9\nvalues: reward\nstates: uniform\n", 3, 9, &["`uniform` is a keyword"]),
+        ("discount: 0.9\nvalues: reward\x0c\n", 2, 15, &["character", "outside `#` comments"]),
+        (&full("T: x : a : b 0.5x\n"), 6, 14, &["malformed number `0.5x`", "space"]),
+        (&full("R: x : a : * : * 1e999\n"), 6, 18, &["1e999", "too large"]),
+    ];
+    for (src, line, column, words) in cases {
+        let err = parse(src).expect_err(src);
+        let text = err.to_string();
+        let Error::Parse(p) = &err else { panic!("{src}: {err:?}") };
+        assert_eq!((p.location.line, p.location.column), (*line, *column), "{src}\n{text}");
+        for w in *words {
+            assert!(text.contains(w), "`{w}` not in: {text}");
+        }
+    }
+}
+
+/// A model whose names are keywords of the format writes them as indices, so that it reads back.
+#[test]
+fn names_that_are_keywords_are_written_as_indices() {
+    let mut b = PomdpBuilder::new(
+        Space::named(["start", "reset"]).unwrap(),
+        Space::named(["T"]).unwrap(),
+        Space::named(["identity"]).unwrap(),
+    );
+    for s in 0..2 {
+        b.transition(0, s, s, 1.0).observation(0, s, 0, 1.0);
+    }
+    let m = b.build().unwrap();
+    let back = parse(&m.to_pomdp_string()).unwrap();
+    assert_eq!(back.n_states(), 2);
+    assert_eq!(back.transition_row(0, 1).get(1), 1.0);
+}
+
 #[test]
 fn limits_stop_huge_declarations_without_allocating() {
-    let err = parse("discount: 0.9\nstates: 99999999999\n").unwrap_err();
+    let err = parse("discount: 0.9\nvalues: reward\nstates: 99999999999\n").unwrap_err();
     assert!(err.to_string().contains("between 1 and"), "{err}");
     let opts = ParseOptions { max_entries: 1000, ..ParseOptions::small() };
-    let src = "discount: 0.9\nstates: 100\nactions: 1\nobservations: 1\nT: * uniform\nO: * uniform\n";
+    let src = "discount: 0.9\nvalues: reward\nstates: 100\nactions: 1\nobservations: 1\nT: * uniform\nO: * uniform\n";
     let err = read_pomdp_str(src, None, &opts).unwrap_err();
     assert!(err.to_string().contains("max_entries"), "{err}");
 }

@@ -57,7 +57,7 @@ fn the_belief_floor_is_capped_and_keeps_bounds_valid() {
 #[test]
 fn tiny_files_cannot_make_the_reader_allocate_much() {
     // 9 million rows declared and none given: an error quickly, with the findings capped.
-    let src = "discount: 0.9\nstates: 3000\nactions: 3000\nobservations: 1\n";
+    let src = "discount: 0.9\nvalues: reward\nstates: 3000\nactions: 3000\nobservations: 1\n";
     let t0 = std::time::Instant::now();
     match read_pomdp_str(src, None, &ParseOptions::default()) {
         Err(Error::InvalidModel { report }) => {
@@ -67,7 +67,8 @@ fn tiny_files_cannot_make_the_reader_allocate_much() {
         other => panic!("{other:?}"),
     }
     assert!(t0.elapsed().as_secs() < 20);
-    let src = "discount: 0.9\nstates: 100000\nactions: 1000\nobservations: 1\nT: * identity\n";
+    let src =
+        "discount: 0.9\nvalues: reward\nstates: 100000\nactions: 1000\nobservations: 1\nT: * identity\n";
     let err = read_pomdp_str(src, None, &ParseOptions::default()).unwrap_err();
     assert!(err.to_string().contains("max_rows"), "{err}");
     // Sparse policy vectors are bounded in total.
@@ -82,7 +83,8 @@ fn tiny_files_cannot_make_the_reader_allocate_much() {
 
 #[test]
 fn overwriting_a_row_does_not_count_against_the_entry_limit() {
-    let mut src = String::from("discount: 0.9\nstates: 2\nactions: 1\nobservations: 1\nO: * uniform\n");
+    let mut src =
+        String::from("discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\nO: * uniform\n");
     for _ in 0..200 {
         src.push_str("T: 0 : 0\n1 0\n");
     }

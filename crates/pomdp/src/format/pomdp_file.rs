@@ -42,8 +42,13 @@ pub struct ParseOptions {
     pub max_entries: usize,
     /// Most rows, `states x actions`, per table (T and O each); about 100 bytes each while reading.
     pub max_rows: usize,
-    /// Tolerance on row sums (T rows, O rows, the start vector).
+    /// Row sums (T rows, O rows, the start vector) within this of 1 are taken as they are.
     pub tolerance: f64,
+    /// Row sums farther from 1 than [`tolerance`](Self::tolerance) but within this are renormalised, each
+    /// with a warning that names the row ([`Loaded::warnings`]); farther still, the file is refused.
+    /// pomdp-solve and SARSOP accept sums within 1e-5 (their `EPSILON`), so that is the default;
+    /// [`ParseOptions::strict`] sets it to the tolerance, for authors checking their own files.
+    pub renormalise_within: f64,
 }
 
 impl Default for ParseOptions {
@@ -55,11 +60,35 @@ impl Default for ParseOptions {
             max_entries: 200_000_000,
             max_rows: 20_000_000,
             tolerance: crate::check::ROW_SUM_TOLERANCE,
+            renormalise_within: REFERENCE_ROW_SUM_TOLERANCE,
         }
     }
 }
 
+/// How far from 1 pomdp-solve and SARSOP let a row sum be (`EPSILON 0.00001` in both parsers).
+pub const REFERENCE_ROW_SUM_TOLERANCE: f64 = 1e-5;
+
 impl ParseOptions {
+    /// Row sums within [`ROW_SUM_TOLERANCE`](crate::check::ROW_SUM_TOLERANCE) (1e-6) of 1 or the file is
+    /// refused: nothing renormalised. For authors checking their own files (`hri pomdp ... --strict`).
+    pub fn strict() -> Self {
+        ParseOptions { renormalise_within: crate::check::ROW_SUM_TOLERANCE, ..Self::default() }
+    }
+
+    /// Checks the options; the error names the bad field.
+    pub fn check(&self) -> Result<()> {
+        if !(self.tolerance >= 0.0 && self.tolerance < 1.0) {
+            return Err(Error::param("tolerance", format!("{} is not in [0, 1)", self.tolerance)));
+        }
+        if !(self.renormalise_within >= self.tolerance && self.renormalise_within < 1.0) {
+            return Err(Error::param(
+                "renormalise_within",
+                format!("{} is not in [tolerance = {}, 1)", self.renormalise_within, self.tolerance),
+            ));
+        }
+        Ok(())
+    }
+
     /// Small limits, for fuzzing and untrusted input.
     pub fn small() -> Self {
         ParseOptions {
@@ -75,16 +104,47 @@ impl ParseOptions {
 
 const STAR: u32 = u32::MAX;
 
-/// Reads a model from a `.pomdp` file.
+/// A model read from a file, with what the reader noticed and accepted.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    /// The model.
+    pub model: Pomdp,
+    /// Warnings: rows renormalised because their sums were off by more than [`ParseOptions::tolerance`] but
+    /// within [`ParseOptions::renormalise_within`] (each named, with its line), and the model's own warnings
+    /// ([`check_model`](crate::check_model)'s, such as a discount of 1). Never errors: those refuse the file.
+    pub warnings: ModelReport,
+}
+
+/// How a row sum is taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum SumVerdict {
+    Exact,
+    Renormalise,
+    Refuse,
+}
+
+/// Reads a model from a `.pomdp` file (its warnings dropped: [`load_pomdp_path`] keeps them).
 pub fn read_pomdp_path(path: &Path, opts: &ParseOptions) -> Result<Pomdp> {
+    load_pomdp_path(path, opts).map(|l| l.model)
+}
+
+/// Reads a model from the text of a `.pomdp` file; `file` names it in error messages (its warnings dropped:
+/// [`load_pomdp_str`] keeps them).
+pub fn read_pomdp_str(src: &str, file: Option<&str>, opts: &ParseOptions) -> Result<Pomdp> {
+    load_pomdp_str(src, file, opts).map(|l| l.model)
+}
+
+/// Reads a model from a `.pomdp` file, with the reader's warnings.
+pub fn load_pomdp_path(path: &Path, opts: &ParseOptions) -> Result<Loaded> {
     let bytes = std::fs::read(path).map_err(|e| Error::io_read(path, e))?;
     let name = path.display().to_string();
     let text = String::from_utf8_lossy(&bytes);
-    read_pomdp_str(&text, Some(&name), opts)
+    load_pomdp_str(&text, Some(&name), opts)
 }
 
-/// Reads a model from the text of a `.pomdp` file; `file` names it in error messages.
-pub fn read_pomdp_str(src: &str, file: Option<&str>, opts: &ParseOptions) -> Result<Pomdp> {
+/// Reads a model from the text of a `.pomdp` file, with the reader's warnings; `file` names it in messages.
+pub fn load_pomdp_str(src: &str, file: Option<&str>, opts: &ParseOptions) -> Result<Loaded> {
+    opts.check()?;
     let mut p = Parser::new(src, file, opts);
     p.parse()?;
     p.finish()
@@ -160,7 +220,12 @@ struct Parser<'a> {
     lx: Lexer<'a>,
     opts: &'a ParseOptions,
     discount: Option<f64>,
+    /// `values:` given (`reward` or `cost`); pomdp-solve and SARSOP require it.
+    values: bool,
     sign: f64,
+    phase: Phase,
+    /// The token that ended the preamble (`start` or the first T, O or R), for errors about what it lacked.
+    preamble_end: Option<Token<'a>>,
     states: Option<Decl>,
     actions: Option<Decl>,
     observations: Option<Decl>,
@@ -172,6 +237,36 @@ struct Parser<'a> {
     entries: usize,
     tables_started: bool,
 }
+
+/// Where the parser is in the file: pomdp-solve's grammar is `preamble start? (T | O | R)*`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Phase {
+    Preamble,
+    /// After `start`.
+    Start,
+    /// After the first T, O or R entry.
+    Tables,
+}
+
+/// The words pomdp-solve's and SARSOP's scanner reads as keywords (case-sensitive); they cannot be names.
+const RESERVED: [&str; 16] = [
+    "discount",
+    "values",
+    "states",
+    "actions",
+    "observations",
+    "T",
+    "O",
+    "R",
+    "uniform",
+    "identity",
+    "reward",
+    "cost",
+    "start",
+    "include",
+    "exclude",
+    "reset",
+];
 
 #[derive(Clone, Copy, PartialEq)]
 enum Which {
@@ -215,7 +310,10 @@ impl<'a> Parser<'a> {
             lx: Lexer::new(src, file),
             opts,
             discount: None,
+            values: false,
             sign: 1.0,
+            phase: Phase::Preamble,
+            preamble_end: None,
             states: None,
             actions: None,
             observations: None,
@@ -255,20 +353,46 @@ impl<'a> Parser<'a> {
         }
     }
 
+    /// Checks that a preamble item (`discount:`, `values:`, `states:`, ...) comes where the grammar has it.
+    fn in_preamble(&self, kw: &Token<'a>) -> Result<()> {
+        if self.phase == Phase::Preamble {
+            return Ok(());
+        }
+        let after = if self.phase == Phase::Start { "`start`" } else { "the first T, O or R entry" };
+        self.err_hint(
+            kw,
+            if self.phase == Phase::Start { "`T:`, `O:` or `R:` after `start`" } else { "`T:`, `O:` or `R:`" },
+            format!(
+                "the preamble (discount, values, states, actions, observations) comes first, then `start`, then \
+                 the T, O and R entries; move this line above {after}"
+            ),
+        )
+    }
+
+    /// Ends the preamble at `t` (a `start` or the first table entry).
+    fn end_preamble(&mut self, t: &Token<'a>, phase: Phase) {
+        if self.preamble_end.is_none() {
+            self.preamble_end = Some(*t);
+        }
+        self.phase = phase;
+    }
+
     fn parse(&mut self) -> Result<()> {
         loop {
             let t = self.lx.next();
             match t.tok {
                 Tok::Eof => return Ok(()),
                 Tok::Word("discount") => {
+                    self.in_preamble(&t)?;
                     self.expect_colon()?;
-                    let v = self.lx.next();
-                    match v.tok {
-                        Tok::Num { value, .. } if (0.0..=1.0).contains(&value) => self.discount = Some(value),
+                    let v = self.lx.peek(0);
+                    match self.number() {
+                        Ok(value) if (0.0..=1.0).contains(&value) => self.discount = Some(value),
                         _ => return self.err(&v, "a discount factor in [0, 1]"),
                     }
                 }
                 Tok::Word("values") => {
+                    self.in_preamble(&t)?;
                     self.expect_colon()?;
                     let v = self.lx.next();
                     self.sign = match v.tok {
@@ -276,6 +400,7 @@ impl<'a> Parser<'a> {
                         Tok::Word("cost") => -1.0,
                         _ => return self.err(&v, "`reward` or `cost`"),
                     };
+                    self.values = true;
                 }
                 Tok::Word("states") => self.declaration(t, Which::States)?,
                 Tok::Word("actions") => self.declaration(t, Which::Actions)?,
@@ -296,7 +421,7 @@ impl<'a> Parser<'a> {
                     self.ensure_tables(&t)?;
                     self.reward_statement()?;
                 }
-                Tok::Num { .. } => {
+                Tok::Num { .. } | Tok::Minus | Tok::Plus => {
                     return self.err_hint(
                         &t,
                         "a statement (`T:`, `O:`, `R:`, `start:`, ...)",
@@ -315,14 +440,8 @@ impl<'a> Parser<'a> {
     }
 
     fn declaration(&mut self, kw: Token<'a>, which: Which) -> Result<()> {
+        self.in_preamble(&kw)?;
         self.expect_colon()?;
-        if self.tables_started {
-            return self.err_hint(
-                &kw,
-                "`T:`, `O:` or `R:`",
-                format!("`{}:` must come before the first T, O or R entry", which.word()),
-            );
-        }
         let already = match which {
             Which::States => self.states.is_some(),
             Which::Actions => self.actions.is_some(),
@@ -332,7 +451,7 @@ impl<'a> Parser<'a> {
             return self.err_hint(
                 &kw,
                 "each of `states:`, `actions:`, `observations:` once",
-                "declared twice",
+                "declared twice (pomdp-solve would add the second list to the first; say it once)",
             );
         }
         let limit = match which {
@@ -354,14 +473,34 @@ impl<'a> Parser<'a> {
                 }
                 Decl { n, names: None, lookup: HashMap::new() }
             }
+            Tok::Word(w) if RESERVED.contains(&w) => {
+                return self.err_hint(
+                    &first,
+                    format!("a number of {} or a list of names", which.word()),
+                    format!("`{w}` is a keyword of the format and cannot be a name"),
+                );
+            }
             Tok::Word(_) => {
                 let mut names = Vec::new();
                 let mut lookup = HashMap::new();
-                while !self.at_statement() {
+                while let Tok::Word(w) = self.lx.peek(0).tok {
+                    if RESERVED.contains(&w) {
+                        // The keyword ends the list, as in the reference grammar; if a `:` does not follow,
+                        // the next statement says so. A keyword meant as a name gets its own hint.
+                        if self.at_statement() {
+                            break;
+                        }
+                        let t = self.lx.next();
+                        return self.err_hint(
+                            &t,
+                            format!("{} name", which.a()),
+                            format!(
+                                "`{w}` is a keyword of the format and cannot be a name (pomdp-solve and \
+                                 SARSOP read it as the keyword); rename it"
+                            ),
+                        );
+                    }
                     let t = self.lx.next();
-                    let Tok::Word(w) = t.tok else {
-                        return self.err(&t, format!("{} name", which.a()));
-                    };
                     if !is_identifier(w) {
                         return self.err_hint(
                             &t,
@@ -406,6 +545,7 @@ impl<'a> Parser<'a> {
         if self.tables_started {
             return Ok(());
         }
+        self.end_preamble(t, Phase::Tables);
         for which in [Which::States, Which::Actions, Which::Observations] {
             if self.n(which) == 0 {
                 return self.err_hint(
@@ -461,22 +601,37 @@ impl<'a> Parser<'a> {
                     ),
                 }
             }
+            Tok::Minus | Tok::Plus => {
+                self.err_hint(&t, format!("{} (name, index or `*`)", which.a()), "indices take no sign")
+            }
             _ => self.err(&t, format!("{} (name, index or `*`)", which.a())),
         }
     }
 
+    /// A probability: an unsigned number in [0, 1], as the reference grammar's `prob`.
     fn prob(&mut self) -> Result<f64> {
         let t = self.lx.next();
         match t.tok {
             Tok::Num { value, .. } if (0.0..=1.0).contains(&value) => Ok(value),
+            Tok::Minus | Tok::Plus => self.err_hint(
+                &t,
+                "a probability (a number in [0, 1])",
+                "probabilities take no sign in this format",
+            ),
             _ => self.err(&t, "a probability (a number in [0, 1])"),
         }
     }
 
+    /// A number with an optional sign (`-5`, `- 5` and `+5` alike), as the reference grammar's `number`.
     fn number(&mut self) -> Result<f64> {
         let t = self.lx.next();
+        let (sign, t) = match t.tok {
+            Tok::Minus => (-1.0, self.lx.next()),
+            Tok::Plus => (1.0, self.lx.next()),
+            _ => (1.0, t),
+        };
         match t.tok {
-            Tok::Num { value, .. } => Ok(value),
+            Tok::Num { value, .. } => Ok(sign * value),
             _ => self.err(&t, "a number"),
         }
     }
@@ -492,6 +647,13 @@ impl<'a> Parser<'a> {
                     v.push(value);
                 }
                 Tok::Num { .. } => return self.err(&t, "a probability (a number in [0, 1])"),
+                Tok::Minus | Tok::Plus => {
+                    return self.err_hint(
+                        &t,
+                        "a probability (a number in [0, 1])",
+                        "probabilities take no sign in this format",
+                    );
+                }
                 _ => {
                     return self.err_hint(
                         &t,
@@ -510,10 +672,7 @@ impl<'a> Parser<'a> {
         for k in 0..count {
             let t = self.lx.peek(0);
             match t.tok {
-                Tok::Num { value, .. } => {
-                    self.lx.next();
-                    v.push(value);
-                }
+                Tok::Num { .. } | Tok::Minus | Tok::Plus => v.push(self.number()?),
                 _ => {
                     return self.err_hint(
                         &t,
@@ -542,6 +701,14 @@ impl<'a> Parser<'a> {
         if self.start.is_some() {
             return self.err_hint(&kw, "a single `start` statement", "the start belief is given twice");
         }
+        if self.phase != Phase::Preamble {
+            return self.err_hint(
+                &kw,
+                "`T:`, `O:` or `R:`",
+                "`start` comes right after the preamble, before the first T, O or R entry",
+            );
+        }
+        self.end_preamble(&kw, Phase::Start);
         let ns = self.n(Which::States);
         if ns == 0 {
             return self.err_hint(&kw, "`states:` before `start:`", "declare the states first");
@@ -560,15 +727,22 @@ impl<'a> Parser<'a> {
                             && let Some(i) = int
                             && !matches!(self.lx.peek(1).tok, Tok::Num { .. })
                         {
-                            // `start: 3`: a single state by index.
-                            self.lx.next();
-                            if i as usize >= ns {
-                                return self.err(&t, format!("a state index below {ns}"));
-                            }
-                            Start::Include(vec![i as u32])
-                        } else {
-                            Start::Vector(self.probs(ns, "one per state")?)
+                            // `start: 3`: pomdp-solve reads a one-entry vector and refuses it; so do we,
+                            // saying what was probably meant.
+                            let after = self.lx.peek(1);
+                            return self.err_hint(
+                                &after,
+                                format!("{ns} probabilities (the start vector, one per state)"),
+                                format!(
+                                    "for the single state {i} write `start include: {i}` (a number after \
+                                     `start:` begins a probability vector)"
+                                ),
+                            );
                         }
+                        Start::Vector(self.probs(ns, "one per state")?)
+                    }
+                    Tok::Word(w) if RESERVED.contains(&w) => {
+                        return self.err(&t, "a start vector, `uniform` or a state name");
                     }
                     Tok::Word(_) => Start::Include(vec![self.reference(Which::States)?]),
                     _ => return self.err(&t, "a start vector, `uniform` or a state"),
@@ -578,12 +752,17 @@ impl<'a> Parser<'a> {
                 self.expect_colon()?;
                 let mut list = Vec::new();
                 while !self.at_statement() {
+                    let t = self.lx.peek(0);
                     let r = self.reference(Which::States)?;
                     if r == STAR {
-                        list.extend(0..ns as u32);
-                    } else {
-                        list.push(r);
+                        // pomdp-solve's `state` takes `*` here but then writes outside its belief array.
+                        return self.err_hint(
+                            &t,
+                            "a state (name or index)",
+                            "`*` is not defined in a start list; for every state write `start: uniform`",
+                        );
                     }
+                    list.push(r);
                     if list.len() > 2 * ns + 16 {
                         list.sort_unstable();
                         list.dedup();
@@ -703,7 +882,7 @@ impl<'a> Parser<'a> {
                     self.lx.next();
                     self.set_row(table, a, s, Base::Start, None, line)
                 }
-                Tok::Num { .. } => {
+                Tok::Num { .. } | Tok::Minus | Tok::Plus => {
                     let what = if transition {
                         "a transition row: one per next state"
                     } else {
@@ -724,8 +903,7 @@ impl<'a> Parser<'a> {
                 self.lx.next();
                 self.set_row(table, a, STAR, Base::Const(1.0 / width as f64), None, line)
             }
-            // `identity` is for T; O takes it too when there are as many observations as states.
-            Tok::Word("identity") if transition || width == ns => {
+            Tok::Word("identity") if transition => {
                 self.lx.next();
                 for s in 0..ns {
                     self.set_row(table, a, s as u32, Base::Zero, None, line)?;
@@ -733,10 +911,15 @@ impl<'a> Parser<'a> {
                 }
                 Ok(())
             }
-            Tok::Num { .. } => self.matrix(table, a, width, line),
+            Tok::Num { .. } | Tok::Minus | Tok::Plus => self.matrix(table, a, width, line),
             _ if transition => {
                 self.err(&t, "`:` and a state, `uniform`, `identity` or a matrix of probabilities")
             }
+            Tok::Word("identity") => self.err_hint(
+                &t,
+                "`:` and a state, `uniform` or a matrix of probabilities",
+                "`identity` is for T matrices only (pomdp-solve and SARSOP refuse it for O); write the matrix",
+            ),
             _ => self.err(&t, "`:` and a state, `uniform` or a matrix of probabilities"),
         }
     }
@@ -791,19 +974,75 @@ impl<'a> Parser<'a> {
         self.check_alloc(0)
     }
 
-    fn finish(self) -> Result<Pomdp> {
+    /// A name for messages: the declared one, else the index.
+    fn name_of(&self, which: Which, i: usize) -> String {
+        let decl = match which {
+            Which::States => &self.states,
+            Which::Actions => &self.actions,
+            Which::Observations => &self.observations,
+        };
+        decl.as_ref().and_then(|d| d.names.as_ref()).and_then(|n| n.get(i)).cloned().unwrap_or(i.to_string())
+    }
+
+    /// How a row whose sum is `sum` is taken: as it is, renormalised (with a warning), or refused.
+    fn judge_sum(&self, sum: f64) -> SumVerdict {
+        let off = (sum - 1.0).abs();
+        // The slack absorbs the rounding of sums of decimal inputs (six-digit rows that sum to 1.000001).
+        if off <= self.opts.tolerance + 1e-12 {
+            SumVerdict::Exact
+        } else if off <= self.opts.renormalise_within + 1e-12 && sum.is_finite() {
+            SumVerdict::Renormalise
+        } else {
+            SumVerdict::Refuse
+        }
+    }
+
+    fn renormalised_message(&self, what: &str, sum: f64) -> String {
+        format!(
+            "{what} sums to {}: renormalised (within {:e} of 1, which pomdp-solve and SARSOP accept; the strict \
+             reading refuses sums beyond {:e})",
+            crate::check::round_sum(sum),
+            self.opts.renormalise_within,
+            self.opts.tolerance
+        )
+    }
+
+    fn finish(self) -> Result<Loaded> {
         for which in [Which::States, Which::Actions, Which::Observations] {
             if self.n(which) == 0 {
                 return Err(Error::Parse(ParseError {
                     location: self.end_location(),
                     found: "end of file".into(),
                     expected: format!("a `{}:` declaration", which.word()),
-                    hint: None,
+                    hint: (which == Which::Observations).then(|| {
+                        "a file without observations is an MDP, which pomdp-solve reads but this POMDP reader \
+                         does not; declare `observations:`"
+                            .into()
+                    }),
+                }));
+            }
+        }
+        // pomdp-solve and SARSOP refuse a file without `discount:` or `values:`.
+        for (missing, line) in [
+            (self.discount.is_none(), "discount: 0.95` (the discount factor"),
+            (!self.values, "values: reward` (or `values: cost`"),
+        ] {
+            if missing {
+                let what = line.split(':').next().unwrap_or("");
+                return Err(Error::Parse(ParseError {
+                    location: self.preamble_end.map_or_else(|| self.end_location(), |t| self.lx.location(&t)),
+                    found: self.preamble_end.map_or_else(
+                        || "end of file".into(),
+                        |t| format!("{} before any `{what}:`", t.describe()),
+                    ),
+                    expected: format!("a `{what}:` line in the preamble"),
+                    hint: Some(format!("add `{line}) at the top; pomdp-solve and SARSOP require it")),
                 }));
             }
         }
         let (ns, na, no) = (self.n(Which::States), self.n(Which::Actions), self.n(Which::Observations));
         let mut findings = Vec::new();
+        let mut warnings = crate::check::Collector::default();
 
         // The start belief.
         let start_dense: Vec<f64> = match self.start.as_ref().map(|(s, _)| s) {
@@ -827,14 +1066,23 @@ impl<'a> Parser<'a> {
             }
         };
         let start_sum: f64 = start_dense.iter().sum();
-        if (start_sum - 1.0).abs() > self.opts.tolerance + 1e-12 {
+        let start_verdict = self.judge_sum(start_sum);
+        if start_verdict == SumVerdict::Renormalise {
+            warnings.add(Severity::Warning, || Finding {
+                severity: Severity::Warning,
+                kind: FindingKind::RowSum { table: Table::Start, action: 0, state: 0, sum: start_sum },
+                message: self.renormalised_message("start belief", start_sum),
+                location: self.start.as_ref().map(|(_, t)| self.lx.location(t)),
+            });
+        }
+        if start_verdict == SumVerdict::Refuse {
             findings.push(Finding {
                 severity: Severity::Error,
                 kind: FindingKind::RowSum { table: Table::Start, action: 0, state: 0, sum: start_sum },
                 message: format!(
                     "start belief sums to {} (expected 1 within {:e})",
                     crate::check::round_sum(start_sum),
-                    self.opts.tolerance
+                    self.opts.renormalise_within
                 ),
                 location: self.start.as_ref().map(|(_, t)| self.lx.location(t)),
             });
@@ -851,14 +1099,51 @@ impl<'a> Parser<'a> {
             Belief::from_unnormalized(ns, pairs).unwrap_or_else(|| Belief::uniform(ns))
         };
 
-        // Resolve the tables.
+        // Resolve the tables; rows whose sums are off by more than the tolerance but within
+        // `renormalise_within` are renormalised, with a warning naming them.
         let mut total = 0usize;
-        let resolve = |rows: &[Row], width: usize, total: &mut usize| -> Result<Vec<SparseRows>> {
+        let resolve = |table: Table,
+                       rows: &[Row],
+                       width: usize,
+                       total: &mut usize,
+                       warnings: &mut crate::check::Collector|
+         -> Result<Vec<SparseRows>> {
             let mut out = Vec::with_capacity(na);
             for a in 0..na {
                 let mut resolved = Vec::with_capacity(ns);
-                for row in &rows[a * ns..(a + 1) * ns] {
-                    let r = resolve_row(row, width, &start_dense);
+                for (s, row) in rows[a * ns..(a + 1) * ns].iter().enumerate() {
+                    let mut r = resolve_row(row, width, &start_dense);
+                    let sum: f64 = r.iter().map(|e| e.1).sum();
+                    if r.iter().all(|e| e.1 >= 0.0) && self.judge_sum(sum) == SumVerdict::Renormalise {
+                        for e in &mut r {
+                            e.1 /= sum;
+                        }
+                        warnings.add(Severity::Warning, || Finding {
+                            severity: Severity::Warning,
+                            kind: FindingKind::RowSum { table, action: a, state: s, sum },
+                            message: self.renormalised_message(
+                                &if table == Table::Transition {
+                                    format!(
+                                        "T row for action `{}`, state `{}`",
+                                        self.name_of(Which::Actions, a),
+                                        self.name_of(Which::States, s)
+                                    )
+                                } else {
+                                    format!(
+                                        "O row for action `{}`, next state `{}`",
+                                        self.name_of(Which::Actions, a),
+                                        self.name_of(Which::States, s)
+                                    )
+                                },
+                                sum,
+                            ),
+                            location: (row.line > 0).then(|| Location {
+                                file: self.file_name(),
+                                line: row.line as usize,
+                                column: 1,
+                            }),
+                        });
+                    }
                     *total = total.saturating_add(r.len());
                     if *total > self.opts.max_entries {
                         return Err(Error::Parse(ParseError {
@@ -875,7 +1160,10 @@ impl<'a> Parser<'a> {
             Ok(out)
         };
         let (trans, obs) = if self.tables_started {
-            (resolve(&self.trans, ns, &mut total)?, resolve(&self.obs, no, &mut total)?)
+            (
+                resolve(Table::Transition, &self.trans, ns, &mut total, &mut warnings)?,
+                resolve(Table::Observation, &self.obs, no, &mut total, &mut warnings)?,
+            )
         } else {
             let empty =
                 || (0..na).map(|_| SparseRows::from_sorted_rows(0, (0..ns).map(|_| Vec::new()))).collect();
@@ -893,7 +1181,8 @@ impl<'a> Parser<'a> {
             reward,
             initial,
         );
-        let mut report = check_model_with(&model, self.opts.tolerance);
+        // Rows within `renormalise_within` are exact by now: what the check finds is beyond it.
+        let mut report = check_model_with(&model, self.opts.renormalise_within);
         for f in &mut report.findings {
             if let FindingKind::RowSum { table, action, state, .. } = f.kind {
                 let rows = if table == Table::Transition { &self.trans } else { &self.obs };
@@ -913,20 +1202,16 @@ impl<'a> Parser<'a> {
                 }
             }
         }
-        if self.discount.is_none() {
-            report.findings.push(Finding {
-                severity: Severity::Warning,
-                kind: FindingKind::Discount { value: 1.0 },
-                message: "no `discount:` line; the discount is taken as 1".into(),
-                location: None,
-            });
-        }
         findings.extend(report.findings);
         let report = ModelReport { findings, omitted: report.omitted, omitted_errors: report.omitted_errors };
         if report.has_errors() {
             return Err(Error::InvalidModel { report });
         }
-        Ok(model)
+        // The model's own warnings (a discount of 1, ...) after the reader's.
+        for f in report.findings {
+            warnings.add(f.severity, || f);
+        }
+        Ok(Loaded { model, warnings: warnings.finish() })
     }
 
     fn file_name(&self) -> Option<String> {
@@ -1072,14 +1357,22 @@ pub fn write_pomdp<W: Write>(model: &Pomdp, mut w: W) -> std::io::Result<()> {
     writeln!(w, "# written by hri-pomdp")?;
     writeln!(w, "discount: {:?}", model.discount())?;
     writeln!(w, "values: reward")?;
-    for (kw, space) in
-        [("states", model.states()), ("actions", model.actions()), ("observations", model.observations())]
-    {
+    // Names the format cannot read back (its keywords: a state called `start`) make the space indexed.
+    let labels = |space: &Space| -> (bool, Vec<String>) {
         match space.names() {
-            Some(names) => writeln!(w, "{kw}: {}", names.join(" "))?,
-            None => writeln!(w, "{kw}: {}", space.len())?,
+            Some(names) if !names.iter().any(|n| RESERVED.contains(&n.as_str())) => (true, names.to_vec()),
+            _ => (false, (0..space.len()).map(|i| i.to_string()).collect()),
+        }
+    };
+    let (sn, an, on) = (labels(model.states()), labels(model.actions()), labels(model.observations()));
+    for (kw, (named, names)) in [("states", &sn), ("actions", &an), ("observations", &on)] {
+        if *named {
+            writeln!(w, "{kw}: {}", names.join(" "))?;
+        } else {
+            writeln!(w, "{kw}: {}", names.len())?;
         }
     }
+    let (sn, an, on) = (&sn.1, &an.1, &on.1);
     write!(w, "start:")?;
     let start = model.initial_belief().to_dense();
     for (k, p) in start.iter().enumerate() {
@@ -1091,25 +1384,24 @@ pub fn write_pomdp<W: Write>(model: &Pomdp, mut w: W) -> std::io::Result<()> {
         write!(w, "{p:?}")?;
     }
     writeln!(w)?;
-    let (sn, an, on) = (model.states(), model.actions(), model.observations());
     for a in 0..model.n_actions() {
-        let an = an.name(a);
+        let an = &an[a];
         for s in 0..ns {
-            let sname = sn.name(s);
+            let sname = &sn[s];
             for (next, p) in model.transition_row(a, s).iter() {
-                writeln!(w, "T: {an} : {sname} : {} {p:?}", sn.name(next))?;
+                writeln!(w, "T: {an} : {sname} : {} {p:?}", sn[next])?;
             }
         }
         for next in 0..ns {
-            let sname = sn.name(next);
+            let sname = &sn[next];
             for (o, p) in model.observation_row(a, next).iter() {
-                writeln!(w, "O: {an} : {sname} : {} {p:?}", on.name(o))?;
+                writeln!(w, "O: {an} : {sname} : {} {p:?}", on[o])?;
             }
         }
         for s in 0..ns {
             let r = model.reward(a, s);
             if r != 0.0 {
-                writeln!(w, "R: {an} : {} : * : * {r:?}", sn.name(s))?;
+                writeln!(w, "R: {an} : {} : * : * {r:?}", sn[s])?;
             }
         }
     }
