@@ -5,8 +5,8 @@
 //! types that the runtime's topics map to ([`types`]: the standard ones — `nav_msgs/OccupancyGrid`,
 //! `sensor_msgs/LaserScan`, `geometry_msgs/PoseWithCovarianceStamped`, `geometry_msgs/Twist`,
 //! `sensor_msgs/Image`, `nav_msgs/Odometry`, `rcl_interfaces/Log` — and ours, `hri_msgs/VPack`, `Belief`,
-//! `HumanQuery`, `HumanAnswer`, `MoveResult`, `Goal`, whose `.msg` files ship in `msg/`), the mapping of
-//! each runtime topic to its DDS topic, type name and QoS ([`ros_topic`]), and the conversion of a runtime
+//! `HumanQuery`, `HumanAnswer`, `MoveResult`, `Goal`, whose `.msg` files are in `hri_msgs/msg/`), the mapping
+//! of each runtime topic to its DDS topic, type name and QoS ([`ros_topic`]), and the conversion of a runtime
 //! [`hri_runtime::msg::Message`] to the CDR bytes a ROS 2 node would send and back ([`encode`], [`decode`]).
 //! With the `dds` feature (on by default), `dds` puts them on DDS with `rustdds`.
 //!

@@ -1,7 +1,7 @@
 //! ROS 2 message types with the fields, order and widths of their `.msg` definitions, so that their CDR
 //! encoding (serde + the `cdr` crate) is byte for byte what a ROS 2 node sends. Standard packages
 //! (`builtin_interfaces`, `std_msgs`, `geometry_msgs`, `nav_msgs`, `sensor_msgs`) as ROS 2 defines them;
-//! `hri_msgs` as the `.msg` files in this crate's `msg/` folder.
+//! `hri_msgs` as the `.msg` files in this crate's `hri_msgs/msg/` folder (a ROS 2 interface package).
 #![allow(missing_docs)] // Field names and meanings are ROS 2's; see the .msg definitions.
 
 use serde::{Deserialize, Deserializer, Serialize};
