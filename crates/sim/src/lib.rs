@@ -5,15 +5,15 @@
 //! on a path), people who answer questions with a reliability and a delay, and each room's light over time.
 //! [`Body`] is the robot's differential drive with drifting odometry and a noisy laser; [`camera::render`]
 //! draws an RGB image of what the camera sees, lit by the room's light, with the label of each pixel.
-//! Everything is deterministic for a seed. The robot that lives in it is assembled from nodes in
+//! [`World::office`] is the built-in office (`worlds/office.yaml` and its map, compiled in); [`World::read`]
+//! reads any world file. Everything is deterministic for a seed. The robot that lives in it is assembled from nodes in
 //! `hri-runtime`.
 //!
 //! ```
 //! use hri_sim::{Body, BodyParams, World};
 //! use hri_nav::Twist;
 //!
-//! let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
-//! let world = World::office(root, 3)?;
+//! let world = World::office(3)?; // the built-in office, compiled in
 //! let mut body = Body::new(world.start, BodyParams::default(), 3)?;
 //! for _ in 0..10 {
 //!     body.step(&world.map, Twist { linear: 0.5, angular: 0.0 }, 0.1);

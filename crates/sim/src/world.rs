@@ -37,7 +37,7 @@
 
 use std::path::{Path, PathBuf};
 
-use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2, read_map};
+use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -181,7 +181,43 @@ pub struct WorldFile {
     pub lights: Vec<LightSpec>,
 }
 
+/// How the built-in office's world file is named in messages (its map paths are relative to it).
+pub const OFFICE_PATH: &str = "<built-in>/worlds/office.yaml";
+
+/// The built-in office's files, compiled in: the path each has under the repository root, and its bytes.
+const OFFICE_FILES: [(&str, &[u8]); 4] = [
+    ("worlds/office.yaml", include_bytes!("../../../worlds/office.yaml")),
+    ("maps/office/office.yaml", include_bytes!("../../../maps/office/office.yaml")),
+    ("maps/office/office.pgm", include_bytes!("../../../maps/office/office.pgm")),
+    ("maps/office/office.layout.yaml", include_bytes!("../../../maps/office/office.layout.yaml")),
+];
+
+/// A file of the built-in office, by its path under `<built-in>/` (`..` steps folded).
+fn builtin_file(path: &Path) -> Result<Vec<u8>> {
+    use std::path::Component;
+    let mut parts: Vec<&std::ffi::OsStr> = Vec::new();
+    for c in path.components() {
+        match c {
+            Component::ParentDir => {
+                parts.pop();
+            }
+            Component::Normal(p) => parts.push(p),
+            _ => {}
+        }
+    }
+    let rel: PathBuf = parts.iter().skip(1).collect();
+    OFFICE_FILES.iter().find(|(p, _)| Path::new(p) == rel).map(|(_, bytes)| bytes.to_vec()).ok_or_else(|| {
+        Error::Io { path: path.into(), source: std::io::Error::from(std::io::ErrorKind::NotFound) }
+    })
+}
+
 impl WorldFile {
+    /// The built-in office's world file (the repository's `worlds/office.yaml`, compiled in).
+    pub fn office() -> Result<WorldFile> {
+        let text = String::from_utf8_lossy(OFFICE_FILES[0].1);
+        WorldFile::parse(&text, Path::new(OFFICE_PATH))
+    }
+
     /// Parses the YAML text; `path` names it in errors.
     pub fn parse(text: &str, path: &Path) -> Result<WorldFile> {
         serde_saphyr::from_str(text).map_err(|e| Error::Yaml {
@@ -306,17 +342,40 @@ impl World {
         World::build(&WorldFile::parse(text, path)?, path, seed)
     }
 
-    /// The built-in office, `worlds/office.yaml` under the repository root `root`.
-    pub fn office(root: &Path, seed: u64) -> Result<World> {
-        World::read(root.join("worlds").join("office.yaml"), seed)
+    /// The built-in office (the repository's `worlds/office.yaml` with its map, layout and all, compiled
+    /// into the library), for `seed`: it needs no file, so it works from any folder and after
+    /// `cargo install`.
+    pub fn office(seed: u64) -> Result<World> {
+        World::build_from(&WorldFile::office()?, Path::new(OFFICE_PATH), seed, &builtin_file)
     }
 
     /// Builds the world of a parsed file; `path` is where it came from (paths are relative to it; errors
     /// name it).
     pub fn build(file: &WorldFile, path: &Path, seed: u64) -> Result<World> {
+        World::build_from(file, path, seed, &|p: &Path| {
+            std::fs::read(p).map_err(|source| Error::Io { path: p.into(), source })
+        })
+    }
+
+    /// [`World::build`] with the files the world names (map, image, layout) read by `read`.
+    fn build_from(
+        file: &WorldFile,
+        path: &Path,
+        seed: u64,
+        read: &dyn Fn(&Path) -> Result<Vec<u8>>,
+    ) -> Result<World> {
         let dir = path.parent().unwrap_or(Path::new("."));
-        let map = read_map(dir.join(&file.map))?;
-        let layout = MapLayout::read(dir.join(&file.layout))?;
+        let map = {
+            let yaml = dir.join(&file.map);
+            let text = String::from_utf8_lossy(&read(&yaml)?).into_owned();
+            let meta = hri_nav::map_file::parse_metadata(&text, &yaml)?;
+            let image = meta.image_path(&yaml);
+            hri_nav::map_file::grid_from_image(&meta, &read(&image)?, &image)?
+        };
+        let layout = {
+            let path = dir.join(&file.layout);
+            MapLayout::parse(&String::from_utf8_lossy(&read(&path)?), &path)?
+        };
         layout.check(&map)?;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x0ff1ce);
         let mut used_rooms: Vec<String> = Vec::new();

@@ -2,14 +2,12 @@
 //! from one labelled view recognise the object's pixels in another view under another light.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::Path;
-
 use hri_sim::camera::{CEILING, Camera, FLOOR, OBJECT, SceneObject, WALL, render};
 use hri_vision::{ColourSpace, LabelModels, ModelKind, Selection};
 
 #[test]
 fn a_red_cup_in_front_is_drawn_recognised_and_hidden_behind_a_box() {
-    let world = hri_sim::World::office(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")), 1).unwrap();
+    let world = hri_sim::World::office(1).unwrap();
     let cam = Camera::default();
     let pose = world.start;
     let cup = SceneObject {

@@ -4,13 +4,9 @@
 use hri_sim::World;
 use hri_sim::synthetic::{MotionCheckParams, motion_bootstrap_check};
 
-fn root() -> &'static std::path::Path {
-    std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
 #[test]
 fn an_object_seen_moving_is_learned_and_recognised_later_when_still() {
-    let world = World::office(root(), 1).unwrap();
+    let world = World::office(1).unwrap();
     for seed in [1, 2] {
         let c = motion_bootstrap_check(&world, &MotionCheckParams { seed, ..MotionCheckParams::default() })
             .unwrap();

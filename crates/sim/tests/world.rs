@@ -20,7 +20,7 @@ fn office_file() -> (WorldFile, PathBuf) {
 #[test]
 fn the_office_places_each_object_in_its_own_room_the_same_way_for_a_seed() {
     for seed in 1..=6 {
-        let w = World::office(root(), seed).unwrap();
+        let w = World::office(seed).unwrap();
         assert_eq!(w.objects.len(), 4);
         assert_eq!(w.target_object().class, "blue box");
         let rooms: Vec<&str> = w.objects.iter().map(|o| w.room_at(o.object.x, o.object.y).unwrap()).collect();
@@ -29,14 +29,28 @@ fn the_office_places_each_object_in_its_own_room_the_same_way_for_a_seed() {
             assert!(!rooms[..i].contains(r), "two objects in {r}: {rooms:?}");
         }
         assert_eq!(w.room_at(w.start.x, w.start.y), Some("corridor"));
-        let again = World::office(root(), seed).unwrap();
+        let again = World::office(seed).unwrap();
         assert_eq!(w.objects, again.objects);
         assert_eq!(w.doors[0].door, "door 4");
         assert!(w.doors[0].closes && w.doors[0].at_s == 90.0);
     }
-    let a = World::office(root(), 1).unwrap();
-    let differs = (2..=6).any(|s| World::office(root(), s).unwrap().objects != a.objects);
+    let a = World::office(1).unwrap();
+    let differs = (2..=6).any(|s| World::office(s).unwrap().objects != a.objects);
     assert!(differs, "the seed must move the objects");
+}
+
+/// The built-in office is the repository's files, compiled in: the same world for every seed.
+#[test]
+fn the_built_in_office_is_the_one_the_files_describe() {
+    assert_eq!(WorldFile::office().unwrap(), office_file().0);
+    for seed in [1, 7] {
+        let (built_in, read) = (World::office(seed).unwrap(), World::read(office_file().1, seed).unwrap());
+        assert_eq!(built_in.map, read.map);
+        assert_eq!(built_in.layout, read.layout);
+        assert_eq!(built_in.objects, read.objects);
+        assert_eq!(built_in.start, read.start);
+        assert_eq!(built_in.doors, read.doors);
+    }
 }
 
 #[test]
@@ -155,7 +169,7 @@ fn bad_world_files_name_the_file_and_the_field() {
 
 #[test]
 fn the_body_drives_is_stopped_by_walls_and_its_odometry_drifts() {
-    let w = World::office(root(), 1).unwrap();
+    let w = World::office(1).unwrap();
     let mut a = Body::new(w.start, BodyParams::default(), 7).unwrap();
     let mut b = Body::new(w.start, BodyParams::default(), 7).unwrap();
     for _ in 0..600 {
