@@ -15,9 +15,17 @@ mod vision_cmd;
 
 use clap::{Parser, Subcommand};
 
-/// The HRI framework: plan with POMDPs, learn from humans, run the robot.
+/// The HRI framework: a robot that learns what objects look like, plans where to look with a hierarchy of
+/// POMDPs and asks people short questions only when the answer is worth it.
+///
+/// `hri run` is the main job: the robot searches the built-in office for an object (exit status 0 found,
+/// 3 not found, 4 a wrong place declared; 1 an error, 2 a bad command line). The other commands reach
+/// each engine on its own: POMDP models and solvers (`pomdp`), the search hierarchy's experiments
+/// (`search`), learning from human feedback (`feedback`), bootstrap vision (`vision`), ROS 2 (`ros2`, and
+/// `run --bus ros2`). Commands with `--json` print exactly one JSON object on stdout; everything else goes
+/// to stderr.
 #[derive(Parser, Debug)]
-#[command(name = "hri", version, about, long_about = None, propagate_version = true)]
+#[command(name = "hri", version, propagate_version = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -72,20 +80,25 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() {
     let cli = Cli::parse();
+    let ok = |r: anyhow::Result<()>| r.map(|()| 0);
     let result = match cli.command {
-        Command::Run(args) => run_cmd::run(&args),
-        Command::Graph(args) => run_cmd::graph(&args),
-        Command::Replay(args) => run_cmd::replay(&args),
-        Command::Node(args) => run_cmd::node(&args),
-        Command::Team(args) => run_cmd::team(&args),
-        Command::Pomdp { command } => pomdp_cmd::run(command),
-        Command::Ros2 { command } => ros2_cmd::run(command),
-        Command::Search { command } => search_cmd::run(command),
-        Command::Feedback { command } => feedback_cmd::run(command),
-        Command::Vision { command } => vision_cmd::run(command),
+        // A run's verdict is its exit status (`run_cmd::Verdict`): 0 found, 3 not found, 4 a wrong place.
+        Command::Run(args) => run_cmd::run(&args).map(run_cmd::Verdict::exit_code),
+        Command::Team(args) => run_cmd::team(&args).map(run_cmd::Verdict::exit_code),
+        Command::Graph(args) => ok(run_cmd::graph(&args)),
+        Command::Replay(args) => ok(run_cmd::replay(&args)),
+        Command::Node(args) => ok(run_cmd::node(&args)),
+        Command::Pomdp { command } => ok(pomdp_cmd::run(command)),
+        Command::Ros2 { command } => ok(ros2_cmd::run(command)),
+        Command::Search { command } => ok(search_cmd::run(command)),
+        Command::Feedback { command } => ok(feedback_cmd::run(command)),
+        Command::Vision { command } => ok(vision_cmd::run(command)),
     };
-    if let Err(e) = result {
-        eprintln!("error: {e:#}");
-        std::process::exit(1);
+    match result {
+        Ok(code) => std::process::exit(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(1);
+        }
     }
 }

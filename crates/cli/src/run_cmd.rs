@@ -60,9 +60,10 @@ pub enum BusKind {
 /// Arguments shared by the commands that build the robot.
 #[derive(Args, Debug, Clone)]
 pub struct WorldArgs {
-    /// The world file (YAML: map, rooms, doors, objects, people, lights).
-    #[arg(long, default_value = "worlds/office.yaml")]
-    pub world: PathBuf,
+    /// The world file (YAML: map, rooms, doors, objects, people, lights); default: the built-in office
+    /// (the repository's `worlds/office.yaml`, compiled in).
+    #[arg(long, value_name = "FILE")]
+    pub world: Option<PathBuf>,
     /// Seed of the world (where the objects go) and of every noise in the run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -122,19 +123,84 @@ pub struct RunArgs {
     /// Declare the target's cell when its probability reaches this.
     #[arg(long, default_value_t = 0.95)]
     pub declare_at: f64,
-    /// Output folder (default results/run).
+    /// Output folder (default results/run; with `--seeds`, a `seed-K` folder per run inside it).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Print the summary (what `summary.json` holds; with `--seeds`, the sweep's table) as one JSON object
+    /// on stdout and nothing else there: the event and status lines go to stderr.
+    #[arg(long)]
+    pub json: bool,
+    /// Run once per seed (`1-12`, `1,4,7` or both) and print the sweep's table: found, declared cell,
+    /// median / mean / range of the virtual seconds to the declaration. One line per run, no event lines.
+    #[arg(long, value_name = "LIST", conflicts_with_all = ["processes", "human"])]
+    pub seeds: Option<String>,
 }
 
+/// How a run ended, and the exit status `hri run` gives it: 0 found, 3 not found (time limit or gave up),
+/// 4 a wrong place declared. (1 is an error, 2 a bad command line.)
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Verdict {
+    /// The declared point is within `FOUND_RADIUS_M` of the target.
+    Found,
+    /// No declaration: the time limit, or the robot gave up.
+    NotFound,
+    /// A place was declared, farther than `FOUND_RADIUS_M` from the target.
+    WrongPlace,
+}
+
+impl Verdict {
+    /// The verdict on a mission's report.
+    pub fn of(r: &hri_runtime::mission::MissionReport) -> Verdict {
+        match (r.found, r.declared.is_some()) {
+            (true, _) => Verdict::Found,
+            (false, true) => Verdict::WrongPlace,
+            (false, false) => Verdict::NotFound,
+        }
+    }
+
+    /// The process exit status.
+    pub fn exit_code(self) -> i32 {
+        match self {
+            Verdict::Found => 0,
+            Verdict::NotFound => 3,
+            Verdict::WrongPlace => 4,
+        }
+    }
+
+    /// The run's headline: `FOUND (declared 0.12 m from the target, its cell)`, ...
+    fn headline(self, r: &hri_runtime::mission::MissionReport) -> String {
+        let error =
+            r.declared_point.map_or(String::new(), |(_, e)| format!("declared {e:.2} m from the target"));
+        match self {
+            Verdict::Found => format!(
+                "FOUND ({error}, {} cell)",
+                if r.correct == Some(true) { "its" } else { "a neighbouring" }
+            ),
+            Verdict::WrongPlace => format!("WRONG PLACE DECLARED ({error})"),
+            Verdict::NotFound => format!("NOT FOUND ({})", r.reason),
+        }
+    }
+}
+
+/// With `--json`, stdout holds the summary object only: the status and event lines go to stderr.
+static STATUS_TO_STDERR: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 fn load_world(args: &WorldArgs) -> Result<World> {
-    let mut world = World::read(&args.world, args.seed).with_context(|| {
-        format!("loading the world {} (run from the repository root, or pass --world)", args.world.display())
-    })?;
+    let mut world = match &args.world {
+        Some(path) => World::read(path, args.seed).with_context(|| {
+            format!("loading the world {} (--world; leave it out for the built-in office)", path.display())
+        })?,
+        None => World::office(args.seed).context("building the built-in office")?,
+    };
     if let Some(t) = &args.target {
         world.set_target(t).with_context(|| format!("--target {t}"))?;
     }
     Ok(world)
+}
+
+/// The world file's path, or "the built-in office".
+fn world_name(args: &WorldArgs) -> String {
+    args.world.as_ref().map_or_else(|| "the built-in office".to_string(), |p| p.display().to_string())
 }
 
 fn params_for(args: &WorldArgs, max_seconds: f64, realtime: Option<f64>, world: &World) -> MissionParams {
@@ -172,11 +238,11 @@ fn with_hl_sensor(args: &WorldArgs, mut params: MissionParams, world: &World) ->
     }
     let start = std::time::Instant::now();
     if let Some(cal) = measure_hl_sensor(world, &params, args.seed).context("measuring the HL sensor")? {
-        println!(
+        say(format_args!(
             "HL sensor measured through the vision node on {} rendered captures in {:.1} s (the rates: vs_vision's first line; --hl-sensor hand-set skips this)",
             cal.captures,
             start.elapsed().as_secs_f64()
-        );
+        ));
         params.hl_sensor = HlSensorSource::Measured(cal);
     }
     Ok(params)
@@ -191,7 +257,11 @@ fn write_hl_sensor(dir: &Path, params: &MissionParams) -> Result<Option<PathBuf>
     Ok(Some(path))
 }
 
-pub fn run(args: &RunArgs) -> Result<()> {
+pub fn run(args: &RunArgs) -> Result<Verdict> {
+    STATUS_TO_STDERR.store(args.json, std::sync::atomic::Ordering::Relaxed);
+    if let Some(list) = &args.seeds {
+        return run_seeds(args, &parse_seeds(list)?);
+    }
     if args.processes {
         return run_processes(args);
     }
@@ -201,9 +271,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
     params.check().context("--robots, --declare-at, --max-seconds, --target-moves-per-hour")?;
     let params = with_hl_sensor(&args.world, params, &world)?;
     let target_room = world.target_room(0.0).unwrap_or("?").to_string();
-    println!(
+    say(format_args!(
         "world {} (seed {}): looking for the {} (it is in {target_room}); {} doors scheduled; {} answers",
-        args.world.world.display(),
+        world_name(&args.world),
         args.world.seed,
         params.planner.target,
         world.doors.len(),
@@ -213,7 +283,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             }),
             HumanKind::Terminal => "you, in this terminal".to_string(),
         }
-    );
+    ));
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     write_hl_sensor(&dir, &params)?;
@@ -221,7 +291,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         HumanKind::Simulated => Person::simulated(&world, args.world.seed ^ 0x9e0),
         HumanKind::Terminal => Person::Terminal {
             input: Box::new(std::io::BufReader::new(std::io::stdin())),
-            output: Box::new(std::io::stdout()),
+            output: if args.json { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) },
         },
     };
     let t0 = std::time::Instant::now();
@@ -233,28 +303,22 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let mut extra: Vec<Box<dyn hri_runtime::Node>> = Vec::new();
     if args.bus == BusKind::Ros2 {
         let bridge = ros2_bridge(&world, &params, args.world.seed, args.domain)?;
-        println!(
+        say(format_args!(
             "ROS 2 over DDS (domain {}, loopback): {} topics published as rt/<topic>, {} taken from DDS (and goal_pose: geometry_msgs/PoseStamped goals, as RViz sends)",
             args.domain,
             bridge.1,
             bridge.2.join(", ")
-        );
+        ));
         extra.push(Box::new(bridge.0));
     }
     let outcome = run_mission_with(&world, &params, args.world.seed, person, extra, &mut print)?;
     // The report first: a closed pipe (`| head`) must not lose it.
-    write_report(&dir, args, &world, &params, &outcome)?;
+    let summary = write_report(&dir, args, &world, &params, &outcome)?;
     let r = &outcome.report;
+    let verdict = Verdict::of(r);
     say(format_args!(
         "\n{}: {:.0} virtual s ({:.1} s of computing), {:.1} m driven, {} scene analyses, {} questions, {} navigation goals ({} arrived), largest localisation error {:.2} m",
-        match (r.found, r.declared_point) {
-            (true, Some((_, e))) => format!(
-                "FOUND (declared {e:.2} m from the target, {} cell)",
-                if r.correct == Some(true) { "its" } else { "a neighbouring" }
-            ),
-            (false, Some((_, e))) => format!("WRONG PLACE DECLARED ({e:.2} m from the target)"),
-            _ => "NOT FOUND".to_string(),
-        },
+        verdict.headline(r),
         r.seconds,
         t0.elapsed().as_secs_f64(),
         r.distance_m,
@@ -269,7 +333,135 @@ pub fn run(args: &RunArgs) -> Result<()> {
         dir.display(),
         outcome.recording.records.len()
     ));
+    print_json(args, &summary)?;
+    Ok(verdict)
+}
+
+/// With `--json`, the one object on stdout.
+fn print_json(args: &RunArgs, value: &serde_json::Value) -> Result<()> {
+    if args.json {
+        let mut out = std::io::stdout().lock();
+        serde_json::to_writer(&mut out, value)?;
+        let _ = writeln!(out);
+    }
     Ok(())
+}
+
+/// The median (NaN for none).
+fn median(xs: &[f64]) -> f64 {
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+    }
+}
+
+/// `1-12`, `1,4,7`, `1-3,9`: the seeds of a sweep, in order, each once.
+fn parse_seeds(list: &str) -> Result<Vec<u64>> {
+    let mut seeds: Vec<u64> = Vec::new();
+    for part in list.split(',').map(str::trim) {
+        let bad = || anyhow::anyhow!("--seeds {list}: `{part}` is not a seed or a range such as 1-12");
+        let (a, b) = match part.split_once('-') {
+            Some((a, b)) => (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?),
+            None => {
+                let k: u64 = part.parse().map_err(|_| bad())?;
+                (k, k)
+            }
+        };
+        if a > b || b - a >= 10_000 {
+            bail!("--seeds {list}: `{part}` must run upwards, at most 10000 seeds");
+        }
+        for k in a..=b {
+            if !seeds.contains(&k) {
+                seeds.push(k);
+            }
+        }
+    }
+    Ok(seeds)
+}
+
+/// `hri run --seeds LIST`: the mission once per seed (reports in `OUT/seed-K`), a line per run, then the
+/// sweep's table row: how many found the target and declared its cell, and the virtual seconds to the
+/// declaration (median, mean, and the range over the runs that found it).
+fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
+    let base = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
+    let mut rows: Vec<serde_json::Value> = Vec::new();
+    let (mut found, mut cell, mut secs, mut found_secs) = (0, 0, Vec::new(), Vec::new());
+    let mut worst = Verdict::Found;
+    let t0 = std::time::Instant::now();
+    for &seed in seeds {
+        let mut one = args.clone();
+        one.seeds = None;
+        one.world.seed = seed;
+        let world = load_world(&one.world)?;
+        let mut params = params_for(&one.world, one.max_seconds, None, &world);
+        params.planner.declare_at = one.declare_at;
+        params.check().context("--robots, --declare-at, --max-seconds, --target-moves-per-hour")?;
+        let params = with_hl_sensor(&one.world, params, &world)?;
+        let dir = base.join(format!("seed-{seed}"));
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        one.out = Some(dir.clone());
+        write_hl_sensor(&dir, &params)?;
+        let person = Person::simulated(&world, seed ^ 0x9e0);
+        let outcome = run_mission_with(&world, &params, seed, person, Vec::new(), &mut |_: &Record| {})?;
+        let summary = write_report(&dir, &one, &world, &params, &outcome)?;
+        let r = &outcome.report;
+        let verdict = Verdict::of(r);
+        worst = worst.max(verdict);
+        found += usize::from(r.found);
+        cell += usize::from(r.correct == Some(true));
+        secs.push(r.seconds);
+        if r.found {
+            found_secs.push(r.seconds);
+        }
+        say(format_args!(
+            "seed {seed:>3}: {} at {:.1} virtual s, {:.1} m driven, {} questions ({})",
+            verdict.headline(r),
+            r.seconds,
+            r.distance_m,
+            r.questions.len(),
+            dir.display()
+        ));
+        rows.push(summary);
+    }
+    let (median, mean) = (median(&secs), secs.iter().sum::<f64>() / secs.len().max(1) as f64);
+    let range = found_secs
+        .iter()
+        .cloned()
+        .fold(None, |acc: Option<(f64, f64)>, x| Some(acc.map_or((x, x), |(lo, hi)| (lo.min(x), hi.max(x)))));
+    let n = seeds.len();
+    let analysis =
+        args.world.analysis.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
+    let hl = if args.world.analysis == Analysis::HlModel {
+        "(its own)".to_string()
+    } else {
+        args.world.hl_sensor.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default()
+    };
+    say(format_args!(
+        "\n{n} runs in {:.0} s of computing (reports in {}/seed-K)",
+        t0.elapsed().as_secs_f64(),
+        base.display()
+    ));
+    say(format_args!(
+        "| `--analysis` | HL sensor | robots | found | cell | median s | mean s | range, found runs |"
+    ));
+    say(format_args!("|---|---|---|---|---|---|---|---|"));
+    say(format_args!(
+        "| `{analysis}` | {hl} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
+        args.world.robots,
+        range.map_or("-".to_string(), |(lo, hi)| format!("{lo:.0}–{hi:.0}"))
+    ));
+    print_json(
+        args,
+        &serde_json::json!({
+            "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "robots": args.world.robots, "runs": n,
+            "found": found, "correct_cell": cell, "median_s": median, "mean_s": mean,
+            "found_range_s": range.map(|(lo, hi)| [lo, hi]), "world": world_name(&args.world), "summaries": rows,
+        }),
+    )?;
+    Ok(worst)
 }
 
 /// The bridge for `--bus ros2`: every bridged topic the robot's nodes publish goes out; `navigation_goals`
@@ -310,13 +502,14 @@ fn ros2_bridge(
     Ok((bridge, outgoing.len(), incoming))
 }
 
+/// Writes the report folder; returns the summary (`summary.json`'s object).
 fn write_report(
     dir: &Path,
     args: &RunArgs,
     world: &World,
     params: &MissionParams,
     o: &MissionOutcome,
-) -> Result<()> {
+) -> Result<serde_json::Value> {
     let r = &o.report;
     let write = |name: &str, text: &str| -> Result<()> {
         std::fs::write(dir.join(name), text).with_context(|| format!("writing {}/{name}", dir.display()))
@@ -327,7 +520,7 @@ fn write_report(
     let summary = serde_json::json!({
         "found": r.found, "correct": r.correct, "sim_time_s": r.seconds, "distance_m": r.distance_m,
         "questions": r.questions, "events": r.events.len(),
-        "world": args.world.world, "seed": args.world.seed, "target": params.planner.target,
+        "world": world_name(&args.world), "seed": args.world.seed, "target": params.planner.target,
         "target_room": world.target_room(r.seconds), "declared": r.declared, "declared_point": r.declared_point.map(|(p, _)| p),
         "declared_error_m": r.declared_point.map(|(_, e)| e), "target_scene_cell": r.target_scene_cell,
         "analyses": r.analyses, "goals": r.goals, "max_localisation_error_m": r.max_localisation_error_m,
@@ -338,7 +531,8 @@ fn write_report(
     o.recording.write(&path).with_context(|| format!("writing {}", path.display()))?;
     write("graph.dot", &o.graph.to_dot())?;
     write("graph.svg", &o.graph.to_svg())?;
-    draw_map(&dir.join("map.png"), world, params.planner.scene_block, o)
+    draw_map(&dir.join("map.png"), world, params.planner.scene_block, o)?;
+    Ok(summary)
 }
 
 /// The map (doors as at the end) with the final belief as a red heat map over scene cells, the robot's true path in blue, the
@@ -603,13 +797,18 @@ fn ros_nodes<'a>(
 }
 
 /// Prints a line; a closed pipe (`| head`) ends the printing, not the command.
+/// With `--json`, on stderr.
 fn say(text: std::fmt::Arguments<'_>) {
-    let _ = writeln!(std::io::stdout(), "{text}");
+    if STATUS_TO_STDERR.load(std::sync::atomic::Ordering::Relaxed) {
+        let _ = writeln!(std::io::stderr(), "{text}");
+    } else {
+        let _ = writeln!(std::io::stdout(), "{text}");
+    }
 }
 
 /// A `rosout` line as `hri run` prints it; a closed pipe (`| head`) stops the printing, not the run.
 fn print_log(t: hri_runtime::msg::Time, l: &hri_runtime::msg::LogMsg) {
-    let _ = writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} {}", t.secs(), l.node, l.text);
+    say(format_args!("[{:>6.1} s] {:<11} {}", t.secs(), l.node, l.text));
 }
 
 fn now_unix_ms() -> u64 {
@@ -744,7 +943,7 @@ pub fn node(args: &NodeArgs) -> Result<()> {
 }
 
 /// `hri run --bus ros2 --processes`: a process per node on one clock; this one records DDS and reports.
-fn run_processes(args: &RunArgs) -> Result<()> {
+fn run_processes(args: &RunArgs) -> Result<Verdict> {
     if args.bus != BusKind::Ros2 {
         bail!("--processes needs --bus ros2 (the nodes of separate processes talk over DDS)");
     }
@@ -777,7 +976,10 @@ fn node_command(
     hl_sensor: Option<&Path>,
 ) -> std::process::Command {
     let mut cmd = std::process::Command::new(exe);
-    cmd.args(["node", unit, "--world"]).arg(&args.world.world);
+    cmd.args(["node", unit]);
+    if let Some(w) = &args.world.world {
+        cmd.arg("--world").arg(w);
+    }
     cmd.args(["--seed", &args.world.seed.to_string(), "--robots", &args.world.robots.to_string()]);
     cmd.args(["--domain", &args.domain.to_string(), "--epoch", &epoch.to_string()]);
     cmd.args(["--realtime", &args.realtime.unwrap_or(1.0).to_string()]);
@@ -811,7 +1013,7 @@ fn node_command(
 
 /// Runs `units` (node names, robot namespaces, `world`) each in its own `hri node` process on one clock,
 /// with injected `loss` on the robots' beliefs and `faults`; this process records DDS and reports.
-fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: &[Fault]) -> Result<()> {
+fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: &[Fault]) -> Result<Verdict> {
     let world = load_world(&args.world)?;
     let speed = args.realtime.unwrap_or(1.0);
     let mut params = params_for(&args.world, args.max_seconds, Some(speed), &world);
@@ -885,15 +1087,13 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
                 for (unit, child) in c.iter_mut().filter(|(u, _)| *u == f.unit) {
                     let _ = child.kill();
                     let _ = child.wait();
-                    let _ =
-                        writeln!(std::io::stdout(), "[{:>6.1} s] {:<11} killed ({unit})", f.kill_at, "fault");
+                    say(format_args!("[{:>6.1} s] {:<11} killed ({unit})", f.kill_at, "fault"));
                 }
             }
             if let (Some(r), Some(mut cmd)) = (f.restart_at, restart) {
                 wait_until(at(r));
                 if let (Ok(child), Ok(mut c)) = (cmd.spawn(), children.lock()) {
-                    let _ =
-                        writeln!(std::io::stdout(), "[{r:>6.1} s] {:<11} restarted ({})", "fault", f.unit);
+                    say(format_args!("[{r:>6.1} s] {:<11} restarted ({})", "fault", f.unit));
                     c.push((f.unit.clone(), child));
                 }
             }
@@ -906,12 +1106,12 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     topics.push("rosout".into());
     topics.sort();
     topics.dedup();
-    println!(
+    say(format_args!(
         "{} node processes on DDS domain {} (loopback), clock at {speed}x from the start in 4 s; recording {} topics",
         units.len(),
         args.domain,
         topics.len()
-    );
+    ));
     let inc: Vec<&str> = topics.iter().map(String::as_str).collect();
     let dds = hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true };
     let recorder = hri_ros2::dds::DdsBridge::new(&dds, &[], &inc, hri_runtime::msg::Time(20_000))
@@ -958,25 +1158,21 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     }
     let o = MissionOutcome { report, recording, graph: graph_ex.graph() };
     let r = &o.report;
-    println!(
+    let verdict = Verdict::of(r);
+    say(format_args!(
         "\n{}: {:.0} virtual s, {:.1} m driven, {} questions, {} navigation goals (as recorded from DDS)",
-        if r.found {
-            "FOUND"
-        } else if r.declared.is_some() {
-            "WRONG PLACE DECLARED"
-        } else {
-            "NOT FOUND"
-        },
+        verdict.headline(r),
         r.seconds,
         r.distance_m,
         r.questions.len(),
         r.goals.len()
-    );
+    ));
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    write_report(&dir, args, &world, &params, &o)?;
-    println!("report: {}/summary.json (recorded from DDS)", dir.display());
-    Ok(())
+    let summary = write_report(&dir, args, &world, &params, &o)?;
+    say(format_args!("report: {}/summary.json (recorded from DDS)", dir.display()));
+    print_json(args, &summary)?;
+    Ok(verdict)
 }
 
 /// Arguments of `hri team`.
@@ -1010,7 +1206,7 @@ fn robot_at(spec: &str, flag: &str, robots: usize) -> Result<(String, f64)> {
 
 /// `hri team`: a team of robot processes (each its sim body, amcl, move_base, planner, detector or vision)
 /// and a world process (map server, the person), over DDS, with injected belief loss and process faults.
-pub fn team(args: &TeamArgs) -> Result<()> {
+pub fn team(args: &TeamArgs) -> Result<Verdict> {
     let mut run = RunArgs { bus: BusKind::Ros2, processes: true, ..args.run.clone() };
     if run.realtime.is_none() {
         run.realtime = Some(1.0);
@@ -1041,7 +1237,7 @@ pub fn team(args: &TeamArgs) -> Result<()> {
     }
     let units: Vec<String> =
         std::iter::once("world".to_string()).chain((1..=n).map(|k| format!("robot{k}"))).collect();
-    println!(
+    say(format_args!(
         "team of {n} robots, belief loss {:.0}%{}",
         100.0 * args.loss,
         faults.first().map_or(String::new(), |f| format!(
@@ -1050,6 +1246,6 @@ pub fn team(args: &TeamArgs) -> Result<()> {
             f.kill_at,
             f.restart_at.map_or(String::new(), |r| format!(" and restarted at {r} s"))
         ))
-    );
+    ));
     run_distributed(&run, &units, Some(args.loss), &faults)
 }

@@ -46,16 +46,16 @@ pub enum VisionCommand {
 /// Arguments of `hri vision motion-check`.
 #[derive(Args, Debug)]
 pub struct MotionCheckArgs {
-    /// The world whose map the camera stands in.
-    #[arg(long, default_value = "worlds/office.yaml")]
-    pub world: PathBuf,
+    /// The world whose map the camera stands in (default: the built-in office).
+    #[arg(long, value_name = "FILE")]
+    pub world: Option<PathBuf>,
     /// The room to stand in.
     #[arg(long, default_value = "room 1")]
     pub room: String,
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Print the result as JSON.
+    /// Print the result as one JSON object on stdout, and nothing else there.
     #[arg(long)]
     pub json: bool,
 }
@@ -217,9 +217,13 @@ pub struct KeypointsArgs {
     /// match is wrong), the others grey.
     #[arg(long, default_value = "keypoints.png")]
     pub out: PathBuf,
-    /// Also write the keypoints and descriptors (hex) as JSON.
+    /// Print the keypoints, descriptors (hex), matches and scores as one JSON object on stdout, and nothing
+    /// else there (the summary lines go to stderr).
     #[arg(long)]
-    pub json: Option<PathBuf>,
+    pub json: bool,
+    /// Also write that JSON object to this file.
+    #[arg(long, value_name = "FILE")]
+    pub save: Option<PathBuf>,
 }
 
 /// Which protocol.
@@ -452,7 +456,7 @@ fn learn_objects(args: &LearnObjectsArgs) -> Result<()> {
                     })
                 })
                 .collect::<Result<_>>()?;
-            println!("[{:>6.1} s] features of {} new images...", t0.elapsed().as_secs_f64(), images.len());
+            eprintln!("[{:>6.1} s] features of {} new images...", t0.elapsed().as_secs_f64(), images.len());
             let features: Vec<_> = images
                 .iter()
                 .map(|i| {
@@ -460,14 +464,14 @@ fn learn_objects(args: &LearnObjectsArgs) -> Result<()> {
                         .map(|r| models.vocabulary.encode(&r))
                 })
                 .collect::<std::result::Result<_, _>>()?;
-            println!("[{:>6.1} s] revising...", t0.elapsed().as_secs_f64());
+            eprintln!("[{:>6.1} s] revising...", t0.elapsed().as_secs_f64());
             models.revise(&features, &y)?;
             models
         }
         None => {
             let params = hri_vision::objects::ObjectParams::default();
             let (models, _, _) = hri_vision::t1::learn_models(&images, &params, &|stage| {
-                println!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64())
+                eprintln!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64())
             })?;
             models
         }
@@ -544,7 +548,8 @@ fn operators(args: &OperatorsArgs) -> Result<()> {
     }
     config.bootstrap_rounds = 0;
     let t0 = std::time::Instant::now();
-    let (summary, _) = config.run(&|stage| println!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64()))?;
+    let (summary, _) =
+        config.run(&|stage| eprintln!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64()))?;
     let target = summary.classes.iter().position(|c| *c == args.target).with_context(|| {
         format!("--target `{}` is not a class; the classes are {}", args.target, summary.classes.join(", "))
     })?;
@@ -648,6 +653,10 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
         ..OrbParams::default()
     };
     params.check()?;
+    // With --json, stdout holds the JSON object only.
+    let say = |line: String| {
+        if args.json { eprintln!("{line}") } else { println!("{line}") }
+    };
     // Read the homography first, so that a bad file fails before any work.
     let homography =
         args.homography.as_ref().map(|p| hri_vision::Homography::read_opencv_xml(p)).transpose()?;
@@ -665,7 +674,7 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
         }
         n.iter().map(|c| c.to_string()).collect::<Vec<_>>().join("/")
     };
-    println!(
+    say(format!(
         "{}: {}x{}, {} keypoints (per level {}) in {:.2} ms",
         args.image.display(),
         first.width,
@@ -673,14 +682,14 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
         o1.keypoints.len(),
         per_level(&o1),
         1e3 * t1
-    );
+    ));
     let mut json = serde_json::json!({ "image": args.image, "keypoints": o1.keypoints,
         "descriptors": o1.descriptors.iter().map(descriptor_to_hex).collect::<Vec<_>>() });
     let (last_path, drawn, marks) = match &args.second {
         None => (args.image.clone(), o1.keypoints.clone(), vec![]),
         Some(path) => {
             let (second, o2, t2) = detect(path)?;
-            println!(
+            say(format!(
                 "{}: {}x{}, {} keypoints (per level {}) in {:.2} ms",
                 path.display(),
                 second.width,
@@ -688,14 +697,14 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
                 o2.keypoints.len(),
                 per_level(&o2),
                 1e3 * t2
-            );
+            ));
             let m = match_descriptors(&o1.descriptors, &o2.descriptors, true);
             let median = {
                 let mut d: Vec<u32> = m.iter().map(|x| x.distance).collect();
                 d.sort_unstable();
                 d.get(d.len() / 2).copied().unwrap_or(0)
             };
-            println!("{} cross-checked Hamming matches (median distance {median} bits of 256)", m.len());
+            say(format!("{} cross-checked Hamming matches (median distance {median} bits of 256)", m.len()));
             let mut right = vec![true; m.len()];
             if let (Some(h_path), Some(h)) = (&args.homography, &homography) {
                 let rep = repeatability(
@@ -710,7 +719,7 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
                 for (r, x) in right.iter_mut().zip(&m) {
                     *r = match_is_right(&o1.keypoints, &o2.keypoints, x, h, args.tolerance);
                 }
-                println!(
+                say(format!(
                     "through {}: repeatability {:.3}, matching precision {:.3} ({} of {} within {} px)",
                     h_path.display(),
                     rep,
@@ -718,7 +727,7 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
                     right.iter().filter(|r| **r).count(),
                     m.len(),
                     args.tolerance
-                );
+                ));
                 json["repeatability"] = serde_json::json!(rep);
                 json["precision"] = serde_json::json!(precision);
             }
@@ -743,11 +752,14 @@ fn keypoints(args: &KeypointsArgs) -> Result<()> {
         }
     }
     frame.write(&args.out)?;
-    println!("drawn: {}", args.out.display());
-    if let Some(path) = &args.json {
+    say(format!("drawn: {}", args.out.display()));
+    if let Some(path) = &args.save {
         std::fs::write(path, serde_json::to_string(&json)?)
             .with_context(|| format!("writing {}", path.display()))?;
-        println!("keypoints: {}", path.display());
+        say(format!("keypoints: {}", path.display()));
+    }
+    if args.json {
+        println!("{json}");
     }
     Ok(())
 }
@@ -828,7 +840,7 @@ fn eval_t1(args: &T1Args) -> Result<()> {
     config.eval_splits = split(&args.eval_split);
     let t0 = std::time::Instant::now();
     let (summary, output) =
-        config.run(&|stage| println!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64()))?;
+        config.run(&|stage| eprintln!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64()))?;
     println!("\n{:<14} {:>7} {:>8}", "class", "images", "recall");
     for (c, n, r) in &summary.per_class {
         println!("{c:<14} {n:>7} {r:>8.3}");
@@ -858,7 +870,7 @@ fn eval_t2(args: &T2Args) -> Result<()> {
     config.matching.brightness_weight = args.brightness_weight;
     config.matching.min_fill = args.min_fill;
     config.matching.check()?;
-    println!("T2 on {} ...", config.data.display());
+    eprintln!("T2 on {} ...", config.data.display());
     let (summary, output) = config.run().with_context(|| format!("T2 on {}", config.data.display()))?;
     println!("{:<24} {:>10} {:>10}", "tile", "chosen", "1 gaussian");
     for (t, a, b) in &summary.model_choice_per_tile {
@@ -1013,13 +1025,16 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
 
 fn motion_check(args: &MotionCheckArgs) -> Result<()> {
     use hri_sim::synthetic::{MotionCheckParams, motion_bootstrap_check};
-    let world = hri_sim::World::read(&args.world, 1)
-        .with_context(|| format!("loading the world {} (or pass --world)", args.world.display()))?;
+    let world = match &args.world {
+        Some(path) => hri_sim::World::read(path, 1)
+            .with_context(|| format!("loading the world {} (--world)", path.display()))?,
+        None => hri_sim::World::office(1).context("building the built-in office")?,
+    };
     let params =
         MotionCheckParams { room: args.room.clone(), seed: args.seed, ..MotionCheckParams::default() };
     let c = motion_bootstrap_check(&world, &params).with_context(|| format!("--room {}", args.room))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&c)?);
+        println!("{}", serde_json::to_string(&c)?);
     } else {
         println!(
             "{} slides across the view ({} frames, {:.2} m each) past a still {}, in {}",

@@ -16,9 +16,15 @@ fn tempdir(tag: &str) -> PathBuf {
 }
 
 fn hri(args: &[&str]) -> (bool, String) {
+    let (code, text) = hri_status(args);
+    (code == Some(0), text)
+}
+
+/// The exit status and what it printed (stdout then stderr).
+fn hri_status(args: &[&str]) -> (Option<i32>, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_hri")).current_dir(root()).args(args).output().unwrap();
     let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    (out.status.success(), text)
+    (out.status.code(), text)
 }
 
 #[test]
@@ -47,6 +53,40 @@ fn the_main_job_runs_writes_its_report_and_replays() {
     assert!(!ok && text.contains("DIFFERS"), "{text}");
     let (ok, text) = hri(&["replay", &rec, "--seed", "2", "--node", "nobody"]);
     assert!(!ok && text.contains("no node named `nobody`"), "{text}");
+}
+
+/// The built-in office needs no file: `hri run` works from any folder, its exit status says whether the
+/// target was found, and `--json` prints the summary alone on stdout.
+#[test]
+fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
+    let dir = tempdir("anywhere");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_hri")).current_dir(&dir).args(args).output().unwrap()
+    };
+    let out = run(&["run", "--seed", "2"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("world the built-in office") && text.contains("FOUND"), "{text}");
+    assert!(dir.join("results/run/summary.json").exists());
+    // Not found in time: exit status 3, and the reason.
+    let out = run(&["run", "--seed", "2", "--max-seconds", "5", "--out", "short"]);
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stdout));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("NOT FOUND"));
+    // --json: the summary object and nothing else on stdout; the event lines on stderr.
+    let out = run(&["run", "--seed", "2", "--json", "--out", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["found"], true);
+    assert_eq!(v["world"], "the built-in office");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("vs_planner"));
+    // A sweep over seeds prints its table row; --json gives it as one object.
+    let out = run(&["run", "--seeds", "1-2", "--analysis", "hl-model", "--out", "sweep", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((v["runs"].as_u64(), v["seeds"][1].as_u64()), (Some(2), Some(2)), "{v}");
+    let table = String::from_utf8_lossy(&out.stderr);
+    assert!(table.contains("| `hl-model` | (its own) | 1 |") && table.contains("seed   2:"), "{table}");
+    assert!(dir.join("sweep/seed-1/summary.json").exists() && dir.join("sweep/seed-2/map.png").exists());
+    let out = run(&["run", "--seeds", "3-1"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--seeds 3-1"));
 }
 
 #[test]
@@ -307,7 +347,7 @@ fn a_team_of_robot_processes_copes_with_lost_beliefs_and_a_robot_killed_and_rest
     // (The HL sensor model: this is about processes and faults, and keeps the run short.)
     // robot2 killed at 10 s and started again at 20 s: the others go on, it rejoins with the team's evidence,
     // and the team declares the target's cell.
-    let (ok, text) = hri(&[
+    let (code, text) = hri_status(&[
         "team",
         "--analysis",
         "hl-model",
@@ -328,7 +368,9 @@ fn a_team_of_robot_processes_copes_with_lost_beliefs_and_a_robot_killed_and_rest
         "--out",
         &out,
     ]);
-    assert!(ok, "{text}");
+    // A declaration: found (0), or its cell declared at its centre a little over 0.5 m away (4, a wrong
+    // place by the run's measure: the HL sensor model declares cell centres); the summary says which cell.
+    assert!(matches!(code, Some(0 | 4)), "{text}");
     let killed = text.find("killed (robot2)").unwrap_or_else(|| panic!("{text}"));
     let restarted = text.find("restarted (robot2)").unwrap_or_else(|| panic!("{text}"));
     let rejoined =

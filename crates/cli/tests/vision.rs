@@ -184,11 +184,18 @@ fn keypoints_of_graf1_match_graf3_through_its_homography() {
         &s(samples.join("H1to3p.xml")),
         "--out",
         &png,
-        "--json",
+        "--save",
         &json,
     ]);
     assert!(ok && text.contains("500 keypoints") && text.contains("matching precision"), "{text}");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    // With --json, stdout is that object and nothing else.
+    let out = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .args(["vision", "keypoints", &s(samples.join("graf1.png")), "--out", &png, "--json"])
+        .output()
+        .unwrap();
+    let alone: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(alone["keypoints"].as_array().unwrap().len(), 500);
     assert!(v["precision"].as_f64().unwrap() > 0.45, "{}", v["precision"]);
     assert_eq!(v["keypoints"].as_array().unwrap().len(), v["descriptors"].as_array().unwrap().len());
     assert!(dir.join("kp.png").exists());
@@ -207,9 +214,11 @@ fn keypoints_of_graf1_match_graf3_through_its_homography() {
 #[test]
 fn the_motion_check_learns_the_moving_object_and_recognises_it_later() {
     let world = concat!(env!("CARGO_MANIFEST_DIR"), "/../../worlds/office.yaml");
-    let (ok, text) = hri(&["vision", "motion-check", "--world", world]);
+    // The built-in office by default, a world file with --world.
+    let (ok, text) = hri(&["vision", "motion-check"]);
     assert!(ok && text.contains("objects learned: 1") && text.trim_end().ends_with("passed"), "{text}");
     let (ok, text) = hri(&["vision", "motion-check", "--world", world, "--json"]);
+    assert_eq!(text.lines().count(), 1, "one line: {text}");
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert!(ok && v["learned_iou"].as_f64().unwrap() >= 0.5, "{text}");
     let (ok, text) = hri(&["vision", "motion-check", "--world", world, "--room", "attic"]);
