@@ -132,7 +132,7 @@ pub struct RunArgs {
     pub json: bool,
     /// Run once per seed (`1-12`, `1,4,7` or both) and print the sweep's table: found, declared cell,
     /// median / mean / range of the virtual seconds to the declaration. One line per run, no event lines.
-    #[arg(long, value_name = "LIST", conflicts_with_all = ["processes", "human"])]
+    #[arg(long, value_name = "LIST", conflicts_with_all = ["processes", "human", "bus", "realtime"])]
     pub seeds: Option<String>,
 }
 
@@ -417,11 +417,12 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
             found_secs.push(r.seconds);
         }
         say(format_args!(
-            "seed {seed:>3}: {} at {:.1} virtual s, {:.1} m driven, {} questions ({})",
+            "seed {seed:>3}: {} at {:.1} virtual s, {:.1} m driven, {} question{} ({})",
             verdict.headline(r),
             r.seconds,
             r.distance_m,
             r.questions.len(),
+            if r.questions.len() == 1 { "" } else { "s" },
             dir.display()
         ));
         rows.push(summary);
