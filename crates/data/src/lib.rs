@@ -3,7 +3,7 @@
 //! The tests, benchmarks and evaluations read real files: `.pomdp` models and SARSOP's policies, ROS maps,
 //! photographs and video frames. One function decides where they are, [`root`]:
 //! - the folder named by the environment variable `HRI_DATA` ([`ENV`]) when it is set, for example the full
-//!   corpus beside a checkout (`HRI_DATA=../shared`);
+//!   corpus beside a checkout (the project's `shared` folder: `HRI_DATA=<that folder>`);
 //! - otherwise the repository's own `testdata/` ([`TESTDATA`]), the small set a fresh clone carries (each
 //!   folder with a `SOURCES.md`: origin and licence).
 //!
@@ -37,7 +37,7 @@ pub enum Error {
         if *from_env {
             "point HRI_DATA at a folder that holds it (the full corpus has pomdp-models/, maps/, vision-data/), or unset it"
         } else {
-            "a full clone of the repository has it; for the full corpus set HRI_DATA (for example HRI_DATA=../shared)"
+            "a full clone of the repository has it; for the full corpus set HRI_DATA to its folder"
         }
     )]
     Missing {

@@ -1,6 +1,6 @@
 //! 3 vs 2 Keepaway ([`Keepaway`]): three keepers try to keep the ball from two takers in a 20 m x 20 m
 //! square, after the RoboCup keepaway benchmark (Stone, Sutton and Kuhlmann 2005) and the reference
-//! server's referee and physics (constants in `../shared/reference/ARL.md`).
+//! server's referee and physics (constants in the project's reference notes, `ARL.md`).
 //!
 //! - **Cycles** of 100 ms. Ball: velocity decays by 0.94 per cycle, speed at most 3 m/cycle, noise 0.05 of
 //!   its speed per component. Players: dash acceleration up to 0.006 x 100, speed at most 1.05 m/cycle,

@@ -16,7 +16,7 @@ fn rocksample_4_4_is_the_file() {
 
 /// The 19 MB file is in the full corpus only (not in testdata/).
 #[test]
-#[ignore = "reads the full corpus's RockSample_7_8.pomdp: HRI_DATA=../shared cargo test -p hri-pomdp --test problems -- --ignored"]
+#[ignore = "reads the full corpus's RockSample_7_8.pomdp: HRI_DATA=<the corpus folder> cargo test -p hri-pomdp --test problems -- --ignored"]
 fn rocksample_7_8_is_the_file() {
     instance_is_the_file(RockSample::rs_7_8(), "RockSample_7_8.pomdp");
 }

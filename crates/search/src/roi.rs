@@ -3,7 +3,7 @@
 //! [`OperatorModels`] say what each visual operator costs (its run time) and tells (a confusion matrix from
 //! the ROI's true content to the operator's outcome). The vision crate fills them from learned data; until
 //! then they load from a JSON file, and [`OperatorModels::default`] takes the costs measured for the
-//! reference implementations on this machine kind (`../shared/reference/VISION.md`: colour histogram
+//! reference implementations on this machine kind (the project's reference notes, `VISION.md`: colour histogram
 //! ~1–2 ms, SIFT-500 12–19 ms, Felzenszwalb segmentation 40–60 ms); its confusion matrices are illustrative
 //! until the vision engine measures them.
 //!

@@ -1,4 +1,4 @@
-//! Reading frames and the datasets of `../shared/vision-data`: any RGB image ([`Frame::read`]) and the
+//! Reading frames and the datasets of the corpus's `vision-data` (or `testdata/vision-data`): any RGB image ([`Frame::read`]) and the
 //! MLS colour-chart tiles with their label maps ([`MlsDataset::read`]).
 
 use std::path::{Path, PathBuf};

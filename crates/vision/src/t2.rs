@@ -47,7 +47,7 @@ pub struct T2 {
 }
 
 impl T2 {
-    /// The protocol as VISION.md gives it, on the shared data folder `shared` (`../shared` from the repo).
+    /// The protocol as VISION.md gives it, on the data root `shared` (the corpus, or `testdata/`).
     pub fn standard(shared: &std::path::Path) -> Self {
         let samples = shared.join("vision-data/opencv-samples");
         let vt = |i: u32| samples.join(format!("vtest_frames/frame_{i:04}.jpg"));
