@@ -130,14 +130,18 @@ pub struct RunArgs {
     /// on stdout and nothing else there: the event and status lines go to stderr.
     #[arg(long)]
     pub json: bool,
-    /// Run once per seed (`1-12`, `1,4,7` or both) and print the sweep's table: found, declared cell,
-    /// median / mean / range of the virtual seconds to the declaration. One line per run, no event lines.
-    #[arg(long, value_name = "LIST", conflicts_with_all = ["processes", "human", "bus", "realtime"])]
+    /// Run once per seed (`1-12`, `1,4,7` or both) and print the sweep's table: found, declared cell, median
+    /// and mean of the virtual seconds each run took (to its declaration, or to the time limit) and their
+    /// range over the runs that found the target. One line per run, no event lines. The exit status is the
+    /// worst run's: 4 if any declared a wrong place, else 3 if any did not find the target, else 0.
+    #[arg(long, value_name = "LIST", conflicts_with_all = ["processes", "human", "bus", "realtime", "seed"])]
     pub seeds: Option<String>,
 }
 
 /// How a run ended, and the exit status `hri run` gives it: 0 found, 3 not found (time limit or gave up),
-/// 4 a wrong place declared. (1 is an error, 2 a bad command line.)
+/// 4 a place declared more than `FOUND_RADIUS_M` from the target (`summary.json`'s `correct` says whether it
+/// was still the target's scene cell). (1 is an error, 2 a bad command line.) A sweep's status is its worst
+/// run's, in the order of the variants: found, then not found, then a wrong place.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Verdict {
     /// The declared point is within `FOUND_RADIUS_M` of the target.
@@ -169,14 +173,18 @@ impl Verdict {
 
     /// The run's headline: `FOUND (declared 0.12 m from the target, its cell)`, ...
     fn headline(self, r: &hri_runtime::mission::MissionReport) -> String {
-        let error =
-            r.declared_point.map_or(String::new(), |(_, e)| format!("declared {e:.2} m from the target"));
+        let error = r
+            .declared_point
+            .map_or("declared".to_string(), |(_, e)| format!("declared {e:.2} m from the target"));
         match self {
             Verdict::Found => format!(
                 "FOUND ({error}, {} cell)",
                 if r.correct == Some(true) { "its" } else { "a neighbouring" }
             ),
-            Verdict::WrongPlace => format!("WRONG PLACE DECLARED ({error})"),
+            Verdict::WrongPlace => format!(
+                "WRONG PLACE DECLARED ({error}, {})",
+                if r.correct == Some(true) { "in its scene cell" } else { "another cell" }
+            ),
             Verdict::NotFound => format!("NOT FOUND ({})", r.reason),
         }
     }
@@ -1208,6 +1216,12 @@ fn robot_at(spec: &str, flag: &str, robots: usize) -> Result<(String, f64)> {
 /// `hri team`: a team of robot processes (each its sim body, amcl, move_base, planner, detector or vision)
 /// and a world process (map server, the person), over DDS, with injected belief loss and process faults.
 pub fn team(args: &TeamArgs) -> Result<Verdict> {
+    STATUS_TO_STDERR.store(args.run.json, std::sync::atomic::Ordering::Relaxed);
+    if args.run.seeds.is_some() {
+        bail!(
+            "--seeds: `hri team` runs one team; sweep with scripts/team-table, or `hri run --seeds` in process"
+        );
+    }
     let mut run = RunArgs { bus: BusKind::Ros2, processes: true, ..args.run.clone() };
     if run.realtime.is_none() {
         run.realtime = Some(1.0);

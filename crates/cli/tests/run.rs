@@ -74,12 +74,14 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("NOT FOUND"));
     // --json: the summary object and nothing else on stdout; the event lines on stderr.
     let out = run(&["run", "--seed", "2", "--json", "--out", "json"]);
+    assert_eq!(out.status.code(), Some(0));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["found"], true);
     assert_eq!(v["world"], "the built-in office");
     assert!(String::from_utf8_lossy(&out.stderr).contains("vs_planner"));
     // A sweep over seeds prints its table row; --json gives it as one object.
     let out = run(&["run", "--seeds", "1-2", "--analysis", "hl-model", "--out", "sweep", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "both runs find the target");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!((v["runs"].as_u64(), v["seeds"][1].as_u64()), (Some(2), Some(2)), "{v}");
     let table = String::from_utf8_lossy(&out.stderr);
@@ -87,6 +89,9 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     assert!(dir.join("sweep/seed-1/summary.json").exists() && dir.join("sweep/seed-2/map.png").exists());
     let out = run(&["run", "--seeds", "3-1"]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--seeds 3-1"));
+    let out = run(&["team", "--robots", "2", "--seeds", "1-2"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("scripts/team-table"));
 }
 
 #[test]
@@ -325,24 +330,19 @@ fn every_node_in_its_own_process_over_dds_finds_the_target() {
 fn a_team_of_robot_processes_copes_with_lost_beliefs_and_a_robot_killed_and_restarted() {
     let dir = tempdir("team");
     let out = dir.display().to_string();
-    let (ok, text) = hri(&[
-        "team",
-        "--analysis",
-        "hl-model",
-        "--robots",
-        "3",
-        "--loss",
-        "0.3",
-        "--seed",
-        "3",
-        "--realtime",
-        "4",
-        "--domain",
-        "31",
-        "--out",
-        &out,
-    ]);
-    assert!(ok && text.contains("team of 3 robots, belief loss 30%") && text.contains("FOUND"), "{text}");
+    // With --json: the summary alone on stdout, every other line on stderr.
+    let run = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(["team", "--analysis", "hl-model", "--robots", "3", "--loss", "0.3", "--seed", "3"])
+        .args(["--realtime", "4", "--domain", "31", "--out", &out, "--json"])
+        .output()
+        .unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&run.stdout), String::from_utf8_lossy(&run.stderr));
+    assert_eq!(run.status.code(), Some(0), "{text}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&run.stdout).unwrap_or_else(|e| panic!("{e}: {text}"));
+    assert_eq!(summary["found"], true, "{summary}");
+    assert!(text.contains("team of 3 robots, belief loss 30%") && text.contains("FOUND"), "{text}");
     assert!(text.contains("4 node processes") && !text.contains("did not stop"), "{text}");
     // (The HL sensor model: this is about processes and faults, and keeps the run short.)
     // robot2 killed at 10 s and started again at 20 s: the others go on, it rejoins with the team's evidence,
