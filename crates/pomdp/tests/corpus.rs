@@ -42,9 +42,7 @@ fn every_model_parses_with_the_sizes_of_sources_md() {
     for src in &sources {
         // testdata/ leaves out the 19 MB RockSample_7_8 file: the generated model stands for it there (the
         // generator is checked against the file by `hri pomdp bench` and, with the corpus, by `problems.rs`).
-        let model = if src.file == "RockSample_7_8.pomdp"
-            && hri_data::path("pomdp-models/RockSample_7_8.pomdp").is_err()
-        {
+        let model = if src.file == "RockSample_7_8.pomdp" && hri_data::is_testdata() {
             hri_pomdp::problems::RockSample::rs_7_8().to_pomdp().unwrap()
         } else {
             Pomdp::from_path(common::model_path(&src.file)).unwrap_or_else(|e| panic!("{}: {e}", src.file))

@@ -236,6 +236,8 @@ fn what_the_reference_parsers_refuse_is_refused_with_a_hint() {
         ("discount: 0.9\nvalues: reward\x0c\n", 2, 15, &["character", "outside `#` comments"]),
         (&full("T: x : a : b 0.5x\n"), 6, 14, &["malformed number `0.5x`", "space"]),
         (&full("R: x : a : * : * 1e999\n"), 6, 18, &["1e999", "too large"]),
+        (&full("T: x : a : b 1.2.3\n"), 6, 14, &["malformed number `1.2.3`", "put a space"]),
+        ("discount: 0.9\nvalues: reward\nstates:\nactions: 2\n", 4, 1, &["`states:` is empty"]),
     ];
     for (src, line, column, words) in cases {
         let err = parse(src).expect_err(src);

@@ -23,8 +23,8 @@ pub(crate) enum Tok<'a> {
     /// A number run into letters or dots (`5x`, `1.2.3`), one that starts with a dot (`.5`), or one too large
     /// for a 64-bit float (`1e999`).
     BadNumber(&'a str),
-    /// A character the format does not use (outside comments: anything but letters, digits, `_`, `-`, `+`,
-    /// `*`, `:`, `.`, `#`, space, tab, carriage return and newline).
+    /// A character no token starts with (outside comments: anything but a letter, a digit, `-`, `+`, `*`,
+    /// `:`, `#`, space, tab, carriage return and newline; a `.` only inside a number).
     Illegal(char),
     Eof,
 }
@@ -101,12 +101,13 @@ impl<'a> Lexer<'a> {
             Tok::BadNumber(w) if w.starts_with('.') => Some(format!(
                 "write `0{w}`: numbers start with a digit in this format (pomdp-solve and SARSOP refuse `{w}` too)"
             )),
-            Tok::BadNumber(w) if w.bytes().all(|c| c.is_ascii_digit() || b".eE+-".contains(&c)) => {
+            Tok::BadNumber(w) if w.parse::<f64>().is_ok_and(f64::is_infinite) => {
                 Some("the number is too large for a 64-bit float".into())
             }
             Tok::BadNumber(_) => Some("put a space between a number and what follows it".into()),
             Tok::Illegal(_) => Some(
-                "outside `#` comments the format uses only letters, digits, `_ - + * : .`, spaces, tabs and newlines"
+                "outside `#` comments the format has only names (a letter, then letters, digits, `_` or `-`), \
+                 numbers, `*`, `:`, `+`, `-`, spaces, tabs and newlines"
                     .into(),
             ),
             _ => None,

@@ -1,14 +1,19 @@
 //! Reader and writer of Cassandra's `.pomdp` format (the input format of pomdp-solve, APPL/SARSOP, ZMDP).
 //!
-//! The reader takes the whole format:
-//! - preamble, in any order: `discount:`, `values: reward|cost`, `states:` / `actions:` / `observations:`
-//!   as a count or a list of names;
-//! - `start:` as a probability vector, `uniform`, a state name, or `start include:` / `start exclude:` a list
-//!   of states (uniform over them); uniform when absent;
+//! The reader takes the format as pomdp-solve's parser does (SARSOP's has the same grammar), in the order
+//! `preamble start? (T | O | R)*`:
+//! - the preamble, in any order: `discount:` and `values: reward|cost` (both required, as there),
+//!   `states:` / `actions:` / `observations:` as a count or a list of names (the format's 16 keywords are not
+//!   names);
+//! - `start:` as a probability vector, `uniform` or a state name, or `start include:` / `start exclude:` a
+//!   list of states (uniform over them); uniform when absent;
 //! - `T:`, `O:` and `R:` in all their forms: single entries, rows and whole matrices, `*` wildcards,
-//!   `identity` and `uniform` keywords, `reset` rows (the row is the start belief), states, actions and
+//!   `uniform` and (for T matrices) `identity`, `reset` rows (T) (the row is the start belief), states, actions and
 //!   observations by name or index;
-//! - comments (`#` to end of line) and any whitespace layout;
+//! - comments (`#` to end of line), spaces, tabs and newlines anywhere between tokens, none needed between
+//!   tokens that the scanner tells apart (`R:*:*:*:*-1`); signs are tokens of their own (`- 5`);
+//! - row sums within [`ParseOptions::tolerance`] of 1 as they are, within
+//!   [`ParseOptions::renormalise_within`] (pomdp-solve's and SARSOP's 1e-5) renormalised with a warning;
 //! - rewards that depend on the next state and the observation, reduced to the expected `R(s,a)`.
 //!
 //! Later entries override earlier ones, as the format specifies. Errors name the file, line and column,
@@ -474,10 +479,15 @@ impl<'a> Parser<'a> {
                 Decl { n, names: None, lookup: HashMap::new() }
             }
             Tok::Word(w) if RESERVED.contains(&w) => {
+                let hint = if self.at_statement() {
+                    format!("`{}:` is empty", which.word())
+                } else {
+                    format!("`{w}` is a keyword of the format and cannot be a name")
+                };
                 return self.err_hint(
                     &first,
                     format!("a number of {} or a list of names", which.word()),
-                    format!("`{w}` is a keyword of the format and cannot be a name"),
+                    hint,
                 );
             }
             Tok::Word(_) => {
@@ -1045,7 +1055,7 @@ impl<'a> Parser<'a> {
         let mut warnings = crate::check::Collector::default();
 
         // The start belief.
-        let start_dense: Vec<f64> = match self.start.as_ref().map(|(s, _)| s) {
+        let mut start_dense: Vec<f64> = match self.start.as_ref().map(|(s, _)| s) {
             None | Some(Start::Uniform) => vec![1.0 / ns as f64; ns],
             Some(Start::Vector(v)) => v.clone(),
             Some(Start::Include(list)) => {
@@ -1098,6 +1108,11 @@ impl<'a> Parser<'a> {
         } else {
             Belief::from_unnormalized(ns, pairs).unwrap_or_else(|| Belief::uniform(ns))
         };
+        // `reset` rows take the start belief as the model has it: normalised, so that one start vector a
+        // little off does not make every reset row a renormalised row of its own.
+        if start_verdict != SumVerdict::Refuse {
+            normalise(&mut start_dense);
+        }
 
         // Resolve the tables; rows whose sums are off by more than the tolerance but within
         // `renormalise_within` are renormalised, with a warning naming them.
