@@ -184,6 +184,9 @@ pub struct WorldFile {
 /// How the built-in office's world file is named in messages (its map paths are relative to it).
 pub const OFFICE_PATH: &str = "<built-in>/worlds/office.yaml";
 
+/// The first component of the built-in files' paths.
+const BUILT_IN: &str = "<built-in>";
+
 /// The built-in office's files, compiled in: the path each has under the repository root, and its bytes.
 const OFFICE_FILES: [(&str, &[u8]); 4] = [
     ("worlds/office.yaml", include_bytes!("../../../worlds/office.yaml")),
@@ -205,10 +208,20 @@ fn builtin_file(path: &Path) -> Result<Vec<u8>> {
             _ => {}
         }
     }
-    let rel: PathBuf = parts.iter().skip(1).collect();
-    OFFICE_FILES.iter().find(|(p, _)| Path::new(p) == rel).map(|(_, bytes)| bytes.to_vec()).ok_or_else(|| {
-        Error::Io { path: path.into(), source: std::io::Error::from(std::io::ErrorKind::NotFound) }
-    })
+    let not_found =
+        || Error::Io { path: path.into(), source: std::io::Error::from(std::io::ErrorKind::NotFound) };
+    // Only paths under `<built-in>` name built-in files (a `..` that leaves it names none).
+    match parts.split_first() {
+        Some((root, rel)) if Path::new(root) == Path::new(BUILT_IN) => {
+            let rel: PathBuf = rel.iter().collect();
+            OFFICE_FILES
+                .iter()
+                .find(|(p, _)| Path::new(p) == rel)
+                .map(|(_, b)| b.to_vec())
+                .ok_or_else(not_found)
+        }
+        _ => Err(not_found()),
+    }
 }
 
 impl WorldFile {
@@ -365,16 +378,22 @@ impl World {
         read: &dyn Fn(&Path) -> Result<Vec<u8>>,
     ) -> Result<World> {
         let dir = path.parent().unwrap_or(Path::new("."));
+        let text_of = |path: &Path| -> Result<String> {
+            String::from_utf8(read(path)?).map_err(|e| Error::Io {
+                path: path.into(),
+                source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
+            })
+        };
         let map = {
             let yaml = dir.join(&file.map);
-            let text = String::from_utf8_lossy(&read(&yaml)?).into_owned();
+            let text = text_of(&yaml)?;
             let meta = hri_nav::map_file::parse_metadata(&text, &yaml)?;
             let image = meta.image_path(&yaml);
             hri_nav::map_file::grid_from_image(&meta, &read(&image)?, &image)?
         };
         let layout = {
             let path = dir.join(&file.layout);
-            MapLayout::parse(&String::from_utf8_lossy(&read(&path)?), &path)?
+            MapLayout::parse(&text_of(&path)?, &path)?
         };
         layout.check(&map)?;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x0ff1ce);
