@@ -427,10 +427,10 @@ fn colors_illum(args: &IllumArgs) -> Result<()> {
 }
 
 fn learn_objects(args: &LearnObjectsArgs) -> Result<()> {
-    let data = args
-        .dataset
-        .clone()
-        .unwrap_or_else(|| crate::data::root(args.data.as_deref()).join("vision-data/caltech101-10"));
+    let data = match &args.dataset {
+        Some(d) => d.clone(),
+        None => crate::data::vision_root(args.data.as_deref())?.join("vision-data/caltech101-10"),
+    };
     let splits: Vec<&str> = args.split.split(',').map(str::trim).collect();
     let images: Vec<_> = hri_vision::objects::read_labels(&data)?
         .into_iter()
@@ -542,7 +542,7 @@ fn recognize(args: &RecognizeArgs) -> Result<()> {
 
 fn operators(args: &OperatorsArgs) -> Result<()> {
     use hri_search::{DecisionRewards, Operator, OperatorModels, RoiPolicy};
-    let mut config = hri_vision::t1::T1::standard(&crate::data::root(args.data.as_deref()));
+    let mut config = hri_vision::t1::T1::standard(&crate::data::vision_root(args.data.as_deref())?);
     if let Some(d) = &args.dataset {
         config.data = d.clone();
     }
@@ -830,7 +830,7 @@ fn track(args: &TrackArgs) -> Result<()> {
 }
 
 fn eval_t1(args: &T1Args) -> Result<()> {
-    let mut config = hri_vision::t1::T1::standard(&crate::data::root(args.data.as_deref()));
+    let mut config = hri_vision::t1::T1::standard(&crate::data::vision_root(args.data.as_deref())?);
     if let Some(d) = &args.dataset {
         config.data = d.clone();
     }
@@ -863,7 +863,7 @@ fn eval_t1(args: &T1Args) -> Result<()> {
 }
 
 fn eval_t2(args: &T2Args) -> Result<()> {
-    let mut config = T2::standard(&crate::data::root(args.data.as_deref()));
+    let mut config = T2::standard(&crate::data::vision_root(args.data.as_deref())?);
     if let Some(d) = &args.dataset {
         config.data = d.clone();
     }
@@ -925,7 +925,8 @@ fn eval_t2(args: &T2Args) -> Result<()> {
 }
 
 fn eval_t3(args: &T3Args) -> Result<()> {
-    let config = hri_vision::t3::T3::standard(&crate::data::root(args.data.as_deref()), &args.reference);
+    let config =
+        hri_vision::t3::T3::standard(&crate::data::vision_root(args.data.as_deref())?, &args.reference);
     println!(
         "T3: parity with OpenCV from {}, clusters on {} ...",
         config.reference.display(),

@@ -104,6 +104,10 @@ fn tracking_vtest_frames_finds_moving_clusters_and_t2_writes_its_summary() {
     // Without the reference, t3 says what to run.
     let (ok, text) = hri(&["vision", "eval", "t3", "--reference", &dir.join("none").display().to_string()]);
     assert!(!ok && text.contains("scripts/vision-reference"), "{text}");
+    // --data is the data root: a dataset folder there is refused with what to pass instead.
+    let mls = data("vision-data/mls-colorchecker-illum").display().to_string();
+    let (ok, text) = hri(&["vision", "eval", "t2", "--data", &mls, "--out", &t2]);
+    assert!(!ok && text.contains("that is a dataset folder") && text.contains("--dataset"), "{text}");
     // A bad matching parameter is refused by name before any work.
     let (ok, text) = hri(&["vision", "eval", "t2", "--brightness-weight=-1", "--out", &t2]);
     assert!(!ok && text.contains("brightness_weight"), "{text}");

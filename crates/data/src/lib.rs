@@ -50,7 +50,9 @@ pub enum Error {
     },
 }
 
-/// The data folder: `HRI_DATA` when set and not empty, else the repository's `testdata/`.
+/// The data folder: `HRI_DATA` when set and not empty, else the repository's `testdata/`. A relative
+/// `HRI_DATA` is taken from the current folder, which for `cargo test` is each crate's folder: give an
+/// absolute path (`HRI_DATA=/path/to/corpus`).
 pub fn root() -> PathBuf {
     match std::env::var_os(ENV) {
         Some(dir) if !dir.is_empty() => PathBuf::from(dir),
