@@ -127,14 +127,27 @@ pub fn parse_metadata(text: &str, path: &Path) -> Result<MapMetadata> {
 
 /// Reads a map: the YAML at `yaml_path` and the image it names.
 pub fn read_map(yaml_path: impl AsRef<Path>) -> Result<OccupancyGrid> {
-    let yaml_path = yaml_path.as_ref();
-    let text =
-        std::fs::read_to_string(yaml_path).map_err(|source| Error::Io { path: yaml_path.into(), source })?;
+    read_map_with(yaml_path.as_ref(), &|p: &Path| std::fs::read(p))
+}
+
+/// [`read_map`] with the files read by `read` instead of the file system (files compiled into a program,
+/// an archive, ...).
+pub fn read_map_with(
+    yaml_path: &Path,
+    read: &dyn Fn(&Path) -> std::io::Result<Vec<u8>>,
+) -> Result<OccupancyGrid> {
+    let text = read_text(yaml_path, read)?;
     let meta = parse_metadata(&text, yaml_path)?;
     let image_path = meta.image_path(yaml_path);
-    let bytes =
-        std::fs::read(&image_path).map_err(|source| Error::Io { path: image_path.clone(), source })?;
+    let bytes = read(&image_path).map_err(|source| Error::Io { path: image_path.clone(), source })?;
     grid_from_image(&meta, &bytes, &image_path)
+}
+
+/// A text file read by `read`; not UTF-8 is an I/O error naming the file, as `std::fs::read_to_string` gives.
+pub(crate) fn read_text(path: &Path, read: &dyn Fn(&Path) -> std::io::Result<Vec<u8>>) -> Result<String> {
+    let io = |source| Error::Io { path: path.into(), source };
+    String::from_utf8(read(path).map_err(io)?)
+        .map_err(|e| io(std::io::Error::new(std::io::ErrorKind::InvalidData, e)))
 }
 
 /// Decodes a map image (PGM or PNG bytes) with the reading rules of `meta`.

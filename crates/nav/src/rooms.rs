@@ -101,9 +101,12 @@ impl MapLayout {
 
     /// Reads a layout file.
     pub fn read(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.into(), source })?;
-        Self::parse(&text, path)
+        Self::read_with(path.as_ref(), &|p: &Path| std::fs::read(p))
+    }
+
+    /// [`MapLayout::read`] with the file read by `read` instead of the file system.
+    pub fn read_with(path: &Path, read: &dyn Fn(&Path) -> std::io::Result<Vec<u8>>) -> Result<Self> {
+        Self::parse(&crate::map_file::read_text(path, read)?, path)
     }
 
     /// Writes a layout file.

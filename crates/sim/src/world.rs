@@ -196,7 +196,7 @@ const OFFICE_FILES: [(&str, &[u8]); 4] = [
 ];
 
 /// A file of the built-in office, by its path under `<built-in>/` (`..` steps folded).
-fn builtin_file(path: &Path) -> Result<Vec<u8>> {
+fn builtin_file(path: &Path) -> std::io::Result<Vec<u8>> {
     use std::path::Component;
     let mut parts: Vec<&std::ffi::OsStr> = Vec::new();
     for c in path.components() {
@@ -208,8 +208,7 @@ fn builtin_file(path: &Path) -> Result<Vec<u8>> {
             _ => {}
         }
     }
-    let not_found =
-        || Error::Io { path: path.into(), source: std::io::Error::from(std::io::ErrorKind::NotFound) };
+    let not_found = || std::io::Error::from(std::io::ErrorKind::NotFound);
     // Only paths under `<built-in>` name built-in files (a `..` that leaves it names none).
     match parts.split_first() {
         Some((root, rel)) if Path::new(root) == Path::new(BUILT_IN) => {
@@ -365,9 +364,7 @@ impl World {
     /// Builds the world of a parsed file; `path` is where it came from (paths are relative to it; errors
     /// name it).
     pub fn build(file: &WorldFile, path: &Path, seed: u64) -> Result<World> {
-        World::build_from(file, path, seed, &|p: &Path| {
-            std::fs::read(p).map_err(|source| Error::Io { path: p.into(), source })
-        })
+        World::build_from(file, path, seed, &|p: &Path| std::fs::read(p))
     }
 
     /// [`World::build`] with the files the world names (map, image, layout) read by `read`.
@@ -375,26 +372,11 @@ impl World {
         file: &WorldFile,
         path: &Path,
         seed: u64,
-        read: &dyn Fn(&Path) -> Result<Vec<u8>>,
+        read: &dyn Fn(&Path) -> std::io::Result<Vec<u8>>,
     ) -> Result<World> {
         let dir = path.parent().unwrap_or(Path::new("."));
-        let text_of = |path: &Path| -> Result<String> {
-            String::from_utf8(read(path)?).map_err(|e| Error::Io {
-                path: path.into(),
-                source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
-            })
-        };
-        let map = {
-            let yaml = dir.join(&file.map);
-            let text = text_of(&yaml)?;
-            let meta = hri_nav::map_file::parse_metadata(&text, &yaml)?;
-            let image = meta.image_path(&yaml);
-            hri_nav::map_file::grid_from_image(&meta, &read(&image)?, &image)?
-        };
-        let layout = {
-            let path = dir.join(&file.layout);
-            MapLayout::parse(&text_of(&path)?, &path)?
-        };
+        let map = hri_nav::map_file::read_map_with(&dir.join(&file.map), read)?;
+        let layout = MapLayout::read_with(&dir.join(&file.layout), read)?;
         layout.check(&map)?;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x0ff1ce);
         let mut used_rooms: Vec<String> = Vec::new();
