@@ -273,11 +273,7 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     if args.processes {
         return run_processes(args);
     }
-    let world = load_world(&args.world)?;
-    let mut params = params_for(&args.world, args.max_seconds, args.realtime, &world);
-    params.planner.declare_at = args.declare_at;
-    params.check().context("--robots, --declare-at, --max-seconds, --target-moves-per-hour")?;
-    let params = with_hl_sensor(&args.world, params, &world)?;
+    let (world, params) = mission_setup(args)?;
     let target_room = world.target_room(0.0).unwrap_or("?").to_string();
     say(format_args!(
         "world {} (seed {}): looking for the {} (it is in {target_room}); {} doors scheduled; {} answers",
@@ -345,6 +341,17 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     Ok(verdict)
 }
 
+/// The world and the checked mission parameters of an in-process run, the HL sensor measured (or read)
+/// as the run would.
+fn mission_setup(args: &RunArgs) -> Result<(World, MissionParams)> {
+    let world = load_world(&args.world)?;
+    let mut params = params_for(&args.world, args.max_seconds, args.realtime, &world);
+    params.planner.declare_at = args.declare_at;
+    params.check().context("--robots, --declare-at, --max-seconds, --target-moves-per-hour")?;
+    let params = with_hl_sensor(&args.world, params, &world)?;
+    Ok((world, params))
+}
+
 /// With `--json`, the one object on stdout.
 fn print_json(args: &RunArgs, value: &serde_json::Value) -> Result<()> {
     if args.json {
@@ -403,11 +410,7 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         let mut one = args.clone();
         one.seeds = None;
         one.world.seed = seed;
-        let world = load_world(&one.world)?;
-        let mut params = params_for(&one.world, one.max_seconds, None, &world);
-        params.planner.declare_at = one.declare_at;
-        params.check().context("--robots, --declare-at, --max-seconds, --target-moves-per-hour")?;
-        let params = with_hl_sensor(&one.world, params, &world)?;
+        let (world, params) = mission_setup(&one)?;
         let dir = base.join(format!("seed-{seed}"));
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         one.out = Some(dir.clone());
