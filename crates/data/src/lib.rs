@@ -67,13 +67,13 @@ pub fn is_testdata() -> bool {
 
 /// `rel` under the data folder, if it is there (a file or a folder).
 pub fn path(rel: &str) -> Result<PathBuf, Error> {
-    let root = root();
+    find(root(), rel, !is_testdata())
+}
+
+/// `rel` under `root` if it is there; else what is missing, and where it was looked for.
+fn find(root: PathBuf, rel: &str, from_env: bool) -> Result<PathBuf, Error> {
     let p = root.join(rel);
-    if p.exists() {
-        Ok(p)
-    } else {
-        Err(Error::Missing { rel: rel.to_string(), root, from_env: !is_testdata() })
-    }
+    if p.exists() { Ok(p) } else { Err(Error::Missing { rel: rel.to_string(), root, from_env }) }
 }
 
 /// [`path`] for tests: a test that needs a file that is not there fails and says which and what to do,
@@ -87,12 +87,7 @@ pub fn test_file(rel: &str) -> PathBuf {
 /// another tool (pomdp-solve's example models), not part of the corpus. For tests: panics with what to do.
 #[allow(clippy::panic)] // For tests only: the failure message is the point.
 pub fn testdata_file(rel: &str) -> PathBuf {
-    let root = normalise(Path::new(TESTDATA));
-    let p = root.join(rel);
-    if !p.exists() {
-        panic!("{}", Error::Missing { rel: rel.to_string(), root, from_env: false });
-    }
-    p
+    find(normalise(Path::new(TESTDATA)), rel, false).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// `p` without `.` and `..` steps where they can be folded (`a/b/../c` is `a/c`), so that paths print

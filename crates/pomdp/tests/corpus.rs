@@ -185,14 +185,8 @@ fn pomdp_solve_examples_load_as_pomdp_solve_reads_them() {
         assert_eq!(renormalised, if name == "aloha-10max.POMDP" { 42 } else { 0 }, "{name}");
     }
     // The strict reading refuses aloha-10max, naming a row and its line.
-    let err = Pomdp::from_path(dir.join("aloha-10max.POMDP"))
-        .and_then(|_| {
-            hri_pomdp::format::read_pomdp_path(
-                &dir.join("aloha-10max.POMDP"),
-                &hri_pomdp::ParseOptions::strict(),
-            )
-        })
-        .unwrap_err()
-        .to_string();
+    let strict = hri_pomdp::ParseOptions::strict();
+    let err =
+        hri_pomdp::format::read_pomdp_path(&dir.join("aloha-10max.POMDP"), &strict).unwrap_err().to_string();
     assert!(err.contains("aloha-10max.POMDP:223:1") && err.contains("sums to 0.999996"), "{err}");
 }

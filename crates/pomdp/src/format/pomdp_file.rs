@@ -30,7 +30,7 @@ use crate::check::{Finding, FindingKind, ModelReport, Severity, Table, check_mod
 use crate::error::{Error, Location, ParseError, Result};
 use crate::format::lexer::{Lexer, Tok, Token};
 use crate::model::Pomdp;
-use crate::space::{Space, is_identifier};
+use crate::space::Space;
 use crate::sparse::SparseRows;
 
 /// Limits and tolerances of the reader.
@@ -447,12 +447,7 @@ impl<'a> Parser<'a> {
     fn declaration(&mut self, kw: Token<'a>, which: Which) -> Result<()> {
         self.in_preamble(&kw)?;
         self.expect_colon()?;
-        let already = match which {
-            Which::States => self.states.is_some(),
-            Which::Actions => self.actions.is_some(),
-            Which::Observations => self.observations.is_some(),
-        };
-        if already {
+        if self.decl(which).is_some() {
             return self.err_hint(
                 &kw,
                 "each of `states:`, `actions:`, `observations:` once",
@@ -510,14 +505,8 @@ impl<'a> Parser<'a> {
                             ),
                         );
                     }
+                    // The lexer makes a `Word` only of a valid name (a letter, then letters, digits, `_`, `-`).
                     let t = self.lx.next();
-                    if !is_identifier(w) {
-                        return self.err_hint(
-                            &t,
-                            format!("{} name", which.a()),
-                            "names start with a letter and hold letters, digits, `_` or `-`",
-                        );
-                    }
                     if lookup.insert(w.to_string(), names.len() as u32).is_some() {
                         return self.err_hint(
                             &t,
@@ -542,13 +531,17 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
-    fn n(&self, which: Which) -> usize {
-        let d = match which {
+    /// The declaration of states, actions or observations, once read.
+    fn decl(&self, which: Which) -> &Option<Decl> {
+        match which {
             Which::States => &self.states,
             Which::Actions => &self.actions,
             Which::Observations => &self.observations,
-        };
-        d.as_ref().map_or(0, |d| d.n)
+        }
+    }
+
+    fn n(&self, which: Which) -> usize {
+        self.decl(which).as_ref().map_or(0, |d| d.n)
     }
 
     fn ensure_tables(&mut self, t: &Token<'a>) -> Result<()> {
@@ -596,21 +589,14 @@ impl<'a> Parser<'a> {
                 format!("{} index below {n}", which.a()),
                 format!("{} {i} does not exist; indices start at 0", which.singular()),
             ),
-            Tok::Word(w) => {
-                let decl = match which {
-                    Which::States => &self.states,
-                    Which::Actions => &self.actions,
-                    Which::Observations => &self.observations,
-                };
-                match decl.as_ref().and_then(|d| d.lookup.get(w)) {
-                    Some(&i) => Ok(i),
-                    None => self.err_hint(
-                        &t,
-                        format!("{} (name, index or `*`)", which.a()),
-                        format!("no {} is named `{w}`", which.singular()),
-                    ),
-                }
-            }
+            Tok::Word(w) => match self.decl(which).as_ref().and_then(|d| d.lookup.get(w)) {
+                Some(&i) => Ok(i),
+                None => self.err_hint(
+                    &t,
+                    format!("{} (name, index or `*`)", which.a()),
+                    format!("no {} is named `{w}`", which.singular()),
+                ),
+            },
             Tok::Minus | Tok::Plus => {
                 self.err_hint(&t, format!("{} (name, index or `*`)", which.a()), "indices take no sign")
             }
@@ -986,12 +972,8 @@ impl<'a> Parser<'a> {
 
     /// A name for messages: the declared one, else the index.
     fn name_of(&self, which: Which, i: usize) -> String {
-        let decl = match which {
-            Which::States => &self.states,
-            Which::Actions => &self.actions,
-            Which::Observations => &self.observations,
-        };
-        decl.as_ref().and_then(|d| d.names.as_ref()).and_then(|n| n.get(i)).cloned().unwrap_or(i.to_string())
+        let names = self.decl(which).as_ref().and_then(|d| d.names.as_ref());
+        names.and_then(|n| n.get(i)).cloned().unwrap_or_else(|| i.to_string())
     }
 
     /// How a row whose sum is `sum` is taken: as it is, renormalised (with a warning), or refused.
@@ -1033,12 +1015,11 @@ impl<'a> Parser<'a> {
             }
         }
         // pomdp-solve and SARSOP refuse a file without `discount:` or `values:`.
-        for (missing, line) in [
-            (self.discount.is_none(), "discount: 0.95` (the discount factor"),
-            (!self.values, "values: reward` (or `values: cost`"),
+        for (missing, what, add) in [
+            (self.discount.is_none(), "discount", "`discount: 0.95` (the discount factor)"),
+            (!self.values, "values", "`values: reward` (or `values: cost`)"),
         ] {
             if missing {
-                let what = line.split(':').next().unwrap_or("");
                 return Err(Error::Parse(ParseError {
                     location: self.preamble_end.map_or_else(|| self.end_location(), |t| self.lx.location(&t)),
                     found: self.preamble_end.map_or_else(
@@ -1046,7 +1027,7 @@ impl<'a> Parser<'a> {
                         |t| format!("{} before any `{what}:`", t.describe()),
                     ),
                     expected: format!("a `{what}:` line in the preamble"),
-                    hint: Some(format!("add `{line}) at the top; pomdp-solve and SARSOP require it")),
+                    hint: Some(format!("add {add} at the top; pomdp-solve and SARSOP require it")),
                 }));
             }
         }
