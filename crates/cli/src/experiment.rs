@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
-use hri_pomdp::report::ExperimentOutput;
+use hri_report::ExperimentOutput;
 
 /// The flags of every experiment (DESIGN.md: `--out DIR [--seed K] [--quick]`).
 #[derive(Args, Debug)]

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
-use hri_pomdp::report::Row;
+use hri_report::Row;
 use plotters::coord::combinators::IntoLogRange;
 use plotters::prelude::*;
 

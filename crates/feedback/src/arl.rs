@@ -16,6 +16,7 @@
 //! them, in proportion to its performance. A kept policy acts on the current reward learner's values, which
 //! go on learning from every episode: a frozen copy of old values would play worse than they do now.
 
+use hri_report::argmax;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -88,11 +89,6 @@ pub(crate) fn normalise(v: &[f64]) -> Vec<f64> {
     let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
     let s = spread(v);
     if s > 1e-12 { v.iter().map(|x| (x - mean) / s).collect() } else { vec![0.0; v.len()] }
-}
-
-/// The first index of the largest value.
-pub(crate) fn argmax(v: &[f64]) -> usize {
-    (0..v.len()).fold(0, |b, a| if v[a] > v[b] { a } else { b })
 }
 
 /// The least weight either signal keeps: the revision stops there, so a signal written off can still

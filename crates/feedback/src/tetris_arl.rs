@@ -22,7 +22,7 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use crate::arl::{Merge, Method, argmax, kappa, normalise, spread};
+use crate::arl::{Merge, Method, kappa, normalise, spread};
 use crate::env::Env;
 use crate::error::{Result, param};
 use crate::learn::{FeedbackCounts, TileCoder};
@@ -31,6 +31,7 @@ use crate::teacher::{
     calibrated_delay,
 };
 use crate::tetris::{Afterstate, Tetris, dellacherie_features, dellacherie_score_of, render_placement};
+use hri_report::{argmax, softmax};
 
 /// Number of [`placement_features`].
 pub const PLACEMENT_FEATURES: usize = 8;
@@ -60,13 +61,6 @@ fn scaled_features(after: &Afterstate, d: &[f64; 6]) -> [f64; PLACEMENT_FEATURES
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn softmax(logits: &[f64]) -> Vec<f64> {
-    let top = logits.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let e: Vec<f64> = logits.iter().map(|l| (l - top).exp()).collect();
-    let z: f64 = e.iter().sum();
-    e.iter().map(|x| x / z).collect()
 }
 
 /// Parameters of the policy-gradient learner.
@@ -418,7 +412,7 @@ pub fn train_tetris_with(
                     (q.iter().zip(&ph).map(|(a, p)| a + p.max(1e-12).ln()).collect(), 1.0)
                 }
             };
-            let probs = softmax(&logits);
+            let probs = softmax(&logits, 1.0);
             let u = rng.random::<f64>();
             let mut acc = 0.0;
             let mut i = probs.len() - 1;

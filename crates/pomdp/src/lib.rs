@@ -57,18 +57,17 @@ pub mod generative;
 pub mod model;
 pub mod policy;
 pub mod problems;
-pub mod report;
 pub mod simulation;
 pub mod solvers;
 pub mod space;
 pub mod sparse;
-pub mod stats;
 
 pub use belief::{Belief, Branch, DiscreteUpdater, ParticleBelief, ParticleUpdater, Propagator, Updater};
 pub use check::{Finding, FindingKind, MAX_FINDINGS, ModelReport, Severity, check_model, check_model_with};
 pub use error::{Error, Location, ParseError, Result};
 pub use format::{Loaded, ParseOptions, load_pomdp_path, read_pomdp_str};
 pub use generative::{Generative, Step};
+pub use hri_report::MeanCi;
 pub use model::{Pomdp, PomdpBuilder};
 pub use policy::{AlphaVector, AlphaVectorPolicy, Policy};
 pub use simulation::{Agent, EpisodeResult, Evaluation, PolicyAgent, Simulation, StepRecord, episode_rng};
@@ -79,4 +78,3 @@ pub use solvers::{
     ShadowMdpRollout, Solved, Solver, StopReason,
 };
 pub use space::Space;
-pub use stats::MeanCi;

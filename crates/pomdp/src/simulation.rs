@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::generative::Generative;
 use crate::model::Pomdp;
 use crate::policy::Policy;
-use crate::stats::MeanCi;
+use hri_report::MeanCi;
 
 /// Something that acts in a model: it keeps its own belief (or history) between calls.
 pub trait Agent<M: Generative> {

@@ -6,6 +6,7 @@
 //! per-belief constant `c(b)` that does not change the choice. Least squares over beliefs visited by the
 //! exact policy (and by random looks, for variety).
 
+use hri_report::argmax;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -98,10 +99,6 @@ pub struct LearnedKernel {
     pub kernel: PolicyKernel,
     /// Fit diagnostics.
     pub info: KernelFitInfo,
-}
-
-fn argmax(v: &[f64]) -> usize {
-    v.iter().enumerate().fold(0, |b, (i, &x)| if x > v[b] { i } else { b })
 }
 
 impl PolicyKernel {

@@ -5,7 +5,7 @@
 pub mod keepaway;
 pub mod tetris;
 
-pub use hri_pomdp::report::{ExperimentOutput, Progress, Row};
+pub use hri_report::{ExperimentOutput, Progress, Row};
 
 use crate::arl::Method;
 

@@ -6,4 +6,4 @@ pub mod hierarchy;
 pub mod kernel;
 pub mod team;
 
-pub use hri_pomdp::report::{ExperimentOutput, Progress, Row};
+pub use hri_report::{ExperimentOutput, Progress, Row};

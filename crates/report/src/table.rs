@@ -1,15 +1,12 @@
-//! Result tables of experiments and benchmarks in DESIGN.md's long form: one [`Row`] per series and x
-//! (`series,x,mean,ci_low,ci_high,n`, 95% intervals), gathered in an [`ExperimentOutput`] with the
-//! configuration that produced it. Every engine's experiments return one; the CLI writes `results.csv`,
-//! `config.json` and the plot.
+//! The result table: [`Row`]s and the [`ExperimentOutput`] that holds them.
 
 use std::io::Write;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
 use crate::stats::MeanCi;
+use crate::{Error, Result};
 
 /// One row of a result table: a series at one x, the mean over `n` trials with its 95% interval.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -109,7 +106,7 @@ impl ExperimentOutput {
     pub fn write(&self, dir: &Path) -> Result<()> {
         let io = |path: &Path| {
             let path = path.to_path_buf();
-            move |source| Error::io_write(&path, source)
+            move |source| Error::Io { path: path.clone(), source }
         };
         std::fs::create_dir_all(dir).map_err(io(dir))?;
         let csv = dir.join("results.csv");

@@ -59,6 +59,20 @@ pub fn t_quantile_975(df: usize) -> f64 {
     }
 }
 
+/// The first index of the largest value (0 for an empty slice; a NaN never wins): the choice of an
+/// experiment's greedy learner or classifier, shared so that every engine breaks ties alike.
+pub fn argmax(v: &[f64]) -> usize {
+    (0..v.len()).fold(0, |best, i| if v[i] > v[best] { i } else { best })
+}
+
+/// `exp((v_i - max v) / temperature)`, normalised: a softmax that does not overflow.
+pub fn softmax(v: &[f64], temperature: f64) -> Vec<f64> {
+    let top = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let e: Vec<f64> = v.iter().map(|x| ((x - top) / temperature).exp()).collect();
+    let z: f64 = e.iter().sum();
+    e.into_iter().map(|x| x / z).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -71,5 +85,20 @@ mod tests {
         assert!((m.half_width() - 3.182 * 1.290_994_448_7 / 2.0).abs() < 1e-9);
         assert!((t_quantile_975(60) - 2.000).abs() < 2e-3);
         assert!((t_quantile_975(1000) - 1.962).abs() < 1e-3);
+    }
+
+    #[test]
+    fn argmax_takes_the_first_of_equal_values_and_never_a_nan() {
+        assert_eq!(argmax(&[1.0, 3.0, 3.0, 2.0]), 1);
+        assert_eq!(argmax(&[f64::NAN, 0.5, 2.0, f64::NAN]), 2);
+        assert_eq!(argmax(&[]), 0);
+    }
+
+    #[test]
+    fn softmax_is_a_distribution_even_for_huge_scores() {
+        let p = softmax(&[1000.0, 1000.0 + 2f64.ln()], 1.0);
+        assert!((p[0] - 1.0 / 3.0).abs() < 1e-12 && (p[1] - 2.0 / 3.0).abs() < 1e-12, "{p:?}");
+        let flat = softmax(&[1.0, 2.0], 1e6);
+        assert!((flat[0] - 0.5).abs() < 1e-5);
     }
 }
