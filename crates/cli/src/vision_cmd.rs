@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
-use hri_vision::t2::T2;
+use hri_vision::experiments::illumination::T2;
 use hri_vision::{
     ChoiceParams, ClusterParams, ColourSpace, CornerParams, DetectorParams, Frame, Grey, Illumination,
     IlluminationSet, Judgement, LabelMap, LabelModels, LkParams, LookupTable, Pyramid, Selection,
@@ -470,9 +470,10 @@ fn learn_objects(args: &LearnObjectsArgs) -> Result<()> {
         }
         None => {
             let params = hri_vision::objects::ObjectParams::default();
-            let (models, _, _) = hri_vision::t1::learn_models(&images, &params, &|stage| {
-                eprintln!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64())
-            })?;
+            let (models, _, _) =
+                hri_vision::experiments::recognition::learn_models(&images, &params, &|stage| {
+                    eprintln!("[{:>6.1} s] {stage}...", t0.elapsed().as_secs_f64())
+                })?;
             models
         }
     };
@@ -542,7 +543,8 @@ fn recognize(args: &RecognizeArgs) -> Result<()> {
 
 fn operators(args: &OperatorsArgs) -> Result<()> {
     use hri_search::{DecisionRewards, Operator, OperatorModels, RoiPolicy};
-    let mut config = hri_vision::t1::T1::standard(&crate::data::vision_root(args.data.as_deref())?);
+    let mut config =
+        hri_vision::experiments::recognition::T1::standard(&crate::data::vision_root(args.data.as_deref())?);
     if let Some(d) = &args.dataset {
         config.data = d.clone();
     }
@@ -830,7 +832,8 @@ fn track(args: &TrackArgs) -> Result<()> {
 }
 
 fn eval_t1(args: &T1Args) -> Result<()> {
-    let mut config = hri_vision::t1::T1::standard(&crate::data::vision_root(args.data.as_deref())?);
+    let mut config =
+        hri_vision::experiments::recognition::T1::standard(&crate::data::vision_root(args.data.as_deref())?);
     if let Some(d) = &args.dataset {
         config.data = d.clone();
     }
@@ -925,8 +928,10 @@ fn eval_t2(args: &T2Args) -> Result<()> {
 }
 
 fn eval_t3(args: &T3Args) -> Result<()> {
-    let config =
-        hri_vision::t3::T3::standard(&crate::data::vision_root(args.data.as_deref())?, &args.reference);
+    let config = hri_vision::experiments::tracking::T3::standard(
+        &crate::data::vision_root(args.data.as_deref())?,
+        &args.reference,
+    );
     println!(
         "T3: parity with OpenCV from {}, clusters on {} ...",
         config.reference.display(),
@@ -990,7 +995,7 @@ type PanelSpec<'a> = (&'a str, &'a str, &'a [&'a str]);
 /// What every `hri vision eval` ends with: results.csv, config.json, summary.json and plot.png in `dir`, then
 /// the notes and where everything went.
 fn finish_eval(
-    output: &hri_pomdp::report::ExperimentOutput,
+    output: &hri_report::ExperimentOutput,
     summary: &impl serde::Serialize,
     dir: &Path,
     title: &str,

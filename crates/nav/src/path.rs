@@ -21,12 +21,7 @@ pub struct GridPath {
     pub length: f64,
 }
 
-impl GridPath {
-    /// Length in metres on this grid.
-    pub fn length_m(&self, grid: &OccupancyGrid) -> f64 {
-        self.length * grid.resolution()
-    }
-}
+impl GridPath {}
 
 fn successors(grid: &OccupancyGrid, c: Cell) -> impl Iterator<Item = (Cell, u64)> + '_ {
     grid.neighbours8(c).filter_map(move |n| {

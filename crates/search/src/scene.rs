@@ -97,11 +97,6 @@ impl SceneMap {
         }
         self.views.get(self.grid.index(cell)).map(Vec::as_slice).unwrap_or_default()
     }
-
-    /// The fine map and the block size, when built with [`SceneMap::from_map`].
-    pub fn fine_map(&self) -> Option<(&OccupancyGrid, usize)> {
-        self.fine.as_ref().map(|(m, f)| (m, *f))
-    }
 }
 
 /// The free map cell nearest the centre of a scene block, if the block has one.

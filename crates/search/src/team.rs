@@ -71,11 +71,6 @@ impl BeliefExchange {
         self
     }
 
-    /// Whether it keeps a running belief.
-    pub fn has_motion(&self) -> bool {
-        self.running.is_some()
-    }
-
     /// Multiplies `exp(log_factor)` into the running belief, if any.
     fn multiply(&mut self, log_factor: &[f64]) {
         let Some(run) = &mut self.running else { return };

@@ -4,8 +4,8 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use hri_vision::experiments::illumination::ALL_LABELS;
 use hri_vision::orb::{Orb, OrbParams, match_descriptors};
-use hri_vision::t2::ALL_LABELS;
 use hri_vision::*;
 
 fn bench(c: &mut Criterion) {

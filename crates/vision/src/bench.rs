@@ -8,12 +8,12 @@ use serde::{Deserialize, Serialize};
 use crate::colour::ColourSpace;
 use crate::data::Frame;
 use crate::error::{Error, Result};
+use crate::experiments::tracking::{best_of, orb_parity, pair_parity, read_reference};
 use crate::gmm::{Gmm, GmmParams};
 use crate::model::LookupTable;
 use crate::motion::LkParams;
 use crate::orb::OrbParams;
 use crate::segment::{SegmentParams, adjusted_rand_index, felzenszwalb};
-use crate::t3::{best_of, orb_parity, pair_parity, read_reference};
 
 /// One line of the comparison.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -40,8 +40,9 @@ use crate::colour::ColourSpace;
 use crate::data::Frame;
 use crate::error::{Result, param};
 use crate::gmm::GmmParams;
+use crate::grey::Grey;
 use crate::model::{ColourModel, LabelModels, LookupTable};
-use crate::motion::{ClusterParams, CornerParams, Grey, LkParams, moving_clusters, track_window};
+use crate::motion::{ClusterParams, CornerParams, LkParams, moving_clusters, track_window};
 use crate::segment::{Blob, blobs};
 
 /// The label of the background in [`LearnedObjects::models`]; object `k` is `FIRST_OBJECT + k`.

@@ -82,25 +82,6 @@ impl Gaussian {
     pub fn mahalanobis2(&self, x: &[f64; 3]) -> f64 {
         2.0 * (self.log_norm - self.log_pdf(x))
     }
-
-    /// The Gaussian of `A x + b` for `x` from this one.
-    pub fn transformed(&self, a: &[[f64; 3]; 3], b: &[f64; 3], reg: f64) -> Option<Self> {
-        let mut mean = *b;
-        for i in 0..3 {
-            mean[i] += (0..3).map(|k| a[i][k] * self.mean[k]).sum::<f64>();
-        }
-        let mut cov = [[0.0; 3]; 3];
-        for i in 0..3 {
-            for j in 0..3 {
-                cov[i][j] = (0..3)
-                    .flat_map(|k| (0..3).map(move |m| (k, m)))
-                    .map(|(k, m)| a[i][k] * self.cov[k][m] * a[j][m])
-                    .sum();
-            }
-            cov[i][i] += reg;
-        }
-        Gaussian::new(mean, cov)
-    }
 }
 
 /// Parameters of the EM fit.

@@ -14,8 +14,8 @@
 //! ([`felzenszwalb`]). Layered object models merging keypoint, layout, colour and segment evidence
 //! ([`ObjectModels`]).
 //!
-//! VISION.md's protocols: [`t1::T1`] (object recognition), [`t2::T2`] (colour and illumination),
-//! [`t3::T3`] (tracking and keypoints against OpenCV); [`mod@bench`] times our steps against the Python
+//! VISION.md's protocols, in [`experiments`]: [`experiments::recognition::T1`] (object recognition),
+//! [`experiments::illumination::T2`] (colour and illumination), [`experiments::tracking::T3`] (tracking and keypoints against OpenCV); [`mod@bench`] times our steps against the Python
 //! references side by side.
 //!
 //! ```
@@ -40,7 +40,9 @@ pub mod bootstrap;
 pub mod colour;
 pub mod data;
 pub mod error;
+pub mod experiments;
 pub mod gmm;
+pub mod grey;
 pub mod histogram;
 pub mod illumination;
 pub mod matching;
@@ -49,14 +51,12 @@ pub mod motion;
 pub mod objects;
 pub mod orb;
 pub mod segment;
-pub mod t1;
-pub mod t2;
-pub mod t3;
 
 pub use colour::ColourSpace;
 pub use data::{Columns, Frame, LabelMap, MlsDataset, Tile};
 pub use error::{Error, Result};
 pub use gmm::{Gaussian, Gmm, GmmParams};
+pub use grey::Grey;
 pub use histogram::{Distance, Histogram};
 pub use illumination::{
     AdaptParams, Adaptation, ColourMap, DetectorParams, Illumination, IlluminationSet, Judgement, adapt,
@@ -69,8 +69,8 @@ pub use model::{
     choose_model,
 };
 pub use motion::{
-    ClusterParams, CornerParams, Grey, LkParams, MovingCluster, Pyramid, Tracked, good_features,
-    moving_clusters, track, track_pyramids,
+    ClusterParams, CornerParams, LkParams, MovingCluster, Pyramid, Tracked, good_features, moving_clusters,
+    track, track_pyramids,
 };
 pub use objects::{ObjectModels, Recognition};
 pub use orb::{Homography, Keypoint, Orb, OrbParams, match_descriptors};

@@ -1,5 +1,5 @@
 //! Layered object models for recognition ([`ObjectModels`]) and VISION.md's protocol T1 on caltech101-10
-//! ([`crate::t1::T1::run`]).
+//! ([`crate::experiments::recognition::T1::run`]).
 //!
 //! Layer 1 components describe an image on their own: `keypoints` (dense RootSIFT-like gradient descriptors
 //! quantised against a learned vocabulary), `colour` (an HSV histogram), `segments` (Felzenszwalb
@@ -17,6 +17,7 @@
 //!
 //! Images are resized to a fixed long side first: size, aspect and greyness are never features.
 
+use hri_report::softmax;
 use std::path::{Path, PathBuf};
 
 use rand::{RngExt, SeedableRng};
@@ -644,13 +645,6 @@ pub struct ComponentClassifier {
     pub loo_accuracy: f64,
     /// Leave-one-out category probabilities of the training images (for learning the merge's weights).
     pub loo_probabilities: Vec<Vec<f64>>,
-}
-
-fn softmax(v: &[f64], t: f64) -> Vec<f64> {
-    let top = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let e: Vec<f64> = v.iter().map(|x| ((x - top) / t).exp()).collect();
-    let z: f64 = e.iter().sum();
-    e.into_iter().map(|x| x / z).collect()
 }
 
 /// Sub-category probabilities summed into category probabilities.

@@ -41,7 +41,7 @@ use serde::{Deserialize, Serialize};
 use wide::{u8x16, u8x32};
 
 use crate::error::{Error, Result, param};
-use crate::motion::{Grey, reflect};
+use crate::grey::{Grey, reflect};
 
 /// Parameters of [`Orb::detect`] (the defaults are `cv2.ORB_create()`'s).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

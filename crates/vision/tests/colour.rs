@@ -2,7 +2,7 @@
 //! the data root's `vision-data` (testdata/, or $HRI_DATA) (small: 161x132 and 268x220 pixels).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use hri_vision::t2::{ALL_LABELS, KNOWN, PATCHES, balanced_accuracy, stored_light};
+use hri_vision::experiments::illumination::{ALL_LABELS, KNOWN, PATCHES, balanced_accuracy, stored_light};
 use hri_vision::*;
 use proptest::prelude::*;
 
@@ -112,8 +112,13 @@ fn matching_regions_finds_the_patches_again_and_beats_the_gains_on_strong_change
     let params = MatchParams::default();
     for (name, gain_accuracy) in [("RG050", 0.583), ("BG050", 0.255), ("RG025", 0.750)] {
         let to = data.tile(name).unwrap();
-        let matched =
-            hri_vision::t2::matched_models(&stored, to, ColourSpace::Chromaticity, &params).unwrap();
+        let matched = hri_vision::experiments::illumination::matched_models(
+            &stored,
+            to,
+            ColourSpace::Chromaticity,
+            &params,
+        )
+        .unwrap();
         let acc = balanced_accuracy(&matched, to, &PATCHES);
         let gain = AdaptParams { method: Adaptation::ChannelGain, ..AdaptParams::default() };
         let known = to.samples(&KNOWN, Columns::Even);

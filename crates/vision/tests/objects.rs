@@ -1,8 +1,8 @@
 //! Layered object models on a small caltech101-10 subset (the full T1 is `hri vision eval t1`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use hri_vision::experiments::recognition::T1;
 use hri_vision::objects::ObjectParams;
-use hri_vision::t1::T1;
 
 #[test]
 fn a_small_subset_is_learned_and_recognised_well_above_chance() {

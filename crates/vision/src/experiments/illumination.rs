@@ -14,7 +14,7 @@ use crate::illumination::{
 };
 use crate::matching::{KnownRegions, MatchParams, adapt_by_matching};
 use crate::model::{ChoiceParams, LabelModels, ModelKind, Selection};
-use hri_pomdp::report::{ExperimentOutput, Row};
+use hri_report::{ExperimentOutput, Row};
 
 /// The known objects of T2: the six grey/brown patches, the wall and the table.
 pub const KNOWN: [u8; 8] = [1, 2, 3, 4, 5, 6, 19, 20];

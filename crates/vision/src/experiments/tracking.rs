@@ -11,15 +11,16 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::grey::Grey;
 use crate::motion::{
-    ClusterParams, CornerParams, Grey, LkParams, Pyramid, good_features, moving_clusters, track_pyramids,
+    ClusterParams, CornerParams, LkParams, Pyramid, good_features, moving_clusters, track_pyramids,
     track_window,
 };
 use crate::orb::{
     Descriptor, Homography, Keypoint, Match, Orb, OrbParams, descriptor_from_hex, match_descriptors,
     match_is_right, position_agreement, repeatability,
 };
-use hri_pomdp::report::{ExperimentOutput, Row};
+use hri_report::{ExperimentOutput, Row};
 
 /// OpenCV's outputs for one image pair.
 #[derive(Clone, Debug, Deserialize)]

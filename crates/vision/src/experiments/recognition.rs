@@ -14,7 +14,7 @@ use crate::error::{Result, param};
 use crate::objects::{
     COMPONENTS, Features, ObjectModels, ObjectParams, RawFeatures, Vocabulary, raw_features, read_labels,
 };
-use hri_pomdp::report::{ExperimentOutput, Row};
+use hri_report::{ExperimentOutput, Row, argmax};
 
 /// Configuration of T1.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -101,10 +101,6 @@ pub struct T1Summary {
 
 fn accuracy(pred: &[usize], truth: &[usize]) -> f64 {
     pred.iter().zip(truth).filter(|(p, t)| p == t).count() as f64 / truth.len().max(1) as f64
-}
-
-fn argmax(v: &[f64]) -> usize {
-    (0..v.len()).max_by(|&a, &b| v[a].total_cmp(&v[b])).unwrap_or(0)
 }
 
 /// Learns object models from labelled images (every class that has an image), reporting stages to
