@@ -1,7 +1,7 @@
 //! `cargo fuzz run decode_ros2`: decoding any bytes as any bridged ROS 2 topic must not panic, and what decodes
 //! must encode again.
 #![no_main]
-use hri_runtime::msg::Time;
+use hri_bus::msg::Time;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

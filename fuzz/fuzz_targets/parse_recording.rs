@@ -3,7 +3,7 @@
 #![no_main]
 use std::path::Path;
 
-use hri_runtime::Recording;
+use hri_bus::Recording;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -189,7 +189,7 @@ fn bad_input_gets_an_error_naming_the_file_and_the_field() {
 
 #[test]
 fn with_bus_ros2_a_dds_participant_sees_the_robot_and_the_run_is_the_same() {
-    use hri_runtime::msg::Message;
+    use hri_bus::msg::Message;
     // A ROS 2 observer (our DDS participant, domain 17 on loopback) listening while the robot runs.
     let params = hri_ros2::dds::DdsParams { domain: 17, loopback_only: true };
     let mut dds = hri_ros2::dds::Dds::new(&params).unwrap();

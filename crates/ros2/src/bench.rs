@@ -9,9 +9,9 @@
 
 use std::time::{Duration, Instant};
 
+use hri_bus::msg::{Detection, ImageMsg, MapMsg, Message, Roi, Time, VPack};
+use hri_bus::{Context, Executor, ExecutorParams, Interface, Node};
 use hri_nav::Pose2;
-use hri_runtime::msg::{Detection, ImageMsg, MapMsg, Message, Roi, Time, VPack};
-use hri_runtime::{Context, Executor, ExecutorParams, Interface, Node};
 
 use crate::dds::{Dds, DdsParams};
 use crate::{Error, Result};
@@ -86,11 +86,11 @@ impl Node for Pinger {
             period: None,
         }
     }
-    fn on_start(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
+    fn on_start(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
         self.sent = Some(Instant::now());
-        ctx.publish(&format!("ping/{}", self.ping), self.msg.clone())
+        Ok(ctx.publish(&format!("ping/{}", self.ping), self.msg.clone())?)
     }
-    fn on_message(&mut self, ctx: &mut Context, _topic: &str, _msg: &Message) -> hri_runtime::Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, _msg: &Message) -> hri_bus::HandlerResult {
         if let Some(t) = self.sent.take() {
             self.trips.borrow_mut().push(t.elapsed());
         }
@@ -116,8 +116,8 @@ impl Node for Echo {
             period: None,
         }
     }
-    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> hri_runtime::Result<()> {
-        ctx.publish(&format!("pong/{}", self.0), msg.clone())
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> hri_bus::HandlerResult {
+        Ok(ctx.publish(&format!("pong/{}", self.0), msg.clone())?)
     }
 }
 
@@ -273,7 +273,7 @@ struct Streamer {
 }
 
 impl Streamer {
-    fn send(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
+    fn send(&mut self, ctx: &mut Context) -> hri_bus::Result<()> {
         self.sent += 1;
         ctx.publish(&format!("stream/{}", self.topic), self.msg.clone())
     }
@@ -290,14 +290,14 @@ impl Node for Streamer {
             period: None,
         }
     }
-    fn on_start(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
+    fn on_start(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
         while self.sent < self.window.min(self.n) {
             self.send(ctx)?;
         }
         Ok(())
     }
-    fn on_message(&mut self, ctx: &mut Context, _: &str, _: &Message) -> hri_runtime::Result<()> {
-        if self.sent < self.n { self.send(ctx) } else { Ok(()) }
+    fn on_message(&mut self, ctx: &mut Context, _: &str, _: &Message) -> hri_bus::HandlerResult {
+        if self.sent < self.n { Ok(self.send(ctx)?) } else { Ok(()) }
     }
 }
 
@@ -315,12 +315,12 @@ impl Node for Counter {
             period: None,
         }
     }
-    fn on_message(&mut self, ctx: &mut Context, _: &str, _: &Message) -> hri_runtime::Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, _: &str, _: &Message) -> hri_bus::HandlerResult {
         self.1.set(self.1.get() + 1);
-        ctx.publish(
+        Ok(ctx.publish(
             "ack/camera/capture",
-            Message::Capture(hri_runtime::msg::Capture { id: self.1.get() as u64, views: 1 }),
-        )
+            Message::Capture(hri_bus::msg::Capture { id: self.1.get() as u64, views: 1 }),
+        )?)
     }
 }
 

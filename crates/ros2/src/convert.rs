@@ -1,10 +1,10 @@
 //! Runtime topics ↔ ROS 2 topics: names, types, QoS, and the messages both ways.
 
-use hri_nav::{LaserScan, MoveResult, Pose2, PoseEstimate, wrap_angle};
-use hri_runtime::msg::{
+use hri_bus::msg::{
     self, BeliefMsg, Detection, Goal, HumanAnswer, HumanQuery, ImageMsg, LogMsg, MapMsg, Message, Odometry,
     Qos, Roi, Time, VPack,
 };
+use hri_nav::{LaserScan, MoveResult, Pose2, PoseEstimate, wrap_angle};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 

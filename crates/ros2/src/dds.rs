@@ -8,8 +8,8 @@
 use std::collections::BTreeMap;
 use std::net::{IpAddr, Ipv4Addr};
 
-use hri_runtime::msg::{Durability as RtDurability, Message, Reliability as RtReliability, Time};
-use hri_runtime::{Context, Interface, Node};
+use hri_bus::msg::{Durability as RtDurability, Message, Reliability as RtReliability, Time};
+use hri_bus::{Context, Interface, Node};
 use rustdds::bytes::Bytes;
 use rustdds::no_key::{
     DataReader, DataWriter, Decode, DefaultDecoder, DeserializerAdapter, SerializerAdapter,
@@ -415,7 +415,7 @@ impl DdsBridge {
     /// a goal a ROS 2 user sets in RViz (`goal_pose`, a `geometry_msgs/PoseStamped`) reaches the robot's
     /// `navigation_goals`.
     pub fn bringing_in_as(mut self, dds_topic: &str, bus_topic: &str) -> Result<DdsBridge> {
-        let (a, b) = (hri_runtime::msg::topic_spec(dds_topic), hri_runtime::msg::topic_spec(bus_topic));
+        let (a, b) = (hri_bus::msg::topic_spec(dds_topic), hri_bus::msg::topic_spec(bus_topic));
         match (a, b) {
             (Ok(a), Ok(b)) if a.kind == b.kind => {}
             _ => {
@@ -474,7 +474,7 @@ impl Node for DdsBridge {
         }
     }
 
-    fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> hri_runtime::Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> hri_bus::HandlerResult {
         if let Some((suffix, p, seed)) = &mut self.loss
             && topic.ends_with(suffix.as_str())
         {
@@ -510,14 +510,14 @@ impl Node for DdsBridge {
         Ok(())
     }
 
-    fn on_stop(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
+    fn on_stop(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
         if self.dropped > 0 {
             ctx.log(format!("dropped {} outgoing messages (injected loss)", self.dropped));
         }
         Ok(())
     }
 
-    fn on_tick(&mut self, ctx: &mut Context) -> hri_runtime::Result<()> {
+    fn on_tick(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
         for topic in self.stop_on.iter().filter(|t| !self.incoming.contains(t)).cloned().collect::<Vec<_>>() {
             let samples = self.dds.take_bytes(&topic).map_err(bridge_err)?;
             let sent = &mut self.sent;
@@ -573,8 +573,8 @@ impl Node for DdsBridge {
     }
 }
 
-fn bridge_err(e: Error) -> hri_runtime::Error {
-    hri_runtime::Error::Param { field: "ros2_bridge", message: e.to_string() }
+fn bridge_err(e: Error) -> hri_bus::Error {
+    hri_bus::Error::Param { field: "ros2_bridge", message: e.to_string() }
 }
 
 #[cfg(test)]

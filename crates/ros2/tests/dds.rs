@@ -10,9 +10,9 @@ use common::{check_peer_twist_and_map, python, root};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use hri_bus::msg::*;
 use hri_nav::{Pose2, Twist};
 use hri_ros2::dds::{Dds, DdsParams};
-use hri_runtime::msg::*;
 
 fn ours() -> Vec<(&'static str, Message)> {
     vec![

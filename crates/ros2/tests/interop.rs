@@ -8,9 +8,9 @@ use common::{python, root};
 
 use std::process::Command;
 
+use hri_bus::msg::*;
 use hri_nav::{Cell, LaserScan, MoveResult, Pose2, PoseEstimate, Twist};
 use hri_ros2::types as ros;
-use hri_runtime::msg::*;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -287,8 +287,8 @@ fn names_types_and_qos_follow_ros2_and_bad_input_is_an_error_not_a_panic() {
 }
 
 mod round_trip {
+    use hri_bus::msg::*;
     use hri_nav::Twist;
-    use hri_runtime::msg::*;
     use proptest::prelude::*;
 
     proptest! {

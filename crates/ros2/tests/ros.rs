@@ -13,9 +13,9 @@ use common::{check_peer_twist_and_map, python, received, root};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use hri_bus::msg::*;
 use hri_nav::{LaserScan, Pose2, PoseEstimate, Twist};
 use hri_ros2::dds::{Dds, DdsParams, RosNode};
-use hri_runtime::msg::*;
 use serde_json::{Value, json};
 
 fn map() -> Message {

@@ -5,10 +5,10 @@
 
 use std::path::{Path, PathBuf};
 
+use hri_bus::msg::Message;
+use hri_bus::replay;
 use hri_runtime::mission::{MissionOutcome, MissionParams, mission_nodes, run_mission};
-use hri_runtime::msg::Message;
 use hri_runtime::nodes::Person;
-use hri_runtime::replay;
 use hri_sim::world::{DoorSpec, Place};
 use hri_sim::{World, WorldFile};
 
@@ -45,7 +45,7 @@ fn in_an_open_office_it_finds_the_target_deterministically_and_the_recording_rep
         // Written and read back, the recording replays exactly for every node.
         let file_path = std::env::temp_dir().join(format!("hri-replay-{}-{seed}.jsonl", std::process::id()));
         a.recording.write(&file_path).unwrap();
-        let rec = hri_runtime::Recording::read(&file_path).unwrap();
+        let rec = hri_bus::Recording::read(&file_path).unwrap();
         assert_eq!(rec, a.recording);
         let nodes = mission_nodes(&world, &params, seed, Person::simulated(&world, seed ^ 0x9e0)).unwrap();
         assert_eq!(nodes.len(), 7);

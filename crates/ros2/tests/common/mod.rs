@@ -17,7 +17,7 @@ pub fn python() -> PathBuf {
 }
 
 /// What arrived first on `topic` among `got`; a panic names the topic when nothing did.
-pub fn received(got: &[(String, hri_runtime::msg::Message)], topic: &str) -> hri_runtime::msg::Message {
+pub fn received(got: &[(String, hri_bus::msg::Message)], topic: &str) -> hri_bus::msg::Message {
     got.iter()
         .find(|(n, _)| n == topic)
         .map(|(_, m)| m.clone())
@@ -26,8 +26,8 @@ pub fn received(got: &[(String, hri_runtime::msg::Message)], topic: &str) -> hri
 
 /// The `test/cmd_vel` Twist and `test/map` OccupancyGrid that both peer scripts (Cyclone's and rclpy's)
 /// publish, field by field.
-pub fn check_peer_twist_and_map(got: &[(String, hri_runtime::msg::Message)]) {
-    use hri_runtime::msg::Message;
+pub fn check_peer_twist_and_map(got: &[(String, hri_bus::msg::Message)]) {
+    use hri_bus::msg::Message;
     assert_eq!(received(got, "test/cmd_vel"), Message::Twist(hri_nav::Twist { linear: -0.75, angular: 0.5 }));
     let Message::Map(m) = received(got, "test/map") else { panic!("not a map") };
     assert_eq!((m.width, m.height, m.data.clone()), (4, 2, vec![0, 100, -1, 50, 0, 0, 100, 100]));

@@ -1,7 +1,8 @@
 use hri_nav::{Amcl, AmclParams, LaserScan, Pose2, PoseEstimate};
 
-use crate::msg::{Message, map_to_odom};
-use crate::{Context, Interface, Node, Result};
+use crate::Result;
+use hri_bus::msg::{Message, map_to_odom};
+use hri_bus::{Context, HandlerResult, Interface, Node};
 
 /// `amcl`: localises from `odom` and `scan` on the first `map` it receives; publishes `amcl_pose` when the
 /// filter updates (and the initial estimate as soon as it has a map), and with it the map → odom transform
@@ -28,7 +29,7 @@ impl AmclNode {
         let Some(f) = &self.filter else { return Ok(()) };
         let e = f.estimate();
         ctx.publish("amcl_pose", Message::PoseEstimate(e))?;
-        ctx.publish("tf", Message::Transform(map_to_odom(e.pose, self.odom)))
+        Ok(ctx.publish("tf", Message::Transform(map_to_odom(e.pose, self.odom)))?)
     }
 }
 
@@ -41,7 +42,7 @@ impl Node for AmclNode {
         Interface::new(&["map", "odom", "scan"], &["amcl_pose", "tf"], None)
     }
 
-    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> HandlerResult {
         match msg {
             // The first map is the one localised in (a closed door is a small change the laser model
             // tolerates, as amcl on a static map does).

@@ -4,8 +4,9 @@ use hri_sim::World;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::msg::{Detection, Message, Time, VPack};
-use crate::{Context, Interface, Node, Result};
+use crate::Result;
+use hri_bus::msg::{Detection, Message, Time, VPack};
+use hri_bus::{Context, HandlerResult, Interface, Node};
 
 /// `vs_detector`: stands in for the camera and the vision when scenes are analysed with the HL sensor
 /// model: on `camera/capture` it draws what the analysis from the robot's true scene cell finds (the target
@@ -53,7 +54,7 @@ impl Node for DetectorModel {
         Interface::new(&["camera/capture", "base_pose_ground_truth", "map"], &["v_pack"], None)
     }
 
-    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> HandlerResult {
         match msg {
             Message::Map(m) => {
                 self.scene = Some(SceneMap::from_map(&m.to_grid()?, self.block, self.sensor.clone())?)

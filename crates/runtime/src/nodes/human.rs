@@ -6,11 +6,11 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use hri_nav::Pose2;
 
-use crate::msg::{DoorMsg, Goal, HumanAnswer, Message, Time};
+use hri_bus::msg::{DoorMsg, Goal, HumanAnswer, Message, Time};
 
 /// Seconds a simulated person takes to walk to a door they were asked to open.
 pub const WALK_SECONDS: f64 = 20.0;
-use crate::{Context, Interface, Node, Result};
+use hri_bus::{Context, HandlerResult, Interface, Node};
 
 /// Who answers.
 pub enum Person {
@@ -95,7 +95,7 @@ impl Node for HumanNode {
         Interface::new(&["human/query"], &["human/answer", "world/door_commands", &self.calls_topic], None)
     }
 
-    fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
+    fn on_start(&mut self, ctx: &mut Context) -> HandlerResult {
         let Some((name, calls)) = &self.calls else { return Ok(()) };
         for (k, &(at_s, (x, y))) in calls.iter().enumerate() {
             let goal = Goal { id: CALL_IDS + k as u64, pose: Pose2 { x, y, yaw: 0.0 }, from: name.clone() };
@@ -104,7 +104,7 @@ impl Node for HumanNode {
         Ok(())
     }
 
-    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> HandlerResult {
         let Message::HumanQuery(q) = msg else { return Ok(()) };
         // "open door k": a request to act in the world. A simulated person agrees and opens it after
         // walking there (WALK_SECONDS); a person at the terminal who says yes opens the simulated door.
@@ -115,17 +115,17 @@ impl Node for HumanNode {
                 let answer = HumanAnswer { id: q.id, choice: Some(0) };
                 ctx.publish_after(Time::from_secs(delay), "human/answer", Message::HumanAnswer(answer))?;
                 let open = Message::Door(DoorMsg { door, closed: false });
-                ctx.publish_after(Time::from_secs(delay + WALK_SECONDS), "world/door_commands", open)
+                Ok(ctx.publish_after(Time::from_secs(delay + WALK_SECONDS), "world/door_commands", open)?)
             }
             Person::Simulated { world, reliability, answer_seconds, rng } => {
                 let truth = world.target_room(ctx.now().secs()) == Some(q.subject.as_str());
                 let says_yes = if rng.random::<f64>() < *reliability { truth } else { !truth };
                 let answer = HumanAnswer { id: q.id, choice: Some(if says_yes { 0 } else { 1 }) };
-                ctx.publish_after(
+                Ok(ctx.publish_after(
                     Time::from_secs(*answer_seconds),
                     "human/answer",
                     Message::HumanAnswer(answer),
-                )
+                )?)
             }
             Person::Terminal { input, output } => {
                 let write = |o: &mut Box<dyn Write>| -> std::io::Result<()> {
@@ -151,11 +151,11 @@ impl Node for HumanNode {
                 };
                 // The answer arrives as long after the question as the person took.
                 let took = Time::from_secs(asked_at.elapsed().as_secs_f64().min(q.timeout_s));
-                ctx.publish_after(
+                Ok(ctx.publish_after(
                     took,
                     "human/answer",
                     Message::HumanAnswer(HumanAnswer { id: q.id, choice }),
-                )
+                )?)
             }
         }
     }

@@ -1,7 +1,7 @@
 use hri_nav::{MapLayout, OccupancyGrid};
 
-use crate::msg::{MapMsg, Message};
-use crate::{Context, Interface, Node, Result};
+use hri_bus::msg::{MapMsg, Message};
+use hri_bus::{Context, HandlerResult, Interface, Node};
 
 /// `map_server`: publishes the map (latched) at the start and again whenever a door opens or closes.
 pub struct MapServer {
@@ -25,11 +25,11 @@ impl Node for MapServer {
         Interface::new(&["world/doors"], &["map"], None)
     }
 
-    fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
-        ctx.publish("map", Message::Map(MapMsg::from_grid(&self.map)))
+    fn on_start(&mut self, ctx: &mut Context) -> HandlerResult {
+        Ok(ctx.publish("map", Message::Map(MapMsg::from_grid(&self.map)))?)
     }
 
-    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> HandlerResult {
         let Message::Door(d) = msg else { return Ok(()) };
         if d.closed {
             self.layout.close_door(&mut self.map, &d.door)?;
@@ -37,6 +37,6 @@ impl Node for MapServer {
             self.layout.open_door(&mut self.map, &d.door)?;
         }
         ctx.log(format!("{} {}; map updated", d.door, if d.closed { "closed" } else { "opened" }));
-        ctx.publish("map", Message::Map(MapMsg::from_grid(&self.map)))
+        Ok(ctx.publish("map", Message::Map(MapMsg::from_grid(&self.map)))?)
     }
 }

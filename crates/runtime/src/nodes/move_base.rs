@@ -1,8 +1,9 @@
 use hri_nav::{LaserScan, MoveBase, MoveBaseParams, MoveResult, Twist};
 
 use super::{CYCLE, Localiser};
-use crate::msg::{GoalResult, Message};
-use crate::{Context, Interface, Node, Result};
+use crate::Result;
+use hri_bus::msg::{GoalResult, Message};
+use hri_bus::{Context, HandlerResult, Interface, Node};
 
 /// `move_base`: goals from `move_base/goal` (the planner) or `navigation_goals` (people) to `cmd_vel` at
 /// 10 Hz on the latest `map`, localised by `tf` and `odom`, replanning around what `scan` shows; each goal ends with
@@ -44,7 +45,7 @@ impl Node for MoveBaseNode {
         )
     }
 
-    fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> HandlerResult {
         if self.pose.take(msg) {
             return Ok(());
         }
@@ -61,7 +62,9 @@ impl Node for MoveBaseNode {
                 let Some(planner) = &mut self.planner else {
                     let id = g.id;
                     let result = MoveResult::NotArrived { reason: "no map yet".into() };
-                    return ctx.publish("move_base/result", Message::GoalResult(GoalResult { id, result }));
+                    return Ok(
+                        ctx.publish("move_base/result", Message::GoalResult(GoalResult { id, result }))?
+                    );
                 };
                 if let Some(old) = planner.set_goal(g.pose) {
                     self.finish(ctx, old)?;
@@ -76,15 +79,15 @@ impl Node for MoveBaseNode {
         Ok(())
     }
 
-    fn on_tick(&mut self, ctx: &mut Context) -> Result<()> {
+    fn on_tick(&mut self, ctx: &mut Context) -> HandlerResult {
         let (Some(planner), Some(pose)) = (&mut self.planner, self.pose.pose()) else { return Ok(()) };
         if self.goal.is_none() || !planner.active() {
             return Ok(());
         }
         let step = planner.step(pose, self.scan.take().as_ref(), CYCLE.secs());
         match step.result {
-            Some(r) => self.finish(ctx, r),
-            None => ctx.publish("cmd_vel", Message::Twist(step.cmd)),
+            Some(r) => Ok(self.finish(ctx, r)?),
+            None => Ok(ctx.publish("cmd_vel", Message::Twist(step.cmd))?),
         }
     }
 }

@@ -3,8 +3,9 @@ use hri_sim::camera::{Camera, render};
 use hri_sim::{Body, BodyParams, DoorEvent, World};
 
 use super::CYCLE;
-use crate::msg::{DoorMsg, ImageMsg, Message, Odometry, Time};
-use crate::{Context, Interface, Node, Result};
+use crate::Result;
+use hri_bus::msg::{DoorMsg, ImageMsg, Message, Odometry, Time};
+use hri_bus::{Context, HandlerResult, Interface, Node};
 
 /// `sim`: the world and the robot's body in it — the base driver (integrates `cmd_vel`, publishes `odom`
 /// and, for evaluation, `base_pose_ground_truth`), the laser (`scan` every 0.4 s), the camera (renders
@@ -121,11 +122,11 @@ impl Node for Simulator {
         )
     }
 
-    fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
-        ctx.publish("base_pose_ground_truth", Message::Pose(self.body.truth))
+    fn on_start(&mut self, ctx: &mut Context) -> HandlerResult {
+        Ok(ctx.publish("base_pose_ground_truth", Message::Pose(self.body.truth))?)
     }
 
-    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> HandlerResult {
         match msg {
             Message::Twist(t) => self.cmd = *t,
             // Someone opened or closed a door: it happens at the next cycle.
@@ -166,7 +167,7 @@ impl Node for Simulator {
         Ok(())
     }
 
-    fn on_tick(&mut self, ctx: &mut Context) -> Result<()> {
+    fn on_tick(&mut self, ctx: &mut Context) -> HandlerResult {
         let t = ctx.now().secs();
         let mut changed = self.world.objects.iter().any(|o| !o.path.is_empty() && o.speed > 0.0);
         while self.doors.first().is_some_and(|d| d.at_s <= t) {
@@ -186,6 +187,6 @@ impl Node for Simulator {
         }
         self.ticks += 1;
         ctx.publish("odom", Message::Odometry(Odometry { pose: self.body.odom, twist: self.cmd }))?;
-        ctx.publish("base_pose_ground_truth", Message::Pose(self.body.truth))
+        Ok(ctx.publish("base_pose_ground_truth", Message::Pose(self.body.truth))?)
     }
 }

@@ -2,9 +2,8 @@
 //! `ns/topic` except the ones shared by everyone (the map, the person, the team's belief, `rosout`), and its
 //! name becomes `ns/name` — so that several robots made of the same nodes share one bus.
 
-use crate::Result;
 use crate::msg::Message;
-use crate::node::{Context, Interface, Node, Outgoing};
+use crate::node::{Context, HandlerResult, Interface, Node, Outgoing};
 
 /// Topics every robot shares.
 pub const SHARED_TOPICS: &[&str] = &[
@@ -58,8 +57,8 @@ impl<'a> Remapped<'a> {
     fn call(
         &mut self,
         ctx: &mut Context,
-        f: impl FnOnce(&mut dyn Node, &mut Context) -> Result<()>,
-    ) -> Result<()> {
+        f: impl FnOnce(&mut dyn Node, &mut Context) -> HandlerResult,
+    ) -> HandlerResult {
         let mut inner = Context::new(ctx.now, &self.name, &self.inner_publishes);
         f(self.inner.as_mut(), &mut inner)?;
         for o in inner.out {
@@ -87,20 +86,20 @@ impl Node for Remapped<'_> {
         }
     }
 
-    fn on_start(&mut self, ctx: &mut Context) -> Result<()> {
+    fn on_start(&mut self, ctx: &mut Context) -> HandlerResult {
         self.call(ctx, |n, c| n.on_start(c))
     }
 
-    fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> HandlerResult {
         let t = self.inner_topic(topic).to_string();
         self.call(ctx, |n, c| n.on_message(c, &t, msg))
     }
 
-    fn on_tick(&mut self, ctx: &mut Context) -> Result<()> {
+    fn on_tick(&mut self, ctx: &mut Context) -> HandlerResult {
         self.call(ctx, |n, c| n.on_tick(c))
     }
 
-    fn on_stop(&mut self, ctx: &mut Context) -> Result<()> {
+    fn on_stop(&mut self, ctx: &mut Context) -> HandlerResult {
         self.call(ctx, |n, c| n.on_stop(c))
     }
 }

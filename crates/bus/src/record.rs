@@ -1,5 +1,5 @@
-//! Recording a run ([`Recording`], every publication in order, to a JSON-lines file) and replaying one
-//! node against it ([`replay`]).
+//! Recording a run ([`Recording`], every publication in order, to a JSON-lines file), and the total order
+//! of the bus's events ([`EventKey`]). Replaying one node against a recording is [`crate::replay()`].
 //!
 //! The file's first line is a header (`{"format":"hri-recording","version":1}`), then one [`Record`] per
 //! line, then, when a node stopped the run, the event it stopped at. Floats are written so that they read
@@ -10,10 +10,27 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::executor::{EventKey, Executor, ExecutorParams};
 use crate::msg::{Message, Time};
-use crate::node::Node;
 use crate::{Error, Result};
+
+/// Where an event sits among events of the same time.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Slot {
+    /// The delivery of publication number `seq`.
+    Delivery(u64),
+    /// The tick of the named node.
+    Tick(String),
+}
+
+/// The total order of events.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct EventKey {
+    /// When.
+    pub t: Time,
+    /// Which, at that time.
+    pub slot: Slot,
+}
 
 /// One publication: when it is delivered, its sequence number, who published it, where, what.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -150,99 +167,4 @@ impl Recording {
 /// Writes one record as a line (for streaming a run to a file as it goes).
 pub fn write_record(w: &mut dyn Write, r: &Record) -> std::io::Result<()> {
     writeln!(w, "{}", serde_json::to_string(&Line::Record(r.clone()))?)
-}
-
-/// The header line (for streaming).
-pub fn write_header(w: &mut dyn Write) -> std::io::Result<()> {
-    writeln!(w, "{}", serde_json::to_string(&Line::Header { format: FORMAT.into(), version: 1 })?)
-}
-
-/// The stop line (for streaming).
-pub fn write_stop(w: &mut dyn Write, stop: &EventKey, reason: &str) -> std::io::Result<()> {
-    writeln!(w, "{}", serde_json::to_string(&Line::Stop { stop: stop.clone(), reason: reason.into() })?)
-}
-
-/// A replay of one node against a recording.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ReplayReport {
-    /// The node.
-    pub node: String,
-    /// Recorded messages fed to it.
-    pub inputs: usize,
-    /// What it published in the recording.
-    pub expected: usize,
-    /// What it published in the replay.
-    pub produced: usize,
-    /// The first publication that differs (index into the node's publications), with both sides.
-    pub first_difference: Option<ReplayDifference>,
-}
-
-/// Where a replay diverged.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ReplayDifference {
-    /// Index into the node's publications.
-    pub index: usize,
-    /// The recorded publication, if there was one.
-    pub expected: Option<Record>,
-    /// The replayed publication, if there was one.
-    pub produced: Option<Record>,
-}
-
-impl ReplayReport {
-    /// The replay published exactly what was recorded.
-    pub fn identical(&self) -> bool {
-        self.first_difference.is_none()
-    }
-}
-
-/// Runs `node` alone, fed the recorded messages on the topics it subscribes to (those it did not publish
-/// itself) at their recorded times and order, up to the recorded stop, and compares what it publishes with
-/// what it published in the recording.
-pub fn replay<'a>(node: Box<dyn Node + 'a>, recording: &Recording) -> Result<ReplayReport> {
-    let name = node.name().to_string();
-    let iface = node.interface();
-    let mut ex = Executor::new(ExecutorParams::default())?;
-    ex.add(node)?;
-    let produced = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
-    let sink = produced.clone();
-    let me = name.clone();
-    ex.observe(Box::new(move |r: &Record| {
-        if r.node == me {
-            sink.borrow_mut().push(r.clone());
-        }
-    }));
-    let mut inputs = 0;
-    let last_t = recording.records.iter().map(|r| r.t).max().unwrap_or(Time::ZERO);
-    for r in &recording.records {
-        if r.node != name && iface.subscribes.contains(&r.topic) {
-            ex.inject(r.t, Some(r.seq), &r.node, &r.topic, r.msg.clone())?;
-            inputs += 1;
-        }
-    }
-    let last = recording.stop.as_ref().map(|(k, _)| k);
-    let end = last.map_or(last_t, |k| k.t);
-    ex.run(end, last)?;
-    if recording.stop.is_some() {
-        ex.finish()?;
-    }
-    let produced = produced.borrow().clone();
-    let expected: Vec<&Record> = recording.by(&name).collect();
-    let n = expected.len().max(produced.len());
-    let first_difference = (0..n)
-        .find(|&i| {
-            let (a, b) = (expected.get(i), produced.get(i));
-            !matches!((a, b), (Some(a), Some(b)) if a.t == b.t && a.topic == b.topic && a.msg == b.msg)
-        })
-        .map(|index| ReplayDifference {
-            index,
-            expected: expected.get(index).map(|r| (*r).clone()),
-            produced: produced.get(index).cloned(),
-        });
-    Ok(ReplayReport {
-        node: name.clone(),
-        inputs,
-        expected: expected.len(),
-        produced: produced.len(),
-        first_difference,
-    })
 }

@@ -4,7 +4,7 @@
 //! messages (by publication sequence number) before ticks (by node name). A message published while handling
 //! an event reaches its subscribers at least [`ExecutorParams::min_latency`] later, so everything that happens
 //! at a time is known before the first event at that time runs: the order never depends on how fast a node
-//! computes, and a node fed the same messages sees them in the same order (what [`crate::replay`] relies on).
+//! computes, and a node fed the same messages sees them in the same order (what [`crate::replay()`] relies on).
 //! Nodes start, receive a message and stop in the order of their names, whatever order they were added
 //! in. With [`ExecutorParams::realtime`], the executor waits for the wall clock to catch up with the virtual one.
 
@@ -16,28 +16,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::graph::{Graph, GraphNode, GraphTopic};
 use crate::msg::{Message, MessageKind, Qos, Time, topic_spec};
-use crate::node::{Context, Interface, Node};
-use crate::record::Record;
-use crate::{Error, Result};
-
-/// Where an event sits among events of the same time.
-#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Slot {
-    /// The delivery of publication number `seq`.
-    Delivery(u64),
-    /// The tick of the named node.
-    Tick(String),
-}
-
-/// The total order of events.
-#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-pub struct EventKey {
-    /// When.
-    pub t: Time,
-    /// Which, at that time.
-    pub slot: Slot,
-}
+use crate::node::{Context, HandlerError, Interface, Node};
+use crate::record::{EventKey, Record, Slot};
+use crate::{Error, Result, param};
 
 /// Parameters of the executor.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -62,7 +43,7 @@ impl ExecutorParams {
     /// Checks the fields; the error names the bad one.
     pub fn check(&self) -> Result<()> {
         if self.min_latency == Time::ZERO {
-            return Err(crate::param(
+            return Err(param(
                 "min_latency",
                 "must be at least 1 µs (messages cannot arrive before they leave)",
             ));
@@ -70,7 +51,7 @@ impl ExecutorParams {
         if let Some(s) = self.realtime
             && !(s > 0.0 && s.is_finite())
         {
-            return Err(crate::param("realtime", format!("speed factor {s} must be positive")));
+            return Err(param("realtime", format!("speed factor {s} must be positive")));
         }
         Ok(())
     }
@@ -154,7 +135,7 @@ impl<'a> Executor<'a> {
     /// namespaced) or declared with [`Executor::declare_topic`].
     pub fn add(&mut self, node: Box<dyn Node + 'a>) -> Result<()> {
         if self.started {
-            return Err(crate::param("add", "nodes must be added before the run starts"));
+            return Err(param("add", "nodes must be added before the run starts"));
         }
         let name = node.name().to_string();
         if self.nodes.iter().any(|n| n.node.name() == name) {
@@ -162,7 +143,7 @@ impl<'a> Executor<'a> {
         }
         let iface = node.interface();
         if iface.period == Some(Time::ZERO) {
-            return Err(crate::param("period", format!("node `{name}` ticks with period 0")));
+            return Err(param("period", format!("node `{name}` ticks with period 0")));
         }
         let index = self.nodes.len();
         for (topics, subscribe) in [(&iface.subscribes, true), (&iface.publishes, false)] {
@@ -276,7 +257,8 @@ impl<'a> Executor<'a> {
             let t = self.now.after(o.delay.max(self.params.min_latency));
             let seq = self.seq;
             self.seq += 1;
-            self.enqueue_publication(t, seq, &from, &o.topic, o.msg).map_err(|e| failed(&from, e))?;
+            self.enqueue_publication(t, seq, &from, &o.topic, o.msg)
+                .map_err(|e| failed(&from, Box::new(e)))?;
         }
         Ok(())
     }
@@ -428,6 +410,6 @@ impl<'a> Executor<'a> {
     }
 }
 
-fn failed(node: &str, e: Error) -> Error {
-    Error::NodeFailed { node: node.to_string(), source: Box::new(e) }
+fn failed(node: &str, e: HandlerError) -> Error {
+    Error::NodeFailed { node: node.to_string(), source: e }
 }

@@ -4,9 +4,9 @@
 
 use std::path::Path;
 
+use hri_bus::msg::{BeliefMsg, Detection, ImageMsg, Message, Odometry, Time, VPack};
+use hri_bus::{EventKey, Record, Recording, Slot};
 use hri_nav::{LaserScan, Pose2, PoseEstimate, Twist};
-use hri_runtime::msg::{BeliefMsg, Detection, ImageMsg, Message, Odometry, Time, VPack};
-use hri_runtime::{EventKey, Record, Recording, Slot};
 use proptest::prelude::*;
 
 fn message() -> impl Strategy<Value = Message> {

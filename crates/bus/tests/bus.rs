@@ -5,9 +5,9 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
+use hri_bus::msg::{Goal, LogMsg, Message, MessageKind, Qos, Time};
+use hri_bus::{Context, Error, Executor, ExecutorParams, Interface, Node, Record};
 use hri_nav::Twist;
-use hri_runtime::msg::{Goal, LogMsg, Message, MessageKind, Qos, Time};
-use hri_runtime::{Context, Error, Executor, ExecutorParams, Interface, Node, Record, Result};
 
 /// Ticks every `period`; on each tick publishes a twist; logs every message it gets.
 struct Talker {
@@ -24,16 +24,16 @@ impl Node for Talker {
     fn interface(&self) -> Interface {
         Interface::new(&["cmd_vel"], &["cmd_vel"], Some(self.period))
     }
-    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> Result<()> {
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> hri_bus::HandlerResult {
         if let Message::Twist(t) = msg {
             self.heard.borrow_mut().push(format!("{}@{}:{}", self.name, ctx.now().0, t.linear));
         }
         Ok(())
     }
-    fn on_tick(&mut self, ctx: &mut Context) -> Result<()> {
+    fn on_tick(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
         self.count += 1;
         self.heard.borrow_mut().push(format!("{} tick@{}", self.name, ctx.now().0));
-        ctx.publish("cmd_vel", Message::Twist(Twist { linear: f64::from(self.count), angular: 0.0 }))
+        Ok(ctx.publish("cmd_vel", Message::Twist(Twist { linear: f64::from(self.count), angular: 0.0 }))?)
     }
 }
 
@@ -74,11 +74,11 @@ fn topics_are_typed_and_interfaces_are_enforced() {
         fn interface(&self) -> Interface {
             Interface::new(&[], &["cmd_vel"], Some(Time::from_secs(1.0)))
         }
-        fn on_message(&mut self, _: &mut Context, _: &str, _: &Message) -> Result<()> {
+        fn on_message(&mut self, _: &mut Context, _: &str, _: &Message) -> hri_bus::HandlerResult {
             Ok(())
         }
-        fn on_tick(&mut self, ctx: &mut Context) -> Result<()> {
-            ctx.publish(self.0, self.1.clone())
+        fn on_tick(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
+            Ok(ctx.publish(self.0, self.1.clone())?)
         }
     }
     let log = Message::Log(LogMsg { node: "x".into(), text: "y".into() });
@@ -117,7 +117,7 @@ fn injected_messages_observers_and_stopping() {
         fn interface(&self) -> Interface {
             Interface::new(&["move_base/goal"], &[], None)
         }
-        fn on_message(&mut self, ctx: &mut Context, _: &str, _: &Message) -> Result<()> {
+        fn on_message(&mut self, ctx: &mut Context, _: &str, _: &Message) -> hri_bus::HandlerResult {
             self.0 += 1;
             ctx.log(format!("goal {}", self.0));
             if self.0 == 2 {
@@ -125,7 +125,7 @@ fn injected_messages_observers_and_stopping() {
             }
             Ok(())
         }
-        fn on_stop(&mut self, ctx: &mut Context) -> Result<()> {
+        fn on_stop(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
             ctx.log("bye");
             Ok(())
         }

@@ -25,6 +25,13 @@ impl Interface {
     }
 }
 
+/// What a node's handler failed with: any error, boxed (a node's own crate has its own error type; `?`
+/// converts it). The executor wraps it in [`Error::NodeFailed`] with the node's name.
+pub type HandlerError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// What a node's handler returns.
+pub type HandlerResult = std::result::Result<(), HandlerError>;
+
 /// A node: a named component that reacts to messages and ticks, and publishes messages.
 ///
 /// Nodes must be deterministic given their construction (seeds included) and the messages and ticks they
@@ -35,17 +42,17 @@ pub trait Node {
     /// What it subscribes to and publishes.
     fn interface(&self) -> Interface;
     /// Called once before anything else.
-    fn on_start(&mut self, _ctx: &mut Context) -> Result<()> {
+    fn on_start(&mut self, _ctx: &mut Context) -> HandlerResult {
         Ok(())
     }
     /// A message on a subscribed topic.
-    fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> Result<()>;
+    fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> HandlerResult;
     /// A tick, every [`Interface::period`].
-    fn on_tick(&mut self, _ctx: &mut Context) -> Result<()> {
+    fn on_tick(&mut self, _ctx: &mut Context) -> HandlerResult {
         Ok(())
     }
     /// Called once when the run ends.
-    fn on_stop(&mut self, _ctx: &mut Context) -> Result<()> {
+    fn on_stop(&mut self, _ctx: &mut Context) -> HandlerResult {
         Ok(())
     }
 }
