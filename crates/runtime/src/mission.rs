@@ -9,16 +9,18 @@ use hri_sim::camera::{CEILING, FLOOR, OBJECT, WALL, render};
 use hri_sim::{BodyParams, World};
 use serde::{Deserialize, Serialize};
 
-use crate::graph::Graph;
-use crate::msg::{Message, Time};
-use crate::nodes::scene_sensor::{SceneSensorCalibration, SceneSensorParams, measure_scene_sensor};
-use crate::nodes::vision::TargetShape;
+use crate::Result;
 use crate::nodes::{
     AmclNode, DetectorModel, HumanNode, MapServer, MoveBaseNode, Person, Planner, PlannerParams, Simulator,
-    VisionNode, VisionParams,
+    VisionNode,
 };
-use crate::record::{Record, Recording};
-use crate::{Executor, ExecutorParams, Node, Remapped, Result};
+use crate::perception::{
+    ImageAnalyser, SceneSensorCalibration, SceneSensorParams, TargetShape, VisionParams, measure_scene_sensor,
+};
+use hri_bus::graph::Graph;
+use hri_bus::msg::{Message, Time};
+use hri_bus::record::{Record, Recording};
+use hri_bus::{Executor, ExecutorParams, Node, Remapped};
 
 /// Parameters of the mission.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -54,7 +56,7 @@ pub enum HlSensorSource {
     /// `planner.sensor` as set.
     HandSet,
     /// Measured through the vision node on rendered captures of the map
-    /// ([`crate::nodes::scene_sensor`]), `planner.sensor`'s rates as the prior and its range kept.
+    /// ([`crate::perception::scene_sensor`]), `planner.sensor`'s rates as the prior and its range kept.
     Measure(SceneSensorParams),
     /// Measured before ([`measure_hl_sensor`]): every process of a distributed run uses one measurement.
     Measured(SceneSensorCalibration),
@@ -179,7 +181,7 @@ fn views(params: &MissionParams) -> u32 {
 /// the search (a view of it 1 m ahead, labelled by the renderer, teaches the colour models: target, wall,
 /// floor, ceiling); then it measures its operators on rendered views of the map and solves the LL policy
 /// (once; every robot gets the same).
-fn taught_vision(world: &World, params: &MissionParams, seed: u64) -> Result<Option<VisionNode>> {
+fn taught_vision(world: &World, params: &MissionParams, seed: u64) -> Result<Option<ImageAnalyser>> {
     if !params.vision {
         return Ok(None);
     }
@@ -194,12 +196,12 @@ fn taught_vision(world: &World, params: &MissionParams, seed: u64) -> Result<Opt
     let target = TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
     let mut vp = params.vision_params.clone();
     vp.seconds_per_image = params.analysis_seconds / f64::from(views(params));
-    Ok(Some(VisionNode::learn(&frame, &labels, target, vp)?.calibrate(&world.map)?))
+    Ok(Some(ImageAnalyser::learn(&frame, &labels, target, vp)?.calibrate(&world.map)?))
 }
 
 /// The HL sensor calibration `params.hl_sensor` asks for, through `vision` (`None`: the hand-set rates).
 fn hl_sensor_of(
-    vision: &VisionNode,
+    vision: &ImageAnalyser,
     world: &World,
     params: &MissionParams,
 ) -> Result<Option<SceneSensorCalibration>> {
@@ -277,9 +279,9 @@ pub fn mission_nodes(
         Some(vision) => match hl_sensor_of(&vision, world, params)? {
             Some(cal) => {
                 planner.sensor = cal.sensor.clone();
-                Some(vision.with_scene_sensor(cal))
+                Some(VisionNode::new(vision).with_scene_sensor(cal))
             }
-            None => Some(vision),
+            None => Some(VisionNode::new(vision)),
         },
         None => None,
     };

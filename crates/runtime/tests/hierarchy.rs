@@ -4,10 +4,10 @@
 
 use std::path::Path;
 
+use hri_bus::msg::ImageMsg;
 use hri_nav::Pose2;
-use hri_runtime::msg::ImageMsg;
-use hri_runtime::nodes::roi_analysis::{HierarchyParams, blobs};
-use hri_runtime::nodes::{TargetShape, VisionNode, VisionParams};
+use hri_runtime::perception::roi_analysis::{HierarchyParams, blobs};
+use hri_runtime::perception::{ImageAnalyser, TargetShape, VisionParams};
 use hri_sim::World;
 use hri_sim::camera::{CEILING, FLOOR, OBJECT, SceneObject, WALL, render};
 
@@ -15,8 +15,8 @@ fn office() -> World {
     World::read(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../worlds/office.yaml")), 2).unwrap()
 }
 
-/// The node taught as `hri run` teaches it: a view of the target 1 m ahead of the start.
-fn taught(world: &World, params: VisionParams) -> VisionNode {
+/// The analyser taught as `hri run` teaches it: a view of the target 1 m ahead of the start.
+fn taught(world: &World, params: VisionParams) -> ImageAnalyser {
     let p = world.start;
     let mut shown = world.target_object().clone();
     (shown.x, shown.y) = (p.x + p.yaw.cos(), p.y + p.yaw.sin());
@@ -24,7 +24,7 @@ fn taught(world: &World, params: VisionParams) -> VisionNode {
     let labels: Vec<u8> =
         labels.into_iter().map(|l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 }).collect();
     let target = TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
-    VisionNode::learn(&frame, &labels, target, params).unwrap()
+    ImageAnalyser::learn(&frame, &labels, target, params).unwrap()
 }
 
 fn image(world: &World, pose: Pose2, objects: &[SceneObject], cam: &hri_sim::camera::Camera) -> ImageMsg {
@@ -122,7 +122,7 @@ fn the_operator_models_are_measured_the_same_way_every_time() {
 
 #[test]
 fn the_hl_sensor_measured_through_the_vision_node_is_deterministic_and_informative() {
-    use hri_runtime::nodes::scene_sensor::{SceneSensorParams, measure_scene_sensor};
+    use hri_runtime::perception::{SceneSensorParams, measure_scene_sensor};
     use hri_search::{SceneMap, SensorModel};
     let world = office();
     let node = taught(&world, VisionParams::default()).calibrate(&world.map).unwrap();

@@ -1,9 +1,9 @@
 //! The HL sensor model measured from the lower levels: how often a scene analysis (a capture of `views`
-//! images turning on the spot, each analysed by the vision node, the IL/LL hierarchy included) detects the
+//! images turning on the spot, each analysed by the image analyser, the IL/LL hierarchy included) detects the
 //! target in its scene cell at each Chebyshev distance from the viewpoint, and how often it reports a
 //! detection in a wrong cell of the view. [`measure_scene_sensor`] renders captures from random viewpoints
 //! of the map with the taught target (in view in `target_share` of them) and random other objects, runs the
-//! vision node's own analysis on every image and reads the result the way the planner does
+//! robot's own analysis ([`ImageAnalyser`]) on every image and reads the result the way the planner does
 //! (`Planner::analyse`: the most probable detection, of equal ones the nearest, mapped to its scene cell).
 //! The counts update the planner's hand-set rates (a prior worth a few captures) into a [`SensorModel`],
 //! which the mission gives the planner instead.
@@ -17,8 +17,10 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use super::vision::VisionNode;
-use crate::msg::ImageMsg;
+use hri_bus::msg::ImageMsg;
+
+use super::{ImageAnalyser, best_detection, seen_at};
+use crate::decision::stand_cell;
 use crate::{Result, param};
 
 /// How the HL sensor model is measured.
@@ -144,7 +146,7 @@ fn place_in(
 /// planner's scene map (its view per cell, and its sensor: the range and the prior rates), `block` its
 /// scene cell size in map cells, `views` the images per capture and `robot_radius` where the robot can stand.
 pub fn measure_scene_sensor(
-    vision: &VisionNode,
+    vision: &ImageAnalyser,
     map: &OccupancyGrid,
     scene: &SceneMap,
     block: usize,
@@ -153,10 +155,10 @@ pub fn measure_scene_sensor(
     params: &SceneSensorParams,
 ) -> Result<SceneSensorCalibration> {
     params.check()?;
-    let mut node = vision.clone();
-    let cam = node.camera().clone();
-    let target = node.target().clone();
-    let colour = node.taught_colour();
+    let mut analyser = vision.clone();
+    let cam = analyser.camera().clone();
+    let target = analyser.target().clone();
+    let colour = analyser.taught_colour();
     let range = scene.sensor().range;
     let grid = scene.grid();
     // Viewpoints as the planner makes them: each scene cell's free cell of the inflated map nearest its
@@ -165,7 +167,7 @@ pub fn measure_scene_sensor(
     let viewpoints: Vec<(Cell, Cell)> = (0..grid.len())
         .map(|i| grid.cell(i))
         .filter(|&c| !scene.view(c).is_empty())
-        .filter_map(|c| super::stand_cell(&inflated, c, block, |f| inflated.is_free(f)).map(|f| (c, f)))
+        .filter_map(|c| stand_cell(&inflated, c, block, |f| inflated.is_free(f)).map(|f| (c, f)))
         .collect();
     if viewpoints.is_empty() {
         return Err(param("map", "no scene cell the robot can stand in to measure the HL sensor from"));
@@ -237,11 +239,11 @@ pub fn measure_scene_sensor(
                 height: frame.height as u32,
                 rgb: frame.pixels.iter().flatten().copied().collect(),
             };
-            seen.extend(node.analyse_image(&img)?.detection);
+            seen.extend(analyser.analyse_image(&img)?.detection);
         }
         // As the planner reads a capture: the most probable detection, of equal ones the nearest.
-        let observed = super::planner::best_detection(&seen, &target.class).and_then(|d| {
-            let (x, y) = super::planner::seen_at(pose, d);
+        let observed = best_detection(&seen, &target.class).and_then(|d| {
+            let (x, y) = seen_at(pose, d);
             let c = map.world_to_cell(x, y)?;
             let s = grid.checked_cell((c.x / block) as i64, (c.y / block) as i64)?;
             view.contains(&(grid.index(s) as u32)).then_some(s)

@@ -32,7 +32,7 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use super::vision::TargetShape;
+use super::TargetShape;
 use crate::{Result, param};
 
 /// The operators, in model order.

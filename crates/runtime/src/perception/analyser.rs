@@ -1,0 +1,403 @@
+//! [`ImageAnalyser`]: the robot's perception of one camera image, as `vs_vision` and the HL sensor
+//! measurement run it.
+
+use hri_bus::msg::{Detection, ImageMsg, Roi};
+use hri_nav::Pose2;
+use hri_sim::camera::{self, CEILING, Camera, FLOOR, OBJECT, WALL};
+use hri_vision::{
+    ColourSpace, DetectorParams, Frame, Illumination, IlluminationSet, LabelModels, LookupTable, ModelKind,
+    Selection,
+};
+use serde::{Deserialize, Serialize};
+
+use super::roi_analysis::{
+    self, Blob, Calibration, Hierarchy, HierarchyParams, ImageReport, OperatorContext,
+};
+use crate::{Result, param};
+
+/// Parameters of the vision node.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VisionParams {
+    /// The camera the images come from (its geometry turns pixels into bearings and distances).
+    pub camera: Camera,
+    /// Target pixels an image needs for a detection.
+    pub min_target_pixels: usize,
+    /// Bits per channel of the pixel → label look-up table.
+    pub lut_bits: u32,
+    /// Seconds one image takes to analyse.
+    pub seconds_per_image: f64,
+    /// Judge each image's light against the lights known and adapt the colour models to a new one.
+    pub adapt_to_light: bool,
+    /// The light-change detector.
+    pub detector: DetectorParams,
+    /// The least distance (symmetric KL of chromaticity histograms) taken as a change of light: the
+    /// detector's own threshold, from the spread of sub-views of one image, is far tighter on bare walls
+    /// than the differences between views of them under one light (0.01–0.1 measured in the office; real
+    /// changes measured 6–19).
+    pub light_threshold_floor: f64,
+    /// The IL/LL analysis of the image's regions of interest.
+    #[serde(default)]
+    pub hierarchy: HierarchyParams,
+}
+
+impl Default for VisionParams {
+    fn default() -> Self {
+        VisionParams {
+            camera: Camera::default(),
+            min_target_pixels: 8,
+            lut_bits: 6,
+            seconds_per_image: 0.5,
+            adapt_to_light: true,
+            detector: DetectorParams::default(),
+            light_threshold_floor: 0.25,
+            hierarchy: HierarchyParams::default(),
+        }
+    }
+}
+
+/// What the node knows of the target: its class and size (from the view it was shown).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TargetShape {
+    /// Its class.
+    pub class: String,
+    /// Its radius, metres.
+    pub radius: f64,
+    /// Its height, metres.
+    pub height: f64,
+}
+
+/// The robot's image analysis: colour models learned from a labelled view of the target (target, wall,
+/// floor, ceiling; Gaussians in chromaticity, through a look-up table), one set per light it knows, and,
+/// once [calibrated](ImageAnalyser::calibrate), the IL/LL hierarchy: an image's target-coloured blobs are its
+/// ROIs, the IL policy chooses which to analyse, the LL policy which operators (`colour`, `size`) to run on
+/// it, and the detection is the ROI the IL declares, with its probability, in the direction of its pixels at
+/// the distance its apparent size gives (see [`roi_analysis`]). Uncalibrated, the target-coloured pixels,
+/// when there are enough, are the target.
+///
+/// Which light's models are in use is the caller's choice ([`ImageAnalyser::use_light`],
+/// [`ImageAnalyser::add_light`]): `vs_vision` watches the light and switches or adapts.
+#[derive(Clone, Debug)]
+pub struct ImageAnalyser {
+    params: VisionParams,
+    target: TargetShape,
+    lights: IlluminationSet,
+    luts: Vec<LookupTable>,
+    /// Per light: the mean `(r, g)` chromaticity of the target's samples (the `colour` operator's reference).
+    references: Vec<[f64; 2]>,
+    current: usize,
+    /// The mean colour of the target in the view it was shown in.
+    taught_colour: [u8; 3],
+    hierarchy: Option<Hierarchy>,
+}
+
+/// The `colour` operator's reference for a light: the mean chromaticity of its target samples.
+fn reference_of(light: &Illumination) -> [f64; 2] {
+    let px = light.samples.iter().find(|s| s.0 == OBJECT).map(|s| s.1.as_slice()).unwrap_or(&[]);
+    roi_analysis::mean_chromaticity(px.iter().copied())
+}
+
+/// What [`ImageAnalyser::analyse_image`] found in one image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageAnalysis {
+    /// The target, when the image shows it.
+    pub detection: Option<Detection>,
+    /// The ROIs examined (bounding boxes).
+    pub rois: Vec<Roi>,
+    /// What the IL and LL policies did (`None` without the hierarchy or without ROIs).
+    pub report: Option<ImageReport>,
+    /// The same in one line, for the event log.
+    pub summary: Option<String>,
+}
+
+impl ImageAnalysis {
+    /// Nothing found, nothing examined.
+    pub(crate) fn nothing() -> Self {
+        ImageAnalysis { detection: None, rois: Vec::new(), report: None, summary: None }
+    }
+}
+
+impl ImageAnalyser {
+    /// Learns the colour models from a labelled view (`labels` per pixel: [`OBJECT`] for the target,
+    /// [`WALL`], [`FLOOR`], [`CEILING`]).
+    pub fn learn(
+        view: &Frame,
+        labels: &[u8],
+        target: TargetShape,
+        params: VisionParams,
+    ) -> Result<ImageAnalyser> {
+        if labels.len() != view.pixels.len() {
+            return Err(param("labels", format!("{} labels for {} pixels", labels.len(), view.pixels.len())));
+        }
+        let mut samples: Vec<(u8, Vec<[u8; 3]>)> = [OBJECT, WALL, FLOOR, CEILING]
+            .iter()
+            .map(|&l| {
+                (l, view.pixels.iter().zip(labels).filter(|(_, x)| **x == l).map(|(p, _)| *p).collect())
+            })
+            .collect();
+        samples.retain(|(_, px)| px.len() >= hri_vision::model::MIN_PIXELS);
+        if !samples.iter().any(|(l, _)| *l == OBJECT) {
+            return Err(param("view", "the view shows too little of the target to learn its colour"));
+        }
+        let models = LabelModels::fit(
+            ColourSpace::Chromaticity,
+            &samples,
+            &Selection::Fixed(ModelKind::Gmm { k: 1 }),
+        )?;
+        let lut = LookupTable::build(&models, params.lut_bits)?;
+        let mut lights = IlluminationSet::new(params.detector.clone())?;
+        let surfaces: Vec<[u8; 3]> = view
+            .pixels
+            .iter()
+            .zip(labels)
+            .filter(|(_, l)| matches!(**l, WALL | CEILING))
+            .map(|(p, _)| *p)
+            .collect();
+        let surfaces = Frame { width: surfaces.len(), height: 1, pixels: surfaces };
+        let mut first =
+            Illumination::learn("the light shown in", &surfaces, Some(models), samples, &params.detector)?;
+        first.threshold = first.threshold.max(params.light_threshold_floor);
+        let references = vec![reference_of(&first)];
+        let target_px: Vec<&[u8; 3]> =
+            view.pixels.iter().zip(labels).filter(|(_, l)| **l == OBJECT).map(|(p, _)| p).collect();
+        let taught_colour = [0, 1, 2].map(|c| {
+            (target_px.iter().map(|p| f64::from(p[c])).sum::<f64>() / target_px.len().max(1) as f64).round()
+                as u8
+        });
+        lights.lights.push(first);
+        Ok(ImageAnalyser {
+            params,
+            target,
+            lights,
+            luts: vec![lut],
+            references,
+            current: 0,
+            taught_colour,
+            hierarchy: None,
+        })
+    }
+
+    /// Measures the operator models on rendered views of `map` (see [`roi_analysis::calibrate`]) and solves
+    /// the LL policy on them, when `params.hierarchy.enabled`.
+    pub fn calibrate(mut self, map: &hri_nav::OccupancyGrid) -> Result<ImageAnalyser> {
+        let h = &self.params.hierarchy;
+        if !h.enabled {
+            return Ok(self);
+        }
+        let ctx = OperatorContext {
+            camera: &self.params.camera,
+            target: &self.target,
+            reference: self.references[0],
+        };
+        let calibration = roi_analysis::calibrate(map, &ctx, &self.luts[0], self.taught_colour, h)?;
+        self.hierarchy = Some(Hierarchy::new(calibration, h.clone())?);
+        Ok(self)
+    }
+
+    /// The camera its images come from.
+    pub fn camera(&self) -> &Camera {
+        &self.params.camera
+    }
+
+    /// What it looks for.
+    pub fn target(&self) -> &TargetShape {
+        &self.target
+    }
+
+    /// The target's mean colour in the view it was shown in.
+    pub fn taught_colour(&self) -> [u8; 3] {
+        self.taught_colour
+    }
+
+    /// The measured operator models, when calibrated.
+    pub fn calibration(&self) -> Option<&Calibration> {
+        self.hierarchy.as_ref().map(|h| &h.calibration)
+    }
+
+    /// The IL/LL hierarchy, when calibrated.
+    pub fn hierarchy(&self) -> Option<&Hierarchy> {
+        self.hierarchy.as_ref()
+    }
+
+    /// The LL policy's true- and false-positive rates for the target, when calibrated.
+    pub fn rates(&self) -> Option<(f64, f64)> {
+        self.hierarchy.as_ref().map(Hierarchy::rates)
+    }
+
+    /// Its parameters.
+    pub fn params(&self) -> &VisionParams {
+        &self.params
+    }
+
+    /// The lights it knows, each with its colour models and samples.
+    pub fn lights(&self) -> &IlluminationSet {
+        &self.lights
+    }
+
+    /// The light whose models are in use (an index into [`ImageAnalyser::lights`]).
+    pub fn current_light(&self) -> usize {
+        self.current
+    }
+
+    /// The look-up table of the light in use.
+    pub fn lut(&self) -> &LookupTable {
+        &self.luts[self.current]
+    }
+
+    /// Uses the models of light `index` from now on (an index out of range is ignored).
+    pub fn use_light(&mut self, index: usize) {
+        if index < self.luts.len() {
+            self.current = index;
+        }
+    }
+
+    /// Adds a light with its colour `models` (fitted to its samples) and uses it from now on; returns its
+    /// index.
+    pub fn add_light(&mut self, light: Illumination, models: &LabelModels) -> Result<usize> {
+        let lut = LookupTable::build(models, self.params.lut_bits)?;
+        self.references.push(reference_of(&light));
+        self.lights.lights.push(light);
+        self.luts.push(lut);
+        self.current = self.lights.lights.len() - 1;
+        Ok(self.current)
+    }
+
+    /// Where a target-coloured area is: bearing from the mean column of its pixels; distance from the floor
+    /// line when the image shows it (at d it is eye_height·f/d below the middle), else from the object's
+    /// known height (its top is (height - eye_height)·f/d above the middle), else from its width
+    /// (2·radius·f/d). An edge that cuts the area bounds the distance instead (the floor line is below the
+    /// image: d < eye_height·f/(rows/2); the top above it: d < (height - eye_height)·f/(rows/2); a cut width
+    /// is a lower bound on the width), and the nearest bound wins. The image shows the near side; the centre
+    /// is a radius further.
+    pub fn locate(&self, area: &Blob, yaw_offset: f64, probability: f64) -> Option<Detection> {
+        let cam = &self.params.camera;
+        let (w, h) = (cam.width, cam.height);
+        let (f, mid) = (camera::focal(cam), h as f64 / 2.0);
+        let centre = area.mean_column(w);
+        let rel = ((w as f64 / 2.0 - (centre + 0.5)) / f).atan();
+        let t = &self.target;
+        let above = t.height - cam.eye_height;
+        // From the top row only where that puts the object in front (the top on the side of the middle
+        // that the object's height says); otherwise on to the width.
+        let from_top = (area.y0 > 0 && above.abs() > 0.02)
+            .then(|| f * above / (mid - (area.y0 as f64 + 0.5)))
+            .filter(|d| d.is_finite() && *d > 0.0);
+        let depth = if let Some(d) = roi_analysis::floor_depth(cam, area) {
+            d
+        } else if let Some(d) = from_top {
+            d
+        } else {
+            let mut d = 2.0 * t.radius * f / (area.x1 + 1 - area.x0).max(1) as f64;
+            if area.y1 + 1 >= h {
+                d = d.min(cam.eye_height * f / mid);
+            }
+            if area.y0 == 0 && above > 0.02 {
+                d = d.min(above * f / mid);
+            }
+            d
+        };
+        if !(depth.is_finite() && depth > 0.0) {
+            return None;
+        }
+        Some(Detection {
+            class: self.target.class.clone(),
+            distance: depth / rel.cos() + t.radius,
+            bearing: hri_nav::wrap_angle(yaw_offset + rel),
+            probability,
+        })
+    }
+
+    /// Analyses one camera image: the target's detection in it, if any, the ROIs examined, and what the
+    /// IL and LL policies did. An image of another size than the camera's is ignored (no detection).
+    pub fn analyse_image(&mut self, img: &ImageMsg) -> Result<ImageAnalysis> {
+        match self.camera_frame(img) {
+            Some(frame) => self.analyse_frame(&frame, img.id, img.yaw_offset),
+            None => Ok(ImageAnalysis::nothing()),
+        }
+    }
+
+    /// The image's pixels, when it is one of the camera's (its size).
+    pub fn camera_frame(&self, img: &ImageMsg) -> Option<Frame> {
+        let cam = &self.params.camera;
+        let (w, h) = (img.width as usize, img.height as usize);
+        (w == cam.width && h == cam.height && img.rgb.len() == w * h * 3).then(|| Frame {
+            width: w,
+            height: h,
+            pixels: img.rgb.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect(),
+        })
+    }
+
+    /// [`ImageAnalyser::analyse_image`] on a camera frame (image `id`, taken at `yaw_offset` from the heading).
+    pub fn analyse_frame(&mut self, frame: &Frame, id: u64, yaw_offset: f64) -> Result<ImageAnalysis> {
+        let none = ImageAnalysis::nothing();
+        let cam = &self.params.camera;
+        let (w, h) = (frame.width, frame.height);
+        let lut = &self.luts[self.current];
+        let mask: Vec<bool> = frame.pixels.iter().map(|p| lut.label(*p) == OBJECT).collect();
+        let roi_of = |b: &Blob| Roi {
+            x: b.x0 as u32,
+            y: b.y0 as u32,
+            w: (b.x1 + 1 - b.x0) as u32,
+            h: (b.y1 + 1 - b.y0) as u32,
+        };
+        if self.hierarchy.is_none() {
+            // Every target-coloured pixel is the target's.
+            let total = mask.iter().filter(|t| **t).count();
+            if total == 0 || total < self.params.min_target_pixels {
+                return Ok(none);
+            }
+            let mut all = Blob { pixels: Vec::with_capacity(total), x0: w, x1: 0, y0: h, y1: 0 };
+            for i in (0..mask.len()).filter(|&i| mask[i]) {
+                let (x, y) = (i % w, i / w);
+                (all.x0, all.x1, all.y0, all.y1) =
+                    (all.x0.min(x), all.x1.max(x), all.y0.min(y), all.y1.max(y));
+                all.pixels.push(i);
+            }
+            let n = total as f64;
+            let detection = self.locate(&all, yaw_offset, n / (n + self.params.min_target_pixels as f64));
+            return Ok(ImageAnalysis { detection, rois: vec![roi_of(&all)], ..none });
+        }
+        let areas = roi_analysis::blobs(&mask, w, h, self.params.hierarchy.min_pixels);
+        if areas.is_empty() {
+            return Ok(none);
+        }
+        let (camera, target, reference) = (cam.clone(), self.target.clone(), self.references[self.current]);
+        let ctx = OperatorContext { camera: &camera, target: &target, reference };
+        let Some(hierarchy) = self.hierarchy.as_mut() else { return Ok(none) };
+        let report = hierarchy.analyse(&ctx, frame, &areas)?;
+        let rois: Vec<Roi> = report.analysed.iter().map(|r| roi_of(&areas[r.roi])).collect();
+        let mut line = format!("image {id}: {} ROI(s)", areas.len());
+        for r in &report.analysed {
+            let ran: Vec<String> = r.ran.iter().map(|(op, o)| format!("{op} {o}")).collect();
+            line += &format!("; ROI {}: {} -> {}", r.roi + 1, ran.join(", "), r.declared);
+        }
+        let detection = match report.declared {
+            Some((i, p)) => {
+                line += &format!("; the {} is ROI {} ({p:.2})", self.target.class, i + 1);
+                self.locate(&areas[i], yaw_offset, p)
+            }
+            None => {
+                line += &format!("; no {} here", self.target.class);
+                None
+            }
+        };
+        Ok(ImageAnalysis { detection, rois, report: Some(report), summary: Some(line) })
+    }
+}
+
+/// Of the detections of `class`, the most probable; of equally probable ones the nearest (its distance is
+/// measured best). This is how the planner reads a capture.
+pub fn best_detection<'a>(
+    detections: impl IntoIterator<Item = &'a Detection>,
+    class: &str,
+) -> Option<&'a Detection> {
+    detections
+        .into_iter()
+        .filter(|d| d.class == class)
+        .max_by(|a, b| a.probability.total_cmp(&b.probability).then(b.distance.total_cmp(&a.distance)))
+}
+
+/// Where a detection puts the object, seen from `pose`.
+pub fn seen_at(pose: Pose2, d: &Detection) -> (f64, f64) {
+    let a = pose.yaw + d.bearing;
+    (pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin())
+}

@@ -1,0 +1,20 @@
+//! The robot's perception, as library code: what `vs_vision` does with an image, usable without the bus.
+//!
+//! - [`ImageAnalyser`] learns the colour models from a labelled view of the target
+//!   ([`ImageAnalyser::learn`]), measures its visual operators and solves the IL/LL policies
+//!   ([`ImageAnalyser::calibrate`], [`roi_analysis`]), analyses a frame ([`ImageAnalyser::analyse_frame`]:
+//!   the ROIs, what the policies ran, the detection) and locates a detection ([`ImageAnalyser::locate`]).
+//!   The vision node wraps it with the light watch; the HL sensor measurement runs it on rendered captures.
+//! - [`scene_sensor`] measures the HL sensor model through the analyser.
+//! - [`best_detection`] and [`seen_at`] read a capture's detections as the planner does.
+//!
+//! The data flow: `camera/image` → [`ImageAnalyser::analyse_frame`] (look-up table → target-coloured blobs →
+//! IL policy over the blobs, LL policy over the operators → the declared ROI → [`ImageAnalyser::locate`]) →
+//! a `v_pack` detection → the planner's scene observation.
+
+mod analyser;
+pub mod roi_analysis;
+pub mod scene_sensor;
+
+pub use analyser::{ImageAnalyser, ImageAnalysis, TargetShape, VisionParams, best_detection, seen_at};
+pub use scene_sensor::{SceneSensorCalibration, SceneSensorParams, measure_scene_sensor};
