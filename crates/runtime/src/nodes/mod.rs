@@ -17,8 +17,6 @@ mod human;
 mod map_server;
 mod move_base;
 mod planner;
-pub mod roi_analysis;
-pub mod scene_sensor;
 mod simulator;
 pub(crate) mod vision;
 
@@ -27,13 +25,15 @@ pub use detector::DetectorModel;
 pub use human::{HumanNode, Person};
 pub use map_server::MapServer;
 pub use move_base::MoveBaseNode;
-pub use planner::{Planner, PlannerParams};
+pub use planner::Planner;
 pub use simulator::Simulator;
-pub use vision::{ImageAnalysis, TargetShape, VisionNode, VisionParams};
+pub use vision::VisionNode;
+
+pub use crate::decision::PlannerParams;
 
 use hri_nav::Pose2;
 
-use crate::msg::{Message, Time, localise};
+use hri_bus::msg::{Message, Time, localise};
 
 /// Where the robot is, from `tf` (map → odom, from `amcl`) and the latest `odom`.
 #[derive(Clone, Copy, Debug, Default)]
@@ -57,23 +57,6 @@ impl Localiser {
     pub fn pose(&self) -> Option<Pose2> {
         Some(localise(self.tf?, self.odom?))
     }
-}
-
-/// Where the robot stands to look from scene cell `c` (blocks of `block` cells of `grid`): the cell of the
-/// block nearest its centre that `ok` accepts (free on the inflated map, reachable, ...).
-pub(crate) fn stand_cell(
-    grid: &hri_nav::OccupancyGrid,
-    c: hri_nav::Cell,
-    block: usize,
-    ok: impl Fn(hri_nav::Cell) -> bool,
-) -> Option<hri_nav::Cell> {
-    let centre = (c.x * block + block / 2, c.y * block + block / 2);
-    (c.y * block..((c.y + 1) * block).min(grid.height()))
-        .flat_map(|y| {
-            (c.x * block..((c.x + 1) * block).min(grid.width())).map(move |x| hri_nav::Cell::new(x, y))
-        })
-        .filter(|f| ok(*f))
-        .min_by_key(|f| f.x.abs_diff(centre.0).pow(2) + f.y.abs_diff(centre.1).pow(2))
 }
 
 /// 10 Hz, the rate of the base, the controller and the planner.

@@ -1,0 +1,444 @@
+//! The planner's decisions, as library code: [`decide`] takes what the planner knows ([`SearchState`]: the
+//! HL belief, the maps, the rooms and what was asked) and the moment ([`DecisionInputs`]: the time, the
+//! robot's pose, where teammates are) and returns the next [`Decision`]: declare the target, ask the person
+//! about a room, go to a viewpoint, ask for a door to be opened, wait for the map to change, or give up.
+//! `vs_planner` turns messages into a state and decisions into publications; nothing here knows the bus.
+//!
+//! The order of the choice: declare when the best scene cell is sure enough; else ask about the room whose
+//! answer is worth most, when it is worth the question (each room once, only the robot that speaks to the
+//! person); else, when the viewpoints the robot can reach see too little of the belief, wait (asking for a
+//! closed door to be opened, once per door) and give up after a while; else go to the reachable viewpoint
+//! with the best travel-discounted information gain, or give up when none is left or worth it.
+
+use hri_bus::msg::Time;
+use hri_feedback::{HumanQuery as QueryModel, Question};
+use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
+use hri_search::{GridBelief, SceneContext, SceneMap, SensorModel, TravelWeighting};
+use serde::{Deserialize, Serialize};
+
+use crate::{Result, param};
+
+/// Parameters of the planner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannerParams {
+    /// The class looked for.
+    pub target: String,
+    /// Scene cells are blocks of this many map cells.
+    pub scene_block: usize,
+    /// The HL sensor model (scene cells).
+    pub sensor: SensorModel,
+    /// Declare the target's cell when its probability reaches this.
+    pub declare_at: f64,
+    /// Information (nats) a question must be expected to bring to be asked.
+    pub question_cost: f64,
+    /// Prior reliability given to the person.
+    pub person_prior: f64,
+    /// Questions at most.
+    pub max_questions: usize,
+    /// Seconds to wait for an answer.
+    pub question_timeout_s: f64,
+    /// Give up after this many virtual seconds.
+    pub max_seconds: f64,
+    /// Images per scene analysis (turning on the spot); 1 with the HL detector model.
+    pub views: u32,
+    /// Seconds to wait for an analysis before going on with what came.
+    pub analysis_timeout_s: f64,
+    /// Give up when the best reachable viewpoint is expected to bring less information than this (nats).
+    pub min_gain: f64,
+    /// Give up when the belief that reachable viewpoints can see falls below this (the rest is out of
+    /// reach, for example behind a door that closed).
+    pub min_reachable_mass: f64,
+    /// The robot's radius (metres): viewpoints are cells the robot fits in and can drive to.
+    pub robot_radius: f64,
+    /// When the belief within reach is too small, wait this long (seconds) for the map to change (a door
+    /// opening) before giving up.
+    pub wait_for_reach_s: f64,
+    /// When shut off from the rest of the belief by a closed door, ask the person to open it.
+    pub ask_for_help: bool,
+    /// What a person told the robot before the start: the target is in this room; the prior puts
+    /// `person_prior` of the belief there (`None`: a uniform prior).
+    pub told_room: Option<String>,
+    /// How often people are expected to carry the target elsewhere (per hour; 0: it stays put). The
+    /// belief's motion model: before each decision a share `1 - exp(-rate · Δt)` of it spreads uniformly
+    /// over the map, so rooms searched long ago come back into play. In a team the exchange keeps a
+    /// running belief that spreads alike (`BeliefExchange::with_motion`): teammates' evidence multiplies
+    /// in when it arrives, and a person's answers when they come.
+    pub target_moves_per_hour: f64,
+    /// A detection outside the scene analysis's modelled view (mostly farther: the camera sees up to 8 m):
+    /// the 3x3 scene cells around it become this many times as likely as the rest (1: such detections are
+    /// ignored).
+    #[serde(default = "default_far_ratio")]
+    pub far_detection_ratio: f64,
+    /// While driving to a viewpoint, ask for one forward camera view this often (virtual seconds; 0: never).
+    /// It needs a camera: the HL detector model answers any capture with a whole scene's draw, so
+    /// `mission_nodes` sets 0 without images.
+    /// The target seen in it updates the belief as a detection beyond the view does
+    /// (`far_detection_ratio`), and when that changes the most likely cell the robot re-plans at once.
+    #[serde(default = "default_glance")]
+    pub glance_every_s: f64,
+}
+
+fn default_far_ratio() -> f64 {
+    10.0
+}
+
+fn default_glance() -> f64 {
+    2.0
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        PlannerParams {
+            target: "blue box".into(),
+            scene_block: 12,
+            sensor: SensorModel { range: 3, detection: vec![0.9, 0.8, 0.6, 0.4], false_positive: 0.03 },
+            declare_at: 0.95,
+            question_cost: 0.1,
+            person_prior: 0.8,
+            max_questions: 3,
+            question_timeout_s: 30.0,
+            max_seconds: 900.0,
+            views: 1,
+            analysis_timeout_s: 20.0,
+            min_gain: 1e-3,
+            min_reachable_mass: 0.02,
+            robot_radius: 0.2,
+            wait_for_reach_s: 120.0,
+            told_room: None,
+            ask_for_help: true,
+            target_moves_per_hour: 0.0,
+            far_detection_ratio: default_far_ratio(),
+            glance_every_s: default_glance(),
+        }
+    }
+}
+
+impl PlannerParams {
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        if !(2..=64).contains(&self.scene_block) {
+            return Err(param("scene_block", format!("{}: use 2 to 64 map cells", self.scene_block)));
+        }
+        if !(self.declare_at > 0.0 && self.declare_at < 1.0) {
+            return Err(param("declare_at", format!("{} must be in (0, 1)", self.declare_at)));
+        }
+        if !(self.max_seconds > 0.0 && self.max_seconds.is_finite()) {
+            return Err(param("max_seconds", format!("{} must be positive", self.max_seconds)));
+        }
+        if !(1..=16).contains(&self.views) {
+            return Err(param("views", format!("{}: use 1 to 16 images per analysis", self.views)));
+        }
+        if !(self.wait_for_reach_s >= 0.0 && self.wait_for_reach_s.is_finite()) {
+            return Err(param("wait_for_reach_s", format!("{} must be >= 0", self.wait_for_reach_s)));
+        }
+        if !(self.person_prior > 0.5 && self.person_prior < 1.0) {
+            return Err(param("person_prior", format!("{} must be in (0.5, 1)", self.person_prior)));
+        }
+        if !(self.question_timeout_s > 0.0 && self.analysis_timeout_s > 0.0) {
+            return Err(param("question_timeout_s", "timeouts must be positive"));
+        }
+        if !(self.target_moves_per_hour >= 0.0 && self.target_moves_per_hour <= 3600.0) {
+            return Err(param(
+                "target_moves_per_hour",
+                format!("{} must be in [0, 3600]", self.target_moves_per_hour),
+            ));
+        }
+        if !(self.glance_every_s >= 0.0 && self.glance_every_s.is_finite()) {
+            return Err(param(
+                "glance_every_s",
+                format!("{} must be 0 (never) or positive", self.glance_every_s),
+            ));
+        }
+        if !(self.far_detection_ratio >= 1.0 && self.far_detection_ratio.is_finite()) {
+            return Err(param(
+                "far_detection_ratio",
+                format!("{} must be finite and at least 1", self.far_detection_ratio),
+            ));
+        }
+        self.sensor.check()?;
+        Ok(())
+    }
+}
+
+/// How long the planner waits before it looks again at a belief out of reach, seconds.
+pub const RECHECK_REACH_S: f64 = 5.0;
+
+/// A room questions are about: its name and the scene cells in it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Room {
+    /// Its name in the map layout.
+    pub name: String,
+    /// Its scene cells (indices into the scene grid).
+    pub cells: Vec<usize>,
+}
+
+impl Room {
+    /// The rooms of `layout` questions can be about (all but the corridor), each with the scene cells
+    /// of `scene` (blocks of `block` map cells) whose centre is in it.
+    pub fn of_layout(layout: &MapLayout, scene: &SceneMap, block: usize) -> Vec<Room> {
+        layout
+            .rooms
+            .iter()
+            .filter(|r| r.name != "corridor")
+            .map(|r| {
+                let cells = (0..scene.grid().len())
+                    .filter(|&i| {
+                        let c = scene.grid().cell(i);
+                        r.cells.contains(Cell::new(c.x * block + block / 2, c.y * block + block / 2))
+                    })
+                    .collect();
+                Room { name: r.name.clone(), cells }
+            })
+            .collect()
+    }
+}
+
+/// What the planner knows when it decides.
+#[derive(Clone, Copy, Debug)]
+pub struct SearchState<'a> {
+    /// Its parameters.
+    pub params: &'a PlannerParams,
+    /// The question model (cost of a question, the person's reliability).
+    pub query: &'a QueryModel,
+    /// The HL belief over scene cells.
+    pub belief: &'a GridBelief,
+    /// The scene map of the latest map (its views and sensor model).
+    pub scene: &'a SceneMap,
+    /// The latest map.
+    pub map: &'a OccupancyGrid,
+    /// The latest map inflated by the robot's radius: where the robot can stand.
+    pub inflated: &'a OccupancyGrid,
+    /// The first map, doors as built (a door closed now and open then can be asked about).
+    pub built: Option<&'a OccupancyGrid>,
+    /// The rooms and doors of the map.
+    pub layout: &'a MapLayout,
+    /// The rooms questions are about.
+    pub rooms: &'a [Room],
+    /// The rooms asked about already (by anyone in a team, or told before the start).
+    pub asked: &'a [String],
+    /// The doors asked about already.
+    pub asked_doors: &'a [String],
+    /// Scene cells whose viewpoint could not be reached.
+    pub unreachable: &'a [usize],
+    /// Since when the belief within reach has been too small (`None`: it is not).
+    pub out_of_reach_since: Option<Time>,
+    /// Whether this robot speaks to the person (alone, or the first of a team).
+    pub speaks: bool,
+}
+
+/// The moment of a decision.
+#[derive(Clone, Copy, Debug)]
+pub struct DecisionInputs<'a> {
+    /// The time now.
+    pub now: Time,
+    /// The robot's pose in the map.
+    pub pose: Pose2,
+    /// Scene cells teammates are at or going to (their viewpoints are left to them).
+    pub teammates: &'a [Cell],
+}
+
+/// The viewpoints within reach see too little of the belief.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutOfReach {
+    /// Since when (now, when it has just happened).
+    pub since: Time,
+    /// The share of the belief the reachable viewpoints see.
+    pub mass: f64,
+}
+
+/// Why the search ends without declaring.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GiveUp {
+    /// The robot's pose is not on the map.
+    OffMap,
+    /// The robot stands in an obstacle with no free cell near.
+    Stuck,
+    /// The belief has been out of reach for `wait_for_reach_s`.
+    OutOfReach {
+        /// The share within reach.
+        mass: f64,
+    },
+    /// No viewpoint is left that the robot can reach.
+    NoViewpoint,
+    /// The best reachable viewpoint would bring less than `min_gain`.
+    NothingToLearn {
+        /// Its expected information, nats.
+        best_gain: f64,
+    },
+}
+
+impl GiveUp {
+    /// The reason, as the mission status says it.
+    pub fn reason(&self) -> &'static str {
+        match self {
+            GiveUp::OffMap => "the robot is off the map",
+            GiveUp::Stuck => "the robot is stuck in an obstacle",
+            GiveUp::OutOfReach { .. } => "the rest of the belief is out of reach",
+            GiveUp::NoViewpoint => "no reachable viewpoint",
+            GiveUp::NothingToLearn { .. } => "nothing left to learn within reach",
+        }
+    }
+
+    /// The line the planner logs, if any.
+    pub fn log(&self) -> Option<String> {
+        match self {
+            GiveUp::OffMap | GiveUp::Stuck => None,
+            GiveUp::OutOfReach { mass } => Some(format!(
+                "gives up: the viewpoints within reach see {:.1}% of the belief; the rest is out of reach",
+                100.0 * mass
+            )),
+            GiveUp::NoViewpoint => Some("gives up: no reachable viewpoint is left".into()),
+            GiveUp::NothingToLearn { best_gain } => {
+                Some(format!("gives up: the best reachable viewpoint would bring {best_gain:.1e} nats"))
+            }
+        }
+    }
+}
+
+/// What the planner does next.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Decision {
+    /// Declare the target in `cell`, whose probability is `probability`.
+    Declare {
+        /// The scene cell.
+        cell: Cell,
+        /// Its probability.
+        probability: f64,
+    },
+    /// Ask the person "is it in room `room`?" (an index into [`SearchState::rooms`]).
+    Ask {
+        /// The room.
+        room: usize,
+        /// The question's expected information, nats.
+        gain: f64,
+    },
+    /// Drive to map cell `goal` to look from scene cell `look`.
+    GoTo {
+        /// The scene cell to look from.
+        look: Cell,
+        /// Where to stand: its reachable map cell nearest its centre.
+        goal: Cell,
+    },
+    /// The belief is out of reach: ask the person to open `door` (closed now, open as built).
+    AskToOpen {
+        /// The door's name in the layout.
+        door: String,
+        /// How far out of reach.
+        reach: OutOfReach,
+    },
+    /// The belief is out of reach: look again in [`RECHECK_REACH_S`].
+    Wait {
+        /// How far out of reach.
+        reach: OutOfReach,
+    },
+    /// End the search without declaring.
+    GiveUp(GiveUp),
+}
+
+/// The scene cell of map point `(x, y)`, when it is on the map.
+pub fn scene_cell(map: &OccupancyGrid, scene: &SceneMap, block: usize, x: f64, y: f64) -> Option<Cell> {
+    let c = map.world_to_cell(x, y)?;
+    scene.grid().checked_cell((c.x / block) as i64, (c.y / block) as i64)
+}
+
+/// The planner's next decision (see the module's documentation for the order of the choice).
+pub fn decide(state: &SearchState<'_>, inputs: &DecisionInputs<'_>) -> Result<Decision> {
+    let SearchState { params, belief, scene, inflated, .. } = *state;
+    let (best, p) = belief.best();
+    if p >= params.declare_at {
+        return Ok(Decision::Declare { cell: best, probability: p });
+    }
+    if state.speaks && state.asked.len() < params.max_questions {
+        // A person asked the same thing twice answers the same way: each room is asked about once.
+        let open: Vec<usize> =
+            (0..state.rooms.len()).filter(|&i| !state.asked.contains(&state.rooms[i].name)).collect();
+        let qs: Vec<Question> = open
+            .iter()
+            .map(|&i| Question::YesNo {
+                text: format!("is it in {}?", state.rooms[i].name),
+                states: state.rooms[i].cells.clone(),
+            })
+            .collect();
+        if let Some(d) = state.query.best_question(belief.probs(), &qs)?
+            && d.ask
+        {
+            return Ok(Decision::Ask { room: open[d.question], gain: d.gain });
+        }
+    }
+    let pose = inputs.pose;
+    let Some(here) = scene_cell(state.map, scene, params.scene_block, pose.x, pose.y) else {
+        return Ok(Decision::GiveUp(GiveUp::OffMap));
+    };
+    // Where the robot can drive, on the fine map inflated by its radius: a viewpoint is a scene cell
+    // with a reachable map cell, and the goal is its reachable cell nearest the cell's centre.
+    let start = inflated.world_to_cell(pose.x, pose.y).and_then(|c| hri_nav::nearest_free(inflated, c, 20));
+    let Some(start) = start else {
+        return Ok(Decision::GiveUp(GiveUp::Stuck));
+    };
+    let fine = hri_nav::DistanceField::new(inflated, start);
+    let b = params.scene_block;
+    let goal_of = |c: Cell| stand_cell(inflated, c, b, |f| fine.reachable(f));
+    let goals: Vec<Option<Cell>> = (0..scene.grid().len()).map(|i| goal_of(scene.grid().cell(i))).collect();
+    let mut seen = vec![false; scene.grid().len()];
+    for i in (0..goals.len()).filter(|&i| goals[i].is_some() && !state.unreachable.contains(&i)) {
+        scene.view(scene.grid().cell(i)).iter().for_each(|&j| seen[j as usize] = true);
+    }
+    let reachable_mass: f64 = belief.probs().iter().zip(&seen).filter(|(_, s)| **s).map(|(p, _)| p).sum();
+    if reachable_mass < params.min_reachable_mass {
+        let since = state.out_of_reach_since.unwrap_or(inputs.now);
+        if inputs.now.secs() - since.secs() >= params.wait_for_reach_s {
+            return Ok(Decision::GiveUp(GiveUp::OutOfReach { mass: reachable_mass }));
+        }
+        let reach = OutOfReach { since, mass: reachable_mass };
+        // Ask for help with a door that is closed now and open on the map as built, once per door.
+        if let (true, Some(built)) = (params.ask_for_help, state.built) {
+            let closed = state.layout.doors.iter().find(|d| {
+                !state.asked_doors.contains(&d.name)
+                    && d.cells.cells().any(|c| built.is_free(c) && !state.map.is_free(c))
+            });
+            if let Some(door) = closed.map(|d| d.name.clone()) {
+                return Ok(Decision::AskToOpen { door, reach });
+            }
+        }
+        return Ok(Decision::Wait { reach });
+    }
+    let distances = scene.distances_from(here);
+    let ctx_s = SceneContext { scene, belief, distances: &distances };
+    let sum = belief.sum_xlogx();
+    let gain = |i: usize| {
+        let c = scene.grid().cell(i);
+        if state.unreachable.contains(&i)
+            || goals[i].is_none()
+            || inputs.teammates.iter().any(|t| t.chebyshev(c) <= 2)
+        {
+            return f64::NAN;
+        }
+        belief.information_gain(scene.grid(), scene.sensor(), c, scene.view(c), sum)
+    };
+    let chosen = TravelWeighting::default().argmax(&ctx_s, gain);
+    let (Some(look), Some(goal)) = (chosen, chosen.and_then(|c| goals[scene.grid().index(c)])) else {
+        return Ok(Decision::GiveUp(GiveUp::NoViewpoint));
+    };
+    let best_gain = (0..scene.grid().len()).map(gain).filter(|g| g.is_finite()).fold(0.0, f64::max);
+    if best_gain < params.min_gain {
+        return Ok(Decision::GiveUp(GiveUp::NothingToLearn { best_gain }));
+    }
+    Ok(Decision::GoTo { look, goal })
+}
+
+/// Where the robot stands to look from scene cell `c` (blocks of `block` cells of `grid`): the cell of the
+/// block nearest its centre that `ok` accepts (free on the inflated map, reachable, ...).
+pub fn stand_cell(
+    grid: &hri_nav::OccupancyGrid,
+    c: hri_nav::Cell,
+    block: usize,
+    ok: impl Fn(hri_nav::Cell) -> bool,
+) -> Option<hri_nav::Cell> {
+    let centre = (c.x * block + block / 2, c.y * block + block / 2);
+    (c.y * block..((c.y + 1) * block).min(grid.height()))
+        .flat_map(|y| {
+            (c.x * block..((c.x + 1) * block).min(grid.width())).map(move |x| hri_nav::Cell::new(x, y))
+        })
+        .filter(|f| ok(*f))
+        .min_by_key(|f| f.x.abs_diff(centre.0).pow(2) + f.y.abs_diff(centre.1).pow(2))
+}

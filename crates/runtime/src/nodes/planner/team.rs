@@ -1,0 +1,122 @@
+//! The planner's side of a team: sharing evidence on `belief`, merging teammates' and the person's
+//! answers to anyone's questions, and the motion model's spreading of the running belief.
+
+use hri_bus::Context;
+use hri_bus::msg::{BeliefMsg, Message, Time};
+use hri_feedback::Question;
+use hri_nav::Cell;
+use hri_search::{BeliefExchange, GridBelief};
+
+use super::Planner;
+use crate::Result;
+
+/// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
+pub(super) struct Team {
+    pub(super) index: usize,
+    pub(super) size: usize,
+    pub(super) exchange: Option<BeliefExchange>,
+    /// Questions anyone asked: id and room.
+    pub(super) queries: Vec<(u64, usize)>,
+    /// Answers to them, as (room, answer index of the question model).
+    pub(super) answers: Vec<(usize, usize)>,
+    /// Where the robot is going (told to teammates).
+    pub(super) heading_for: Option<Cell>,
+}
+
+impl Planner {
+    /// The motion model: a share `1 - exp(-rate · Δt)` of the belief spreads uniformly over the map's
+    /// cells (where a person could have put the target since the last decision).
+    pub(super) fn spread(&mut self, now: Time) -> Result<()> {
+        let rate = self.params.target_moves_per_hour / 3600.0;
+        let last = self.spread_at.replace(now);
+        let (Some(last), Some(belief), Some(scene)) = (last, &mut self.belief, &self.scene) else {
+            return Ok(());
+        };
+        let dt = now.secs() - last.secs();
+        if rate <= 0.0 || dt <= 0.0 {
+            return Ok(());
+        }
+        let moved = 1.0 - (-rate * dt).exp();
+        let anywhere = GridBelief::uniform(scene.grid())?;
+        // A team spreads the running belief of its exchange (the evidence merged so far fades alike).
+        if let Some(ex) = self.team.as_mut().and_then(|t| t.exchange.as_mut()) {
+            ex.spread(moved, &anywhere)?;
+            return self.recompute();
+        }
+        let probs: Vec<f64> =
+            belief.probs().iter().zip(anywhere.probs()).map(|(p, u)| (1.0 - moved) * p + moved * u).collect();
+        belief.set_probs(scene.grid(), &probs)?;
+        Ok(())
+    }
+
+    /// Robot `index` of a team of `size` (`size` > 1): it shares its evidence on `belief`, merges its
+    /// teammates' (`hri-search`'s `BeliefExchange`), merges the person's answers to anyone's questions, and
+    /// leaves the viewpoints teammates are at or going to to them.
+    pub fn in_team(mut self, index: usize, size: usize) -> Planner {
+        if size > 1 {
+            self.next_id = ((index as u64 + 1) << 32) + 1;
+            self.team = Some(Team {
+                index,
+                size,
+                exchange: None,
+                queries: Vec::new(),
+                answers: Vec::new(),
+                heading_for: None,
+            });
+        }
+        self
+    }
+
+    /// A person's answer about `room` (1: yes) in team mode: kept to apply on top of the team's evidence,
+    /// or, with a motion model, applied once to the exchange's running belief (so that it fades as the
+    /// belief spreads); then the belief is recomputed.
+    pub(super) fn team_answer(&mut self, room: usize, answer: usize) -> Result<()> {
+        let Some(t) = &mut self.team else { return Ok(()) };
+        match t.exchange.as_mut().and_then(|ex| ex.running_mut()) {
+            Some(probs) => {
+                let q = Question::YesNo { text: String::new(), states: self.rooms[room].cells.clone() };
+                self.query.update(probs, &q, answer)?;
+            }
+            None => t.answers.push((room, answer)),
+        }
+        self.recompute()
+    }
+
+    /// The belief from the team's evidence and every answer (team mode).
+    pub(super) fn recompute(&mut self) -> Result<()> {
+        let (Some(team), Some(scene)) = (&self.team, &self.scene) else { return Ok(()) };
+        let Some(ex) = &team.exchange else { return Ok(()) };
+        let mut b = ex.belief(scene.grid())?;
+        let mut probs = b.probs().to_vec();
+        for &(room, answer) in &team.answers {
+            let q = Question::YesNo { text: String::new(), states: self.rooms[room].cells.clone() };
+            self.query.update(&mut probs, &q, answer)?;
+        }
+        b.set_probs(scene.grid(), &probs)?;
+        self.belief = Some(b);
+        Ok(())
+    }
+
+    pub(super) fn publish_belief(&mut self, ctx: &mut Context) -> Result<()> {
+        let Some(b) = &self.belief else { return Ok(()) };
+        self.seq += 1;
+        let (index, evidence, position) = match &mut self.team {
+            Some(t) => {
+                let m = t.exchange.as_mut().map(|e| e.message(ctx.now().secs(), t.heading_for));
+                (t.index, m.map(|m| m.evidence).unwrap_or_default(), t.heading_for)
+            }
+            None => (0, Vec::new(), None),
+        };
+        let msg = BeliefMsg {
+            sender: self.robot.clone(),
+            seq: self.seq,
+            width: b.width(),
+            height: b.height(),
+            probs: b.probs().to_vec(),
+            index,
+            evidence,
+            position,
+        };
+        Ok(ctx.publish("belief", Message::Belief(msg))?)
+    }
+}
