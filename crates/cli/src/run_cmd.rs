@@ -6,12 +6,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
+use hri_bus::msg::Message;
+use hri_bus::{Executor, ExecutorParams, Record, Recording};
+use hri_ros2::launch::{self, Fault};
 use hri_runtime::mission::{
     HlSensorSource, MissionOutcome, MissionParams, measure_hl_sensor, mission_nodes, run_mission_with,
 };
-use hri_runtime::msg::Message;
 use hri_runtime::nodes::Person;
-use hri_runtime::{Executor, ExecutorParams, Record, Recording};
 use hri_sim::World;
 
 /// Who answers the robot's questions.
@@ -304,16 +305,16 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
             print_log(r.t, l);
         }
     };
-    let mut extra: Vec<Box<dyn hri_runtime::Node>> = Vec::new();
+    let mut extra: Vec<Box<dyn hri_bus::Node>> = Vec::new();
     if args.bus == BusKind::Ros2 {
-        let bridge = ros2_bridge(&world, &params, args.world.seed, args.domain)?;
+        let b = ros2_bridge(&world, &params, args.world.seed, args.domain)?;
         say(format_args!(
             "ROS 2 over DDS (domain {}, loopback): {} topics published as rt/<topic>, {} taken from DDS (and goal_pose: geometry_msgs/PoseStamped goals, as RViz sends)",
             args.domain,
-            bridge.1,
-            bridge.2.join(", ")
+            b.topics.outgoing.len(),
+            b.topics.incoming.join(", ")
         ));
-        extra.push(Box::new(bridge.0));
+        extra.push(Box::new(b.bridge));
     }
     let outcome = run_mission_with(&world, &params, args.world.seed, person, extra, &mut print)?;
     // The report first: a closed pipe (`| head`) must not lose it.
@@ -478,40 +479,10 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
 
 /// The bridge for `--bus ros2`: every bridged topic the robot's nodes publish goes out; `navigation_goals`
 /// (each robot's) comes in.
-fn ros2_bridge(
-    world: &World,
-    params: &MissionParams,
-    seed: u64,
-    domain: u16,
-) -> Result<(hri_ros2::dds::DdsBridge, usize, Vec<String>)> {
+fn ros2_bridge(world: &World, params: &MissionParams, seed: u64, domain: u16) -> Result<launch::Bridged> {
     let nodes = mission_nodes(world, params, seed, Person::simulated(world, 0))?;
-    let mut outgoing: Vec<String> = Vec::new();
-    let mut incoming: Vec<String> = Vec::new();
-    for n in &nodes {
-        let i = n.interface();
-        for t in i.publishes {
-            if hri_ros2::ros_topic(&t).is_ok() && !outgoing.contains(&t) {
-                outgoing.push(t);
-            }
-        }
-        for t in i.subscribes.into_iter().filter(|t| t.ends_with("navigation_goals")) {
-            if !incoming.contains(&t) {
-                incoming.push(t);
-            }
-        }
-    }
-    outgoing.push("rosout".into());
-    outgoing.retain(|t| !incoming.contains(t));
-    outgoing.sort();
-    outgoing.dedup();
-    let out: Vec<&str> = outgoing.iter().map(String::as_str).collect();
-    let inc: Vec<&str> = incoming.iter().map(String::as_str).collect();
-    let params = hri_ros2::dds::DdsParams { domain, loopback_only: true };
-    let bridge = hri_ros2::dds::DdsBridge::new(&params, &out, &inc, hri_runtime::msg::Time(100_000))
-        .context("starting the ROS 2 bridge")?
-        .announcing(ros_nodes(nodes.iter().map(|n| (n.name(), n.interface()))))?;
-    let bridge = with_goal_poses(bridge, &incoming)?;
-    Ok((bridge, outgoing.len(), incoming))
+    let dds = hri_ros2::dds::DdsParams { domain, loopback_only: true };
+    launch::robot_bridge(&dds, &nodes).context("starting the ROS 2 bridge")
 }
 
 /// Writes the report folder; returns the summary (`summary.json`'s object).
@@ -522,126 +493,9 @@ fn write_report(
     params: &MissionParams,
     o: &MissionOutcome,
 ) -> Result<serde_json::Value> {
-    let r = &o.report;
-    let write = |name: &str, text: &str| -> Result<()> {
-        std::fs::write(dir.join(name), text).with_context(|| format!("writing {}/{name}", dir.display()))
-    };
-    let events: String =
-        r.events.iter().filter_map(|e| serde_json::to_string(e).ok()).map(|l| l + "\n").collect();
-    write("events.jsonl", &events)?;
-    let summary = serde_json::json!({
-        "found": r.found, "correct": r.correct, "sim_time_s": r.seconds, "distance_m": r.distance_m,
-        "questions": r.questions, "events": r.events.len(),
-        "world": world_name(&args.world), "seed": args.world.seed, "target": params.planner.target,
-        "target_room": world.target_room(r.seconds), "declared": r.declared, "declared_point": r.declared_point.map(|(p, _)| p),
-        "declared_error_m": r.declared_point.map(|(_, e)| e), "target_scene_cell": r.target_scene_cell,
-        "analyses": r.analyses, "goals": r.goals, "max_localisation_error_m": r.max_localisation_error_m,
-        "reason": r.reason, "messages": o.recording.records.len(), "params": params,
-    });
-    write("summary.json", &serde_json::to_string_pretty(&summary)?)?;
-    let path = dir.join("recording.jsonl");
-    o.recording.write(&path).with_context(|| format!("writing {}", path.display()))?;
-    write("graph.dot", &o.graph.to_dot())?;
-    write("graph.svg", &o.graph.to_svg())?;
-    draw_map(&dir.join("map.png"), world, params.planner.scene_block, o)?;
-    Ok(summary)
-}
-
-/// The map (doors as at the end) with the final belief as a red heat map over scene cells, the robot's true path in blue, the
-/// detections as orange dots, the target as a green square and the declared cell outlined in black.
-fn draw_map(path: &Path, world: &World, block: usize, o: &MissionOutcome) -> Result<()> {
-    // The map as it was at the end: doors closed by then drawn closed.
-    let mut map = world.map.clone();
-    let mut closed: Vec<&str> = Vec::new();
-    for d in world.doors.iter().filter(|d| d.at_s <= o.report.seconds) {
-        closed.retain(|c| *c != d.door);
-        if d.closes {
-            closed.push(&d.door);
-        }
-    }
-    for d in closed {
-        world.layout.close_door(&mut map, d)?;
-    }
-    let map = &map;
-    let s = 3u32; // pixels per map cell
-    let (w, h) = (map.width() as u32, map.height() as u32);
-    let mut img = image::RgbImage::new(w * s, h * s);
-    let max_p = o.report.belief.as_ref().map_or(1.0, |(_, p)| p.iter().cloned().fold(1e-12, f64::max));
-    for y in 0..h {
-        for x in 0..w {
-            let c = hri_nav::Cell::new(x as usize, y as usize);
-            let mut rgb = if map.is_free(c) { [245.0, 245.0, 245.0] } else { [60.0, 60.0, 60.0] };
-            if let Some((bw, probs)) = &o.report.belief {
-                let i = (y as usize / block) * bw + x as usize / block;
-                let p = probs.get(i).copied().unwrap_or(0.0) / max_p;
-                if map.is_free(c) {
-                    rgb = [rgb[0], rgb[1] * (1.0 - 0.8 * p), rgb[2] * (1.0 - 0.8 * p)];
-                }
-            }
-            let px = image::Rgb(rgb.map(|v| v.clamp(0.0, 255.0) as u8));
-            for dy in 0..s {
-                for dx in 0..s {
-                    img.put_pixel(x * s + dx, (h - 1 - y) * s + dy, px);
-                }
-            }
-        }
-    }
-    let to_px = |x: f64, y: f64| -> Option<(i64, i64)> {
-        let c = map.world_to_cell(x, y)?;
-        Some((c.x as i64 * s as i64 + 1, (h as i64 - 1 - c.y as i64) * s as i64 + 1))
-    };
-    let dot = |img: &mut image::RgbImage, (cx, cy): (i64, i64), r: i64, rgb: [u8; 3]| {
-        for dy in -r..=r {
-            for dx in -r..=r {
-                let (x, y) = (cx + dx, cy + dy);
-                if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
-                    img.put_pixel(x as u32, y as u32, image::Rgb(rgb));
-                }
-            }
-        }
-    };
-    for p in &o.report.path {
-        if let Some(q) = to_px(p.x, p.y) {
-            dot(&mut img, q, 1, [30, 80, 220]);
-        }
-    }
-    // Detections: where the planner's pose and the v_pack put them.
-    let mut pose = world.start;
-    for rec in &o.recording.records {
-        match &rec.msg {
-            Message::PoseEstimate(e) => pose = e.pose,
-            Message::VPack(v) => {
-                for d in &v.detections {
-                    let a = pose.yaw + d.bearing;
-                    if let Some(q) = to_px(pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin()) {
-                        dot(&mut img, q, 3, [240, 140, 0]);
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    let t = world.objects[world.target].position_at(o.report.seconds);
-    if let Some(q) = to_px(t.0, t.1) {
-        dot(&mut img, q, 4, [20, 160, 40]);
-    }
-    if let Some((c, _)) = o.report.declared {
-        let (x0, y1) = ((c.x * block) as u32 * s, (h - (c.y * block) as u32) * s);
-        let side = block as u32 * s;
-        for k in 0..side {
-            for (x, y) in [
-                (x0 + k, y1.saturating_sub(side)),
-                (x0 + k, y1.saturating_sub(1)),
-                (x0, y1.saturating_sub(side) + k),
-                (x0 + side - 1, y1.saturating_sub(side) + k),
-            ] {
-                if x < img.width() && y < img.height() {
-                    img.put_pixel(x, y, image::Rgb([0, 0, 0]));
-                }
-            }
-        }
-    }
-    img.save(path).with_context(|| format!("writing {}", path.display()))
+    let name = world_name(&args.world);
+    hri_runtime::report::write_report(dir, &name, args.world.seed, world, params, o)
+        .with_context(|| format!("writing the report in {}", dir.display()))
 }
 
 /// Output formats of `hri graph`.
@@ -729,7 +583,7 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
             continue;
         }
         replayed += 1;
-        let r = hri_runtime::replay(n, &rec)?;
+        let r = hri_bus::replay(n, &rec)?;
         let verdict = if r.identical() {
             "identical".to_string()
         } else {
@@ -757,57 +611,6 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
     Ok(())
 }
 
-/// The topics a process's bridge carries: what its nodes publish goes out; what they subscribe to comes
-/// in, except what they publish themselves, unless every robot shares it (a team's `belief`, the person's
-/// questions): those come in from the others too.
-fn bridge_topics(iface: &hri_runtime::Interface) -> (Vec<String>, Vec<String>) {
-    let mut outgoing: Vec<String> =
-        iface.publishes.iter().filter(|t| hri_ros2::ros_topic(t).is_ok()).cloned().collect();
-    outgoing.push("rosout".into());
-    outgoing.sort();
-    outgoing.dedup();
-    let mut incoming: Vec<String> = iface
-        .subscribes
-        .iter()
-        .filter(|t| {
-            hri_ros2::ros_topic(t).is_ok()
-                && (!iface.publishes.contains(t) || hri_runtime::remap::SHARED_TOPICS.contains(&t.as_str()))
-        })
-        .cloned()
-        .collect();
-    incoming.sort();
-    incoming.dedup();
-    (outgoing, incoming)
-}
-
-/// Goals a ROS 2 user sets (RViz's "2D Goal Pose" on `goal_pose`, a robot's `robotK/goal_pose` in a team)
-/// reach the `navigation_goals` this bridge brings in.
-fn with_goal_poses(
-    mut bridge: hri_ros2::dds::DdsBridge,
-    incoming: &[String],
-) -> Result<hri_ros2::dds::DdsBridge> {
-    for t in incoming {
-        if let Some(ns) = t.strip_suffix("navigation_goals") {
-            bridge = bridge.bringing_in_as(&format!("{ns}goal_pose"), t)?;
-        }
-    }
-    Ok(bridge)
-}
-
-/// The runtime nodes as ROS 2 tools should list them (`ros2 node list`), each with its topics and, like
-/// every ROS node, `rosout`.
-fn ros_nodes<'a>(
-    nodes: impl IntoIterator<Item = (&'a str, hri_runtime::Interface)>,
-) -> Vec<hri_ros2::dds::RosNode> {
-    nodes
-        .into_iter()
-        .map(|(name, mut iface)| {
-            iface.publishes.push("rosout".into());
-            hri_ros2::dds::RosNode::new(name, &iface)
-        })
-        .collect()
-}
-
 /// Prints a line; a closed pipe (`| head`) ends the printing, not the command.
 /// With `--json`, on stderr.
 fn say(text: std::fmt::Arguments<'_>) {
@@ -819,7 +622,7 @@ fn say(text: std::fmt::Arguments<'_>) {
 }
 
 /// A `rosout` line as `hri run` prints it; a closed pipe (`| head`) stops the printing, not the run.
-fn print_log(t: hri_runtime::msg::Time, l: &hri_runtime::msg::LogMsg) {
+fn print_log(t: hri_bus::msg::Time, l: &hri_bus::msg::LogMsg) {
     say(format_args!("[{:>6.1} s] {:<11} {}", t.secs(), l.node, l.text));
 }
 
@@ -878,73 +681,15 @@ pub fn node(args: &NodeArgs) -> Result<()> {
     params.check().context("--realtime, --declare-at, --max-seconds")?;
     let seed = args.world.seed;
     let nodes = mission_nodes(&world, &params, seed, Person::simulated(&world, seed ^ 0x9e0))?;
-    let names: Vec<String> = nodes.iter().map(|n| n.name().to_string()).collect();
-    // A node by name, a robot of a team by its namespace (`robot2`: all its nodes), or `world` (the
-    // nodes every robot shares: map_server, human).
-    let prefix = format!("{}/", name);
-    let exact = names.contains(&name);
-    let chosen: Vec<Box<dyn hri_runtime::Node>> = nodes
-        .into_iter()
-        .filter(|n| {
-            let node = n.name();
-            if exact {
-                node == name
-            } else if name == "world" {
-                !node.contains('/')
-            } else {
-                node.starts_with(&prefix)
-            }
-        })
-        .collect();
-    if chosen.is_empty() {
-        bail!(
-            "no node `{}` in this robot; its nodes are {} (or, in a team, a robot's namespace such as robot2, or `world`)",
-            name,
-            names.join(", ")
-        );
-    }
-    let mut iface = hri_runtime::Interface::default();
-    for n in &chosen {
-        let i = n.interface();
-        iface.publishes.extend(i.publishes);
-        iface.subscribes.extend(i.subscribes);
-    }
-    let (outgoing, incoming) = bridge_topics(&iface);
-    let out: Vec<&str> = outgoing.iter().map(String::as_str).collect();
-    let inc: Vec<&str> = incoming.iter().map(String::as_str).collect();
-    let dds = hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true };
-    let bridge = hri_ros2::dds::DdsBridge::new(&dds, &out, &inc, hri_runtime::msg::Time(20_000))
-        .context("starting the ROS 2 bridge")?
-        .announcing(ros_nodes(chosen.iter().map(|n| (n.name(), n.interface()))))?
-        .stopping_on("planner/status")?;
-    let bridge = with_goal_poses(bridge, &incoming)?;
-    let bridge = match args.loss {
-        Some(p) => bridge.with_loss(
-            "belief",
-            p,
-            seed ^ name.bytes().fold(0u64, |h, b| h.wrapping_mul(31) ^ u64::from(b)),
-        ),
-        None => bridge,
+    let chosen = launch::select_nodes(nodes, &name)?;
+    let session = launch::SessionParams {
+        dds: hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true },
+        executor: params.executor.clone(),
+        end: hri_bus::msg::Time::from_secs(args.max_seconds + 60.0),
     };
-    let mut ex = Executor::new(params.executor.clone())?;
-    let mine: Vec<String> =
-        chosen.iter().map(|n| n.name().to_string()).chain(["ros2_bridge".to_string()]).collect();
-    for n in chosen {
-        ex.add(n)?;
-    }
-    ex.add(Box::new(bridge))?;
-    ex.observe(Box::new(move |r: &Record| {
-        if let Message::Log(l) = &r.msg
-            && mine.contains(&l.node)
-        {
-            print_log(r.t, l);
-        }
-    }));
-    let summary = ex.run(hri_runtime::msg::Time::from_secs(args.max_seconds + 60.0), None)?;
-    // The last word out: what the node published as it stopped (the planner's verdict) reaches DDS.
-    ex.deliver_pending(hri_runtime::msg::Time::from_secs(0.01))?;
-    ex.finish()?;
-    std::thread::sleep(std::time::Duration::from_millis(500));
+    let loss = args.loss.map(|p| launch::Loss::for_unit(p, seed, &name));
+    let summary = launch::run_process(chosen, &session, loss, print_log)
+        .with_context(|| format!("running `{name}` on DDS"))?;
     eprintln!(
         "{}: stopped at {:.1} s ({})",
         args.name,
@@ -966,17 +711,6 @@ fn run_processes(args: &RunArgs) -> Result<Verdict> {
         .map(|n| n.name().to_string())
         .collect();
     run_distributed(args, &names, None, &[])
-}
-
-/// A robot process killed at a virtual time and maybe restarted at another.
-#[derive(Clone, Debug)]
-pub struct Fault {
-    /// The process (`robot2`).
-    pub unit: String,
-    /// Virtual seconds it is killed at.
-    pub kill_at: f64,
-    /// Virtual seconds it is started again at.
-    pub restart_at: Option<f64>,
 }
 
 fn node_command(
@@ -1042,127 +776,35 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     let epoch = now_unix_ms() + 4000;
     params.executor.epoch_unix_ms = Some(epoch);
     let exe = std::env::current_exe().context("finding the hri executable")?;
-    let children = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-    let hl = hl_file.as_deref();
-    for unit in units {
-        let child = node_command(&exe, args, unit, epoch, loss.filter(|_| unit.starts_with("robot")), hl)
-            .spawn()
-            .with_context(|| format!("starting `hri node {unit}`"))?;
-        children.lock().map_err(|_| anyhow::anyhow!("process table poisoned"))?.push((unit.clone(), child));
-    }
-    // A process that fails at start (bad arguments, a world it cannot read) would leave the run waiting
-    // for a verdict that never comes: say so, and end the run when every process has failed.
-    {
-        let children = children.clone();
-        let injected = !faults.is_empty();
-        let killed: Vec<String> = faults.iter().map(|f| f.unit.clone()).collect();
-        std::thread::spawn(move || {
-            let mut told = Vec::new();
-            loop {
-                std::thread::sleep(std::time::Duration::from_millis(500));
-                let Ok(mut c) = children.lock() else { return };
-                let total = c.len();
-                for (unit, child) in c.iter_mut() {
-                    if let Ok(Some(status)) = child.try_wait()
-                        && !status.success()
-                        && !told.contains(unit)
-                        && !killed.contains(unit)
-                    {
-                        eprintln!("`hri node {unit}` exited early ({status}); see its error above");
-                        told.push(unit.clone());
-                    }
-                }
-                if !injected && total > 0 && told.len() == total {
-                    eprintln!("every node process failed; stopping");
-                    std::process::exit(1);
-                }
-            }
-        });
-    }
-    // Faults on the shared clock: kill, and maybe start again, at virtual times.
-    let at = move |t: f64| {
-        std::time::UNIX_EPOCH
-            + std::time::Duration::from_millis(epoch)
-            + std::time::Duration::from_secs_f64(t / speed)
+    let (one, hl) = (args.clone(), hl_file.clone());
+    let command = move |unit: &str| {
+        node_command(&exe, &one, unit, epoch, loss.filter(|_| unit.starts_with("robot")), hl.as_deref())
     };
-    for f in faults.iter().cloned() {
-        let (children, exe) = (children.clone(), exe.clone());
-        let restart = f.restart_at.map(|_| node_command(&exe, args, &f.unit, epoch, loss, hl));
-        std::thread::spawn(move || {
-            let wait_until = |when: std::time::SystemTime| {
-                if let Ok(d) = when.duration_since(std::time::SystemTime::now()) {
-                    std::thread::sleep(d);
-                }
-            };
-            wait_until(at(f.kill_at));
-            if let Ok(mut c) = children.lock() {
-                for (unit, child) in c.iter_mut().filter(|(u, _)| *u == f.unit) {
-                    let _ = child.kill();
-                    let _ = child.wait();
-                    say(format_args!("[{:>6.1} s] {:<11} killed ({unit})", f.kill_at, "fault"));
-                }
-            }
-            if let (Some(r), Some(mut cmd)) = (f.restart_at, restart) {
-                wait_until(at(r));
-                if let (Ok(child), Ok(mut c)) = (cmd.spawn(), children.lock()) {
-                    say(format_args!("[{r:>6.1} s] {:<11} restarted ({})", "fault", f.unit));
-                    c.push((f.unit.clone(), child));
-                }
-            }
-        });
-    }
-    let mut topics: Vec<String> = Vec::new();
-    for n in &nodes {
-        topics.extend(n.interface().publishes.iter().filter(|t| hri_ros2::ros_topic(t).is_ok()).cloned());
-    }
-    topics.push("rosout".into());
-    topics.sort();
-    topics.dedup();
+    let launch_params = launch::LaunchParams { epoch_unix_ms: epoch, speed, faults: faults.to_vec() };
+    let processes = launch::Launch::start(units, &launch_params, command, on_launch_event)
+        .context("starting the `hri node` processes")?;
+    let interfaces: Vec<hri_bus::Interface> = nodes.iter().map(|n| n.interface()).collect();
+    let topics = launch::recorded_topics(&interfaces);
     say(format_args!(
         "{} node processes on DDS domain {} (loopback), clock at {speed}x from the start in 4 s; recording {} topics",
         units.len(),
         args.domain,
         topics.len()
     ));
-    let inc: Vec<&str> = topics.iter().map(String::as_str).collect();
-    let dds = hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true };
-    let recorder = hri_ros2::dds::DdsBridge::new(&dds, &[], &inc, hri_runtime::msg::Time(20_000))
-        .context("starting the recorder")?
-        .announcing(ros_nodes([(
-            "hri_recorder",
-            hri_runtime::Interface { subscribes: topics.clone(), ..Default::default() },
-        )]))?
-        .stopping_on("planner/status")?;
-    let records = std::cell::RefCell::new(Vec::new());
-    let outcome = {
-        let mut ex = Executor::new(params.executor.clone())?;
-        ex.add(Box::new(recorder))?;
-        let rec = &records;
-        ex.observe(Box::new(move |r: &Record| {
-            if let Message::Log(l) = &r.msg {
-                print_log(r.t, l);
-            }
-            rec.borrow_mut().push(r.clone());
-        }));
-        let summary = ex.run(hri_runtime::msg::Time::from_secs(args.max_seconds + 60.0), None)?;
-        ex.finish()?;
-        summary
+    let session = launch::SessionParams {
+        dds: hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true },
+        executor: params.executor.clone(),
+        end: hri_bus::msg::Time::from_secs(args.max_seconds + 60.0),
     };
+    let recording = launch::record(&topics, &session, |r: &Record| {
+        if let Message::Log(l) = &r.msg {
+            print_log(r.t, l);
+        }
+    })
+    .context("recording the run from DDS")?;
     // Every process stops on the verdict; give them a moment, then make sure.
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
-    let children =
-        std::mem::take(&mut *children.lock().map_err(|_| anyhow::anyhow!("process table poisoned"))?);
-    for (name, mut c) in children {
-        while std::time::Instant::now() < deadline && c.try_wait()?.is_none() {
-            std::thread::sleep(std::time::Duration::from_millis(50));
-        }
-        if c.try_wait()?.is_none() {
-            eprintln!("{name} did not stop; killing it");
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-    let recording = Recording { records: records.into_inner(), stop: outcome.stopped };
+    processes.stop(std::time::Duration::from_secs(10))?;
+
     let report = hri_runtime::mission::report_of(&world, params.planner.scene_block, &recording);
     let mut graph_ex = Executor::new(ExecutorParams::default())?;
     for n in nodes {
@@ -1214,6 +856,26 @@ fn robot_at(spec: &str, flag: &str, robots: usize) -> Result<(String, f64)> {
         bail!("{flag} {spec}: the team's robots are robot1..robot{robots}, at a time >= 0");
     }
     Ok((robot.to_string(), t))
+}
+
+/// What `hri run --processes` and `hri team` print of their processes' lives.
+fn on_launch_event(e: &launch::LaunchEvent) {
+    use launch::LaunchEvent as E;
+    match e {
+        E::ExitedEarly { unit, status } => {
+            eprintln!("`hri node {unit}` exited early ({status}); see its error above");
+        }
+        E::AllFailed => {
+            eprintln!("every node process failed; stopping");
+            std::process::exit(1);
+        }
+        E::Killed { unit, at_s } => say(format_args!("[{at_s:>6.1} s] {:<11} killed ({unit})", "fault")),
+        E::Restarted { unit, at_s } => {
+            say(format_args!("[{at_s:>6.1} s] {:<11} restarted ({unit})", "fault"))
+        }
+        E::NotStopped { unit } => eprintln!("{unit} did not stop; killing it"),
+        _ => {}
+    }
 }
 
 /// `hri team`: a team of robot processes (each its sim body, amcl, move_base, planner, detector or vision)

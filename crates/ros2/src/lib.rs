@@ -7,11 +7,13 @@
 //! `sensor_msgs/Image`, `nav_msgs/Odometry`, `rcl_interfaces/Log` — and ours, `hri_msgs/VPack`, `Belief`,
 //! `HumanQuery`, `HumanAnswer`, `MoveResult`, `Goal`, whose `.msg` files are in `hri_msgs/msg/`), the mapping
 //! of each runtime topic to its DDS topic, type name and QoS ([`ros_topic`]), and the conversion of a runtime
-//! [`hri_runtime::msg::Message`] to the CDR bytes a ROS 2 node would send and back ([`encode`], [`decode`]).
-//! With the `dds` feature (on by default), `dds` puts them on DDS with `rustdds`.
+//! [`hri_bus::msg::Message`] to the CDR bytes a ROS 2 node would send and back ([`encode`], [`decode`]).
+//! With the `dds` feature (on by default), `dds` puts them on DDS with `rustdds`, and `launch` runs the
+//! robot's nodes as ROS 2 processes: the bridge of each, starting, watching and faulting them on one
+//! clock, recording what crosses DDS.
 //!
 //! ```
-//! use hri_runtime::msg::{Message, Time};
+//! use hri_bus::msg::{Message, Time};
 //! use hri_nav::Twist;
 //!
 //! let cmd = Message::Twist(Twist { linear: 0.5, angular: -0.25 });
@@ -28,6 +30,8 @@ pub mod bench;
 mod convert;
 #[cfg(feature = "dds")]
 pub mod dds;
+#[cfg(feature = "dds")]
+pub mod launch;
 pub mod types;
 
 pub use convert::{BRIDGED, RosTopic, decode, encode, ros_topic};
@@ -47,7 +51,7 @@ pub enum Error {
         /// Its ROS 2 type.
         expected: &'static str,
         /// What was given.
-        found: hri_runtime::msg::MessageKind,
+        found: hri_bus::msg::MessageKind,
     },
     /// Bytes that are not the CDR of the topic's type.
     #[error("topic `{topic}`: the payload is not a CDR-encoded {type_name}: {message}")]
@@ -67,6 +71,35 @@ pub enum Error {
     Value {
         /// The topic.
         topic: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A process's nodes were asked for by a name that is none of the robot's.
+    #[error(
+        "no node `{unit}` in this robot; its nodes are {nodes} (or, in a team, a robot's namespace such as robot2, or `world`)"
+    )]
+    NoSuchUnit {
+        /// The name asked for.
+        unit: String,
+        /// The robot's nodes, comma-separated.
+        nodes: String,
+    },
+    /// A node process could not be started or watched.
+    #[error("the process of `{unit}`: {source}")]
+    Process {
+        /// Its unit (a node, a robot's namespace, `world`).
+        unit: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A bus problem while running a process's nodes: a node failed, a topic is undeclared.
+    #[error(transparent)]
+    Bus(#[from] hri_bus::Error),
+    /// A parameter is out of range; the message names the field.
+    #[error("invalid parameter `{field}`: {message}")]
+    Param {
+        /// The field.
+        field: &'static str,
         /// What is wrong.
         message: String,
     },
