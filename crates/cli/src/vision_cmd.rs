@@ -543,6 +543,10 @@ fn recognize(args: &RecognizeArgs) -> Result<()> {
 
 fn operators(args: &OperatorsArgs) -> Result<()> {
     use hri_search::{DecisionRewards, Operator, OperatorModels, RoiPolicy};
+    // Before the long evaluation: the operators are made from its counts at the end.
+    if !(args.pseudo_count >= 0.0 && args.pseudo_count.is_finite()) {
+        bail!("--pseudo-count {} must be a non-negative number", args.pseudo_count);
+    }
     let mut config =
         hri_vision::experiments::recognition::T1::standard(&crate::data::vision_root(args.data.as_deref())?);
     if let Some(d) = &args.dataset {
@@ -555,34 +559,22 @@ fn operators(args: &OperatorsArgs) -> Result<()> {
     let target = summary.classes.iter().position(|c| *c == args.target).with_context(|| {
         format!("--target `{}` is not a class; the classes are {}", args.target, summary.classes.join(", "))
     })?;
-    if !(args.pseudo_count >= 0.0 && args.pseudo_count.is_finite()) {
-        bail!("--pseudo-count {} must be a non-negative number", args.pseudo_count);
-    }
-    let normalise = |m: &[Vec<usize>]| -> Vec<Vec<f64>> {
-        m.iter()
-            .map(|row| {
-                let z: f64 = row.iter().map(|&v| v as f64 + args.pseudo_count).sum();
-                row.iter().map(|&v| (v as f64 + args.pseudo_count) / z.max(1e-12)).collect()
-            })
-            .collect()
+    let counts = |m: &[Vec<usize>]| -> Vec<Vec<f64>> {
+        m.iter().map(|row| row.iter().map(|&v| v as f64).collect()).collect()
     };
-    let mut ops: Vec<Operator> = summary
-        .component_confusions
-        .iter()
-        .zip(&summary.component_seconds)
-        .map(|((name, m), (_, secs))| Operator {
-            name: name.clone(),
-            cost_s: *secs,
-            outcomes: summary.classes.clone(),
-            confusion: normalise(m),
-        })
-        .collect();
-    ops.push(Operator {
-        name: "merged".into(),
-        cost_s: summary.merged_seconds,
-        outcomes: summary.classes.clone(),
-        confusion: normalise(&summary.confusion),
-    });
+    let mut ops: Vec<Operator> = Vec::new();
+    let components = summary.component_confusions.iter().zip(&summary.component_seconds);
+    for ((name, m), (_, secs)) in components {
+        ops.push(Operator::from_counts(name, *secs, summary.classes.clone(), &counts(m), args.pseudo_count)?);
+    }
+    let merged = counts(&summary.confusion);
+    ops.push(Operator::from_counts(
+        "merged",
+        summary.merged_seconds,
+        summary.classes.clone(),
+        &merged,
+        args.pseudo_count,
+    )?);
     let models =
         OperatorModels { hypotheses: summary.classes.clone(), target, operators: ops, once_per_roi: false };
     models.check()?;

@@ -35,6 +35,34 @@ pub struct Operator {
     pub confusion: Vec<Vec<f64>>,
 }
 
+impl Operator {
+    /// An operator whose confusion is estimated from `counts[h][o]` (how often outcome `o` came when the
+    /// content was hypothesis `h`) with `pseudo_count` added to every cell (0: the raw frequencies; 1:
+    /// Laplace's rule, so that no outcome is impossible).
+    pub fn from_counts(
+        name: &str,
+        cost_s: f64,
+        outcomes: Vec<String>,
+        counts: &[Vec<f64>],
+        pseudo_count: f64,
+    ) -> Result<Operator> {
+        if !(pseudo_count >= 0.0 && pseudo_count.is_finite()) {
+            return Err(param("pseudo_count", format!("{pseudo_count} must be a non-negative number")));
+        }
+        if counts.iter().flatten().any(|c| !(c.is_finite() && *c >= 0.0)) {
+            return Err(param("counts", format!("operator `{name}`: counts must be non-negative numbers")));
+        }
+        let confusion = counts
+            .iter()
+            .map(|row| {
+                let z: f64 = row.iter().map(|&v| v + pseudo_count).sum();
+                row.iter().map(|&v| (v + pseudo_count) / z.max(1e-12)).collect()
+            })
+            .collect();
+        Ok(Operator { name: name.to_string(), cost_s, outcomes, confusion })
+    }
+}
+
 /// The hypotheses about a ROI's content and the operators that test them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OperatorModels {

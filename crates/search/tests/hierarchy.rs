@@ -384,3 +384,18 @@ fn a_running_belief_stays_finite_when_evidence_rules_cells_out() {
     }
     assert_eq!(y.probs()[scene.grid().index(Cell::new(0, 0))], 0.0);
 }
+
+#[test]
+fn an_operator_from_counts_adds_the_pseudo_count_to_every_cell_and_refuses_bad_counts() {
+    let outcomes = vec!["target".to_string(), "other".to_string()];
+    let counts = vec![vec![8.0, 2.0], vec![0.0, 10.0]];
+    let raw = hri_search::Operator::from_counts("colour", 0.01, outcomes.clone(), &counts, 0.0).unwrap();
+    assert_eq!(raw.confusion, vec![vec![0.8, 0.2], vec![0.0, 1.0]]);
+    let laplace = hri_search::Operator::from_counts("colour", 0.01, outcomes.clone(), &counts, 1.0).unwrap();
+    assert_eq!(laplace.confusion, vec![vec![0.75, 0.25], vec![1.0 / 12.0, 11.0 / 12.0]]);
+    let e = hri_search::Operator::from_counts("colour", 0.01, outcomes.clone(), &counts, -1.0).unwrap_err();
+    assert!(e.to_string().contains("pseudo_count"), "{e}");
+    let e =
+        hri_search::Operator::from_counts("colour", 0.01, outcomes, &[vec![f64::NAN, 1.0]], 1.0).unwrap_err();
+    assert!(e.to_string().contains("counts"), "{e}");
+}

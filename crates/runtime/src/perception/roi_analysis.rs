@@ -297,26 +297,17 @@ pub fn calibrate(
             runs += 1;
         }
     }
-    let normalise = |rows: &[Vec<f64>]| -> Vec<Vec<f64>> {
-        rows.iter()
-            .map(|r| {
-                let s: f64 = r.iter().sum();
-                r.iter().map(|c| c / s).collect()
-            })
-            .collect()
-    };
     let outcomes = OUTCOMES;
     let models = OperatorModels {
         hypotheses: HYPOTHESES.map(String::from).to_vec(),
         target: 0,
+        // The counts already hold one pseudo-count per cell.
         operators: (0..2)
-            .map(|k| Operator {
-                name: OPERATORS[k].into(),
-                cost_s: params.operator_costs_s[k],
-                outcomes: outcomes[k].iter().map(|s| s.to_string()).collect(),
-                confusion: normalise(&counts[k]),
+            .map(|k| {
+                let names = outcomes[k].iter().map(|s| s.to_string()).collect();
+                Operator::from_counts(OPERATORS[k], params.operator_costs_s[k], names, &counts[k], 0.0)
             })
-            .collect(),
+            .collect::<Result<_, _>>()?,
         once_per_roi: true,
     };
     models.check()?;
