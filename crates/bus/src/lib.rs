@@ -12,7 +12,7 @@
 //! `?`, and the executor reports it as [`Error::NodeFailed`] with the node's name.
 //!
 //! ```
-//! use hri_bus::{Context, Executor, ExecutorParams, Interface, Node, Result};
+//! use hri_bus::{Context, Executor, ExecutorParams, Interface, Node};
 //! use hri_bus::msg::{Message, Time};
 //! use hri_nav::Twist;
 //!
@@ -24,7 +24,8 @@
 //!     fn on_message(&mut self, _: &mut Context, _: &str, _: &Message) -> hri_bus::HandlerResult { Ok(()) }
 //!     fn on_tick(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
 //!         self.0 += 1;
-//!         ctx.publish("cmd_vel", Message::Twist(Twist { linear: 0.1 * self.0 as f64, angular: 0.0 }))
+//!         ctx.publish("cmd_vel", Message::Twist(Twist { linear: 0.1 * self.0 as f64, angular: 0.0 }))?;
+//!         Ok(())
 //!     }
 //! }
 //!

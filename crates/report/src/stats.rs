@@ -62,7 +62,8 @@ pub fn t_quantile_975(df: usize) -> f64 {
 /// The first index of the largest value (0 for an empty slice; a NaN never wins): the choice of an
 /// experiment's greedy learner or classifier, shared so that every engine breaks ties alike.
 pub fn argmax(v: &[f64]) -> usize {
-    (0..v.len()).fold(0, |best, i| if v[i] > v[best] { i } else { best })
+    (0..v.len())
+        .fold(0, |best, i| if v[i] > v[best] || (v[best].is_nan() && !v[i].is_nan()) { i } else { best })
 }
 
 /// `exp((v_i - max v) / temperature)`, normalised: a softmax that does not overflow.
