@@ -6,6 +6,7 @@ mod experiment;
 mod feedback_cmd;
 mod plot;
 mod pomdp_cmd;
+mod process_cmd;
 mod ros2_cmd;
 mod run_cmd;
 mod search_cmd;
@@ -40,9 +41,9 @@ enum Command {
     Graph(run_cmd::GraphArgs),
     /// One of the robot's nodes (or a team robot's nodes, or the shared world) in its own process, its topics
     /// on ROS 2 over DDS.
-    Node(run_cmd::NodeArgs),
+    Node(process_cmd::NodeArgs),
     /// A team of robot processes and a world process over DDS, with injected belief loss and process faults.
-    Team(run_cmd::TeamArgs),
+    Team(process_cmd::TeamArgs),
     /// Replays a recorded run node by node and checks that every node publishes exactly what it did.
     Replay(run_cmd::ReplayArgs),
     /// ROS 2 over DDS: benchmarks.
@@ -84,10 +85,10 @@ fn main() {
     let result = match cli.command {
         // A run's verdict is its exit status (`run_cmd::Verdict`): 0 found, 3 not found, 4 a wrong place.
         Command::Run(args) => run_cmd::run(&args).map(run_cmd::Verdict::exit_code),
-        Command::Team(args) => run_cmd::team(&args).map(run_cmd::Verdict::exit_code),
+        Command::Team(args) => process_cmd::team(&args).map(run_cmd::Verdict::exit_code),
         Command::Graph(args) => ok(run_cmd::graph(&args)),
         Command::Replay(args) => ok(run_cmd::replay(&args)),
-        Command::Node(args) => ok(run_cmd::node(&args)),
+        Command::Node(args) => ok(process_cmd::node(&args)),
         Command::Pomdp { command } => ok(pomdp_cmd::run(command)),
         Command::Ros2 { command } => ok(ros2_cmd::run(command)),
         Command::Search { command } => ok(search_cmd::run(command)),
