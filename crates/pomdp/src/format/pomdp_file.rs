@@ -1,5 +1,9 @@
 //! Reader and writer of Cassandra's `.pomdp` format (the input format of pomdp-solve, APPL/SARSOP, ZMDP).
 //!
+//! This file is long because it is one grammar: the reader follows pomdp-solve's parser production by
+//! production, each with the error that names file, line, column and what was expected, and the writer
+//! must emit exactly what the reader reads back.
+//!
 //! The reader takes the format as pomdp-solve's parser does (SARSOP's has the same grammar), in the order
 //! `preamble start? (T | O | R)*`:
 //! - the preamble, in any order: `discount:` and `values: reward|cost` (both required, as there),

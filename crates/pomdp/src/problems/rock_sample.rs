@@ -34,7 +34,7 @@ use crate::belief::{Belief, ParticleBelief};
 use crate::error::{Error, Result};
 use crate::generative::{Generative, Step};
 use crate::model::{Pomdp, PomdpBuilder};
-use crate::solvers::pomcp::Rollout;
+use crate::solvers::rollout::Rollout;
 use crate::space::Space;
 
 /// How the check sensor's efficiency falls with distance `d`.

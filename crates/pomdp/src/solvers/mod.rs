@@ -11,6 +11,7 @@
 
 pub mod bounds;
 pub mod pomcp;
+pub mod rollout;
 pub mod sarsop;
 
 use serde::{Deserialize, Serialize};
@@ -18,10 +19,8 @@ use serde::{Deserialize, Serialize};
 pub use bounds::{
     BoundParams, FibSolution, MdpSolution, blind_lower_bound, fast_informed_bound, mdp_value_iteration,
 };
-pub use pomcp::{
-    Backup, BlindRollout, Choice, MdpRollout, Pomcp, PomcpAgent, PomcpParams, QmdpRollout, RandomRollout,
-    Rollout, SearchStats, ShadowMdpRollout,
-};
+pub use pomcp::{Backup, Choice, Pomcp, PomcpAgent, PomcpParams, SearchStats};
+pub use rollout::{BlindRollout, MdpRollout, QmdpRollout, RandomRollout, Rollout, ShadowMdpRollout};
 pub use sarsop::{MemoryUse, Progress, Sarsop, SarsopInfo, SarsopParams, StopReason};
 
 use crate::error::Result;

@@ -1,5 +1,9 @@
 //! A point-based solver of the SARSOP class (Kurniawati, Hsu & Lee, RSS 2008), with both bounds.
 //!
+//! This file is long (about 1k lines) because the belief tree, both bounds and the trial and backup loop
+//! share private state (the belief arena's slots and each belief's incremental bound caches) that no
+//! other module should reach; the tests of its parts are at the end.
+//!
 //! - **Lower bound**: a set of alpha vectors, started from the blind policies, improved by point-based
 //!   backups at sampled beliefs, and pruned to the vectors that are best at some belief of the part of the
 //!   belief tree that an optimal policy can reach (SARSOP's "optimally reachable" region).
