@@ -1,4 +1,7 @@
 //! `hri vision ...`: colour models, illumination and the evaluations of VISION.md.
+//!
+//! This file is long because `hri vision` has ten subcommands, each argument struct beside its handler;
+//! what they compute is library code in hri-vision, hri-sim and hri-search.
 
 use std::path::{Path, PathBuf};
 

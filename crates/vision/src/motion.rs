@@ -2,6 +2,10 @@
 //! forward-backward check ([`LkParams`], [`track`]), and clustering of tracks by relative velocity into
 //! candidate moving objects with their image regions ([`moving_clusters`]).
 //!
+//! This file is long because it follows OpenCV's `goodFeaturesToTrack` and `calcOpticalFlowPyrLK` step
+//! by step (the parity tests compare point by point), with the window sampling both share; the clusters
+//! built on the tracks follow, then the tests.
+//!
 //! The tracker follows Bouguet's pyramidal formulation as OpenCV implements it (Gaussian 5-tap pyramid,
 //! Scharr derivatives of the previous image, a fixed window, Newton steps on the bilinearly interpolated
 //! next image until the step is below `epsilon`, and a minimum-eigenvalue test), so that its output can be

@@ -4,6 +4,10 @@
 //! ([`match_descriptors`]), and the homography test of VISION.md's T3 ([`Homography`], [`repeatability`],
 //! [`match_precision`]).
 //!
+//! This file is long because it follows `cv2.ORB_create` step for step (pyramid, FAST, Harris ranking,
+//! orientation, descriptors) so that each step can be read beside OpenCV's and compared keypoint by
+//! keypoint; matching and the homography tests that score it follow, then the tests.
+//!
 //! Detection follows `cv2.ORB_create` step for step so that keypoint positions can be compared with
 //! OpenCV's: each level is resized from the one above with OpenCV's bit-exact bilinear filter (8-bit
 //! fixed-point weights), FAST keeps corners whose 3x3 neighbours all score lower, points within
