@@ -1,6 +1,6 @@
 use hri_nav::{LaserScan, MoveBase, MoveBaseParams, MoveResult, Twist};
 
-use super::{CYCLE, Localiser};
+use super::localiser::{CYCLE, Localiser};
 use crate::Result;
 use hri_bus::msg::{GoalResult, Message};
 use hri_bus::{Context, HandlerResult, Interface, Node};

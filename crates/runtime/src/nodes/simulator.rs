@@ -2,7 +2,7 @@ use hri_nav::{OccupancyGrid, Twist};
 use hri_sim::camera::{Camera, render};
 use hri_sim::{Body, BodyParams, DoorEvent, World};
 
-use super::CYCLE;
+use super::localiser::CYCLE;
 use crate::Result;
 use hri_bus::msg::{DoorMsg, ImageMsg, Message, Odometry, Time};
 use hri_bus::{Context, HandlerResult, Interface, Node};

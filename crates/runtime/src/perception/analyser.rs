@@ -11,7 +11,7 @@ use hri_vision::{
 use serde::{Deserialize, Serialize};
 
 use super::roi_analysis::{
-    self, Blob, Calibration, Hierarchy, HierarchyParams, ImageReport, OperatorContext,
+    self, Blob, Calibration, Hierarchy, HierarchyParams, ImageReport, OperatorContext, TargetShape,
 };
 use crate::{Result, param};
 
@@ -53,17 +53,6 @@ impl Default for VisionParams {
             hierarchy: HierarchyParams::default(),
         }
     }
-}
-
-/// What the node knows of the target: its class and size (from the view it was shown).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TargetShape {
-    /// Its class.
-    pub class: String,
-    /// Its radius, metres.
-    pub radius: f64,
-    /// Its height, metres.
-    pub height: f64,
 }
 
 /// The robot's image analysis: colour models learned from a labelled view of the target (target, wall,

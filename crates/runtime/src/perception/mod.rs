@@ -16,5 +16,6 @@ mod analyser;
 pub mod roi_analysis;
 pub mod scene_sensor;
 
-pub use analyser::{ImageAnalyser, ImageAnalysis, TargetShape, VisionParams, best_detection, seen_at};
+pub use analyser::{ImageAnalyser, ImageAnalysis, VisionParams, best_detection, seen_at};
+pub use roi_analysis::TargetShape;
 pub use scene_sensor::{SceneSensorCalibration, SceneSensorParams, measure_scene_sensor};

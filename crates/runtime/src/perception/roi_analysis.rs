@@ -32,8 +32,18 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use super::TargetShape;
 use crate::{Result, param};
+
+/// What the node knows of the target: its class and size (from the view it was shown).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TargetShape {
+    /// Its class.
+    pub class: String,
+    /// Its radius, metres.
+    pub radius: f64,
+    /// Its height, metres.
+    pub height: f64,
+}
 
 /// The operators, in model order.
 pub const OPERATORS: [&str; 2] = ["colour", "size"];

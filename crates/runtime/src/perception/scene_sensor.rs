@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use hri_bus::msg::ImageMsg;
 
-use super::{ImageAnalyser, best_detection, seen_at};
+use super::analyser::{ImageAnalyser, best_detection, seen_at};
 use crate::decision::stand_cell;
 use crate::{Result, param};
 

@@ -5,7 +5,7 @@ use hri_search::{BeliefExchange, EvidenceMessage, GridBelief, SceneMap};
 mod evidence;
 mod team;
 
-use super::{CYCLE, Localiser};
+use super::localiser::{CYCLE, Localiser};
 use crate::decision::{
     Decision, DecisionInputs, OutOfReach, PlannerParams, RECHECK_REACH_S, Room, SearchState, decide,
     scene_cell,
@@ -13,7 +13,6 @@ use crate::decision::{
 use crate::{Result, param};
 use hri_bus::msg::{Capture, Goal, HumanQuery, Message, MissionStatus, Time, VPack};
 use hri_bus::{Context, HandlerResult, Interface, Node};
-use team::Team;
 
 #[derive(Clone, Debug, PartialEq)]
 enum State {
@@ -85,6 +84,19 @@ pub struct Planner {
     /// The forward view asked for while driving (its capture id and the robot's pose then) and when the
     /// last one was asked for.
     glance: (Option<(u64, Pose2)>, Time),
+}
+
+/// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
+struct Team {
+    index: usize,
+    size: usize,
+    exchange: Option<BeliefExchange>,
+    /// Questions anyone asked: id and room.
+    queries: Vec<(u64, usize)>,
+    /// Answers to them, as (room, answer index of the question model).
+    answers: Vec<(usize, usize)>,
+    /// Where the robot is going (told to teammates).
+    heading_for: Option<Cell>,
 }
 
 impl Planner {

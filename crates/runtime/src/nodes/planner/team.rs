@@ -4,24 +4,10 @@
 use hri_bus::Context;
 use hri_bus::msg::{BeliefMsg, Message, Time};
 use hri_feedback::Question;
-use hri_nav::Cell;
-use hri_search::{BeliefExchange, GridBelief};
+use hri_search::GridBelief;
 
-use super::Planner;
+use super::{Planner, Team};
 use crate::Result;
-
-/// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
-pub(super) struct Team {
-    pub(super) index: usize,
-    pub(super) size: usize,
-    pub(super) exchange: Option<BeliefExchange>,
-    /// Questions anyone asked: id and room.
-    pub(super) queries: Vec<(u64, usize)>,
-    /// Answers to them, as (room, answer index of the question model).
-    pub(super) answers: Vec<(usize, usize)>,
-    /// Where the robot is going (told to teammates).
-    pub(super) heading_for: Option<Cell>,
-}
 
 impl Planner {
     /// The motion model: a share `1 - exp(-rate · Δt)` of the belief spreads uniformly over the map's
