@@ -6,7 +6,9 @@ use hri_bus::{Context, HandlerResult, Interface, Node};
 
 /// `amcl`: localises from `odom` and `scan` on the first `map` it receives; publishes `amcl_pose` when the
 /// filter updates (and the initial estimate as soon as it has a map), and with it the map → odom transform
-/// on `tf`, so that other nodes localise between updates from the odometry.
+/// on `tf`, so that other nodes localise between updates from the odometry. Like ROS's amcl, it sends the
+/// last transform again with every scan that does not update the filter (a still robot's filter does not
+/// update), so that a node that starts late, as a process of a distributed run may, can still localise.
 pub struct AmclNode {
     params: AmclParams,
     initial: PoseEstimate,
@@ -14,22 +16,26 @@ pub struct AmclNode {
     filter: Option<Amcl>,
     scan: Option<LaserScan>,
     odom: Pose2,
+    /// The last map → odom transform sent.
+    last_tf: Option<Pose2>,
 }
 
 impl AmclNode {
     /// A filter that starts around `initial` (ROS's `initial_pose`), seeded.
     pub fn new(params: AmclParams, initial: PoseEstimate, seed: u64) -> Result<AmclNode> {
         params.check()?;
-        Ok(AmclNode { params, initial, seed, filter: None, scan: None, odom: initial.pose })
+        Ok(AmclNode { params, initial, seed, filter: None, scan: None, odom: initial.pose, last_tf: None })
     }
 }
 
 impl AmclNode {
-    fn publish(&self, ctx: &mut Context) -> Result<()> {
+    fn publish(&mut self, ctx: &mut Context) -> Result<()> {
         let Some(f) = &self.filter else { return Ok(()) };
         let e = f.estimate();
         ctx.publish("amcl_pose", Message::PoseEstimate(e))?;
-        Ok(ctx.publish("tf", Message::Transform(map_to_odom(e.pose, self.odom)))?)
+        let tf = map_to_odom(e.pose, self.odom);
+        self.last_tf = Some(tf);
+        Ok(ctx.publish("tf", Message::Transform(tf))?)
     }
 }
 
@@ -55,10 +61,12 @@ impl Node for AmclNode {
             Message::Scan(s) => self.scan = Some(s.clone()),
             Message::Odometry(o) => {
                 self.odom = o.pose;
-                if let Some(f) = &mut self.filter
-                    && f.update(o.pose, self.scan.take().as_ref())
-                {
+                let Some(f) = &mut self.filter else { return Ok(()) };
+                let scan = self.scan.take();
+                if f.update(o.pose, scan.as_ref()) {
                     self.publish(ctx)?;
+                } else if let (Some(_), Some(tf)) = (scan, self.last_tf) {
+                    ctx.publish("tf", Message::Transform(tf))?;
                 }
             }
             _ => {}
