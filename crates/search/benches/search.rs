@@ -27,7 +27,11 @@ fn selection(c: &mut Criterion) {
     for size in [100usize, 500] {
         let (scene, belief, distances) = scene(size);
         let ctx = SceneContext { scene: &scene, belief: &belief, distances: &distances };
-        let mut conv = ConvolutionalPolicy { kernel: kernel.clone(), travel: TravelWeighting::default() };
+        let mut conv = ConvolutionalPolicy {
+            kernel: kernel.clone(),
+            travel: TravelWeighting::default(),
+            visible_only: false,
+        };
         g.bench_with_input(BenchmarkId::new("convolutional", size), &size, |b, _| {
             b.iter(|| conv.choose(&ctx))
         });

@@ -28,7 +28,11 @@ fn main() -> Result<()> {
     let learned = PolicyKernel::learn(&exact, &cfg.problem, &cfg.fit)?;
     let mut policies: Vec<Box<dyn ScenePolicy>> = vec![
         Box::new(exact),
-        Box::new(ConvolutionalPolicy { kernel: learned.kernel, travel: TravelWeighting::NONE }),
+        Box::new(ConvolutionalPolicy {
+            kernel: learned.kernel,
+            travel: TravelWeighting::NONE,
+            visible_only: false,
+        }),
         Box::new(GreedyInfoGain { travel: TravelWeighting::NONE }),
     ];
     for p in policies.iter_mut() {

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::belief::GridBelief;
 use crate::error::{Result, param};
-use crate::policy::{SceneContext, ScenePolicy};
+use crate::policy::{SceneContext, ScenePolicy, TravelWeighting};
 use crate::scene::SceneMap;
 use crate::sensor::SceneObservation;
 
@@ -250,7 +250,24 @@ impl ScenePolicy for ExactScenePolicy {
         "exact"
     }
 
-    /// The look with the best one-step lookahead value; travel is not weighed (the small model has none).
+    /// The one-step lookahead value of looking at each cell of the model (NaN elsewhere, and everywhere
+    /// when the belief is not over this policy's grid).
+    fn scores(&self, ctx: &SceneContext<'_>) -> Vec<f64> {
+        let mut out = vec![f64::NAN; self.scene.grid().len()];
+        if let Ok(q) = self.look_values(ctx.belief, &self.problem) {
+            for (&i, v) in self.pomdp.cells.iter().zip(q) {
+                out[i] = v;
+            }
+        }
+        out
+    }
+
+    /// Travel is not weighed (the small model has none).
+    fn travel(&self) -> TravelWeighting {
+        TravelWeighting::NONE
+    }
+
+    /// The look with the best one-step lookahead value (ties: the first in the model's cell order).
     /// `None` when the belief is not over this policy's grid.
     fn choose(&mut self, ctx: &SceneContext<'_>) -> Option<Cell> {
         let q = self.look_values(ctx.belief, &self.problem).ok()?;

@@ -11,10 +11,16 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
+use std::time::Duration;
+
+use hri_nav::OccupancyGrid;
+
 use crate::belief::GridBelief;
 use crate::error::{Result, param};
 use crate::exact::{ExactScenePolicy, SceneProblem};
 use crate::policy::{PolicyKernel, orbit_features, symmetry_orbits};
+use crate::scene::SceneMap;
+use crate::sensor::SensorModel;
 
 /// How the kernel's orbit weights are fitted to the exact policy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -99,6 +105,76 @@ pub struct LearnedKernel {
     pub kernel: PolicyKernel,
     /// Fit diagnostics.
     pub info: KernelFitInfo,
+}
+
+/// The open square region a kernel is learned on, and how its scene POMDP is solved.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KernelRegion {
+    /// Side of the region (scene cells).
+    pub side: usize,
+    /// Rewards of the region's scene POMDP.
+    pub problem: SceneProblem,
+    /// SARSOP's target gap.
+    pub precision: f64,
+    /// SARSOP trials at most (deterministic, like the gap).
+    pub trials: usize,
+    /// SARSOP's safety time limit, seconds (a solve that stops on the clock is not reproducible).
+    pub timeout_s: f64,
+}
+
+impl Default for KernelRegion {
+    fn default() -> Self {
+        KernelRegion {
+            side: 5,
+            problem: SceneProblem::default(),
+            precision: 0.05,
+            trials: 2000,
+            timeout_s: 300.0,
+        }
+    }
+}
+
+/// A kernel learned on a region, with the region's exact policy.
+#[derive(Clone, Debug)]
+pub struct RegionKernel {
+    /// The kernel and its fit.
+    pub learned: LearnedKernel,
+    /// The region's solved scene POMDP.
+    pub exact: ExactScenePolicy,
+}
+
+impl KernelRegion {
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        if !(2..=20).contains(&self.side) {
+            return Err(param("side", format!("{}: use a region of 2 to 20 cells a side", self.side)));
+        }
+        if !(self.precision.is_finite() && self.precision > 0.0) {
+            return Err(param("precision", format!("{} must be positive", self.precision)));
+        }
+        if self.trials == 0 {
+            return Err(param("trials", "must be at least 1"));
+        }
+        if self.timeout_s.is_nan() || self.timeout_s <= 0.0 {
+            return Err(param("timeout_s", format!("{} must be positive", self.timeout_s)));
+        }
+        self.problem.check()
+    }
+
+    /// Solves the region's scene POMDP for `sensor` with SARSOP and fits a kernel to its policy.
+    pub fn learn(&self, sensor: &SensorModel, fit: &KernelFitParams) -> Result<RegionKernel> {
+        self.check()?;
+        let region = SceneMap::new(OccupancyGrid::free(self.side, self.side, 1.0)?, sensor.clone())?;
+        let exact = ExactScenePolicy::solve(
+            &region,
+            &self.problem,
+            self.precision,
+            self.trials,
+            Duration::from_secs_f64(self.timeout_s),
+        )?;
+        let learned = PolicyKernel::learn(&exact, &self.problem, fit)?;
+        Ok(RegionKernel { learned, exact })
+    }
 }
 
 impl PolicyKernel {

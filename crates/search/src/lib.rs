@@ -44,7 +44,7 @@ pub use error::{Error, Result};
 pub use exact::{ExactScenePolicy, ScenePomdp, SceneProblem};
 pub use image::{ImageAction, ImagePolicy, ImagePomdp, MAX_ONCE_ROIS};
 pub use joint::{JointAction, JointPolicy, JointPomdp};
-pub use kernel::{FitMethod, KernelFitInfo, KernelFitParams, LearnedKernel};
+pub use kernel::{FitMethod, KernelFitInfo, KernelFitParams, KernelRegion, LearnedKernel, RegionKernel};
 pub use policy::{
     ConvolutionalPolicy, GreedyInfoGain, MostLikely, PolicyKernel, SceneContext, ScenePolicy, TravelWeighting,
 };

@@ -26,12 +26,22 @@ pub struct SceneContext<'a> {
     pub distances: &'a DistanceField,
 }
 
-/// A scene policy.
+/// A scene policy: a score for each cell (its value of being analysed next), discounted by travel.
 pub trait ScenePolicy {
     /// A short name for tables and plots.
     fn name(&self) -> &str;
-    /// The next cell to analyse, or `None` when no reachable free cell is left.
-    fn choose(&mut self, ctx: &SceneContext<'_>) -> Option<Cell>;
+    /// Each scene cell's score, by grid index (higher is better; NaN or `-∞` for cells that are not
+    /// candidates, such as obstacles). A planner that excludes more cells (ones it could not reach,
+    /// teammates' viewpoints) masks these and discounts the rest with [`ScenePolicy::travel`].
+    fn scores(&self, ctx: &SceneContext<'_>) -> Vec<f64>;
+    /// How travel discounts the scores.
+    fn travel(&self) -> TravelWeighting;
+    /// The next cell to analyse (the reachable free cell of best travel-discounted score), or `None` when
+    /// no reachable free cell is left.
+    fn choose(&mut self, ctx: &SceneContext<'_>) -> Option<Cell> {
+        let scores = self.scores(ctx);
+        self.travel().argmax(ctx, |i| scores[i])
+    }
 }
 
 /// How travel cost discounts a cell's score: `score / (1 + distance / scale)` after the scores are shifted to
@@ -106,8 +116,12 @@ impl ScenePolicy for MostLikely {
         "most_likely"
     }
 
-    fn choose(&mut self, ctx: &SceneContext<'_>) -> Option<Cell> {
-        TravelWeighting::NONE.argmax(ctx, |i| ctx.belief.probs()[i])
+    fn scores(&self, ctx: &SceneContext<'_>) -> Vec<f64> {
+        ctx.belief.probs().to_vec()
+    }
+
+    fn travel(&self) -> TravelWeighting {
+        TravelWeighting::NONE
     }
 }
 
@@ -123,13 +137,23 @@ impl ScenePolicy for GreedyInfoGain {
         "greedy"
     }
 
-    fn choose(&mut self, ctx: &SceneContext<'_>) -> Option<Cell> {
+    /// The expected information gain of analysing each reachable free cell (NaN elsewhere).
+    fn scores(&self, ctx: &SceneContext<'_>) -> Vec<f64> {
         let grid = ctx.scene.grid();
         let sum = ctx.belief.sum_xlogx();
-        self.travel.argmax(ctx, |i| {
-            let c = grid.cell(i);
-            ctx.belief.information_gain(grid, ctx.scene.sensor(), c, ctx.scene.view(c), sum)
-        })
+        (0..grid.len())
+            .map(|i| {
+                let c = grid.cell(i);
+                if !grid.is_free(c) || !ctx.distances.distance_at(i).is_finite() {
+                    return f64::NAN;
+                }
+                ctx.belief.information_gain(grid, ctx.scene.sensor(), c, ctx.scene.view(c), sum)
+            })
+            .collect()
+    }
+
+    fn travel(&self) -> TravelWeighting {
+        self.travel
     }
 }
 
@@ -212,6 +236,32 @@ impl PolicyKernel {
     }
 }
 
+impl PolicyKernel {
+    /// The kernel summed over each free cell's view only (the cells it sees, walls and closed doors
+    /// blocking) instead of its whole window: on a map with walls a viewpoint gains nothing from belief
+    /// behind them (`f64::NEG_INFINITY` on non-free cells).
+    pub fn convolve_visible(&self, belief: &GridBelief, scene: &SceneMap) -> Vec<f64> {
+        let grid = scene.grid();
+        let b = belief.probs();
+        (0..grid.len())
+            .map(|i| {
+                let c = grid.cell(i);
+                if !grid.is_free(c) {
+                    return f64::NEG_INFINITY;
+                }
+                scene
+                    .view(c)
+                    .iter()
+                    .map(|&v| {
+                        let o = grid.cell(v as usize);
+                        self.at(o.x as i64 - c.x as i64, o.y as i64 - c.y as i64) * b[v as usize]
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+}
+
 /// The orbits of kernel offsets under the symmetries of the square: offsets `(dx, dy)` with the same
 /// `{|dx|, |dy|}`. Each orbit is named by its representative `(a, b)` with `a <= b`.
 pub fn symmetry_orbits(radius: usize) -> Vec<(usize, usize)> {
@@ -258,6 +308,10 @@ pub struct ConvolutionalPolicy {
     pub kernel: PolicyKernel,
     /// Travel discount.
     pub travel: TravelWeighting,
+    /// Sum the kernel over each cell's view only ([`PolicyKernel::convolve_visible`]), not its whole
+    /// window: for maps with walls. On an open grid whose sensor sees as far as the kernel reaches the two
+    /// agree.
+    pub visible_only: bool,
 }
 
 impl ScenePolicy for ConvolutionalPolicy {
@@ -265,8 +319,15 @@ impl ScenePolicy for ConvolutionalPolicy {
         "convolutional"
     }
 
-    fn choose(&mut self, ctx: &SceneContext<'_>) -> Option<Cell> {
-        let scores = self.kernel.convolve(ctx.belief, ctx.scene);
-        self.travel.argmax(ctx, |i| scores[i])
+    fn scores(&self, ctx: &SceneContext<'_>) -> Vec<f64> {
+        if self.visible_only {
+            self.kernel.convolve_visible(ctx.belief, ctx.scene)
+        } else {
+            self.kernel.convolve(ctx.belief, ctx.scene)
+        }
+    }
+
+    fn travel(&self) -> TravelWeighting {
+        self.travel
     }
 }

@@ -87,7 +87,7 @@ proptest! {
         let ctx = SceneContext { scene: &scene, belief: &belief, distances: &distances };
         let kernel = PolicyKernel::from_orbit_weights(2, &[0.9, 0.7, 0.7, 0.4, 0.4, 0.4]).unwrap();
         let mut policies: Vec<Box<dyn ScenePolicy>> = vec![
-            Box::new(ConvolutionalPolicy { kernel, travel: TravelWeighting::default() }),
+            Box::new(ConvolutionalPolicy { kernel, travel: TravelWeighting::default(), visible_only: false }),
             Box::new(GreedyInfoGain::default()),
             Box::new(MostLikely),
         ];
@@ -155,7 +155,11 @@ fn the_kernel_policy_chooses_what_the_exact_policy_chooses_on_the_training_regio
     .unwrap();
     assert!(!check_model(&exact.pomdp().model).has_errors());
     let learned = PolicyKernel::learn(&exact, &config.problem, &config.fit).unwrap();
-    let mut conv = ConvolutionalPolicy { kernel: learned.kernel.clone(), travel: TravelWeighting::NONE };
+    let mut conv = ConvolutionalPolicy {
+        kernel: learned.kernel.clone(),
+        travel: TravelWeighting::NONE,
+        visible_only: false,
+    };
     let cells: Vec<Cell> = exact.cells().collect();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
     let mut checked = 0;
@@ -200,7 +204,7 @@ fn a_closed_door_reweights_the_policy_without_resolving() {
     let corridor = layout.room("corridor").unwrap().cells;
     let robot = Cell::new((corridor.x0 + corridor.x1) / 40, (corridor.y0 + corridor.y1) / 40);
     let kernel = PolicyKernel::from_orbit_weights(2, &[0.9, 0.7, 0.7, 0.4, 0.4, 0.4]).unwrap();
-    let mut policy = ConvolutionalPolicy { kernel, travel: TravelWeighting::default() };
+    let mut policy = ConvolutionalPolicy { kernel, travel: TravelWeighting::default(), visible_only: false };
     let open = scene.distances_from(robot);
     let chosen = policy.choose(&SceneContext { scene: &scene, belief: &belief, distances: &open }).unwrap();
     assert!(in_room(chosen), "with the door open the robot goes into room 4, not {chosen:?}");
@@ -268,5 +272,50 @@ fn a_far_detection_raises_the_cells_around_it_and_the_exchange_carries_it() {
     for bad in [0.5, f64::NAN, f64::INFINITY] {
         let e = scene.sensor().far_detection(grid, at, bad).unwrap_err().to_string();
         assert!(e.contains("far_detection.ratio"), "{e}");
+    }
+}
+
+#[test]
+fn the_kernel_summed_over_what_each_cell_sees_is_the_convolution_on_an_open_grid_and_stops_at_walls() {
+    let kernel = PolicyKernel::from_orbit_weights(2, &[1.0, 0.8, 0.7, 0.5, 0.4, 0.3]).unwrap();
+    let weights: Vec<f64> = (0..81).map(|i| 1.0 + (i % 7) as f64).collect();
+    let b = GridBelief::from_weights(&OccupancyGrid::free(9, 9, 1.0).unwrap(), &weights).unwrap();
+    // Open grid, a sensor that sees the whole 5x5 window: the two agree.
+    let open = SceneMap::new(OccupancyGrid::free(9, 9, 1.0).unwrap(), SensorModel::default()).unwrap();
+    let (full, visible) = (kernel.convolve(&b, &open), kernel.convolve_visible(&b, &open));
+    for (a, v) in full.iter().zip(&visible) {
+        assert!((a - v).abs() < 1e-12, "{a} vs {v}");
+    }
+    // A wall along column 4: a cell next to it gains nothing from the belief behind it.
+    let mut walled = OccupancyGrid::free(9, 9, 1.0).unwrap();
+    (0..9).for_each(|y| walled.set(Cell::new(4, y), hri_nav::OCCUPIED));
+    let walled = SceneMap::new(walled, SensorModel::default()).unwrap();
+    let b = GridBelief::uniform(walled.grid()).unwrap();
+    let (full, visible) = (kernel.convolve(&b, &walled), kernel.convolve_visible(&b, &walled));
+    let next_to_wall = walled.grid().index(Cell::new(3, 4));
+    assert!(
+        visible[next_to_wall] < full[next_to_wall] - 1e-6,
+        "{} vs {}",
+        visible[next_to_wall],
+        full[next_to_wall]
+    );
+    assert_eq!(visible[walled.grid().index(Cell::new(4, 4))], f64::NEG_INFINITY);
+    // The policies agree on how they weigh travel and score what they see.
+    let conv = ConvolutionalPolicy { kernel, travel: TravelWeighting::default(), visible_only: true };
+    assert_eq!(conv.travel(), TravelWeighting::default());
+    assert_eq!(MostLikely.travel(), TravelWeighting::NONE);
+}
+
+#[test]
+fn a_kernel_region_names_its_bad_field() {
+    let fit = KernelFitParams::default();
+    for (region, field) in [
+        (KernelRegion { side: 1, ..KernelRegion::default() }, "side"),
+        (KernelRegion { precision: 0.0, ..KernelRegion::default() }, "precision"),
+        (KernelRegion { trials: 0, ..KernelRegion::default() }, "trials"),
+        (KernelRegion { timeout_s: f64::NAN, ..KernelRegion::default() }, "timeout_s"),
+    ] {
+        let e = region.learn(&SensorModel::default(), &fit).unwrap_err().to_string();
+        assert!(e.contains(field), "{field}: {e}");
     }
 }

@@ -9,7 +9,6 @@
 //! random numbers: trial `i` draws the same target, start and sensor noise stream for every policy.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Duration;
 
 use hri_nav::{Cell, DistanceField, OccupancyGrid};
 use hri_pomdp::episode_rng;
@@ -20,8 +19,8 @@ use serde::{Deserialize, Serialize};
 use super::{ExperimentOutput, Progress, Row};
 use crate::belief::GridBelief;
 use crate::error::{Result, param};
-use crate::exact::{ExactScenePolicy, SceneProblem};
-use crate::kernel::{KernelFitInfo, KernelFitParams};
+use crate::exact::SceneProblem;
+use crate::kernel::{KernelFitInfo, KernelFitParams, KernelRegion, RegionKernel};
 use crate::policy::{
     ConvolutionalPolicy, GreedyInfoGain, MostLikely, PolicyKernel, SceneContext, ScenePolicy, TravelWeighting,
 };
@@ -141,24 +140,21 @@ impl KernelExperiment {
         self.travel.check()
     }
 
-    /// Learns the kernel on the training region.
-    pub fn learn_kernel(&self) -> Result<(crate::kernel::LearnedKernel, ExactScenePolicy)> {
-        let region = SceneMap::new(OccupancyGrid::free(self.region, self.region, 1.0)?, self.sensor.clone())?;
-        let exact = ExactScenePolicy::solve(
-            &region,
-            &self.problem,
-            self.solve_precision,
-            self.solve_trials,
-            Duration::from_secs_f64(self.solve_timeout_s),
-        )?;
-        let learned = PolicyKernel::learn(&exact, &self.problem, &self.fit)?;
-        Ok((learned, exact))
+    /// The training region and how it is solved.
+    pub fn region(&self) -> KernelRegion {
+        KernelRegion {
+            side: self.region,
+            problem: self.problem.clone(),
+            precision: self.solve_precision,
+            trials: self.solve_trials,
+            timeout_s: self.solve_timeout_s,
+        }
     }
 
     /// Runs every trial (in parallel; the result does not depend on the thread count).
     pub fn run(&self, progress: Progress<'_>) -> Result<KernelOutcome> {
         self.check()?;
-        let (learned, exact) = self.learn_kernel()?;
+        let RegionKernel { learned, exact } = self.region().learn(&self.sensor, &self.fit)?;
         let scene = SceneMap::new(OccupancyGrid::free(self.size, self.size, 1.0)?, self.sensor.clone())?;
         let names = ["convolutional", "greedy", "most_likely"];
         let done = AtomicUsize::new(0);
@@ -167,7 +163,11 @@ impl KernelExperiment {
             .into_par_iter()
             .map(|trial| {
                 let mut policies: Vec<Box<dyn ScenePolicy>> = vec![
-                    Box::new(ConvolutionalPolicy { kernel: learned.kernel.clone(), travel: self.travel }),
+                    Box::new(ConvolutionalPolicy {
+                        kernel: learned.kernel.clone(),
+                        travel: self.travel,
+                        visible_only: false,
+                    }),
                     Box::new(GreedyInfoGain { travel: self.travel }),
                     Box::new(MostLikely),
                 ];
