@@ -17,6 +17,15 @@ pub enum Question {
         /// The states for which the true answer is yes.
         states: Vec<usize>,
     },
+    /// "Is the state in this region?" when states lie only partly in it (a coarse grid cell across a
+    /// room's wall): state `s` is in the region with probability `share` (states not listed: 0), and the
+    /// true answer is yes with that probability.
+    YesNoShare {
+        /// What is asked, for the person.
+        text: String,
+        /// `(state, share)`: the probability that the state is in the region.
+        shares: Vec<(usize, f64)>,
+    },
     /// "Which of these is it?": each option is a set of states; the sets should not overlap.
     Choice {
         /// What is asked.
@@ -30,28 +39,46 @@ impl Question {
     /// Number of possible answers.
     pub fn answers(&self) -> usize {
         match self {
-            Question::YesNo { .. } => 2,
+            Question::YesNo { .. } | Question::YesNoShare { .. } => 2,
             Question::Choice { options, .. } => options.len(),
         }
     }
 
-    /// The true answer for a state (`YesNo`: 0 no, 1 yes; `Choice`: the option index, or `None` when the
-    /// state is in no option).
-    fn truth(&self, n: usize) -> Vec<Option<usize>> {
+    /// For each state, the distribution of the true answer (`YesNo`: answer 0 no, 1 yes; `Choice`: the
+    /// option index); empty when no option holds the state.
+    fn truth(&self, n: usize) -> Vec<Vec<f64>> {
         match self {
             Question::YesNo { states, .. } => {
-                let mut t = vec![Some(0); n];
-                states.iter().filter(|&&s| s < n).for_each(|&s| t[s] = Some(1));
+                let mut t = vec![vec![1.0, 0.0]; n];
+                states.iter().filter(|&&s| s < n).for_each(|&s| t[s] = vec![0.0, 1.0]);
+                t
+            }
+            Question::YesNoShare { shares, .. } => {
+                let mut t = vec![vec![1.0, 0.0]; n];
+                for &(s, f) in shares.iter().filter(|(s, _)| *s < n) {
+                    let f = if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 };
+                    t[s] = vec![1.0 - f, f];
+                }
                 t
             }
             Question::Choice { options, .. } => {
-                let mut t = vec![None; n];
+                let mut t = vec![Vec::new(); n];
                 for (k, o) in options.iter().enumerate() {
-                    o.iter().filter(|&&s| s < n).for_each(|&s| t[s] = Some(k));
+                    for &s in o.iter().filter(|&&s| s < n) {
+                        let mut one = vec![0.0; options.len()];
+                        one[k] = 1.0;
+                        t[s] = one;
+                    }
                 }
                 t
             }
         }
+    }
+
+    /// The probability that the state is in the question's region (`YesNo`, `YesNoShare`) or in one of
+    /// its options (`Choice`), for each of `n` states.
+    pub fn region_share(&self, n: usize) -> Vec<f64> {
+        self.truth(n).iter().map(|t| if t.is_empty() { 0.0 } else { t[1..].iter().sum() }).collect()
     }
 }
 
@@ -108,14 +135,14 @@ impl HumanQuery {
 
     /// `P(answer | state)` under the estimated reliability: the true answer with probability C, each other
     /// answer with `(1 − C) / (answers − 1)`; a state that no option holds gets every answer alike.
-    fn likelihood(&self, q: &Question, truth: Option<usize>, answer: usize) -> f64 {
+    fn likelihood(&self, q: &Question, truth: &[f64], answer: usize) -> f64 {
         let k = q.answers().max(2) as f64;
         let c = self.reliability();
-        match truth {
-            Some(t) if t == answer => c,
-            Some(_) => (1.0 - c) / (k - 1.0),
-            None => 1.0 / k,
+        if truth.is_empty() {
+            return 1.0 / k;
         }
+        // The true answer drawn from its distribution, then said rightly with probability C.
+        truth.iter().enumerate().map(|(t, p)| p * if t == answer { c } else { (1.0 - c) / (k - 1.0) }).sum()
     }
 
     /// Expected reduction of the belief's entropy (nats) from asking `q`.
@@ -126,7 +153,7 @@ impl HumanQuery {
         let mut expected = 0.0;
         for answer in 0..q.answers() {
             let joint: Vec<f64> =
-                belief.iter().zip(&truth).map(|(p, t)| p * self.likelihood(q, *t, answer)).collect();
+                belief.iter().zip(&truth).map(|(p, t)| p * self.likelihood(q, t, answer)).collect();
             let z: f64 = joint.iter().sum();
             if z > 0.0 {
                 expected += z * entropy(&joint.iter().map(|x| x / z).collect::<Vec<_>>());
@@ -158,7 +185,7 @@ impl HumanQuery {
         }
         let truth = q.truth(belief.len());
         for (p, t) in belief.iter_mut().zip(&truth) {
-            *p *= self.likelihood(q, *t, answer);
+            *p *= self.likelihood(q, t, answer);
         }
         let z: f64 = belief.iter().sum();
         if z.is_nan() || z <= 0.0 {

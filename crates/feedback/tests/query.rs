@@ -59,3 +59,26 @@ fn the_reliability_is_learned_from_outcomes() {
     }
     assert!((person.reliability() - 0.8).abs() < 0.01, "{}", person.reliability());
 }
+
+#[test]
+fn a_question_about_states_partly_in_the_region_weighs_each_by_its_share() {
+    let person = HumanQuery::new(0.0, 0.8, 100.0).unwrap();
+    // Shares of 1 and 0 are the plain yes/no question, to the last bit.
+    let whole = Question::YesNoShare { text: "room 2?".into(), shares: (20..30).map(|s| (s, 1.0)).collect() };
+    let (mut a, mut b) = (belief([0.4, 0.3, 0.2, 0.1]), belief([0.4, 0.3, 0.2, 0.1]));
+    person.update(&mut a, &room(2), 1).unwrap();
+    person.update(&mut b, &whole, 1).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(person.information_gain(&a, &room(2)).unwrap(), person.information_gain(&a, &whole).unwrap());
+    // From a state half in the region a yes is as likely as a no (0.5, against 0.2 from one outside it);
+    // from one wholly in it, 0.8.
+    let half = Question::YesNoShare { text: "room 0?".into(), shares: vec![(0, 1.0), (1, 0.5)] };
+    let mut p = vec![1.0 / 3.0; 3];
+    person.update(&mut p, &half, 1).unwrap();
+    assert!((p[1] / p[2] - 2.5).abs() < 1e-12, "{p:?}");
+    assert!((p[0] / p[2] - 4.0).abs() < 1e-12, "{p:?}");
+    assert_eq!(half.region_share(3), vec![1.0, 0.5, 0.0]);
+    // Bad shares are clamped rather than trusted.
+    let odd = Question::YesNoShare { text: "?".into(), shares: vec![(0, f64::NAN), (1, 7.0)] };
+    assert_eq!(odd.region_share(3), vec![0.0, 1.0, 0.0]);
+}
