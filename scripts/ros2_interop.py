@@ -259,6 +259,10 @@ class MissionStatus(IdlStruct, typename="hri_msgs::msg::dds_::MissionStatus_"):
     point_y: t.float64
     analyses: t.uint64
     reason: str
+    person_prior: t.float64
+    person_reliability: t.float64
+    answers_right: t.uint32
+    answers_wrong: t.uint32
 
 
 TYPES = {cls.__idl_typename__: cls for cls in [Twist, OccupancyGrid, LaserScan, Image, Odometry,

@@ -261,6 +261,23 @@ pub struct MissionStatus {
     pub analyses: usize,
     /// Why it ended.
     pub reason: String,
+    /// What the planner learned of the person's reliability (`None`: nobody was heard).
+    #[serde(default)]
+    pub person: Option<PersonReliability>,
+}
+
+/// A person's reliability as the planner learned it: the prior, the estimate now, and how many answers
+/// what the robot saw later proved right and wrong.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PersonReliability {
+    /// The reliability assumed at the start.
+    pub prior: f64,
+    /// The estimate now (the posterior mean, the prior worth a few answers).
+    pub learned: f64,
+    /// Answers that proved right.
+    pub right: u32,
+    /// Answers that proved wrong.
+    pub wrong: u32,
 }
 
 /// Any message.

@@ -142,6 +142,9 @@ fn node_command(
         cmd.args(["--told", r]);
     }
     cmd.args(["--target-moves-per-hour", &args.world.target_moves_per_hour.to_string()]);
+    if let Some(p) = args.world.hl_policy.to_possible_value() {
+        cmd.args(["--hl-policy", p.get_name()]);
+    }
     if let Some(p) = loss {
         cmd.args(["--loss", &p.to_string()]);
     }

@@ -9,6 +9,7 @@ use clap::{Args, ValueEnum};
 use hri_bus::msg::Message;
 use hri_bus::{Executor, ExecutorParams, Record, Recording};
 use hri_ros2::launch;
+use hri_runtime::decision::HlPolicy;
 use hri_runtime::mission::{
     HlSensorSource, MissionOutcome, MissionParams, measure_hl_sensor, mission_nodes, run_mission_with,
 };
@@ -44,6 +45,28 @@ pub enum HlSensor {
     Measured,
     /// The hand-set rates (detection 0.9/0.8/0.6/0.4 by scene distance, false positives 0.03).
     HandSet,
+}
+
+/// Which scene policy chooses the next viewpoint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum HlPolicyArg {
+    /// The viewpoint of largest one-step expected information gain, discounted by travel.
+    GreedyInfoGain,
+    /// The belief convolved with a kernel learned at start-up from the SARSOP solution of a 5x5 region for
+    /// the planner's sensor model (about 1.5 s), discounted by travel.
+    Convolutional,
+    /// The most probable reachable cell, travel ignored.
+    MostLikely,
+}
+
+impl HlPolicyArg {
+    fn policy(self) -> HlPolicy {
+        match self {
+            HlPolicyArg::GreedyInfoGain => HlPolicy::GreedyInfoGain,
+            HlPolicyArg::Convolutional => HlPolicy::Convolutional,
+            HlPolicyArg::MostLikely => HlPolicy::MostLikely,
+        }
+    }
 }
 
 /// Where the nodes' messages go.
@@ -95,6 +118,9 @@ pub struct WorldArgs {
     /// (0: it stays put). Searched rooms come back into play as time passes.
     #[arg(long, default_value_t = 0.0, value_name = "RATE")]
     pub target_moves_per_hour: f64,
+    /// The planner's scene policy: which viewpoint to look from next.
+    #[arg(long, value_enum, default_value_t = HlPolicyArg::GreedyInfoGain)]
+    pub hl_policy: HlPolicyArg,
 }
 
 /// Arguments of `hri run`.
@@ -227,6 +253,7 @@ pub(crate) fn params_for(
     p.planner.target = world.target_object().class.clone();
     p.planner.told_room = args.told.clone();
     p.planner.target_moves_per_hour = args.target_moves_per_hour;
+    p.planner.hl_policy = args.hl_policy.policy();
     p.robots = args.robots;
     p.executor = ExecutorParams { realtime, ..ExecutorParams::default() };
     p
@@ -466,19 +493,21 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         t0.elapsed().as_secs_f64(),
         base.display()
     ));
+    let policy = args.world.hl_policy.policy().name();
     say(format_args!(
-        "| `--analysis` | HL sensor | robots | found | cell | median s | mean s | range, found runs |"
+        "| `--analysis` | HL sensor | `--hl-policy` | robots | found | cell | median s | mean s | range, found runs |"
     ));
-    say(format_args!("|---|---|---|---|---|---|---|---|"));
+    say(format_args!("|---|---|---|---|---|---|---|---|---|"));
     say(format_args!(
-        "| `{analysis}` | {hl} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
+        "| `{analysis}` | {hl} | `{policy}` | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
         args.world.robots,
         range.map_or("-".to_string(), |(lo, hi)| format!("{lo:.0}–{hi:.0}"))
     ));
     print_json(
         args,
         &serde_json::json!({
-            "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "robots": args.world.robots, "runs": n,
+            "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "hl_policy": policy,
+            "robots": args.world.robots, "runs": n,
             "found": found, "correct_cell": cell, "median_s": median, "mean_s": mean,
             "found_range_s": range.map(|(lo, hi)| [lo, hi]), "world": world_name(&args.world), "summaries": rows,
         }),

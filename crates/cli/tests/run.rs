@@ -85,7 +85,27 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!((v["runs"].as_u64(), v["seeds"][1].as_u64()), (Some(2), Some(2)), "{v}");
     let table = String::from_utf8_lossy(&out.stderr);
-    assert!(table.contains("| `hl-model` | (its own) | 1 |") && table.contains("seed   2:"), "{table}");
+    assert!(
+        table.contains("| `hl-model` | (its own) | `greedy-info-gain` | 1 |") && table.contains("seed   2:"),
+        "{table}"
+    );
+    assert_eq!(v["hl_policy"], "greedy-info-gain");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sweep/seed-1/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["hl_policy"], "greedy-info-gain");
+    let person = &summary["person_reliability"];
+    assert_eq!(person["prior"], 0.8, "{summary}");
+    assert!(person["learned"].as_f64().is_some_and(|r| r > 0.5 && r < 1.0), "{summary}");
+    // The other scene policies run too, and a bad one is refused with the choices.
+    let out =
+        run(&["run", "--analysis", "hl-model", "--hl-policy", "convolutional", "--out", "conv", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["hl_policy"], "convolutional", "{v}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("kernel learned from the exact solution"));
+    let out = run(&["run", "--hl-policy", "random"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("most-likely"));
     assert!(dir.join("sweep/seed-1/summary.json").exists() && dir.join("sweep/seed-2/map.png").exists());
     let out = run(&["run", "--seeds", "3-1"]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--seeds 3-1"));

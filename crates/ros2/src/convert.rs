@@ -304,6 +304,10 @@ pub fn encode(topic: &str, msg: &Message, t: Time) -> Result<Vec<u8>> {
                 point_y: py,
                 analyses: s.analyses as u64,
                 reason: s.reason.clone(),
+                person_prior: s.person.map_or(0.0, |p| p.prior),
+                person_reliability: s.person.map_or(0.0, |p| p.learned),
+                answers_right: s.person.map_or(0, |p| p.right),
+                answers_wrong: s.person.map_or(0, |p| p.wrong),
             };
             cdr(topic, ty, &m)
         }
@@ -516,6 +520,13 @@ pub fn decode(topic: &str, bytes: &[u8]) -> Result<Message> {
                 point: s.declared.then_some((s.point_x, s.point_y)),
                 analyses: s.analyses as usize,
                 reason: s.reason,
+                // A prior of 0: nobody was heard.
+                person: (s.person_prior > 0.0).then_some(msg::PersonReliability {
+                    prior: s.person_prior,
+                    learned: s.person_reliability,
+                    right: s.answers_right,
+                    wrong: s.answers_wrong,
+                }),
             })
         }
         _ => return Err(not_bridged(topic)),

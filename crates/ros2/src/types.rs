@@ -366,6 +366,10 @@ pub struct MissionStatus {
     pub analyses: u64,
     #[serde(deserialize_with = "cdr_string")]
     pub reason: String,
+    pub person_prior: f64,
+    pub person_reliability: f64,
+    pub answers_right: u32,
+    pub answers_wrong: u32,
 }
 
 /// `rmw_dds_common/Gid`: a DDS entity's GUID (12-byte prefix, 4-byte entity id).

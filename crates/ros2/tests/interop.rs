@@ -141,6 +141,7 @@ fn samples() -> Vec<(&'static str, Message)> {
                 point: Some((3.6, 1.55)),
                 analyses: 7,
                 reason: "declared".into(),
+                person: Some(PersonReliability { prior: 0.8, learned: 0.75, right: 1, wrong: 2 }),
             }),
         ),
         (
@@ -150,6 +151,7 @@ fn samples() -> Vec<(&'static str, Message)> {
                 point: None,
                 analyses: 3,
                 reason: "out of time".into(),
+                person: None,
             }),
         ),
     ]

@@ -8,15 +8,73 @@
 //! answer is worth most, when it is worth the question (each room once, only the robot that speaks to the
 //! person); else, when the viewpoints the robot can reach see too little of the belief, wait (asking for a
 //! closed door to be opened, once per door) and give up after a while; else go to the reachable viewpoint
-//! with the best travel-discounted information gain, or give up when none is left or worth it.
+//! the scene policy ([`HlPolicy`]) scores best, or give up when none is left or none would bring
+//! information.
 
 use hri_bus::msg::Time;
 use hri_feedback::{HumanQuery as QueryModel, Question};
 use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
-use hri_search::{GridBelief, SceneContext, SceneMap, SensorModel, TravelWeighting};
+use hri_search::{
+    ConvolutionalPolicy, GreedyInfoGain, GridBelief, KernelFitParams, KernelRegion, LearnedKernel,
+    MostLikely, PolicyKernel, SceneContext, SceneMap, ScenePolicy, SensorModel, TravelWeighting,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::{Result, param};
+
+/// Which scene policy chooses the next viewpoint (`hri run --hl-policy`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HlPolicy {
+    /// The viewpoint of largest one-step expected information gain, discounted by travel.
+    #[default]
+    GreedyInfoGain,
+    /// The belief convolved with a kernel learned from the exact (SARSOP) solution of a 5x5 region for the
+    /// planner's sensor model, discounted by travel; closed doors count through reachability.
+    Convolutional,
+    /// The most probable reachable cell, travel ignored.
+    MostLikely,
+}
+
+impl HlPolicy {
+    /// Its name on the command line and in `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            HlPolicy::GreedyInfoGain => "greedy-info-gain",
+            HlPolicy::Convolutional => "convolutional",
+            HlPolicy::MostLikely => "most-likely",
+        }
+    }
+}
+
+/// The convolutional policy's kernel for a scene sensor: learned from the SARSOP solution of a 5x5 open
+/// region ([`KernelRegion`], at most 100 trials so that start-up stays short), as wide as the sensor sees
+/// (at most 9x9), fitted to 300 of the exact policy's beliefs. On this project's 2-core machine: 1.4 s for
+/// the default range-3 sensor (the region converges in 18 trials), about 4 s for range 1 or 2.
+pub fn learn_kernel(sensor: &SensorModel) -> Result<LearnedKernel> {
+    let fit =
+        KernelFitParams { radius: sensor.range.clamp(1, 4), beliefs: 300, ..KernelFitParams::default() };
+    let region = KernelRegion { trials: 100, timeout_s: 60.0, ..KernelRegion::default() };
+    Ok(region.learn(sensor, &fit)?.learned)
+}
+
+/// The scene policy `policy` names; the convolutional one needs its kernel.
+pub fn scene_policy(policy: HlPolicy, kernel: Option<&PolicyKernel>) -> Result<Box<dyn ScenePolicy>> {
+    Ok(match policy {
+        HlPolicy::GreedyInfoGain => Box::new(GreedyInfoGain::default()),
+        HlPolicy::MostLikely => Box::new(MostLikely),
+        HlPolicy::Convolutional => {
+            let Some(kernel) = kernel else {
+                return Err(param("hl_policy", "the convolutional policy needs a kernel (learn_kernel)"));
+            };
+            Box::new(ConvolutionalPolicy {
+                kernel: kernel.clone(),
+                travel: TravelWeighting::default(),
+                visible_only: true,
+            })
+        }
+    })
+}
 
 /// Parameters of the planner.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -76,6 +134,27 @@ pub struct PlannerParams {
     /// (`far_detection_ratio`), and when that changes the most likely cell the robot re-plans at once.
     #[serde(default = "default_glance")]
     pub glance_every_s: f64,
+    /// Which scene policy chooses the next viewpoint.
+    #[serde(default)]
+    pub hl_policy: HlPolicy,
+    /// A person's answer about a room is settled when the robot's own evidence (what it saw, without any
+    /// answer) puts the room's probability at least this high (the answer "yes" was right) or at most one
+    /// minus this ("no" was right), and has moved its odds at least `settle_odds`-fold from the prior. The
+    /// outcome updates the person's reliability, which re-weighs every answer and the value of asking
+    /// (1: answers are never settled). Not with a motion model: the target may have moved since.
+    #[serde(default = "default_settle_at")]
+    pub settle_at: f64,
+    /// See `settle_at`.
+    #[serde(default = "default_settle_odds")]
+    pub settle_odds: f64,
+}
+
+fn default_settle_at() -> f64 {
+    0.95
+}
+
+fn default_settle_odds() -> f64 {
+    10.0
 }
 
 fn default_far_ratio() -> f64 {
@@ -109,6 +188,9 @@ impl Default for PlannerParams {
             target_moves_per_hour: 0.0,
             far_detection_ratio: default_far_ratio(),
             glance_every_s: default_glance(),
+            hl_policy: HlPolicy::default(),
+            settle_at: default_settle_at(),
+            settle_odds: default_settle_odds(),
         }
     }
 }
@@ -155,6 +237,12 @@ impl PlannerParams {
                 format!("{} must be finite and at least 1", self.far_detection_ratio),
             ));
         }
+        if !(self.settle_at > 0.5 && self.settle_at <= 1.0) {
+            return Err(param("settle_at", format!("{} must be in (0.5, 1] (1: never)", self.settle_at)));
+        }
+        if !(self.settle_odds >= 1.0 && self.settle_odds.is_finite()) {
+            return Err(param("settle_odds", format!("{} must be finite and at least 1", self.settle_odds)));
+        }
         self.sensor.check()?;
         Ok(())
     }
@@ -163,43 +251,76 @@ impl PlannerParams {
 /// How long the planner waits before it looks again at a belief out of reach, seconds.
 pub const RECHECK_REACH_S: f64 = 5.0;
 
-/// A room questions are about: its name and the scene cells in it.
+/// A room questions are about: its name and the scene cells in it, each with the share of its free map
+/// cells that lie in the room (a scene cell across a wall or a doorway is partly in two rooms).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Room {
     /// Its name in the map layout.
     pub name: String,
-    /// Its scene cells (indices into the scene grid).
-    pub cells: Vec<usize>,
+    /// `(scene cell index, share)` for every scene cell with free map cells in the room.
+    pub shares: Vec<(usize, f64)>,
 }
 
 impl Room {
-    /// The rooms of `layout` questions can be about (all but the corridor), each with the scene cells
-    /// of `scene` (blocks of `block` map cells) whose centre is in it.
-    pub fn of_layout(layout: &MapLayout, scene: &SceneMap, block: usize) -> Vec<Room> {
+    /// The rooms of `layout` questions can be about (all but the corridor), each with the scene cells of
+    /// `scene` (blocks of `block` cells of `map`) that have free map cells in it, and their share.
+    pub fn of_layout(layout: &MapLayout, map: &OccupancyGrid, scene: &SceneMap, block: usize) -> Vec<Room> {
+        let grid = scene.grid();
+        let free_of = |c: Cell| -> Vec<Cell> {
+            (c.y * block..((c.y + 1) * block).min(map.height()))
+                .flat_map(|y| {
+                    (c.x * block..((c.x + 1) * block).min(map.width())).map(move |x| Cell::new(x, y))
+                })
+                .filter(|f| map.is_free(*f))
+                .collect()
+        };
+        let free: Vec<Vec<Cell>> = (0..grid.len())
+            .map(|i| if grid.is_free(grid.cell(i)) { free_of(grid.cell(i)) } else { Vec::new() })
+            .collect();
         layout
             .rooms
             .iter()
             .filter(|r| r.name != "corridor")
             .map(|r| {
-                let cells = (0..scene.grid().len())
-                    .filter(|&i| {
-                        let c = scene.grid().cell(i);
-                        r.cells.contains(Cell::new(c.x * block + block / 2, c.y * block + block / 2))
+                let shares = free
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, f)| !f.is_empty())
+                    .filter_map(|(i, f)| {
+                        let inside = f.iter().filter(|c| r.cells.contains(**c)).count();
+                        (inside > 0).then(|| (i, inside as f64 / f.len() as f64))
                     })
                     .collect();
-                Room { name: r.name.clone(), cells }
+                Room { name: r.name.clone(), shares }
             })
             .collect()
+    }
+
+    /// The scene cells mostly in the room (a share of at least a half).
+    pub fn cells(&self) -> Vec<usize> {
+        self.shares.iter().filter(|(_, f)| *f >= 0.5).map(|(i, _)| *i).collect()
+    }
+
+    /// The question "is it in this room?".
+    pub fn question(&self) -> Question {
+        Question::YesNoShare { text: format!("is it in {}?", self.name), shares: self.shares.clone() }
+    }
+
+    /// The room's probability under a belief over the scene cells.
+    pub fn mass(&self, probs: &[f64]) -> f64 {
+        self.shares.iter().map(|&(i, f)| f * probs.get(i).copied().unwrap_or(0.0)).sum()
     }
 }
 
 /// What the planner knows when it decides.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy)]
 pub struct SearchState<'a> {
     /// Its parameters.
     pub params: &'a PlannerParams,
     /// The question model (cost of a question, the person's reliability).
     pub query: &'a QueryModel,
+    /// The scene policy that scores viewpoints.
+    pub policy: &'a dyn ScenePolicy,
     /// The HL belief over scene cells.
     pub belief: &'a GridBelief,
     /// The scene map of the latest map (its views and sensor model).
@@ -352,13 +473,7 @@ pub fn decide(state: &SearchState<'_>, inputs: &DecisionInputs<'_>) -> Result<De
         // A person asked the same thing twice answers the same way: each room is asked about once.
         let open: Vec<usize> =
             (0..state.rooms.len()).filter(|&i| !state.asked.contains(&state.rooms[i].name)).collect();
-        let qs: Vec<Question> = open
-            .iter()
-            .map(|&i| Question::YesNo {
-                text: format!("is it in {}?", state.rooms[i].name),
-                states: state.rooms[i].cells.clone(),
-            })
-            .collect();
+        let qs: Vec<Question> = open.iter().map(|&i| state.rooms[i].question()).collect();
         if let Some(d) = state.query.best_question(belief.probs(), &qs)?
             && d.ask
         {
@@ -404,22 +519,26 @@ pub fn decide(state: &SearchState<'_>, inputs: &DecisionInputs<'_>) -> Result<De
     }
     let distances = scene.distances_from(here);
     let ctx_s = SceneContext { scene, belief, distances: &distances };
-    let sum = belief.sum_xlogx();
-    let gain = |i: usize| {
+    let candidate = |i: usize| {
         let c = scene.grid().cell(i);
-        if state.unreachable.contains(&i)
-            || goals[i].is_none()
-            || inputs.teammates.iter().any(|t| t.chebyshev(c) <= 2)
-        {
-            return f64::NAN;
-        }
-        belief.information_gain(scene.grid(), scene.sensor(), c, scene.view(c), sum)
+        !state.unreachable.contains(&i)
+            && goals[i].is_some()
+            && !inputs.teammates.iter().any(|t| t.chebyshev(c) <= 2)
     };
-    let chosen = TravelWeighting::default().argmax(&ctx_s, gain);
+    let scores = state.policy.scores(&ctx_s);
+    let chosen = state.policy.travel().argmax(&ctx_s, |i| if candidate(i) { scores[i] } else { f64::NAN });
     let (Some(look), Some(goal)) = (chosen, chosen.and_then(|c| goals[scene.grid().index(c)])) else {
         return Ok(Decision::GiveUp(GiveUp::NoViewpoint));
     };
-    let best_gain = (0..scene.grid().len()).map(gain).filter(|g| g.is_finite()).fold(0.0, f64::max);
+    // Whatever the policy, the search ends when no candidate viewpoint would teach anything.
+    let sum = belief.sum_xlogx();
+    let best_gain = (0..scene.grid().len())
+        .filter(|&i| candidate(i))
+        .map(|i| {
+            let c = scene.grid().cell(i);
+            belief.information_gain(scene.grid(), scene.sensor(), c, scene.view(c), sum)
+        })
+        .fold(0.0, f64::max);
     if best_gain < params.min_gain {
         return Ok(Decision::GiveUp(GiveUp::NothingToLearn { best_gain }));
     }

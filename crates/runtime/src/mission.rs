@@ -10,6 +10,7 @@ use hri_sim::{BodyParams, World};
 use serde::{Deserialize, Serialize};
 
 use crate::Result;
+use crate::decision::{HlPolicy, learn_kernel};
 use crate::nodes::{
     AmclNode, DetectorModel, HumanNode, MapServer, MoveBaseNode, Person, Planner, PlannerParams, Simulator,
     VisionNode,
@@ -18,7 +19,7 @@ use crate::perception::{
     ImageAnalyser, SceneSensorCalibration, SceneSensorParams, TargetShape, VisionParams, measure_scene_sensor,
 };
 use hri_bus::graph::Graph;
-use hri_bus::msg::{Message, Time};
+use hri_bus::msg::{Message, PersonReliability, Time};
 use hri_bus::record::{Record, Recording};
 use hri_bus::{Executor, ExecutorParams, Node, Remapped};
 
@@ -153,6 +154,8 @@ pub struct MissionReport {
     pub belief: Option<(usize, Vec<f64>)>,
     /// Every `rosout` line.
     pub events: Vec<Event>,
+    /// What the planner learned of the person's reliability (`None`: nobody answered).
+    pub person: Option<PersonReliability>,
 }
 
 /// A declaration this close to the target (metres, about the target's size plus the localisation error the
@@ -285,6 +288,11 @@ pub fn mission_nodes(
         },
         None => None,
     };
+    // The convolutional policy's kernel, for the planner's (measured) sensor: learned once for the team.
+    let kernel = match planner.hl_policy {
+        HlPolicy::Convolutional => Some(learn_kernel(&planner.sensor)?),
+        _ => None,
+    };
     let n = params.robots;
     for k in 0..n {
         // Teammates start in a row along the start's heading, 0.6 m apart; each has its own seeds.
@@ -308,7 +316,13 @@ pub fn mission_nodes(
             Box::new(sim),
             Box::new(AmclNode::new(params.amcl.clone(), initial, s ^ 0xa3c1)?),
             Box::new(MoveBaseNode::new(params.move_base.clone())?),
-            Box::new(Planner::new(planner.clone(), world.layout.clone(), &name)?.in_team(k, n)),
+            Box::new({
+                let p = Planner::new(planner.clone(), world.layout.clone(), &name)?.in_team(k, n);
+                match &kernel {
+                    Some(kernel) => p.with_kernel(kernel.clone()),
+                    None => p,
+                }
+            }),
         ];
         if let Some(vision) = &vision {
             robot.push(Box::new(vision.clone()));
@@ -391,6 +405,7 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
         path: Vec::new(),
         belief: None,
         events: Vec::new(),
+        person: None,
     };
     // The latest true pose of each robot, by namespace ("" alone, "robot2/" in a team).
     let mut truth: std::collections::BTreeMap<String, Pose2> = std::collections::BTreeMap::new();
@@ -430,6 +445,7 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
                 r.declared_point = s.point.map(|p| (p, 0.0));
                 r.analyses = s.analyses;
                 r.reason = s.reason.clone();
+                r.person = s.person;
                 end_t = t;
             }
             _ => {}

@@ -39,7 +39,9 @@ pub fn write_report(
         "target_room": world.target_room(r.seconds), "declared": r.declared, "declared_point": r.declared_point.map(|(p, _)| p),
         "declared_error_m": r.declared_point.map(|(_, e)| e), "target_scene_cell": r.target_scene_cell,
         "analyses": r.analyses, "goals": r.goals, "max_localisation_error_m": r.max_localisation_error_m,
-        "reason": r.reason, "messages": o.recording.records.len(), "params": params,
+        "reason": r.reason, "messages": o.recording.records.len(), "hl_policy": params.planner.hl_policy.name(),
+        "person_reliability": r.person,
+        "params": params,
     });
     let pretty =
         serde_json::to_string_pretty(&summary).map_err(|e| io_error(&dir.join("summary.json"), e))?;

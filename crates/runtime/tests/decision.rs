@@ -6,9 +6,10 @@ use hri_bus::msg::Time;
 use hri_feedback::HumanQuery;
 use hri_nav::{Cell, CellRect, Door, MapLayout, OCCUPIED, OccupancyGrid, Pose2, inflate};
 use hri_runtime::decision::{
-    Decision, DecisionInputs, GiveUp, PlannerParams, Room, SearchState, decide, stand_cell,
+    Decision, DecisionInputs, GiveUp, HlPolicy, PlannerParams, Room, SearchState, decide, scene_policy,
+    stand_cell,
 };
-use hri_search::{GridBelief, SceneMap, SensorModel};
+use hri_search::{GridBelief, PolicyKernel, SceneMap, SensorModel};
 
 /// Map cells per scene cell.
 const BLOCK: usize = 12;
@@ -46,7 +47,7 @@ fn office() -> Office {
 
 /// The rooms' scene cells, as the planner makes them.
 fn rooms(o: &Office, scene: &SceneMap) -> Vec<Room> {
-    Room::of_layout(&o.layout, scene, BLOCK)
+    Room::of_layout(&o.layout, &o.map, scene, BLOCK)
 }
 
 /// A belief with `mass` spread evenly over `cells` and the rest over the other free cells.
@@ -72,6 +73,7 @@ struct Case<'a> {
     speaks: bool,
     pose: Pose2,
     teammates: Vec<Cell>,
+    policy: HlPolicy,
 }
 
 impl<'a> Case<'a> {
@@ -87,6 +89,7 @@ impl<'a> Case<'a> {
             // In the left room, two scene cells from the wall.
             pose: Pose2 { x: 1.0, y: 1.2, yaw: 0.0 },
             teammates: Vec::new(),
+            policy: HlPolicy::GreedyInfoGain,
         }
     }
 
@@ -96,9 +99,13 @@ impl<'a> Case<'a> {
 
     fn decide_on(&self, o: &Office, scene: &SceneMap, inflated: &OccupancyGrid, now: f64) -> Decision {
         let rooms = rooms(o, scene);
+        // A kernel of the sensor's shape (learning one is `hri-search`'s to test).
+        let kernel = PolicyKernel::from_orbit_weights(1, &[0.9, 0.6, 0.6]).unwrap();
+        let policy = scene_policy(self.policy, Some(&kernel)).unwrap();
         let state = SearchState {
             params: &o.params,
             query: &o.query,
+            policy: policy.as_ref(),
             belief: self.belief,
             scene,
             map: self.map,
@@ -123,7 +130,7 @@ fn scene_of(o: &Office, map: &OccupancyGrid) -> SceneMap {
 }
 
 fn right_room(o: &Office, scene: &SceneMap) -> Vec<usize> {
-    rooms(o, scene)[1].cells.clone()
+    rooms(o, scene)[1].cells()
 }
 
 #[test]
@@ -265,5 +272,40 @@ fn the_search_gives_up_off_the_map_when_stuck_without_viewpoints_or_with_nothing
     match here.decide(&o2, &scene, 0.0) {
         Decision::GiveUp(GiveUp::NothingToLearn { best_gain }) => assert!(best_gain > 0.0 && best_gain < 1e6),
         d => panic!("expected nothing to learn, got {d:?}"),
+    }
+}
+
+#[test]
+fn each_scene_policy_picks_a_reachable_viewpoint_by_its_own_score() {
+    let o = office();
+    let scene = scene_of(&o, &o.map);
+    // Half the belief on one far cell of the right room, the rest even.
+    let far = scene.grid().index(Cell::new(5, 0));
+    let b = belief(&scene, &[far], 0.5);
+    let mut case = Case::new(&o.map, &b);
+    case.asked = rooms(&o, &scene).into_iter().map(|r| r.name).collect();
+    let mut looks = Vec::new();
+    for policy in [HlPolicy::GreedyInfoGain, HlPolicy::Convolutional, HlPolicy::MostLikely] {
+        case.policy = policy;
+        let Decision::GoTo { look, goal } = case.decide(&o, &scene, 0.0) else {
+            panic!("{policy:?}: {:?}", case.decide(&o, &scene, 0.0))
+        };
+        assert!(inflate(&o.map, o.params.robot_radius).is_free(goal), "{policy:?}");
+        looks.push((policy, look));
+    }
+    // The most likely cell, whatever the distance; the convolutional policy within the sensor's range of
+    // the mass (range 1).
+    assert_eq!(looks[2].1, Cell::new(5, 0), "{looks:?}");
+    assert!(looks[1].1.chebyshev(Cell::new(5, 0)) <= 1, "{looks:?}");
+    // Closed off by the door, the right room's mass counts for no policy: each looks in the left room.
+    let closed_scene = scene_of(&o, &o.closed);
+    let mut shut = Case::new(&o.closed, &b);
+    shut.asked = case.asked.clone();
+    for policy in [HlPolicy::GreedyInfoGain, HlPolicy::Convolutional, HlPolicy::MostLikely] {
+        shut.policy = policy;
+        match shut.decide(&o, &closed_scene, 0.0) {
+            Decision::GoTo { look, .. } => assert!(look.x <= 2, "{policy:?}: {look:?}"),
+            other => panic!("{policy:?}: {other:?}"),
+        }
     }
 }

@@ -7,3 +7,7 @@ float64 point_x        # where in the map the target was declared (metres)
 float64 point_y
 uint64 analyses        # scene analyses done
 string reason          # why the mission ended
+float64 person_prior        # the person's reliability assumed at the start (0: nobody answered)
+float64 person_reliability  # the reliability learned from answers that what the robot saw settled
+uint32 answers_right        # answers that proved right
+uint32 answers_wrong        # answers that proved wrong

@@ -39,19 +39,23 @@ impl Planner {
                 ex.observe_likelihood(l);
             }
         }
-        let Some(belief) = &mut self.belief else { return Ok(()) };
-        belief.update_with_view(scene.grid(), scene.sensor(), look, &view, obs)?;
-        if let Some((c, l)) = &far {
-            belief
-                .update_with_likelihood(l, || format!("a detection in ({}, {}) beyond the view", c.x, c.y))?;
+        // The belief, and alone the evidence without the answers (a team's is in its exchange).
+        let sensed = if self.team.is_none() { self.sensed.as_mut() } else { None };
+        for b in self.belief.iter_mut().chain(sensed) {
+            b.update_with_view(scene.grid(), scene.sensor(), look, &view, obs)?;
+            if let Some((c, l)) = &far {
+                b.update_with_likelihood(l, || format!("a detection in ({}, {}) beyond the view", c.x, c.y))?;
+            }
         }
         self.analyses += 1;
+        let Some(belief) = &self.belief else { return Ok(()) };
         let what = match (obs, far) {
             (SceneObservation::Detected(c), _) => format!("a detection in ({}, {})", c.x, c.y),
             (_, Some((c, _))) => format!("nothing in view, a detection farther in ({}, {})", c.x, c.y),
             _ => "nothing".to_string(),
         };
         ctx.log(format!("analyses the scene: {what}; best cell now {:.3}", belief.best().1));
+        self.settle(ctx)?;
         self.publish_belief(ctx)
     }
 
@@ -70,13 +74,15 @@ impl Planner {
         if let Some(ex) = self.team.as_mut().and_then(|t| t.exchange.as_mut()) {
             ex.observe_likelihood(&l);
         }
-        let Some(belief) = &mut self.belief else { return Ok(()) };
-        let before = belief.best().0;
-        belief
-            .update_with_likelihood(&l, || format!("the target seen while moving, in ({}, {})", c.x, c.y))?;
+        let Some(before) = self.belief.as_ref().map(|b| b.best().0) else { return Ok(()) };
+        let sensed = if self.team.is_none() { self.sensed.as_mut() } else { None };
+        for b in self.belief.iter_mut().chain(sensed) {
+            b.update_with_likelihood(&l, || format!("the target seen while moving, in ({}, {})", c.x, c.y))?;
+        }
+        self.settle(ctx)?;
         // Not kept for the declared point: a glance sees from afar and on the move, and the analyses that
         // follow place the target better.
-        let (after, p) = belief.best();
+        let Some((after, p)) = self.belief.as_ref().map(|b| b.best()) else { return Ok(()) };
         ctx.log(format!(
             "sees the {} while moving, around ({x:.1}, {y:.1}) in scene cell ({}, {}); best cell now {p:.3}",
             self.params.target, c.x, c.y

@@ -1,14 +1,17 @@
-use hri_feedback::{HumanQuery as QueryModel, Question};
+use hri_feedback::HumanQuery as QueryModel;
 use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
-use hri_search::{BeliefExchange, EvidenceMessage, GridBelief, SceneMap};
+use hri_search::{BeliefExchange, EvidenceMessage, GridBelief, LearnedKernel, SceneMap, ScenePolicy};
 
 mod evidence;
+mod person;
 mod team;
+
+use person::Answer;
 
 use super::localiser::{CYCLE, Localiser};
 use crate::decision::{
-    Decision, DecisionInputs, OutOfReach, PlannerParams, RECHECK_REACH_S, Room, SearchState, decide,
-    scene_cell,
+    Decision, DecisionInputs, HlPolicy, OutOfReach, PlannerParams, RECHECK_REACH_S, Room, SearchState,
+    decide, learn_kernel, scene_cell, scene_policy,
 };
 use crate::{Result, param};
 use hri_bus::msg::{Capture, Goal, HumanQuery, Message, MissionStatus, Time, VPack};
@@ -57,10 +60,19 @@ pub struct Planner {
     robot: String,
     layout: MapLayout,
     query: QueryModel,
+    /// The scene policy (built when the planner starts: the convolutional one needs its kernel).
+    policy: Option<Box<dyn ScenePolicy>>,
+    /// The convolutional policy's kernel, when given before the start.
+    kernel: Option<LearnedKernel>,
     scene: Option<SceneMap>,
     map: Option<OccupancyGrid>,
     inflated: Option<OccupancyGrid>,
     belief: Option<GridBelief>,
+    /// Alone: the belief from what the robot saw, without the person's answers (a team keeps it in its
+    /// exchange).
+    sensed: Option<GridBelief>,
+    /// Every answer the person gave (told before the start, to this robot or, in a team, to anyone).
+    answers: Vec<Answer>,
     pose: Localiser,
     rooms: Vec<Room>,
     asked: Vec<String>,
@@ -93,8 +105,6 @@ struct Team {
     exchange: Option<BeliefExchange>,
     /// Questions anyone asked: id and room.
     queries: Vec<(u64, usize)>,
-    /// Answers to them, as (room, answer index of the question model).
-    answers: Vec<(usize, usize)>,
     /// Where the robot is going (told to teammates).
     heading_for: Option<Cell>,
 }
@@ -119,10 +129,14 @@ impl Planner {
             robot: robot.to_string(),
             layout,
             query,
+            policy: None,
+            kernel: None,
             scene: None,
             map: None,
             inflated: None,
             belief: None,
+            sensed: None,
+            answers: Vec::new(),
             pose: Localiser::default(),
             rooms: Vec::new(),
             asked: Vec::new(),
@@ -143,6 +157,31 @@ impl Planner {
         })
     }
 
+    /// The convolutional policy's kernel (learned once for every robot of a mission); without it a
+    /// convolutional planner learns its own when it starts.
+    pub fn with_kernel(mut self, kernel: LearnedKernel) -> Planner {
+        self.kernel = Some(kernel);
+        self
+    }
+
+    /// Builds the scene policy, learning the kernel if it needs one and none was given; says which.
+    fn start_policy(&mut self) -> Result<String> {
+        let policy = self.params.hl_policy;
+        if policy == HlPolicy::Convolutional && self.kernel.is_none() {
+            self.kernel = Some(learn_kernel(&self.params.sensor)?);
+        }
+        self.policy = Some(scene_policy(policy, self.kernel.as_ref().map(|k| &k.kernel))?);
+        Ok(match (&self.kernel, policy) {
+            (Some(k), HlPolicy::Convolutional) => format!(
+                "convolutional, a {0}x{0} kernel learned from the exact solution of a 5x5 region (it picks the exact policy's cell on {1:.1}% of {2} beliefs)",
+                k.kernel.side(),
+                100.0 * k.info.agreement,
+                k.info.beliefs
+            ),
+            _ => policy.name().to_string(),
+        })
+    }
+
     fn id(&mut self) -> u64 {
         self.next_id += 1;
         self.next_id - 1
@@ -154,6 +193,7 @@ impl Planner {
 
     fn end(&mut self, ctx: &mut Context, declared: Option<(Cell, f64)>, reason: &str) -> Result<()> {
         self.state = State::Done;
+        self.settle(ctx)?;
         let point = declared.map(|(c, _)| {
             let near: Vec<(f64, f64)> = self
                 .detections
@@ -169,7 +209,13 @@ impl Planner {
                 ),
             }
         });
-        let status = MissionStatus { declared, point, analyses: self.analyses, reason: reason.to_string() };
+        let status = MissionStatus {
+            declared,
+            point,
+            analyses: self.analyses,
+            reason: reason.to_string(),
+            person: self.person(),
+        };
         ctx.publish("planner/status", Message::Status(status))?;
         ctx.stop(reason);
         Ok(())
@@ -178,8 +224,8 @@ impl Planner {
     /// Decides ([`decide`]) on what the planner knows now, and acts on the decision.
     fn decide(&mut self, ctx: &mut Context) -> Result<()> {
         self.spread(ctx.now())?;
-        let (Some(belief), Some(scene), Some(pose), Some(map), Some(inflated)) =
-            (&self.belief, &self.scene, self.pose.pose(), &self.map, &self.inflated)
+        let (Some(belief), Some(scene), Some(pose), Some(map), Some(inflated), Some(policy)) =
+            (&self.belief, &self.scene, self.pose.pose(), &self.map, &self.inflated, &self.policy)
         else {
             return Ok(());
         };
@@ -192,6 +238,7 @@ impl Planner {
         let state = SearchState {
             params: &self.params,
             query: &self.query,
+            policy: policy.as_ref(),
             belief,
             scene,
             map,
@@ -307,10 +354,11 @@ impl Planner {
     fn set_map(&mut self, map: OccupancyGrid) -> Result<()> {
         let scene = SceneMap::from_map(&map, self.params.scene_block, self.params.sensor.clone())?;
         if self.belief.is_none() {
-            self.rooms = Room::of_layout(&self.layout, &scene, self.params.scene_block);
-            let mut belief = GridBelief::uniform(scene.grid())?;
+            self.rooms = Room::of_layout(&self.layout, &map, &scene, self.params.scene_block);
+            let uniform = GridBelief::uniform(scene.grid())?;
+            let mut belief = uniform.clone();
             if let Some(room) = &self.params.told_room {
-                let Some(Room { cells, .. }) = self.rooms.iter().find(|r| r.name == *room) else {
+                let Some(k) = self.rooms.iter().position(|r| r.name == *room) else {
                     let known: Vec<&str> = self.rooms.iter().map(|r| r.name.as_str()).collect();
                     return Err(param(
                         "told_room",
@@ -319,18 +367,27 @@ impl Planner {
                 };
                 // The person's word as a yes to "is it in that room?" from someone right `person_prior`
                 // of the time.
-                let q = Question::YesNo { text: room.clone(), states: cells.clone() };
+                let q = self.room_question(k);
                 let mut probs = belief.probs().to_vec();
                 self.query.update(&mut probs, &q, 1)?;
                 belief.set_probs(scene.grid(), &probs)?;
                 self.asked.push(room.clone());
+                self.answers.push(Answer { room: k, yes: true, told: true, settled: None });
             }
             if let Some(t) = &mut self.team {
-                let ex = BeliefExchange::new(t.index, t.size, &belief);
-                // With a motion model the exchange keeps a running belief that spreads.
-                t.exchange =
-                    Some(if self.params.target_moves_per_hour > 0.0 { ex.with_motion() } else { ex });
+                // The exchange holds what the robots saw (a uniform prior); the answers stay apart.
+                let mut ex = BeliefExchange::new(t.index, t.size, &uniform);
+                // With a motion model the exchange keeps a running belief that spreads, with the answers
+                // in it (they fade alike).
+                if self.params.target_moves_per_hour > 0.0 {
+                    ex = ex.with_motion();
+                    if let Some(probs) = ex.running_mut() {
+                        probs.copy_from_slice(belief.probs());
+                    }
+                }
+                t.exchange = Some(ex);
             }
+            self.sensed = Some(uniform);
             self.belief = Some(belief);
         }
         self.scene = Some(scene);
@@ -371,7 +428,8 @@ impl Node for Planner {
     }
 
     fn on_start(&mut self, ctx: &mut Context) -> HandlerResult {
-        ctx.log(format!("looking for the {}", self.params.target));
+        let policy = self.start_policy()?;
+        ctx.log(format!("looking for the {}; scene policy: {policy}", self.params.target));
         Ok(())
     }
 
@@ -418,6 +476,7 @@ impl Node for Planner {
                         }
                         self.heard_team = true;
                         self.recompute()?;
+                        self.settle(ctx)?;
                     }
                 }
             }
@@ -450,15 +509,17 @@ impl Node for Planner {
                     ctx.log("no answer");
                     return Ok(());
                 };
-                let Room { name, cells } = self.rooms[room].clone();
-                let q = Question::YesNo { text: name.clone(), states: cells };
+                let name = self.rooms[room].name.clone();
+                // The choices are ["yes", "no"]; the question model's answer 1 is "yes".
                 if self.team.is_some() {
                     self.team_answer(room, usize::from(choice == 0))?;
-                } else if let (Some(b), Some(scene)) = (&mut self.belief, &self.scene) {
+                } else if let (q, Some(b), Some(scene)) =
+                    (self.rooms[room].question(), &mut self.belief, &self.scene)
+                {
                     let mut probs = b.probs().to_vec();
-                    // The choices are ["yes", "no"]; the question model's answer 1 is "yes".
                     self.query.update(&mut probs, &q, usize::from(choice == 0))?;
                     b.set_probs(scene.grid(), &probs)?;
+                    self.answers.push(Answer { room, yes: choice == 0, told: false, settled: None });
                 }
                 ctx.log(format!("the person says {} to {name}", if choice == 0 { "yes" } else { "no" }));
                 self.publish_belief(ctx)?;

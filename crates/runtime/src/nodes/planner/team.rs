@@ -3,10 +3,9 @@
 
 use hri_bus::Context;
 use hri_bus::msg::{BeliefMsg, Message, Time};
-use hri_feedback::Question;
 use hri_search::GridBelief;
 
-use super::{Planner, Team};
+use super::{Answer, Planner, Team};
 use crate::Result;
 
 impl Planner {
@@ -32,6 +31,15 @@ impl Planner {
         let probs: Vec<f64> =
             belief.probs().iter().zip(anywhere.probs()).map(|(p, u)| (1.0 - moved) * p + moved * u).collect();
         belief.set_probs(scene.grid(), &probs)?;
+        if let Some(sensed) = &mut self.sensed {
+            let probs: Vec<f64> = sensed
+                .probs()
+                .iter()
+                .zip(anywhere.probs())
+                .map(|(p, u)| (1.0 - moved) * p + moved * u)
+                .collect();
+            sensed.set_probs(scene.grid(), &probs)?;
+        }
         Ok(())
     }
 
@@ -41,46 +49,30 @@ impl Planner {
     pub fn in_team(mut self, index: usize, size: usize) -> Planner {
         if size > 1 {
             self.next_id = ((index as u64 + 1) << 32) + 1;
-            self.team = Some(Team {
-                index,
-                size,
-                exchange: None,
-                queries: Vec::new(),
-                answers: Vec::new(),
-                heading_for: None,
-            });
+            self.team = Some(Team { index, size, exchange: None, queries: Vec::new(), heading_for: None });
         }
         self
     }
 
     /// A person's answer about `room` (1: yes) in team mode: kept to apply on top of the team's evidence,
-    /// or, with a motion model, applied once to the exchange's running belief (so that it fades as the
-    /// belief spreads); then the belief is recomputed.
+    /// or, with a motion model, applied once to the exchange's running belief as well (so that it fades as
+    /// the belief spreads); then the belief is recomputed.
     pub(super) fn team_answer(&mut self, room: usize, answer: usize) -> Result<()> {
+        let q = self.room_question(room);
         let Some(t) = &mut self.team else { return Ok(()) };
-        match t.exchange.as_mut().and_then(|ex| ex.running_mut()) {
-            Some(probs) => {
-                let q = Question::YesNo { text: String::new(), states: self.rooms[room].cells.clone() };
-                self.query.update(probs, &q, answer)?;
-            }
-            None => t.answers.push((room, answer)),
+        if let Some(probs) = t.exchange.as_mut().and_then(|ex| ex.running_mut()) {
+            self.query.update(probs, &q, answer)?;
         }
+        self.answers.push(Answer { room, yes: answer == 1, told: false, settled: None });
         self.recompute()
     }
 
     /// The belief from the team's evidence and every answer (team mode).
     pub(super) fn recompute(&mut self) -> Result<()> {
-        let (Some(team), Some(scene)) = (&self.team, &self.scene) else { return Ok(()) };
-        let Some(ex) = &team.exchange else { return Ok(()) };
-        let mut b = ex.belief(scene.grid())?;
-        let mut probs = b.probs().to_vec();
-        for &(room, answer) in &team.answers {
-            let q = Question::YesNo { text: String::new(), states: self.rooms[room].cells.clone() };
-            self.query.update(&mut probs, &q, answer)?;
+        if self.team.is_none() {
+            return Ok(());
         }
-        b.set_probs(scene.grid(), &probs)?;
-        self.belief = Some(b);
-        Ok(())
+        self.rebuild()
     }
 
     pub(super) fn publish_belief(&mut self, ctx: &mut Context) -> Result<()> {

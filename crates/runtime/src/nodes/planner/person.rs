@@ -1,0 +1,140 @@
+//! The person as a sensor whose reliability the planner learns: every answer is kept, and when what the
+//! robot sees later settles one (its own evidence, without any answer, is sure about the room and has moved
+//! the room's odds far from the prior), the outcome updates the person's reliability; the belief is then
+//! rebuilt from the evidence and every answer at the new reliability, and later questions are valued with
+//! it.
+
+use hri_bus::Context;
+use hri_bus::msg::PersonReliability;
+use hri_feedback::Question;
+use hri_search::GridBelief;
+
+use super::Planner;
+use crate::Result;
+
+/// A person's answer about a room.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct Answer {
+    /// The room (an index into the planner's rooms).
+    pub room: usize,
+    /// "Yes, it is there".
+    pub yes: bool,
+    /// Told before the start rather than asked.
+    pub told: bool,
+    /// Whether it proved right, once settled.
+    pub settled: Option<bool>,
+}
+
+impl Answer {
+    /// The question model's answer index (1: yes).
+    fn index(&self) -> usize {
+        usize::from(self.yes)
+    }
+}
+
+fn odds(p: f64) -> f64 {
+    p / (1.0 - p).max(1e-300)
+}
+
+impl Planner {
+    /// The question "is it in this room?" as the question model takes it.
+    pub(super) fn room_question(&self, room: usize) -> Question {
+        self.rooms[room].question()
+    }
+
+    /// Whether answers can be settled and re-weighed: not with a motion model (the target may have moved
+    /// since the answer, and old answers fade with the belief).
+    fn settles(&self) -> bool {
+        self.params.target_moves_per_hour <= 0.0 && self.params.settle_at < 1.0
+    }
+
+    /// The belief from what the robot (and, in a team, its teammates) saw, without any answer.
+    fn sensed(&self) -> Result<Option<GridBelief>> {
+        match (&self.team, &self.scene) {
+            (Some(t), Some(scene)) => match &t.exchange {
+                Some(ex) => Ok(Some(ex.belief(scene.grid())?)),
+                None => Ok(None),
+            },
+            (None, _) => Ok(self.sensed.clone()),
+            _ => Ok(None),
+        }
+    }
+
+    /// The belief from the evidence and every answer at the person's reliability now (without a motion
+    /// model; with one, the answers are in the running belief already and are not re-weighed).
+    pub(super) fn rebuild(&mut self) -> Result<()> {
+        let (Some(sensed), Some(scene)) = (self.sensed()?, &self.scene) else { return Ok(()) };
+        let mut probs = sensed.probs().to_vec();
+        if self.params.target_moves_per_hour <= 0.0 {
+            for a in &self.answers {
+                let q = self.room_question(a.room);
+                self.query.update(&mut probs, &q, a.index())?;
+            }
+        }
+        let mut b = sensed;
+        b.set_probs(scene.grid(), &probs)?;
+        self.belief = Some(b);
+        Ok(())
+    }
+
+    /// Settles the answers the evidence now decides, updates the person's reliability with each, and when
+    /// it changed, rebuilds the belief.
+    pub(super) fn settle(&mut self, ctx: &mut Context) -> Result<()> {
+        if !self.settles() || self.answers.iter().all(|a| a.settled.is_some()) {
+            return Ok(());
+        }
+        let (Some(sensed), Some(scene)) = (self.sensed()?, &self.scene) else { return Ok(()) };
+        let prior = GridBelief::uniform(scene.grid())?;
+        let mass = |b: &GridBelief, room: usize| self.rooms[room].mass(b.probs());
+        let (at, factor) = (self.params.settle_at, self.params.settle_odds);
+        let mut changed = false;
+        for k in 0..self.answers.len() {
+            let a = &self.answers[k];
+            if a.settled.is_some() {
+                continue;
+            }
+            let (p, p0) = (mass(&sensed, a.room), mass(&prior, a.room));
+            let ratio = odds(p) / odds(p0).max(1e-300);
+            let truth = if p >= at && ratio >= factor {
+                true
+            } else if p <= 1.0 - at && ratio <= 1.0 / factor {
+                false
+            } else {
+                continue;
+            };
+            let right = truth == a.yes;
+            let before = self.query.reliability();
+            self.query.record_outcome(right);
+            let a = &mut self.answers[k];
+            a.settled = Some(right);
+            changed = true;
+            ctx.log(format!(
+                "the person's \"{}\" {} {} proved {}: what the robot saw puts the {} there with probability {p:.3} (prior {p0:.3}); the person's reliability {before:.3} -> {:.3}",
+                if a.yes { "yes" } else { "no" },
+                if a.told { "told before the start about" } else { "to" },
+                self.rooms[a.room].name,
+                if right { "right" } else { "wrong" },
+                self.params.target,
+                self.query.reliability()
+            ));
+        }
+        if changed {
+            self.rebuild()?;
+        }
+        Ok(())
+    }
+
+    /// What the planner learned of the person, for the mission status (`None` when nobody answered).
+    pub(super) fn person(&self) -> Option<PersonReliability> {
+        if self.answers.is_empty() {
+            return None;
+        }
+        let count = |right: bool| self.answers.iter().filter(|a| a.settled == Some(right)).count() as u32;
+        Some(PersonReliability {
+            prior: self.params.person_prior,
+            learned: self.query.reliability(),
+            right: count(true),
+            wrong: count(false),
+        })
+    }
+}
