@@ -9,7 +9,7 @@ use clap::{Args, ValueEnum};
 use hri_bus::msg::Message;
 use hri_bus::{Executor, ExecutorParams, Record, Recording};
 use hri_ros2::launch;
-use hri_runtime::decision::HlPolicy;
+use hri_runtime::decision::{HlPolicy, PersonRecord};
 use hri_runtime::mission::{
     HlSensorSource, MissionOutcome, MissionParams, measure_hl_sensor, mission_nodes, run_mission_with,
 };
@@ -163,6 +163,11 @@ pub struct RunArgs {
     /// worst run's: 4 if any declared a wrong place, else 3 if any did not find the target, else 0.
     #[arg(long, value_name = "LIST", conflicts_with_all = ["processes", "human", "bus", "realtime", "seed"])]
     pub seeds: Option<String>,
+    /// The person's record (JSON): read at the start when the file exists, so the planner begins from the
+    /// reliability earlier runs learned; written at the end with this run's settled answers added. With
+    /// `--seeds`, the runs learn one after the other, like a working week of missions.
+    #[arg(long, value_name = "FILE", conflicts_with = "processes")]
+    pub person: Option<PathBuf>,
 }
 
 /// How a run ended, and the exit status `hri run` gives it: 0 found, 3 not found (time limit or gave up),
@@ -355,6 +360,15 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     let outcome = run_mission_with(&world, &params, args.world.seed, person, extra, &mut print)?;
     // The report first: a closed pipe (`| head`) must not lose it.
     let summary = write_report(&dir, args, &world, &params, &outcome)?;
+    if let Some(file) = &args.person {
+        let after = write_person(file, &params, &outcome)?;
+        say(format_args!(
+            "the person's record {}: reliability {:.3} after {} missions",
+            file.display(),
+            after.reliability(),
+            after.missions
+        ));
+    }
     let r = &outcome.report;
     let verdict = Verdict::of(r);
     say(format_args!(
@@ -384,9 +398,40 @@ fn mission_setup(args: &RunArgs) -> Result<(World, MissionParams)> {
     let world = load_world(&args.world)?;
     let mut params = params_for(&args.world, args.max_seconds, args.realtime, &world);
     params.planner.declare_at = args.declare_at;
-    params.check().context("--robots, --declare-at, --max-seconds, --target-moves-per-hour")?;
+    if let Some(file) = &args.person {
+        params.planner.person_record = read_person(file)?;
+    }
+    params.check().context("--robots, --declare-at, --max-seconds, --target-moves-per-hour, --person")?;
     let params = with_hl_sensor(&args.world, params, &world)?;
     Ok((world, params))
+}
+
+/// The person's record in `file`, if it exists.
+fn read_person(file: &Path) -> Result<Option<PersonRecord>> {
+    if !file.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let record: PersonRecord = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{}: not a person record (`hri run --person FILE` writes one; delete it to start afresh)",
+            file.display()
+        )
+    })?;
+    Ok(Some(record))
+}
+
+/// Writes the person's record after a run with `params` that ended with `outcome`; says where and what.
+fn write_person(file: &Path, params: &MissionParams, outcome: &MissionOutcome) -> Result<PersonRecord> {
+    let p = &params.planner;
+    let before = p.person_record.unwrap_or_else(|| PersonRecord::new(p.person_prior, 10.0));
+    let settled = outcome.report.person.map_or((0, 0), |r| (r.right, r.wrong));
+    let after = before.after(settled.0, settled.1);
+    let mut value = serde_json::to_value(after)?;
+    value["reliability"] = serde_json::json!(after.reliability());
+    std::fs::write(file, serde_json::to_string_pretty(&value)? + "\n")
+        .with_context(|| format!("writing the person's record {}", file.display()))?;
+    Ok(after)
 }
 
 /// With `--json`, the one object on stdout.
@@ -455,6 +500,9 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         let person = Person::simulated(&world, seed ^ 0x9e0);
         let outcome = run_mission_with(&world, &params, seed, person, Vec::new(), &mut |_: &Record| {})?;
         let summary = write_report(&dir, &one, &world, &params, &outcome)?;
+        if let Some(file) = &args.person {
+            write_person(file, &params, &outcome)?;
+        }
         let r = &outcome.report;
         let verdict = Verdict::of(r);
         worst = worst.max(verdict);
@@ -493,6 +541,14 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         t0.elapsed().as_secs_f64(),
         base.display()
     ));
+    if let Some(record) = args.person.as_deref().map(read_person).transpose()?.flatten() {
+        say(format_args!(
+            "the person's record {}: reliability {:.3} after {} missions",
+            args.person.as_deref().unwrap_or(Path::new("")).display(),
+            record.reliability(),
+            record.missions
+        ));
+    }
     let policy = args.world.hl_policy.policy().name();
     say(format_args!(
         "| `--analysis` | HL sensor | `--hl-policy` | robots | found | cell | median s | mean s | range, found runs |"

@@ -106,6 +106,40 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     let out = run(&["run", "--hl-policy", "random"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("most-likely"));
+    // --person: the record is written at the end and the next run starts from it.
+    let record = |name: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(name)).unwrap()).unwrap()
+    };
+    let out = run(&["run", "--analysis", "hl-model", "--person", "person.json", "--out", "p1", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let first = record("person.json");
+    assert_eq!(first["missions"], 1, "{first}");
+    let out = run(&[
+        "run",
+        "--analysis",
+        "hl-model",
+        "--seed",
+        "2",
+        "--person",
+        "person.json",
+        "--out",
+        "p2",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["person_reliability"]["prior"], first["reliability"], "{v}");
+    assert_eq!(record("person.json")["missions"], 2);
+    std::fs::write(dir.join("bad.json"), "{\"right\": -1, \"wrong\": 2}").unwrap();
+    let out = run(&["run", "--person", "bad.json", "--analysis", "hl-model"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("person_record"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::write(dir.join("bad.json"), "not json").unwrap();
+    let out = run(&["run", "--person", "bad.json", "--analysis", "hl-model"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a person record"));
     assert!(dir.join("sweep/seed-1/summary.json").exists() && dir.join("sweep/seed-2/map.png").exists());
     let out = run(&["run", "--seeds", "3-1"]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--seeds 3-1"));

@@ -76,6 +76,51 @@ pub fn scene_policy(policy: HlPolicy, kernel: Option<&PolicyKernel>) -> Result<B
     })
 }
 
+/// What is known of a person from earlier missions (`hri run --person FILE`): the answers that proved right
+/// and wrong, the prior's pseudo-counts included.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PersonRecord {
+    /// Answers that proved right, plus the prior's pseudo-counts.
+    pub right: f64,
+    /// Answers that proved wrong, plus the prior's pseudo-counts.
+    pub wrong: f64,
+    /// Missions the record has been through.
+    #[serde(default)]
+    pub missions: u32,
+}
+
+impl PersonRecord {
+    /// A new person: reliability `prior` worth `strength` answers.
+    pub fn new(prior: f64, strength: f64) -> PersonRecord {
+        PersonRecord { right: prior * strength, wrong: (1.0 - prior) * strength, missions: 0 }
+    }
+
+    /// The estimated reliability (the posterior mean).
+    pub fn reliability(&self) -> f64 {
+        self.right / (self.right + self.wrong)
+    }
+
+    /// Checks the counts.
+    pub fn check(&self) -> Result<()> {
+        if !(self.right.is_finite() && self.wrong.is_finite() && self.right > 0.0 && self.wrong > 0.0) {
+            return Err(param(
+                "person_record",
+                format!("right {} and wrong {} must be positive counts", self.right, self.wrong),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The record after a mission that settled `right` and `wrong` more answers.
+    pub fn after(&self, right: u32, wrong: u32) -> PersonRecord {
+        PersonRecord {
+            right: self.right + f64::from(right),
+            wrong: self.wrong + f64::from(wrong),
+            missions: self.missions + 1,
+        }
+    }
+}
+
 /// Parameters of the planner.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlannerParams {
@@ -89,8 +134,11 @@ pub struct PlannerParams {
     pub declare_at: f64,
     /// Information (nats) a question must be expected to bring to be asked.
     pub question_cost: f64,
-    /// Prior reliability given to the person.
+    /// Prior reliability given to the person (worth 10 answers), unless `person_record` says more.
     pub person_prior: f64,
+    /// What earlier missions learned of the person; replaces `person_prior` when given.
+    #[serde(default)]
+    pub person_record: Option<PersonRecord>,
     /// Questions at most.
     pub max_questions: usize,
     /// Seconds to wait for an answer.
@@ -174,6 +222,7 @@ impl Default for PlannerParams {
             declare_at: 0.95,
             question_cost: 0.1,
             person_prior: 0.8,
+            person_record: None,
             max_questions: 3,
             question_timeout_s: 30.0,
             max_seconds: 900.0,
@@ -236,6 +285,9 @@ impl PlannerParams {
                 "far_detection_ratio",
                 format!("{} must be finite and at least 1", self.far_detection_ratio),
             ));
+        }
+        if let Some(r) = &self.person_record {
+            r.check()?;
         }
         if !(self.settle_at > 0.5 && self.settle_at <= 1.0) {
             return Err(param("settle_at", format!("{} must be in (0.5, 1] (1: never)", self.settle_at)));

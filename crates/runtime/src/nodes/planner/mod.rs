@@ -10,8 +10,8 @@ use person::Answer;
 
 use super::localiser::{CYCLE, Localiser};
 use crate::decision::{
-    Decision, DecisionInputs, HlPolicy, OutOfReach, PlannerParams, RECHECK_REACH_S, Room, SearchState,
-    decide, learn_kernel, scene_cell, scene_policy,
+    Decision, DecisionInputs, HlPolicy, OutOfReach, PersonRecord, PlannerParams, RECHECK_REACH_S, Room,
+    SearchState, decide, learn_kernel, scene_cell, scene_policy,
 };
 use crate::{Result, param};
 use hri_bus::msg::{Capture, Goal, HumanQuery, Message, MissionStatus, Time, VPack};
@@ -123,7 +123,9 @@ impl Planner {
                 format!("no room `{room}` to look in; the rooms are {}", known.join(", ")),
             ));
         }
-        let query = QueryModel::new(params.question_cost, params.person_prior, 10.0)?;
+        let record = params.person_record.unwrap_or_else(|| PersonRecord::new(params.person_prior, 10.0));
+        let query = QueryModel::new(params.question_cost, 0.5, 1.0)?;
+        let query = QueryModel { right: record.right, wrong: record.wrong, ..query };
         Ok(Planner {
             params,
             robot: robot.to_string(),

@@ -131,7 +131,7 @@ impl Planner {
         }
         let count = |right: bool| self.answers.iter().filter(|a| a.settled == Some(right)).count() as u32;
         Some(PersonReliability {
-            prior: self.params.person_prior,
+            prior: self.params.person_record.map_or(self.params.person_prior, |r| r.reliability()),
             learned: self.query.reliability(),
             right: count(true),
             wrong: count(false),
