@@ -369,7 +369,7 @@ impl Planner {
                 };
                 // The person's word as a yes to "is it in that room?" from someone right `person_prior`
                 // of the time.
-                let q = self.room_question(k);
+                let q = self.rooms[k].question();
                 let mut probs = belief.probs().to_vec();
                 self.query.update(&mut probs, &q, 1)?;
                 belief.set_probs(scene.grid(), &probs)?;
@@ -477,7 +477,7 @@ impl Node for Planner {
                             ctx.log(format!("merged the team's evidence (first from {})", b.sender));
                         }
                         self.heard_team = true;
-                        self.recompute()?;
+                        self.rebuild()?;
                         self.settle(ctx)?;
                     }
                 }

@@ -6,7 +6,6 @@
 
 use hri_bus::Context;
 use hri_bus::msg::PersonReliability;
-use hri_feedback::Question;
 use hri_search::GridBelief;
 
 use super::Planner;
@@ -37,11 +36,6 @@ fn odds(p: f64) -> f64 {
 }
 
 impl Planner {
-    /// The question "is it in this room?" as the question model takes it.
-    pub(super) fn room_question(&self, room: usize) -> Question {
-        self.rooms[room].question()
-    }
-
     /// Whether answers can be settled and re-weighed: not with a motion model (the target may have moved
     /// since the answer, and old answers fade with the belief).
     fn settles(&self) -> bool {
@@ -67,7 +61,7 @@ impl Planner {
         let mut probs = sensed.probs().to_vec();
         if self.params.target_moves_per_hour <= 0.0 {
             for a in &self.answers {
-                let q = self.room_question(a.room);
+                let q = self.rooms[a.room].question();
                 self.query.update(&mut probs, &q, a.index())?;
             }
         }

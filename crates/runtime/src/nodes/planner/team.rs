@@ -26,7 +26,7 @@ impl Planner {
         // A team spreads the running belief of its exchange (the evidence merged so far fades alike).
         if let Some(ex) = self.team.as_mut().and_then(|t| t.exchange.as_mut()) {
             ex.spread(moved, &anywhere)?;
-            return self.recompute();
+            return self.rebuild();
         }
         let probs: Vec<f64> =
             belief.probs().iter().zip(anywhere.probs()).map(|(p, u)| (1.0 - moved) * p + moved * u).collect();
@@ -58,20 +58,12 @@ impl Planner {
     /// or, with a motion model, applied once to the exchange's running belief as well (so that it fades as
     /// the belief spreads); then the belief is recomputed.
     pub(super) fn team_answer(&mut self, room: usize, answer: usize) -> Result<()> {
-        let q = self.room_question(room);
+        let q = self.rooms[room].question();
         let Some(t) = &mut self.team else { return Ok(()) };
         if let Some(probs) = t.exchange.as_mut().and_then(|ex| ex.running_mut()) {
             self.query.update(probs, &q, answer)?;
         }
         self.answers.push(Answer { room, yes: answer == 1, told: false, settled: None });
-        self.recompute()
-    }
-
-    /// The belief from the team's evidence and every answer (team mode).
-    pub(super) fn recompute(&mut self) -> Result<()> {
-        if self.team.is_none() {
-            return Ok(());
-        }
         self.rebuild()
     }
 
