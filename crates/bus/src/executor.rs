@@ -69,11 +69,17 @@ pub struct RunSummary {
     pub published: u64,
     /// Events handled (deliveries and ticks).
     pub events: u64,
+    /// Each node's name and the wall-clock seconds its handlers took so far (start, ticks, messages), in the
+    /// order the nodes were added: where the computing went. Not part of any recording (it varies by
+    /// machine).
+    pub busy_s: Vec<(String, f64)>,
 }
 
 struct Slotted<'a> {
     node: Box<dyn Node + 'a>,
     iface: Interface,
+    /// Wall-clock time its handlers took.
+    busy: Duration,
 }
 
 struct TopicState {
@@ -161,7 +167,7 @@ impl<'a> Executor<'a> {
             let spec = topic_spec("rosout")?;
             self.declare_topic("rosout", spec.kind, spec.qos)?;
         }
-        self.nodes.push(Slotted { node, iface });
+        self.nodes.push(Slotted { node, iface, busy: Duration::ZERO });
         Ok(())
     }
 
@@ -303,7 +309,10 @@ impl<'a> Executor<'a> {
         for i in 0..self.nodes.len() {
             let n = &mut self.nodes[i];
             let mut ctx = Context::new(self.now, n.node.name(), &n.iface.publishes);
-            n.node.on_start(&mut ctx).map_err(|e| failed(n.node.name(), e))?;
+            let began = Instant::now();
+            let r = n.node.on_start(&mut ctx).map_err(|e| failed(n.node.name(), e));
+            n.busy += began.elapsed();
+            r?;
             if let Some(p) = n.iface.period {
                 let key = EventKey { t: self.now.after(p), slot: Slot::Tick(n.node.name().to_string()) };
                 self.push(key, Item::Tick(i));
@@ -340,7 +349,10 @@ impl<'a> Executor<'a> {
                 Item::Tick(i) => {
                     let n = &mut self.nodes[i];
                     let mut ctx = Context::new(self.now, n.node.name(), &n.iface.publishes);
-                    n.node.on_tick(&mut ctx).map_err(|e| failed(n.node.name(), e))?;
+                    let began = Instant::now();
+                    let r = n.node.on_tick(&mut ctx).map_err(|e| failed(n.node.name(), e));
+                    n.busy += began.elapsed();
+                    r?;
                     if let Some(p) = n.iface.period {
                         let next =
                             EventKey { t: self.now.after(p), slot: Slot::Tick(n.node.name().to_string()) };
@@ -359,6 +371,7 @@ impl<'a> Executor<'a> {
             stopped: self.stopped.clone(),
             published: self.seq,
             events: self.events,
+            busy_s: self.nodes.iter().map(|n| (n.node.name().to_string(), n.busy.as_secs_f64())).collect(),
         })
     }
 
@@ -367,7 +380,10 @@ impl<'a> Executor<'a> {
         for i in subscribers {
             let n = &mut self.nodes[i];
             let mut ctx = Context::new(self.now, n.node.name(), &n.iface.publishes);
-            n.node.on_message(&mut ctx, topic, msg).map_err(|e| failed(n.node.name(), e))?;
+            let began = Instant::now();
+            let r = n.node.on_message(&mut ctx, topic, msg).map_err(|e| failed(n.node.name(), e));
+            n.busy += began.elapsed();
+            r?;
             let stop = ctx.stop.take();
             self.flush(i, ctx)?;
             if let Some(reason) = stop {

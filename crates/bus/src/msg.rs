@@ -280,6 +280,49 @@ pub struct PersonReliability {
     pub wrong: u32,
 }
 
+/// How the robot learned what the target looks like (`vs_vision`'s teaching, said once at the start).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Teaching {
+    /// `motion` (the person moved the object through the view) or `labelled_view`.
+    pub method: String,
+    /// Camera frames it learned from.
+    pub frames: u32,
+    /// Pixels of the object it learned from.
+    pub mask_pixels: u32,
+    /// The learned mask's intersection over union with the renderer's label of the object (`None`: the
+    /// mask is the label).
+    pub mask_iou: Option<f64>,
+    /// The object's radius the robot uses, metres (from the image geometry when taught by motion).
+    pub radius_m: f64,
+    /// Its height, metres.
+    pub height_m: f64,
+    /// How far from the camera it was, metres.
+    pub distance_m: f64,
+}
+
+/// One visual operator as the LL-POMDP models it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OperatorStatus {
+    /// Its name (`colour`, `size`, ...).
+    pub name: String,
+    /// Seconds it takes on one ROI.
+    pub cost_s: f64,
+    /// Its outcomes.
+    pub outcomes: Vec<String>,
+    /// `confusion[h][o]`: the probability of outcome `o` for hypothesis `h` (target, other, nothing),
+    /// measured on rendered views.
+    pub confusion: Vec<Vec<f64>>,
+}
+
+/// What `vs_vision` knows: how it was taught and the operators its LL policy chooses among.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VisionStatus {
+    /// The teaching (`None`: no camera).
+    pub teaching: Option<Teaching>,
+    /// The LL's operators (empty without the IL/LL hierarchy).
+    pub operators: Vec<OperatorStatus>,
+}
+
 /// Any message.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", content = "data", rename_all = "snake_case")]
@@ -304,6 +347,7 @@ pub enum Message {
     Door(DoorMsg),
     Log(LogMsg),
     Status(MissionStatus),
+    Vision(VisionStatus),
 }
 
 /// The kind of a [`Message`], which a topic is declared with.
@@ -329,6 +373,7 @@ pub enum MessageKind {
     Door,
     Log,
     Status,
+    Vision,
 }
 
 impl Message {
@@ -353,6 +398,7 @@ impl Message {
             Message::Door(_) => MessageKind::Door,
             Message::Log(_) => MessageKind::Log,
             Message::Status(_) => MessageKind::Status,
+            Message::Vision(_) => MessageKind::Vision,
         }
     }
 }
@@ -436,6 +482,7 @@ pub const TOPICS: &[TopicSpec] = &[
     TopicSpec { name: "world/door_commands", kind: MessageKind::Door, qos: Qos::DEFAULT },
     TopicSpec { name: "rosout", kind: MessageKind::Log, qos: Qos { depth: 1000, ..Qos::DEFAULT } },
     TopicSpec { name: "planner/status", kind: MessageKind::Status, qos: Qos::LATCHED },
+    TopicSpec { name: "vision/status", kind: MessageKind::Vision, qos: Qos::LATCHED },
 ];
 
 /// The spec of a topic by name; a namespaced name (`robot2/scan`) finds the standard topic it ends with.

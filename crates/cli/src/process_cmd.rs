@@ -145,6 +145,9 @@ fn node_command(
     if let Some(p) = args.world.hl_policy.to_possible_value() {
         cmd.args(["--hl-policy", p.get_name()]);
     }
+    if let Some(p) = args.world.teach.to_possible_value() {
+        cmd.args(["--teach", p.get_name()]);
+    }
     if let Some(p) = loss {
         cmd.args(["--loss", &p.to_string()]);
     }
@@ -205,7 +208,7 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     for n in nodes {
         graph_ex.add(n)?;
     }
-    let o = MissionOutcome { report, recording, graph: graph_ex.graph() };
+    let o = MissionOutcome { report, recording, graph: graph_ex.graph(), computing: Default::default() };
     let r = &o.report;
     let verdict = Verdict::of(r);
     say(format_args!(

@@ -14,6 +14,7 @@ use hri_runtime::mission::{
     HlSensorSource, MissionOutcome, MissionParams, measure_hl_sensor, mission_nodes, run_mission_with,
 };
 use hri_runtime::nodes::Person;
+use hri_runtime::perception::TeachMethod;
 use hri_sim::World;
 
 /// Who answers the robot's questions.
@@ -65,6 +66,26 @@ impl HlPolicyArg {
             HlPolicyArg::GreedyInfoGain => HlPolicy::GreedyInfoGain,
             HlPolicyArg::Convolutional => HlPolicy::Convolutional,
             HlPolicyArg::MostLikely => HlPolicy::MostLikely,
+        }
+    }
+}
+
+/// How the person shows the robot the target before the search (with camera images).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TeachArg {
+    /// The person pushes it across the camera's view; the robot finds it by its motion (LK tracks
+    /// clustered by velocity) and learns its colour from those pixels and its size from the image geometry.
+    Motion,
+    /// A view of it 1 m ahead labelled by the renderer, its size from the world file (the old way, for
+    /// comparison).
+    LabelledView,
+}
+
+impl TeachArg {
+    fn method(self) -> TeachMethod {
+        match self {
+            TeachArg::Motion => TeachMethod::Motion,
+            TeachArg::LabelledView => TeachMethod::LabelledView,
         }
     }
 }
@@ -121,6 +142,9 @@ pub struct WorldArgs {
     /// The planner's scene policy: which viewpoint to look from next.
     #[arg(long, value_enum, default_value_t = HlPolicyArg::GreedyInfoGain)]
     pub hl_policy: HlPolicyArg,
+    /// With camera images, how the person shows the robot the target.
+    #[arg(long, value_enum, default_value_t = TeachArg::Motion)]
+    pub teach: TeachArg,
 }
 
 /// Arguments of `hri run`.
@@ -259,6 +283,7 @@ pub(crate) fn params_for(
     p.planner.told_room = args.told.clone();
     p.planner.target_moves_per_hour = args.target_moves_per_hour;
     p.planner.hl_policy = args.hl_policy.policy();
+    p.teach.method = args.teach.method();
     p.robots = args.robots;
     p.executor = ExecutorParams { realtime, ..ExecutorParams::default() };
     p
@@ -383,6 +408,9 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
         r.goals.iter().filter(|g| **g == hri_nav::MoveResult::Arrived).count(),
         r.max_localisation_error_m
     ));
+    if params.vision {
+        say(format_args!("computing: {}", outcome.computing.summary()));
+    }
     say(format_args!(
         "report: {0}/summary.json, {0}/map.png, {0}/events.jsonl, {0}/recording.jsonl ({1} messages; `hri replay {0}/recording.jsonl` checks it), {0}/graph.svg",
         dir.display(),
@@ -550,19 +578,27 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         ));
     }
     let policy = args.world.hl_policy.policy().name();
+    let teach = if args.world.analysis == Analysis::HlModel { "-" } else { args.world.teach.method().name() };
+    let ious: Vec<f64> = rows.iter().filter_map(|r| r["teaching"]["mask_iou"].as_f64()).collect();
+    let iou = if ious.is_empty() {
+        "-".to_string()
+    } else {
+        format!("{:.2}", ious.iter().sum::<f64>() / ious.len() as f64)
+    };
     say(format_args!(
-        "| `--analysis` | HL sensor | `--hl-policy` | robots | found | cell | median s | mean s | range, found runs |"
+        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
     ));
-    say(format_args!("|---|---|---|---|---|---|---|---|---|"));
+    say(format_args!("|---|---|---|---|---|---|---|---|---|---|---|"));
     say(format_args!(
-        "| `{analysis}` | {hl} | `{policy}` | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
+        "| `{analysis}` | {hl} | `{policy}` | `{teach}` | {iou} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
         args.world.robots,
         range.map_or("-".to_string(), |(lo, hi)| format!("{lo:.0}–{hi:.0}"))
     ));
     print_json(
         args,
         &serde_json::json!({
-            "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "hl_policy": policy,
+            "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "hl_policy": policy, "teach": teach,
+            "mean_mask_iou": ious.iter().sum::<f64>() / ious.len().max(1) as f64,
             "robots": args.world.robots, "runs": n,
             "found": found, "correct_cell": cell, "median_s": median, "mean_s": mean,
             "found_range_s": range.map(|(lo, hi)| [lo, hi]), "world": world_name(&args.world), "summaries": rows,

@@ -79,6 +79,14 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     assert_eq!(v["found"], true);
     assert_eq!(v["world"], "the built-in office");
     assert!(String::from_utf8_lossy(&out.stderr).contains("vs_planner"));
+    // Taught by motion; the LL's operators and where the computing went are in the summary.
+    assert_eq!(v["teaching"]["method"], "motion", "{}", v["teaching"]);
+    assert!(v["teaching"]["mask_iou"].as_f64().unwrap() > 0.9);
+    assert_eq!(v["operators"][0]["name"], "colour");
+    assert!(
+        v["computing"]["images"].as_u64().unwrap() > 0
+            && v["computing"]["teaching_s"].as_f64().unwrap() > 0.0
+    );
     // A sweep over seeds prints its table row; --json gives it as one object.
     let out = run(&["run", "--seeds", "1-2", "--analysis", "hl-model", "--out", "sweep", "--json"]);
     assert_eq!(out.status.code(), Some(0), "both runs find the target");
@@ -86,7 +94,8 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     assert_eq!((v["runs"].as_u64(), v["seeds"][1].as_u64()), (Some(2), Some(2)), "{v}");
     let table = String::from_utf8_lossy(&out.stderr);
     assert!(
-        table.contains("| `hl-model` | (its own) | `greedy-info-gain` | 1 |") && table.contains("seed   2:"),
+        table.contains("| `hl-model` | (its own) | `greedy-info-gain` | `-` | - | 1 |")
+            && table.contains("seed   2:"),
         "{table}"
     );
     assert_eq!(v["hl_policy"], "greedy-info-gain");
@@ -299,6 +308,8 @@ fn with_bus_ros2_a_dds_participant_sees_the_robot_and_the_run_is_the_same() {
         let mut v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
         v.as_object_mut().unwrap().remove("params");
+        // Wall-clock seconds differ from run to run.
+        v.as_object_mut().unwrap().remove("computing");
         v
     };
     assert_eq!(summary(&bus), summary(&inproc));

@@ -5,7 +5,7 @@
 
 use hri_nav::{AmclParams, Cell, MoveBaseParams, MoveResult, Pose2, PoseEstimate};
 use hri_search::SceneMap;
-use hri_sim::camera::{CEILING, FLOOR, OBJECT, WALL, render};
+use hri_sim::camera::{CEILING, FLOOR, OBJECT, WALL};
 use hri_sim::{BodyParams, World};
 use serde::{Deserialize, Serialize};
 
@@ -16,10 +16,11 @@ use crate::nodes::{
     VisionNode,
 };
 use crate::perception::{
-    ImageAnalyser, SceneSensorCalibration, SceneSensorParams, TargetShape, VisionParams, measure_scene_sensor,
+    ImageAnalyser, SceneSensorCalibration, SceneSensorParams, TeachParams, VisionParams,
+    measure_scene_sensor, teach,
 };
 use hri_bus::graph::Graph;
-use hri_bus::msg::{Message, PersonReliability, Time};
+use hri_bus::msg::{Message, OperatorStatus, PersonReliability, Teaching, Time};
 use hri_bus::record::{Record, Recording};
 use hri_bus::{Executor, ExecutorParams, Node, Remapped};
 
@@ -48,6 +49,9 @@ pub struct MissionParams {
     /// With `vision`, where the planner's HL detection and false-positive rates come from.
     #[serde(default)]
     pub hl_sensor: HlSensorSource,
+    /// With `vision`, how the person shows the robot the target.
+    #[serde(default)]
+    pub teach: TeachParams,
 }
 
 /// Where the planner's HL sensor rates come from when scenes are analysed from camera images.
@@ -82,6 +86,7 @@ impl Default for MissionParams {
             executor: ExecutorParams::default(),
             robots: 1,
             hl_sensor: HlSensorSource::default(),
+            teach: TeachParams::default(),
         }
     }
 }
@@ -97,6 +102,7 @@ impl MissionParams {
         if let HlSensorSource::Measure(s) = &self.hl_sensor {
             s.check()?;
         }
+        self.teach.check()?;
         if !(1..=8).contains(&self.robots) {
             return Err(crate::param("robots", format!("{}: use 1 to 8 robots", self.robots)));
         }
@@ -156,6 +162,10 @@ pub struct MissionReport {
     pub events: Vec<Event>,
     /// What the planner learned of the person's reliability (`None`: nobody answered).
     pub person: Option<PersonReliability>,
+    /// How the robot learned the target (`None`: no camera).
+    pub teaching: Option<Teaching>,
+    /// The LL's operators as `vs_vision` modelled them (empty without the IL/LL hierarchy).
+    pub operators: Vec<OperatorStatus>,
 }
 
 /// A declaration this close to the target (metres, about the target's size plus the localisation error the
@@ -171,6 +181,8 @@ pub struct MissionOutcome {
     pub recording: Recording,
     /// The nodes and topics.
     pub graph: Graph,
+    /// Where the computing went.
+    pub computing: Computing,
 }
 
 /// Images per scene analysis: with the camera, enough views to cover the full turn (the field of view is
@@ -180,26 +192,90 @@ fn views(params: &MissionParams) -> u32 {
     if params.vision { (std::f64::consts::TAU / fov).ceil().clamp(1.0, 16.0) as u32 } else { 1 }
 }
 
-/// The vision node, when scenes are analysed from images: the person shows the robot the target before
-/// the search (a view of it 1 m ahead, labelled by the renderer, teaches the colour models: target, wall,
-/// floor, ceiling); then it measures its operators on rendered views of the map and solves the LL policy
-/// (once; every robot gets the same).
-fn taught_vision(world: &World, params: &MissionParams, seed: u64) -> Result<Option<ImageAnalyser>> {
+/// The vision node's analyser, when scenes are analysed from images, and how it was taught: the person
+/// shows the robot the target before the search (by moving it through the camera's view, or with a
+/// labelled view: [`crate::perception::teach`]; the colour models: target, wall, floor, ceiling); then it
+/// measures its operators on rendered views of the map and solves the LL policy (once; every robot gets the
+/// same).
+fn taught_vision(world: &World, params: &MissionParams, seed: u64) -> Result<Option<TaughtVision>> {
     if !params.vision {
         return Ok(None);
     }
-    let p = world.start;
-    let mut shown = world.target_object().clone();
-    shown.x = p.x + p.yaw.cos();
-    shown.y = p.y + p.yaw.sin();
     let cam = &params.vision_params.camera;
-    let (frame, labels) = render(&world.map, cam, p, std::slice::from_ref(&shown), [1.0; 3], seed ^ 0x7eac);
-    let labels: Vec<u8> =
-        labels.into_iter().map(|l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 }).collect();
-    let target = TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
+    let t0 = std::time::Instant::now();
+    let taught = teach(world, cam, &params.teach, seed)?;
+    let teaching_s = t0.elapsed().as_secs_f64();
+    let labels: Vec<u8> = taught
+        .labels
+        .into_iter()
+        .map(|l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 })
+        .collect();
     let mut vp = params.vision_params.clone();
     vp.seconds_per_image = params.analysis_seconds / f64::from(views(params));
-    Ok(Some(ImageAnalyser::learn(&frame, &labels, target, vp)?.calibrate(&world.map)?))
+    let t1 = std::time::Instant::now();
+    let analyser = ImageAnalyser::learn(&taught.view, &labels, taught.target, vp)?.calibrate(&world.map)?;
+    let calibration_s = t1.elapsed().as_secs_f64();
+    Ok(Some(TaughtVision { analyser, teaching: taught.report, teaching_s, calibration_s }))
+}
+
+/// The vision node's analyser as the person taught it, and the seconds teaching and calibrating took.
+struct TaughtVision {
+    analyser: ImageAnalyser,
+    teaching: Teaching,
+    teaching_s: f64,
+    calibration_s: f64,
+}
+
+/// Where a mission's computing went, wall-clock seconds (they vary by machine, so they are not in the
+/// recording): the start-up steps this process did and each node's handlers.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Computing {
+    /// Teaching: rendering what the person showed and learning the target from it.
+    pub teaching_s: f64,
+    /// Learning the colour models, measuring the operators on rendered views and solving the LL policy.
+    pub calibration_s: f64,
+    /// Measuring the HL sensor through the vision node, when it was measured while building the nodes
+    /// (0 when the caller measured it before: [`measure_hl_sensor`]).
+    pub hl_sensor_s: f64,
+    /// Each node's handlers, by node name (a team's robots summed).
+    pub nodes: Vec<(String, f64)>,
+    /// Camera images analysed.
+    pub images: usize,
+}
+
+impl Computing {
+    /// The seconds of the nodes called `name`.
+    pub fn node_s(&self, name: &str) -> f64 {
+        self.nodes.iter().filter(|(n, _)| n == name).map(|(_, s)| s).sum()
+    }
+
+    /// Seconds of `vs_vision` per image analysed.
+    pub fn per_image_s(&self) -> f64 {
+        self.node_s("vs_vision") / self.images.max(1) as f64
+    }
+
+    /// One line: start-up, then where the run's computing went.
+    pub fn summary(&self) -> String {
+        let total: f64 = self.nodes.iter().map(|(_, s)| s).sum();
+        let (vision, planner) = (self.node_s("vs_vision"), self.node_s("vs_planner"));
+        format!(
+            "start-up {:.2} s (teaching {:.2}, colour models and operator calibration {:.2}{}); the run {:.2} s (image analysis {:.2}: {:.1} ms per image over {} images; planning {:.2}; the other nodes {:.2})",
+            self.teaching_s + self.calibration_s + self.hl_sensor_s,
+            self.teaching_s,
+            self.calibration_s,
+            if self.hl_sensor_s > 0.0 {
+                format!(", HL sensor {:.2}", self.hl_sensor_s)
+            } else {
+                String::new()
+            },
+            total,
+            vision,
+            1e3 * self.per_image_s(),
+            self.images,
+            planner,
+            total - vision - planner
+        )
+    }
 }
 
 /// The HL sensor calibration `params.hl_sensor` asks for, through `vision` (`None`: the hand-set rates).
@@ -250,7 +326,7 @@ pub fn measure_hl_sensor(
 ) -> Result<Option<SceneSensorCalibration>> {
     params.check()?;
     match taught_vision(world, params, seed)? {
-        Some(vision) => hl_sensor_of(&vision, world, params),
+        Some(t) => hl_sensor_of(&t.analyser, world, params),
         None => Ok(None),
     }
 }
@@ -262,7 +338,18 @@ pub fn mission_nodes(
     seed: u64,
     person: Person,
 ) -> Result<Vec<Box<dyn Node>>> {
+    Ok(build_nodes(world, params, seed, person)?.0)
+}
+
+/// [`mission_nodes`], and the start-up's computing.
+fn build_nodes(
+    world: &World,
+    params: &MissionParams,
+    seed: u64,
+    person: Person,
+) -> Result<(Vec<Box<dyn Node>>, Computing)> {
     params.check()?;
+    let mut computing = Computing::default();
     let mut planner = params.planner.clone();
     planner.views = views(params);
     // Forward views while driving need the camera (the HL detector model only answers whole captures).
@@ -279,13 +366,23 @@ pub fn mission_nodes(
         })),
     ];
     let vision = match taught_vision(world, params, seed)? {
-        Some(vision) => match hl_sensor_of(&vision, world, params)? {
-            Some(cal) => {
-                planner.sensor = cal.sensor.clone();
-                Some(VisionNode::new(vision).with_scene_sensor(cal))
+        Some(t) => {
+            computing.teaching_s = t.teaching_s;
+            computing.calibration_s = t.calibration_s;
+            let t0 = std::time::Instant::now();
+            let cal = hl_sensor_of(&t.analyser, world, params)?;
+            if matches!(params.hl_sensor, HlSensorSource::Measure(_)) {
+                computing.hl_sensor_s = t0.elapsed().as_secs_f64();
             }
-            None => Some(VisionNode::new(vision)),
-        },
+            let node = VisionNode::new(t.analyser).taught_by(t.teaching);
+            match cal {
+                Some(cal) => {
+                    planner.sensor = cal.sensor.clone();
+                    Some(node.with_scene_sensor(cal))
+                }
+                None => Some(node),
+            }
+        }
         None => None,
     };
     // The convolutional policy's kernel, for the planner's (measured) sensor: learned once for the team.
@@ -341,7 +438,7 @@ pub fn mission_nodes(
             nodes.extend(robot.into_iter().map(|node| Box::new(Remapped::new(node, &name)) as Box<dyn Node>));
         }
     }
-    Ok(nodes)
+    Ok((nodes, computing))
 }
 
 /// Runs the mission on `world` from `seed` with a simulated person; `on_record` sees every message as it is
@@ -366,7 +463,7 @@ pub fn run_mission_with<'a>(
     extra: Vec<Box<dyn Node + 'a>>,
     on_record: &'a mut dyn FnMut(&Record),
 ) -> Result<MissionOutcome> {
-    let nodes = mission_nodes(world, params, seed, person)?;
+    let (nodes, mut computing) = build_nodes(world, params, seed, person)?;
     let records = std::cell::RefCell::new(Vec::new());
     let mut ex = Executor::new(params.executor.clone())?;
     for n in nodes.into_iter().chain(extra) {
@@ -384,7 +481,16 @@ pub fn run_mission_with<'a>(
     drop(ex);
     let recording = Recording { records: records.into_inner(), stop: summary.stopped };
     let report = report_of(world, params.planner.scene_block, &recording);
-    Ok(MissionOutcome { report, recording, graph })
+    // A team's robots' nodes are namespaced (`robot2/vs_vision`): summed under the plain name.
+    for (name, secs) in summary.busy_s {
+        let name = name.rsplit('/').next().unwrap_or(&name).to_string();
+        match computing.nodes.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, s)) => *s += secs,
+            None => computing.nodes.push((name, secs)),
+        }
+    }
+    computing.images = recording.records.iter().filter(|r| matches!(r.msg, Message::Image(_))).count();
+    Ok(MissionOutcome { report, recording, graph, computing })
 }
 
 /// The report of a recorded mission in `world` (scene cells of `block` map cells).
@@ -406,6 +512,8 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
         belief: None,
         events: Vec::new(),
         person: None,
+        teaching: None,
+        operators: Vec::new(),
     };
     // The latest true pose of each robot, by namespace ("" alone, "robot2/" in a team).
     let mut truth: std::collections::BTreeMap<String, Pose2> = std::collections::BTreeMap::new();
@@ -440,6 +548,10 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
             }
             Message::Belief(b) => r.belief = Some((b.width, b.probs.clone())),
             Message::Log(l) => r.events.push(Event { t, node: l.node.clone(), what: l.text.clone() }),
+            Message::Vision(v) if r.teaching.is_none() => {
+                r.teaching = v.teaching.clone();
+                r.operators = v.operators.clone();
+            }
             Message::Status(s) => {
                 r.declared = s.declared;
                 r.declared_point = s.point.map(|p| (p, 0.0));

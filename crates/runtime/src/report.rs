@@ -40,7 +40,8 @@ pub fn write_report(
         "declared_error_m": r.declared_point.map(|(_, e)| e), "target_scene_cell": r.target_scene_cell,
         "analyses": r.analyses, "goals": r.goals, "max_localisation_error_m": r.max_localisation_error_m,
         "reason": r.reason, "messages": o.recording.records.len(), "hl_policy": params.planner.hl_policy.name(),
-        "person_reliability": r.person,
+        "person_reliability": r.person, "teaching": r.teaching, "operators": r.operators,
+        "computing": o.computing,
         "params": params,
     });
     let pretty =

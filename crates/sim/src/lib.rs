@@ -6,7 +6,8 @@
 //! [`Body`] is the robot's differential drive with drifting odometry and a noisy laser; [`camera::render`]
 //! draws an RGB image of what the camera sees, lit by the room's light, with the label of each pixel.
 //! [`World::office`] is the built-in office (`worlds/office.yaml` and its map, compiled in); [`World::read`]
-//! reads any world file. Everything is deterministic for a seed. The robot that lives in it is assembled from nodes in
+//! reads any world file. [`teaching::teaching_frames`] renders a person pushing an object through the
+//! camera's view, which the robot learns the object from. Everything is deterministic for a seed. The robot that lives in it is assembled from nodes in
 //! `hri-runtime`.
 //!
 //! ```
@@ -26,6 +27,7 @@
 pub mod body;
 pub mod camera;
 pub mod synthetic;
+pub mod teaching;
 pub mod world;
 
 use std::path::PathBuf;

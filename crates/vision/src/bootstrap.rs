@@ -4,7 +4,9 @@
 //! [`learn_from_motion`] follows corners through a window of frames ([`track_window`]), groups the tracks
 //! that move together ([`moving_clusters`]), and takes as each object's pixels, in the last frame and within
 //! its cluster's region (grown by a margin), the largest connected area that differs from the background
-//! (the per-pixel median over the window: a moving object covers each pixel for less than half of it). One
+//! behind it: the per-pixel median of the frames in which, at its velocity, the object was wholly
+//! elsewhere, or of the whole window when there are none (then the object must cover each pixel for less
+//! than half of it). One
 //! Gaussian per object and a mixture for the background (fitted on the median image) make a
 //! [`LabelModels`]; [`recognise`] labels a later frame with them and returns each object's largest area.
 //!
@@ -81,7 +83,7 @@ impl Default for BootstrapParams {
             lk: LkParams { window: 9, max_level: 2, ..LkParams::default() },
             clusters: ClusterParams {
                 min_speed: 0.5,
-                max_gap: 30.0,
+                max_gap: 60.0,
                 max_velocity_difference: 1.0,
                 min_tracks: 2,
             },
@@ -147,7 +149,7 @@ pub struct LearnedObjects {
 }
 
 /// The per-pixel, per-channel median of frames of one size.
-fn median_image(frames: &[Frame]) -> Frame {
+fn median_image(frames: &[&Frame]) -> Frame {
     let (w, h) = (frames[0].width, frames[0].height);
     let mut out = Frame { width: w, height: h, pixels: vec![[0; 3]; w * h] };
     let mut column = Vec::with_capacity(frames.len());
@@ -176,29 +178,70 @@ pub fn learn_from_motion(frames: &[Frame], params: &BootstrapParams) -> Result<L
     let window = frames.len() - 1;
     let clusters = moving_clusters(&tracks.start, &tracks.end, window, &params.clusters);
     let moving_tracks = tracks.moving(params.clusters.min_speed);
-    let background = median_image(frames);
+    let background = median_image(&frames.iter().collect::<Vec<_>>());
     let last = &frames[window];
-    let changed: Vec<bool> = last
-        .pixels
-        .iter()
-        .zip(&background.pixels)
-        .map(|(p, b)| (0..3).map(|c| u32::from(p[c].abs_diff(b[c]))).sum::<u32>() >= params.change)
-        .collect();
+    let differs = |p: &[u8; 3], b: &[u8; 3]| {
+        (0..3).map(|c| u32::from(p[c].abs_diff(b[c]))).sum::<u32>() >= params.change
+    };
     let mut objects: Vec<NewObject> = Vec::new();
     let mut taken = vec![false; w * h];
-    for cluster in &clusters {
-        let m = params.margin as f32;
-        let x0 = (cluster.region[0] - m).max(0.0) as usize;
-        let y0 = (cluster.region[1] - m).max(0.0) as usize;
-        let x1 = ((cluster.region[2] + m) as usize).min(w - 1);
-        let y1 = ((cluster.region[3] + m) as usize).min(h - 1);
+    // The object where it ends, within `region` (`[x0, y0, x1, y1]`, inclusive): the largest connected area
+    // of the last frame that differs from what is behind it there. Behind it: the frames in which, moving at
+    // its velocity, it was wholly elsewhere (shifted by more than the region's extent); the window's median
+    // when there are none (an object that covers each pixel for less than half the window).
+    let area = |region: [usize; 4], velocity: [f32; 2], taken: &[bool]| {
+        let [x0, y0, x1, y1] = region;
+        let (vx, vy) = (velocity[0].abs(), velocity[1].abs());
+        let (rw, rh) = ((x1 - x0 + 1) as f32, (y1 - y0 + 1) as f32);
+        let clear: Vec<&Frame> = (0..window)
+            .filter(|&k| {
+                let back = (window - k) as f32;
+                back * vx > rw || back * vy > rh
+            })
+            .map(|k| &frames[k])
+            .collect();
+        let behind = (!clear.is_empty()).then(|| median_image(&clear));
+        let behind = behind.as_ref().unwrap_or(&background);
         let mask: Vec<bool> = (0..w * h)
             .map(|i| {
                 let (x, y) = (i % w, i / w);
-                changed[i] && !taken[i] && (x0..=x1).contains(&x) && (y0..=y1).contains(&y)
+                (x0..=x1).contains(&x)
+                    && (y0..=y1).contains(&y)
+                    && !taken[i]
+                    && differs(&last.pixels[i], &behind.pixels[i])
             })
             .collect();
-        let Some(blob) = blobs(&mask, w, h, params.min_pixels).into_iter().next() else { continue };
+        blobs(&mask, w, h, params.min_pixels).into_iter().next()
+    };
+    let m = params.margin;
+    let grow = |b: &Blob| {
+        [b.x0.saturating_sub(m), b.y0.saturating_sub(m), (b.x1 + m).min(w - 1), (b.y1 + m).min(h - 1)]
+    };
+    for cluster in &clusters {
+        let mut region = [
+            (cluster.region[0] - m as f32).max(0.0) as usize,
+            (cluster.region[1] - m as f32).max(0.0) as usize,
+            ((cluster.region[2] + m as f32) as usize).min(w - 1),
+            ((cluster.region[3] + m as f32) as usize).min(h - 1),
+        ];
+        // The tracks sit on some of the object's corners and edges only: the region grows (by the margin
+        // around the area found) while the area reaches its border, at most a few times.
+        let mut found = None;
+        for _ in 0..6 {
+            let Some(blob) = area(region, cluster.velocity, &taken) else { break };
+            let g = grow(&blob);
+            let wider = [g[0].min(region[0]), g[1].min(region[1]), g[2].max(region[2]), g[3].max(region[3])];
+            let touches = (blob.x0 == region[0] && region[0] > 0)
+                || (blob.y0 == region[1] && region[1] > 0)
+                || (blob.x1 == region[2] && region[2] < w - 1)
+                || (blob.y1 == region[3] && region[3] < h - 1);
+            found = Some(blob);
+            if !touches || wider == region {
+                break;
+            }
+            region = wider;
+        }
+        let Some(blob) = found else { continue };
         blob.pixels.iter().for_each(|&i| taken[i] = true);
         let label = FIRST_OBJECT + objects.len() as u8;
         objects.push(NewObject { label, blob, velocity: cluster.velocity, tracks: cluster.tracks.len() });

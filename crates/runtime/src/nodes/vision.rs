@@ -1,4 +1,4 @@
-use hri_bus::msg::{ImageMsg, Message, Time, VPack};
+use hri_bus::msg::{ImageMsg, Message, OperatorStatus, Teaching, Time, VPack, VisionStatus};
 use hri_bus::{Context, HandlerResult, Interface, Node};
 use hri_sim::camera::{CEILING, FLOOR, OBJECT, WALL};
 use hri_vision::{ColourMap, ColourSpace, Frame, Illumination, Judgement, LabelModels, ModelKind, Selection};
@@ -19,6 +19,8 @@ pub struct VisionNode {
     analyser: ImageAnalyser,
     /// The HL sensor model measured through this node's analyser, said at the start.
     scene_sensor: Option<SceneSensorCalibration>,
+    /// How its analyser was taught, said at the start (`vision/status`).
+    teaching: Option<Teaching>,
 }
 
 /// The upper half of an image: walls and ceiling, whatever the robot faces.
@@ -39,7 +41,35 @@ fn floor_rows(frame: &Frame) -> Vec<[u8; 3]> {
 impl VisionNode {
     /// The node around a taught (and maybe calibrated) analyser.
     pub fn new(analyser: ImageAnalyser) -> VisionNode {
-        VisionNode { analyser, scene_sensor: None }
+        VisionNode { analyser, scene_sensor: None, teaching: None }
+    }
+
+    /// Remembers how its analyser was taught, to say at the start.
+    pub fn taught_by(mut self, teaching: Teaching) -> VisionNode {
+        self.teaching = Some(teaching);
+        self
+    }
+
+    /// What it publishes on `vision/status`: the teaching and the LL's operators.
+    pub fn status(&self) -> VisionStatus {
+        let operators = self
+            .analyser
+            .hierarchy()
+            .map(|h| {
+                h.calibration
+                    .models
+                    .operators
+                    .iter()
+                    .map(|o| OperatorStatus {
+                        name: o.name.clone(),
+                        cost_s: o.cost_s,
+                        outcomes: o.outcomes.clone(),
+                        confusion: o.confusion.clone(),
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        VisionStatus { teaching: self.teaching.clone(), operators }
     }
 
     /// Remembers the HL sensor model measured through its analyser ([`crate::perception::scene_sensor`]),
@@ -147,10 +177,21 @@ impl Node for VisionNode {
     }
 
     fn interface(&self) -> Interface {
-        Interface::new(&["camera/image"], &["v_pack"], None)
+        Interface::new(&["camera/image"], &["v_pack", "vision/status"], None)
     }
 
     fn on_start(&mut self, ctx: &mut Context) -> HandlerResult {
+        if let Some(t) = &self.teaching {
+            let how = match t.mask_iou {
+                Some(iou) => format!(
+                    "from {} frames of it moving through the view ({} pixels of it found by motion, IoU {:.2} with the renderer's label; {:.2} m tall, radius {:.2} m, {:.1} m away by the image geometry)",
+                    t.frames, t.mask_pixels, iou, t.height_m, t.radius_m, t.distance_m
+                ),
+                None => format!("from a labelled view ({} pixels of it)", t.mask_pixels),
+            };
+            ctx.log(format!("learned the {} {how}", self.analyser.target().class));
+        }
+        ctx.publish("vision/status", Message::Vision(self.status()))?;
         if let Some(s) = &self.scene_sensor {
             ctx.log(s.summary());
         }

@@ -1,0 +1,220 @@
+//! Teaching: how the robot learns what the target looks like before it searches ([`teach`]).
+//!
+//! - [`TeachMethod::Motion`] (the default): the person pushes the object across the floor through the
+//!   camera's view ([`hri_sim::teaching`]); `hri-vision`'s bootstrap learning
+//!   ([`hri_vision::bootstrap::learn_from_motion`]: corners tracked with pyramidal LK, clustered by velocity,
+//!   the moving region grown against what is behind it) gives the object's pixels in the last frame, and
+//!   only those pixels teach its colour. Its size comes from the image geometry: the row where its base
+//!   meets the floor gives its distance through the camera model, its rows and columns its height and
+//!   radius. The walls, floor and ceiling in the same view are labelled from the robot's own map and pose
+//!   (which rows each column's wall covers), not from the renderer. The renderer's label of the object
+//!   scores the learned mask ([`Teaching::mask_iou`]) and nothing else.
+//! - [`TeachMethod::LabelledView`]: the renderer's labelled view of the object 1 m ahead, its size from the
+//!   world file (the way the robot was taught before; kept for comparison).
+
+use hri_bus::msg::Teaching;
+use hri_nav::Pose2;
+use hri_sim::World;
+use hri_sim::camera::{Camera, OBJECT, SceneObject, focal, render};
+use hri_sim::teaching::{TeachingParams, teaching_frames};
+use hri_vision::Frame;
+use hri_vision::bootstrap::{BootstrapParams, learn_from_motion};
+use serde::{Deserialize, Serialize};
+
+use super::TargetShape;
+use crate::{Result, param};
+
+/// How the person shows the robot the target.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TeachMethod {
+    /// By moving it through the camera's view; the robot finds it by its motion.
+    #[default]
+    Motion,
+    /// A view of it labelled by the renderer (its size from the world file).
+    LabelledView,
+}
+
+impl TeachMethod {
+    /// Its name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            TeachMethod::Motion => "motion",
+            TeachMethod::LabelledView => "labelled_view",
+        }
+    }
+}
+
+/// Parameters of the teaching.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TeachParams {
+    /// How.
+    pub method: TeachMethod,
+    /// Where and how the person moves the object.
+    pub pass: TeachingParams,
+    /// The bootstrap learning from motion.
+    pub bootstrap: BootstrapParams,
+}
+
+impl TeachParams {
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        self.pass.check()?;
+        self.bootstrap.check()?;
+        Ok(())
+    }
+}
+
+/// What the teaching gives the vision node: a view with each pixel's label (the target [`OBJECT`], the
+/// walls, floor and ceiling), what it knows of the target's shape, and the report.
+#[derive(Clone, Debug)]
+pub struct Taught {
+    /// The view.
+    pub view: Frame,
+    /// Its labels.
+    pub labels: Vec<u8>,
+    /// The target's class and size.
+    pub target: TargetShape,
+    /// How it went.
+    pub report: Teaching,
+}
+
+/// The labels of walls, floor and ceiling that the robot predicts for a view from its map and pose (the
+/// wall each column's ray meets on the map, its top and base rows by the camera model); objects are not on
+/// the map, so none is labelled.
+fn surfaces_from_map(map: &hri_nav::OccupancyGrid, camera: &Camera, pose: Pose2) -> Vec<u8> {
+    render(map, camera, pose, &[], [1.0; 3], 0).1
+}
+
+/// The object's size from its pixels' extent (`x0..=x1`, `y0..=y1`) in an image from `camera`: its base row
+/// on the floor gives the distance to its front, the top row its height, the columns its radius (an
+/// upright cylinder: the silhouette's half-width is `r / sqrt(D^2 - r^2)` of the focal length at centre
+/// distance `D`). `None` when the base is not below the horizon (it does not stand on the floor in view).
+pub fn size_from_geometry(camera: &Camera, x: (usize, usize), y: (usize, usize)) -> Option<(f64, f64, f64)> {
+    let f = focal(camera);
+    let mid = camera.height as f64 / 2.0;
+    // Pixel `row` shows the object when `row + 0.5` lies between its top and base rows.
+    let base = y.1 as f64 + 1.0;
+    if base - mid < 1.0 || y.1 + 1 >= camera.height {
+        return None;
+    }
+    let d = f * camera.eye_height / (base - mid);
+    let height = camera.eye_height + (mid - y.0 as f64) * d / f;
+    let k = (x.1 - x.0 + 1) as f64 / (2.0 * f);
+    let radius = k * d * (k + (k * k + 1.0).sqrt());
+    Some((d, radius, height))
+}
+
+/// The person shows the robot `world`'s target (`class`) as `params` say, seen through `camera`; `seed`
+/// draws the sensor noise.
+pub fn teach(world: &World, camera: &Camera, params: &TeachParams, seed: u64) -> Result<Taught> {
+    params.check()?;
+    let object = world.target_object();
+    match params.method {
+        TeachMethod::LabelledView => Ok(labelled_view(world, camera, object, seed)),
+        TeachMethod::Motion => by_motion(world, camera, object, params, seed),
+    }
+}
+
+fn labelled_view(world: &World, camera: &Camera, object: &SceneObject, seed: u64) -> Taught {
+    let p = world.start;
+    let shown = SceneObject { x: p.x + p.yaw.cos(), y: p.y + p.yaw.sin(), ..object.clone() };
+    let (view, labels) = render(&world.map, camera, p, std::slice::from_ref(&shown), [1.0; 3], seed ^ 0x7eac);
+    let target = TargetShape { class: object.class.clone(), radius: object.radius, height: object.height };
+    let mask_pixels = labels.iter().filter(|&&l| l == OBJECT).count() as u32;
+    let report = Teaching {
+        method: TeachMethod::LabelledView.name().into(),
+        frames: 1,
+        mask_pixels,
+        mask_iou: None,
+        radius_m: object.radius,
+        height_m: object.height,
+        distance_m: 1.0 - object.radius,
+    };
+    Taught { view, labels, target, report }
+}
+
+fn by_motion(
+    world: &World,
+    camera: &Camera,
+    object: &SceneObject,
+    params: &TeachParams,
+    seed: u64,
+) -> Result<Taught> {
+    let shown = teaching_frames(world, object, camera, &params.pass, seed ^ 0x7eac)?;
+    let learned = learn_from_motion(&shown.frames, &params.bootstrap)?;
+    let Some(found) = learned.objects.iter().max_by_key(|o| o.blob.pixels.len()) else {
+        return Err(param(
+            "teaching",
+            format!(
+                "the person moved the {} through the view but nothing moving was found ({} corners tracked, {} of them moved); teach it with a labelled view",
+                object.class, learned.tracks, learned.moving_tracks
+            ),
+        ));
+    };
+    let blob = &found.blob;
+    let Some(last) = shown.frames.last() else {
+        return Err(param("teaching", "no frames"));
+    };
+    let Some((distance, radius, height)) = size_from_geometry(camera, (blob.x0, blob.x1), (blob.y0, blob.y1))
+    else {
+        return Err(param(
+            "teaching",
+            format!(
+                "the moving region (rows {}-{}) does not stand on the floor in view: its size cannot be measured; teach it with a labelled view",
+                blob.y0, blob.y1
+            ),
+        ));
+    };
+    let mut labels = surfaces_from_map(&world.map, camera, shown.pass.pose);
+    for &i in &blob.pixels {
+        labels[i] = OBJECT;
+    }
+    // The score: the learned mask against the renderer's label of the object in the same frame.
+    let truth = shown.labels.last().map(|l| l.as_slice()).unwrap_or(&[]);
+    let inter = blob.pixels.iter().filter(|&&i| truth.get(i) == Some(&OBJECT)).count();
+    let union = blob.pixels.len() + truth.iter().filter(|&&l| l == OBJECT).count() - inter;
+    let report = Teaching {
+        method: TeachMethod::Motion.name().into(),
+        frames: shown.frames.len() as u32,
+        mask_pixels: blob.pixels.len() as u32,
+        mask_iou: Some(inter as f64 / union.max(1) as f64),
+        radius_m: radius,
+        height_m: height,
+        distance_m: distance,
+    };
+    let target = TargetShape { class: object.class.clone(), radius, height };
+    Ok(Taught { view: last.clone(), labels, target, report })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_size_of_a_rendered_cylinder_comes_back_from_its_pixels() {
+        let cam = Camera::default();
+        let map = hri_nav::OccupancyGrid::free(200, 200, 0.05).unwrap();
+        for (d, r, h) in [(1.6, 0.2, 0.5), (2.2, 0.12, 0.3), (1.4, 0.15, 0.9)] {
+            let o = SceneObject {
+                class: "x".into(),
+                colour: [200, 0, 0],
+                x: 2.0 + d,
+                y: 5.0,
+                radius: r,
+                height: h,
+            };
+            let (_, labels) = render(&map, &cam, Pose2 { x: 2.0, y: 5.0, yaw: 0.0 }, &[o], [1.0; 3], 1);
+            let px: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == OBJECT).collect();
+            let (xs, ys): (Vec<usize>, Vec<usize>) =
+                px.iter().map(|&i| (i % cam.width, i / cam.width)).unzip();
+            let x = (*xs.iter().min().unwrap(), *xs.iter().max().unwrap());
+            let y = (*ys.iter().min().unwrap(), *ys.iter().max().unwrap());
+            let (dist, radius, height) = size_from_geometry(&cam, x, y).unwrap();
+            assert!((dist - (d - r)).abs() < 0.1 * d, "distance {dist} for {d}");
+            assert!((radius - r).abs() < 0.25 * r + 0.02, "radius {radius} for {r}");
+            assert!((height - h).abs() < 0.15 * h + 0.02, "height {height} for {h}");
+        }
+        assert_eq!(size_from_geometry(&cam, (10, 20), (10, 50)), None, "above the horizon");
+    }
+}
