@@ -298,6 +298,8 @@ pub struct Teaching {
     pub height_m: f64,
     /// How far from the camera it was, metres.
     pub distance_m: f64,
+    /// How far the robot turned from its heading to face where it was shown, degrees (counter-clockwise).
+    pub turn_deg: f64,
 }
 
 /// One visual operator as the LL-POMDP models it.

@@ -578,7 +578,10 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         ));
     }
     let policy = args.world.hl_policy.policy().name();
-    let teach = if args.world.analysis == Analysis::HlModel { "-" } else { args.world.teach.method().name() };
+    let teach = match args.world.teach.to_possible_value() {
+        Some(v) if args.world.analysis != Analysis::HlModel => v.get_name().to_string(),
+        _ => "-".to_string(),
+    };
     let ious: Vec<f64> = rows.iter().filter_map(|r| r["teaching"]["mask_iou"].as_f64()).collect();
     let iou = if ious.is_empty() {
         "-".to_string()

@@ -3,10 +3,10 @@
 //!
 //! [`learn_from_motion`] follows corners through a window of frames ([`track_window`]), groups the tracks
 //! that move together ([`moving_clusters`]), and takes as each object's pixels, in the last frame and within
-//! its cluster's region (grown by a margin), the largest connected area that differs from the background
-//! behind it: the per-pixel median of the frames in which, at its velocity, the object was wholly
-//! elsewhere, or of the whole window when there are none (then the object must cover each pixel for less
-//! than half of it). One
+//! its cluster's region (grown by a margin, and grown again while the area found reaches the region's
+//! border), the largest connected area that differs from the background behind it: each pixel's median
+//! over the frames in which, moving back along its velocity, the object did not cover it, or over the whole
+//! window where it always did (then the object must cover the pixel for less than half of it). One
 //! Gaussian per object and a mixture for the background (fitted on the median image) make a
 //! [`LabelModels`]; [`recognise`] labels a later frame with them and returns each object's largest area.
 //!
@@ -186,31 +186,44 @@ pub fn learn_from_motion(frames: &[Frame], params: &BootstrapParams) -> Result<L
     let mut objects: Vec<NewObject> = Vec::new();
     let mut taken = vec![false; w * h];
     // The object where it ends, within `region` (`[x0, y0, x1, y1]`, inclusive): the largest connected area
-    // of the last frame that differs from what is behind it there. Behind it: the frames in which, moving at
-    // its velocity, it was wholly elsewhere (shifted by more than the region's extent); the window's median
-    // when there are none (an object that covers each pixel for less than half the window).
-    let area = |region: [usize; 4], velocity: [f32; 2], taken: &[bool]| {
+    // of the last frame that differs from what is behind it there. Behind a pixel: its median over the
+    // earlier frames in which the object, moving back along its velocity from `bbox` (where it is believed
+    // to end, inclusive), did not cover it; the window's median where every frame did.
+    let area = |region: [usize; 4], bbox: [f32; 4], velocity: [f32; 2], taken: &[bool]| {
         let [x0, y0, x1, y1] = region;
-        let (vx, vy) = (velocity[0].abs(), velocity[1].abs());
-        let (rw, rh) = ((x1 - x0 + 1) as f32, (y1 - y0 + 1) as f32);
-        let clear: Vec<&Frame> = (0..window)
-            .filter(|&k| {
-                let back = (window - k) as f32;
-                back * vx > rw || back * vy > rh
-            })
-            .map(|k| &frames[k])
-            .collect();
-        let behind = (!clear.is_empty()).then(|| median_image(&clear));
-        let behind = behind.as_ref().unwrap_or(&background);
-        let mask: Vec<bool> = (0..w * h)
-            .map(|i| {
-                let (x, y) = (i % w, i / w);
-                (x0..=x1).contains(&x)
-                    && (y0..=y1).contains(&y)
-                    && !taken[i]
-                    && differs(&last.pixels[i], &behind.pixels[i])
-            })
-            .collect();
+        let mut column: Vec<u8> = Vec::with_capacity(window);
+        let mut mask = vec![false; w * h];
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let i = y * w + x;
+                if taken[i] {
+                    continue;
+                }
+                let (fx, fy) = (x as f32, y as f32);
+                let clear: Vec<usize> = (0..window)
+                    .filter(|&k| {
+                        let back = (window - k) as f32;
+                        let (dx, dy) = (velocity[0] * back, velocity[1] * back);
+                        // A pixel of slack around the object's box.
+                        !(fx >= bbox[0] - dx - 1.0
+                            && fx <= bbox[2] - dx + 1.0
+                            && fy >= bbox[1] - dy - 1.0
+                            && fy <= bbox[3] - dy + 1.0)
+                    })
+                    .collect();
+                let behind = if clear.is_empty() {
+                    background.pixels[i]
+                } else {
+                    [0, 1, 2].map(|c| {
+                        column.clear();
+                        column.extend(clear.iter().map(|&k| frames[k].pixels[i][c]));
+                        column.sort_unstable();
+                        column[column.len() / 2]
+                    })
+                };
+                mask[i] = differs(&last.pixels[i], &behind);
+            }
+        }
         blobs(&mask, w, h, params.min_pixels).into_iter().next()
     };
     let m = params.margin;
@@ -226,15 +239,22 @@ pub fn learn_from_motion(frames: &[Frame], params: &BootstrapParams) -> Result<L
         ];
         // The tracks sit on some of the object's corners and edges only: the region grows (by the margin
         // around the area found) while the area reaches its border, at most a few times.
-        let mut found = None;
+        // First the object is believed to fill the region (the tracks' spread and the margin: what is
+        // behind it then comes from the frames where it was far enough away); then it is the area found.
+        let mut bbox = region.map(|v| v as f32);
+        let mut found: Option<Blob> = None;
         for _ in 0..6 {
-            let Some(blob) = area(region, cluster.velocity, &taken) else { break };
+            let Some(blob) = area(region, bbox, cluster.velocity, &taken) else { break };
+            if found.as_ref().is_some_and(|f| f.pixels.len() >= blob.pixels.len()) {
+                break;
+            }
             let g = grow(&blob);
             let wider = [g[0].min(region[0]), g[1].min(region[1]), g[2].max(region[2]), g[3].max(region[3])];
             let touches = (blob.x0 == region[0] && region[0] > 0)
                 || (blob.y0 == region[1] && region[1] > 0)
                 || (blob.x1 == region[2] && region[2] < w - 1)
                 || (blob.y1 == region[3] && region[3] < h - 1);
+            bbox = [blob.x0, blob.y0, blob.x1, blob.y1].map(|v| v as f32);
             found = Some(blob);
             if !touches || wider == region {
                 break;
@@ -301,6 +321,33 @@ mod tests {
 
     fn grey(w: usize, h: usize) -> Frame {
         Frame { width: w, height: h, pixels: vec![[128; 3]; w * h] }
+    }
+
+    #[test]
+    fn the_region_grows_past_the_tracks_to_the_whole_object() {
+        // A 40x12 object sliding right over a textured grey background: its right half bright red (its
+        // corners are what LK tracks), its left half a colour of the background's brightness (no corners in
+        // grey, but a different colour). The tracks' region covers the right half only; grown, the whole.
+        let (w, h) = (96, 48);
+        let frame = |x0: usize| {
+            let mut f = Frame { width: w, height: h, pixels: vec![[0; 3]; w * h] };
+            for (i, p) in f.pixels.iter_mut().enumerate() {
+                let v = 117 + ((i * 7919) % 7) as u8;
+                *p = [v, v, v];
+            }
+            for y in 18..30 {
+                for x in x0..x0 + 40 {
+                    f.pixels[y * w + x] = if x < x0 + 20 { [160, 100, 124] } else { [200, 40, 40] };
+                }
+            }
+            f
+        };
+        let frames: Vec<Frame> = (0..10).map(|k| frame(4 + 5 * k)).collect();
+        let learned = learn_from_motion(&frames, &BootstrapParams::default()).unwrap();
+        assert_eq!(learned.objects.len(), 1, "{:?}", learned.objects);
+        let b = &learned.objects[0].blob;
+        assert_eq!((b.x0, b.x1, b.y0, b.y1), (49, 88, 18, 29), "the whole object where it ends");
+        assert_eq!(b.pixels.len(), 40 * 12);
     }
 
     #[test]

@@ -184,8 +184,8 @@ impl Node for VisionNode {
         if let Some(t) = &self.teaching {
             let how = match t.mask_iou {
                 Some(iou) => format!(
-                    "from {} frames of it moving through the view ({} pixels of it found by motion, IoU {:.2} with the renderer's label; {:.2} m tall, radius {:.2} m, {:.1} m away by the image geometry)",
-                    t.frames, t.mask_pixels, iou, t.height_m, t.radius_m, t.distance_m
+                    "from {} frames of it moving through the view, turned {:.0}° from its heading ({} pixels of it found by motion, IoU {:.2} with the renderer's label; {:.2} m tall, radius {:.2} m, {:.1} m away by the image geometry)",
+                    t.frames, t.turn_deg, t.mask_pixels, iou, t.height_m, t.radius_m, t.distance_m
                 ),
                 None => format!("from a labelled view ({} pixels of it)", t.mask_pixels),
             };

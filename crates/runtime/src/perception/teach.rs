@@ -130,6 +130,7 @@ fn labelled_view(world: &World, camera: &Camera, object: &SceneObject, seed: u64
         radius_m: object.radius,
         height_m: object.height,
         distance_m: 1.0 - object.radius,
+        turn_deg: 0.0,
     };
     Taught { view, labels, target, report }
 }
@@ -182,6 +183,7 @@ fn by_motion(
         radius_m: radius,
         height_m: height,
         distance_m: distance,
+        turn_deg: hri_nav::wrap_angle(shown.pass.pose.yaw - world.start.yaw).to_degrees(),
     };
     let target = TargetShape { class: object.class.clone(), radius, height };
     Ok(Taught { view: last.clone(), labels, target, report })
