@@ -5,7 +5,7 @@
 //!   ([`ImageAnalyser::calibrate`], [`roi_analysis`]), analyses a frame ([`ImageAnalyser::analyse_frame`]:
 //!   the ROIs, what the policies ran, the detection) and locates a detection ([`ImageAnalyser::locate`]).
 //!   The vision node wraps it with the light watch; the HL sensor measurement runs it on rendered captures.
-//! - [`teach`] is how the person shows the robot the target: by moving it through the view (the robot
+//! - [`teach`](mod@teach) is how the person shows the robot the target: by moving it through the view (the robot
 //!   learns it from the motion) or, for comparison, with a labelled view.
 //! - [`scene_sensor`] measures the HL sensor model through the analyser.
 //! - [`best_detection`] and [`seen_at`] read a capture's detections as the planner does.
