@@ -192,6 +192,7 @@ pub fn learn_from_motion(frames: &[Frame], params: &BootstrapParams) -> Result<L
     let area = |region: [usize; 4], bbox: [f32; 4], velocity: [f32; 2], taken: &[bool]| {
         let [x0, y0, x1, y1] = region;
         let mut column: Vec<u8> = Vec::with_capacity(window);
+        let mut clear: Vec<usize> = Vec::with_capacity(window);
         let mut mask = vec![false; w * h];
         for y in y0..=y1 {
             for x in x0..=x1 {
@@ -200,17 +201,16 @@ pub fn learn_from_motion(frames: &[Frame], params: &BootstrapParams) -> Result<L
                     continue;
                 }
                 let (fx, fy) = (x as f32, y as f32);
-                let clear: Vec<usize> = (0..window)
-                    .filter(|&k| {
-                        let back = (window - k) as f32;
-                        let (dx, dy) = (velocity[0] * back, velocity[1] * back);
-                        // A pixel of slack around the object's box.
-                        !(fx >= bbox[0] - dx - 1.0
-                            && fx <= bbox[2] - dx + 1.0
-                            && fy >= bbox[1] - dy - 1.0
-                            && fy <= bbox[3] - dy + 1.0)
-                    })
-                    .collect();
+                clear.clear();
+                clear.extend((0..window).filter(|&k| {
+                    let back = (window - k) as f32;
+                    let (dx, dy) = (velocity[0] * back, velocity[1] * back);
+                    // A pixel of slack around the object's box.
+                    !(fx >= bbox[0] - dx - 1.0
+                        && fx <= bbox[2] - dx + 1.0
+                        && fy >= bbox[1] - dy - 1.0
+                        && fy <= bbox[3] - dy + 1.0)
+                }));
                 let behind = if clear.is_empty() {
                     background.pixels[i]
                 } else {
