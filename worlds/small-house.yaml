@@ -11,21 +11,25 @@ objects:
     colour: [40, 60, 190]
     radius: 0.2
     height: 0.5
+    texture: textures/blue-box.png
     place: {rooms: [living room, dining room, kitchen, bedroom]}
   - class: red cup
     colour: [200, 40, 40]
     radius: 0.12
     height: 0.3
+    texture: textures/red-cup.png
     place: {rooms: [living room, dining room, kitchen, bedroom]}
   - class: green plant
     colour: [40, 150, 50]
     radius: 0.2
     height: 0.5
+    texture: textures/green-plant.png
     place: {rooms: [living room, dining room, kitchen, bedroom]}
   - class: blue bin
     colour: [50, 70, 185]
     radius: 0.15
     height: 0.9
+    texture: textures/blue-bin.png
     place: {rooms: [living room, dining room, kitchen, bedroom]}
 people:
   - {name: person, reliability: 0.85, answer_seconds: 8}

@@ -222,7 +222,9 @@ fn bad_input_gets_an_error_naming_the_file_and_the_field() {
     let dir = tempdir("bad");
     let world = dir.join("w.yaml");
     let original = std::fs::read_to_string(root().join("worlds/office.yaml")).unwrap();
-    let office = original.replace("../maps/", &format!("{}/maps/", root().display()));
+    let office = original
+        .replace("../maps/", &format!("{}/maps/", root().display()))
+        .replace("textures/", &format!("{}/worlds/textures/", root().display()));
     std::fs::write(
         &world,
         office.replace("{door: door 4, close_at_s: 90}", "{door: door 9, close_at_s: 90}"),
@@ -233,6 +235,18 @@ fn bad_input_gets_an_error_naming_the_file_and_the_field() {
         !ok && text.contains("w.yaml") && text.contains("doors[0].door") && text.contains("door 9"),
         "{text}"
     );
+    // A texture that is not there, and one that is not an image.
+    std::fs::write(&world, office.replace("worlds/textures/blue-box.png", "worlds/textures/gone.png"))
+        .unwrap();
+    let (ok, text) = hri(&["run", "--world", &world.display().to_string()]);
+    assert!(!ok && text.contains("objects[0].texture") && text.contains("gone.png"), "{text}");
+    std::fs::write(
+        &world,
+        office.replace(&format!("{}/worlds/textures/blue-box.png", root().display()), "w.yaml"),
+    )
+    .unwrap();
+    let (ok, text) = hri(&["run", "--world", &world.display().to_string()]);
+    assert!(!ok && text.contains("objects[0].texture") && text.contains("PNG, JPEG or PNM"), "{text}");
     std::fs::write(&world, original.replace("../maps/", "/missing/")).unwrap();
     let (ok, text) = hri(&["run", "--world", &world.display().to_string()]);
     assert!(!ok && text.contains("/missing/"), "{text}");

@@ -25,18 +25,61 @@ pub struct LaserScan {
 }
 
 /// The distance along a ray from `(x, y)` at world angle `angle` to the first obstacle or unknown cell (or
-/// the map's edge), capped at `max_range`; stepped at a quarter cell.
+/// the map's edge), capped at `max_range`: where the ray enters that cell, found by walking the cells the
+/// ray crosses in order (Amanatides and Woo's grid traversal; each cell is visited once).
 pub fn raycast(grid: &OccupancyGrid, x: f64, y: f64, angle: f64, max_range: f64) -> f64 {
-    let step = grid.resolution() / 4.0;
-    let (s, c) = angle.sin_cos();
-    let mut r = 0.0;
-    while r < max_range {
-        match grid.world_to_cell(x + r * c, y + r * s) {
-            Some(cell) if grid.is_free(cell) => r += step,
-            _ => return r,
+    let o = grid.origin();
+    let res = grid.resolution();
+    // The ray in grid units (cells), in the grid's own frame.
+    let (so, co) = (-o.yaw).sin_cos();
+    let (dx, dy) = (x - o.x, y - o.y);
+    let (gx, gy) = ((dx * co - dy * so) / res, (dx * so + dy * co) / res);
+    let (s, c) = (angle - o.yaw).sin_cos();
+    if !(gx.is_finite() && gy.is_finite() && max_range > 0.0) {
+        return 0.0;
+    }
+    let (w, h) = (grid.width() as i64, grid.height() as i64);
+    let (mut cx, mut cy) = (gx.floor() as i64, gy.floor() as i64);
+    let blocked = |cx: i64, cy: i64| {
+        !(0..w).contains(&cx)
+            || !(0..h).contains(&cy)
+            || !grid.is_free(crate::grid::Cell { x: cx as usize, y: cy as usize })
+    };
+    if blocked(cx, cy) {
+        return 0.0;
+    }
+    let limit = max_range / res;
+    // Per axis: the step, the ray length (in cells) to the next boundary and between boundaries.
+    let axis = |g: f64, d: f64, cell: i64| -> (i64, f64, f64) {
+        if d > 1e-12 {
+            (1, ((cell + 1) as f64 - g) / d, 1.0 / d)
+        } else if d < -1e-12 {
+            (-1, (g - cell as f64) / -d, -1.0 / d)
+        } else {
+            (0, f64::INFINITY, f64::INFINITY)
+        }
+    };
+    let (step_x, mut next_x, delta_x) = axis(gx, c, cx);
+    let (step_y, mut next_y, delta_y) = axis(gy, s, cy);
+    loop {
+        let t = if next_x < next_y {
+            cx += step_x;
+            let t = next_x;
+            next_x += delta_x;
+            t
+        } else {
+            cy += step_y;
+            let t = next_y;
+            next_y += delta_y;
+            t
+        };
+        if t >= limit {
+            return max_range;
+        }
+        if blocked(cx, cy) {
+            return t * res;
         }
     }
-    max_range
 }
 
 /// Simulates a scan from `pose`: `beams` beams over `[angle_min, angle_min + fov)`.

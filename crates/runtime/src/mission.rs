@@ -213,7 +213,9 @@ fn taught_vision(world: &World, params: &MissionParams, seed: u64) -> Result<Opt
     let mut vp = params.vision_params.clone();
     vp.seconds_per_image = params.analysis_seconds / f64::from(views(params));
     let t1 = std::time::Instant::now();
-    let analyser = ImageAnalyser::learn(&taught.view, &labels, taught.target, vp)?.calibrate(&world.map)?;
+    let analyser = ImageAnalyser::learn(&taught.view, &labels, taught.target, vp)?
+        .with_surface(taught.surface)
+        .calibrate(&world.map)?;
     let calibration_s = t1.elapsed().as_secs_f64();
     Ok(Some(TaughtVision { analyser, teaching: taught.report, teaching_s, calibration_s }))
 }
@@ -234,8 +236,8 @@ pub struct Computing {
     pub teaching_s: f64,
     /// Learning the colour models, measuring the operators on rendered views and solving the LL policy.
     pub calibration_s: f64,
-    /// Measuring the HL sensor through the vision node, when it was measured while building the nodes
-    /// (0 when the caller measured it before: [`measure_hl_sensor`]).
+    /// Measuring the HL sensor through the vision node (with the teaching and calibration it does for
+    /// itself when [`measure_hl_sensor`] measured it before the nodes were built: its `seconds`).
     pub hl_sensor_s: f64,
     /// Each node's handlers, by node name (a team's robots summed).
     pub nodes: Vec<(String, f64)>,
@@ -325,10 +327,12 @@ pub fn measure_hl_sensor(
     seed: u64,
 ) -> Result<Option<SceneSensorCalibration>> {
     params.check()?;
-    match taught_vision(world, params, seed)? {
-        Some(t) => hl_sensor_of(&t.analyser, world, params),
-        None => Ok(None),
-    }
+    let start = std::time::Instant::now();
+    let cal = match taught_vision(world, params, seed)? {
+        Some(t) => hl_sensor_of(&t.analyser, world, params)?,
+        None => None,
+    };
+    Ok(cal.map(|c| SceneSensorCalibration { seconds: start.elapsed().as_secs_f64(), ..c }))
 }
 
 /// The nodes of the mission for `world`, seeded from `seed`, with the person who answers.
@@ -371,9 +375,11 @@ fn build_nodes(
             computing.calibration_s = t.calibration_s;
             let t0 = std::time::Instant::now();
             let cal = hl_sensor_of(&t.analyser, world, params)?;
-            if matches!(params.hl_sensor, HlSensorSource::Measure(_)) {
-                computing.hl_sensor_s = t0.elapsed().as_secs_f64();
-            }
+            computing.hl_sensor_s = match &params.hl_sensor {
+                HlSensorSource::Measure(_) => t0.elapsed().as_secs_f64(),
+                HlSensorSource::Measured(c) => c.seconds,
+                HlSensorSource::HandSet => 0.0,
+            };
             let node = VisionNode::new(t.analyser).taught_by(t.teaching);
             match cal {
                 Some(cal) => {

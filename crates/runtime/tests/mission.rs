@@ -353,7 +353,8 @@ fn with_the_hierarchy_a_look_alike_is_examined_and_rejected_where_flat_vision_ta
         ev.iter().any(|e| e.contains("vs_vision: operator models measured on 400 rendered views")),
         "{ev:#?}"
     );
-    assert!(ev.iter().any(|e| e.contains("size off -> other; no blue box here")), "{ev:#?}");
+    // The bin shares the box's blue but not its yellow tape and logos: its ROI is examined and rejected.
+    assert!(ev.iter().any(|e| e.contains("-> other; no blue box here")), "{ev:#?}");
     params.vision_params.hierarchy.enabled = false;
     let (_, flat) = run(&file, &path, &params, 12);
     assert!(!flat.report.found, "flat vision should take the look-alike: {:#?}", events(&flat));

@@ -47,6 +47,7 @@ impl Default for MotionCheckParams {
                 y: 0.0,
                 radius: 0.12,
                 height: 0.3,
+                texture: None,
             },
             still: SceneObject {
                 class: "green plant".into(),
@@ -55,6 +56,7 @@ impl Default for MotionCheckParams {
                 y: 0.0,
                 radius: 0.2,
                 height: 0.5,
+                texture: None,
             },
             frames: 12,
             step_m: 0.06,

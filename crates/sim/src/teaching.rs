@@ -263,6 +263,7 @@ mod tests {
             y: 0.0,
             radius: 0.1,
             height: 0.3,
+            texture: None,
         };
         let e = plan_pass(
             &map,

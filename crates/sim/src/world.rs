@@ -10,6 +10,8 @@
 //!     colour: [40, 60, 190]                   # RGB under the reference light
 //!     radius: 0.2                             # an upright cylinder, metres
 //!     height: 0.5
+//!     texture: textures/blue-box.png          # optional: its surface (PNG or JPEG, relative to this
+//!                                             #   file), wrapped once round it, top row at the top
 //!     place: {rooms: [room 1, room 2]}        # a free cell in one of these rooms, drawn from the seed
 //!   - class: red cup                          #   (or {room: room 3}, or {x: 3.0, y: 4.5})
 //!     colour: [200, 40, 40]
@@ -79,6 +81,10 @@ pub struct ObjectSpec {
     pub radius: f64,
     /// Height, metres.
     pub height: f64,
+    /// An image of its surface (PNG, JPEG or PNM; relative to the world file), wrapped once around the
+    /// cylinder with its top row at the object's top; without it the object is drawn in `colour`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texture: Option<PathBuf>,
     /// Where it starts.
     pub place: Place,
     /// Points it moves along, and back.
@@ -188,11 +194,15 @@ pub const OFFICE_PATH: &str = "<built-in>/worlds/office.yaml";
 const BUILT_IN: &str = "<built-in>";
 
 /// The built-in office's files, compiled in: the path each has under the repository root, and its bytes.
-const OFFICE_FILES: [(&str, &[u8]); 4] = [
+const OFFICE_FILES: [(&str, &[u8]); 8] = [
     ("worlds/office.yaml", include_bytes!("../../../worlds/office.yaml")),
     ("maps/office/office.yaml", include_bytes!("../../../maps/office/office.yaml")),
     ("maps/office/office.pgm", include_bytes!("../../../maps/office/office.pgm")),
     ("maps/office/office.layout.yaml", include_bytes!("../../../maps/office/office.layout.yaml")),
+    ("worlds/textures/blue-box.png", include_bytes!("../../../worlds/textures/blue-box.png")),
+    ("worlds/textures/blue-bin.png", include_bytes!("../../../worlds/textures/blue-bin.png")),
+    ("worlds/textures/red-cup.png", include_bytes!("../../../worlds/textures/red-cup.png")),
+    ("worlds/textures/green-plant.png", include_bytes!("../../../worlds/textures/green-plant.png")),
 ];
 
 /// A file of the built-in office, by its path under `<built-in>/` (`..` steps folded).
@@ -243,6 +253,20 @@ impl WorldFile {
         serde_saphyr::to_string(self)
             .map_err(|e| Error::Yaml { path: PathBuf::from("<world>"), message: e.to_string() })
     }
+}
+
+/// Reads and decodes a texture image; the message says what is wrong.
+fn read_texture(
+    path: &Path,
+    read: &dyn Fn(&Path) -> std::io::Result<Vec<u8>>,
+) -> std::result::Result<hri_vision::Frame, String> {
+    let bytes = read(path).map_err(|e| format!("cannot read it ({e})"))?;
+    let frame = hri_vision::Frame::decode(&bytes, path)
+        .map_err(|e| format!("not an image this reads ({e}); give a PNG, JPEG or PNM file"))?;
+    if frame.width < 2 || frame.height < 2 || frame.width > 8192 || frame.height > 8192 {
+        return Err(format!("{}x{} pixels; a texture is 2x2 to 8192x8192 pixels", frame.width, frame.height));
+    }
+    Ok(frame)
 }
 
 /// A door opening or closing at a time.
@@ -412,6 +436,13 @@ impl World {
                     ));
                 }
             }
+            let texture =
+                match &o.texture {
+                    Some(t) => Some(std::sync::Arc::new(read_texture(&dir.join(t), read).map_err(|m| {
+                        field(path, format!("{at}.texture"), format!("{}: {m}", t.display()))
+                    })?)),
+                    None => None,
+                };
             let speed = o.speed.unwrap_or(0.2);
             if !(0.0..=2.0).contains(&speed) {
                 return Err(field(path, format!("{at}.speed"), format!("{speed} m/s: use 0 to 2")));
@@ -424,6 +455,7 @@ impl World {
                     y,
                     radius: o.radius,
                     height: o.height,
+                    texture,
                 },
                 path: o.path.iter().map(|p| (p[0], p[1])).collect(),
                 speed,

@@ -17,6 +17,7 @@ fn a_red_cup_in_front_is_drawn_recognised_and_hidden_behind_a_box() {
         y: pose.y,
         radius: 0.12,
         height: 0.3,
+        texture: None,
     };
     let (frame, labels) = render(&world.map, &cam, pose, std::slice::from_ref(&cup), [1.0; 3], 1);
     assert_eq!(frame.pixels.len(), cam.width * cam.height);
@@ -50,7 +51,54 @@ fn a_red_cup_in_front_is_drawn_recognised_and_hidden_behind_a_box() {
         y: pose.y,
         radius: 0.3,
         height: 0.6,
+        texture: None,
     };
     let (_, l3) = render(&world.map, &cam, pose, &[cup, boxed], [1.0; 3], 3);
     assert!(!l3.contains(&OBJECT) && l3.contains(&(OBJECT + 1)));
+}
+
+#[test]
+fn a_texture_wraps_round_its_cylinder_from_the_side_facing_x() {
+    // Four colours round the turn: red from +x anticlockwise, then green (+y), blue (-x), yellow (-y).
+    let colours = [[220, 30, 30], [30, 200, 30], [30, 30, 220], [220, 210, 30]];
+    let texture = hri_vision::Frame {
+        width: 64,
+        height: 8,
+        pixels: (0..64 * 8).map(|i| colours[(i % 64) / 16]).collect(),
+    };
+    let map = hri_nav::OccupancyGrid::free(200, 200, 0.05).unwrap();
+    let cam = Camera::default();
+    let drum = SceneObject {
+        class: "drum".into(),
+        colour: [0, 0, 0],
+        x: 5.0,
+        y: 5.0,
+        radius: 0.3,
+        height: 0.6,
+        texture: Some(std::sync::Arc::new(texture)),
+    };
+    // Seen from +x (looking along -x): the side facing +x, red and yellow; +y is on the image's right.
+    let pose = hri_nav::Pose2 { x: 7.0, y: 5.0, yaw: std::f64::consts::PI };
+    let (frame, labels) = render(&map, &cam, pose, std::slice::from_ref(&drum), [1.0; 3], 1);
+    let nearest = |p: [u8; 3]| {
+        (0..4).min_by_key(|&k| (0..3).map(|c| u32::from(p[c].abs_diff(colours[k][c]))).sum::<u32>()).unwrap()
+    };
+    let (mut left, mut right) = ([0usize; 4], [0usize; 4]);
+    for (i, _) in labels.iter().enumerate().filter(|(_, l)| **l == OBJECT) {
+        let side = if i % cam.width < cam.width / 2 { &mut left } else { &mut right };
+        side[nearest(frame.pixels[i])] += 1;
+    }
+    assert!(right[0] > 0 && left[3] > 0, "left {left:?}, right {right:?}");
+    assert_eq!((left[0], left[1], left[2]), (0, 0, 0), "left {left:?}");
+    assert_eq!((right[1], right[2], right[3]), (0, 0, 0), "right {right:?}");
+    // From -y: blue on the left, yellow on the right; from the other side the same rows and columns.
+    let pose = hri_nav::Pose2 { x: 5.0, y: 3.0, yaw: std::f64::consts::FRAC_PI_2 };
+    let (frame, labels) = render(&map, &cam, pose, std::slice::from_ref(&drum), [1.0; 3], 2);
+    let seen: Vec<usize> =
+        (0..labels.len()).filter(|&i| labels[i] == OBJECT).map(|i| nearest(frame.pixels[i])).collect();
+    assert!(seen.iter().all(|&k| k == 2 || k == 3), "{seen:?}");
+    // A plain object keeps its colour.
+    let plain = SceneObject { texture: None, colour: [30, 200, 30], ..drum };
+    let (frame, labels) = render(&map, &cam, pose, std::slice::from_ref(&plain), [1.0; 3], 3);
+    assert!((0..labels.len()).filter(|&i| labels[i] == OBJECT).all(|i| nearest(frame.pixels[i]) == 1));
 }

@@ -51,6 +51,20 @@ fn the_built_in_office_is_the_one_the_files_describe() {
         assert_eq!(built_in.start, read.start);
         assert_eq!(built_in.doors, read.doors);
     }
+    // Every object has its surface; the look-alike bin shares the box's main colour, not its texture.
+    let w = World::office(1).unwrap();
+    let surface = |class: &str| {
+        w.objects.iter().find(|o| o.object.class == class).and_then(|o| o.object.texture.clone()).unwrap()
+    };
+    assert!(w.objects.iter().all(|o| o.object.texture.is_some()));
+    let (boxed, bin) = (surface("blue box"), surface("blue bin"));
+    let mean = |f: &hri_vision::Frame| {
+        [0, 1, 2].map(|c| f.pixels.iter().map(|p| f64::from(p[c])).sum::<f64>() / f.pixels.len() as f64)
+    };
+    let (a, b) = (mean(&boxed), mean(&bin));
+    assert!(a[2] > a[0] + 80.0 && b[2] > b[0] + 80.0, "{a:?} {b:?}");
+    assert!((0..3).all(|c| (a[c] - b[c]).abs() < 40.0), "{a:?} {b:?}");
+    assert_ne!(boxed, bin);
 }
 
 #[test]
@@ -228,6 +242,7 @@ mod round_trip {
                     class, colour, radius: r, height: 2.0 * r, place,
                     path: path.into_iter().map(|p| [f64::from(p[0]) / 4.0, f64::from(p[1]) / 4.0]).collect(),
                     speed: None,
+                    texture: (r > 0.5).then(|| format!("t{r:.2}.png").into()),
                 }).collect(),
                 doors: doors.into_iter().map(|(door, close_at_s, open_at_s)| DoorSpec { door, close_at_s, open_at_s }).collect(),
                 people: people.into_iter().map(|(name, reliability, answer_seconds, moves)| PersonSpec {

@@ -79,15 +79,15 @@ impl Default for BootstrapParams {
     fn default() -> Self {
         BootstrapParams {
             corners: CornerParams { max_corners: 200, quality: 0.01, min_distance: 3.0 },
-            // Small windows: the objects are small in a small image (the simulated camera's 160x120).
+            // Windows for the simulated camera's 320x240 images.
             lk: LkParams { window: 9, max_level: 2, ..LkParams::default() },
             clusters: ClusterParams {
                 min_speed: 0.5,
-                max_gap: 60.0,
+                max_gap: 120.0,
                 max_velocity_difference: 1.0,
                 min_tracks: 2,
             },
-            margin: 8,
+            margin: 16,
             change: 40,
             min_pixels: 20,
             space: ColourSpace::Chromaticity,

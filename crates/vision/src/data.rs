@@ -41,6 +41,15 @@ impl Frame {
         Ok(Frame { width: w as usize, height: h as usize, pixels: img.pixels().map(|p| p.0).collect() })
     }
 
+    /// Decodes an image file's bytes (PNG, JPEG, PNM) as sRGB; `path` names it in errors.
+    pub fn decode(bytes: &[u8], path: &Path) -> Result<Frame> {
+        let img = image::load_from_memory(bytes)
+            .map_err(|e| Error::Image { path: path.to_path_buf(), message: e.to_string() })?
+            .to_rgb8();
+        let (w, h) = img.dimensions();
+        Ok(Frame { width: w as usize, height: h as usize, pixels: img.pixels().map(|p| p.0).collect() })
+    }
+
     /// The pixel at column `x`, row `y`.
     pub fn at(&self, x: usize, y: usize) -> [u8; 3] {
         self.pixels[y * self.width + x]

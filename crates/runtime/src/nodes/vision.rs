@@ -1,7 +1,7 @@
 use hri_bus::msg::{ImageMsg, Message, OperatorStatus, Teaching, Time, VPack, VisionStatus};
 use hri_bus::{Context, HandlerResult, Interface, Node};
 use hri_sim::camera::{CEILING, FLOOR, OBJECT, WALL};
-use hri_vision::{ColourMap, ColourSpace, Frame, Illumination, Judgement, LabelModels, ModelKind, Selection};
+use hri_vision::{ColourMap, ColourSpace, Frame, Illumination, Judgement, LabelModels, Selection};
 
 use crate::Result;
 use crate::perception::{ImageAnalyser, ImageAnalysis, SceneSensorCalibration};
@@ -23,12 +23,12 @@ pub struct VisionNode {
     teaching: Option<Teaching>,
 }
 
-/// The upper half of an image: walls and ceiling, whatever the robot faces.
-fn upper_half(frame: &Frame) -> Frame {
+/// The top quarter of an image: walls and ceiling, whatever the robot faces.
+fn top_quarter(frame: &Frame) -> Frame {
     Frame {
         width: frame.width,
-        height: frame.height / 2,
-        pixels: frame.pixels[..frame.width * (frame.height / 2)].to_vec(),
+        height: frame.height / 4,
+        pixels: frame.pixels[..frame.width * (frame.height / 4)].to_vec(),
     }
 }
 
@@ -92,10 +92,13 @@ impl VisionNode {
 
     /// Judges the image's light and switches or adapts the models; says what it did.
     fn watch_light(&mut self, frame: &Frame) -> Result<Option<String>> {
-        // The light is judged on the walls and ceiling the current models recognise in the upper half (the
+        // The light is judged on the walls and ceiling the current models recognise in the top quarter (the
         // known surfaces; objects in view would change the colours seen without any change of light); when
-        // they recognise too few (a strong change), on the whole upper half.
-        let half = upper_half(frame);
+        // they recognise too few (a strong change), on the whole top quarter, unless most of it looks like
+        // the target. (The top quarter: the objects stand on the floor and reach it only from close by; a
+        // strong light can make walls look like one of a textured target's colours, the orange light of
+        // the tests like the box's yellow tape.)
+        let half = top_quarter(frame);
         let a = &self.analyser;
         let lut = a.lut();
         let surfaces: Vec<[u8; 3]> =
@@ -103,7 +106,7 @@ impl VisionNode {
         let objects = half.pixels.iter().filter(|p| lut.label(**p) == OBJECT).count();
         let up = if surfaces.len() * 4 >= half.pixels.len() {
             Frame { width: surfaces.len(), height: 1, pixels: surfaces }
-        } else if objects * 10 < half.pixels.len() {
+        } else if objects * 2 < half.pixels.len() {
             half
         } else {
             // Mostly the target in view: no judgement of the light from this image.
@@ -153,7 +156,7 @@ impl VisionNode {
                 let models = LabelModels::fit(
                     ColourSpace::Chromaticity,
                     &samples,
-                    &Selection::Fixed(ModelKind::Gmm { k: 1 }),
+                    &Selection::Fixed(a.params().colour_model),
                 )?;
                 let name = format!("light {}", lights.lights.len() + 1);
                 let params = a.params();

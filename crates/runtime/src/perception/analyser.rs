@@ -3,7 +3,9 @@
 
 use hri_bus::msg::{Detection, ImageMsg, Roi};
 use hri_nav::Pose2;
-use hri_sim::camera::{self, CEILING, Camera, FLOOR, OBJECT, WALL};
+use std::sync::Arc;
+
+use hri_sim::camera::{self, CEILING, Camera, FLOOR, OBJECT, SceneObject, WALL};
 use hri_vision::{
     ColourSpace, DetectorParams, Frame, Illumination, IlluminationSet, LabelModels, LookupTable, ModelKind,
     Selection,
@@ -11,7 +13,8 @@ use hri_vision::{
 use serde::{Deserialize, Serialize};
 
 use super::roi_analysis::{
-    self, Blob, Calibration, Hierarchy, HierarchyParams, ImageReport, OperatorContext, TargetShape,
+    self, Blob, Calibration, ColourReference, Hierarchy, HierarchyParams, ImageReport, OperatorContext,
+    TargetShape,
 };
 use crate::{Result, param};
 
@@ -24,6 +27,10 @@ pub struct VisionParams {
     pub min_target_pixels: usize,
     /// Bits per channel of the pixel → label look-up table.
     pub lut_bits: u32,
+    /// The colour density of each label (target, wall, floor, ceiling), in chromaticity: a textured target
+    /// has several colours, so a mixture.
+    #[serde(default = "default_colour_model")]
+    pub colour_model: ModelKind,
     /// Seconds one image takes to analyse.
     pub seconds_per_image: f64,
     /// Judge each image's light against the lights known and adapt the colour models to a new one.
@@ -46,6 +53,7 @@ impl Default for VisionParams {
             camera: Camera::default(),
             min_target_pixels: 8,
             lut_bits: 6,
+            colour_model: default_colour_model(),
             seconds_per_image: 0.5,
             adapt_to_light: true,
             detector: DetectorParams::default(),
@@ -53,6 +61,10 @@ impl Default for VisionParams {
             hierarchy: HierarchyParams::default(),
         }
     }
+}
+
+fn default_colour_model() -> ModelKind {
+    ModelKind::Gmm { k: 3 }
 }
 
 /// The robot's image analysis: colour models learned from a labelled view of the target (target, wall,
@@ -71,18 +83,24 @@ pub struct ImageAnalyser {
     target: TargetShape,
     lights: IlluminationSet,
     luts: Vec<LookupTable>,
-    /// Per light: the mean `(r, g)` chromaticity of the target's samples (the `colour` operator's reference).
-    references: Vec<[f64; 2]>,
+    /// Per light: the target's colours (the `colour` operator's reference).
+    references: Vec<ColourReference>,
     current: usize,
     /// The mean colour of the target in the view it was shown in.
     taught_colour: [u8; 3],
+    /// The target's surface as the robot saw it (what calibration renders it with).
+    surface: Option<Arc<Frame>>,
     hierarchy: Option<Hierarchy>,
 }
 
-/// The `colour` operator's reference for a light: the mean chromaticity of its target samples.
-fn reference_of(light: &Illumination) -> [f64; 2] {
+/// The `colour` operator's reference for a light: its target samples under its target model.
+fn reference_of(light: &Illumination) -> ColourReference {
     let px = light.samples.iter().find(|s| s.0 == OBJECT).map(|s| s.1.as_slice()).unwrap_or(&[]);
-    roi_analysis::mean_chromaticity(px.iter().copied())
+    let model = light
+        .models
+        .as_ref()
+        .and_then(|m| m.labels.iter().position(|&l| l == OBJECT).and_then(|k| m.models.get(k)));
+    ColourReference::new(px, model)
 }
 
 /// What [`ImageAnalyser::analyse_image`] found in one image.
@@ -127,11 +145,8 @@ impl ImageAnalyser {
         if !samples.iter().any(|(l, _)| *l == OBJECT) {
             return Err(param("view", "the view shows too little of the target to learn its colour"));
         }
-        let models = LabelModels::fit(
-            ColourSpace::Chromaticity,
-            &samples,
-            &Selection::Fixed(ModelKind::Gmm { k: 1 }),
-        )?;
+        let models =
+            LabelModels::fit(ColourSpace::Chromaticity, &samples, &Selection::Fixed(params.colour_model))?;
         let lut = LookupTable::build(&models, params.lut_bits)?;
         let mut lights = IlluminationSet::new(params.detector.clone())?;
         let surfaces: Vec<[u8; 3]> = view
@@ -161,8 +176,29 @@ impl ImageAnalyser {
             references,
             current: 0,
             taught_colour,
+            surface: None,
             hierarchy: None,
         })
+    }
+
+    /// Knows the target's surface as it saw it ([`crate::perception::teach::unwrap_surface`]): calibration
+    /// renders the target with it (without it, in the mean colour it was taught).
+    pub fn with_surface(mut self, surface: Frame) -> Self {
+        self.surface = Some(Arc::new(surface));
+        self
+    }
+
+    /// The target as calibration renders it: its class, size, taught colour and surface, at the origin.
+    pub fn target_object(&self) -> SceneObject {
+        SceneObject {
+            class: self.target.class.clone(),
+            colour: self.taught_colour,
+            x: 0.0,
+            y: 0.0,
+            radius: self.target.radius,
+            height: self.target.height,
+            texture: self.surface.clone(),
+        }
     }
 
     /// Measures the operator models on rendered views of `map` (see [`roi_analysis::calibrate`]) and solves
@@ -175,9 +211,9 @@ impl ImageAnalyser {
         let ctx = OperatorContext {
             camera: &self.params.camera,
             target: &self.target,
-            reference: self.references[0],
+            reference: &self.references[0],
         };
-        let calibration = roi_analysis::calibrate(map, &ctx, &self.luts[0], self.taught_colour, h)?;
+        let calibration = roi_analysis::calibrate(map, &ctx, &self.luts[0], &self.target_object(), h)?;
         self.hierarchy = Some(Hierarchy::new(calibration, h.clone())?);
         Ok(self)
     }
@@ -349,8 +385,9 @@ impl ImageAnalyser {
         if areas.is_empty() {
             return Ok(none);
         }
-        let (camera, target, reference) = (cam.clone(), self.target.clone(), self.references[self.current]);
-        let ctx = OperatorContext { camera: &camera, target: &target, reference };
+        let (camera, target) = (cam.clone(), self.target.clone());
+        let reference = self.references[self.current].clone();
+        let ctx = OperatorContext { camera: &camera, target: &target, reference: &reference };
         let Some(hierarchy) = self.hierarchy.as_mut() else { return Ok(none) };
         let report = hierarchy.analyse(&ctx, frame, &areas)?;
         let rois: Vec<Roi> = report.analysed.iter().map(|r| roi_of(&areas[r.roi])).collect();

@@ -3,8 +3,11 @@
 //! An image's regions of interest are the connected blobs of pixels the colour look-up table labels as the
 //! target ([`blobs`]). Two visual operators examine one ROI:
 //!
-//! - `colour`: the distance of the blob's mean `(r, g)` chromaticity from the target's under the light in use
-//!   (from the pixels it was taught from, carried to the light): `close` (up to 0.02), `near` (0.05), `far`;
+//! - `colour`: how the blob's colours differ from the target's under the light in use (from the pixels it was
+//!   taught from, carried to the light): the distance of its mean `(r, g)` chromaticity and how differently
+//!   its pixels share out among the parts of the target's colour mixture (a textured target has several
+//!   colours: the blue box's blue, yellow tape and navy print), both within bounds: `close` (0.02 and 0.10),
+//!   `near` (0.05 and 0.20), `far`;
 //! - `size`: the blob's width and height in metres (its distance from where its bottom meets the floor) against
 //!   the target's known size: `match`, `near`, `off`, or `cut` when the image's edge cuts the blob.
 //!
@@ -27,7 +30,7 @@ use hri_search::{
 };
 use hri_sim::camera::{self, Camera, OBJECT, SceneObject, render};
 pub use hri_vision::segment::{Blob, blobs};
-use hri_vision::{ColourSpace, Frame, LookupTable};
+use hri_vision::{ColourModel, ColourSpace, Frame, Gaussian, LookupTable};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -149,6 +152,67 @@ pub fn floor_depth(cam: &Camera, blob: &Blob) -> Option<f64> {
         .then(|| cam.eye_height * camera::focal(cam) / (blob.y1 as f64 + 0.5 - mid))
 }
 
+/// The `colour` operator's reference under one light: the target's mean `(r, g)` chromaticity, the parts of
+/// its colour mixture (in [`ColourSpace::Chromaticity`]) and the share of its pixels each part explains best.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ColourReference {
+    /// The mean `(r, g)` chromaticity.
+    pub chromaticity: [f64; 2],
+    /// The mixture's parts: log weight and Gaussian.
+    pub parts: Vec<(f64, Gaussian)>,
+    /// The share of the target's pixels each part explains best.
+    pub shares: Vec<f64>,
+}
+
+impl ColourReference {
+    /// The reference from the target's pixels and its colour model (a mixture: its parts; another model:
+    /// the mean alone).
+    pub fn new(pixels: &[[u8; 3]], model: Option<&ColourModel>) -> Self {
+        let parts: Vec<(f64, Gaussian)> = match model {
+            Some(ColourModel::Gmm(g)) => {
+                g.weights.iter().map(|w| w.max(1e-12).ln()).zip(g.components.iter().cloned()).collect()
+            }
+            _ => Vec::new(),
+        };
+        let mut r = ColourReference {
+            chromaticity: mean_chromaticity(pixels.iter().copied()),
+            parts,
+            shares: Vec::new(),
+        };
+        r.shares = r.shares_of(pixels.iter().copied());
+        r
+    }
+
+    /// How `pixels` share out among the parts (empty without parts).
+    pub fn shares_of(&self, pixels: impl Iterator<Item = [u8; 3]>) -> Vec<f64> {
+        let mut counts = vec![0.0f64; self.parts.len()];
+        if self.parts.is_empty() {
+            return counts;
+        }
+        let mut n = 0.0;
+        for p in pixels {
+            let x = ColourSpace::Chromaticity.convert(p);
+            let best = (0..self.parts.len())
+                .max_by(|&a, &b| {
+                    let la = self.parts[a].0 + self.parts[a].1.log_pdf(&x);
+                    let lb = self.parts[b].0 + self.parts[b].1.log_pdf(&x);
+                    la.total_cmp(&lb)
+                })
+                .unwrap_or(0);
+            counts[best] += 1.0;
+            n += 1.0;
+        }
+        counts.iter_mut().for_each(|c| *c /= f64::max(n, 1.0));
+        counts
+    }
+
+    /// The total variation distance (0 to 1) between some pixels' shares and the target's.
+    pub fn share_distance(&self, pixels: impl Iterator<Item = [u8; 3]>) -> f64 {
+        let shares = self.shares_of(pixels);
+        0.5 * shares.iter().zip(&self.shares).map(|(a, b)| (a - b).abs()).sum::<f64>()
+    }
+}
+
 /// What the operators compare against: the current colour models and the target's shape.
 #[derive(Clone, Copy, Debug)]
 pub struct OperatorContext<'a> {
@@ -156,8 +220,8 @@ pub struct OperatorContext<'a> {
     pub camera: &'a Camera,
     /// The target's class and size.
     pub target: &'a TargetShape,
-    /// The target's mean `(r, g)` chromaticity under the light in use (the `colour` operator's reference).
-    pub reference: [f64; 2],
+    /// The target's colours under the light in use (the `colour` operator's reference).
+    pub reference: &'a ColourReference,
 }
 
 /// The mean `(r, g)` chromaticity (`R/(R+G+B)`, `G/(R+G+B)`, `hri-vision`'s [`ColourSpace::Chromaticity`]
@@ -178,11 +242,14 @@ impl OperatorContext<'_> {
     pub fn run(&self, k: usize, frame: &Frame, blob: &Blob) -> usize {
         match k {
             0 => {
-                let m = mean_chromaticity(blob.pixels.iter().map(|&i| frame.pixels[i]));
-                let d = (m[0] - self.reference[0]).hypot(m[1] - self.reference[1]);
-                if d <= 0.02 {
+                let px = || blob.pixels.iter().map(|&i| frame.pixels[i]);
+                let m = mean_chromaticity(px());
+                let r = self.reference;
+                let d = (m[0] - r.chromaticity[0]).hypot(m[1] - r.chromaticity[1]);
+                let shares = r.share_distance(px());
+                if d <= 0.02 && shares <= 0.06 {
                     0
-                } else if d <= 0.05 {
+                } else if d <= 0.05 && shares <= 0.12 {
                     1
                 } else {
                     2
@@ -222,17 +289,19 @@ pub struct Calibration {
 }
 
 /// Measures the operator models: `calibration_views` renders from random free poses of `map`, each with
-/// the target (its `colour` as the robot saw it; 3 views in 5) and up to two look-alikes (three in views
-/// without the target: the target's colour within ±45 per channel, or 1 in 4 any colour; radius 0.08-0.35 m,
+/// the target (`target`: as the robot saw it, its colour and surface; 3 views in 5) and up to two
+/// look-alikes (three in views without the target: the target's colour within ±45 per channel, or 1 in 4
+/// any colour; 3 in 4 with a random patterned surface, [`camera::random_surface`]; radius 0.08-0.35 m,
 /// height 0.2-1.2 m) in the field of view, under a light jittered by ±8% per channel. Each ROI's hypothesis
 /// is the renderer's label of most of its pixels; counts get one pseudo-count per cell.
 pub fn calibrate(
     map: &OccupancyGrid,
     ctx: &OperatorContext<'_>,
     lut: &LookupTable,
-    colour: [u8; 3],
+    target: &SceneObject,
     params: &HierarchyParams,
 ) -> Result<Calibration> {
+    let colour = target.colour;
     params.check()?;
     let cam = ctx.camera;
     let free: Vec<_> = map.free_cells().collect();
@@ -274,7 +343,13 @@ pub fn calibrate(
                 if clear {
                     let class =
                         if k == 0 && with_target { t.class.clone() } else { format!("look-alike {k}") };
-                    objects.push(SceneObject { class, colour, x: ox, y: oy, radius, height });
+                    let texture = if k == 0 && with_target {
+                        target.texture.clone()
+                    } else {
+                        (rng.random::<f64>() < 0.75)
+                            .then(|| std::sync::Arc::new(camera::random_surface(colour, &mut rng)))
+                    };
+                    objects.push(SceneObject { class, colour, x: ox, y: oy, radius, height, texture });
                     break;
                 }
             }

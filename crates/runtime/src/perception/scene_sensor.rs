@@ -15,9 +15,10 @@ use hri_search::{SceneMap, SensorModel};
 use hri_sim::camera::{SceneObject, render};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use hri_bus::msg::ImageMsg;
+use hri_vision::Frame;
 
 use super::analyser::{ImageAnalyser, best_detection, seen_at};
 use crate::decision::stand_cell;
@@ -93,6 +94,10 @@ pub struct SceneSensorCalibration {
     pub captures: usize,
     /// Images rendered and analysed.
     pub images: usize,
+    /// Wall-clock seconds the measurement took, the teaching and calibration it needs included (it varies
+    /// by machine: reported, never logged in the recording).
+    #[serde(default)]
+    pub seconds: f64,
 }
 
 impl SceneSensorCalibration {
@@ -159,6 +164,7 @@ pub fn measure_scene_sensor(
     let cam = analyser.camera().clone();
     let target = analyser.target().clone();
     let colour = analyser.taught_colour();
+    let taught = analyser.target_object();
     let range = scene.sensor().range;
     let grid = scene.grid();
     // Viewpoints as the planner makes them: each scene cell's free cell of the inflated map nearest its
@@ -186,14 +192,7 @@ pub fn measure_scene_sensor(
         if rng.random::<f64>() < params.target_share {
             let t = grid.cell(view[rng.random_range(0..view.len())] as usize);
             if let Some((ox, oy)) = place_in(map, t, block, target.radius + 0.05, &taken, &mut rng) {
-                objects.push(SceneObject {
-                    class: target.class.clone(),
-                    colour,
-                    x: ox,
-                    y: oy,
-                    radius: target.radius,
-                    height: target.height,
-                });
+                objects.push(SceneObject { x: ox, y: oy, ..taught.clone() });
                 taken.push((ox, oy, target.radius));
                 truth = Some(t);
             }
@@ -207,6 +206,8 @@ pub fn measure_scene_sensor(
             let (radius, height) = (rng.random_range(0.08..0.35), rng.random_range(0.2..1.2));
             let c = grid.cell(view[rng.random_range(0..view.len())] as usize);
             if let Some((ox, oy)) = place_in(map, c, block, radius + 0.05, &taken, &mut rng) {
+                let texture = (rng.random::<f64>() < 0.75)
+                    .then(|| std::sync::Arc::new(hri_sim::camera::random_surface(colour, &mut rng)));
                 objects.push(SceneObject {
                     class: format!("other {k}"),
                     colour,
@@ -214,32 +215,27 @@ pub fn measure_scene_sensor(
                     y: oy,
                     radius,
                     height,
+                    texture,
                 });
                 taken.push((ox, oy, radius));
             }
         }
         let light = [0; 3].map(|_| rng.random_range(0.92..1.08));
+        // The capture's views render in parallel (each from its own seed); the analysis runs in order.
+        let frames: Vec<Frame> = (0..views.max(1))
+            .into_par_iter()
+            .map(|k| {
+                let offset = TAU * f64::from(k) / f64::from(views.max(1));
+                let pose = Pose2 { yaw: pose.yaw + offset, ..pose };
+                render(map, &cam, pose, &objects, light, params.seed ^ ((sample as u64) << 12) ^ u64::from(k))
+                    .0
+            })
+            .collect();
         let mut seen = Vec::new();
-        for k in 0..views.max(1) {
-            let offset = TAU * f64::from(k) / f64::from(views.max(1));
-            let (frame, _) = render(
-                map,
-                &cam,
-                Pose2 { yaw: pose.yaw + offset, ..pose },
-                &objects,
-                light,
-                params.seed ^ ((sample as u64) << 12) ^ u64::from(k),
-            );
+        for (k, frame) in frames.iter().enumerate() {
+            let offset = TAU * k as f64 / f64::from(views.max(1));
             images += 1;
-            let img = ImageMsg {
-                id: images as u64,
-                capture_id: sample as u64,
-                yaw_offset: offset,
-                width: frame.width as u32,
-                height: frame.height as u32,
-                rgb: frame.pixels.iter().flatten().copied().collect(),
-            };
-            seen.extend(analyser.analyse_image(&img)?.detection);
+            seen.extend(analyser.analyse_frame(frame, images as u64, offset)?.detection);
         }
         // As the planner reads a capture: the most probable detection, of equal ones the nearest.
         let observed = best_detection(&seen, &target.class).and_then(|d| {
@@ -275,5 +271,6 @@ pub fn measure_scene_sensor(
         false_detections,
         captures: params.samples,
         images,
+        seconds: 0.0,
     })
 }

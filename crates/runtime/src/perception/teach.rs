@@ -75,8 +75,48 @@ pub struct Taught {
     pub labels: Vec<u8>,
     /// The target's class and size.
     pub target: TargetShape,
+    /// Its surface as the robot saw it ([`unwrap_surface`]): what its calibration renders it with.
+    pub surface: Frame,
     /// How it went.
     pub report: Teaching,
+}
+
+/// The surface of an upright cylinder as one image shows it, unwrapped into a 128x64 texture (the
+/// renderer's convention: columns round the object, the top row at its top): the visible half comes from
+/// the object's `pixels` (indices into `frame`; their bounding box is the silhouette, each column at the
+/// sine of its angle round the axis), the hidden half repeats it, and texels whose pixel is not the
+/// object's take the mean colour of those that are.
+pub fn unwrap_surface(frame: &Frame, pixels: &[usize]) -> Frame {
+    let (tw, th) = (128usize, 64usize);
+    let w = frame.width.max(1);
+    let mut mine = vec![false; frame.pixels.len()];
+    let (mut x0, mut x1, mut y0, mut y1) = (usize::MAX, 0, usize::MAX, 0);
+    let mut sum = [0.0f64; 3];
+    for &i in pixels.iter().filter(|&&i| i < frame.pixels.len()) {
+        mine[i] = true;
+        let (x, y) = (i % w, i / w);
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        (0..3).for_each(|c| sum[c] += f64::from(frame.pixels[i][c]));
+    }
+    let n = pixels.len().max(1) as f64;
+    let mean = sum.map(|v| (v / n).round() as u8);
+    if x0 > x1 {
+        return Frame { width: tw, height: th, pixels: vec![mean; tw * th] };
+    }
+    let (cx, half) = ((x0 + x1 + 1) as f64 / 2.0, (x1 + 1 - x0) as f64 / 2.0);
+    let rows = (y1 + 1 - y0) as f64;
+    let mut out = Vec::with_capacity(tw * th);
+    for ty in 0..th {
+        let row = (y0 as f64 + (ty as f64 + 0.5) / th as f64 * rows) as usize;
+        for tx in 0..tw {
+            // Both halves of the turn map onto the visible one, its middle facing the camera.
+            let u = ((tx as f64 + 0.5) / tw as f64 * 2.0).fract();
+            let col = cx + (std::f64::consts::PI * (u - 0.5)).sin() * half;
+            let i = row.min(y1) * w + (col.max(0.0) as usize).clamp(x0, x1);
+            out.push(if mine[i] { frame.pixels[i] } else { mean });
+        }
+    }
+    Frame { width: tw, height: th, pixels: out }
 }
 
 /// The labels of walls, floor and ceiling that the robot predicts for a view from its map and pose (the
@@ -121,7 +161,9 @@ fn labelled_view(world: &World, camera: &Camera, object: &SceneObject, seed: u64
     let shown = SceneObject { x: p.x + p.yaw.cos(), y: p.y + p.yaw.sin(), ..object.clone() };
     let (view, labels) = render(&world.map, camera, p, std::slice::from_ref(&shown), [1.0; 3], seed ^ 0x7eac);
     let target = TargetShape { class: object.class.clone(), radius: object.radius, height: object.height };
-    let mask_pixels = labels.iter().filter(|&&l| l == OBJECT).count() as u32;
+    let mine: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == OBJECT).collect();
+    let surface = unwrap_surface(&view, &mine);
+    let mask_pixels = mine.len() as u32;
     let report = Teaching {
         method: TeachMethod::LabelledView.name().into(),
         frames: 1,
@@ -132,7 +174,7 @@ fn labelled_view(world: &World, camera: &Camera, object: &SceneObject, seed: u64
         distance_m: 1.0 - object.radius,
         turn_deg: 0.0,
     };
-    Taught { view, labels, target, report }
+    Taught { view, labels, target, surface, report }
 }
 
 fn by_motion(
@@ -186,7 +228,8 @@ fn by_motion(
         turn_deg: hri_nav::wrap_angle(shown.pass.pose.yaw - world.start.yaw).to_degrees(),
     };
     let target = TargetShape { class: object.class.clone(), radius, height };
-    Ok(Taught { view: last.clone(), labels, target, report })
+    let surface = unwrap_surface(last, &blob.pixels);
+    Ok(Taught { view: last.clone(), labels, target, surface, report })
 }
 
 #[cfg(test)]
@@ -205,6 +248,7 @@ mod tests {
                 y: 5.0,
                 radius: r,
                 height: h,
+                texture: None,
             };
             let (_, labels) = render(&map, &cam, Pose2 { x: 2.0, y: 5.0, yaw: 0.0 }, &[o], [1.0; 3], 1);
             let px: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == OBJECT).collect();
@@ -218,5 +262,55 @@ mod tests {
             assert!((height - h).abs() < 0.15 * h + 0.02, "height {height} for {h}");
         }
         assert_eq!(size_from_geometry(&cam, (10, 20), (10, 50)), None, "above the horizon");
+    }
+
+    #[test]
+    fn the_surface_unwrapped_from_a_view_is_the_side_it_showed() {
+        // The top half red, the bottom half of the facing side yellow, the far side blue.
+        let (tw, th) = (64usize, 16usize);
+        let texture = Frame {
+            width: tw,
+            height: th,
+            pixels: (0..tw * th)
+                .map(|i| {
+                    let (u, v) = (i % tw, i / tw);
+                    if (16..48).contains(&u) {
+                        [30, 30, 220]
+                    } else if v < th / 2 {
+                        [220, 30, 30]
+                    } else {
+                        [220, 210, 30]
+                    }
+                })
+                .collect(),
+        };
+        let cam = Camera::default();
+        let map = hri_nav::OccupancyGrid::free(200, 200, 0.05).unwrap();
+        let o = SceneObject {
+            class: "drum".into(),
+            colour: [0; 3],
+            x: 5.0,
+            y: 5.0,
+            radius: 0.25,
+            height: 0.6,
+            texture: Some(std::sync::Arc::new(texture)),
+        };
+        // From +x, the side facing +x (u near 0) is in view.
+        let (frame, labels) =
+            render(&map, &cam, Pose2 { x: 6.6, y: 5.0, yaw: std::f64::consts::PI }, &[o], [1.0; 3], 1);
+        let mine: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == OBJECT).collect();
+        let surface = unwrap_surface(&frame, &mine);
+        assert_eq!((surface.width, surface.height), (128, 64));
+        let reddish = |p: &[u8; 3]| p[0] > 150 && p[1] < 100 && p[2] < 100;
+        let yellowish = |p: &[u8; 3]| p[0] > 150 && p[1] > 150 && p[2] < 100;
+        let top = &surface.pixels[..128 * 28];
+        let bottom = &surface.pixels[128 * 36..];
+        assert!(top.iter().filter(|p| reddish(p)).count() > top.len() * 9 / 10);
+        assert!(bottom.iter().filter(|p| yellowish(p)).count() > bottom.len() * 9 / 10);
+        // Nothing of the hidden blue side.
+        assert!(surface.pixels.iter().all(|p| p[2] < 150));
+        // No pixels: the mean colour everywhere.
+        let empty = unwrap_surface(&frame, &[]);
+        assert!(empty.pixels.iter().all(|p| *p == empty.pixels[0]));
     }
 }
