@@ -148,6 +148,9 @@ fn node_command(
     if let Some(p) = args.world.teach.to_possible_value() {
         cmd.args(["--teach", p.get_name()]);
     }
+    if let Some(p) = args.world.operators.to_possible_value() {
+        cmd.args(["--operators", p.get_name()]);
+    }
     if let Some(p) = loss {
         cmd.args(["--loss", &p.to_string()]);
     }

@@ -90,6 +90,16 @@ impl TeachArg {
     }
 }
 
+/// Which visual operators the LL chooses from (with camera images).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OperatorsArg {
+    /// `colour`, `size` and four components of the target's object models learned at teaching
+    /// (`keypoints`, `keypoint_layout`, `colour_covariance`, `segments`).
+    All,
+    /// `colour` and `size` alone.
+    ColourSize,
+}
+
 /// Where the nodes' messages go.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum BusKind {
@@ -145,6 +155,9 @@ pub struct WorldArgs {
     /// With camera images, how the person shows the robot the target.
     #[arg(long, value_enum, default_value_t = TeachArg::Motion)]
     pub teach: TeachArg,
+    /// With camera images, the LL's visual operators.
+    #[arg(long, value_enum, default_value_t = OperatorsArg::All)]
+    pub operators: OperatorsArg,
 }
 
 /// Arguments of `hri run`.
@@ -284,6 +297,7 @@ pub(crate) fn params_for(
     p.planner.target_moves_per_hour = args.target_moves_per_hour;
     p.planner.hl_policy = args.hl_policy.policy();
     p.teach.method = args.teach.method();
+    p.object_models = args.operators == OperatorsArg::All;
     p.robots = args.robots;
     p.executor = ExecutorParams { realtime, ..ExecutorParams::default() };
     p
@@ -582,6 +596,10 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         Some(v) if args.world.analysis != Analysis::HlModel => v.get_name().to_string(),
         _ => "-".to_string(),
     };
+    let operators = match args.world.operators.to_possible_value() {
+        Some(v) if args.world.analysis == Analysis::Vision => v.get_name().to_string(),
+        _ => "-".to_string(),
+    };
     let ious: Vec<f64> = rows.iter().filter_map(|r| r["teaching"]["mask_iou"].as_f64()).collect();
     let iou = if ious.is_empty() {
         "-".to_string()
@@ -589,18 +607,18 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         format!("{:.2}", ious.iter().sum::<f64>() / ious.len() as f64)
     };
     say(format_args!(
-        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
+        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | `--operators` | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
     ));
-    say(format_args!("|---|---|---|---|---|---|---|---|---|---|---|"));
+    say(format_args!("|---|---|---|---|---|---|---|---|---|---|---|---|"));
     say(format_args!(
-        "| `{analysis}` | {hl} | `{policy}` | `{teach}` | {iou} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
+        "| `{analysis}` | {hl} | `{policy}` | `{teach}` | `{operators}` | {iou} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
         args.world.robots,
         range.map_or("-".to_string(), |(lo, hi)| format!("{lo:.0}–{hi:.0}"))
     ));
     print_json(
         args,
         &serde_json::json!({
-            "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "hl_policy": policy, "teach": teach,
+            "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "hl_policy": policy, "teach": teach, "operators": operators,
             "mean_mask_iou": ious.iter().sum::<f64>() / ious.len().max(1) as f64,
             "robots": args.world.robots, "runs": n,
             "found": found, "correct_cell": cell, "median_s": median, "mean_s": mean,

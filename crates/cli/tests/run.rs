@@ -94,7 +94,7 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     assert_eq!((v["runs"].as_u64(), v["seeds"][1].as_u64()), (Some(2), Some(2)), "{v}");
     let table = String::from_utf8_lossy(&out.stderr);
     assert!(
-        table.contains("| `hl-model` | (its own) | `greedy-info-gain` | `-` | - | 1 |")
+        table.contains("| `hl-model` | (its own) | `greedy-info-gain` | `-` | `-` | - | 1 |")
             && table.contains("seed   2:"),
         "{table}"
     );

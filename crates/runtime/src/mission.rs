@@ -5,7 +5,7 @@
 
 use hri_nav::{AmclParams, Cell, MoveBaseParams, MoveResult, Pose2, PoseEstimate};
 use hri_search::SceneMap;
-use hri_sim::camera::{CEILING, FLOOR, OBJECT, WALL};
+
 use hri_sim::{BodyParams, World};
 use serde::{Deserialize, Serialize};
 
@@ -17,7 +17,7 @@ use crate::nodes::{
 };
 use crate::perception::{
     ImageAnalyser, SceneSensorCalibration, SceneSensorParams, TeachParams, VisionParams,
-    measure_scene_sensor, teach,
+    appearance::AppearanceParams, measure_scene_sensor, teach,
 };
 use hri_bus::graph::Graph;
 use hri_bus::msg::{Message, OperatorStatus, PersonReliability, Teaching, Time};
@@ -52,6 +52,17 @@ pub struct MissionParams {
     /// With `vision`, how the person shows the robot the target.
     #[serde(default)]
     pub teach: TeachParams,
+    /// With `vision`, learn the target's layered object models from the teaching and run four of their
+    /// components as LL operators beside `colour` and `size` (`false`: those two alone).
+    #[serde(default = "yes")]
+    pub object_models: bool,
+    /// How the object models are learned and read.
+    #[serde(default)]
+    pub appearance: AppearanceParams,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Where the planner's HL sensor rates come from when scenes are analysed from camera images.
@@ -87,6 +98,8 @@ impl Default for MissionParams {
             robots: 1,
             hl_sensor: HlSensorSource::default(),
             teach: TeachParams::default(),
+            object_models: true,
+            appearance: AppearanceParams::default(),
         }
     }
 }
@@ -103,6 +116,7 @@ impl MissionParams {
             s.check()?;
         }
         self.teach.check()?;
+        self.appearance.check()?;
         if !(1..=8).contains(&self.robots) {
             return Err(crate::param("robots", format!("{}: use 1 to 8 robots", self.robots)));
         }
@@ -201,26 +215,56 @@ fn taught_vision(world: &World, params: &MissionParams, seed: u64) -> Result<Opt
     if !params.vision {
         return Ok(None);
     }
+    // `hri run` measures the HL sensor through the taught analyser before it builds the nodes, which need
+    // the same analyser: the last one taught is kept, keyed by everything the teaching reads (it is
+    // deterministic, so the copy is what teaching again would give), with the seconds it took.
+    let key = {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        seed.hash(&mut h);
+        serde_json::to_string(&(
+            &params.vision_params,
+            &params.teach,
+            &params.appearance,
+            params.object_models,
+            params.analysis_seconds,
+            views(params),
+        ))
+        .unwrap_or_default()
+        .hash(&mut h);
+        format!("{:?}", (&world.map, &world.start, &world.objects, &world.lights)).hash(&mut h);
+        h.finish()
+    };
+    static TAUGHT: std::sync::Mutex<Option<(u64, TaughtVision)>> = std::sync::Mutex::new(None);
+    if let Some((k, t)) = TAUGHT.lock().ok().as_deref().and_then(Option::as_ref)
+        && *k == key
+    {
+        return Ok(Some(t.clone()));
+    }
+    let taught = teach_vision(world, params, seed)?;
+    if let Ok(mut slot) = TAUGHT.lock() {
+        *slot = Some((key, taught.clone()));
+    }
+    Ok(Some(taught))
+}
+
+/// [`taught_vision`] without the copy kept.
+fn teach_vision(world: &World, params: &MissionParams, seed: u64) -> Result<TaughtVision> {
     let cam = &params.vision_params.camera;
     let t0 = std::time::Instant::now();
     let taught = teach(world, cam, &params.teach, seed)?;
     let teaching_s = t0.elapsed().as_secs_f64();
-    let labels: Vec<u8> = taught
-        .labels
-        .into_iter()
-        .map(|l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 })
-        .collect();
     let mut vp = params.vision_params.clone();
     vp.seconds_per_image = params.analysis_seconds / f64::from(views(params));
     let t1 = std::time::Instant::now();
-    let analyser = ImageAnalyser::learn(&taught.view, &labels, taught.target, vp)?
-        .with_surface(taught.surface)
-        .calibrate(&world.map)?;
+    let appearance = params.object_models.then_some(&params.appearance);
+    let analyser = ImageAnalyser::from_teaching(&taught, vp, appearance)?.calibrate(&world.map)?;
     let calibration_s = t1.elapsed().as_secs_f64();
-    Ok(Some(TaughtVision { analyser, teaching: taught.report, teaching_s, calibration_s }))
+    Ok(TaughtVision { analyser, teaching: taught.report, teaching_s, calibration_s })
 }
 
 /// The vision node's analyser as the person taught it, and the seconds teaching and calibrating took.
+#[derive(Clone)]
 struct TaughtVision {
     analyser: ImageAnalyser,
     teaching: Teaching,
@@ -236,8 +280,8 @@ pub struct Computing {
     pub teaching_s: f64,
     /// Learning the colour models, measuring the operators on rendered views and solving the LL policy.
     pub calibration_s: f64,
-    /// Measuring the HL sensor through the vision node (with the teaching and calibration it does for
-    /// itself when [`measure_hl_sensor`] measured it before the nodes were built: its `seconds`).
+    /// Measuring the HL sensor through the vision node (when [`measure_hl_sensor`] measured it before the
+    /// nodes were built: its `seconds`; the teaching it needs is the one the nodes get).
     pub hl_sensor_s: f64,
     /// Each node's handlers, by node name (a team's robots summed).
     pub nodes: Vec<(String, f64)>,
@@ -327,11 +371,9 @@ pub fn measure_hl_sensor(
     seed: u64,
 ) -> Result<Option<SceneSensorCalibration>> {
     params.check()?;
+    let Some(t) = taught_vision(world, params, seed)? else { return Ok(None) };
     let start = std::time::Instant::now();
-    let cal = match taught_vision(world, params, seed)? {
-        Some(t) => hl_sensor_of(&t.analyser, world, params)?,
-        None => None,
-    };
+    let cal = hl_sensor_of(&t.analyser, world, params)?;
     Ok(cal.map(|c| SceneSensorCalibration { seconds: start.elapsed().as_secs_f64(), ..c }))
 }
 

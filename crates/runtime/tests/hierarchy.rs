@@ -6,25 +6,21 @@ use std::path::Path;
 
 use hri_bus::msg::ImageMsg;
 use hri_nav::Pose2;
+use hri_runtime::perception::appearance::AppearanceParams;
 use hri_runtime::perception::roi_analysis::{HierarchyParams, blobs};
-use hri_runtime::perception::{ImageAnalyser, TargetShape, VisionParams};
+use hri_runtime::perception::{ImageAnalyser, TeachParams, VisionParams, teach};
 use hri_sim::World;
-use hri_sim::camera::{CEILING, FLOOR, OBJECT, SceneObject, WALL, render};
+use hri_sim::camera::{SceneObject, render};
 
 fn office() -> World {
     World::read(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../worlds/office.yaml")), 2).unwrap()
 }
 
-/// The analyser taught as `hri run` teaches it: a view of the target 1 m ahead of the start.
+/// The analyser taught as `hri run` teaches it: the person moves the target through the view, and the
+/// robot learns its colours, surface and object models from the frames.
 fn taught(world: &World, params: VisionParams) -> ImageAnalyser {
-    let p = world.start;
-    let mut shown = world.target_object().clone();
-    (shown.x, shown.y) = (p.x + p.yaw.cos(), p.y + p.yaw.sin());
-    let (frame, labels) = render(&world.map, &params.camera, p, std::slice::from_ref(&shown), [1.0; 3], 5);
-    let labels: Vec<u8> =
-        labels.into_iter().map(|l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 }).collect();
-    let target = TargetShape { class: shown.class.clone(), radius: shown.radius, height: shown.height };
-    ImageAnalyser::learn(&frame, &labels, target, params).unwrap()
+    let shown = teach(world, &params.camera, &TeachParams::default(), 5).unwrap();
+    ImageAnalyser::from_teaching(&shown, params, Some(&AppearanceParams::default())).unwrap()
 }
 
 fn image(world: &World, pose: Pose2, objects: &[SceneObject], cam: &hri_sim::camera::Camera) -> ImageMsg {
@@ -66,9 +62,10 @@ fn the_ll_tells_the_target_from_a_look_alike_of_its_colour_and_the_il_picks_the_
     let world = office();
     let node = taught(&world, VisionParams::default()).calibrate(&world.map).unwrap();
     let c = node.calibration().unwrap();
-    // Look-alikes share the target's colour family: the colour operator alone does not settle it, and each
-    // hypothesis seen in the calibration views has its own row.
+    // Look-alikes share the target's colour family, and each hypothesis seen in the calibration views has
+    // its own row; the LL has the six operators, four of them the object models'.
     assert!(c.rois[0] > 50 && c.rois[1] > 50, "{:?}", c.rois);
+    assert_eq!(c.models.operators.len(), 6);
     let (tp, fp) = node.rates().unwrap();
     assert!(tp > 0.85 && fp < 0.1, "LL rates {tp} {fp}");
     // A pose in the corridor looking along it.
@@ -91,7 +88,6 @@ fn the_ll_tells_the_target_from_a_look_alike_of_its_colour_and_the_il_picks_the_
     let a = node.analyse_image(&image(&world, pose, &[ahead(&bin, pose, 2.5, 0.0)], &cam)).unwrap();
     let report = a.report.unwrap();
     assert_eq!(report.analysed[0].declared, "other", "{report:?}");
-    assert!(report.analysed[0].ran.iter().any(|(op, _)| *op == "size"), "{report:?}");
     assert!(a.detection.is_none());
     // Both in view: two ROIs; the IL declares the target's (on the left: positive bearing).
     let both = [ahead(&target, pose, 3.0, 0.6), ahead(&bin, pose, 3.0, -0.6)];

@@ -69,5 +69,14 @@ fn taught_by_motion_at_the_table_the_robot_finds_the_target_in_the_small_house()
             .iter()
             .any(|e| e.node == "vs_vision" && e.what.starts_with("learned the blue box from 10 frames"))
     );
-    assert_eq!(r.operators.iter().map(|o| o.name.as_str()).collect::<Vec<_>>(), ["colour", "size"]);
+    // Four of the LL's six operators are components of the object models learned from the teaching
+    // frames; measured on rendered views, each says `like` for most views of the target, and the keypoint
+    // layout says `unlike` for most look-alikes (the target's colour, another texture).
+    let names: Vec<&str> = r.operators.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["colour", "size", "keypoints", "keypoint_layout", "colour_covariance", "segments"]);
+    for o in &r.operators[2..] {
+        assert_eq!(o.outcomes, ["like", "unsure", "unlike"]);
+        assert!(o.confusion[0][0] > 0.8, "{}: {:?}", o.name, o.confusion);
+    }
+    assert!(r.operators[3].confusion[1][2] > 0.5, "{:?}", r.operators[3].confusion);
 }

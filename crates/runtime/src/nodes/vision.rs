@@ -94,23 +94,19 @@ impl VisionNode {
     fn watch_light(&mut self, frame: &Frame) -> Result<Option<String>> {
         // The light is judged on the walls and ceiling the current models recognise in the top quarter (the
         // known surfaces; objects in view would change the colours seen without any change of light); when
-        // they recognise too few (a strong change), on the whole top quarter, unless most of it looks like
-        // the target. (The top quarter: the objects stand on the floor and reach it only from close by; a
-        // strong light can make walls look like one of a textured target's colours, the orange light of
-        // the tests like the box's yellow tape.)
+        // they recognise too few (a strong change), on the whole top quarter, even where it looks like the
+        // target: the objects stand on the floor and reach the top quarter only from close by, while a
+        // strong light can make every wall look like one of a textured target's colours (the tests' orange
+        // light, like the box's yellow tape).
         let half = top_quarter(frame);
         let a = &self.analyser;
         let lut = a.lut();
         let surfaces: Vec<[u8; 3]> =
             half.pixels.iter().filter(|p| matches!(lut.label(**p), WALL | CEILING)).copied().collect();
-        let objects = half.pixels.iter().filter(|p| lut.label(**p) == OBJECT).count();
         let up = if surfaces.len() * 4 >= half.pixels.len() {
             Frame { width: surfaces.len(), height: 1, pixels: surfaces }
-        } else if objects * 2 < half.pixels.len() {
-            half
         } else {
-            // Mostly the target in view: no judgement of the light from this image.
-            return Ok(None);
+            half
         };
         // The light in use stays while it explains the image (no flipping between lights that both do).
         let (lights, current) = (a.lights(), a.current_light());
@@ -215,15 +211,15 @@ impl Node for VisionNode {
                 rows[1]
             )
         };
+        let ops: Vec<String> = (0..c.models.operators.len()).map(op).collect();
         ctx.log(format!(
-            "operator models measured on {} rendered views ({} target, {} look-alike, {} background ROIs): {}; {}; \
+            "operator models measured on {} rendered views ({} target, {} look-alike, {} background ROIs): {}; \
              the LL policy says target for {:.0}% of targets and {:.0}% of the rest",
             self.analyser.params().hierarchy.calibration_views,
             c.rois[0],
             c.rois[1],
             c.rois[2],
-            op(0),
-            op(1),
+            ops.join("; "),
             100.0 * tp,
             100.0 * fp
         ));

@@ -12,10 +12,12 @@ use hri_vision::{
 };
 use serde::{Deserialize, Serialize};
 
+use super::appearance::{AppearanceParams, TargetAppearance};
 use super::roi_analysis::{
     self, Blob, Calibration, ColourReference, Hierarchy, HierarchyParams, ImageReport, OperatorContext,
     TargetShape,
 };
+use super::teach::Taught;
 use crate::{Result, param};
 
 /// Parameters of the vision node.
@@ -90,6 +92,8 @@ pub struct ImageAnalyser {
     taught_colour: [u8; 3],
     /// The target's surface as the robot saw it (what calibration renders it with).
     surface: Option<Arc<Frame>>,
+    /// The target's object models (their components are LL operators).
+    appearance: Option<Arc<TargetAppearance>>,
     hierarchy: Option<Hierarchy>,
 }
 
@@ -177,8 +181,31 @@ impl ImageAnalyser {
             current: 0,
             taught_colour,
             surface: None,
+            appearance: None,
             hierarchy: None,
         })
+    }
+
+    /// The analyser the person's teaching gives ([`teach`](mod@crate::perception::teach)): colour models from the
+    /// taught view's labels (target, walls, floor, ceiling), the target's surface as the robot saw it and,
+    /// with `appearance`, its object models learned from the teaching frames. Not calibrated yet.
+    pub fn from_teaching(
+        taught: &Taught,
+        params: VisionParams,
+        appearance: Option<&AppearanceParams>,
+    ) -> Result<ImageAnalyser> {
+        let labels: Vec<u8> = taught
+            .labels
+            .iter()
+            .map(|&l| if [OBJECT, WALL, FLOOR, CEILING].contains(&l) { l } else { 0 })
+            .collect();
+        let mut analyser = ImageAnalyser::learn(&taught.view, &labels, taught.target.clone(), params)?
+            .with_surface(taught.surface.clone());
+        if let Some(p) = appearance {
+            let (frames, boxes) = &taught.examples;
+            analyser = analyser.with_appearance(TargetAppearance::learn(frames, boxes, p)?);
+        }
+        Ok(analyser)
     }
 
     /// Knows the target's surface as it saw it ([`crate::perception::teach::unwrap_surface`]): calibration
@@ -186,6 +213,18 @@ impl ImageAnalyser {
     pub fn with_surface(mut self, surface: Frame) -> Self {
         self.surface = Some(Arc::new(surface));
         self
+    }
+
+    /// Knows the target's object models: their operators join `colour` and `size` in the LL (at the next
+    /// [`ImageAnalyser::calibrate`]).
+    pub fn with_appearance(mut self, appearance: TargetAppearance) -> Self {
+        self.appearance = Some(Arc::new(appearance));
+        self
+    }
+
+    /// The target's object models, when it has them.
+    pub fn appearance(&self) -> Option<&TargetAppearance> {
+        self.appearance.as_deref()
     }
 
     /// The target as calibration renders it: its class, size, taught colour and surface, at the origin.
@@ -212,6 +251,7 @@ impl ImageAnalyser {
             camera: &self.params.camera,
             target: &self.target,
             reference: &self.references[0],
+            appearance: self.appearance.as_deref(),
         };
         let calibration = roi_analysis::calibrate(map, &ctx, &self.luts[0], &self.target_object(), h)?;
         self.hierarchy = Some(Hierarchy::new(calibration, h.clone())?);
@@ -387,7 +427,13 @@ impl ImageAnalyser {
         }
         let (camera, target) = (cam.clone(), self.target.clone());
         let reference = self.references[self.current].clone();
-        let ctx = OperatorContext { camera: &camera, target: &target, reference: &reference };
+        let appearance = self.appearance.clone();
+        let ctx = OperatorContext {
+            camera: &camera,
+            target: &target,
+            reference: &reference,
+            appearance: appearance.as_deref(),
+        };
         let Some(hierarchy) = self.hierarchy.as_mut() else { return Ok(none) };
         let report = hierarchy.analyse(&ctx, frame, &areas)?;
         let rois: Vec<Roi> = report.analysed.iter().map(|r| roi_of(&areas[r.roi])).collect();

@@ -7,6 +7,8 @@
 //!   The vision node wraps it with the light watch; the HL sensor measurement runs it on rendered captures.
 //! - [`teach`](mod@teach) is how the person shows the robot the target: by moving it through the view (the robot
 //!   learns it from the motion) or, for comparison, with a labelled view.
+//! - [`appearance`] learns the target's layered object models from the teaching frames; four of their
+//!   components are LL operators.
 //! - [`scene_sensor`] measures the HL sensor model through the analyser.
 //! - [`best_detection`] and [`seen_at`] read a capture's detections as the planner does.
 //!
@@ -15,6 +17,7 @@
 //! a `v_pack` detection → the planner's scene observation.
 
 mod analyser;
+pub mod appearance;
 pub mod roi_analysis;
 pub mod scene_sensor;
 pub mod teach;

@@ -1,19 +1,26 @@
 //! The intermediate and low levels of the hierarchy (IL and LL), run inside `vs_vision` where the pixels are.
 //!
 //! An image's regions of interest are the connected blobs of pixels the colour look-up table labels as the
-//! target ([`blobs`]). Two visual operators examine one ROI:
+//! target ([`blobs`]). Up to six visual operators examine one ROI:
 //!
 //! - `colour`: how the blob's colours differ from the target's under the light in use (from the pixels it was
 //!   taught from, carried to the light): the distance of its mean `(r, g)` chromaticity and how differently
 //!   its pixels share out among the parts of the target's colour mixture (a textured target has several
-//!   colours: the blue box's blue, yellow tape and navy print), both within bounds: `close` (0.02 and 0.10),
-//!   `near` (0.05 and 0.20), `far`;
+//!   colours: the blue box's blue, yellow tape and navy print), both within bounds: `close` (0.02 and 0.06),
+//!   `near` (0.05 and 0.12), `far`;
 //! - `size`: the blob's width and height in metres (its distance from where its bottom meets the floor) against
-//!   the target's known size: `match`, `near`, `off`, or `cut` when the image's edge cuts the blob.
+//!   the target's known size: `match`, `near`, `off`, or `cut` when the image's edge cuts the blob;
+//! - with the target's object models ([`super::appearance`], learned from the teaching frames):
+//!   `keypoints`, `keypoint_layout`, `colour_covariance` and `segments`, each a component's classifier on the
+//!   ROI's box: `like`, `unsure`, `unlike` (the first of them on a ROI computes the features of all four).
 //!
 //! Their confusion matrices over the ROI hypotheses (`target`, `other` object, `nothing`: a blob on a wall or
-//! floor) are measured by [`calibrate`] on rendered views of the target and of look-alike objects (similar
-//! colour, other sizes) in the world's map, ground truth from the renderer's label image. The LL policy
+//! floor) are measured by [`calibrate`] on rendered views of the target (with its surface as the robot saw
+//! it) and of look-alike objects (similar colour, other sizes, random patterned surfaces) in the world's
+//! map, ground truth from the renderer's label image. Their costs are fixed seconds
+//! ([`HierarchyParams::operator_costs_s`], [`HierarchyParams::model_operator_costs_s`]: about what each
+//! takes here) so that the policies, and so the runs, do not depend on the machine's load;
+//! [`Calibration::measured_s`] reports what they took. The LL policy
 //! (`hri-search`'s [`RoiPolicy`], SARSOP on the measured models) chooses which operator to run on a ROI and
 //! when to declare what it holds; the IL policy ([`ImagePolicy`], generated at run time for the image's ROI
 //! count from what the LL policy achieves) chooses which ROI to analyse and when to declare where the target
@@ -35,7 +42,12 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
+use super::appearance::{MODEL_OPERATORS, MODEL_OUTCOMES, PixelBox, TargetAppearance};
 use crate::{Result, param};
+
+fn default_model_costs() -> [f64; 4] {
+    MODEL_OPERATOR_COSTS_S
+}
 
 /// What the node knows of the target: its class and size (from the view it was shown).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -56,6 +68,11 @@ pub const COLOUR_OUTCOMES: [&str; 3] = ["close", "near", "far"];
 pub const SIZE_OUTCOMES: [&str; 4] = ["match", "near", "off", "cut"];
 /// Each operator's outcomes, in [`OPERATORS`] order.
 const OUTCOMES: [&[&str]; 2] = [&COLOUR_OUTCOMES, &SIZE_OUTCOMES];
+/// The default costs of the model operators ([`MODEL_OPERATORS`]), seconds: about what each takes on a
+/// ROI on this project's 2-core machine (the first one to run on a ROI computes the features of all of them).
+const MODEL_OPERATOR_COSTS_S: [f64; 4] = [0.003, 0.003, 0.002, 0.003];
+/// ROIs of each hypothesis the model operators are measured on at most.
+const MODEL_CALIBRATION_ROIS: usize = 150;
 /// The ROI hypotheses.
 pub const HYPOTHESES: [&str; 3] = ["target", "other", "nothing"];
 
@@ -68,6 +85,9 @@ pub struct HierarchyParams {
     /// Run time charged for the `colour` and the `size` operator, seconds (the POMDPs' costs; fixed so that
     /// the policies do not depend on the machine: [`Calibration::measured_s`] reports what they took).
     pub operator_costs_s: [f64; 2],
+    /// The same for the object models' operators ([`MODEL_OPERATORS`]), when the target has them.
+    #[serde(default = "default_model_costs")]
+    pub model_operator_costs_s: [f64; 4],
     /// Prior over a ROI's content (`target`, `other`, `nothing`); `None`: how often each was seen in the
     /// calibration views (one pseudo-count each).
     pub prior: Option<[f64; 3]>,
@@ -94,6 +114,7 @@ impl Default for HierarchyParams {
         HierarchyParams {
             enabled: true,
             operator_costs_s: [0.002, 0.001],
+            model_operator_costs_s: MODEL_OPERATOR_COSTS_S,
             prior: None,
             p_present: 0.5,
             rewards: DecisionRewards::default(),
@@ -111,6 +132,9 @@ impl HierarchyParams {
     pub fn check(&self) -> Result<()> {
         if self.operator_costs_s.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
             return Err(param("hierarchy.operator_costs_s", "costs must be non-negative seconds"));
+        }
+        if self.model_operator_costs_s.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
+            return Err(param("hierarchy.model_operator_costs_s", "costs must be non-negative seconds"));
         }
         if let Some(prior) = self.prior {
             let sum: f64 = prior.iter().sum();
@@ -222,6 +246,15 @@ pub struct OperatorContext<'a> {
     pub target: &'a TargetShape,
     /// The target's colours under the light in use (the `colour` operator's reference).
     pub reference: &'a ColourReference,
+    /// The target's object models, when it has them: their operators follow `colour` and `size`.
+    pub appearance: Option<&'a TargetAppearance>,
+}
+
+/// What the operators have computed on one ROI (the object models' probabilities, computed once for all
+/// of their operators).
+#[derive(Clone, Debug, Default)]
+pub struct RoiCache {
+    models: Option<Vec<f64>>,
 }
 
 /// The mean `(r, g)` chromaticity (`R/(R+G+B)`, `G/(R+G+B)`, `hri-vision`'s [`ColourSpace::Chromaticity`]
@@ -238,8 +271,33 @@ pub fn mean_chromaticity(pixels: impl Iterator<Item = [u8; 3]>) -> [f64; 2] {
 }
 
 impl OperatorContext<'_> {
-    /// Runs operator `k` (0: `colour`, 1: `size`) on a blob of `frame`; the outcome index.
-    pub fn run(&self, k: usize, frame: &Frame, blob: &Blob) -> usize {
+    /// How many operators there are: `colour`, `size` and, with object models, [`MODEL_OPERATORS`].
+    pub fn operators(&self) -> usize {
+        OPERATORS.len() + if self.appearance.is_some() { MODEL_OPERATORS.len() } else { 0 }
+    }
+
+    /// Operator `k`'s name.
+    pub fn name(&self, k: usize) -> &'static str {
+        OPERATORS.get(k).or_else(|| MODEL_OPERATORS.get(k - OPERATORS.len())).copied().unwrap_or("?")
+    }
+
+    /// Operator `k`'s outcomes.
+    pub fn outcomes(&self, k: usize) -> &'static [&'static str] {
+        OUTCOMES.get(k).copied().unwrap_or(&MODEL_OUTCOMES)
+    }
+
+    /// Runs operator `k` (0: `colour`, 1: `size`, then the model operators) on a blob of `frame`; the
+    /// outcome index. `cache` holds what earlier operators computed on the same blob.
+    pub fn run(&self, k: usize, frame: &Frame, blob: &Blob, cache: &mut RoiCache) -> usize {
+        if k >= OPERATORS.len() {
+            let Some(appearance) = self.appearance else { return 1 };
+            let probabilities = cache.models.get_or_insert_with(|| {
+                let b = PixelBox { x0: blob.x0, y0: blob.y0, x1: blob.x1, y1: blob.y1 };
+                // A ROI too small to describe: no evidence either way.
+                appearance.probabilities(&b.cut(frame)).unwrap_or_else(|_| vec![0.5; MODEL_OPERATORS.len()])
+            });
+            return appearance.outcome(probabilities.get(k - OPERATORS.len()).copied().unwrap_or(0.5));
+        }
         match k {
             0 => {
                 let px = || blob.pixels.iter().map(|&i| frame.pixels[i]);
@@ -279,13 +337,14 @@ impl OperatorContext<'_> {
 /// Operator models measured on rendered views, with what the measurement saw.
 #[derive(Clone, Debug)]
 pub struct Calibration {
-    /// The models (confusions measured, costs from [`HierarchyParams::operator_costs_s`]).
+    /// The models (confusions measured, costs from [`HierarchyParams::operator_costs_s`] and
+    /// [`HierarchyParams::model_operator_costs_s`]).
     pub models: OperatorModels,
     /// ROIs seen per hypothesis (`target`, `other`, `nothing`).
     pub rois: [usize; 3],
     /// Mean wall-clock time each operator took on one ROI, seconds (a diagnostic for the caller: it varies by
     /// machine, so it is not logged, because a recording must replay exactly).
-    pub measured_s: [f64; 2],
+    pub measured_s: Vec<f64>,
 }
 
 /// Measures the operator models: `calibration_views` renders from random free poses of `map`, each with
@@ -309,9 +368,12 @@ pub fn calibrate(
         return Err(param("map", "no free cell to calibrate the operators from"));
     }
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(params.seed);
-    let mut counts = [vec![vec![1.0; COLOUR_OUTCOMES.len()]; 3], vec![vec![1.0; SIZE_OUTCOMES.len()]; 3]];
+    let ops = ctx.operators();
+    let mut counts: Vec<Vec<Vec<f64>>> =
+        (0..ops).map(|k| vec![vec![1.0; ctx.outcomes(k).len()]; 3]).collect();
     let mut rois = [0usize; 3];
-    let (mut spent, mut runs) = ([0.0f64; 2], 0usize);
+    let (mut spent, mut runs) = (vec![0.0f64; ops], 0usize);
+    let mut model_runs = [0usize; 3];
     let t = ctx.target;
     for view in 0..params.calibration_views {
         let (x, y) = map.cell_center(free[rng.random_range(0..free.len())]);
@@ -359,7 +421,8 @@ pub fn calibrate(
         let mask: Vec<bool> = frame.pixels.iter().map(|p| lut.label(*p) == OBJECT).collect();
         // The target's label, when it found a place in view.
         let target_label = objects.iter().position(|o| o.class == t.class).map(|k| OBJECT + k as u8);
-        for blob in blobs(&mask, cam.width, cam.height, params.min_pixels) {
+        // The largest `max_rois` blobs, as an image's analysis takes them.
+        for blob in blobs(&mask, cam.width, cam.height, params.min_pixels).into_iter().take(params.max_rois) {
             let mut votes = [0usize; 3];
             for &i in &blob.pixels {
                 let l = truth[i];
@@ -373,30 +436,51 @@ pub fn calibrate(
             }
             let h = (0..3).max_by_key(|&h| (votes[h], 3 - h)).unwrap_or(2);
             rois[h] += 1;
+            let mut cache = RoiCache::default();
             for (k, table) in counts.iter_mut().enumerate() {
+                // The model operators are slower: enough ROIs of each hypothesis measure them.
+                if k >= OPERATORS.len() && model_runs[h] >= MODEL_CALIBRATION_ROIS {
+                    continue;
+                }
                 let start = Instant::now();
-                let o = ctx.run(k, &frame, &blob);
+                let o = ctx.run(k, &frame, &blob, &mut cache);
                 spent[k] += start.elapsed().as_secs_f64();
                 table[h][o] += 1.0;
             }
             runs += 1;
+            if ops > OPERATORS.len() && model_runs[h] < MODEL_CALIBRATION_ROIS {
+                model_runs[h] += 1;
+            }
         }
     }
-    let outcomes = OUTCOMES;
     let models = OperatorModels {
         hypotheses: HYPOTHESES.map(String::from).to_vec(),
         target: 0,
         // The counts already hold one pseudo-count per cell.
-        operators: (0..2)
+        operators: (0..ops)
             .map(|k| {
-                let names = outcomes[k].iter().map(|s| s.to_string()).collect();
-                Operator::from_counts(OPERATORS[k], params.operator_costs_s[k], names, &counts[k], 0.0)
+                let names = ctx.outcomes(k).iter().map(|s| s.to_string()).collect();
+                let cost = params
+                    .operator_costs_s
+                    .get(k)
+                    .or_else(|| params.model_operator_costs_s.get(k - OPERATORS.len()))
+                    .copied()
+                    .unwrap_or(0.0);
+                Operator::from_counts(ctx.name(k), cost, names, &counts[k], 0.0)
             })
             .collect::<Result<_, _>>()?,
         once_per_roi: true,
     };
     models.check()?;
-    Ok(Calibration { models, rois, measured_s: spent.map(|s| s / runs.max(1) as f64) })
+    let measured_s = spent
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let n = if k < OPERATORS.len() { runs } else { model_runs.iter().sum() };
+            s / n.max(1) as f64
+        })
+        .collect();
+    Ok(Calibration { models, rois, measured_s })
 }
 
 /// The LL policy and the IL policies by ROI count.
@@ -515,13 +599,14 @@ fn run_ll(
     let mut belief = ll.prior().to_vec();
     let mut ran: Vec<(&'static str, &'static str)> = Vec::new();
     let mut used = 0u32;
+    let mut cache = RoiCache::default();
     let declared = loop {
         match ll.decide_after(&belief, used)? {
-            Err(k) if k < 2 && used & (1 << k) == 0 => {
+            Err(k) if k < ctx.operators() && used & (1 << k) == 0 => {
                 used |= 1 << k;
-                let o = ctx.run(k, frame, blob);
+                let o = ctx.run(k, frame, blob, &mut cache);
                 ll.update(&mut belief, k, o)?;
-                ran.push((OPERATORS[k], OUTCOMES[k][o]));
+                ran.push((ctx.name(k), ctx.outcomes(k).get(o).copied().unwrap_or("?")));
             }
             Err(_) => break (0..belief.len()).max_by(|&i, &j| belief[i].total_cmp(&belief[j])).unwrap_or(2),
             Ok(d) => break d,

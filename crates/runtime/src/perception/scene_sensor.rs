@@ -94,8 +94,8 @@ pub struct SceneSensorCalibration {
     pub captures: usize,
     /// Images rendered and analysed.
     pub images: usize,
-    /// Wall-clock seconds the measurement took, the teaching and calibration it needs included (it varies
-    /// by machine: reported, never logged in the recording).
+    /// Wall-clock seconds the measurement took (it varies by machine: reported, never logged in the
+    /// recording).
     #[serde(default)]
     pub seconds: f64,
 }

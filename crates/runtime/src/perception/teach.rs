@@ -22,6 +22,7 @@ use hri_vision::bootstrap::{BootstrapParams, learn_from_motion};
 use serde::{Deserialize, Serialize};
 
 use super::TargetShape;
+use super::appearance::PixelBox;
 use crate::{Result, param};
 
 /// How the person shows the robot the target.
@@ -77,6 +78,9 @@ pub struct Taught {
     pub target: TargetShape,
     /// Its surface as the robot saw it ([`unwrap_surface`]): what its calibration renders it with.
     pub surface: Frame,
+    /// The frames it was shown in, and its box in each (what its object models learn from:
+    /// [`crate::perception::appearance::TargetAppearance::learn`]).
+    pub examples: (Vec<Frame>, Vec<Option<PixelBox>>),
     /// How it went.
     pub report: Teaching,
 }
@@ -174,7 +178,16 @@ fn labelled_view(world: &World, camera: &Camera, object: &SceneObject, seed: u64
         distance_m: 1.0 - object.radius,
         turn_deg: 0.0,
     };
-    Taught { view, labels, target, surface, report }
+    let examples = (vec![view.clone()], vec![box_of(&mine, view.width)]);
+    Taught { view, labels, target, surface, examples, report }
+}
+
+/// The bounding box of some pixel indices in an image `width` wide.
+fn box_of(pixels: &[usize], width: usize) -> Option<PixelBox> {
+    let w = width.max(1);
+    let xs = pixels.iter().map(|i| i % w);
+    let ys = pixels.iter().map(|i| i / w);
+    Some(PixelBox { x0: xs.clone().min()?, y0: ys.clone().min()?, x1: xs.max()?, y1: ys.max()? })
 }
 
 fn by_motion(
@@ -229,7 +242,26 @@ fn by_motion(
     };
     let target = TargetShape { class: object.class.clone(), radius, height };
     let surface = unwrap_surface(last, &blob.pixels);
-    Ok(Taught { view: last.clone(), labels, target, surface, report })
+    // Where it was in the earlier frames: its last box moved back along its velocity.
+    let window = shown.frames.len() - 1;
+    let (w, h) = (camera.width as f64, camera.height as f64);
+    let boxes = (0..shown.frames.len())
+        .map(|k| {
+            let back = (window - k) as f64;
+            let (dx, dy) = (f64::from(found.velocity[0]) * back, f64::from(found.velocity[1]) * back);
+            let (x0, x1) = (blob.x0 as f64 - dx, blob.x1 as f64 - dx);
+            let (y0, y1) = (blob.y0 as f64 - dy, blob.y1 as f64 - dy);
+            // Only where it is wholly in view.
+            (x0 >= 0.0 && y0 >= 0.0 && x1 < w && y1 < h).then(|| PixelBox {
+                x0: x0.round() as usize,
+                y0: y0.round() as usize,
+                x1: (x1.round() as usize).min(camera.width - 1),
+                y1: (y1.round() as usize).min(camera.height - 1),
+            })
+        })
+        .collect();
+    let examples = (shown.frames.clone(), boxes);
+    Ok(Taught { view: last.clone(), labels, target, surface, examples, report })
 }
 
 #[cfg(test)]

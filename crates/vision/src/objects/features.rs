@@ -202,15 +202,30 @@ pub fn prepare(path: &Path, params: &ObjectParams) -> Result<Frame> {
 
 /// Computes what every component needs from one image.
 pub fn raw_features(path: &Path, params: &ObjectParams) -> Result<RawFeatures> {
-    let frame = prepare(path, params)?;
-    let lab = lab_of(&frame);
+    features_of_prepared(&prepare(path, params)?, params)
+}
+
+/// [`raw_features`] of an image already in memory (a region cut from a camera frame, say): brought to the
+/// models' long side first.
+pub fn frame_features(frame: &Frame, params: &ObjectParams) -> Result<RawFeatures> {
+    if frame.width == 0 || frame.height == 0 || frame.pixels.len() != frame.width * frame.height {
+        return Err(param(
+            "frame",
+            format!("{}x{} with {} pixels", frame.width, frame.height, frame.pixels.len()),
+        ));
+    }
+    features_of_prepared(&resize(frame, params.long_side), params)
+}
+
+fn features_of_prepared(frame: &Frame, params: &ObjectParams) -> Result<RawFeatures> {
+    let lab = lab_of(frame);
     let (descriptors, grid) =
-        dense_descriptors(&frame, params.step, params.patch).into_iter().map(|(d, p, g)| ((d, p), g)).unzip();
-    let segments = describe_segments(&frame, &lab)?;
+        dense_descriptors(frame, params.step, params.patch).into_iter().map(|(d, p, g)| ((d, p), g)).unzip();
+    let segments = describe_segments(frame, &lab)?;
     Ok(RawFeatures {
         descriptors,
         grid,
-        hsv: hsv_histogram(&frame),
+        hsv: hsv_histogram(frame),
         colour_stats: colour_statistics(&lab),
         segments: segments.parts,
         segment_centres: segments.centres,

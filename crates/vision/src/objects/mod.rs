@@ -30,7 +30,7 @@ mod vocabulary;
 
 pub use classifier::ComponentClassifier;
 pub use data::{LabelledImage, read_labels};
-pub use features::{RawFeatures, component_extraction_seconds, prepare, raw_features};
+pub use features::{RawFeatures, component_extraction_seconds, frame_features, prepare, raw_features};
 pub use subcategories::Subcategories;
 pub use vocabulary::{Features, Vocabulary};
 

@@ -1,0 +1,219 @@
+//! The target's layered object models ([`TargetAppearance`]): `hri-vision`'s [`ObjectModels`] learned at
+//! teaching from what the robot itself saw, and four of their components as the LL's visual operators.
+//!
+//! The person's teaching gives the examples: the target's region in each frame it was shown in (by motion:
+//! the learned mask's box in the last frame, moved back along the region's velocity for the earlier ones),
+//! with a box a tenth smaller and one a tenth larger around each, against windows of the same size
+//! elsewhere in the same frames (walls, floor, furniture: what the target is not). No label from the
+//! renderer enters. The vocabularies (keypoint words, segment types) come from those crops; each component
+//! is a kernel classifier, target against background.
+//!
+//! On a ROI (its bounding box cut from the image) the operator of component `c` ([`MODEL_OPERATORS`]) says
+//! how likely that component finds the target: `like` (probability at least [`AppearanceParams::like_at`]),
+//! `unsure`, or `unlike` (below [`AppearanceParams::unlike_below`]). A look-alike of the target's colour but
+//! another texture is far from both classes for the keypoint components, so they are unsure of it where
+//! they are sure of the target; how often each outcome comes for the target, for look-alikes and for blobs
+//! on walls is measured at start-up ([`super::roi_analysis::calibrate`]).
+
+use hri_vision::Frame;
+use hri_vision::objects::{COMPONENTS, ObjectModels, ObjectParams, Vocabulary, frame_features};
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+
+use crate::{Result, param};
+
+/// The components that are LL operators: their names (as in [`COMPONENTS`]).
+pub const MODEL_OPERATORS: [&str; 4] = ["keypoints", "keypoint_layout", "colour_covariance", "segments"];
+/// Outcomes of a model operator.
+pub const MODEL_OUTCOMES: [&str; 3] = ["like", "unsure", "unlike"];
+
+/// How the target's object models are learned and read.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct AppearanceParams {
+    /// The object models' parameters (crops are small: a short long side, a fine grid, small vocabularies).
+    pub objects: ObjectParams,
+    /// Background windows drawn per teaching frame.
+    pub background_per_frame: usize,
+    /// A component's probability of the target from which it says `like`.
+    pub like_at: f64,
+    /// ... below which it says `unlike`.
+    pub unlike_below: f64,
+    /// Seed of the background windows.
+    pub seed: u64,
+}
+
+impl Default for AppearanceParams {
+    fn default() -> Self {
+        AppearanceParams {
+            objects: ObjectParams {
+                long_side: 64,
+                step: 4,
+                patch: 8,
+                words: 48,
+                segment_words: 12,
+                kmeans_iterations: 10,
+                samples_per_image: 60,
+                max_subcategories: 1,
+                ..ObjectParams::default()
+            },
+            background_per_frame: 3,
+            like_at: 0.6,
+            unlike_below: 0.4,
+            seed: 11,
+        }
+    }
+}
+
+impl AppearanceParams {
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        self.objects.check().map_err(|e| param("appearance.objects", e.to_string()))?;
+        if self.background_per_frame == 0 {
+            return Err(param("appearance.background_per_frame", "draw at least one window per frame"));
+        }
+        if !(0.0 < self.unlike_below && self.unlike_below <= self.like_at && self.like_at < 1.0) {
+            return Err(param(
+                "appearance.like_at",
+                format!("need 0 < unlike_below ({}) <= like_at ({}) < 1", self.unlike_below, self.like_at),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A box in an image, inclusive pixel bounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PixelBox {
+    /// First column.
+    pub x0: usize,
+    /// First row.
+    pub y0: usize,
+    /// Last column.
+    pub x1: usize,
+    /// Last row.
+    pub y1: usize,
+}
+
+impl PixelBox {
+    /// This box scaled about its centre by `s`, clipped to a `w`x`h` image (`None` when nothing is left).
+    pub fn scaled(self, s: f64, w: usize, h: usize) -> Option<PixelBox> {
+        let (cx, cy) = ((self.x0 + self.x1) as f64 / 2.0, (self.y0 + self.y1) as f64 / 2.0);
+        let (hw, hh) = ((self.x1 - self.x0) as f64 / 2.0 * s, (self.y1 - self.y0) as f64 / 2.0 * s);
+        let clip = |v: f64, max: usize| v.round().clamp(0.0, max.saturating_sub(1) as f64) as usize;
+        let b = PixelBox {
+            x0: clip(cx - hw, w),
+            y0: clip(cy - hh, h),
+            x1: clip(cx + hw, w),
+            y1: clip(cy + hh, h),
+        };
+        (b.x1 > b.x0 && b.y1 > b.y0).then_some(b)
+    }
+
+    /// How much of this box's area `other` covers.
+    fn covered_by(self, other: PixelBox) -> f64 {
+        let w = (self.x1.min(other.x1) + 1).saturating_sub(self.x0.max(other.x0));
+        let h = (self.y1.min(other.y1) + 1).saturating_sub(self.y0.max(other.y0));
+        (w * h) as f64 / ((self.x1 + 1 - self.x0) * (self.y1 + 1 - self.y0)).max(1) as f64
+    }
+
+    /// The box's pixels cut from `frame` (clipped to it).
+    pub fn cut(self, frame: &Frame) -> Frame {
+        let (x1, y1) =
+            (self.x1.min(frame.width.saturating_sub(1)), self.y1.min(frame.height.saturating_sub(1)));
+        let (w, h) = ((x1 + 1).saturating_sub(self.x0), (y1 + 1).saturating_sub(self.y0));
+        let mut pixels = Vec::with_capacity(w * h);
+        for y in self.y0..self.y0 + h {
+            pixels.extend_from_slice(&frame.pixels[y * frame.width + self.x0..y * frame.width + self.x0 + w]);
+        }
+        Frame { width: w, height: h, pixels }
+    }
+}
+
+/// The target's object models, learned from the teaching.
+#[derive(Clone, Debug)]
+pub struct TargetAppearance {
+    models: ObjectModels,
+    /// Where each of [`MODEL_OPERATORS`] is in [`COMPONENTS`].
+    components: Vec<usize>,
+    params: AppearanceParams,
+    /// Training crops: target, background.
+    pub examples: (usize, usize),
+}
+
+impl TargetAppearance {
+    /// Learns from the target's box in each of `frames` (`boxes[k]` in `frames[k]`; `None`: not in view).
+    pub fn learn(frames: &[Frame], boxes: &[Option<PixelBox>], params: &AppearanceParams) -> Result<Self> {
+        params.check()?;
+        if frames.len() != boxes.len() {
+            return Err(param("boxes", format!("{} boxes for {} frames", boxes.len(), frames.len())));
+        }
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(params.seed);
+        let (mut crops, mut y) = (Vec::new(), Vec::new());
+        for (frame, b) in frames.iter().zip(boxes) {
+            let Some(b) = *b else { continue };
+            let (w, h) = (frame.width, frame.height);
+            for s in [1.0, 0.9, 1.1] {
+                if let Some(sb) = b.scaled(s, w, h) {
+                    crops.push(sb.cut(frame));
+                    y.push(0);
+                }
+            }
+            // Background: windows of the box's size that the box covers at most a fifth of.
+            let (bw, bh) = (b.x1 - b.x0, b.y1 - b.y0);
+            let mut drawn = 0;
+            for _ in 0..50 * params.background_per_frame {
+                if drawn == params.background_per_frame || bw + 1 >= w || bh + 1 >= h {
+                    break;
+                }
+                let (x0, y0) = (rng.random_range(0..w - bw), rng.random_range(0..h - bh));
+                let window = PixelBox { x0, y0, x1: x0 + bw, y1: y0 + bh };
+                if window.covered_by(b) <= 0.2 {
+                    crops.push(window.cut(frame));
+                    y.push(1);
+                    drawn += 1;
+                }
+            }
+        }
+        let examples = (y.iter().filter(|&&c| c == 0).count(), y.iter().filter(|&&c| c == 1).count());
+        if examples.0 < 2 || examples.1 < 2 {
+            return Err(param(
+                "teaching",
+                format!(
+                    "{} views of the target and {} of the background to learn its object models from; need 2 of each",
+                    examples.0, examples.1
+                ),
+            ));
+        }
+        let o = &params.objects;
+        let raw = crops.iter().map(|c| frame_features(c, o)).collect::<std::result::Result<Vec<_>, _>>()?;
+        let vocabulary = Vocabulary::learn(&raw, o);
+        let features: Vec<_> = raw.iter().map(|r| vocabulary.encode(r)).collect();
+        let models =
+            ObjectModels::learn(vec!["target".into(), "background".into()], vocabulary, &features, &y, o)?;
+        let components =
+            MODEL_OPERATORS.iter().map(|n| COMPONENTS.iter().position(|c| c == n).unwrap_or(0)).collect();
+        Ok(TargetAppearance { models, components, params: params.clone(), examples })
+    }
+
+    /// Each model operator's probability that `crop` shows the target.
+    pub fn probabilities(&self, crop: &Frame) -> Result<Vec<f64>> {
+        let raw = frame_features(crop, &self.params.objects)?;
+        let f = self.models.vocabulary.encode(&raw);
+        let all: Vec<usize> = (0..COMPONENTS.len()).collect();
+        let r = self.models.recognise(&[f], &all).pop().ok_or_else(|| param("crop", "not recognised"))?;
+        Ok(self.components.iter().map(|&c| r.components[c].first().copied().unwrap_or(0.5)).collect())
+    }
+
+    /// The outcome (an index into [`MODEL_OUTCOMES`]) of a probability.
+    pub fn outcome(&self, p: f64) -> usize {
+        if p >= self.params.like_at {
+            0
+        } else if p >= self.params.unlike_below {
+            1
+        } else {
+            2
+        }
+    }
+}
