@@ -118,8 +118,14 @@ impl PixelBox {
         (w * h) as f64 / ((self.x1 + 1 - self.x0) * (self.y1 + 1 - self.y0)).max(1) as f64
     }
 
-    /// The box's pixels cut from `frame` (clipped to it).
+    /// The box's pixels cut from `frame` (clipped to it; empty when it lies outside).
     pub fn cut(self, frame: &Frame) -> Frame {
+        if self.x0 >= frame.width
+            || self.y0 >= frame.height
+            || frame.pixels.len() != frame.width * frame.height
+        {
+            return Frame { width: 0, height: 0, pixels: Vec::new() };
+        }
         let (x1, y1) =
             (self.x1.min(frame.width.saturating_sub(1)), self.y1.min(frame.height.saturating_sub(1)));
         let (w, h) = ((x1 + 1).saturating_sub(self.x0), (y1 + 1).saturating_sub(self.y0));
@@ -215,5 +221,44 @@ impl TargetAppearance {
         } else {
             2
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(w: usize, h: usize) -> Frame {
+        Frame { width: w, height: h, pixels: (0..w * h).map(|i| [(i % w) as u8, (i / w) as u8, 0]).collect() }
+    }
+
+    #[test]
+    fn boxes_scale_about_their_centre_cut_their_pixels_and_stay_in_the_image() {
+        let f = frame(20, 10);
+        let b = PixelBox { x0: 4, y0: 2, x1: 13, y1: 7 };
+        let c = b.cut(&f);
+        assert_eq!((c.width, c.height), (10, 6));
+        assert_eq!((c.pixels[0], c.pixels[c.pixels.len() - 1]), ([4, 2, 0], [13, 7, 0]));
+        let big = b.scaled(3.0, 20, 10).unwrap();
+        assert_eq!((big.x0, big.y0, big.x1, big.y1), (0, 0, 19, 9), "clipped to the image");
+        assert!(b.scaled(0.0, 20, 10).is_none(), "nothing left");
+        assert!((b.covered_by(b) - 1.0).abs() < 1e-12);
+        assert_eq!(b.covered_by(PixelBox { x0: 15, y0: 0, x1: 19, y1: 9 }), 0.0);
+        // A box outside the frame cuts nothing, and describing nothing is an error, not a panic.
+        let outside = PixelBox { x0: 30, y0: 2, x1: 40, y1: 7 }.cut(&f);
+        assert_eq!(outside.pixels.len(), 0);
+        assert!(frame_features(&outside, &AppearanceParams::default().objects).is_err());
+    }
+
+    #[test]
+    fn too_few_views_of_the_target_are_refused_with_the_reason() {
+        let f = frame(40, 30);
+        let e = TargetAppearance::learn(std::slice::from_ref(&f), &[None], &AppearanceParams::default())
+            .unwrap_err();
+        assert!(e.to_string().contains("0 views of the target"), "{e}");
+        let e = TargetAppearance::learn(&[f], &[], &AppearanceParams::default()).unwrap_err();
+        assert!(e.to_string().contains("0 boxes for 1 frames"), "{e}");
+        let bad = AppearanceParams { like_at: 0.2, ..AppearanceParams::default() };
+        assert!(bad.check().unwrap_err().to_string().contains("like_at"));
     }
 }
