@@ -316,13 +316,55 @@ pub struct OperatorStatus {
     pub confusion: Vec<Vec<f64>>,
 }
 
-/// What `vs_vision` knows: how it was taught and the operators its LL policy chooses among.
+/// One revision of the target's colour models during a run (the bootstrap step: a confident recognition,
+/// or the target found again by region matching under a new light).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelRevision {
+    /// Virtual seconds when it was made.
+    pub t: f64,
+    /// The image it learned from.
+    pub image: u64,
+    /// The light whose models it revised.
+    pub light: String,
+    /// `recognition` (the hierarchy declared the target at or above the threshold) or `matching` (region
+    /// matching under a light learned by gains found the target's region, and recognition confirmed it).
+    pub how: String,
+    /// The probability the hierarchy gave the target in that image.
+    pub probability: f64,
+    /// The target's pixels it learned from.
+    pub pixels: u32,
+}
+
+/// How `vs_vision` carried its models to a light it had not seen.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LightAdaptation {
+    /// Virtual seconds when the light was detected.
+    pub t: f64,
+    /// The light's name.
+    pub light: String,
+    /// `matching` (the target found again as a region of the image: T2's region matching) or `gains`
+    /// (per-channel gains fitted to the walls and floor: the fallback when no region could be matched).
+    pub method: String,
+}
+
+/// What `vs_vision` knows: how it was taught and the operators its LL policy chooses among; it says it again
+/// whenever it revises its models.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct VisionStatus {
     /// The teaching (`None`: no camera).
     pub teaching: Option<Teaching>,
     /// The LL's operators (empty without the IL/LL hierarchy).
     pub operators: Vec<OperatorStatus>,
+    /// The probability at or above which a recognition revises the target's models (`None`: it never
+    /// does).
+    #[serde(default)]
+    pub revise_at: Option<f64>,
+    /// The revisions so far.
+    #[serde(default)]
+    pub revisions: Vec<ModelRevision>,
+    /// The new lights so far and how the models were carried to each.
+    #[serde(default)]
+    pub lights: Vec<LightAdaptation>,
 }
 
 /// Any message.

@@ -151,6 +151,13 @@ fn node_command(
     if let Some(p) = args.world.operators.to_possible_value() {
         cmd.args(["--operators", p.get_name()]);
     }
+    if let Some(p) = args.world.light_adaptation.to_possible_value() {
+        cmd.args(["--light-adaptation", p.get_name()]);
+    }
+    cmd.args(["--revise-at", &args.world.revise_at.to_string()]);
+    if args.world.no_revisions {
+        cmd.arg("--no-revisions");
+    }
     if let Some(p) = loss {
         cmd.args(["--loss", &p.to_string()]);
     }
@@ -165,7 +172,9 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     let speed = args.realtime.unwrap_or(1.0);
     let mut params = params_for(&args.world, args.max_seconds, Some(speed), &world);
     params.planner.declare_at = args.declare_at;
-    params.check().context("--robots, --declare-at, --max-seconds, --realtime, --target-moves-per-hour")?;
+    params
+        .check()
+        .context("--robots, --declare-at, --max-seconds, --realtime, --target-moves-per-hour, --revise-at")?;
     let seed = args.world.seed;
     // One HL sensor measurement, here, for every process (they read it from the report folder).
     let mut params = with_hl_sensor(&args.world, params, &world)?;

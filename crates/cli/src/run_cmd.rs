@@ -14,7 +14,7 @@ use hri_runtime::mission::{
     HlSensorSource, MissionOutcome, MissionParams, measure_hl_sensor, mission_nodes, run_mission_with,
 };
 use hri_runtime::nodes::Person;
-use hri_runtime::perception::TeachMethod;
+use hri_runtime::perception::{LightAdaptationMethod, TeachMethod};
 use hri_sim::World;
 
 /// Who answers the robot's questions.
@@ -158,6 +158,27 @@ pub struct WorldArgs {
     /// With camera images, the LL's visual operators.
     #[arg(long, value_enum, default_value_t = OperatorsArg::All)]
     pub operators: OperatorsArg,
+    /// With camera images, how the colour models are carried to a new light: per-channel gains, then
+    /// region matching as soon as an image shows the target (`matching`), or the gains alone.
+    #[arg(long, value_enum, default_value_t = LightArg::Matching)]
+    pub light_adaptation: LightArg,
+    /// With camera images, the probability at or above which a recognition of the whole target revises
+    /// its colour models during the run (the bootstrap step; in (0.5, 1]).
+    #[arg(long, default_value_t = 0.95, value_name = "P")]
+    pub revise_at: f64,
+    /// With camera images, never revise the target's models from its recognitions during the run (region
+    /// matching under a new light still does, unless `--light-adaptation gains`).
+    #[arg(long)]
+    pub no_revisions: bool,
+}
+
+/// How the colour models are carried to a new light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LightArg {
+    /// Per-channel gains from the walls and floor, then region matching on the first image of the target.
+    Matching,
+    /// The per-channel gains alone.
+    Gains,
 }
 
 /// Arguments of `hri run`.
@@ -298,6 +319,12 @@ pub(crate) fn params_for(
     p.planner.hl_policy = args.hl_policy.policy();
     p.teach.method = args.teach.method();
     p.object_models = args.operators == OperatorsArg::All;
+    p.vision_params.light_adaptation = match args.light_adaptation {
+        LightArg::Matching => LightAdaptationMethod::Matching,
+        LightArg::Gains => LightAdaptationMethod::Gains,
+    };
+    p.vision_params.revision.threshold = args.revise_at;
+    p.vision_params.revision.enabled = !args.no_revisions;
     p.robots = args.robots;
     p.executor = ExecutorParams { realtime, ..ExecutorParams::default() };
     p
@@ -443,7 +470,9 @@ fn mission_setup(args: &RunArgs) -> Result<(World, MissionParams)> {
     if let Some(file) = &args.person {
         params.planner.person_record = read_person(file)?;
     }
-    params.check().context("--robots, --declare-at, --max-seconds, --target-moves-per-hour, --person")?;
+    params
+        .check()
+        .context("--robots, --declare-at, --max-seconds, --target-moves-per-hour, --person, --revise-at")?;
     let params = with_hl_sensor(&args.world, params, &world)?;
     Ok((world, params))
 }
@@ -600,6 +629,27 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         Some(v) if args.world.analysis == Analysis::Vision => v.get_name().to_string(),
         _ => "-".to_string(),
     };
+    let light = match args.world.light_adaptation.to_possible_value() {
+        Some(v) if args.world.analysis != Analysis::HlModel => v.get_name().to_string(),
+        _ => "-".to_string(),
+    };
+    let revise = if args.world.analysis != Analysis::Vision || args.world.no_revisions {
+        "-".to_string()
+    } else {
+        format!("{}", args.world.revise_at)
+    };
+    let count = |how: &str| -> usize {
+        rows.iter()
+            .filter_map(|r| r["models_revised"]["revisions"].as_array())
+            .flatten()
+            .filter(|v| v["how"] == how)
+            .count()
+    };
+    let revisions = if args.world.analysis == Analysis::HlModel {
+        "-".to_string()
+    } else {
+        format!("{} / {}", count("recognition"), count("matching"))
+    };
     let ious: Vec<f64> = rows.iter().filter_map(|r| r["teaching"]["mask_iou"].as_f64()).collect();
     let iou = if ious.is_empty() {
         "-".to_string()
@@ -607,11 +657,11 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         format!("{:.2}", ious.iter().sum::<f64>() / ious.len() as f64)
     };
     say(format_args!(
-        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | `--operators` | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
+        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | `--operators` | `--light-adaptation` | `--revise-at` | revisions: recognition / matching | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
     ));
-    say(format_args!("|---|---|---|---|---|---|---|---|---|---|---|---|"));
+    say(format_args!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"));
     say(format_args!(
-        "| `{analysis}` | {hl} | `{policy}` | `{teach}` | `{operators}` | {iou} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
+        "| `{analysis}` | {hl} | `{policy}` | `{teach}` | `{operators}` | `{light}` | {revise} | {revisions} | {iou} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
         args.world.robots,
         range.map_or("-".to_string(), |(lo, hi)| format!("{lo:.0}–{hi:.0}"))
     ));
@@ -619,6 +669,8 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         args,
         &serde_json::json!({
             "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "hl_policy": policy, "teach": teach, "operators": operators,
+            "light_adaptation": light, "revise_at": revise, "revisions_by_recognition": count("recognition"),
+            "revisions_by_matching": count("matching"),
             "mean_mask_iou": ious.iter().sum::<f64>() / ious.len().max(1) as f64,
             "robots": args.world.robots, "runs": n,
             "found": found, "correct_cell": cell, "median_s": median, "mean_s": mean,

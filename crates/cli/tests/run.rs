@@ -83,6 +83,9 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     assert_eq!(v["teaching"]["method"], "motion", "{}", v["teaching"]);
     assert!(v["teaching"]["mask_iou"].as_f64().unwrap() > 0.9);
     assert_eq!(v["operators"][0]["name"], "colour");
+    // What it learned during the run: the revision threshold, the revisions and the new lights.
+    assert_eq!(v["models_revised"]["threshold"], 0.95, "{}", v["models_revised"]);
+    assert!(v["models_revised"]["revisions"].is_array() && v["light_adaptations"].is_array());
     assert!(
         v["computing"]["images"].as_u64().unwrap() > 0
             && v["computing"]["teaching_s"].as_f64().unwrap() > 0.0
@@ -94,7 +97,7 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     assert_eq!((v["runs"].as_u64(), v["seeds"][1].as_u64()), (Some(2), Some(2)), "{v}");
     let table = String::from_utf8_lossy(&out.stderr);
     assert!(
-        table.contains("| `hl-model` | (its own) | `greedy-info-gain` | `-` | `-` | - | 1 |")
+        table.contains("| `hl-model` | (its own) | `greedy-info-gain` | `-` | `-` | `-` | - | - | - | 1 |")
             && table.contains("seed   2:"),
         "{table}"
     );

@@ -20,7 +20,9 @@ use crate::perception::{
     appearance::AppearanceParams, measure_scene_sensor, teach,
 };
 use hri_bus::graph::Graph;
-use hri_bus::msg::{Message, OperatorStatus, PersonReliability, Teaching, Time};
+use hri_bus::msg::{
+    LightAdaptation, Message, ModelRevision, OperatorStatus, PersonReliability, Teaching, Time,
+};
 use hri_bus::record::{Record, Recording};
 use hri_bus::{Executor, ExecutorParams, Node, Remapped};
 
@@ -117,6 +119,7 @@ impl MissionParams {
         }
         self.teach.check()?;
         self.appearance.check()?;
+        self.vision_params.check()?;
         if !(1..=8).contains(&self.robots) {
             return Err(crate::param("robots", format!("{}: use 1 to 8 robots", self.robots)));
         }
@@ -180,6 +183,20 @@ pub struct MissionReport {
     pub teaching: Option<Teaching>,
     /// The LL's operators as `vs_vision` modelled them (empty without the IL/LL hierarchy).
     pub operators: Vec<OperatorStatus>,
+    /// What `vs_vision` learned during the run (the first robot's, in a team).
+    pub learning: VisionLearning,
+}
+
+/// What `vs_vision` learned during a run: its revisions of the target's models and how it adapted to each
+/// new light.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct VisionLearning {
+    /// The probability at or above which a recognition revises the models (`None`: it never does).
+    pub threshold: Option<f64>,
+    /// The revisions.
+    pub revisions: Vec<ModelRevision>,
+    /// The new lights.
+    pub lights: Vec<LightAdaptation>,
 }
 
 /// A declaration this close to the target (metres, about the target's size plus the localisation error the
@@ -562,7 +579,9 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
         person: None,
         teaching: None,
         operators: Vec::new(),
+        learning: VisionLearning::default(),
     };
+    let mut vision_topic: Option<&str> = None;
     // The latest true pose of each robot, by namespace ("" alone, "robot2/" in a team).
     let mut truth: std::collections::BTreeMap<String, Pose2> = std::collections::BTreeMap::new();
     let ns_of = |topic: &str, leaf: &str| topic.strip_suffix(leaf).unwrap_or("").to_string();
@@ -596,9 +615,17 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
             }
             Message::Belief(b) => r.belief = Some((b.width, b.probs.clone())),
             Message::Log(l) => r.events.push(Event { t, node: l.node.clone(), what: l.text.clone() }),
-            Message::Vision(v) if r.teaching.is_none() => {
-                r.teaching = v.teaching.clone();
-                r.operators = v.operators.clone();
+            Message::Vision(v) if vision_topic.is_none_or(|t| t == rec.topic) => {
+                if vision_topic.is_none() {
+                    r.teaching = v.teaching.clone();
+                    r.operators = v.operators.clone();
+                    vision_topic = Some(&rec.topic);
+                }
+                r.learning = VisionLearning {
+                    threshold: v.revise_at,
+                    revisions: v.revisions.clone(),
+                    lights: v.lights.clone(),
+                };
             }
             Message::Status(s) => {
                 r.declared = s.declared;

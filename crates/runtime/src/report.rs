@@ -41,6 +41,11 @@ pub fn write_report(
         "analyses": r.analyses, "goals": r.goals, "max_localisation_error_m": r.max_localisation_error_m,
         "reason": r.reason, "messages": o.recording.records.len(), "hl_policy": params.planner.hl_policy.name(),
         "person_reliability": r.person, "teaching": r.teaching, "operators": r.operators,
+        "models_revised": {
+            "threshold": r.learning.threshold, "count": r.learning.revisions.len(),
+            "revisions": r.learning.revisions,
+        },
+        "light_adaptations": r.learning.lights,
         "computing": o.computing,
         "params": params,
     });

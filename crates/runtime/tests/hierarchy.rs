@@ -166,3 +166,35 @@ fn the_hl_sensor_measured_through_the_vision_node_is_deterministic_and_informati
     .to_string();
     assert!(e.contains("scene_sensor.target_share"), "{e}");
 }
+
+#[test]
+fn a_revision_takes_its_share_of_the_samples_and_fits_the_recognised_pixels_better() {
+    let world = office();
+    let params = VisionParams::default();
+    let mut node = taught(&world, params.clone());
+    let cam = params.camera.clone();
+    let pose = Pose2 { x: world.start.x + 1.0, ..world.start };
+    let target = ahead(world.target_object(), pose, 2.0, 0.0);
+    // The target under a light warmer than the one it was shown in: its pixels as the robot recognised them.
+    let (frame, _) = render(&world.map, &cam, pose, std::slice::from_ref(&target), [1.08, 1.0, 0.86], 9);
+    let mask: Vec<bool> =
+        frame.pixels.iter().map(|p| node.lut().label(*p) == hri_sim::camera::OBJECT).collect();
+    let blob = blobs(&mask, cam.width, cam.height, 8).into_iter().next().expect("the target is seen");
+    let before = node.colour_fit(&frame, &blob);
+    let pixels: Vec<[u8; 3]> = blob.pixels.iter().map(|&i| frame.pixels[i]).collect();
+    node.revise_target(&pixels).unwrap();
+    let after = node.colour_fit(&frame, &blob);
+    assert!(after < before, "colour fit {before:.3} -> {after:.3}");
+    // The target's samples: at most `max_samples`, the new pixels their share of them.
+    let r = &params.revision;
+    let object = &node.lights().lights[0].samples.iter().find(|s| s.0 == hri_sim::camera::OBJECT).unwrap().1;
+    assert!(object.len() <= r.max_samples, "{}", object.len());
+    let new = (r.share * r.max_samples as f64).round() as usize;
+    assert!(pixels.len() > new, "{} pixels", pixels.len());
+    let expected: Vec<[u8; 3]> = (0..new).map(|i| pixels[i * pixels.len() / new]).collect();
+    assert_eq!(&object[object.len() - new..], &expected[..]);
+    // Revised twice with the same pixels, the same models (deterministic).
+    let mut again = taught(&world, params);
+    again.revise_target(&pixels).unwrap();
+    assert_eq!(again.lights().lights[0], node.lights().lights[0]);
+}

@@ -1,19 +1,31 @@
-use hri_bus::msg::{ImageMsg, Message, OperatorStatus, Teaching, Time, VPack, VisionStatus};
+use hri_bus::msg::{
+    ImageMsg, LightAdaptation, Message, ModelRevision, OperatorStatus, Teaching, Time, VPack, VisionStatus,
+};
 use hri_bus::{Context, HandlerResult, Interface, Node};
 use hri_sim::camera::{CEILING, FLOOR, OBJECT, WALL};
-use hri_vision::{ColourMap, ColourSpace, Frame, Illumination, Judgement, LabelModels, Selection};
+use hri_vision::{Blob, ColourMap, ColourSpace, Frame, Illumination, Judgement, LabelModels, Selection};
 
 use crate::Result;
-use crate::perception::{ImageAnalyser, ImageAnalysis, SceneSensorCalibration};
+use crate::perception::roi_analysis::model_crop;
+use crate::perception::{ImageAnalyser, ImageAnalysis, LightAdaptationMethod, SceneSensorCalibration};
 
 /// `vs_vision`: analyses each `camera/image` with the robot's [`ImageAnalyser`] (colour models learned from
 /// a view of the target the person showed; with the hierarchy, the IL and LL policies on the image's
 /// ROIs) and publishes a `v_pack` per image.
 ///
-/// It also watches the light (`hri-vision`'s illumination detector on the upper half of each image, where
+/// It also watches the light (`hri-vision`'s illumination detector on the top quarter of each image, where
 /// the walls and ceiling are): a light it knows switches to that light's models; a new one is adapted to
 /// from the known surfaces (walls and ceiling above, the floor in front: per-channel gains fitted to their
-/// stored pixels, applied to every label's samples, models refitted) and added to the lights it knows.
+/// stored pixels, applied to every label's samples, models refitted) and added to the lights it knows;
+/// then, the first time an image under it shows the target, region matching finds the target again as a
+/// segment of that image and its model is refitted there (T2's method; the gains stay when no segment
+/// matches).
+///
+/// And it learns as it goes (the bootstrap step): a recognition at [`RevisionParams::threshold`] or more
+/// of a target seen whole revises the target's colour models under the light in use (once per capture).
+/// Each revision and new light is logged and said again on `vision/status`.
+///
+/// [`RevisionParams::threshold`]: crate::perception::RevisionParams::threshold
 #[derive(Clone, Debug)]
 pub struct VisionNode {
     analyser: ImageAnalyser,
@@ -21,6 +33,12 @@ pub struct VisionNode {
     scene_sensor: Option<SceneSensorCalibration>,
     /// How its analyser was taught, said at the start (`vision/status`).
     teaching: Option<Teaching>,
+    /// The revisions of the target's models so far.
+    revisions: Vec<ModelRevision>,
+    /// The new lights so far, how each was adapted to, and its index among the analyser's lights.
+    lights: Vec<(usize, LightAdaptation)>,
+    /// The capture the last revision by recognition came from.
+    revised_capture: Option<u64>,
 }
 
 /// The top quarter of an image: walls and ceiling, whatever the robot faces.
@@ -41,7 +59,14 @@ fn floor_rows(frame: &Frame) -> Vec<[u8; 3]> {
 impl VisionNode {
     /// The node around a taught (and maybe calibrated) analyser.
     pub fn new(analyser: ImageAnalyser) -> VisionNode {
-        VisionNode { analyser, scene_sensor: None, teaching: None }
+        VisionNode {
+            analyser,
+            scene_sensor: None,
+            teaching: None,
+            revisions: Vec::new(),
+            lights: Vec::new(),
+            revised_capture: None,
+        }
     }
 
     /// Remembers how its analyser was taught, to say at the start.
@@ -69,7 +94,15 @@ impl VisionNode {
                     .collect()
             })
             .unwrap_or_default();
-        VisionStatus { teaching: self.teaching.clone(), operators }
+        let revision = &self.analyser.params().revision;
+        VisionStatus {
+            teaching: self.teaching.clone(),
+            operators,
+            revise_at: (revision.enabled && self.analyser.hierarchy().is_some())
+                .then_some(revision.threshold),
+            revisions: self.revisions.clone(),
+            lights: self.lights.iter().map(|(_, l)| l.clone()).collect(),
+        }
     }
 
     /// Remembers the HL sensor model measured through its analyser ([`crate::perception::scene_sensor`]),
@@ -90,8 +123,9 @@ impl VisionNode {
         self.analyser.analyse_image(img)
     }
 
-    /// Judges the image's light and switches or adapts the models; says what it did.
-    fn watch_light(&mut self, frame: &Frame) -> Result<Option<String>> {
+    /// Judges the image's light (at `t` virtual seconds) and switches or adapts the models; says what it
+    /// did.
+    fn watch_light(&mut self, frame: &Frame, t: f64) -> Result<Option<String>> {
         // The light is judged on the walls and ceiling the current models recognise in the top quarter (the
         // known surfaces; objects in view would change the colours seen without any change of light); when
         // they recognise too few (a strong change), on the whole top quarter, even where it looks like the
@@ -125,13 +159,22 @@ impl VisionNode {
             }
             Judgement::New { nearest, distance } => {
                 let threshold = lights.lights[nearest].threshold;
-                let stored = &lights.lights[current];
-                // The known surfaces in the new image; the target's pixels (by the current models) left out.
-                let not_target = |p: &&[u8; 3]| lut.label(**p) != OBJECT;
-                let known = [
-                    (WALL, up.pixels.iter().filter(not_target).copied().collect::<Vec<_>>()),
-                    (FLOOR, floor_rows(frame).iter().filter(not_target).copied().collect()),
-                ];
+                // Carried from the nearest light whose samples are pixels the robot saw (the one it was
+                // taught in, or one matched on the target): carrying a carried light compounds its errors.
+                let seen =
+                    |k: usize| k == 0 || self.lights.iter().any(|(i, l)| *i == k && l.method == "matching");
+                let source = (0..lights.lights.len())
+                    .filter(|&k| seen(k))
+                    .min_by(|&a, &b| d[a].total_cmp(&d[b]))
+                    .unwrap_or(0);
+                let stored = &lights.lights[source];
+                // The known surfaces in the new image, the target's pixels (by the current models) left out;
+                // unless the current models take most of them for the target: they fail under this light.
+                let not_target = |px: Vec<[u8; 3]>| -> Vec<[u8; 3]> {
+                    let off: Vec<[u8; 3]> = px.iter().filter(|p| lut.label(**p) != OBJECT).copied().collect();
+                    if off.len() * 4 >= px.len() { off } else { px }
+                };
+                let known = [(WALL, not_target(up.pixels.clone())), (FLOOR, not_target(floor_rows(frame)))];
                 // Von Kries gains from the known surfaces' stored pixels to their pixels now, applied to every
                 // label's samples; the models refitted on them (what `hri_vision::adapt` does with channel
                 // gains, kept here because the mapped samples are stored with the new light).
@@ -143,7 +186,8 @@ impl VisionNode {
                         stored.samples.iter().find(|s| s.0 == *l).map(|s| (s.1.clone(), px.clone()))
                     })
                     .unzip();
-                let gains = ColourMap::fit_gain(&old, &new);
+                let g = ColourMap::fit_gains(&old, &new);
+                let gains = ColourMap::Gain(g);
                 let samples: Vec<(u8, Vec<[u8; 3]>)> = stored
                     .samples
                     .iter()
@@ -161,12 +205,115 @@ impl VisionNode {
                 // One image's sub-views understate how much views differ under one light (a bare wall varies
                 // little); the teaching view's spread is the floor.
                 light.threshold = light.threshold.max(params.light_threshold_floor);
-                self.analyser.add_light(light, &models)?;
+                let method = params.light_adaptation;
+                let to_source = self.analyser.light_gains(source).unwrap_or([1.0; 3]);
+                let index =
+                    self.analyser.add_light(light, &models, [0, 1, 2].map(|c| to_source[c] * g[c]))?;
+                self.lights.push((index, LightAdaptation { t, light: name.clone(), method: "gains".into() }));
+                let then = match method {
+                    LightAdaptationMethod::Matching => {
+                        "; region matching refits the target's model when an image shows it"
+                    }
+                    LightAdaptationMethod::Gains => "",
+                };
                 Ok(Some(format!(
-                    "light change detected (distance {distance:.3} to the nearest known light, expected below {threshold:.3}); learned models for {name} from the walls and floor"
+                    "light change detected (distance {distance:.3} to the nearest known light, expected below {threshold:.3}); learned models for {name} from the walls and floor by per-channel gains{then}"
                 )))
             }
         }
+    }
+}
+
+impl VisionNode {
+    /// The bootstrap step on an analysed image. Under a light still carried by gains (with
+    /// [`LightAdaptationMethod::Matching`]), region matching on the ROI the hierarchy declared, or, when it
+    /// declared none (the carried colours may be what fails), on the largest ROI that the object models
+    /// take for the target. Otherwise, or when nothing matched, a revision by recognition (when
+    /// [`RevisionParams::enabled`]) if the hierarchy declared the target at the threshold or more and the
+    /// image shows the whole of it (once per capture). Says what it did.
+    ///
+    /// [`RevisionParams::enabled`]: crate::perception::RevisionParams::enabled
+    fn learn_from(
+        &mut self,
+        frame: &Frame,
+        a: &ImageAnalysis,
+        img: &ImageMsg,
+        t: f64,
+    ) -> Result<Option<String>> {
+        let params = self.analyser.params();
+        let (revise, threshold, min_pixels) =
+            (params.revision.enabled, params.revision.threshold, params.revision.min_pixels);
+        let (width, method) = (params.camera.width, params.light_adaptation);
+        // Cut at the bottom is still whole enough: close by, the floor line is below the image.
+        let whole = |b: &Blob| b.x0 > 0 && b.y0 > 0 && b.x1 + 1 < width && b.pixels.len() >= min_pixels;
+        let declared = a.target.and_then(|i| Some((a.areas.get(i)?, a.detection.as_ref()?.probability)));
+        let current = self.analyser.current_light();
+        let light = self.analyser.lights().lights[current].name.clone();
+        let class = self.analyser.target().class.clone();
+        let revision = |how: &str, probability: f64, pixels: usize| ModelRevision {
+            t,
+            image: img.id,
+            light: light.clone(),
+            how: how.into(),
+            probability,
+            pixels: pixels as u32,
+        };
+        let carried = self.lights.iter().position(|(k, l)| *k == current && l.method == "gains");
+        if let (Some(i), LightAdaptationMethod::Matching) = (carried, method) {
+            let by_models = || -> Option<(&Blob, f64)> {
+                let appearance = self.analyser.appearance()?;
+                let b =
+                    a.areas.iter().filter(|b| b.pixels.len() >= min_pixels).max_by_key(|b| b.pixels.len())?;
+                let gains = self.analyser.light_gains(current).unwrap_or([1.0; 3]);
+                let crop = model_crop(frame, b, gains);
+                let p = appearance.probabilities(&crop).ok()?;
+                let mean = p.iter().sum::<f64>() / p.len().max(1) as f64;
+                (mean >= appearance.params().like_at).then_some((b, mean))
+            };
+            if let Some((blob, probability)) =
+                declared.filter(|(b, _)| b.pixels.len() >= min_pixels).or_else(by_models)
+            {
+                // The walls, floor and ceiling as the current models see them, off the target.
+                let lut = self.analyser.lut();
+                let mut on_target = vec![false; frame.pixels.len()];
+                for &p in &blob.pixels {
+                    on_target[p] = true;
+                }
+                let known: Vec<(u8, Vec<usize>)> = [WALL, FLOOR, CEILING]
+                    .iter()
+                    .map(|&l| {
+                        let idx = (0..frame.pixels.len())
+                            .filter(|&p| !on_target[p] && lut.label(frame.pixels[p]) == l)
+                            .collect();
+                        (l, idx)
+                    })
+                    .filter(|(_, idx): &(u8, Vec<usize>)| !idx.is_empty())
+                    .collect();
+                let blob = blob.clone();
+                if let Some(m) = self.analyser.match_target(frame, &known, &blob)? {
+                    self.lights[i].1.method = "matching".into();
+                    self.revisions.push(revision("matching", probability, m.pixels));
+                    return Ok(Some(format!(
+                        "region matching under {light}: {} of the {class}'s {} colour parts found again as segments of image {} ({} pixels, on a ROI recognised at {probability:.2}); its model refitted there (colour fit {:.2} -> {:.2})",
+                        m.parts, m.of, img.id, m.pixels, m.before, m.after
+                    )));
+                }
+            }
+        }
+        let Some((blob, probability)) = declared.filter(|_| revise) else { return Ok(None) };
+        if !(probability >= threshold && whole(blob)) || self.revised_capture == Some(img.capture_id) {
+            return Ok(None);
+        }
+        let pixels: Vec<[u8; 3]> = blob.pixels.iter().map(|&p| frame.pixels[p]).collect();
+        self.analyser.revise_target(&pixels)?;
+        self.revised_capture = Some(img.capture_id);
+        self.revisions.push(revision("recognition", probability, pixels.len()));
+        Ok(Some(format!(
+            "revised the {class}'s colour models under {light} from image {} ({} pixels recognised at {probability:.2}, threshold {threshold:.2}); revision {}",
+            img.id,
+            pixels.len(),
+            self.revisions.len()
+        )))
     }
 }
 
@@ -230,18 +377,30 @@ impl Node for VisionNode {
         let Message::Image(img) = msg else { return Ok(()) };
         // One conversion of the pixels for the light watch and the analysis.
         let frame = self.analyser.camera_frame(img);
-        if let (true, Some(frame)) = (self.analyser.params().adapt_to_light, &frame)
-            && let Some(what) = self.watch_light(frame)?
-        {
-            ctx.log(what);
+        let t = ctx.now().secs();
+        if let (true, Some(frame)) = (self.analyser.params().adapt_to_light, &frame) {
+            let known = self.lights.len();
+            if let Some(what) = self.watch_light(frame, t)? {
+                ctx.log(what);
+            }
+            if self.lights.len() > known {
+                ctx.publish("vision/status", Message::Vision(self.status()))?;
+            }
         }
-        let ImageAnalysis { detection, rois, summary, .. } = match &frame {
+        let mut analysis = match &frame {
             Some(frame) => self.analyser.analyse_frame(frame, img.id, img.yaw_offset)?,
             None => ImageAnalysis::nothing(),
         };
-        if let Some(line) = summary {
+        if let Some(line) = analysis.summary.take() {
             ctx.log(line);
         }
+        if let Some(frame) = &frame
+            && let Some(what) = self.learn_from(frame, &analysis, img, t)?
+        {
+            ctx.log(what);
+            ctx.publish("vision/status", Message::Vision(self.status()))?;
+        }
+        let ImageAnalysis { detection, rois, .. } = analysis;
         let pack = VPack {
             image_id: img.id,
             capture_id: img.capture_id,

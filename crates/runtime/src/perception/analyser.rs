@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use hri_sim::camera::{self, CEILING, Camera, FLOOR, OBJECT, SceneObject, WALL};
 use hri_vision::{
-    ColourSpace, DetectorParams, Frame, Illumination, IlluminationSet, LabelModels, LookupTable, ModelKind,
-    Selection,
+    ColourMap, ColourSpace, DetectorParams, Frame, Illumination, IlluminationSet, LabelModels, LookupTable,
+    MatchParams, ModelKind, Selection, adapt_by_matching,
 };
 use serde::{Deserialize, Serialize};
 
@@ -47,6 +47,96 @@ pub struct VisionParams {
     /// The IL/LL analysis of the image's regions of interest.
     #[serde(default)]
     pub hierarchy: HierarchyParams,
+    /// How confident recognitions revise the target's colour models during the run.
+    #[serde(default)]
+    pub revision: RevisionParams,
+    /// How the models are carried to a new light.
+    #[serde(default)]
+    pub light_adaptation: LightAdaptationMethod,
+    /// Region matching under a new light ([`LightAdaptationMethod::Matching`]).
+    #[serde(default = "robot_matching")]
+    pub matching: MatchParams,
+}
+
+/// How `vs_vision` carries its colour models to a light it has not seen.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LightAdaptationMethod {
+    /// Per-channel gains fitted to the walls and floor carry every model at once; then, as soon as an image
+    /// shows the target, region matching (`hri_vision`'s [`adapt_by_matching`], T2's method: 0.708 against
+    /// 0.507 for the gains) finds it again as a region of the image, recognition confirms that region, and
+    /// the target's model is refitted on its pixels.
+    #[default]
+    Matching,
+    /// The per-channel gains alone.
+    Gains,
+}
+
+impl LightAdaptationMethod {
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            LightAdaptationMethod::Matching => "matching",
+            LightAdaptationMethod::Gains => "gains",
+        }
+    }
+}
+
+/// Revisions of the target's colour models from the robot's own recognitions (the bootstrap step).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RevisionParams {
+    /// Revise at all.
+    pub enabled: bool,
+    /// A recognition revises the models when the hierarchy declares the target at this probability or
+    /// more...
+    pub threshold: f64,
+    /// ... with at least this many pixels, its region not cut by the image's edges (the whole object seen).
+    pub min_pixels: usize,
+    /// The share of the target's stored samples the new pixels take at each revision.
+    pub share: f64,
+    /// The target's samples kept per light.
+    pub max_samples: usize,
+}
+
+impl Default for RevisionParams {
+    fn default() -> Self {
+        RevisionParams { enabled: true, threshold: 0.95, min_pixels: 400, share: 0.25, max_samples: 6000 }
+    }
+}
+
+/// Region matching for a robot's camera: segments of any size from a twentieth of the taught target's
+/// pixel count to many times it (the target is seen near and far, where T2's tiles show each object at
+/// one size), each fitted with the robot's colour mixture.
+fn robot_matching() -> MatchParams {
+    MatchParams { min_area: 0.05, max_area: 12.0, kind: default_colour_model(), ..MatchParams::default() }
+}
+
+impl VisionParams {
+    /// Checks the fields; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        let r = &self.revision;
+        if !(r.threshold > 0.5 && r.threshold <= 1.0) {
+            return Err(param(
+                "vision.revision.threshold",
+                format!("{} must be in (0.5, 1]: a revision needs a confident recognition", r.threshold),
+            ));
+        }
+        if !(r.share > 0.0 && r.share < 1.0) {
+            return Err(param("vision.revision.share", format!("{} must be in (0, 1)", r.share)));
+        }
+        if r.max_samples < 2 * hri_vision::model::MIN_PIXELS {
+            return Err(param(
+                "vision.revision.max_samples",
+                format!(
+                    "{} is too few to fit a colour model: keep at least {}",
+                    r.max_samples,
+                    2 * hri_vision::model::MIN_PIXELS
+                ),
+            ));
+        }
+        self.matching.check().map_err(|e| param("vision.matching", e.to_string()))?;
+        self.hierarchy.check()
+    }
 }
 
 impl Default for VisionParams {
@@ -61,6 +151,9 @@ impl Default for VisionParams {
             detector: DetectorParams::default(),
             light_threshold_floor: 0.25,
             hierarchy: HierarchyParams::default(),
+            revision: RevisionParams::default(),
+            light_adaptation: LightAdaptationMethod::default(),
+            matching: robot_matching(),
         }
     }
 }
@@ -87,6 +180,9 @@ pub struct ImageAnalyser {
     luts: Vec<LookupTable>,
     /// Per light: the target's colours (the `colour` operator's reference).
     references: Vec<ColourReference>,
+    /// Per light: the per-channel gains from the light the target was shown in to it (how the object
+    /// models, learned under that light, see an image under this one: divided by them).
+    gains: Vec<[f64; 3]>,
     current: usize,
     /// The mean colour of the target in the view it was shown in.
     taught_colour: [u8; 3],
@@ -118,12 +214,23 @@ pub struct ImageAnalysis {
     pub report: Option<ImageReport>,
     /// The same in one line, for the event log.
     pub summary: Option<String>,
+    /// The image's ROIs (target-coloured blobs), when the hierarchy looked.
+    pub areas: Vec<Blob>,
+    /// The declared one, an index into `areas`.
+    pub target: Option<usize>,
 }
 
 impl ImageAnalysis {
     /// Nothing found, nothing examined.
     pub(crate) fn nothing() -> Self {
-        ImageAnalysis { detection: None, rois: Vec::new(), report: None, summary: None }
+        ImageAnalysis {
+            detection: None,
+            rois: Vec::new(),
+            report: None,
+            summary: None,
+            areas: Vec::new(),
+            target: None,
+        }
     }
 }
 
@@ -178,6 +285,7 @@ impl ImageAnalyser {
             lights,
             luts: vec![lut],
             references,
+            gains: vec![[1.0; 3]],
             current: 0,
             taught_colour,
             surface: None,
@@ -252,6 +360,7 @@ impl ImageAnalyser {
             target: &self.target,
             reference: &self.references[0],
             appearance: self.appearance.as_deref(),
+            light_gains: [1.0; 3],
         };
         let calibration = roi_analysis::calibrate(map, &ctx, &self.luts[0], &self.target_object(), h)?;
         self.hierarchy = Some(Hierarchy::new(calibration, h.clone())?);
@@ -303,6 +412,11 @@ impl ImageAnalyser {
         self.current
     }
 
+    /// The per-channel gains from the light the target was shown in to light `index` (`None` out of range).
+    pub fn light_gains(&self, index: usize) -> Option<[f64; 3]> {
+        self.gains.get(index).copied()
+    }
+
     /// The look-up table of the light in use.
     pub fn lut(&self) -> &LookupTable {
         &self.luts[self.current]
@@ -315,11 +429,172 @@ impl ImageAnalyser {
         }
     }
 
-    /// Adds a light with its colour `models` (fitted to its samples) and uses it from now on; returns its
-    /// index.
-    pub fn add_light(&mut self, light: Illumination, models: &LabelModels) -> Result<usize> {
+    /// Revises the target's colour models under the light in use with `pixels` of it (the bootstrap step):
+    /// they take [`RevisionParams::share`] of the target's stored samples, the rest are kept (evenly
+    /// thinned, at most [`RevisionParams::max_samples`] in all); the light's models are refitted, its
+    /// look-up table rebuilt and the `colour` operator's reference recomputed.
+    pub fn revise_target(&mut self, pixels: &[[u8; 3]]) -> Result<()> {
+        let k = self.current;
+        let r = &self.params.revision;
+        let mut samples = self.lights.lights[k].samples.clone();
+        let Some(slot) = samples.iter_mut().find(|s| s.0 == OBJECT) else {
+            return Err(param(
+                "light",
+                format!("{} has no samples of the target", self.lights.lights[k].name),
+            ));
+        };
+        let new = ((r.share * r.max_samples as f64).round() as usize).min(pixels.len());
+        let old = (r.max_samples - new).min(slot.1.len());
+        let mut pooled = thin(&slot.1, old);
+        pooled.extend(thin(pixels, new));
+        slot.1 = pooled;
+        self.refit_light(k, samples)
+    }
+
+    /// Carries the light in use to a new one by region matching ([`adapt_by_matching`]: T2's method) on
+    /// `frame`, where the hierarchy recognised the target as `recognised`. T2's objects are of one colour;
+    /// a textured target is several, so each part of its colour mixture is matched as an object of its
+    /// own (its stored pixels are those the part explains best): the walls, floor and ceiling `known`
+    /// (`(label, pixel indices)`) fix the gains, and Kuhn-Munkres gives each part a distinct segment of the
+    /// image. A part's segment counts only when half of it or more lies on the recognised pixels; the
+    /// target's model is then refitted with those segments' pixels (which may be ones the current models
+    /// missed) taking half its samples, and the other labels are carried by the matched gains. Returns
+    /// the matched pixels and parts, or `None` (nothing changed) when no part's segment lay on the target.
+    pub fn match_target(
+        &mut self,
+        frame: &Frame,
+        known: &[(u8, Vec<usize>)],
+        recognised: &Blob,
+    ) -> Result<Option<MatchedTarget>> {
+        let k = self.current;
+        let stored = &self.lights.lights[k];
+        let reference = &self.references[k];
+        // Each colour part as an object of its own, labelled past every real label.
+        const PART: u8 = 128;
+        let target_px = stored.samples.iter().find(|s| s.0 == OBJECT).map(|s| s.1.as_slice()).unwrap_or(&[]);
+        let parts = reference.parts.len().clamp(1, 8);
+        let mut by_part: Vec<Vec<[u8; 3]>> = vec![Vec::new(); parts];
+        for p in target_px {
+            by_part[reference.part_of(*p).min(parts - 1)].push(*p);
+        }
+        let mut split = stored.clone();
+        split.samples.retain(|s| s.0 != OBJECT);
+        let mut targets = Vec::new();
+        for (j, px) in by_part.into_iter().enumerate() {
+            if px.len() >= hri_vision::model::MIN_PIXELS {
+                split.samples.push((PART + j as u8, px));
+                targets.push(PART + j as u8);
+            }
+        }
+        let regions = hri_vision::KnownRegions { objects: known, usable: None };
+        let m = match adapt_by_matching(
+            &split,
+            frame,
+            &regions,
+            &targets,
+            ColourSpace::Chromaticity,
+            &self.params.matching,
+        ) {
+            Ok(m) => m,
+            // Too little of the walls and floor seen to fix the gains: not this image.
+            Err(hri_vision::Error::Param { .. }) => return Ok(None),
+            Err(e) => return Err(e.into()),
+        };
+        let mut on = vec![false; frame.pixels.len()];
+        for &i in &recognised.pixels {
+            on[i] = true;
+        }
+        let gains = ColourMap::Gain(m.diagnostics.gains);
+        let carry = |px: &[[u8; 3]]| -> Vec<[u8; 3]> { px.iter().map(|p| gains.apply(*p)).collect() };
+        // Each part keeps its share of the target's samples (the segments' sizes say nothing of it): half
+        // its stored pixels carried by the gains, half its segment's, or all carried when it has none.
+        let max = self.params.revision.max_samples;
+        let total: usize =
+            targets.iter().filter_map(|t| split.samples.iter().find(|s| s.0 == *t)).map(|s| s.1.len()).sum();
+        let (mut object, mut matched, mut parts_matched) = (Vec::new(), 0, 0);
+        for (t, a) in &m.assignment {
+            let Some(stored_part) = split.samples.iter().find(|s| s.0 == *t) else { continue };
+            let n = (max * stored_part.1.len()).div_ceil(total.max(1));
+            let carried = carry(&stored_part.1);
+            let region = a.map(|c| &m.diagnostics.candidates[c]).filter(|r| {
+                let inside = r.indices.iter().filter(|&&i| on.get(i).copied().unwrap_or(false)).count();
+                !r.pixels.is_empty() && 2 * inside >= r.indices.len()
+            });
+            match region {
+                Some(r) => {
+                    object.extend(thin(&carried, n / 2));
+                    object.extend(thin(&r.pixels, n - n / 2));
+                    matched += r.pixels.len();
+                    parts_matched += 1;
+                }
+                None => object.extend(thin(&carried, n)),
+            }
+        }
+        if parts_matched == 0 {
+            return Ok(None);
+        }
+        let samples: Vec<(u8, Vec<[u8; 3]>)> = stored
+            .samples
+            .iter()
+            .map(|(l, px)| if *l == OBJECT { (*l, object.clone()) } else { (*l, carry(px)) })
+            .collect();
+        // The refitted models must explain the recognised target at least as well as the carried ones
+        // (the matched segments can be parts of the scene the assignment had to give some part).
+        let before = self.colour_fit(frame, recognised);
+        let kept = (self.lights.lights[k].clone(), self.luts[k].clone(), self.references[k].clone());
+        self.refit_light(k, samples)?;
+        let after = self.colour_fit(frame, recognised);
+        if after > before {
+            (self.lights.lights[k], self.luts[k], self.references[k]) = kept;
+            return Ok(None);
+        }
+        let g = m.diagnostics.gains;
+        self.gains[k] = [0, 1, 2].map(|c| self.gains[k][c] * g[c]);
+        Ok(Some(MatchedTarget { pixels: matched, parts: parts_matched, of: targets.len(), before, after }))
+    }
+
+    /// How far the target-labelled pixels in `area`'s box are from the `colour` operator's reference under
+    /// the light in use: the larger of the chromaticity distance and the share distance, each over its
+    /// bound for `near` (so 1 is the edge of `near`).
+    pub fn colour_fit(&self, frame: &Frame, area: &Blob) -> f64 {
+        let lut = &self.luts[self.current];
+        let w = frame.width;
+        let px: Vec<[u8; 3]> = (area.y0..=area.y1)
+            .flat_map(|y| (area.x0..=area.x1).map(move |x| y * w + x))
+            .filter_map(|i| frame.pixels.get(i).copied())
+            .filter(|p| lut.label(*p) == OBJECT)
+            .collect();
+        if px.is_empty() {
+            return f64::INFINITY;
+        }
+        let r = &self.references[self.current];
+        let m = roi_analysis::mean_chromaticity(px.iter().copied());
+        let d = (m[0] - r.chromaticity[0]).hypot(m[1] - r.chromaticity[1]);
+        (d / 0.05).max(r.share_distance(px.into_iter()) / 0.12)
+    }
+
+    /// Refits light `k`'s models on `samples` (its look-up table and `colour` reference with them).
+    fn refit_light(&mut self, k: usize, samples: Vec<(u8, Vec<[u8; 3]>)>) -> Result<()> {
+        let models = LabelModels::fit(
+            ColourSpace::Chromaticity,
+            &samples,
+            &Selection::Fixed(self.params.colour_model),
+        )?;
+        let lut = LookupTable::build(&models, self.params.lut_bits)?;
+        let light = &mut self.lights.lights[k];
+        light.models = Some(models);
+        light.samples = samples;
+        self.references[k] = reference_of(light);
+        self.luts[k] = lut;
+        Ok(())
+    }
+
+    /// Adds a light with its colour `models` (fitted to its samples) and `gains` (per channel, from the
+    /// light the target was shown in to it) and uses it from now on; returns its index.
+    pub fn add_light(&mut self, light: Illumination, models: &LabelModels, gains: [f64; 3]) -> Result<usize> {
         let lut = LookupTable::build(models, self.params.lut_bits)?;
         self.references.push(reference_of(&light));
+        self.gains.push(gains);
         self.lights.lights.push(light);
         self.luts.push(lut);
         self.current = self.lights.lights.len() - 1;
@@ -433,6 +708,7 @@ impl ImageAnalyser {
             target: &target,
             reference: &reference,
             appearance: appearance.as_deref(),
+            light_gains: self.gains[self.current],
         };
         let Some(hierarchy) = self.hierarchy.as_mut() else { return Ok(none) };
         let report = hierarchy.analyse(&ctx, frame, &areas)?;
@@ -452,8 +728,32 @@ impl ImageAnalyser {
                 None
             }
         };
-        Ok(ImageAnalysis { detection, rois, report: Some(report), summary: Some(line) })
+        let target = report.declared.map(|(i, _)| i);
+        Ok(ImageAnalysis { detection, rois, report: Some(report), summary: Some(line), areas, target })
     }
+}
+
+/// What [`ImageAnalyser::match_target`] matched.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MatchedTarget {
+    /// The matched segments' pixels.
+    pub pixels: usize,
+    /// The colour parts whose segment lay on the target...
+    pub parts: usize,
+    /// ... of this many.
+    pub of: usize,
+    /// [`ImageAnalyser::colour_fit`] of the recognised target before...
+    pub before: f64,
+    /// ... and after.
+    pub after: f64,
+}
+
+/// `n` of `pixels`, evenly spaced (repeated when there are fewer; none when there are none).
+fn thin(pixels: &[[u8; 3]], n: usize) -> Vec<[u8; 3]> {
+    if pixels.is_empty() {
+        return Vec::new();
+    }
+    (0..n).map(|i| pixels[i * pixels.len() / n]).collect()
 }
 
 /// Of the detections of `class`, the most probable; of equally probable ones the nearest (its distance is

@@ -212,6 +212,11 @@ impl TargetAppearance {
         Ok(self.components.iter().map(|&c| r.components[c].first().copied().unwrap_or(0.5)).collect())
     }
 
+    /// The parameters it was learned with.
+    pub fn params(&self) -> &AppearanceParams {
+        &self.params
+    }
+
     /// The outcome (an index into [`MODEL_OUTCOMES`]) of a probability.
     pub fn outcome(&self, p: f64) -> usize {
         if p >= self.params.like_at {

@@ -22,7 +22,10 @@ pub mod roi_analysis;
 pub mod scene_sensor;
 pub mod teach;
 
-pub use analyser::{ImageAnalyser, ImageAnalysis, VisionParams, best_detection, seen_at};
+pub use analyser::{
+    ImageAnalyser, ImageAnalysis, LightAdaptationMethod, MatchedTarget, RevisionParams, VisionParams,
+    best_detection, seen_at,
+};
 pub use roi_analysis::TargetShape;
 pub use scene_sensor::{SceneSensorCalibration, SceneSensorParams, measure_scene_sensor};
 pub use teach::{Taught, TeachMethod, TeachParams, teach};

@@ -207,6 +207,18 @@ impl ColourReference {
         r
     }
 
+    /// The part that explains a pixel best (0 without parts).
+    pub fn part_of(&self, p: [u8; 3]) -> usize {
+        let x = ColourSpace::Chromaticity.convert(p);
+        (0..self.parts.len())
+            .max_by(|&a, &b| {
+                let la = self.parts[a].0 + self.parts[a].1.log_pdf(&x);
+                let lb = self.parts[b].0 + self.parts[b].1.log_pdf(&x);
+                la.total_cmp(&lb)
+            })
+            .unwrap_or(0)
+    }
+
     /// How `pixels` share out among the parts (empty without parts).
     pub fn shares_of(&self, pixels: impl Iterator<Item = [u8; 3]>) -> Vec<f64> {
         let mut counts = vec![0.0f64; self.parts.len()];
@@ -215,15 +227,7 @@ impl ColourReference {
         }
         let mut n = 0.0;
         for p in pixels {
-            let x = ColourSpace::Chromaticity.convert(p);
-            let best = (0..self.parts.len())
-                .max_by(|&a, &b| {
-                    let la = self.parts[a].0 + self.parts[a].1.log_pdf(&x);
-                    let lb = self.parts[b].0 + self.parts[b].1.log_pdf(&x);
-                    la.total_cmp(&lb)
-                })
-                .unwrap_or(0);
-            counts[best] += 1.0;
+            counts[self.part_of(p)] += 1.0;
             n += 1.0;
         }
         counts.iter_mut().for_each(|c| *c /= f64::max(n, 1.0));
@@ -248,6 +252,9 @@ pub struct OperatorContext<'a> {
     pub reference: &'a ColourReference,
     /// The target's object models, when it has them: their operators follow `colour` and `size`.
     pub appearance: Option<&'a TargetAppearance>,
+    /// The per-channel gains from the light the object models were learned under to the light in use: a
+    /// ROI's crop is divided by them before the models see it (von Kries; `[1.0; 3]`: the same light).
+    pub light_gains: [f64; 3],
 }
 
 /// What the operators have computed on one ROI (the object models' probabilities, computed once for all
@@ -255,6 +262,18 @@ pub struct OperatorContext<'a> {
 #[derive(Clone, Debug, Default)]
 pub struct RoiCache {
     models: Option<Vec<f64>>,
+}
+
+/// A blob's bounding box cut from `frame` as the object models see it: each channel divided by the light's
+/// `gains` from the light they were learned under (von Kries).
+pub fn model_crop(frame: &Frame, blob: &Blob, gains: [f64; 3]) -> Frame {
+    let mut crop = PixelBox { x0: blob.x0, y0: blob.y0, x1: blob.x1, y1: blob.y1 }.cut(frame);
+    if gains != [1.0; 3] {
+        for p in &mut crop.pixels {
+            *p = [0, 1, 2].map(|c| (f64::from(p[c]) / gains[c].max(1e-3)).round().clamp(0.0, 255.0) as u8);
+        }
+    }
+    crop
 }
 
 /// The mean `(r, g)` chromaticity (`R/(R+G+B)`, `G/(R+G+B)`, `hri-vision`'s [`ColourSpace::Chromaticity`]
@@ -292,9 +311,10 @@ impl OperatorContext<'_> {
         if k >= OPERATORS.len() {
             let Some(appearance) = self.appearance else { return 1 };
             let probabilities = cache.models.get_or_insert_with(|| {
-                let b = PixelBox { x0: blob.x0, y0: blob.y0, x1: blob.x1, y1: blob.y1 };
                 // A ROI too small to describe: no evidence either way.
-                appearance.probabilities(&b.cut(frame)).unwrap_or_else(|_| vec![0.5; MODEL_OPERATORS.len()])
+                appearance
+                    .probabilities(&model_crop(frame, blob, self.light_gains))
+                    .unwrap_or_else(|_| vec![0.5; MODEL_OPERATORS.len()])
             });
             return appearance.outcome(probabilities.get(k - OPERATORS.len()).copied().unwrap_or(0.5));
         }

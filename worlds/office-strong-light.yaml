@@ -1,0 +1,46 @@
+# The built-in office under strong coloured lights (the light-adaptation sweep of docs/RESULTS.md): as
+# worlds/office.yaml, but room 1 is lit orange, room 3 dim and blue, and room 5's light turns a deep warm
+# yellow 40 s into the run. Everything else is the built-in office's.
+#
+# The built-in office: five rooms off a corridor (maps/office), the robot at the corridor's west end.
+# The blue box (the default target), a red cup, a green plant and a blue bin (the box's look-alike: a
+# similar blue, taller and narrower, ribbed where the box has a yellow band and logos) each go to a different
+# room, drawn from the seed; their surfaces are the images in textures/ (scripts/make-textures draws them);
+# door 4 closes 90 s into the run; room 3 is dimmer and room 5 warmer than the reference light.
+map: ../maps/office/office.yaml
+layout: ../maps/office/office.layout.yaml
+start: {room: corridor, x: 0.5}
+target: blue box
+objects:
+  - class: blue box
+    colour: [40, 60, 190]
+    radius: 0.2
+    height: 0.5
+    texture: textures/blue-box.png
+    place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
+  - class: red cup
+    colour: [200, 40, 40]
+    radius: 0.12
+    height: 0.3
+    texture: textures/red-cup.png
+    place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
+  - class: green plant
+    colour: [40, 150, 50]
+    radius: 0.2
+    height: 0.5
+    texture: textures/green-plant.png
+    place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
+  - class: blue bin
+    colour: [50, 70, 185]
+    radius: 0.15
+    height: 0.9
+    texture: textures/blue-bin.png
+    place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
+doors:
+  - {door: door 4, close_at_s: 90}
+people:
+  - {name: person, reliability: 0.85, answer_seconds: 8}
+lights:
+  - {room: room 1, gains: [1.3, 1.0, 0.6]}
+  - {room: room 3, gains: [0.6, 0.75, 1.1]}
+  - {room: room 5, gains: [1.25, 1.1, 0.55], from_s: 40}
