@@ -39,6 +39,8 @@ pub struct VisionNode {
     lights: Vec<(usize, LightAdaptation)>,
     /// The capture the last revision by recognition came from.
     revised_capture: Option<u64>,
+    /// The capture whose undeclared ROI the object models last judged for region matching.
+    judged_capture: Option<u64>,
 }
 
 /// The top quarter of an image: walls and ceiling, whatever the robot faces.
@@ -66,6 +68,7 @@ impl VisionNode {
             revisions: Vec::new(),
             lights: Vec::new(),
             revised_capture: None,
+            judged_capture: None,
         }
     }
 
@@ -241,8 +244,9 @@ impl VisionNode {
         t: f64,
     ) -> Result<Option<String>> {
         let params = self.analyser.params();
-        let (revise, threshold, min_pixels) =
-            (params.revision.enabled, params.revision.threshold, params.revision.min_pixels);
+        let r = &params.revision;
+        let (revise, threshold, min_pixels, min_misfit) =
+            (r.enabled, r.threshold, r.min_pixels, r.min_misfit);
         let (width, method) = (params.camera.width, params.light_adaptation);
         // Cut at the bottom is still whole enough: close by, the floor line is below the image.
         let whole = |b: &Blob| b.x0 > 0 && b.y0 > 0 && b.x1 + 1 < width && b.pixels.len() >= min_pixels;
@@ -260,8 +264,11 @@ impl VisionNode {
         };
         let carried = self.lights.iter().position(|(k, l)| *k == current && l.method == "gains");
         if let (Some(i), LightAdaptationMethod::Matching) = (carried, method) {
+            // One try per capture (the object models' judgement costs the features of the whole box, up to
+            // the whole image; a match, a new look-up table).
+            let judge = self.judged_capture != Some(img.capture_id);
             let by_models = || -> Option<(&Blob, f64)> {
-                let appearance = self.analyser.appearance()?;
+                let appearance = self.analyser.appearance().filter(|_| judge)?;
                 let b =
                     a.areas.iter().filter(|b| b.pixels.len() >= min_pixels).max_by_key(|b| b.pixels.len())?;
                 let gains = self.analyser.light_gains(current).unwrap_or([1.0; 3]);
@@ -270,9 +277,12 @@ impl VisionNode {
                 let mean = p.iter().sum::<f64>() / p.len().max(1) as f64;
                 (mean >= appearance.params().like_at).then_some((b, mean))
             };
+            let candidate =
+                declared.filter(|(b, _)| judge && b.pixels.len() >= min_pixels).or_else(by_models);
             if let Some((blob, probability)) =
-                declared.filter(|(b, _)| b.pixels.len() >= min_pixels).or_else(by_models)
+                candidate.filter(|(b, _)| self.analyser.colour_fit(frame, b) > min_misfit)
             {
+                self.judged_capture = Some(img.capture_id);
                 // The walls, floor and ceiling as the current models see them, off the target.
                 let lut = self.analyser.lut();
                 let mut on_target = vec![false; frame.pixels.len()];
@@ -301,7 +311,10 @@ impl VisionNode {
             }
         }
         let Some((blob, probability)) = declared.filter(|_| revise) else { return Ok(None) };
-        if !(probability >= threshold && whole(blob)) || self.revised_capture == Some(img.capture_id) {
+        if !(probability >= threshold && whole(blob))
+            || self.revised_capture == Some(img.capture_id)
+            || self.analyser.colour_fit(frame, blob) <= min_misfit
+        {
             return Ok(None);
         }
         let pixels: Vec<[u8; 3]> = blob.pixels.iter().map(|&p| frame.pixels[p]).collect();

@@ -90,8 +90,13 @@ pub struct RevisionParams {
     /// A recognition revises the models when the hierarchy declares the target at this probability or
     /// more...
     pub threshold: f64,
-    /// ... with at least this many pixels, its region not cut by the image's edges (the whole object seen).
+    /// ... with at least this many pixels, its region not cut by the image's edges (the whole object seen)...
     pub min_pixels: usize,
+    /// ... and when the models fit its pixels no better than this ([`ImageAnalyser::colour_fit`]; 1 is
+    /// the edge of `near`): a revision costs a new look-up table (about 0.2 s here), so it is made when
+    /// the colours seen have drifted from the models, not on every recognition. Region matching under a
+    /// new light is tried on the same condition.
+    pub min_misfit: f64,
     /// The share of the target's stored samples the new pixels take at each revision.
     pub share: f64,
     /// The target's samples kept per light.
@@ -100,7 +105,14 @@ pub struct RevisionParams {
 
 impl Default for RevisionParams {
     fn default() -> Self {
-        RevisionParams { enabled: true, threshold: 0.95, min_pixels: 400, share: 0.25, max_samples: 6000 }
+        RevisionParams {
+            enabled: true,
+            threshold: 0.95,
+            min_pixels: 400,
+            min_misfit: 0.5,
+            share: 0.25,
+            max_samples: 6000,
+        }
     }
 }
 
@@ -120,6 +132,9 @@ impl VisionParams {
                 "vision.revision.threshold",
                 format!("{} must be in (0.5, 1]: a revision needs a confident recognition", r.threshold),
             ));
+        }
+        if !(r.min_misfit >= 0.0 && r.min_misfit.is_finite()) {
+            return Err(param("vision.revision.min_misfit", format!("{} must be 0 or more", r.min_misfit)));
         }
         if !(r.share > 0.0 && r.share < 1.0) {
             return Err(param("vision.revision.share", format!("{} must be in (0, 1)", r.share)));
@@ -669,7 +684,6 @@ impl ImageAnalyser {
     /// [`ImageAnalyser::analyse_image`] on a camera frame (image `id`, taken at `yaw_offset` from the heading).
     pub fn analyse_frame(&mut self, frame: &Frame, id: u64, yaw_offset: f64) -> Result<ImageAnalysis> {
         let none = ImageAnalysis::nothing();
-        let cam = &self.params.camera;
         let (w, h) = (frame.width, frame.height);
         let lut = &self.luts[self.current];
         let mask: Vec<bool> = frame.pixels.iter().map(|p| lut.label(*p) == OBJECT).collect();
@@ -700,17 +714,16 @@ impl ImageAnalyser {
         if areas.is_empty() {
             return Ok(none);
         }
-        let (camera, target) = (cam.clone(), self.target.clone());
-        let reference = self.references[self.current].clone();
-        let appearance = self.appearance.clone();
+        // The operators read the models while the hierarchy's policies move on: borrowed field by field.
+        let ImageAnalyser { params, target, references, gains, current, appearance, hierarchy, .. } = self;
         let ctx = OperatorContext {
-            camera: &camera,
-            target: &target,
-            reference: &reference,
+            camera: &params.camera,
+            target,
+            reference: &references[*current],
             appearance: appearance.as_deref(),
-            light_gains: self.gains[self.current],
+            light_gains: gains[*current],
         };
-        let Some(hierarchy) = self.hierarchy.as_mut() else { return Ok(none) };
+        let Some(hierarchy) = hierarchy.as_mut() else { return Ok(none) };
         let report = hierarchy.analyse(&ctx, frame, &areas)?;
         let rois: Vec<Roi> = report.analysed.iter().map(|r| roi_of(&areas[r.roi])).collect();
         let mut line = format!("image {id}: {} ROI(s)", areas.len());
