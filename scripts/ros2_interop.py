@@ -192,6 +192,7 @@ class HumanQuery(IdlStruct, typename="hri_msgs::msg::dds_::HumanQuery_"):
 class HumanAnswer(IdlStruct, typename="hri_msgs::msg::dds_::HumanAnswer_"):
     id: t.uint64
     choice: t.int32
+    text: str
 
 
 @dataclass
@@ -241,6 +242,9 @@ class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
 class Capture(IdlStruct, typename="hri_msgs::msg::dds_::Capture_"):
     id: t.uint64
     views: t.uint32
+    yaw_offset: t.float64
+    frames: t.uint32
+    interval_s: t.float64
 
 
 @dataclass

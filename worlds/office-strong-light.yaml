@@ -36,6 +36,15 @@ objects:
     height: 0.9
     texture: textures/blue-bin.png
     place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
+  - class: purple bag
+    colour: [135, 45, 150]
+    radius: 0.15
+    height: 0.45
+    texture: textures/purple-bag.png
+    place: {x: 6.5, y: 3.9}
+    path: [[8.9, 3.9], [8.9, 1.6], [8.9, 3.9], [9.9, 3.9], [9.9, 6.2], [9.9, 3.9], [3.0, 3.9], [3.0, 1.6],
+           [3.0, 3.9], [2.0, 3.9], [2.0, 6.2]]
+    speed: 0.4
 doors:
   - {door: door 4, close_at_s: 90}
 people:

@@ -2,7 +2,8 @@
 # The blue box (the default target), a red cup, a green plant and a blue bin (the box's look-alike: a
 # similar blue, taller and narrower, ribbed where the box has a yellow band and logos) each go to a different
 # room, drawn from the seed; their surfaces are the images in textures/ (scripts/make-textures draws them);
-# door 4 closes 90 s into the run; room 3 is dimmer and room 5 warmer than the reference light.
+# a visitor carries a purple bag round the office (the robot is not shown it); door 4 closes 90 s into
+# the run; room 3 is dimmer and room 5 warmer than the reference light.
 map: ../maps/office/office.yaml
 layout: ../maps/office/office.layout.yaml
 start: {room: corridor, x: 0.5}
@@ -32,6 +33,17 @@ objects:
     height: 0.9
     texture: textures/blue-bin.png
     place: {rooms: [room 1, room 2, room 3, room 4, room 5]}
+  # A visitor carries a bag along the corridor and into rooms 2, 5, 1 and 3 and back, again and again: the
+  # robot is not shown it; it learns it by its motion when it sees it, and asks the person what it is.
+  - class: purple bag
+    colour: [135, 45, 150]
+    radius: 0.15
+    height: 0.45
+    texture: textures/purple-bag.png
+    place: {x: 6.5, y: 3.9}
+    path: [[8.9, 3.9], [8.9, 1.6], [8.9, 3.9], [9.9, 3.9], [9.9, 6.2], [9.9, 3.9], [3.0, 3.9], [3.0, 1.6],
+           [3.0, 3.9], [2.0, 3.9], [2.0, 6.2]]
+    speed: 0.5
 doors:
   - {door: door 4, close_at_s: 90}
 people:

@@ -90,7 +90,11 @@ struct TopicState {
 }
 
 enum Item {
-    Deliver { topic: String, msg: Message },
+    /// Boxed: the largest message (a vision status) is far larger than a tick.
+    Deliver {
+        topic: String,
+        msg: Box<Message>,
+    },
     Tick(usize),
 }
 
@@ -246,7 +250,7 @@ impl<'a> Executor<'a> {
             o(&record);
         }
         let Record { topic, msg, .. } = record;
-        self.push(EventKey { t, slot: Slot::Delivery(seq) }, Item::Deliver { topic, msg });
+        self.push(EventKey { t, slot: Slot::Delivery(seq) }, Item::Deliver { topic, msg: Box::new(msg) });
         Ok(())
     }
 

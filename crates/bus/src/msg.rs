@@ -142,13 +142,40 @@ pub struct VPack {
     pub rois: Vec<Roi>,
 }
 
-/// A request to the camera: `views` images turning on the spot, for capture `id`.
+/// A request to the camera: `views` images turning on the spot, for capture `id`; or, with `frames` above
+/// 1, a short clip of each view (`frames` images `interval_s` apart, the robot holding still: what
+/// `vs_vision` asks for to see whether something moves).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Capture {
     /// Chosen by the requester; images and v_packs carry it back.
     pub id: u64,
     /// Images, evenly spaced over the full turn.
     pub views: u32,
+    /// The first view's heading relative to the robot's, radians.
+    #[serde(default)]
+    pub yaw_offset: f64,
+    /// Images per view (1: a still).
+    #[serde(default = "one_frame")]
+    pub frames: u32,
+    /// Seconds between a clip's images.
+    #[serde(default)]
+    pub interval_s: f64,
+}
+
+fn one_frame() -> u32 {
+    1
+}
+
+impl Capture {
+    /// `views` stills turning on the spot from the robot's heading.
+    pub fn turn(id: u64, views: u32) -> Capture {
+        Capture { id, views, yaw_offset: 0.0, frames: 1, interval_s: 0.0 }
+    }
+
+    /// A clip of `frames` images `interval_s` apart in one direction (`yaw_offset` from the heading).
+    pub fn clip(id: u64, yaw_offset: f64, frames: u32, interval_s: f64) -> Capture {
+        Capture { id, views: 1, yaw_offset, frames, interval_s }
+    }
 }
 
 /// An RGB image with the pose it was taken from (`camera/image`).
@@ -227,8 +254,18 @@ pub struct HumanQuery {
 pub struct HumanAnswer {
     /// The question's id.
     pub id: u64,
-    /// The index of the choice, `None` when the person did not answer in time.
+    /// The index of the choice, `None` when the person did not answer in time (or answered in words).
     pub choice: Option<usize>,
+    /// An answer in words, to a question without choices ("what is this?": "a purple bag").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub text: Option<String>,
+}
+
+impl HumanAnswer {
+    /// The answer `choice` (or none).
+    pub fn choice(id: u64, choice: Option<usize>) -> HumanAnswer {
+        HumanAnswer { id, choice, text: None }
+    }
 }
 
 /// A door opened or closed in the world (`world/doors`).
@@ -365,6 +402,48 @@ pub struct VisionStatus {
     /// The new lights so far and how the models were carried to each.
     #[serde(default)]
     pub lights: Vec<LightAdaptation>,
+    /// The new things it watched, and what it learned of each.
+    #[serde(default)]
+    pub candidates: Vec<Candidate>,
+}
+
+/// Something new `vs_vision` saw in an image (a region none of its colour models explains) and watched
+/// for a moment: an object learned by its motion, named when a person says what it is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    /// Virtual seconds, when the clip ended (where `at` puts it then).
+    pub t: f64,
+    /// The image it was seen in.
+    pub image: u64,
+    /// Pixels of the unexplained region in that image.
+    pub region_pixels: u32,
+    /// It moved: learned as a candidate object (`false`: a still thing the robot does not know, remembered
+    /// by its colours so that it is not watched again).
+    pub moved: bool,
+    /// Pixels of it found by motion.
+    #[serde(default)]
+    pub mask_pixels: u32,
+    /// Their bounding box in the clip's last image (`[x0, y0, x1, y1]`, inclusive).
+    #[serde(default)]
+    pub mask_box: Option<[u32; 4]>,
+    /// Its size and distance by the image geometry (metres; 0 when it did not move).
+    #[serde(default)]
+    pub height_m: f64,
+    /// Radius, metres.
+    #[serde(default)]
+    pub radius_m: f64,
+    /// Distance from the camera, metres.
+    #[serde(default)]
+    pub distance_m: f64,
+    /// Bearing from the robot's heading, radians (counter-clockwise).
+    #[serde(default)]
+    pub bearing: f64,
+    /// Where it was (its centre, map metres), by the robot's pose then.
+    #[serde(default)]
+    pub at: Option<[f64; 2]>,
+    /// The name a person gave it, once they have.
+    #[serde(default)]
+    pub name: Option<String>,
 }
 
 /// Any message.

@@ -158,6 +158,9 @@ fn node_command(
     if args.world.no_revisions {
         cmd.arg("--no-revisions");
     }
+    if args.world.no_watch {
+        cmd.arg("--no-watch");
+    }
     if let Some(p) = loss {
         cmd.args(["--loss", &p.to_string()]);
     }
@@ -215,7 +218,7 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     // Every process stops on the verdict; give them a moment, then make sure.
     processes.stop(std::time::Duration::from_secs(10))?;
 
-    let report = hri_runtime::mission::report_of(&world, params.planner.scene_block, &recording);
+    let report = hri_runtime::mission::report_of(&world, &params, &recording);
     let mut graph_ex = Executor::new(ExecutorParams::default())?;
     for n in nodes {
         graph_ex.add(n)?;

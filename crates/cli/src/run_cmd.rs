@@ -170,6 +170,10 @@ pub struct WorldArgs {
     /// matching under a new light still does, unless `--light-adaptation gains`).
     #[arg(long)]
     pub no_revisions: bool,
+    /// With camera images, never watch what no colour model explains (so never learn a new object by its
+    /// motion during the run, nor ask the person what it is).
+    #[arg(long)]
+    pub no_watch: bool,
 }
 
 /// How the colour models are carried to a new light.
@@ -325,6 +329,7 @@ pub(crate) fn params_for(
     };
     p.vision_params.revision.threshold = args.revise_at;
     p.vision_params.revision.enabled = !args.no_revisions;
+    p.vision_params.watch.enabled = !args.no_watch;
     p.robots = args.robots;
     p.executor = ExecutorParams { realtime, ..ExecutorParams::default() };
     p
@@ -650,6 +655,19 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
     } else {
         format!("{} / {}", count("recognition"), count("matching"))
     };
+    // What it watched, what of it moved (learned by motion) and what of that the person named rightly.
+    let things: Vec<&serde_json::Value> =
+        rows.iter().filter_map(|r| r["candidates"].as_array()).flatten().collect();
+    let watched = if args.world.analysis != Analysis::Vision || args.world.no_watch {
+        "-".to_string()
+    } else {
+        let moved = things.iter().filter(|c| c["moved"] == true).count();
+        let named = things
+            .iter()
+            .filter(|c| c["moved"] == true && !c["name"].is_null() && c["name"] == c["truth"])
+            .count();
+        format!("{} / {moved} / {named}", things.len())
+    };
     let ious: Vec<f64> = rows.iter().filter_map(|r| r["teaching"]["mask_iou"].as_f64()).collect();
     let iou = if ious.is_empty() {
         "-".to_string()
@@ -657,11 +675,11 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         format!("{:.2}", ious.iter().sum::<f64>() / ious.len() as f64)
     };
     say(format_args!(
-        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | `--operators` | `--light-adaptation` | `--revise-at` | revisions: recognition / matching | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
+        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | `--operators` | `--light-adaptation` | `--revise-at` | revisions: recognition / matching | new things: watched / moved / named | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
     ));
-    say(format_args!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"));
+    say(format_args!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"));
     say(format_args!(
-        "| `{analysis}` | {hl} | `{policy}` | `{teach}` | `{operators}` | `{light}` | {revise} | {revisions} | {iou} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
+        "| `{analysis}` | {hl} | `{policy}` | `{teach}` | `{operators}` | `{light}` | {revise} | {revisions} | {watched} | {iou} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
         args.world.robots,
         range.map_or("-".to_string(), |(lo, hi)| format!("{lo:.0}–{hi:.0}"))
     ));
@@ -670,7 +688,7 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         &serde_json::json!({
             "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "hl_policy": policy, "teach": teach, "operators": operators,
             "light_adaptation": light, "revise_at": revise, "revisions_by_recognition": count("recognition"),
-            "revisions_by_matching": count("matching"),
+            "revisions_by_matching": count("matching"), "new_things": watched,
             "mean_mask_iou": ious.iter().sum::<f64>() / ious.len().max(1) as f64,
             "robots": args.world.robots, "runs": n,
             "found": found, "correct_cell": cell, "median_s": median, "mean_s": mean,

@@ -86,6 +86,7 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     // What it learned during the run: the revision threshold, the revisions and the new lights.
     assert_eq!(v["models_revised"]["threshold"], 0.95, "{}", v["models_revised"]);
     assert!(v["models_revised"]["revisions"].is_array() && v["light_adaptations"].is_array());
+    assert!(v["candidates"].is_array(), "{}", v["candidates"]);
     assert!(
         v["computing"]["images"].as_u64().unwrap() > 0
             && v["computing"]["teaching_s"].as_f64().unwrap() > 0.0
@@ -97,8 +98,9 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     assert_eq!((v["runs"].as_u64(), v["seeds"][1].as_u64()), (Some(2), Some(2)), "{v}");
     let table = String::from_utf8_lossy(&out.stderr);
     assert!(
-        table.contains("| `hl-model` | (its own) | `greedy-info-gain` | `-` | `-` | `-` | - | - | - | 1 |")
-            && table.contains("seed   2:"),
+        table.contains(
+            "| `hl-model` | (its own) | `greedy-info-gain` | `-` | `-` | `-` | - | - | - | - | 1 |"
+        ) && table.contains("seed   2:"),
         "{table}"
     );
     assert_eq!(v["hl_policy"], "greedy-info-gain");
@@ -214,6 +216,36 @@ fn a_person_at_the_terminal_answers_the_questions() {
     assert!(out.status.success(), "{text}");
     assert!(text.contains(">>> the robot asks: Is the blue box in"), "{text}");
     assert!(text.contains("the person says no"), "{text}");
+}
+
+#[test]
+fn a_person_at_the_terminal_names_the_new_thing_the_robot_saw_move() {
+    let dir = tempdir("naming");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(["run", "--seed", "1", "--human", "terminal", "--out", &dir.display().to_string()])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write;
+        let mut stdin = child.stdin.take().unwrap();
+        // Not an answer to "is it in room k?" (yes/no); the answer, in words, to "what is it?".
+        for _ in 0..10 {
+            writeln!(stdin, "purple bag").unwrap();
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("I saw something new moving") && text.contains("what is it?"), "{text}");
+    assert!(text.contains("the person says candidate object 1 is a purple bag"), "{text}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let named: Vec<&serde_json::Value> =
+        v["candidates"].as_array().unwrap().iter().filter(|c| c["name"] == "purple bag").collect();
+    assert!(named.iter().any(|c| c["truth"] == "purple bag"), "{}", v["candidates"]);
 }
 
 #[test]

@@ -319,7 +319,7 @@ impl Node for Counter {
         self.1.set(self.1.get() + 1);
         Ok(ctx.publish(
             "ack/camera/capture",
-            Message::Capture(hri_bus::msg::Capture { id: self.1.get() as u64, views: 1 }),
+            Message::Capture(hri_bus::msg::Capture::turn(self.1.get() as u64, 1)),
         )?)
     }
 }

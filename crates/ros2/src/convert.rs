@@ -263,7 +263,7 @@ pub fn encode(topic: &str, msg: &Message, t: Time) -> Result<Vec<u8>> {
         ),
         ("human/answer", Message::HumanAnswer(a)) => {
             let choice = a.choice.map_or(-1, |c| c.min(i32::MAX as usize) as i32);
-            cdr(topic, ty, &ros::HumanAnswer { id: a.id, choice })
+            cdr(topic, ty, &ros::HumanAnswer { id: a.id, choice, text: a.text.clone().unwrap_or_default() })
         }
         ("rosout", Message::Log(l)) => cdr(
             topic,
@@ -288,7 +288,17 @@ pub fn encode(topic: &str, msg: &Message, t: Time) -> Result<Vec<u8>> {
                 ros::TransformStamped { header: header(t, "map"), child_frame_id: "odom".into(), transform };
             cdr(topic, ty, &ros::TFMessage { transforms: vec![ts] })
         }
-        ("camera/capture", Message::Capture(c)) => cdr(topic, ty, &ros::Capture { id: c.id, views: c.views }),
+        ("camera/capture", Message::Capture(c)) => cdr(
+            topic,
+            ty,
+            &ros::Capture {
+                id: c.id,
+                views: c.views,
+                yaw_offset: c.yaw_offset,
+                frames: c.frames,
+                interval_s: c.interval_s,
+            },
+        ),
         ("world/doors" | "world/door_commands", Message::Door(d)) => {
             cdr(topic, ty, &ros::Door { door: d.door.clone(), closed: d.closed })
         }
@@ -483,7 +493,11 @@ pub fn decode(topic: &str, bytes: &[u8]) -> Result<Message> {
         }
         "human/answer" => {
             let a: ros::HumanAnswer = uncdr(topic, ty, bytes)?;
-            Message::HumanAnswer(HumanAnswer { id: a.id, choice: usize::try_from(a.choice).ok() })
+            Message::HumanAnswer(HumanAnswer {
+                id: a.id,
+                choice: usize::try_from(a.choice).ok(),
+                text: Some(a.text).filter(|t| !t.is_empty()),
+            })
         }
         "rosout" => {
             let l: ros::Log = uncdr(topic, ty, bytes)?;
@@ -505,7 +519,13 @@ pub fn decode(topic: &str, bytes: &[u8]) -> Result<Message> {
         }
         "camera/capture" => {
             let c: ros::Capture = uncdr(topic, ty, bytes)?;
-            Message::Capture(msg::Capture { id: c.id, views: c.views })
+            Message::Capture(msg::Capture {
+                id: c.id,
+                views: c.views,
+                yaw_offset: c.yaw_offset,
+                frames: c.frames,
+                interval_s: c.interval_s,
+            })
         }
         "world/doors" | "world/door_commands" => {
             let d: ros::Door = uncdr(topic, ty, bytes)?;

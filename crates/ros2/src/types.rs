@@ -272,10 +272,12 @@ pub struct HumanQuery {
 }
 
 /// `hri_msgs/HumanAnswer` (topic `human/answer`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct HumanAnswer {
     pub id: u64,
     pub choice: i32,
+    #[serde(deserialize_with = "cdr_string")]
+    pub text: String,
 }
 
 /// `hri_msgs/MoveResult` (topic `move_base/result`).
@@ -344,6 +346,9 @@ pub struct TFMessage {
 pub struct Capture {
     pub id: u64,
     pub views: u32,
+    pub yaw_offset: f64,
+    pub frames: u32,
+    pub interval_s: f64,
 }
 
 /// `hri_msgs/Door` (topics `world/doors`, `world/door_commands`).

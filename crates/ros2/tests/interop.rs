@@ -127,11 +127,16 @@ fn samples() -> Vec<(&'static str, Message)> {
                 timeout_s: 30.0,
             }),
         ),
-        ("human/answer", Message::HumanAnswer(HumanAnswer { id: 5, choice: Some(1) })),
-        ("human/answer", Message::HumanAnswer(HumanAnswer { id: 6, choice: None })),
+        ("human/answer", Message::HumanAnswer(HumanAnswer::choice(5, Some(1)))),
+        ("human/answer", Message::HumanAnswer(HumanAnswer::choice(6, None))),
+        (
+            "human/answer",
+            Message::HumanAnswer(HumanAnswer { id: 7, choice: None, text: Some("a purple bag".into()) }),
+        ),
         ("rosout", Message::Log(LogMsg { node: "vs_planner".into(), text: "declares the target".into() })),
         ("tf", Message::Transform(Pose2 { x: 0.25, y: -0.5, yaw: 0.1 })),
-        ("camera/capture", Message::Capture(Capture { id: 8, views: 6 })),
+        ("camera/capture", Message::Capture(Capture::turn(8, 6))),
+        ("camera/capture", Message::Capture(Capture::clip(9, -1.047, 4, 0.25))),
         ("world/doors", Message::Door(DoorMsg { door: "door 4".into(), closed: true })),
         ("world/door_commands", Message::Door(DoorMsg { door: "door 4".into(), closed: false })),
         (
@@ -302,7 +307,7 @@ mod round_trip {
             let msgs = [
                 ("cmd_vel", Message::Twist(Twist { linear: v, angular: w })),
                 ("human/query", Message::HumanQuery(HumanQuery { id, text: text.clone(), subject: text.clone(), choices: vec![text.clone(); 3], timeout_s: w.abs() })),
-                ("human/answer", Message::HumanAnswer(HumanAnswer { id, choice })),
+                ("human/answer", Message::HumanAnswer(HumanAnswer { id, choice, text: Some(text.clone()).filter(|t| !t.is_empty() && choice.is_none()) })),
                 ("belief", Message::Belief(BeliefMsg { sender: text.clone(), seq: id, width: probs.len(), height: 1, probs: probs.clone(), index: 2, evidence: probs.clone(), position: None })),
                 ("v_pack", Message::VPack(VPack { image_id: id, capture_id: 1, detections: vec![Detection { class: text.clone(), distance: v, bearing: w, probability: 0.5 }], rois: vec![] })),
                 ("rosout", Message::Log(LogMsg { node: text.clone(), text })),

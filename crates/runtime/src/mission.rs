@@ -6,6 +6,7 @@
 use hri_nav::{AmclParams, Cell, MoveBaseParams, MoveResult, Pose2, PoseEstimate};
 use hri_search::SceneMap;
 
+use hri_sim::camera::Camera;
 use hri_sim::{BodyParams, World};
 use serde::{Deserialize, Serialize};
 
@@ -21,7 +22,7 @@ use crate::perception::{
 };
 use hri_bus::graph::Graph;
 use hri_bus::msg::{
-    LightAdaptation, Message, ModelRevision, OperatorStatus, PersonReliability, Teaching, Time,
+    Candidate, LightAdaptation, Message, ModelRevision, OperatorStatus, PersonReliability, Teaching, Time,
 };
 use hri_bus::record::{Record, Recording};
 use hri_bus::{Executor, ExecutorParams, Node, Remapped};
@@ -197,6 +198,91 @@ pub struct VisionLearning {
     pub revisions: Vec<ModelRevision>,
     /// The new lights.
     pub lights: Vec<LightAdaptation>,
+    /// What it watched (new things its colour models did not explain), learned by motion when they moved,
+    /// with what each truly was.
+    #[serde(default)]
+    pub candidates: Vec<CandidateReport>,
+}
+
+/// A thing `vs_vision` watched, and what it was.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CandidateReport {
+    /// What the robot learned of it, and the name it was given.
+    #[serde(flatten)]
+    pub candidate: Candidate,
+    /// The class of the world's object nearest where the robot put it, at the time (within a metre): what
+    /// it truly was (`None`: the robot put it where nothing was, or did not place it).
+    pub truth: Option<String>,
+    /// How far from that object's centre the robot put it, metres.
+    pub error_m: Option<f64>,
+    /// The intersection over union of the learned mask's box with that object's box in the renderer's
+    /// label of the clip's last image (the label scores the learning; it never was its signal).
+    pub box_iou: Option<f64>,
+}
+
+impl CandidateReport {
+    /// `c`, judged against `world`: the robot's camera is `camera`, and the clip it learned from is in
+    /// `recording` (on `ns`'s topics: "" alone, "robot1/" in a team).
+    pub fn judged(
+        world: &World,
+        camera: &Camera,
+        recording: &Recording,
+        ns: &str,
+        c: &Candidate,
+    ) -> CandidateReport {
+        let nearest = c.at.and_then(|[x, y]| {
+            world
+                .objects_at(c.t)
+                .into_iter()
+                .map(|o| ((o.x - x).hypot(o.y - y), o))
+                .filter(|(d, _)| *d <= 1.0)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+        });
+        let box_iou = nearest.as_ref().zip(c.mask_box).and_then(|((_, o), mask)| {
+            let (image_topic, pose_topic) =
+                (format!("{ns}camera/image"), format!("{ns}base_pose_ground_truth"));
+            let capture = crate::nodes::WATCH_IDS + c.image;
+            // The robot stood where it was when the clip began; the thing is where it was at its last image.
+            let clip: Vec<(Time, f64)> = recording
+                .records
+                .iter()
+                .filter_map(|r| match &r.msg {
+                    Message::Image(i) if i.capture_id == capture && r.topic == image_topic => {
+                        Some((r.t, i.yaw_offset))
+                    }
+                    _ => None,
+                })
+                .collect();
+            let (&(t0, _), &(t, yaw_offset)) = (clip.first()?, clip.last()?);
+            let pose =
+                recording.records.iter().filter(|r| r.t <= t0 && r.topic == pose_topic).rev().find_map(
+                    |r| match r.msg {
+                        Message::Pose(p) => Some(p),
+                        _ => None,
+                    },
+                )?;
+            let object = world.objects_at(t.secs()).into_iter().find(|x| x.class == o.class)?;
+            let view = Pose2 { yaw: pose.yaw + yaw_offset, ..pose };
+            let (_, labels) = hri_sim::camera::render(&world.map, camera, view, &[object], [1.0; 3], 0);
+            let w = camera.width;
+            let on: Vec<usize> =
+                (0..labels.len()).filter(|&i| labels[i] == hri_sim::camera::OBJECT).collect();
+            let xs = on.iter().map(|i| (i % w) as u32);
+            let ys = on.iter().map(|i| (i / w) as u32);
+            let truth = [xs.clone().min()?, ys.clone().min()?, xs.max()?, ys.max()?];
+            let area = |b: [u32; 4]| f64::from(b[2] + 1 - b[0]) * f64::from(b[3] + 1 - b[1]);
+            let (ix, iy) = (mask[2].min(truth[2]) + 1, mask[3].min(truth[3]) + 1);
+            let (ox, oy) = (mask[0].max(truth[0]), mask[1].max(truth[1]));
+            let inter = f64::from(ix.saturating_sub(ox)) * f64::from(iy.saturating_sub(oy));
+            Some(inter / (area(mask) + area(truth) - inter))
+        });
+        CandidateReport {
+            candidate: c.clone(),
+            truth: nearest.as_ref().map(|(_, o)| o.class.clone()),
+            error_m: nearest.map(|(d, _)| d),
+            box_iou,
+        }
+    }
 }
 
 /// A declaration this close to the target (metres, about the target's size plus the localisation error the
@@ -545,7 +631,7 @@ pub fn run_mission_with<'a>(
     ex.finish()?;
     drop(ex);
     let recording = Recording { records: records.into_inner(), stop: summary.stopped };
-    let report = report_of(world, params.planner.scene_block, &recording);
+    let report = report_of(world, params, &recording);
     // A team's robots' nodes are namespaced (`robot2/vs_vision`): summed under the plain name.
     for (name, secs) in summary.busy_s {
         let name = name.rsplit('/').next().unwrap_or(&name).to_string();
@@ -558,8 +644,9 @@ pub fn run_mission_with<'a>(
     Ok(MissionOutcome { report, recording, graph, computing })
 }
 
-/// The report of a recorded mission in `world` (scene cells of `block` map cells).
-pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionReport {
+/// The report of a recorded mission in `world` run with `params`.
+pub fn report_of(world: &World, params: &MissionParams, recording: &Recording) -> MissionReport {
+    let block = params.planner.scene_block;
     let mut r = MissionReport {
         found: false,
         correct: None,
@@ -587,6 +674,7 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
     let ns_of = |topic: &str, leaf: &str| topic.strip_suffix(leaf).unwrap_or("").to_string();
     let mut last_path_t = -1.0;
     let mut queries: Vec<(u64, String)> = Vec::new();
+    let mut seen: Vec<Candidate> = Vec::new();
     let mut end_t = 0.0;
     for rec in &recording.records {
         let t = rec.t.secs();
@@ -607,7 +695,10 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
                 }
             }
             Message::GoalResult(g) => r.goals.push(g.result.clone()),
-            Message::HumanQuery(q) => queries.push((q.id, q.subject.clone())),
+            // The room questions (the names of things are the candidates').
+            Message::HumanQuery(q) if !q.subject.starts_with(crate::nodes::WHAT_IS_AT) => {
+                queries.push((q.id, q.subject.clone()))
+            }
             Message::HumanAnswer(a) => {
                 if let Some((_, subject)) = queries.iter().find(|(id, _)| *id == a.id) {
                     r.questions.push((subject.clone(), a.choice.map(|c| c == 0)));
@@ -625,7 +716,9 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
                     threshold: v.revise_at,
                     revisions: v.revisions.clone(),
                     lights: v.lights.clone(),
+                    candidates: Vec::new(),
                 };
+                seen = v.candidates.clone();
             }
             Message::Status(s) => {
                 r.declared = s.declared;
@@ -642,6 +735,10 @@ pub fn report_of(world: &World, block: usize, recording: &Recording) -> MissionR
     if end_t > 0.0 {
         r.seconds = end_t;
     }
+    let ns = vision_topic.and_then(|t| t.strip_suffix("vision/status")).unwrap_or("");
+    let camera = &params.vision_params.camera;
+    r.learning.candidates =
+        seen.iter().map(|c| CandidateReport::judged(world, camera, recording, ns, c)).collect();
     let (tx, ty) = world.objects[world.target].position_at(r.seconds);
     let target = world.map.world_to_cell(tx, ty).unwrap_or(Cell::new(0, 0));
     r.target_scene_cell = Cell::new(target.x / block, target.y / block);

@@ -46,6 +46,7 @@ pub fn write_report(
             "revisions": r.learning.revisions,
         },
         "light_adaptations": r.learning.lights,
+        "candidates": r.learning.candidates,
         "computing": o.computing,
         "params": params,
     });

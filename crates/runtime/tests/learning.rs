@@ -10,6 +10,13 @@ use hri_runtime::nodes::Person;
 use hri_runtime::perception::LightAdaptationMethod;
 use hri_sim::World;
 
+/// The world without the visitor's bag: these scenarios are about lights, and the bag walking through them
+/// would change which images the robot takes.
+fn without_visitor(mut world: World) -> World {
+    world.objects.retain(|o| o.object.class != "purple bag");
+    world
+}
+
 fn events(o: &MissionOutcome) -> Vec<String> {
     o.report.events.iter().map(|e| format!("{:.1} {}: {}", e.t, e.node, e.what)).collect()
 }
@@ -17,7 +24,7 @@ fn events(o: &MissionOutcome) -> Vec<String> {
 #[test]
 fn recognitions_revise_the_target_models_and_a_new_light_is_matched_on_the_target() {
     // Seed 10 puts the blue box in room 3, under a dimmer light than the one it was shown in.
-    let world = World::office(10).unwrap();
+    let world = without_visitor(World::office(10).unwrap());
     let params = MissionParams { vision: true, ..MissionParams::default() };
     let o = run_mission(&world, &params, 10, &mut |_| {}).unwrap();
     let ev = events(&o);
@@ -78,7 +85,7 @@ fn under_an_orange_light_the_gains_come_from_every_surface_and_the_object_models
     // surfaces, and the object models (learned under the taught light) see each ROI divided by them.
     let path =
         std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../worlds/office-strong-light.yaml"));
-    let world = World::read(path, 4).unwrap();
+    let world = without_visitor(World::read(path, 4).unwrap());
     assert_eq!(world.target_room(0.0), Some("room 1"));
     let params = MissionParams { vision: true, ..MissionParams::default() };
     let o = run_mission(&world, &params, 4, &mut |_| {}).unwrap();

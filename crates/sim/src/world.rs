@@ -194,7 +194,7 @@ pub const OFFICE_PATH: &str = "<built-in>/worlds/office.yaml";
 const BUILT_IN: &str = "<built-in>";
 
 /// The built-in office's files, compiled in: the path each has under the repository root, and its bytes.
-const OFFICE_FILES: [(&str, &[u8]); 8] = [
+const OFFICE_FILES: [(&str, &[u8]); 9] = [
     ("worlds/office.yaml", include_bytes!("../../../worlds/office.yaml")),
     ("maps/office/office.yaml", include_bytes!("../../../maps/office/office.yaml")),
     ("maps/office/office.pgm", include_bytes!("../../../maps/office/office.pgm")),
@@ -203,6 +203,7 @@ const OFFICE_FILES: [(&str, &[u8]); 8] = [
     ("worlds/textures/blue-bin.png", include_bytes!("../../../worlds/textures/blue-bin.png")),
     ("worlds/textures/red-cup.png", include_bytes!("../../../worlds/textures/red-cup.png")),
     ("worlds/textures/green-plant.png", include_bytes!("../../../worlds/textures/green-plant.png")),
+    ("worlds/textures/purple-bag.png", include_bytes!("../../../worlds/textures/purple-bag.png")),
 ];
 
 /// A file of the built-in office, by its path under `<built-in>/` (`..` steps folded).

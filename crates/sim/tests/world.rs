@@ -21,9 +21,13 @@ fn office_file() -> (WorldFile, PathBuf) {
 fn the_office_places_each_object_in_its_own_room_the_same_way_for_a_seed() {
     for seed in 1..=6 {
         let w = World::office(seed).unwrap();
-        assert_eq!(w.objects.len(), 4);
+        assert_eq!(w.objects.len(), 5);
         assert_eq!(w.target_object().class, "blue box");
-        let rooms: Vec<&str> = w.objects.iter().map(|o| w.room_at(o.object.x, o.object.y).unwrap()).collect();
+        // The four placed by the seed; the fifth is the visitor's bag, which starts in the corridor and walks.
+        let (placed, visitor) = w.objects.split_at(4);
+        assert!(visitor[0].speed > 0.0 && !visitor[0].path.is_empty());
+        assert_eq!(w.room_at(visitor[0].object.x, visitor[0].object.y), Some("corridor"));
+        let rooms: Vec<&str> = placed.iter().map(|o| w.room_at(o.object.x, o.object.y).unwrap()).collect();
         assert!(rooms.iter().all(|r| *r != "corridor"), "{rooms:?}");
         for (i, r) in rooms.iter().enumerate() {
             assert!(!rooms[..i].contains(r), "two objects in {r}: {rooms:?}");

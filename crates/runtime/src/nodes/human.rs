@@ -14,8 +14,9 @@ use hri_bus::{Context, HandlerResult, Interface, Node};
 
 /// Who answers.
 pub enum Person {
-    /// A simulated person who knows which room the target is in (at the time of the question) and answers
-    /// rightly with probability `reliability`, `answer_seconds` after the question.
+    /// A simulated person who knows which room the target is in (at the time of the question) and what
+    /// each object is, and answers rightly with probability `reliability`, `answer_seconds` after the
+    /// question.
     Simulated {
         /// The world (the target's room is read from it).
         world: Box<World>,
@@ -51,13 +52,42 @@ impl Person {
     }
 }
 
+/// How a question about a thing the robot saw names where it is: `"what is at X Y"` (map metres), which
+/// the person answers in words.
+pub const WHAT_IS_AT: &str = "what is at ";
+
+/// What a simulated person calls the thing at `at` (map metres) at `t`: the world's object nearest it,
+/// within a metre, by its class; with probability `1 - reliability` another of the world's classes
+/// instead. Nothing there: no answer.
+fn name_at(
+    world: &World,
+    t: f64,
+    at: (f64, f64),
+    reliability: f64,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Option<String> {
+    let objects = world.objects_at(t);
+    let near = objects
+        .iter()
+        .map(|o| ((o.x - at.0).hypot(o.y - at.1), o))
+        .filter(|(d, _)| *d <= 1.0)
+        .min_by(|a, b| a.0.total_cmp(&b.0))?
+        .1;
+    if rng.random::<f64>() < reliability || objects.len() < 2 {
+        return Some(near.class.clone());
+    }
+    let others: Vec<&str> = objects.iter().map(|o| o.class.as_str()).filter(|c| *c != near.class).collect();
+    Some(others[rng.random_range(0..others.len())].to_string())
+}
+
 /// A call: seconds after the start, and the map point the robot is called to.
 type Call = (f64, (f64, f64));
 
 /// Goal ids of people's calls start here (planners number their goals from 1, teams from `k << 32`).
 pub const CALL_IDS: u64 = 1 << 60;
 
-/// `human`: the human interface; answers `human/query` on `human/answer`, carries out requests to act
+/// `human`: the human interface; answers `human/query` on `human/answer` (a choice, or words for "what is
+/// this?" questions: [`WHAT_IS_AT`]), carries out requests to act
 /// in the world ("open door 4") on `world/door_commands`, and sends a simulated person's calls ("come
 /// here", the world file's `calls`) as goals on `navigation_goals`.
 pub struct HumanNode {
@@ -109,10 +139,24 @@ impl Node for HumanNode {
         // "open door k": a request to act in the world. A simulated person agrees and opens it after
         // walking there (WALK_SECONDS); a person at the terminal who says yes opens the simulated door.
         let door = q.subject.strip_prefix("open ").map(str::to_string);
+        let thing = q.subject.strip_prefix(WHAT_IS_AT).and_then(|at| {
+            let mut xy = at.split_whitespace().map(str::parse::<f64>);
+            Some((xy.next()?.ok()?, xy.next()?.ok()?))
+        });
         match &mut self.person {
+            Person::Simulated { world, reliability, answer_seconds, rng } if thing.is_some() => {
+                let (x, y) = thing.unwrap_or_default();
+                let text = name_at(world, ctx.now().secs(), (x, y), *reliability, rng);
+                let answer = HumanAnswer { id: q.id, choice: None, text };
+                Ok(ctx.publish_after(
+                    Time::from_secs(*answer_seconds),
+                    "human/answer",
+                    Message::HumanAnswer(answer),
+                )?)
+            }
             Person::Simulated { answer_seconds, .. } if door.is_some() => {
                 let (delay, door) = (*answer_seconds, door.unwrap_or_default());
-                let answer = HumanAnswer { id: q.id, choice: Some(0) };
+                let answer = HumanAnswer::choice(q.id, Some(0));
                 ctx.publish_after(Time::from_secs(delay), "human/answer", Message::HumanAnswer(answer))?;
                 let open = Message::Door(DoorMsg { door, closed: false });
                 Ok(ctx.publish_after(Time::from_secs(delay + WALK_SECONDS), "world/door_commands", open)?)
@@ -120,7 +164,7 @@ impl Node for HumanNode {
             Person::Simulated { world, reliability, answer_seconds, rng } => {
                 let truth = world.target_room(ctx.now().secs()) == Some(q.subject.as_str());
                 let says_yes = if rng.random::<f64>() < *reliability { truth } else { !truth };
-                let answer = HumanAnswer { id: q.id, choice: Some(if says_yes { 0 } else { 1 }) };
+                let answer = HumanAnswer::choice(q.id, Some(if says_yes { 0 } else { 1 }));
                 Ok(ctx.publish_after(
                     Time::from_secs(*answer_seconds),
                     "human/answer",
@@ -129,12 +173,19 @@ impl Node for HumanNode {
             }
             Person::Terminal { input, output } => {
                 let write = |o: &mut Box<dyn Write>| -> std::io::Result<()> {
-                    write!(o, "\n>>> the robot asks: {} [{}] ", q.text, q.choices.join("/"))?;
+                    if q.choices.is_empty() {
+                        write!(o, "\n>>> the robot asks: {} ", q.text)?;
+                    } else {
+                        write!(o, "\n>>> the robot asks: {} [{}] ", q.text, q.choices.join("/"))?;
+                    }
                     o.flush()
                 };
                 let asked_at = std::time::Instant::now();
                 let mut line = String::new();
-                let choice = match write(output).and_then(|_| input.read_line(&mut line)) {
+                let read = write(output).and_then(|_| input.read_line(&mut line));
+                // A question without choices takes its answer in words.
+                let text = Some(line.trim().to_string()).filter(|t| q.choices.is_empty() && !t.is_empty());
+                let choice = match read {
                     Ok(0) | Err(_) => None,
                     Ok(_) => {
                         let a = line.trim().to_lowercase();
@@ -154,7 +205,7 @@ impl Node for HumanNode {
                 Ok(ctx.publish_after(
                     took,
                     "human/answer",
-                    Message::HumanAnswer(HumanAnswer { id: q.id, choice }),
+                    Message::HumanAnswer(HumanAnswer { id: q.id, choice, text }),
                 )?)
             }
         }

@@ -23,11 +23,11 @@ pub(crate) mod vision;
 
 pub use amcl::AmclNode;
 pub use detector::DetectorModel;
-pub use human::{HumanNode, Person};
+pub use human::{HumanNode, Person, WHAT_IS_AT};
 pub use map_server::MapServer;
 pub use move_base::MoveBaseNode;
 pub use planner::Planner;
 pub use simulator::Simulator;
-pub use vision::VisionNode;
+pub use vision::{NAMING_IDS, VisionNode, WATCH_IDS};
 
 pub use crate::decision::PlannerParams;

@@ -9,7 +9,7 @@ use hri_bus::{Context, HandlerResult, Interface, Node};
 
 /// `sim`: the world and the robot's body in it — the base driver (integrates `cmd_vel`, publishes `odom`
 /// and, for evaluation, `base_pose_ground_truth`), the laser (`scan` every 0.4 s), the camera (renders
-/// `camera/image` on `camera/capture`, lit by the room's light at the time, objects where they are at the
+/// `camera/image` on `camera/capture`: stills turning on the spot, or a clip in one direction; lit by the room's light at the time, objects where they are at the
 /// time; objects block the body and the laser) and the doors (closed or opened on the world's schedule, announced on `world/doors`).
 pub struct Simulator {
     world: World,
@@ -141,25 +141,33 @@ impl Node for Simulator {
             Message::Capture(c) => {
                 let Some(cam) = &self.camera else { return Ok(()) };
                 let t = ctx.now().secs();
-                let objects = self.world.objects_at(t);
                 let light = self.world.light_at(self.body.truth.x, self.body.truth.y, t);
                 let n = c.views.max(1);
-                for k in 0..n {
-                    let offset = std::f64::consts::TAU * f64::from(k) / f64::from(n);
-                    let pose = hri_nav::Pose2 { yaw: self.body.truth.yaw + offset, ..self.body.truth };
-                    self.images += 1;
-                    let (frame, _) =
-                        render(&self.map, cam, pose, &objects, light, self.seed ^ (self.images << 20));
-                    let msg = Message::Image(ImageMsg {
-                        id: self.images,
-                        capture_id: c.id,
-                        yaw_offset: offset,
-                        width: frame.width as u32,
-                        height: frame.height as u32,
-                        rgb: frame.pixels.iter().flatten().copied().collect(),
-                    });
-                    let delay = Time::from_secs(self.capture_seconds * f64::from(k) / f64::from(n));
-                    ctx.publish_after(delay, "camera/image", msg)?;
+                // A clip's later images show the objects where they will be then (the body holds still
+                // while it is taken: the asker does not move on before it has the images).
+                let frames = c.frames.clamp(1, 32);
+                let interval = if c.interval_s.is_finite() { c.interval_s.clamp(0.0, 5.0) } else { 0.0 };
+                for j in 0..frames {
+                    let later = interval * f64::from(j);
+                    let objects = self.world.objects_at(t + later);
+                    for k in 0..n {
+                        let offset = c.yaw_offset + std::f64::consts::TAU * f64::from(k) / f64::from(n);
+                        let pose = hri_nav::Pose2 { yaw: self.body.truth.yaw + offset, ..self.body.truth };
+                        self.images += 1;
+                        let (frame, _) =
+                            render(&self.map, cam, pose, &objects, light, self.seed ^ (self.images << 20));
+                        let msg = Message::Image(ImageMsg {
+                            id: self.images,
+                            capture_id: c.id,
+                            yaw_offset: offset,
+                            width: frame.width as u32,
+                            height: frame.height as u32,
+                            rgb: frame.pixels.iter().flatten().copied().collect(),
+                        });
+                        let delay =
+                            Time::from_secs(later + self.capture_seconds * f64::from(k) / f64::from(n));
+                        ctx.publish_after(delay, "camera/image", msg)?;
+                    }
                 }
             }
             _ => {}

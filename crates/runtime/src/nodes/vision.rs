@@ -1,12 +1,18 @@
 use hri_bus::msg::{
-    ImageMsg, LightAdaptation, Message, ModelRevision, OperatorStatus, Teaching, Time, VPack, VisionStatus,
+    Candidate, Capture, HumanQuery, ImageMsg, LightAdaptation, Message, ModelRevision, OperatorStatus,
+    Teaching, Time, VPack, VisionStatus,
 };
 use hri_bus::{Context, HandlerResult, Interface, Node};
+use hri_nav::Pose2;
 use hri_sim::camera::{CEILING, FLOOR, OBJECT, WALL};
 use hri_vision::{Blob, ColourMap, ColourSpace, Frame, Illumination, Judgement, LabelModels, Selection};
 
+use super::WHAT_IS_AT;
+use super::localiser::Localiser;
 use crate::Result;
+use crate::perception::novelty::{ClipLearning, learn_from_clip, signature};
 use crate::perception::roi_analysis::model_crop;
+use crate::perception::teach::size_from_geometry;
 use crate::perception::{ImageAnalyser, ImageAnalysis, LightAdaptationMethod, SceneSensorCalibration};
 
 /// `vs_vision`: analyses each `camera/image` with the robot's [`ImageAnalyser`] (colour models learned from
@@ -25,6 +31,17 @@ use crate::perception::{ImageAnalyser, ImageAnalysis, LightAdaptationMethod, Sce
 /// of a target seen whole revises the target's colour models under the light in use (once per capture).
 /// Each revision and new light is logged and said again on `vision/status`.
 ///
+/// And it notices what it does not know: when the robot stands still and an image shows a region that none
+/// of its colour models explains ([`ImageAnalyser::unexplained`]) and that it has not watched before (by
+/// its colours), it asks the camera for a short clip in that direction ([`WatchParams`]), holding the
+/// image's `v_pack` (so the planner waits), and learns from the clip by motion as the teaching does
+/// (corners tracked with LK, clustered by velocity, the moving region grown). Something that moved is a
+/// candidate object: its size and place come from the image geometry, and the person is asked what it is
+/// (`human/query` without choices, [`WHAT_IS_AT`]); their answer names it. Something that did not move is
+/// remembered by its colours and not watched again.
+///
+/// [`WatchParams`]: crate::perception::WatchParams
+///
 /// [`RevisionParams::threshold`]: crate::perception::RevisionParams::threshold
 #[derive(Clone, Debug)]
 pub struct VisionNode {
@@ -41,7 +58,40 @@ pub struct VisionNode {
     revised_capture: Option<u64>,
     /// The capture whose undeclared ROI the object models last judged for region matching.
     judged_capture: Option<u64>,
+    /// Where the robot is (`tf`, `odom`), and whether the base stands still.
+    pose: Localiser,
+    still: bool,
+    /// The latest capture that turns on the spot (a scene analysis: the planner holds the robot still
+    /// until it has every image's `v_pack`; a glance while driving does not).
+    turning: Option<u64>,
+    /// The watch in progress.
+    watch: Option<Watching>,
+    /// What it watched, the colour signature of each (a thing watched is not watched again) and the id of
+    /// the question that asked its name.
+    candidates: Vec<(Candidate, [f64; 2], Option<u64>)>,
 }
+
+/// A watch: the clip asked for, the image it was asked from and the `v_pack` held for it.
+#[derive(Clone, Debug)]
+struct Watching {
+    capture: u64,
+    image: u64,
+    yaw_offset: f64,
+    region_pixels: usize,
+    /// The region's box (`[x0, y0, x1, y1]`).
+    region: [usize; 4],
+    signature: [f64; 2],
+    pose: Option<Pose2>,
+    frames: Vec<Frame>,
+    pack: VPack,
+}
+
+/// Capture ids of the clips `vs_vision` asks for start here (the planner's captures count from 1, a
+/// team's from `k << 32`; the person's calls from 1 << 60).
+pub const WATCH_IDS: u64 = 1 << 58;
+
+/// Ids of `vs_vision`'s questions ("what is this?") start here.
+pub const NAMING_IDS: u64 = 1 << 57;
 
 /// The top quarter of an image: walls and ceiling, whatever the robot faces.
 fn top_quarter(frame: &Frame) -> Frame {
@@ -69,6 +119,11 @@ impl VisionNode {
             lights: Vec::new(),
             revised_capture: None,
             judged_capture: None,
+            pose: Localiser::default(),
+            still: false,
+            turning: None,
+            watch: None,
+            candidates: Vec::new(),
         }
     }
 
@@ -105,6 +160,7 @@ impl VisionNode {
                 .then_some(revision.threshold),
             revisions: self.revisions.clone(),
             lights: self.lights.iter().map(|(_, l)| l.clone()).collect(),
+            candidates: self.candidates.iter().map(|(c, _, _)| c.clone()).collect(),
         }
     }
 
@@ -330,13 +386,211 @@ impl VisionNode {
     }
 }
 
+impl VisionNode {
+    /// Watches what `frame` shows that no colour model explains, when the image is one of a scene
+    /// analysis (the robot stands still for it), nothing is being watched, watches are left, and it has
+    /// not watched the same colours before: asks for the clip and keeps `pack` until it is taken (`None`);
+    /// otherwise gives `pack` back.
+    fn maybe_watch(
+        &mut self,
+        ctx: &mut Context,
+        frame: &Frame,
+        img: &ImageMsg,
+        pack: VPack,
+    ) -> Result<Option<VPack>> {
+        let w = &self.analyser.params().watch;
+        let analysis = self.turning == Some(img.capture_id);
+        if !w.enabled
+            || !analysis
+            || !self.still
+            || self.watch.is_some()
+            || self.candidates.len() >= w.max_watches
+        {
+            return Ok(Some(pack));
+        }
+        let gains = self.analyser.light_gains(self.analyser.current_light()).unwrap_or([1.0; 3]);
+        let same = w.same_colour;
+        let new = self.analyser.unexplained(frame).into_iter().find_map(|r| {
+            let sig = signature(r.tested.iter().map(|&i| frame.pixels[i]), gains);
+            let known = self.candidates.iter().any(|(_, s, _)| (s[0] - sig[0]).hypot(s[1] - sig[1]) <= same);
+            (!known).then_some((r, sig))
+        });
+        let Some((region, sig)) = new else { return Ok(Some(pack)) };
+        let (frames, interval) = (w.frames, w.interval_s);
+        let capture = WATCH_IDS + img.id;
+        ctx.publish(
+            "camera/capture",
+            Message::Capture(Capture::clip(capture, img.yaw_offset, frames, interval)),
+        )?;
+        ctx.log(format!(
+            "image {} shows something none of its colour models explains ({} pixels, columns {}-{}, rows {}-{}): watching it for {:.1} s to see whether it moves",
+            img.id,
+            region.pixels,
+            region.x0,
+            region.x1,
+            region.y0,
+            region.y1,
+            interval * f64::from(frames - 1)
+        ));
+        self.watch = Some(Watching {
+            capture,
+            image: img.id,
+            yaw_offset: img.yaw_offset,
+            region_pixels: region.pixels,
+            region: [region.x0, region.y0, region.x1, region.y1],
+            signature: sig,
+            pose: self.pose.pose(),
+            frames: Vec::new(),
+            pack,
+        });
+        Ok(None)
+    }
+
+    /// An image of the clip being taken; with the last, learns from its motion, says what it found, asks
+    /// the person to name a new object, and sends the `v_pack` it held.
+    fn clip_image(&mut self, ctx: &mut Context, img: &ImageMsg) -> Result<()> {
+        let Some(watch) = self.watch.as_mut() else { return Ok(()) };
+        if let Some(frame) = self.analyser.camera_frame(img) {
+            watch.frames.push(frame);
+        }
+        let wanted = self.analyser.params().watch.frames as usize;
+        if watch.frames.len() < wanted {
+            return Ok(());
+        }
+        let Some(watch) = self.watch.take() else { return Ok(()) };
+        let params = self.analyser.params();
+        let (camera, w) = (&params.camera, &params.watch);
+        // A quarter of the region watched or more.
+        let min = (watch.region_pixels / 4).max(w.bootstrap.min_pixels);
+        let learned = learn_from_clip(&watch.frames, camera, &w.bootstrap, min);
+        let mut candidate = Candidate {
+            t: ctx.now().secs(),
+            image: watch.image,
+            region_pixels: watch.region_pixels as u32,
+            moved: false,
+            mask_pixels: 0,
+            mask_box: None,
+            height_m: 0.0,
+            radius_m: 0.0,
+            distance_m: 0.0,
+            bearing: 0.0,
+            at: None,
+            name: None,
+        };
+        let place = |bearing: f64, distance: f64, radius: f64| {
+            watch.pose.map(|p| {
+                let (a, d) = (p.yaw + bearing, distance + radius);
+                [p.x + d * a.cos(), p.y + d * a.sin()]
+            })
+        };
+        let line = match &learned {
+            Ok(ClipLearning { thing: Some(o), .. }) => {
+                let bearing = self.analyser.bearing_of(o.blob.mean_column(camera.width), watch.yaw_offset);
+                let b = &o.blob;
+                candidate = Candidate {
+                    moved: true,
+                    mask_pixels: b.pixels.len() as u32,
+                    mask_box: Some([b.x0, b.y0, b.x1, b.y1].map(|v| v as u32)),
+                    height_m: o.height_m,
+                    radius_m: o.radius_m,
+                    distance_m: o.distance_m,
+                    bearing,
+                    at: place(bearing, o.distance_m, o.radius_m),
+                    ..candidate
+                };
+                format!(
+                    "it moves: learned it by its motion as candidate object {} ({} pixels of it over {} images, {:.2} m tall, radius {:.2} m, {:.1} m away at bearing {:.0}°)",
+                    self.candidates.iter().filter(|(c, _, _)| c.moved).count() + 1,
+                    b.pixels.len(),
+                    watch.frames.len(),
+                    o.height_m,
+                    o.radius_m,
+                    o.distance_m,
+                    bearing.to_degrees()
+                )
+            }
+            still => {
+                // Where the still thing stands, when its region meets the floor in view.
+                let [x0, y0, x1, y1] = watch.region;
+                if let Some((distance, radius, height)) = size_from_geometry(camera, (x0, x1), (y0, y1)) {
+                    let bearing = self.analyser.bearing_of((x0 + x1) as f64 / 2.0, watch.yaw_offset);
+                    candidate = Candidate {
+                        height_m: height,
+                        radius_m: radius,
+                        distance_m: distance,
+                        bearing,
+                        at: place(bearing, distance, radius),
+                        ..candidate
+                    };
+                }
+                match still {
+                    Ok(l) => format!(
+                        "nothing there moved ({} corners tracked, {} moved): remembered as a still thing it does not know",
+                        l.tracks, l.moving_tracks
+                    ),
+                    Err(e) => format!(
+                        "nothing learned from the clip ({e}): remembered as a still thing it does not know"
+                    ),
+                }
+            }
+        };
+        ctx.log(line);
+        let mut asked = None;
+        if let (true, Some([x, y])) = (candidate.moved, candidate.at) {
+            let side = if candidate.bearing >= 0.0 { "left" } else { "right" };
+            // Unique per question of this node (image ids are unique per camera).
+            let id = NAMING_IDS + watch.image;
+            asked = Some(id);
+            let question = HumanQuery {
+                id,
+                text: format!(
+                    "I saw something new moving, {:.1} m away to my {side} (about {:.2} m tall): what is it?",
+                    candidate.distance_m, candidate.height_m
+                ),
+                subject: format!("{WHAT_IS_AT}{x:.2} {y:.2}"),
+                choices: Vec::new(),
+                timeout_s: 60.0,
+            };
+            ctx.publish("human/query", Message::HumanQuery(question))?;
+        }
+        self.candidates.push((candidate, watch.signature, asked));
+        ctx.publish("vision/status", Message::Vision(self.status()))?;
+        Ok(ctx.publish("v_pack", Message::VPack(watch.pack))?)
+    }
+
+    /// A person's answer to "what is this?": names that candidate.
+    fn named(&mut self, ctx: &mut Context, a: &hri_bus::msg::HumanAnswer) -> Result<()> {
+        let Some(k) = self.candidates.iter().position(|(c, _, q)| *q == Some(a.id) && c.name.is_none())
+        else {
+            return Ok(());
+        };
+        let number = self.candidates[..=k].iter().filter(|(c, _, _)| c.moved).count();
+        let c = &mut self.candidates[k].0;
+        match a.text.as_deref().map(str::trim).filter(|t| !t.is_empty()) {
+            Some(name) => {
+                c.name = Some(name.to_string());
+                ctx.log(format!("the person says candidate object {number} is a {name}"));
+                Ok(ctx.publish("vision/status", Message::Vision(self.status()))?)
+            }
+            None => {
+                ctx.log(format!("no name for candidate object {number}"));
+                Ok(())
+            }
+        }
+    }
+}
+
 impl Node for VisionNode {
     fn name(&self) -> &str {
         "vs_vision"
     }
 
     fn interface(&self) -> Interface {
-        Interface::new(&["camera/image"], &["v_pack", "vision/status"], None)
+        Interface::new(
+            &["camera/image", "camera/capture", "tf", "odom", "human/answer"],
+            &["v_pack", "vision/status", "camera/capture", "human/query"],
+            None,
+        )
     }
 
     fn on_start(&mut self, ctx: &mut Context) -> HandlerResult {
@@ -387,7 +641,25 @@ impl Node for VisionNode {
     }
 
     fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> HandlerResult {
+        if self.pose.take(msg) {
+            if let Message::Odometry(o) = msg {
+                self.still = o.twist.linear.abs() < 1e-3 && o.twist.angular.abs() < 1e-3;
+            }
+            return Ok(());
+        }
+        match msg {
+            Message::HumanAnswer(a) => return Ok(self.named(ctx, a)?),
+            Message::Capture(c) if c.views > 1 => {
+                self.turning = Some(c.id);
+                return Ok(());
+            }
+            Message::Capture(_) => return Ok(()),
+            _ => {}
+        }
         let Message::Image(img) = msg else { return Ok(()) };
+        if self.watch.as_ref().is_some_and(|w| w.capture == img.capture_id) {
+            return Ok(self.clip_image(ctx, img)?);
+        }
         // One conversion of the pixels for the light watch and the analysis.
         let frame = self.analyser.camera_frame(img);
         let t = ctx.now().secs();
@@ -419,6 +691,14 @@ impl Node for VisionNode {
             capture_id: img.capture_id,
             detections: detection.into_iter().collect(),
             rois,
+        };
+        // Held while the clip is taken: the planner waits for it.
+        let pack = match &frame {
+            Some(frame) => match self.maybe_watch(ctx, frame, img, pack)? {
+                Some(pack) => pack,
+                None => return Ok(()),
+            },
+            None => pack,
         };
         Ok(ctx.publish_after(
             Time::from_secs(self.analyser.params().seconds_per_image),

@@ -13,6 +13,7 @@ use hri_vision::{
 use serde::{Deserialize, Serialize};
 
 use super::appearance::{AppearanceParams, TargetAppearance};
+use super::novelty::{self, NovelRegion, WatchParams};
 use super::roi_analysis::{
     self, Blob, Calibration, ColourReference, Hierarchy, HierarchyParams, ImageReport, OperatorContext,
     TargetShape,
@@ -56,6 +57,9 @@ pub struct VisionParams {
     /// Region matching under a new light ([`LightAdaptationMethod::Matching`]).
     #[serde(default = "robot_matching")]
     pub matching: MatchParams,
+    /// Watching what no colour model explains, to learn it when it moves.
+    #[serde(default)]
+    pub watch: WatchParams,
 }
 
 /// How `vs_vision` carries its colour models to a light it has not seen.
@@ -150,6 +154,7 @@ impl VisionParams {
             ));
         }
         self.matching.check().map_err(|e| param("vision.matching", e.to_string()))?;
+        self.watch.check()?;
         self.hierarchy.check()
     }
 }
@@ -169,6 +174,7 @@ impl Default for VisionParams {
             revision: RevisionParams::default(),
             light_adaptation: LightAdaptationMethod::default(),
             matching: robot_matching(),
+            watch: WatchParams::default(),
         }
     }
 }
@@ -195,6 +201,9 @@ pub struct ImageAnalyser {
     luts: Vec<LookupTable>,
     /// Per light: the target's colours (the `colour` operator's reference).
     references: Vec<ColourReference>,
+    /// Per light, per label model: the log-density below which no model explains a pixel
+    /// ([`novelty::floors`]).
+    floors: Vec<Vec<f64>>,
     /// Per light: the per-channel gains from the light the target was shown in to it (how the object
     /// models, learned under that light, see an image under this one: divided by them).
     gains: Vec<[f64; 3]>,
@@ -216,6 +225,14 @@ fn reference_of(light: &Illumination) -> ColourReference {
         .as_ref()
         .and_then(|m| m.labels.iter().position(|&l| l == OBJECT).and_then(|k| m.models.get(k)));
     ColourReference::new(px, model)
+}
+
+/// The floors of novelty for a light ([`novelty::floors`] of its models and samples).
+fn floors_of(light: &Illumination, watch: &WatchParams) -> Vec<f64> {
+    light
+        .models
+        .as_ref()
+        .map_or_else(Vec::new, |m| novelty::floors(m, &light.samples, watch.quantile, watch.margin))
 }
 
 /// What [`ImageAnalyser::analyse_image`] found in one image.
@@ -287,6 +304,7 @@ impl ImageAnalyser {
             Illumination::learn("the light shown in", &surfaces, Some(models), samples, &params.detector)?;
         first.threshold = first.threshold.max(params.light_threshold_floor);
         let references = vec![reference_of(&first)];
+        let floors = vec![floors_of(&first, &params.watch)];
         let target_px: Vec<&[u8; 3]> =
             view.pixels.iter().zip(labels).filter(|(_, l)| **l == OBJECT).map(|(p, _)| p).collect();
         let taught_colour = [0, 1, 2].map(|c| {
@@ -300,6 +318,7 @@ impl ImageAnalyser {
             lights,
             luts: vec![lut],
             references,
+            floors,
             gains: vec![[1.0; 3]],
             current: 0,
             taught_colour,
@@ -556,11 +575,16 @@ impl ImageAnalyser {
         // The refitted models must explain the recognised target at least as well as the carried ones
         // (the matched segments can be parts of the scene the assignment had to give some part).
         let before = self.colour_fit(frame, recognised);
-        let kept = (self.lights.lights[k].clone(), self.luts[k].clone(), self.references[k].clone());
+        let kept = (
+            self.lights.lights[k].clone(),
+            self.luts[k].clone(),
+            self.references[k].clone(),
+            self.floors[k].clone(),
+        );
         self.refit_light(k, samples)?;
         let after = self.colour_fit(frame, recognised);
         if after > before {
-            (self.lights.lights[k], self.luts[k], self.references[k]) = kept;
+            (self.lights.lights[k], self.luts[k], self.references[k], self.floors[k]) = kept;
             return Ok(None);
         }
         let g = m.diagnostics.gains;
@@ -600,6 +624,7 @@ impl ImageAnalyser {
         light.models = Some(models);
         light.samples = samples;
         self.references[k] = reference_of(light);
+        self.floors[k] = floors_of(light, &self.params.watch);
         self.luts[k] = lut;
         Ok(())
     }
@@ -609,11 +634,27 @@ impl ImageAnalyser {
     pub fn add_light(&mut self, light: Illumination, models: &LabelModels, gains: [f64; 3]) -> Result<usize> {
         let lut = LookupTable::build(models, self.params.lut_bits)?;
         self.references.push(reference_of(&light));
+        self.floors.push(floors_of(&light, &self.params.watch));
         self.gains.push(gains);
         self.lights.lights.push(light);
         self.luts.push(lut);
         self.current = self.lights.lights.len() - 1;
         Ok(self.current)
+    }
+
+    /// The regions of `frame` that none of the current light's colour models explains, largest first
+    /// ([`novelty::unexplained`] with [`VisionParams::watch`]).
+    pub fn unexplained(&self, frame: &Frame) -> Vec<NovelRegion> {
+        let Some(models) = self.lights.lights[self.current].models.as_ref() else { return Vec::new() };
+        let w = &self.params.watch;
+        novelty::unexplained(models, &self.floors[self.current], frame, w.step, w.min_pixels)
+    }
+
+    /// The bearing of an image column from the robot's heading, for an image taken at `yaw_offset`.
+    pub fn bearing_of(&self, column: f64, yaw_offset: f64) -> f64 {
+        let cam = &self.params.camera;
+        let rel = ((cam.width as f64 / 2.0 - (column + 0.5)) / camera::focal(cam)).atan();
+        hri_nav::wrap_angle(yaw_offset + rel)
     }
 
     /// Where a target-coloured area is: bearing from the mean column of its pixels; distance from the floor

@@ -9,6 +9,8 @@
 //!   learns it from the motion) or, for comparison, with a labelled view.
 //! - [`appearance`] learns the target's layered object models from the teaching frames; four of their
 //!   components are LL operators.
+//! - [`novelty`] finds the regions of an image that no colour model explains: what `vs_vision` watches
+//!   to learn a new object when it moves.
 //! - [`scene_sensor`] measures the HL sensor model through the analyser.
 //! - [`best_detection`] and [`seen_at`] read a capture's detections as the planner does.
 //!
@@ -18,6 +20,7 @@
 
 mod analyser;
 pub mod appearance;
+pub mod novelty;
 pub mod roi_analysis;
 pub mod scene_sensor;
 pub mod teach;
@@ -26,6 +29,7 @@ pub use analyser::{
     ImageAnalyser, ImageAnalysis, LightAdaptationMethod, MatchedTarget, RevisionParams, VisionParams,
     best_detection, seen_at,
 };
+pub use novelty::{NovelRegion, WatchParams};
 pub use roi_analysis::TargetShape;
 pub use scene_sensor::{SceneSensorCalibration, SceneSensorParams, measure_scene_sensor};
 pub use teach::{Taught, TeachMethod, TeachParams, teach};

@@ -555,10 +555,7 @@ impl Node for Planner {
                 }
                 ctx.log(format!("navigation: {:?}", r.result));
                 if r.result == hri_nav::MoveResult::Arrived {
-                    ctx.publish(
-                        "camera/capture",
-                        Message::Capture(Capture { id, views: self.params.views }),
-                    )?;
+                    ctx.publish("camera/capture", Message::Capture(Capture::turn(id, self.params.views)))?;
                     let deadline = ctx.now().after(Time::from_secs(self.params.analysis_timeout_s));
                     self.state = State::Analysing { id, look, packs: Vec::new(), deadline };
                 } else {
@@ -617,7 +614,7 @@ impl Node for Planner {
         {
             let id = self.id();
             self.glance = (Some((id, pose)), now);
-            ctx.publish("camera/capture", Message::Capture(Capture { id, views: 1 }))?;
+            ctx.publish("camera/capture", Message::Capture(Capture::turn(id, 1)))?;
         }
         match &mut self.state {
             State::Idle => Ok(self.decide(ctx)?),
