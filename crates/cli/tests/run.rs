@@ -1,7 +1,7 @@
 //! `hri run`, `hri graph` and `hri replay` as a user runs them.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 fn root() -> PathBuf {
@@ -193,12 +193,12 @@ fn the_graph_is_printed_as_text_dot_and_svg() {
     assert!(s.starts_with("<svg") && s.trim_end().ends_with("</svg>") && s.contains("vs_planner"));
 }
 
-#[test]
-fn a_person_at_the_terminal_answers_the_questions() {
-    let dir = tempdir("terminal");
+/// `hri run --seed SEED --human terminal --out DIR` with `lines` typed in: whether it succeeded, and what
+/// it printed.
+fn at_the_terminal(seed: &str, dir: &Path, lines: &[&str]) -> (bool, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_hri"))
         .current_dir(root())
-        .args(["run", "--seed", "2", "--human", "terminal", "--out", &dir.display().to_string()])
+        .args(["run", "--seed", seed, "--human", "terminal", "--out", &dir.display().to_string()])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .spawn()
@@ -206,39 +206,29 @@ fn a_person_at_the_terminal_answers_the_questions() {
     {
         use std::io::Write;
         let mut stdin = child.stdin.take().unwrap();
-        // Room 2 holds the target for seed 2: no to anything else, yes to room 2.
-        for _ in 0..2 {
-            writeln!(stdin, "n").unwrap();
+        for line in lines {
+            writeln!(stdin, "{line}").unwrap();
         }
     }
     let out = child.wait_with_output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}");
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+#[test]
+fn a_person_at_the_terminal_answers_the_questions() {
+    // Room 2 holds the target for seed 2: no to anything else, yes to room 2.
+    let (ok, text) = at_the_terminal("2", &tempdir("terminal"), &["n", "n"]);
+    assert!(ok, "{text}");
     assert!(text.contains(">>> the robot asks: Is the blue box in"), "{text}");
     assert!(text.contains("the person says no"), "{text}");
 }
 
 #[test]
 fn a_person_at_the_terminal_names_the_new_thing_the_robot_saw_move() {
+    // Not an answer to "is it in room k?" (yes/no); the answer, in words, to "what is it?".
     let dir = tempdir("naming");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hri"))
-        .current_dir(root())
-        .args(["run", "--seed", "1", "--human", "terminal", "--out", &dir.display().to_string()])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    {
-        use std::io::Write;
-        let mut stdin = child.stdin.take().unwrap();
-        // Not an answer to "is it in room k?" (yes/no); the answer, in words, to "what is it?".
-        for _ in 0..10 {
-            writeln!(stdin, "purple bag").unwrap();
-        }
-    }
-    let out = child.wait_with_output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}");
+    let (ok, text) = at_the_terminal("1", &dir, &["purple bag"; 10]);
+    assert!(ok, "{text}");
     assert!(text.contains("I saw something new moving") && text.contains("what is it?"), "{text}");
     assert!(text.contains("the person says candidate object 1 is a purple bag"), "{text}");
     let v: serde_json::Value =

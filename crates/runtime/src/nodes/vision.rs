@@ -409,8 +409,13 @@ impl VisionNode {
             return Ok(Some(pack));
         }
         let gains = self.analyser.light_gains(self.analyser.current_light()).unwrap_or([1.0; 3]);
-        let same = w.same_colour;
-        let new = self.analyser.unexplained(frame).into_iter().find_map(|r| {
+        let (same, camera) = (w.same_colour, &self.analyser.params().camera);
+        // A thing standing on the floor, of a thing's size.
+        let thing = |r: &crate::perception::NovelRegion| {
+            r.size(camera)
+                .is_some_and(|(_, radius, height)| radius <= w.max_radius_m && height <= w.max_height_m)
+        };
+        let new = self.analyser.unexplained(frame).into_iter().filter(thing).find_map(|r| {
             let sig = signature(r.tested.iter().map(|&i| frame.pixels[i]), gains);
             let known = self.candidates.iter().any(|(_, s, _)| (s[0] - sig[0]).hypot(s[1] - sig[1]) <= same);
             (!known).then_some((r, sig))

@@ -28,8 +28,13 @@ pub struct WatchParams {
     pub quantile: f64,
     /// ... less this many nats.
     pub margin: f64,
-    /// A region needs this many pixels (tested pixels times `step`²) to be watched.
+    /// A region needs this many pixels (tested pixels times `step`²) to be watched...
     pub min_pixels: usize,
+    /// ... and to be the size of a thing standing on the floor in view (by the image geometry of its box:
+    /// [`size_from_geometry`]) at most this tall...
+    pub max_height_m: f64,
+    /// ... and this wide (radius): a wall or a whole image the models fail on is not a thing to watch.
+    pub max_radius_m: f64,
     /// Images in the clip taken of it (at least 3: motion is tracked through them).
     pub frames: u32,
     /// Seconds between them.
@@ -53,6 +58,8 @@ impl Default for WatchParams {
             quantile: 0.01,
             margin: 3.0,
             min_pixels: 400,
+            max_height_m: 2.0,
+            max_radius_m: 1.0,
             frames: 6,
             interval_s: 0.2,
             max_watches: 6,
@@ -78,6 +85,12 @@ impl WatchParams {
         }
         if !(self.quantile > 0.0 && self.quantile < 0.5) {
             return Err(param("vision.watch.quantile", format!("{} must be in (0, 0.5)", self.quantile)));
+        }
+        if !(self.max_height_m > 0.0 && self.max_radius_m > 0.0) {
+            return Err(param(
+                "vision.watch.max_height_m",
+                "the largest thing watched must have a size above 0",
+            ));
         }
         if !(self.margin >= 0.0 && self.margin.is_finite()) {
             return Err(param("vision.watch.margin", format!("{} must be 0 or more", self.margin)));
@@ -120,6 +133,14 @@ pub fn floors(models: &LabelModels, samples: &[(u8, Vec<[u8; 3]>)], quantile: f6
             lp[k] - margin
         })
         .collect()
+}
+
+impl NovelRegion {
+    /// The size of the thing it would be, standing on the floor in view of `camera`: `(distance, radius,
+    /// height)` ([`size_from_geometry`] of its box); `None` when its base is not on the floor in view.
+    pub fn size(&self, camera: &Camera) -> Option<(f64, f64, f64)> {
+        size_from_geometry(camera, (self.x0, self.x1), (self.y0, self.y1))
+    }
 }
 
 /// A region of an image that no colour model explains.
