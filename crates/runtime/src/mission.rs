@@ -230,15 +230,9 @@ impl CandidateReport {
         ns: &str,
         c: &Candidate,
     ) -> CandidateReport {
-        let nearest = c.at.and_then(|[x, y]| {
-            world
-                .objects_at(c.t)
-                .into_iter()
-                .map(|o| ((o.x - x).hypot(o.y - y), o))
-                .filter(|(d, _)| *d <= 1.0)
-                .min_by(|a, b| a.0.total_cmp(&b.0))
-        });
-        let box_iou = nearest.as_ref().zip(c.mask_box).and_then(|((_, o), mask)| {
+        let nearest = c.at.and_then(|[x, y]| world.nearest_object(c.t, (x, y), crate::nodes::NAMED_WITHIN_M));
+        let box_iou = nearest.as_ref().zip(c.mask_box).and_then(|(near, mask)| {
+            let o = &near.object;
             let (image_topic, pose_topic) =
                 (format!("{ns}camera/image"), format!("{ns}base_pose_ground_truth"));
             let capture = crate::nodes::WATCH_IDS + c.image;
@@ -278,8 +272,8 @@ impl CandidateReport {
         });
         CandidateReport {
             candidate: c.clone(),
-            truth: nearest.as_ref().map(|(_, o)| o.class.clone()),
-            error_m: nearest.map(|(d, _)| d),
+            truth: nearest.as_ref().map(|n| n.object.class.clone()),
+            error_m: nearest.map(|n| n.distance),
             box_iou,
         }
     }

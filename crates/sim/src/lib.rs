@@ -33,7 +33,7 @@ pub mod world;
 use std::path::PathBuf;
 
 pub use body::{Body, BodyParams};
-pub use world::{DoorEvent, Person, World, WorldFile, WorldObject};
+pub use world::{DoorEvent, NearObject, Person, World, WorldFile, WorldObject};
 
 /// Everything that can fail in `hri-sim`.
 #[derive(Debug, thiserror::Error)]

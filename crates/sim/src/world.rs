@@ -281,6 +281,15 @@ pub struct DoorEvent {
     pub closes: bool,
 }
 
+/// An object found near a point: [`World::nearest_object`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct NearObject {
+    /// The object where it was then.
+    pub object: SceneObject,
+    /// Its distance from the point, metres.
+    pub distance: f64,
+}
+
 /// An object in the world, maybe moving.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WorldObject {
@@ -583,6 +592,15 @@ impl World {
                 SceneObject { x, y, ..o.object.clone() }
             })
             .collect()
+    }
+
+    /// The object nearest `at` at `t` seconds, with its distance, if one stands within `within` metres.
+    pub fn nearest_object(&self, t: f64, at: (f64, f64), within: f64) -> Option<NearObject> {
+        self.objects_at(t)
+            .into_iter()
+            .map(|o| NearObject { distance: (o.x - at.0).hypot(o.y - at.1), object: o })
+            .filter(|n| n.distance <= within)
+            .min_by(|a, b| a.distance.total_cmp(&b.distance))
     }
 
     /// The room a point is in.

@@ -66,19 +66,18 @@ fn name_at(
     reliability: f64,
     rng: &mut Xoshiro256PlusPlus,
 ) -> Option<String> {
+    let near = world.nearest_object(t, at, NAMED_WITHIN_M)?.object;
     let objects = world.objects_at(t);
-    let near = objects
-        .iter()
-        .map(|o| ((o.x - at.0).hypot(o.y - at.1), o))
-        .filter(|(d, _)| *d <= 1.0)
-        .min_by(|a, b| a.0.total_cmp(&b.0))?
-        .1;
     if rng.random::<f64>() < reliability || objects.len() < 2 {
         return Some(near.class.clone());
     }
     let others: Vec<&str> = objects.iter().map(|o| o.class.as_str()).filter(|c| *c != near.class).collect();
     Some(others[rng.random_range(0..others.len())].to_string())
 }
+
+/// A thing asked about by its place is the world's object nearest it within this many metres (the simulated
+/// person's answer, and the report's truth).
+pub const NAMED_WITHIN_M: f64 = 1.0;
 
 /// A call: seconds after the start, and the map point the robot is called to.
 type Call = (f64, (f64, f64));

@@ -23,7 +23,7 @@ pub(crate) mod vision;
 
 pub use amcl::AmclNode;
 pub use detector::DetectorModel;
-pub use human::{HumanNode, Person, WHAT_IS_AT};
+pub use human::{HumanNode, NAMED_WITHIN_M, Person, WHAT_IS_AT};
 pub use map_server::MapServer;
 pub use move_base::MoveBaseNode;
 pub use planner::Planner;
