@@ -92,7 +92,9 @@ pub struct PersonRecord {
 impl PersonRecord {
     /// A new person: reliability `prior` worth `strength` answers.
     pub fn new(prior: f64, strength: f64) -> PersonRecord {
-        PersonRecord { right: prior * strength, wrong: (1.0 - prior) * strength, missions: 0 }
+        // Rounded to a billionth, so that a record file says `4.0` and not `3.9999999999999996` for 0.4 of 10.
+        let count = |x: f64| (x * 1e9).round() / 1e9;
+        PersonRecord { right: count(prior * strength), wrong: count((1.0 - prior) * strength), missions: 0 }
     }
 
     /// The estimated reliability (the posterior mean).
@@ -612,4 +614,17 @@ pub fn stand_cell(
         })
         .filter(|f| ok(*f))
         .min_by_key(|f| f.x.abs_diff(centre.0).pow(2) + f.y.abs_diff(centre.1).pow(2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_new_person_s_pseudo_counts_are_written_as_people_read_them() {
+        let r = PersonRecord::new(0.6, 10.0);
+        assert_eq!((r.right, r.wrong), (6.0, 4.0));
+        assert_eq!(serde_json::to_string(&r).unwrap(), r#"{"right":6.0,"wrong":4.0,"missions":0}"#);
+        assert!((r.after(3, 1).reliability() - 9.0 / 14.0).abs() < 1e-12);
+    }
 }
