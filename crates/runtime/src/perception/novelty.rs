@@ -86,10 +86,18 @@ impl WatchParams {
         if !(self.quantile > 0.0 && self.quantile < 0.5) {
             return Err(param("vision.watch.quantile", format!("{} must be in (0, 0.5)", self.quantile)));
         }
-        if !(self.max_height_m > 0.0 && self.max_radius_m > 0.0) {
+        for (name, v) in [
+            ("vision.watch.max_height_m", self.max_height_m),
+            ("vision.watch.max_radius_m", self.max_radius_m),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(param(name, format!("{v}: the largest thing watched must have a size above 0")));
+            }
+        }
+        if self.min_pixels == 0 {
             return Err(param(
-                "vision.watch.max_height_m",
-                "the largest thing watched must have a size above 0",
+                "vision.watch.min_pixels",
+                "0: a region must have at least 1 pixel (400 by default)",
             ));
         }
         if !(self.margin >= 0.0 && self.margin.is_finite()) {
@@ -338,6 +346,10 @@ mod tests {
     fn bad_watch_parameters_are_named() {
         let bad = WatchParams { frames: 2, ..WatchParams::default() };
         assert!(bad.check().unwrap_err().to_string().contains("vision.watch.frames"));
+        let bad = WatchParams { max_radius_m: -1.0, ..WatchParams::default() };
+        assert!(bad.check().unwrap_err().to_string().contains("vision.watch.max_radius_m"));
+        let bad = WatchParams { min_pixels: 0, ..WatchParams::default() };
+        assert!(bad.check().unwrap_err().to_string().contains("vision.watch.min_pixels"));
         let bad = WatchParams { interval_s: 0.0, ..WatchParams::default() };
         assert!(bad.check().unwrap_err().to_string().contains("vision.watch.interval_s"));
         WatchParams::default().check().unwrap();
