@@ -567,7 +567,7 @@ fn build_nodes(
             }),
         ];
         if let Some(vision) = &vision {
-            robot.push(Box::new(vision.clone()));
+            robot.push(Box::new(vision.clone().in_team(k, n)));
         } else {
             robot.push(Box::new(DetectorModel::new(
                 world.clone(),

@@ -3,8 +3,8 @@
 //! by its motion and asks the person what it is; a still thing it does not know is watched once.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use hri_bus::msg::{ImageMsg, Message};
-use hri_bus::replay;
+use hri_bus::msg::{ImageMsg, Message, Time};
+use hri_bus::{Context, Executor, HandlerResult, Interface, Node, Record, Recording, replay};
 use hri_runtime::mission::{MissionParams, mission_nodes, run_mission};
 use hri_runtime::nodes::{Person, WATCH_IDS, WHAT_IS_AT};
 use hri_runtime::perception::novelty::learn_from_clip;
@@ -132,4 +132,63 @@ fn without_watching_nothing_is_watched_and_no_one_is_asked_what_things_are() {
             .iter()
             .any(|r| matches!(&r.msg, Message::HumanQuery(q) if q.subject.starts_with(WHAT_IS_AT)))
     );
+}
+
+/// `vs_vision` whose clip images are lost on the way (as between processes): the images of a capture
+/// from [`WATCH_IDS`] never reach it.
+struct LosingClips(Box<dyn Node>);
+
+impl Node for LosingClips {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+
+    fn interface(&self) -> Interface {
+        self.0.interface()
+    }
+
+    fn on_start(&mut self, ctx: &mut Context) -> HandlerResult {
+        self.0.on_start(ctx)
+    }
+
+    fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> HandlerResult {
+        match msg {
+            Message::Image(i) if i.capture_id >= WATCH_IDS => Ok(()),
+            _ => self.0.on_message(ctx, topic, msg),
+        }
+    }
+}
+
+#[test]
+fn a_clip_that_never_comes_is_given_up_and_the_analysis_goes_on() {
+    // Seed 5: the robot watches the red cup once; here the clip is lost.
+    let world = World::office(5).unwrap();
+    let params = MissionParams { vision: true, ..MissionParams::default() };
+    let nodes = mission_nodes(&world, &params, 5, Person::simulated(&world, 5 ^ 0x9e0)).unwrap();
+    let mut ex = Executor::new(params.executor.clone()).unwrap();
+    for n in nodes {
+        let n: Box<dyn Node> = if n.name() == "vs_vision" { Box::new(LosingClips(n)) } else { n };
+        ex.add(n).unwrap();
+    }
+    let records = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+    let rec = records.clone();
+    ex.observe(Box::new(move |r: &Record| rec.borrow_mut().push(r.clone())));
+    ex.run(Time::from_secs(params.planner.max_seconds + 60.0), None).unwrap();
+    ex.finish().unwrap();
+    drop(ex);
+    let records = records.take();
+    let said = |what: &str| {
+        records.iter().find_map(|r| match &r.msg {
+            Message::Log(l) if l.node == "vs_vision" && l.text.contains(what) => Some(r.t.secs()),
+            _ => None,
+        })
+    };
+    let watched = said("watching it for").expect("the cup is watched");
+    let gave_up = said("gave up watching").expect("the lost clip is given up");
+    // Within the clip's length and the grace after it, and well before the planner's analysis times out.
+    assert!(gave_up - watched <= 1.0 + 5.0 + 1.0, "watched at {watched:.1}, gave up at {gave_up:.1}");
+    let o = Recording { records, stop: None };
+    let report = hri_runtime::mission::report_of(&world, &params, &o);
+    assert!(report.found, "the mission goes on to find the target");
+    assert!(report.learning.candidates.is_empty(), "nothing learned from a clip that never came");
 }

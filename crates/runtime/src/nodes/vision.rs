@@ -12,8 +12,9 @@ use super::localiser::Localiser;
 use crate::Result;
 use crate::perception::novelty::{ClipLearning, learn_from_clip, signature};
 use crate::perception::roi_analysis::model_crop;
-use crate::perception::teach::size_from_geometry;
-use crate::perception::{ImageAnalyser, ImageAnalysis, LightAdaptationMethod, SceneSensorCalibration};
+use crate::perception::{
+    ImageAnalyser, ImageAnalysis, LightAdaptationMethod, SceneSensorCalibration, ThingSize, place_of,
+};
 
 /// `vs_vision`: analyses each `camera/image` with the robot's [`ImageAnalyser`] (colour models learned from
 /// a view of the target the person showed; with the hierarchy, the IL and LL policies on the image's
@@ -66,6 +67,11 @@ pub struct VisionNode {
     turning: Option<u64>,
     /// The watch in progress.
     watch: Option<Watching>,
+    /// Watches given up because their clip did not come in time.
+    abandoned: usize,
+    /// Its questions' ids start here: [`NAMING_IDS`], plus `(k + 1) << 32` for robot `k` of a team (teammates
+    /// share the person and their images are numbered alike).
+    question_ids: u64,
     /// What it watched, the colour signature of each (a thing watched is not watched again) and the id of
     /// the question that asked its name.
     candidates: Vec<(Candidate, [f64; 2], Option<u64>)>,
@@ -78,13 +84,20 @@ struct Watching {
     image: u64,
     yaw_offset: f64,
     region_pixels: usize,
-    /// The region's box (`[x0, y0, x1, y1]`).
-    region: [usize; 4],
+    /// The size of the thing the region would be, standing on the floor.
+    size: ThingSize,
+    /// The region's middle column.
+    column: f64,
     signature: [f64; 2],
     pose: Option<Pose2>,
     frames: Vec<Frame>,
+    /// Past this (seconds), the clip is given up and the `v_pack` sent.
+    deadline: f64,
     pack: VPack,
 }
+
+/// A clip that has not come in this many seconds after its last image was due is given up.
+const CLIP_GRACE_S: f64 = 5.0;
 
 /// Capture ids of the clips `vs_vision` asks for start here (the planner's captures count from 1, a
 /// team's from `k << 32`; the person's calls from 1 << 60).
@@ -123,8 +136,18 @@ impl VisionNode {
             still: false,
             turning: None,
             watch: None,
+            abandoned: 0,
+            question_ids: NAMING_IDS,
             candidates: Vec::new(),
         }
+    }
+
+    /// The node of robot `index` of a team of `size`: its questions' ids are its own.
+    pub fn in_team(mut self, index: usize, size: usize) -> VisionNode {
+        if size > 1 {
+            self.question_ids = NAMING_IDS + ((index as u64 + 1) << 32);
+        }
+        self
     }
 
     /// Remembers how its analyser was taught, to say at the start.
@@ -404,23 +427,24 @@ impl VisionNode {
             || !analysis
             || !self.still
             || self.watch.is_some()
-            || self.candidates.len() >= w.max_watches
+            || self.candidates.len() + self.abandoned >= w.max_watches
         {
             return Ok(Some(pack));
         }
         let gains = self.analyser.light_gains(self.analyser.current_light()).unwrap_or([1.0; 3]);
         let (same, camera) = (w.same_colour, &self.analyser.params().camera);
         // A thing standing on the floor, of a thing's size.
-        let thing = |r: &crate::perception::NovelRegion| {
+        let thing = |r: crate::perception::NovelRegion| {
             r.size(camera)
-                .is_some_and(|(_, radius, height)| radius <= w.max_radius_m && height <= w.max_height_m)
+                .filter(|s| s.radius_m <= w.max_radius_m && s.height_m <= w.max_height_m)
+                .map(|s| (r, s))
         };
-        let new = self.analyser.unexplained(frame).into_iter().filter(thing).find_map(|r| {
+        let new = self.analyser.unexplained(frame).into_iter().filter_map(thing).find_map(|(r, size)| {
             let sig = signature(r.tested.iter().map(|&i| frame.pixels[i]), gains);
             let known = self.candidates.iter().any(|(_, s, _)| (s[0] - sig[0]).hypot(s[1] - sig[1]) <= same);
-            (!known).then_some((r, sig))
+            (!known).then_some((r, size, sig))
         });
-        let Some((region, sig)) = new else { return Ok(Some(pack)) };
+        let Some((region, size, sig)) = new else { return Ok(Some(pack)) };
         let (frames, interval) = (w.frames, w.interval_s);
         let capture = WATCH_IDS + img.id;
         ctx.publish(
@@ -442,10 +466,12 @@ impl VisionNode {
             image: img.id,
             yaw_offset: img.yaw_offset,
             region_pixels: region.pixels,
-            region: [region.x0, region.y0, region.x1, region.y1],
+            size,
+            column: (region.x0 + region.x1) as f64 / 2.0,
             signature: sig,
             pose: self.pose.pose(),
             frames: Vec::new(),
+            deadline: ctx.now().secs() + interval * f64::from(frames - 1) + CLIP_GRACE_S,
             pack,
         });
         Ok(None)
@@ -482,11 +508,9 @@ impl VisionNode {
             at: None,
             name: None,
         };
+        // Where the thing's centre stands on the map.
         let place = |bearing: f64, distance: f64, radius: f64| {
-            watch.pose.map(|p| {
-                let (a, d) = (p.yaw + bearing, distance + radius);
-                [p.x + d * a.cos(), p.y + d * a.sin()]
-            })
+            watch.pose.map(|p| <[f64; 2]>::from(place_of(p, bearing, distance + radius)))
         };
         let line = match &learned {
             Ok(ClipLearning { thing: Some(o), .. }) => {
@@ -515,19 +539,17 @@ impl VisionNode {
                 )
             }
             still => {
-                // Where the still thing stands, when its region meets the floor in view.
-                let [x0, y0, x1, y1] = watch.region;
-                if let Some((distance, radius, height)) = size_from_geometry(camera, (x0, x1), (y0, y1)) {
-                    let bearing = self.analyser.bearing_of((x0 + x1) as f64 / 2.0, watch.yaw_offset);
-                    candidate = Candidate {
-                        height_m: height,
-                        radius_m: radius,
-                        distance_m: distance,
-                        bearing,
-                        at: place(bearing, distance, radius),
-                        ..candidate
-                    };
-                }
+                // Where the still thing stands (its region meets the floor in view).
+                let s = watch.size;
+                let bearing = self.analyser.bearing_of(watch.column, watch.yaw_offset);
+                candidate = Candidate {
+                    height_m: s.height_m,
+                    radius_m: s.radius_m,
+                    distance_m: s.distance_m,
+                    bearing,
+                    at: place(bearing, s.distance_m, s.radius_m),
+                    ..candidate
+                };
                 match still {
                     Ok(l) => format!(
                         "nothing there moved ({} corners tracked, {} moved): remembered as a still thing it does not know",
@@ -544,7 +566,7 @@ impl VisionNode {
         if let (true, Some([x, y])) = (candidate.moved, candidate.at) {
             let side = if candidate.bearing >= 0.0 { "left" } else { "right" };
             // Unique per question of this node (image ids are unique per camera).
-            let id = NAMING_IDS + watch.image;
+            let id = self.question_ids + watch.image;
             asked = Some(id);
             let question = HumanQuery {
                 id,
@@ -560,6 +582,19 @@ impl VisionNode {
         }
         self.candidates.push((candidate, watch.signature, asked));
         ctx.publish("vision/status", Message::Vision(self.status()))?;
+        Ok(ctx.publish("v_pack", Message::VPack(watch.pack))?)
+    }
+
+    /// Gives up the watch in progress (its clip did not come in time): says so and sends the `v_pack` it held.
+    fn give_up_watch(&mut self, ctx: &mut Context) -> Result<()> {
+        let Some(watch) = self.watch.take() else { return Ok(()) };
+        self.abandoned += 1;
+        ctx.log(format!(
+            "gave up watching what image {} showed: {} of the clip's {} images came in time",
+            watch.image,
+            watch.frames.len(),
+            self.analyser.params().watch.frames
+        ));
         Ok(ctx.publish("v_pack", Message::VPack(watch.pack))?)
     }
 
@@ -646,6 +681,9 @@ impl Node for VisionNode {
     }
 
     fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> HandlerResult {
+        if self.watch.as_ref().is_some_and(|w| ctx.now().secs() > w.deadline) {
+            self.give_up_watch(ctx)?;
+        }
         if self.pose.take(msg) {
             if let Message::Odometry(o) = msg {
                 self.still = o.twist.linear.abs() < 1e-3 && o.twist.angular.abs() < 1e-3;

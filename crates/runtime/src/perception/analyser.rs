@@ -824,6 +824,11 @@ pub fn best_detection<'a>(
 
 /// Where a detection puts the object, seen from `pose`.
 pub fn seen_at(pose: Pose2, d: &Detection) -> (f64, f64) {
-    let a = pose.yaw + d.bearing;
-    (pose.x + d.distance * a.cos(), pose.y + d.distance * a.sin())
+    place_of(pose, d.bearing, d.distance)
+}
+
+/// The map point `distance` metres from `pose` at `bearing` (radians, left of its heading).
+pub fn place_of(pose: Pose2, bearing: f64, distance: f64) -> (f64, f64) {
+    let a = pose.yaw + bearing;
+    (pose.x + distance * a.cos(), pose.y + distance * a.sin())
 }

@@ -27,9 +27,9 @@ pub mod teach;
 
 pub use analyser::{
     ImageAnalyser, ImageAnalysis, LightAdaptationMethod, MatchedTarget, RevisionParams, VisionParams,
-    best_detection, seen_at,
+    best_detection, place_of, seen_at,
 };
 pub use novelty::{NovelRegion, WatchParams};
 pub use roi_analysis::TargetShape;
 pub use scene_sensor::{SceneSensorCalibration, SceneSensorParams, measure_scene_sensor};
-pub use teach::{Taught, TeachMethod, TeachParams, teach};
+pub use teach::{Taught, TeachMethod, TeachParams, ThingSize, teach};

@@ -14,7 +14,7 @@ use hri_vision::{ColourSpace, Frame, LabelModels};
 use serde::{Deserialize, Serialize};
 
 use super::roi_analysis::{Blob, blobs};
-use super::teach::size_from_geometry;
+use super::teach::{ThingSize, size_from_geometry};
 use crate::{Result, param};
 
 /// When and how `vs_vision` watches something new.
@@ -144,9 +144,9 @@ pub fn floors(models: &LabelModels, samples: &[(u8, Vec<[u8; 3]>)], quantile: f6
 }
 
 impl NovelRegion {
-    /// The size of the thing it would be, standing on the floor in view of `camera`: `(distance, radius,
-    /// height)` ([`size_from_geometry`] of its box); `None` when its base is not on the floor in view.
-    pub fn size(&self, camera: &Camera) -> Option<(f64, f64, f64)> {
+    /// The size of the thing it would be, standing on the floor in view of `camera` ([`size_from_geometry`]
+    /// of its box); `None` when its base is not on the floor in view.
+    pub fn size(&self, camera: &Camera) -> Option<ThingSize> {
         size_from_geometry(camera, (self.x0, self.x1), (self.y0, self.y1))
     }
 }
@@ -252,7 +252,8 @@ pub fn learn_from_clip(
         .filter(|o| o.blob.pixels.len() >= min_pixels)
         .filter_map(|o| {
             let b = &o.blob;
-            let (distance_m, radius_m, height_m) = size_from_geometry(camera, (b.x0, b.x1), (b.y0, b.y1))?;
+            let ThingSize { distance_m, radius_m, height_m } =
+                size_from_geometry(camera, (b.x0, b.x1), (b.y0, b.y1))?;
             Some(MovingThing {
                 blob: fill_rows(b, camera.width),
                 velocity: o.velocity,

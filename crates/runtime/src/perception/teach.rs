@@ -130,11 +130,22 @@ fn surfaces_from_map(map: &hri_nav::OccupancyGrid, camera: &Camera, pose: Pose2)
     render(map, camera, pose, &[], [1.0; 3], 0).1
 }
 
+/// How far away and how big a thing standing on the floor is: [`size_from_geometry`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThingSize {
+    /// From the camera to the thing's front, metres.
+    pub distance_m: f64,
+    /// Its radius (an upright cylinder), metres.
+    pub radius_m: f64,
+    /// Its height above the floor, metres.
+    pub height_m: f64,
+}
+
 /// The object's size from its pixels' extent (`x0..=x1`, `y0..=y1`) in an image from `camera`: its base row
 /// on the floor gives the distance to its front, the top row its height, the columns its radius (an
 /// upright cylinder: the silhouette's half-width is `r / sqrt(D^2 - r^2)` of the focal length at centre
 /// distance `D`). `None` when the base is not below the horizon (it does not stand on the floor in view).
-pub fn size_from_geometry(camera: &Camera, x: (usize, usize), y: (usize, usize)) -> Option<(f64, f64, f64)> {
+pub fn size_from_geometry(camera: &Camera, x: (usize, usize), y: (usize, usize)) -> Option<ThingSize> {
     let f = focal(camera);
     let mid = camera.height as f64 / 2.0;
     // Pixel `row` shows the object when `row + 0.5` lies between its top and base rows.
@@ -146,7 +157,7 @@ pub fn size_from_geometry(camera: &Camera, x: (usize, usize), y: (usize, usize))
     let height = camera.eye_height + (mid - y.0 as f64) * d / f;
     let k = (x.1 - x.0 + 1) as f64 / (2.0 * f);
     let radius = k * d * (k + (k * k + 1.0).sqrt());
-    Some((d, radius, height))
+    Some(ThingSize { distance_m: d, radius_m: radius, height_m: height })
 }
 
 /// The person shows the robot `world`'s target (`class`) as `params` say, seen through `camera`; `seed`
@@ -212,7 +223,8 @@ fn by_motion(
     let Some(last) = shown.frames.last() else {
         return Err(param("teaching", "no frames"));
     };
-    let Some((distance, radius, height)) = size_from_geometry(camera, (blob.x0, blob.x1), (blob.y0, blob.y1))
+    let Some(ThingSize { distance_m: distance, radius_m: radius, height_m: height }) =
+        size_from_geometry(camera, (blob.x0, blob.x1), (blob.y0, blob.y1))
     else {
         return Err(param(
             "teaching",
@@ -288,7 +300,8 @@ mod tests {
                 px.iter().map(|&i| (i % cam.width, i / cam.width)).unzip();
             let x = (*xs.iter().min().unwrap(), *xs.iter().max().unwrap());
             let y = (*ys.iter().min().unwrap(), *ys.iter().max().unwrap());
-            let (dist, radius, height) = size_from_geometry(&cam, x, y).unwrap();
+            let ThingSize { distance_m: dist, radius_m: radius, height_m: height } =
+                size_from_geometry(&cam, x, y).unwrap();
             assert!((dist - (d - r)).abs() < 0.1 * d, "distance {dist} for {d}");
             assert!((radius - r).abs() < 0.25 * r + 0.02, "radius {radius} for {r}");
             assert!((height - h).abs() < 0.15 * h + 0.02, "height {height} for {h}");
