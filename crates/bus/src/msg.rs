@@ -363,8 +363,10 @@ pub struct ModelRevision {
     pub image: u64,
     /// The light whose models it revised.
     pub light: String,
-    /// `recognition` (the hierarchy declared the target at or above the threshold) or `matching` (region
-    /// matching under a light learned by gains found the target's region, and recognition confirmed it).
+    /// `recognition` (the hierarchy declared the target at or above the threshold: its colour models),
+    /// `object models` (the same, its layered object models: its box against windows elsewhere in the image)
+    /// or `matching` (region matching under a light learned by gains found the target's region, and
+    /// recognition confirmed it).
     pub how: String,
     /// The probability the hierarchy gave the target in that image.
     pub probability: f64,

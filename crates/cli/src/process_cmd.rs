@@ -158,6 +158,7 @@ fn node_command(
     if args.world.no_revisions {
         cmd.arg("--no-revisions");
     }
+    cmd.args(["--object-revisions", &args.world.object_revisions.to_string()]);
     if args.world.no_watch {
         cmd.arg("--no-watch");
     }

@@ -170,6 +170,11 @@ pub struct WorldArgs {
     /// matching under a new light still does, unless `--light-adaptation gains`).
     #[arg(long)]
     pub no_revisions: bool,
+    /// With camera images, how many times a run a recognition of the whole target (at `--revise-at`, once
+    /// per capture) also revises its layered object models (its box against windows elsewhere in the
+    /// image); 0: the colour models only.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub object_revisions: usize,
     /// With camera images, never watch what no colour model explains (so never learn a new object by its
     /// motion during the run, nor ask the person what it is).
     #[arg(long)]
@@ -329,6 +334,7 @@ pub(crate) fn params_for(
     };
     p.vision_params.revision.threshold = args.revise_at;
     p.vision_params.revision.enabled = !args.no_revisions;
+    p.vision_params.revision.max_object_revisions = args.object_revisions;
     p.vision_params.watch.enabled = !args.no_watch;
     p.robots = args.robots;
     p.executor = ExecutorParams { realtime, ..ExecutorParams::default() };
@@ -688,7 +694,8 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         &serde_json::json!({
             "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "hl_policy": policy, "teach": teach, "operators": operators,
             "light_adaptation": light, "revise_at": revise, "revisions_by_recognition": count("recognition"),
-            "revisions_by_matching": count("matching"), "new_things": watched,
+            "revisions_by_matching": count("matching"), "revisions_of_object_models": count("object models"),
+            "new_things": watched,
             "mean_mask_iou": ious.iter().sum::<f64>() / ious.len().max(1) as f64,
             "robots": args.world.robots, "runs": n,
             "found": found, "correct_cell": cell, "median_s": median, "mean_s": mean,

@@ -1,7 +1,8 @@
 //! Learning during the run, in the office: confident recognitions of the whole target revise its colour
-//! models (the bootstrap step, at the threshold the run reports), and a new light is carried by per-channel
-//! gains and then, once an image shows the target, by region matching; `--light-adaptation gains` and
-//! `--no-revisions` turn each off. The vision node's recording replays exactly, revisions and all.
+//! models (the bootstrap step, at the threshold the run reports) and, when asked for, its object models, and a
+//! new light is carried by per-channel gains and then, once an image shows the target, by region matching;
+//! `--light-adaptation gains` and `--no-revisions` turn each off. The vision node's recording replays
+//! exactly, revisions and all.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use hri_bus::replay;
@@ -93,4 +94,29 @@ fn under_an_orange_light_the_gains_come_from_every_surface_and_the_object_models
     assert!(o.report.found && o.report.seconds < 60.0, "{:.0} s: {ev:#?}", o.report.seconds);
     assert!(!o.report.learning.lights.is_empty(), "{ev:#?}");
     assert!(ev.iter().any(|e| e.contains("colour_covariance like")), "{ev:#?}");
+}
+
+#[test]
+fn with_object_revisions_confident_recognitions_revise_the_object_models_too() {
+    // Seed 3: the robot sees the whole blue box from several viewpoints, recognised at 0.99.
+    let world = without_visitor(World::office(3).unwrap());
+    let mut params = MissionParams { vision: true, ..MissionParams::default() };
+    params.vision_params.revision.max_object_revisions = 2;
+    let o = run_mission(&world, &params, 3, &mut |_| {}).unwrap();
+    let ev = events(&o);
+    assert!(o.report.found, "{ev:#?}");
+    let l = &o.report.learning;
+    let by_models: Vec<_> = l.revisions.iter().filter(|r| r.how == "object models").collect();
+    assert_eq!(by_models.len(), 2, "at most max_object_revisions: {l:#?}");
+    assert!(by_models.iter().all(|r| r.probability >= 0.95 && r.pixels >= 400), "{l:#?}");
+    assert!(ev.iter().any(|e| e.contains("vs_vision: revised the blue box's object models")), "{ev:#?}");
+    // The revised models are part of the node's deterministic state.
+    let nodes = mission_nodes(&world, &params, 3, Person::simulated(&world, 0)).unwrap();
+    let vision = nodes.into_iter().find(|n| n.name() == "vs_vision").unwrap();
+    assert!(replay(vision, &o.recording).unwrap().identical());
+
+    // By default the object models stay as taught.
+    let d = run_mission(&world, &MissionParams { vision: true, ..MissionParams::default() }, 3, &mut |_| {})
+        .unwrap();
+    assert!(d.report.learning.revisions.iter().all(|r| r.how != "object models"));
 }

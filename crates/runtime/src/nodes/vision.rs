@@ -57,6 +57,8 @@ pub struct VisionNode {
     lights: Vec<(usize, LightAdaptation)>,
     /// The capture the last revision by recognition came from.
     revised_capture: Option<u64>,
+    /// Revisions of the object models so far.
+    object_revisions: usize,
     /// The capture whose undeclared ROI the object models last judged for region matching.
     judged_capture: Option<u64>,
     /// Where the robot is (`tf`, `odom`), and whether the base stands still.
@@ -131,6 +133,7 @@ impl VisionNode {
             revisions: Vec::new(),
             lights: Vec::new(),
             revised_capture: None,
+            object_revisions: 0,
             judged_capture: None,
             pose: Localiser::default(),
             still: false,
@@ -312,9 +315,12 @@ impl VisionNode {
     /// declared none (the carried colours may be what fails), on the largest ROI that the object models
     /// take for the target. Otherwise, or when nothing matched, a revision by recognition (when
     /// [`RevisionParams::enabled`]) if the hierarchy declared the target at the threshold or more and the
-    /// image shows the whole of it (once per capture). Says what it did.
+    /// image shows the whole of it (once per capture): of the object models (at most
+    /// [`RevisionParams::max_object_revisions`] a run), and of the colour models when they fit its pixels
+    /// poorly. Says what it did.
     ///
     /// [`RevisionParams::enabled`]: crate::perception::RevisionParams::enabled
+    /// [`RevisionParams::max_object_revisions`]: crate::perception::RevisionParams::max_object_revisions
     fn learn_from(
         &mut self,
         frame: &Frame,
@@ -324,8 +330,8 @@ impl VisionNode {
     ) -> Result<Option<String>> {
         let params = self.analyser.params();
         let r = &params.revision;
-        let (revise, threshold, min_pixels, min_misfit) =
-            (r.enabled, r.threshold, r.min_pixels, r.min_misfit);
+        let (revise, threshold, min_pixels, min_misfit, max_object_revisions) =
+            (r.enabled, r.threshold, r.min_pixels, r.min_misfit, r.max_object_revisions);
         let (width, method) = (params.camera.width, params.light_adaptation);
         // Cut at the bottom is still whole enough: close by, the floor line is below the image.
         let whole = |b: &Blob| b.x0 > 0 && b.y0 > 0 && b.x1 + 1 < width && b.pixels.len() >= min_pixels;
@@ -390,22 +396,38 @@ impl VisionNode {
             }
         }
         let Some((blob, probability)) = declared.filter(|_| revise) else { return Ok(None) };
-        if !(probability >= threshold && whole(blob))
-            || self.revised_capture == Some(img.capture_id)
-            || self.analyser.colour_fit(frame, blob) <= min_misfit
-        {
+        if !(probability >= threshold && whole(blob)) || self.revised_capture == Some(img.capture_id) {
             return Ok(None);
         }
-        let pixels: Vec<[u8; 3]> = blob.pixels.iter().map(|&p| frame.pixels[p]).collect();
-        self.analyser.revise_target(&pixels)?;
-        self.revised_capture = Some(img.capture_id);
-        self.revisions.push(revision("recognition", probability, pixels.len()));
-        Ok(Some(format!(
-            "revised the {class}'s colour models under {light} from image {} ({} pixels recognised at {probability:.2}, threshold {threshold:.2}); revision {}",
-            img.id,
-            pixels.len(),
-            self.revisions.len()
-        )))
+        let mut said = Vec::new();
+        if self.object_revisions < max_object_revisions
+            && self.analyser.revise_appearance(frame, blob, img.id)?
+        {
+            self.object_revisions += 1;
+            self.revised_capture = Some(img.capture_id);
+            self.revisions.push(revision("object models", probability, blob.pixels.len()));
+            let e = self.analyser.appearance().map_or((0, 0), |a| a.examples);
+            said.push(format!(
+                "revised the {class}'s object models from image {} (its box, recognised at {probability:.2}, threshold {threshold:.2}, against windows elsewhere in the image; now {} views of it and {} of what it is not); revision {}",
+                img.id,
+                e.0,
+                e.1,
+                self.revisions.len()
+            ));
+        }
+        if self.analyser.colour_fit(frame, blob) > min_misfit {
+            let pixels: Vec<[u8; 3]> = blob.pixels.iter().map(|&p| frame.pixels[p]).collect();
+            self.analyser.revise_target(&pixels)?;
+            self.revised_capture = Some(img.capture_id);
+            self.revisions.push(revision("recognition", probability, pixels.len()));
+            said.push(format!(
+                "revised the {class}'s colour models under {light} from image {} ({} pixels recognised at {probability:.2}, threshold {threshold:.2}); revision {}",
+                img.id,
+                pixels.len(),
+                self.revisions.len()
+            ));
+        }
+        Ok((!said.is_empty()).then(|| said.join("; ")))
     }
 }
 

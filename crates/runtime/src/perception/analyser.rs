@@ -12,7 +12,7 @@ use hri_vision::{
 };
 use serde::{Deserialize, Serialize};
 
-use super::appearance::{AppearanceParams, TargetAppearance};
+use super::appearance::{AppearanceParams, PixelBox, TargetAppearance};
 use super::novelty::{self, NovelRegion, WatchParams};
 use super::roi_analysis::{
     self, Blob, Calibration, ColourReference, Hierarchy, HierarchyParams, ImageReport, OperatorContext,
@@ -86,7 +86,8 @@ impl LightAdaptationMethod {
     }
 }
 
-/// Revisions of the target's colour models from the robot's own recognitions (the bootstrap step).
+/// Revisions of the target's colour and object models from the robot's own recognitions (the bootstrap
+/// step).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RevisionParams {
     /// Revise at all.
@@ -105,6 +106,11 @@ pub struct RevisionParams {
     pub share: f64,
     /// The target's samples kept per light.
     pub max_samples: usize,
+    /// A recognition at the threshold of the whole target (once per capture) also revises its object
+    /// models, this many times a run at most (each refits their classifiers; 0, the default: never;
+    /// `hri run --object-revisions N`).
+    #[serde(default)]
+    pub max_object_revisions: usize,
 }
 
 impl Default for RevisionParams {
@@ -116,6 +122,7 @@ impl Default for RevisionParams {
             min_misfit: 0.5,
             share: 0.25,
             max_samples: 6000,
+            max_object_revisions: 0,
         }
     }
 }
@@ -483,6 +490,17 @@ impl ImageAnalyser {
         pooled.extend(thin(pixels, new));
         slot.1 = pooled;
         self.refit_light(k, samples)
+    }
+
+    /// Revises the target's object models with `area` of `frame` (a recognition; the frame as the models
+    /// see it under the light in use), its background windows drawn from `seed`. `Ok(false)`, nothing
+    /// changed, without object models or when the frame has no room for background windows beside it.
+    pub fn revise_appearance(&mut self, frame: &Frame, area: &Blob, seed: u64) -> Result<bool> {
+        let gains = self.gains[self.current];
+        let Some(appearance) = self.appearance.as_mut() else { return Ok(false) };
+        let seen = roi_analysis::as_models_see(frame.clone(), gains);
+        let b = PixelBox { x0: area.x0, y0: area.y0, x1: area.x1, y1: area.y1 };
+        Arc::make_mut(appearance).revise(&seen, b, seed)
     }
 
     /// Carries the light in use to a new one by region matching ([`adapt_by_matching`]: T2's method) on

@@ -159,30 +159,9 @@ impl TargetAppearance {
         let (mut crops, mut y) = (Vec::new(), Vec::new());
         for (frame, b) in frames.iter().zip(boxes) {
             let Some(b) = *b else { continue };
-            let (w, h) = (frame.width, frame.height);
-            for s in [1.0, 0.9, 1.1] {
-                if let Some(sb) = b.scaled(s, w, h) {
-                    crops.push(sb.cut(frame));
-                    y.push(0);
-                }
-            }
-            // Background: windows of the box's size that the box covers at most a fifth of.
-            let (bw, bh) = (b.x1 - b.x0, b.y1 - b.y0);
-            let mut drawn = 0;
-            for _ in 0..50 * params.background_per_frame {
-                if drawn == params.background_per_frame || bw + 1 >= w || bh + 1 >= h {
-                    break;
-                }
-                let (x0, y0) = (rng.random_range(0..w - bw), rng.random_range(0..h - bh));
-                let window = PixelBox { x0, y0, x1: x0 + bw, y1: y0 + bh };
-                if window.covered_by(b) <= 0.2 {
-                    crops.push(window.cut(frame));
-                    y.push(1);
-                    drawn += 1;
-                }
-            }
+            examples_in(frame, b, params.background_per_frame, &mut rng, &mut crops, &mut y);
         }
-        let examples = (y.iter().filter(|&&c| c == 0).count(), y.iter().filter(|&&c| c == 1).count());
+        let examples = count_examples(&y);
         if examples.0 < 2 || examples.1 < 2 {
             return Err(param(
                 "teaching",
@@ -201,6 +180,28 @@ impl TargetAppearance {
         let components =
             MODEL_OPERATORS.iter().map(|n| COMPONENTS.iter().position(|c| c == n).unwrap_or(0)).collect();
         Ok(TargetAppearance { models, components, params: params.clone(), examples })
+    }
+
+    /// Revises the models with the target's box `b` in `frame` (a recognition), as the teaching's frames
+    /// were used: the box at three scales against windows elsewhere in the frame; `seed` draws the windows.
+    /// The vocabularies stay ([`ObjectModels::revise`]). `Ok(false)`, nothing changed, when the frame has
+    /// no room for a window beside the box (the target close by fills it).
+    pub fn revise(&mut self, frame: &Frame, b: PixelBox, seed: u64) -> Result<bool> {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let (mut crops, mut y) = (Vec::new(), Vec::new());
+        examples_in(frame, b, self.params.background_per_frame, &mut rng, &mut crops, &mut y);
+        let added = count_examples(&y);
+        if added.0 == 0 || added.1 == 0 {
+            return Ok(false);
+        }
+        let o = &self.params.objects;
+        let features = crops
+            .iter()
+            .map(|c| frame_features(c, o).map(|r| self.models.vocabulary.encode(&r)))
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        self.models.revise(&features, &y)?;
+        self.examples = (self.examples.0 + added.0, self.examples.1 + added.1);
+        Ok(true)
     }
 
     /// Each model operator's probability that `crop` shows the target.
@@ -229,6 +230,44 @@ impl TargetAppearance {
     }
 }
 
+/// The examples one frame gives, pushed onto `crops` and `y`: the target's box `b` at three scales (class
+/// 0), and `background` windows of the box's size that the box covers at most a fifth of (class 1).
+fn examples_in(
+    frame: &Frame,
+    b: PixelBox,
+    background: usize,
+    rng: &mut Xoshiro256PlusPlus,
+    crops: &mut Vec<Frame>,
+    y: &mut Vec<usize>,
+) {
+    let (w, h) = (frame.width, frame.height);
+    for s in [1.0, 0.9, 1.1] {
+        if let Some(sb) = b.scaled(s, w, h) {
+            crops.push(sb.cut(frame));
+            y.push(0);
+        }
+    }
+    let (bw, bh) = (b.x1.saturating_sub(b.x0), b.y1.saturating_sub(b.y0));
+    let mut drawn = 0;
+    for _ in 0..50 * background {
+        if drawn == background || bw + 1 >= w || bh + 1 >= h {
+            break;
+        }
+        let (x0, y0) = (rng.random_range(0..w - bw), rng.random_range(0..h - bh));
+        let window = PixelBox { x0, y0, x1: x0 + bw, y1: y0 + bh };
+        if window.covered_by(b) <= 0.2 {
+            crops.push(window.cut(frame));
+            y.push(1);
+            drawn += 1;
+        }
+    }
+}
+
+/// How many examples of the target and of the background `y` labels.
+fn count_examples(y: &[usize]) -> (usize, usize) {
+    (y.iter().filter(|&&c| c == 0).count(), y.iter().filter(|&&c| c == 1).count())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,6 +292,49 @@ mod tests {
         let outside = PixelBox { x0: 30, y0: 2, x1: 40, y1: 7 }.cut(&f);
         assert_eq!(outside.pixels.len(), 0);
         assert!(frame_features(&outside, &AppearanceParams::default().objects).is_err());
+    }
+
+    /// A grey 80x60 frame with a blue-and-white checked patch at `x0, y0` (24x24) and its box.
+    fn checked_patch(x0: usize, y0: usize) -> (Frame, PixelBox) {
+        let (w, h) = (80, 60);
+        let pixels = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                if (x0..x0 + 24).contains(&x) && (y0..y0 + 24).contains(&y) {
+                    if ((x - x0) / 4 + (y - y0) / 4).is_multiple_of(2) {
+                        [30, 40, 200]
+                    } else {
+                        [230, 230, 230]
+                    }
+                } else {
+                    [110 + (x % 7) as u8, 110 + (y % 5) as u8, 100]
+                }
+            })
+            .collect();
+        (Frame { width: w, height: h, pixels }, PixelBox { x0, y0, x1: x0 + 23, y1: y0 + 23 })
+    }
+
+    #[test]
+    fn a_recognition_adds_its_views_to_the_object_models() {
+        let views: Vec<(Frame, PixelBox)> =
+            [(5, 5), (40, 20), (20, 30)].map(|(x, y)| checked_patch(x, y)).into();
+        let frames: Vec<Frame> = views.iter().map(|v| v.0.clone()).collect();
+        let boxes: Vec<Option<PixelBox>> = views.iter().map(|v| Some(v.1)).collect();
+        let params = AppearanceParams::default();
+        let mut a = TargetAppearance::learn(&frames, &boxes, &params).unwrap();
+        let before = a.examples;
+        let (seen, b) = checked_patch(50, 10);
+        assert!(a.revise(&seen, b, 1).unwrap());
+        assert_eq!(a.examples.0, before.0 + 3, "the box at three scales");
+        assert_eq!(a.examples.1, before.1 + params.background_per_frame);
+        // The revised models still take the patch for the target, and the grey for what it is not.
+        let p = a.probabilities(&b.cut(&seen)).unwrap();
+        let q = a.probabilities(&PixelBox { x0: 2, y0: 34, x1: 25, y1: 57 }.cut(&seen)).unwrap();
+        assert!(p.iter().sum::<f64>() > q.iter().sum::<f64>(), "{p:?} against {q:?}");
+        // A box filling the frame leaves no room for what it is not: nothing is revised.
+        let all = PixelBox { x0: 0, y0: 0, x1: 79, y1: 59 };
+        assert!(!a.revise(&seen, all, 1).unwrap());
+        assert_eq!(a.examples.0, before.0 + 3);
     }
 
     #[test]

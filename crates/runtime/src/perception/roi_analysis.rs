@@ -267,13 +267,17 @@ pub struct RoiCache {
 /// A blob's bounding box cut from `frame` as the object models see it: each channel divided by the light's
 /// `gains` from the light they were learned under (von Kries).
 pub fn model_crop(frame: &Frame, blob: &Blob, gains: [f64; 3]) -> Frame {
-    let mut crop = PixelBox { x0: blob.x0, y0: blob.y0, x1: blob.x1, y1: blob.y1 }.cut(frame);
+    as_models_see(PixelBox { x0: blob.x0, y0: blob.y0, x1: blob.x1, y1: blob.y1 }.cut(frame), gains)
+}
+
+/// `frame` as the object models see it: each channel divided by the light's `gains`.
+pub fn as_models_see(mut frame: Frame, gains: [f64; 3]) -> Frame {
     if gains != [1.0; 3] {
-        for p in &mut crop.pixels {
+        for p in &mut frame.pixels {
             *p = [0, 1, 2].map(|c| (f64::from(p[c]) / gains[c].max(1e-3)).round().clamp(0.0, 255.0) as u8);
         }
     }
-    crop
+    frame
 }
 
 /// The mean `(r, g)` chromaticity (`R/(R+G+B)`, `G/(R+G+B)`, `hri-vision`'s [`ColourSpace::Chromaticity`]
