@@ -190,6 +190,7 @@ fn with_the_camera_a_light_change_is_detected_adapted_to_and_the_target_still_fo
     file.lights.push(hri_sim::world::LightSpec {
         room: "room 3".into(),
         gains: [1.3, 1.0, 0.6],
+        mix: None,
         from_s: 30.0,
     });
     let (world, o) = run(&file, &path, &params, 10);

@@ -141,16 +141,50 @@ fn texel(tex: &Frame, u: f64, v: f64) -> [u8; 3] {
     tex.pixels.get(row * tex.width + col).copied().unwrap_or([0; 3])
 }
 
-/// Renders the view from `pose`: the image and its labels. `light` multiplies each channel (the room's
-/// illumination; 1 = the reference light); `seed` draws the sensor noise (±3 grey levels).
+/// A room's light as the camera sees it: the matrix each colour under the reference light goes through (a
+/// row per channel seen). Per-channel gains (von Kries: a diagonal matrix, `From<[f64; 3]>`) are what a
+/// change of the light's colour does with narrow camera filters; a light of a narrow spectrum seen through
+/// overlapping filters bleeds channels into each other ([`Light::mixed`]), which no gains can undo.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    /// `seen[ch] = sum over k of matrix[ch][k] * reference[k]`.
+    pub matrix: [[f64; 3]; 3],
+}
+
+impl Light {
+    /// The reference light.
+    pub const REFERENCE: Light = Light { matrix: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] };
+
+    /// Per-channel `gains` after the cross-talk `mix` (rows: the channel seen; each row's share of the
+    /// reference channels).
+    pub fn mixed(gains: [f64; 3], mix: [[f64; 3]; 3]) -> Light {
+        Light { matrix: [0, 1, 2].map(|ch| mix[ch].map(|m| gains[ch] * m)) }
+    }
+
+    /// A colour under the reference light as seen under this one.
+    pub fn apply(&self, rgb: [f64; 3]) -> [f64; 3] {
+        self.matrix.map(|row| row[0] * rgb[0] + row[1] * rgb[1] + row[2] * rgb[2])
+    }
+}
+
+impl From<[f64; 3]> for Light {
+    fn from(gains: [f64; 3]) -> Light {
+        Light::mixed(gains, Light::REFERENCE.matrix)
+    }
+}
+
+/// Renders the view from `pose`: the image and its labels. `light` is the room's illumination (per-channel
+/// gains `[f64; 3]`, 1 = the reference light, or any [`Light`]); `seed` draws the sensor noise (±3 grey
+/// levels).
 pub fn render(
     map: &OccupancyGrid,
     camera: &Camera,
     pose: Pose2,
     objects: &[SceneObject],
-    light: [f64; 3],
+    light: impl Into<Light>,
     seed: u64,
 ) -> (Frame, Vec<u8>) {
+    let light: Light = light.into();
     let (w, h) = (camera.width, camera.height);
     let f = focal(camera);
     let mid = h as f64 / 2.0;
@@ -205,8 +239,7 @@ pub fn render(
         })
         .collect();
     // Colours in 1/256 grey levels, plus a half for rounding.
-    let lit =
-        |rgb: [f64; 3], shade: f64| [0, 1, 2].map(|ch| (rgb[ch] * light[ch] * shade * 256.0 + 128.0) as i32);
+    let lit = |rgb: [f64; 3], shade: f64| light.apply(rgb).map(|v| (v * shade * 256.0 + 128.0) as i32);
     let walls: Vec<([i32; 3], [i32; 3])> =
         columns.iter().map(|c| (lit(CEILING_RGB, c.wall_shade), lit(WALL_RGB, c.wall_shade))).collect();
     for row in 0..h {

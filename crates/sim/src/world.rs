@@ -33,6 +33,8 @@
 //! lights:
 //!   - {room: room 3, gains: [0.8, 0.8, 0.75]}           # from the start
 //!   - {room: room 5, gains: [1.1, 1.0, 0.9], from_s: 120}   # from 120 s on
+//!   - {room: room 1, gains: [1.2, 1.0, 0.7], mix: [[0.8, 0.1, 0.1], [0.1, 0.8, 0.1], [0.1, 0.15, 0.75]]}
+//!     # optional `mix`: cross-talk between channels before the gains (a lamp of a narrow spectrum)
 //! ```
 //!
 //! A `rooms` list gives each object placed with it a room no earlier such object is in, while one is left.
@@ -44,7 +46,7 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use crate::camera::SceneObject;
+use crate::camera::{Light, SceneObject};
 use crate::{Error, Result};
 
 /// Where an object or the robot is put: one of `room`, `rooms`, or `x`/`y` (with `room`: offsets from the
@@ -157,6 +159,10 @@ pub struct LightSpec {
     pub room: String,
     /// Channel gains (1 = the reference light).
     pub gains: [f64; 3],
+    /// Cross-talk before the gains: a row per channel seen, its share of each reference channel (rows
+    /// summing to 1 keep greys grey; default none, the identity).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mix: Option<[[f64; 3]; 3]>,
     /// From this many seconds after the start (default 0).
     #[serde(default)]
     pub from_s: f64,
@@ -538,6 +544,9 @@ impl World {
             if l.gains.iter().any(|g| !(*g > 0.0 && *g < 4.0)) {
                 return Err(field(path, format!("lights[{i}].gains"), "gains must be in (0, 4)"));
             }
+            if l.mix.is_some_and(|m| m.iter().flatten().any(|v| !(*v >= 0.0 && *v <= 1.0))) {
+                return Err(field(path, format!("lights[{i}].mix"), "shares must be in [0, 1]"));
+            }
         }
         let mut lights = file.lights.clone();
         lights.sort_by(|a, b| a.from_s.total_cmp(&b.from_s));
@@ -614,10 +623,13 @@ impl World {
         self.room_at(x, y)
     }
 
-    /// The light (channel gains) at a point at `t`: the latest change for its room, else the reference.
-    pub fn light_at(&self, x: f64, y: f64, t: f64) -> [f64; 3] {
-        let Some(room) = self.room_at(x, y) else { return [1.0; 3] };
-        self.lights.iter().rfind(|l| l.room == room && l.from_s <= t).map_or([1.0; 3], |l| l.gains)
+    /// The light at a point at `t`: the latest change for its room, else the reference.
+    pub fn light_at(&self, x: f64, y: f64, t: f64) -> Light {
+        let Some(room) = self.room_at(x, y) else { return Light::REFERENCE };
+        self.lights
+            .iter()
+            .rfind(|l| l.room == room && l.from_s <= t)
+            .map_or(Light::REFERENCE, |l| Light::mixed(l.gains, l.mix.unwrap_or(Light::REFERENCE.matrix)))
     }
 }
 

@@ -2,7 +2,7 @@
 //! from one labelled view recognise the object's pixels in another view under another light.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use hri_sim::camera::{CEILING, Camera, FLOOR, OBJECT, SceneObject, WALL, render};
+use hri_sim::camera::{CEILING, Camera, FLOOR, Light, OBJECT, SceneObject, WALL, render};
 use hri_vision::{ColourSpace, LabelModels, ModelKind, Selection};
 
 #[test]
@@ -101,4 +101,27 @@ fn a_texture_wraps_round_its_cylinder_from_the_side_facing_x() {
     let plain = SceneObject { texture: None, colour: [30, 200, 30], ..drum };
     let (frame, labels) = render(&map, &cam, pose, std::slice::from_ref(&plain), [1.0; 3], 3);
     assert!((0..labels.len()).filter(|&i| labels[i] == OBJECT).all(|i| nearest(frame.pixels[i]) == 1));
+}
+
+#[test]
+fn a_light_with_cross_talk_moves_saturated_colours_more_than_greys() {
+    let mix = [[0.8, 0.1, 0.1], [0.1, 0.8, 0.1], [0.1, 0.15, 0.75]];
+    let gains = [1.2, 1.0, 0.7];
+    let (plain, mixed) = (Light::from(gains), Light::mixed(gains, mix));
+    assert_eq!(Light::from([1.0; 3]), Light::REFERENCE);
+    assert_eq!(plain.apply([10.0, 20.0, 30.0]), [12.0, 20.0, 21.0]);
+    // A grey is carried by the gains alone, nearly (rows near 1); the blue box's blue is not.
+    let chroma = |c: [f64; 3]| [c[0] / (c[0] + c[1] + c[2]), c[1] / (c[0] + c[1] + c[2])];
+    let off = |c: [f64; 3]| {
+        let (a, b) = (chroma(plain.apply(c)), chroma(mixed.apply(c)));
+        (a[0] - b[0]).hypot(a[1] - b[1])
+    };
+    assert!(off([190.0, 190.0, 185.0]) < 0.01, "{}", off([190.0, 190.0, 185.0]));
+    assert!(off([40.0, 60.0, 190.0]) > 0.05, "{}", off([40.0, 60.0, 190.0]));
+    // The renderer draws with it: the same view, a different image.
+    let world = hri_sim::World::office(1).unwrap();
+    let cam = Camera::default();
+    let (a, _) = render(&world.map, &cam, world.start, &[], plain, 4);
+    let (b, _) = render(&world.map, &cam, world.start, &[], mixed, 4);
+    assert_ne!(a.pixels, b.pixels);
 }

@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use hri_nav::Twist;
+use hri_sim::camera::Light;
 use hri_sim::{Body, BodyParams, World, WorldFile};
 
 fn root() -> &'static Path {
@@ -84,6 +85,7 @@ fn the_world_file_round_trips_and_moving_objects_and_lights_follow_the_clock() {
     file.lights.push(hri_sim::world::LightSpec {
         room: "room 1".into(),
         gains: [0.5, 0.5, 0.5],
+        mix: None,
         from_s: 60.0,
     });
     let w = World::build(&file, &path, 1).unwrap();
@@ -94,8 +96,8 @@ fn the_world_file_round_trips_and_moving_objects_and_lights_follow_the_clock() {
     assert!((x2 - x0 - 1.0).abs() < 1e-3, "{x0} {x2}");
     assert!((xr - x0 - 0.1).abs() < 1e-3, "back near the start after a round trip: {xr}");
     let (cx, cy) = w.map.cell_center(hri_nav::Cell::new(60, 30));
-    assert_eq!(w.light_at(cx, cy, 10.0), [1.0; 3]);
-    assert_eq!(w.light_at(cx, cy, 61.0), [0.5; 3]);
+    assert_eq!(w.light_at(cx, cy, 10.0), Light::REFERENCE);
+    assert_eq!(w.light_at(cx, cy, 61.0), Light::from([0.5; 3]));
 }
 
 fn carry(object: &str, at_s: f64, room: &str) -> hri_sim::world::MoveSpec {
@@ -133,6 +135,24 @@ fn a_person_carries_an_object_to_another_room_and_it_stays_there() {
 }
 
 #[test]
+fn every_shipped_world_loads() {
+    let dir = root().join("worlds");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "yaml") {
+            World::read(&path, 1).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            n += 1;
+        }
+    }
+    assert!(n >= 4, "{n} worlds in {}", dir.display());
+    let mixed = World::read(dir.join("office-mixed-light.yaml"), 1).unwrap();
+    let r = mixed.layout.room("room 1").unwrap().cells;
+    let (cx, cy) = mixed.map.cell_center(hri_nav::Cell::new((r.x0 + r.x1) / 2, (r.y0 + r.y1) / 2));
+    assert_ne!(mixed.light_at(cx, cy, 0.0), Light::from([1.2, 1.0, 0.7]), "the lamp's cross-talk is kept");
+}
+
+#[test]
 fn bad_world_files_name_the_file_and_the_field() {
     let (file, path) = office_file();
     type Edit = Box<dyn Fn(&mut WorldFile)>;
@@ -142,6 +162,7 @@ fn bad_world_files_name_the_file_and_the_field() {
         (Box::new(|f| f.doors[0].door = "door 9".into()), "doors[0].door"),
         (Box::new(|f| f.people[0].reliability = 1.5), "people[0].reliability"),
         (Box::new(|f| f.lights[0].room = "cellar".into()), "lights[0].room"),
+        (Box::new(|f| f.lights[0].mix = Some([[1.5, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])), "lights[0].mix"),
         (Box::new(|f| f.objects[1].class = "blue box".into()), "appears twice"),
         (Box::new(|f| f.objects[2].place = Default::default()), "objects[2].place"),
         (Box::new(|f| f.map = "missing.yaml".into()), "missing.yaml"),
@@ -235,7 +256,7 @@ mod round_trip {
             objects in proptest::collection::vec(("[a-z ]{1,10}", any::<[u8; 3]>(), 0.01f64..1.0, place(), proptest::collection::vec(any::<[i8; 2]>(), 0..3)), 0..4),
             doors in proptest::collection::vec(("[a-z0-9 ]{1,8}", proptest::option::of(0.0f64..1e4), proptest::option::of(0.0f64..1e4)), 0..3),
             people in proptest::collection::vec(("[a-z]{1,8}", 0.0f64..1.0, 0.0f64..60.0, proptest::collection::vec(("[a-z ]{1,10}", 0.0f64..1e3, place()), 0..3)), 0..2),
-            lights in proptest::collection::vec(("[a-z0-9 ]{1,8}", any::<[u8; 3]>(), 0.0f64..1e3), 0..3),
+            lights in proptest::collection::vec(("[a-z0-9 ]{1,8}", any::<[u8; 3]>(), 0.0f64..1e3, proptest::option::of(any::<[[u8; 3]; 3]>())), 0..3),
         ) {
             let file = WorldFile {
                 map: "m.yaml".into(),
@@ -254,7 +275,10 @@ mod round_trip {
                     calls: moves.iter().map(|(_, at_s, to)| CallSpec { at_s: *at_s, to: to.clone() }).collect(),
                     moves: moves.into_iter().map(|(object, at_s, to)| MoveSpec { object, at_s, to }).collect(),
                 }).collect(),
-                lights: lights.into_iter().map(|(room, g, from_s)| LightSpec { room, gains: g.map(|v| f64::from(v) / 100.0), from_s }).collect(),
+                lights: lights.into_iter().map(|(room, g, from_s, mix)| LightSpec {
+                    room, gains: g.map(|v| f64::from(v) / 100.0), from_s,
+                    mix: mix.map(|m| m.map(|row| row.map(|v| f64::from(v) / 255.0))),
+                }).collect(),
             };
             let text = file.to_yaml().unwrap();
             let back = WorldFile::parse(&text, std::path::Path::new("w.yaml")).unwrap();
