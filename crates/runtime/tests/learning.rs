@@ -18,6 +18,10 @@ fn without_visitor(mut world: World) -> World {
     world
 }
 
+fn root() -> &'static std::path::Path {
+    std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
 fn events(o: &MissionOutcome) -> Vec<String> {
     o.report.events.iter().map(|e| format!("{:.1} {}: {}", e.t, e.node, e.what)).collect()
 }
@@ -119,4 +123,38 @@ fn with_object_revisions_confident_recognitions_revise_the_object_models_too() {
     let d = run_mission(&world, &MissionParams { vision: true, ..MissionParams::default() }, 3, &mut |_| {})
         .unwrap();
     assert!(d.report.learning.revisions.iter().all(|r| r.how != "object models"));
+}
+
+#[test]
+fn under_a_lamp_no_gains_carry_the_object_models_find_the_target_for_region_matching() {
+    // Seed 5: the blue box is in room 5, whose lamp (from 40 s) bleeds the camera's channels into each
+    // other; the gains fitted on its walls leave the box's colours outside its model, and the hierarchy
+    // declares nothing. The object models' keypoint operators take the box's region for the target, and
+    // region matching refits its colour model there.
+    let world = without_visitor(World::read(root().join("worlds/office-mixed-light.yaml"), 5).unwrap());
+    let mut params = MissionParams { vision: true, ..MissionParams::default() };
+    params.planner.max_seconds = 70.0;
+    let o = run_mission(&world, &params, 5, &mut |_| {}).unwrap();
+    let ev = events(&o);
+    let l = &o.report.learning;
+    let matched =
+        l.revisions.iter().find(|r| r.how == "matching").unwrap_or_else(|| panic!("{l:#?}\n{ev:#?}"));
+    assert_eq!(matched.light, "light 2", "{l:#?}");
+    assert!(l.lights.iter().any(|x| x.light == "light 2" && x.method == "matching"), "{l:#?}");
+    let line = ev.iter().find(|e| e.contains("vs_vision: region matching under light 2")).unwrap();
+    // The refitted model fits the box's colours within `near` (the carried one did not).
+    let fit: Vec<f64> = line
+        .rsplit("colour fit ")
+        .next()
+        .unwrap()
+        .trim_end_matches(')')
+        .split(" -> ")
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!(fit[0] > 1.0 && fit[1] <= 1.0, "{line}");
+    // The gains alone: never matched.
+    let mut gains = params.clone();
+    gains.vision_params.light_adaptation = LightAdaptationMethod::Gains;
+    let g = run_mission(&world, &gains, 5, &mut |_| {}).unwrap();
+    assert!(g.report.learning.revisions.iter().all(|r| r.how != "matching"));
 }

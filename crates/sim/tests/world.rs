@@ -162,7 +162,10 @@ fn bad_world_files_name_the_file_and_the_field() {
         (Box::new(|f| f.doors[0].door = "door 9".into()), "doors[0].door"),
         (Box::new(|f| f.people[0].reliability = 1.5), "people[0].reliability"),
         (Box::new(|f| f.lights[0].room = "cellar".into()), "lights[0].room"),
-        (Box::new(|f| f.lights[0].mix = Some([[1.5, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])), "lights[0].mix"),
+        (
+            Box::new(|f| f.lights[0].mix = Some([[1.5, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])),
+            "lights[0].mix",
+        ),
         (Box::new(|f| f.objects[1].class = "blue box".into()), "appears twice"),
         (Box::new(|f| f.objects[2].place = Default::default()), "objects[2].place"),
         (Box::new(|f| f.map = "missing.yaml".into()), "missing.yaml"),

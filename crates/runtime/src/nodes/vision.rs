@@ -10,6 +10,7 @@ use hri_vision::{Blob, ColourMap, ColourSpace, Frame, Illumination, Judgement, L
 use super::WHAT_IS_AT;
 use super::localiser::Localiser;
 use crate::Result;
+use crate::perception::appearance::{LIGHT_FREE_OPERATORS, MODEL_OPERATORS};
 use crate::perception::novelty::{ClipLearning, learn_from_clip, signature};
 use crate::perception::roi_analysis::model_crop;
 use crate::perception::{
@@ -97,6 +98,9 @@ struct Watching {
     deadline: f64,
     pack: VPack,
 }
+
+/// Regions no colour model explains that the object models judge at most, per capture, for region matching.
+const NOVEL_ROIS_JUDGED: usize = 2;
 
 /// A clip that has not come in this many seconds after its last image was due is given up.
 const CLIP_GRACE_S: f64 = 5.0;
@@ -352,18 +356,10 @@ impl VisionNode {
             // One try per capture (the object models' judgement costs the features of the whole box, up to
             // the whole image; a match, a new look-up table).
             let judge = self.judged_capture != Some(img.capture_id);
-            let by_models = || -> Option<(&Blob, f64)> {
-                let appearance = self.analyser.appearance().filter(|_| judge)?;
-                let b =
-                    a.areas.iter().filter(|b| b.pixels.len() >= min_pixels).max_by_key(|b| b.pixels.len())?;
-                let gains = self.analyser.light_gains(current).unwrap_or([1.0; 3]);
-                let crop = model_crop(frame, b, gains);
-                let p = appearance.probabilities(&crop).ok()?;
-                let mean = p.iter().sum::<f64>() / p.len().max(1) as f64;
-                (mean >= appearance.params().like_at).then_some((b, mean))
-            };
-            let candidate =
-                declared.filter(|(b, _)| judge && b.pixels.len() >= min_pixels).or_else(by_models);
+            let candidate = declared
+                .filter(|(b, _)| judge && b.pixels.len() >= min_pixels)
+                .map(|(b, p)| (b.clone(), p))
+                .or_else(|| judge.then(|| self.judged_by_models(frame, a)).flatten());
             if let Some((blob, probability)) =
                 candidate.filter(|(b, _)| self.analyser.colour_fit(frame, b) > min_misfit)
             {
@@ -384,7 +380,6 @@ impl VisionNode {
                     })
                     .filter(|(_, idx): &(u8, Vec<usize>)| !idx.is_empty())
                     .collect();
-                let blob = blob.clone();
                 if let Some(m) = self.analyser.match_target(frame, &known, &blob)? {
                     self.lights[i].1.method = "matching".into();
                     self.revisions.push(revision("matching", probability, m.pixels));
@@ -432,6 +427,51 @@ impl VisionNode {
 }
 
 impl VisionNode {
+    /// The ROI that the object models take for the target when the hierarchy declared none, under a light
+    /// carried by gains, with their mean probability: the largest of the colour models' ROIs, judged by all
+    /// the model operators and then by those that do not read colour ([`LIGHT_FREE_OPERATORS`]: under a
+    /// light the gains do not carry, the colour components are what fails), or, as the carried colours
+    /// may miss the target altogether, one of the largest regions that no colour model explains, of a
+    /// thing's size on the floor ([`NOVEL_ROIS_JUDGED`] at most), judged by the light-free operators.
+    fn judged_by_models(&self, frame: &Frame, a: &ImageAnalysis) -> Option<(Blob, f64)> {
+        let appearance = self.analyser.appearance()?;
+        let params = self.analyser.params();
+        let min_pixels = params.revision.min_pixels;
+        let gains = self.analyser.light_gains(self.analyser.current_light()).unwrap_or([1.0; 3]);
+        let like_at = appearance.params().like_at;
+        let probabilities = |b: &Blob| appearance.probabilities(&model_crop(frame, b, gains)).ok();
+        let mean = |p: &[f64], of: &[usize]| {
+            of.iter().filter_map(|&k| p.get(k)).sum::<f64>() / of.len().max(1) as f64
+        };
+        let all: Vec<usize> = (0..MODEL_OPERATORS.len()).collect();
+        let light_free: Vec<usize> = (0..MODEL_OPERATORS.len())
+            .filter(|&k| LIGHT_FREE_OPERATORS.contains(&MODEL_OPERATORS[k]))
+            .collect();
+        let coloured = a.areas.iter().filter(|b| b.pixels.len() >= min_pixels).max_by_key(|b| b.pixels.len());
+        let liked = coloured.and_then(|b| {
+            let p = probabilities(b)?;
+            [mean(&p, &all), mean(&p, &light_free)]
+                .into_iter()
+                .find(|m| *m >= like_at)
+                .map(|m| (b.clone(), m))
+        });
+        if liked.is_some() {
+            return liked;
+        }
+        let w = &params.watch;
+        self.analyser
+            .unexplained(frame)
+            .into_iter()
+            .filter(|r| w.thing_size(r, &params.camera).is_some())
+            .map(|r| self.analyser.unexplained_blob(frame, &r))
+            .filter(|b| b.pixels.len() >= min_pixels)
+            .take(NOVEL_ROIS_JUDGED)
+            .find_map(|b| {
+                let m = mean(&probabilities(&b)?, &light_free);
+                (m >= like_at).then_some((b, m))
+            })
+    }
+
     /// Watches what `frame` shows that no colour model explains, when the image is one of a scene
     /// analysis (the robot stands still for it), nothing is being watched, watches are left, and it has
     /// not watched the same colours before: asks for the clip and keeps `pack` until it is taken (`None`);
@@ -456,11 +496,7 @@ impl VisionNode {
         let gains = self.analyser.light_gains(self.analyser.current_light()).unwrap_or([1.0; 3]);
         let (same, camera) = (w.same_colour, &self.analyser.params().camera);
         // A thing standing on the floor, of a thing's size.
-        let thing = |r: crate::perception::NovelRegion| {
-            r.size(camera)
-                .filter(|s| s.radius_m <= w.max_radius_m && s.height_m <= w.max_height_m)
-                .map(|s| (r, s))
-        };
+        let thing = |r: crate::perception::NovelRegion| w.thing_size(&r, camera).map(|s| (r, s));
         let new = self.analyser.unexplained(frame).into_iter().filter_map(thing).find_map(|(r, size)| {
             let sig = signature(r.tested.iter().map(|&i| frame.pixels[i]), gains);
             let known = self.candidates.iter().any(|(_, s, _)| (s[0] - sig[0]).hypot(s[1] - sig[1]) <= same);

@@ -590,8 +590,9 @@ impl ImageAnalyser {
             .iter()
             .map(|(l, px)| if *l == OBJECT { (*l, object.clone()) } else { (*l, carry(px)) })
             .collect();
-        // The refitted models must explain the recognised target at least as well as the carried ones
-        // (the matched segments can be parts of the scene the assignment had to give some part).
+        // The refitted models must explain the recognised target at least as well as the carried ones, and
+        // within `near` (the matched segments can be parts of the scene the assignment had to give some
+        // part; a refit that leaves the target's colours outside `near` has not found them).
         let before = self.colour_fit(frame, recognised);
         let kept = (
             self.lights.lights[k].clone(),
@@ -601,7 +602,7 @@ impl ImageAnalyser {
         );
         self.refit_light(k, samples)?;
         let after = self.colour_fit(frame, recognised);
-        if after > before {
+        if after > before || after > 1.0 {
             (self.lights.lights[k], self.luts[k], self.references[k], self.floors[k]) = kept;
             return Ok(None);
         }
@@ -666,6 +667,24 @@ impl ImageAnalyser {
         let Some(models) = self.lights.lights[self.current].models.as_ref() else { return Vec::new() };
         let w = &self.params.watch;
         novelty::unexplained(models, &self.floors[self.current], frame, w.step, w.min_pixels)
+    }
+
+    /// The pixels of `region`'s box that none of the current light's colour models explains, as a blob
+    /// (every pixel tested, not a sixteenth): a ROI where the colour models fail.
+    pub fn unexplained_blob(&self, frame: &Frame, region: &NovelRegion) -> Blob {
+        let mut blob =
+            Blob { pixels: Vec::new(), x0: region.x0, x1: region.x1, y0: region.y0, y1: region.y1 };
+        let Some(models) = self.lights.lights[self.current].models.as_ref() else { return blob };
+        let floors = &self.floors[self.current];
+        let w = frame.width;
+        for y in region.y0..=region.y1.min(frame.height.saturating_sub(1)) {
+            for x in region.x0..=region.x1.min(w.saturating_sub(1)) {
+                if !novelty::explained(models, floors, frame.pixels[y * w + x]) {
+                    blob.pixels.push(y * w + x);
+                }
+            }
+        }
+        blob
     }
 
     /// The bearing of an image column from the robot's heading, for an image taken at `yaw_offset`.

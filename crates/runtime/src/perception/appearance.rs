@@ -25,6 +25,9 @@ use crate::{Result, param};
 
 /// The components that are LL operators: their names (as in [`COMPONENTS`]).
 pub const MODEL_OPERATORS: [&str; 4] = ["keypoints", "keypoint_layout", "colour_covariance", "segments"];
+/// The model operators that do not read colour (grey-level structure only): what can judge a region under
+/// a light the colour models were not carried to.
+pub const LIGHT_FREE_OPERATORS: [&str; 2] = ["keypoints", "keypoint_layout"];
 /// Outcomes of a model operator.
 pub const MODEL_OUTCOMES: [&str; 3] = ["like", "unsure", "unlike"];
 

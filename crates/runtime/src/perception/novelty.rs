@@ -143,6 +143,15 @@ pub fn floors(models: &LabelModels, samples: &[(u8, Vec<[u8; 3]>)], quantile: f6
         .collect()
 }
 
+impl WatchParams {
+    /// The size of the thing `region` would be, when it is one worth watching: standing on the floor in
+    /// view of `camera`, at most [`WatchParams::max_height_m`] tall and [`WatchParams::max_radius_m`] in
+    /// radius.
+    pub fn thing_size(&self, region: &NovelRegion, camera: &Camera) -> Option<ThingSize> {
+        region.size(camera).filter(|s| s.radius_m <= self.max_radius_m && s.height_m <= self.max_height_m)
+    }
+}
+
 impl NovelRegion {
     /// The size of the thing it would be, standing on the floor in view of `camera` ([`size_from_geometry`]
     /// of its box); `None` when its base is not on the floor in view.
@@ -168,6 +177,12 @@ pub struct NovelRegion {
     pub tested: Vec<usize>,
 }
 
+/// Whether some model of `models` explains `pixel`: its log-density there reaches that model's floor.
+pub fn explained(models: &LabelModels, floors: &[f64], pixel: [u8; 3]) -> bool {
+    let x = models.space.convert(pixel);
+    models.models.iter().zip(floors).any(|(m, f)| m.log_pdf(&x) >= *f)
+}
+
 /// The regions of `frame` that none of `models` explains (see the [module](self)), largest first, each of
 /// at least `min_pixels` image pixels.
 pub fn unexplained(
@@ -184,12 +199,8 @@ pub fn unexplained(
         return Vec::new();
     }
     let at = |gx: usize, gy: usize| (gy * step + step / 2).min(h - 1) * w + (gx * step + step / 2).min(w - 1);
-    let mask: Vec<bool> = (0..gw * gh)
-        .map(|g| {
-            let x = models.space.convert(frame.pixels[at(g % gw, g / gw)]);
-            !models.models.iter().zip(floors).any(|(m, f)| m.log_pdf(&x) >= *f)
-        })
-        .collect();
+    let mask: Vec<bool> =
+        (0..gw * gh).map(|g| !explained(models, floors, frame.pixels[at(g % gw, g / gw)])).collect();
     let min_cells = min_pixels.div_ceil(step * step).max(1);
     let mut regions: Vec<NovelRegion> = blobs(&mask, gw, gh, min_cells)
         .into_iter()
