@@ -153,7 +153,7 @@ impl Node for LosingClips {
 
     fn on_message(&mut self, ctx: &mut Context, topic: &str, msg: &Message) -> HandlerResult {
         match msg {
-            Message::Image(i) if i.capture_id >= WATCH_IDS => Ok(()),
+            Message::Image(i) if (WATCH_IDS..2 * WATCH_IDS).contains(&i.capture_id) => Ok(()),
             _ => self.0.on_message(ctx, topic, msg),
         }
     }

@@ -67,12 +67,15 @@ fn name_at(
     rng: &mut Xoshiro256PlusPlus,
 ) -> Option<String> {
     let near = world.nearest_object(t, at, NAMED_WITHIN_M)?.object;
-    let objects = world.objects_at(t);
-    if rng.random::<f64>() < reliability || objects.len() < 2 {
-        return Some(near.class.clone());
+    if rng.random::<f64>() < reliability {
+        return Some(near.class);
     }
-    let others: Vec<&str> = objects.iter().map(|o| o.class.as_str()).filter(|c| *c != near.class).collect();
-    Some(others[rng.random_range(0..others.len())].to_string())
+    let others: Vec<String> =
+        world.objects_at(t).into_iter().map(|o| o.class).filter(|c| *c != near.class).collect();
+    if others.is_empty() {
+        return Some(near.class);
+    }
+    Some(others[rng.random_range(0..others.len())].clone())
 }
 
 /// A thing asked about by its place is the world's object nearest it within this many metres (the simulated

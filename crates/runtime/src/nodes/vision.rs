@@ -70,8 +70,10 @@ pub struct VisionNode {
     turning: Option<u64>,
     /// The watch in progress.
     watch: Option<Watching>,
-    /// Watches given up because their clip did not come in time.
+    /// Watches given up because their clip did not come in time, and the last one's capture (its late images
+    /// are dropped).
     abandoned: usize,
+    abandoned_capture: Option<u64>,
     /// Its questions' ids start here: [`NAMING_IDS`], plus `(k + 1) << 32` for robot `k` of a team (teammates
     /// share the person and their images are numbered alike).
     question_ids: u64,
@@ -99,7 +101,7 @@ struct Watching {
     pack: VPack,
 }
 
-/// Regions no colour model explains that the object models judge at most, per capture, for region matching.
+/// Regions no colour model explains that the object models judge at most, per image, for region matching.
 const NOVEL_ROIS_JUDGED: usize = 2;
 
 /// A clip that has not come in this many seconds after its last image was due is given up.
@@ -144,6 +146,7 @@ impl VisionNode {
             turning: None,
             watch: None,
             abandoned: 0,
+            abandoned_capture: None,
             question_ids: NAMING_IDS,
             candidates: Vec::new(),
         }
@@ -353,8 +356,9 @@ impl VisionNode {
         };
         let carried = self.lights.iter().position(|(k, l)| *k == current && l.method == "gains");
         if let (Some(i), LightAdaptationMethod::Matching) = (carried, method) {
-            // One try per capture (the object models' judgement costs the features of the whole box, up to
-            // the whole image; a match, a new look-up table).
+            // One try per capture once a ROI could be the target (a match costs a new look-up table); until
+            // then each of the capture's images is judged again (the object models' judgement costs the
+            // features of each ROI's box).
             let judge = self.judged_capture != Some(img.capture_id);
             let candidate = declared
                 .filter(|(b, _)| judge && b.pixels.len() >= min_pixels)
@@ -403,7 +407,7 @@ impl VisionNode {
             self.revisions.push(revision("object models", probability, blob.pixels.len()));
             let e = self.analyser.appearance().map_or((0, 0), |a| a.examples);
             said.push(format!(
-                "revised the {class}'s object models from image {} (its box, recognised at {probability:.2}, threshold {threshold:.2}, against windows elsewhere in the image; now {} views of it and {} of what it is not); revision {}",
+                "revised the {class}'s object models from image {} (its box, recognised at {probability:.2}, threshold {threshold:.2}, against windows elsewhere in the image; now {} crops of it and {} of what it is not); revision {}",
                 img.id,
                 e.0,
                 e.1,
@@ -647,6 +651,7 @@ impl VisionNode {
     fn give_up_watch(&mut self, ctx: &mut Context) -> Result<()> {
         let Some(watch) = self.watch.take() else { return Ok(()) };
         self.abandoned += 1;
+        self.abandoned_capture = Some(watch.capture);
         ctx.log(format!(
             "gave up watching what image {} showed: {} of the clip's {} images came in time",
             watch.image,
@@ -760,6 +765,10 @@ impl Node for VisionNode {
         let Message::Image(img) = msg else { return Ok(()) };
         if self.watch.as_ref().is_some_and(|w| w.capture == img.capture_id) {
             return Ok(self.clip_image(ctx, img)?);
+        }
+        if self.abandoned_capture == Some(img.capture_id) {
+            // An image of a clip given up, come late: not one the planner waits for.
+            return Ok(());
         }
         // One conversion of the pixels for the light watch and the analysis.
         let frame = self.analyser.camera_frame(img);

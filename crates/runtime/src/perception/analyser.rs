@@ -511,7 +511,10 @@ impl ImageAnalyser {
     /// image. A part's segment counts only when half of it or more lies on the recognised pixels; the
     /// target's model is then refitted with those segments' pixels (which may be ones the current models
     /// missed) taking half its samples, and the other labels are carried by the matched gains. Returns
-    /// the matched pixels and parts, or `None` (nothing changed) when no part's segment lay on the target.
+    /// the matched pixels and parts, or `None` (nothing changed) when no part's segment lay on the target,
+    /// when too little of the walls and floor was seen to fix the gains, or when the refitted models fit the
+    /// recognised pixels worse than the carried ones or outside `near` ([`ImageAnalyser::colour_fit`] above
+    /// 1).
     pub fn match_target(
         &mut self,
         frame: &Frame,
@@ -670,11 +673,14 @@ impl ImageAnalyser {
     }
 
     /// The pixels of `region`'s box that none of the current light's colour models explains, as a blob
-    /// (every pixel tested, not a sixteenth): a ROI where the colour models fail.
+    /// (every pixel tested, not only the region's sample grid): a ROI where the colour models fail.
     pub fn unexplained_blob(&self, frame: &Frame, region: &NovelRegion) -> Blob {
         let mut blob =
             Blob { pixels: Vec::new(), x0: region.x0, x1: region.x1, y0: region.y0, y1: region.y1 };
         let Some(models) = self.lights.lights[self.current].models.as_ref() else { return blob };
+        if frame.pixels.len() != frame.width * frame.height {
+            return blob;
+        }
         let floors = &self.floors[self.current];
         let w = frame.width;
         for y in region.y0..=region.y1.min(frame.height.saturating_sub(1)) {
