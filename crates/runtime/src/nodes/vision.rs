@@ -14,7 +14,8 @@ use crate::perception::appearance::{LIGHT_FREE_OPERATORS, MODEL_OPERATORS};
 use crate::perception::novelty::{ClipLearning, learn_from_clip, signature};
 use crate::perception::roi_analysis::model_crop;
 use crate::perception::{
-    ImageAnalyser, ImageAnalysis, LightAdaptationMethod, SceneSensorCalibration, ThingSize, place_of,
+    ImageAnalyser, ImageAnalysis, LightAdaptationMethod, NovelRegion, SceneSensorCalibration, ThingSize,
+    place_of,
 };
 
 /// `vs_vision`: analyses each `camera/image` with the robot's [`ImageAnalyser`] (colour models learned from
@@ -328,12 +329,16 @@ impl VisionNode {
     ///
     /// [`RevisionParams::enabled`]: crate::perception::RevisionParams::enabled
     /// [`RevisionParams::max_object_revisions`]: crate::perception::RevisionParams::max_object_revisions
+    ///
+    /// `regions`: the frame's regions no colour model explains, once computed (see
+    /// [`VisionNode::judged_by_models`]).
     fn learn_from(
         &mut self,
         frame: &Frame,
         a: &ImageAnalysis,
         img: &ImageMsg,
         t: f64,
+        regions: &mut Option<Vec<NovelRegion>>,
     ) -> Result<Option<String>> {
         let params = self.analyser.params();
         let r = &params.revision;
@@ -363,7 +368,7 @@ impl VisionNode {
             let candidate = declared
                 .filter(|(b, _)| judge && b.pixels.len() >= min_pixels)
                 .map(|(b, p)| (b.clone(), p))
-                .or_else(|| judge.then(|| self.judged_by_models(frame, a)).flatten());
+                .or_else(|| judge.then(|| self.judged_by_models(frame, a, regions)).flatten());
             if let Some((blob, probability)) =
                 candidate.filter(|(b, _)| self.analyser.colour_fit(frame, b) > min_misfit)
             {
@@ -437,7 +442,15 @@ impl VisionNode {
     /// light the gains do not carry, the colour components are what fails), or, as the carried colours
     /// may miss the target altogether, one of the largest regions that no colour model explains, of a
     /// thing's size on the floor ([`NOVEL_ROIS_JUDGED`] at most), judged by the light-free operators.
-    fn judged_by_models(&self, frame: &Frame, a: &ImageAnalysis) -> Option<(Blob, f64)> {
+    ///
+    /// `regions` holds the frame's regions no colour model explains once they are computed (the caller's,
+    /// for [`VisionNode::maybe_watch`] on the same image).
+    fn judged_by_models(
+        &self,
+        frame: &Frame,
+        a: &ImageAnalysis,
+        regions: &mut Option<Vec<NovelRegion>>,
+    ) -> Option<(Blob, f64)> {
         let appearance = self.analyser.appearance()?;
         let params = self.analyser.params();
         let min_pixels = params.revision.min_pixels;
@@ -447,31 +460,26 @@ impl VisionNode {
         let mean = |p: &[f64], of: &[usize]| {
             of.iter().filter_map(|&k| p.get(k)).sum::<f64>() / of.len().max(1) as f64
         };
-        let all: Vec<usize> = (0..MODEL_OPERATORS.len()).collect();
-        let light_free: Vec<usize> = (0..MODEL_OPERATORS.len())
-            .filter(|&k| LIGHT_FREE_OPERATORS.contains(&MODEL_OPERATORS[k]))
-            .collect();
+        const ALL: [usize; MODEL_OPERATORS.len()] = [0, 1, 2, 3];
+        let light_free = &LIGHT_FREE_OPERATORS;
         let coloured = a.areas.iter().filter(|b| b.pixels.len() >= min_pixels).max_by_key(|b| b.pixels.len());
         let liked = coloured.and_then(|b| {
             let p = probabilities(b)?;
-            [mean(&p, &all), mean(&p, &light_free)]
-                .into_iter()
-                .find(|m| *m >= like_at)
-                .map(|m| (b.clone(), m))
+            [mean(&p, &ALL), mean(&p, light_free)].into_iter().find(|m| *m >= like_at).map(|m| (b.clone(), m))
         });
         if liked.is_some() {
             return liked;
         }
         let w = &params.watch;
-        self.analyser
-            .unexplained(frame)
-            .into_iter()
+        regions
+            .get_or_insert_with(|| self.analyser.unexplained(frame))
+            .iter()
             .filter(|r| w.thing_size(r, &params.camera).is_some())
-            .map(|r| self.analyser.unexplained_blob(frame, &r))
+            .map(|r| self.analyser.unexplained_blob(frame, r))
             .filter(|b| b.pixels.len() >= min_pixels)
             .take(NOVEL_ROIS_JUDGED)
             .find_map(|b| {
-                let m = mean(&probabilities(&b)?, &light_free);
+                let m = mean(&probabilities(&b)?, light_free);
                 (m >= like_at).then_some((b, m))
             })
     }
@@ -479,13 +487,15 @@ impl VisionNode {
     /// Watches what `frame` shows that no colour model explains, when the image is one of a scene
     /// analysis (the robot stands still for it), nothing is being watched, watches are left, and it has
     /// not watched the same colours before: asks for the clip and keeps `pack` until it is taken (`None`);
-    /// otherwise gives `pack` back.
+    /// otherwise gives `pack` back. `regions`: the frame's regions no colour model explains, when they were
+    /// computed under the models in use.
     fn maybe_watch(
         &mut self,
         ctx: &mut Context,
         frame: &Frame,
         img: &ImageMsg,
         pack: VPack,
+        regions: Option<Vec<NovelRegion>>,
     ) -> Result<Option<VPack>> {
         let w = &self.analyser.params().watch;
         let analysis = self.turning == Some(img.capture_id);
@@ -501,7 +511,8 @@ impl VisionNode {
         let (same, camera) = (w.same_colour, &self.analyser.params().camera);
         // A thing standing on the floor, of a thing's size.
         let thing = |r: crate::perception::NovelRegion| w.thing_size(&r, camera).map(|s| (r, s));
-        let new = self.analyser.unexplained(frame).into_iter().filter_map(thing).find_map(|(r, size)| {
+        let regions = regions.unwrap_or_else(|| self.analyser.unexplained(frame));
+        let new = regions.into_iter().filter_map(thing).find_map(|(r, size)| {
             let sig = signature(r.tested.iter().map(|&i| frame.pixels[i]), gains);
             let known = self.candidates.iter().any(|(_, s, _)| (s[0] - sig[0]).hypot(s[1] - sig[1]) <= same);
             (!known).then_some((r, size, sig))
@@ -789,11 +800,15 @@ impl Node for VisionNode {
         if let Some(line) = analysis.summary.take() {
             ctx.log(line);
         }
+        // The regions no colour model explains, computed at most once for the image's analysis and watch.
+        let mut regions = None;
         if let Some(frame) = &frame
-            && let Some(what) = self.learn_from(frame, &analysis, img, t)?
+            && let Some(what) = self.learn_from(frame, &analysis, img, t, &mut regions)?
         {
             ctx.log(what);
             ctx.publish("vision/status", Message::Vision(self.status()))?;
+            // The models changed: what they do not explain may have too.
+            regions = None;
         }
         let ImageAnalysis { detection, rois, .. } = analysis;
         let pack = VPack {
@@ -804,7 +819,7 @@ impl Node for VisionNode {
         };
         // Held while the clip is taken: the planner waits for it.
         let pack = match &frame {
-            Some(frame) => match self.maybe_watch(ctx, frame, img, pack)? {
+            Some(frame) => match self.maybe_watch(ctx, frame, img, pack, regions)? {
                 Some(pack) => pack,
                 None => return Ok(()),
             },

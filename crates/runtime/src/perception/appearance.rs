@@ -25,9 +25,10 @@ use crate::{Result, param};
 
 /// The components that are LL operators: their names (as in [`COMPONENTS`]).
 pub const MODEL_OPERATORS: [&str; 4] = ["keypoints", "keypoint_layout", "colour_covariance", "segments"];
-/// The model operators that do not read colour (grey-level structure only): what can judge a region under
-/// a light the colour models were not carried to.
-pub const LIGHT_FREE_OPERATORS: [&str; 2] = ["keypoints", "keypoint_layout"];
+/// The model operators that do not read colour (grey-level structure only), as indices into
+/// [`MODEL_OPERATORS`] (`keypoints`, `keypoint_layout`): what can judge a region under a light the colour
+/// models were not carried to.
+pub const LIGHT_FREE_OPERATORS: [usize; 2] = [0, 1];
 /// Outcomes of a model operator.
 pub const MODEL_OUTCOMES: [&str; 3] = ["like", "unsure", "unlike"];
 
@@ -277,6 +278,11 @@ mod tests {
 
     fn frame(w: usize, h: usize) -> Frame {
         Frame { width: w, height: h, pixels: (0..w * h).map(|i| [(i % w) as u8, (i / w) as u8, 0]).collect() }
+    }
+
+    #[test]
+    fn the_light_free_operators_are_the_keypoint_components() {
+        assert_eq!(LIGHT_FREE_OPERATORS.map(|k| MODEL_OPERATORS[k]), ["keypoints", "keypoint_layout"]);
     }
 
     #[test]
