@@ -659,7 +659,7 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
     let revisions = if args.world.analysis == Analysis::HlModel {
         "-".to_string()
     } else {
-        format!("{} / {}", count("recognition"), count("matching"))
+        format!("{} / {} / {}", count("recognition"), count("matching"), count("object models"))
     };
     // What it watched, what of it moved (learned by motion) and what of that the person named rightly.
     let things: Vec<&serde_json::Value> =
@@ -681,7 +681,7 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         format!("{:.2}", ious.iter().sum::<f64>() / ious.len() as f64)
     };
     say(format_args!(
-        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | `--operators` | `--light-adaptation` | `--revise-at` | revisions: recognition / matching | new things: watched / moved / named | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
+        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | `--operators` | `--light-adaptation` | `--revise-at` | revisions: recognition / matching / object models | new things: watched / moved / named | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
     ));
     say(format_args!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"));
     say(format_args!(
