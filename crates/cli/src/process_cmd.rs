@@ -154,6 +154,7 @@ fn node_command(
     if let Some(p) = args.world.light_adaptation.to_possible_value() {
         cmd.args(["--light-adaptation", p.get_name()]);
     }
+    cmd.args(["--light-threshold", &args.world.light_threshold.to_string()]);
     cmd.args(["--revise-at", &args.world.revise_at.to_string()]);
     if args.world.no_revisions {
         cmd.arg("--no-revisions");
@@ -178,7 +179,7 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     params.planner.declare_at = args.declare_at;
     params
         .check()
-        .context("--robots, --declare-at, --max-seconds, --realtime, --target-moves-per-hour, --revise-at")?;
+        .context("--robots, --declare-at, --max-seconds, --realtime, --target-moves-per-hour, --revise-at, --light-threshold")?;
     let seed = args.world.seed;
     // One HL sensor measurement, here, for every process (they read it from the report folder).
     let mut params = with_hl_sensor(&args.world, params, &world)?;

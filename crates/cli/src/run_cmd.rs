@@ -162,6 +162,11 @@ pub struct WorldArgs {
     /// region matching as soon as an image shows the target (`matching`), or the gains alone.
     #[arg(long, value_enum, default_value_t = LightArg::Matching)]
     pub light_adaptation: LightArg,
+    /// With camera images, the least threshold of each known light: an image whose walls and ceiling are
+    /// further than that from every known light (symmetric KL of chromaticity histograms) shows a new light.
+    /// Views under one light differ by less, a change of light by more.
+    #[arg(long, default_value_t = hri_runtime::perception::VisionParams::default().light_threshold_floor, value_name = "D")]
+    pub light_threshold: f64,
     /// With camera images, the probability at or above which a recognition of the whole target revises
     /// its colour models during the run (the bootstrap step; in (0.5, 1]).
     #[arg(long, default_value_t = 0.95, value_name = "P")]
@@ -332,6 +337,7 @@ pub(crate) fn params_for(
         LightArg::Matching => LightAdaptationMethod::Matching,
         LightArg::Gains => LightAdaptationMethod::Gains,
     };
+    p.vision_params.light_threshold_floor = args.light_threshold;
     p.vision_params.revision.threshold = args.revise_at;
     p.vision_params.revision.enabled = !args.no_revisions;
     p.vision_params.revision.max_object_revisions = args.object_revisions;
@@ -483,7 +489,7 @@ fn mission_setup(args: &RunArgs) -> Result<(World, MissionParams)> {
     }
     params
         .check()
-        .context("--robots, --declare-at, --max-seconds, --target-moves-per-hour, --person, --revise-at")?;
+        .context("--robots, --declare-at, --max-seconds, --target-moves-per-hour, --person, --revise-at, --light-threshold")?;
     let params = with_hl_sensor(&args.world, params, &world)?;
     Ok((world, params))
 }

@@ -242,6 +242,8 @@ fn a_person_at_the_terminal_names_the_new_thing_the_robot_saw_move() {
 fn bad_input_gets_an_error_naming_the_file_and_the_field() {
     let (ok, text) = hri(&["run", "--world", "/nonexistent/world.yaml"]);
     assert!(!ok && text.contains("/nonexistent/world.yaml") && text.contains("--world"), "{text}");
+    let (ok, text) = hri(&["run", "--light-threshold", "0"]);
+    assert!(!ok && text.contains("vision.light_threshold_floor") && text.contains("positive"), "{text}");
     let (ok, text) = hri(&["run", "--target", "golden egg"]);
     assert!(!ok && text.contains("golden egg") && text.contains("blue box, red cup, green plant"), "{text}");
     let dir = tempdir("bad");

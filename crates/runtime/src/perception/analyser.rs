@@ -137,6 +137,12 @@ fn robot_matching() -> MatchParams {
 impl VisionParams {
     /// Checks the fields; the error names the bad one.
     pub fn check(&self) -> Result<()> {
+        if !(self.light_threshold_floor > 0.0 && self.light_threshold_floor.is_finite()) {
+            return Err(param(
+                "vision.light_threshold_floor",
+                format!("{} must be a positive distance", self.light_threshold_floor),
+            ));
+        }
         let r = &self.revision;
         if !(r.threshold > 0.5 && r.threshold <= 1.0) {
             return Err(param(
