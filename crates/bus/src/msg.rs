@@ -401,6 +401,10 @@ pub struct VisionStatus {
     /// The revisions so far.
     #[serde(default)]
     pub revisions: Vec<ModelRevision>,
+    /// Revisions of the colour models undone so far: after them the target's known pixels were no longer
+    /// near the revised models.
+    #[serde(default)]
+    pub declined: u32,
     /// The new lights so far and how the models were carried to each.
     #[serde(default)]
     pub lights: Vec<LightAdaptation>,

@@ -60,7 +60,7 @@ pub struct Recording {
 #[serde(untagged)]
 enum Line {
     Header { format: String, version: u32 },
-    Record(Record),
+    Record(Box<Record>),
     Stop { stop: EventKey, reason: String },
 }
 
@@ -141,7 +141,7 @@ impl Recording {
                     }
                     header = true;
                 }
-                Line::Record(r) if header => rec.records.push(r),
+                Line::Record(r) if header => rec.records.push(*r),
                 Line::Stop { stop, reason } if header => rec.stop = Some((stop, reason)),
                 _ => {
                     return Err(bad(
@@ -166,5 +166,5 @@ impl Recording {
 
 /// Writes one record as a line (for streaming a run to a file as it goes).
 pub fn write_record(w: &mut dyn Write, r: &Record) -> std::io::Result<()> {
-    writeln!(w, "{}", serde_json::to_string(&Line::Record(r.clone()))?)
+    writeln!(w, "{}", serde_json::to_string(&Line::Record(Box::new(r.clone())))?)
 }

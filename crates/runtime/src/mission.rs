@@ -196,6 +196,9 @@ pub struct VisionLearning {
     pub threshold: Option<f64>,
     /// The revisions.
     pub revisions: Vec<ModelRevision>,
+    /// Revisions of the colour models undone (the target's known pixels no longer near the revised models).
+    #[serde(default)]
+    pub declined: u32,
     /// The new lights.
     pub lights: Vec<LightAdaptation>,
     /// What it watched (new things its colour models did not explain), learned by motion when they moved,
@@ -709,6 +712,7 @@ pub fn report_of(world: &World, params: &MissionParams, recording: &Recording) -
                 r.learning = VisionLearning {
                     threshold: v.revise_at,
                     revisions: v.revisions.clone(),
+                    declined: v.declined,
                     lights: v.lights.clone(),
                     candidates: Vec::new(),
                 };

@@ -43,7 +43,7 @@ pub fn write_report(
         "person_reliability": r.person, "teaching": r.teaching, "operators": r.operators,
         "models_revised": {
             "threshold": r.learning.threshold, "count": r.learning.revisions.len(),
-            "revisions": r.learning.revisions,
+            "revisions": r.learning.revisions, "declined": r.learning.declined,
         },
         "light_adaptations": r.learning.lights,
         "candidates": r.learning.candidates,

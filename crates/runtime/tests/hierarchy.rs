@@ -7,10 +7,11 @@ use std::path::Path;
 use hri_bus::msg::ImageMsg;
 use hri_nav::Pose2;
 use hri_runtime::perception::appearance::AppearanceParams;
-use hri_runtime::perception::roi_analysis::{HierarchyParams, blobs};
+use hri_runtime::perception::roi_analysis::{Blob, HierarchyParams, blobs};
 use hri_runtime::perception::{ImageAnalyser, TeachParams, VisionParams, teach};
 use hri_sim::World;
 use hri_sim::camera::{SceneObject, render};
+use hri_vision::Frame;
 
 fn office() -> World {
     World::read(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../worlds/office.yaml")), 2).unwrap()
@@ -182,9 +183,13 @@ fn a_revision_takes_its_share_of_the_samples_and_fits_the_recognised_pixels_bett
     let blob = blobs(&mask, cam.width, cam.height, 8).into_iter().next().expect("the target is seen");
     let before = node.colour_fit(&frame, &blob);
     let pixels: Vec<[u8; 3]> = blob.pixels.iter().map(|&i| frame.pixels[i]).collect();
-    node.revise_target(&pixels).unwrap();
+    let revised = node.revise_target(&frame, &blob).unwrap();
+    assert!(revised.accepted && revised.known_fit <= 1.0 && revised.pixels == pixels.len(), "{revised:?}");
     let after = node.colour_fit(&frame, &blob);
-    assert!(after < before, "colour fit {before:.3} -> {after:.3}");
+    assert!(
+        after < before && (revised.before, revised.after) == (before, after),
+        "{before:.3} -> {after:.3}"
+    );
     // The target's samples: at most `max_samples`, the new pixels their share of them.
     let r = &params.revision;
     let object = &node.lights().lights[0].samples.iter().find(|s| s.0 == hri_sim::camera::OBJECT).unwrap().1;
@@ -195,6 +200,24 @@ fn a_revision_takes_its_share_of_the_samples_and_fits_the_recognised_pixels_bett
     assert_eq!(&object[object.len() - new..], &expected[..]);
     // Revised twice with the same pixels, the same models (deterministic).
     let mut again = taught(&world, params);
-    again.revise_target(&pixels).unwrap();
+    again.revise_target(&frame, &blob).unwrap();
     assert_eq!(again.lights().lights[0], node.lights().lights[0]);
+}
+
+#[test]
+fn a_revision_that_leaves_its_own_pixels_outside_near_is_undone() {
+    let world = office();
+    let params = VisionParams::default();
+    let mut node = taught(&world, params.clone());
+    let before = node.lights().lights[0].clone();
+    let lut_before: Vec<u8> = (0..=255u8).step_by(5).map(|v| node.lut().label([v, 255 - v, v / 2])).collect();
+    // A red thing taken for the target: its share of the samples would drag the reference away from the
+    // target's own pixels, and still leave the red ones outside `near`.
+    let red = Frame { width: 80, height: 60, pixels: vec![[200, 30, 30]; 80 * 60] };
+    let all = Blob { pixels: (0..80 * 60).collect(), x0: 0, x1: 79, y0: 0, y1: 59 };
+    let revised = node.revise_target(&red, &all).unwrap();
+    assert!(!revised.accepted && revised.after > 1.0 && revised.known_fit > 1.0, "{revised:?}");
+    assert_eq!(node.lights().lights[0], before, "the models are as before");
+    let lut_after: Vec<u8> = (0..=255u8).step_by(5).map(|v| node.lut().label([v, 255 - v, v / 2])).collect();
+    assert_eq!(lut_after, lut_before);
 }

@@ -148,3 +148,22 @@ fn under_a_lamp_no_gains_carry_the_object_models_find_the_target_for_region_matc
         .collect();
     assert!(fit[0] > 1.0 && fit[1] < fit[0], "{line}");
 }
+
+#[test]
+fn a_revision_after_a_match_that_would_lose_the_target_is_undone() {
+    // Seed 5 as `hri run` runs it (the visitor too): region matching under room 5's lamp at 58.8 s; a
+    // recognition at 61.3 s on the matched models tries a revision whose refitted mixture gives a part to
+    // colours the box does not show under this lamp (stored pixels carried by the gains), so that the box
+    // would look `far` from then on. It is undone, and the box is declared at 65.9 s.
+    let world = World::read(root().join("worlds/office-mixed-light.yaml"), 5).unwrap();
+    let mut params = MissionParams { vision: true, ..MissionParams::default() };
+    params.planner.max_seconds = 70.0;
+    let o = run_mission(&world, &params, 5, &mut |_| {}).unwrap();
+    let ev = events(&o);
+    let l = &o.report.learning;
+    assert!(l.revisions.iter().any(|r| r.how == "matching" && r.light == "light 2"), "{l:#?}");
+    assert_eq!(l.declined, 1, "{l:#?}");
+    let undone = ev.iter().find(|e| e.contains("undid a revision")).unwrap();
+    assert!(undone.contains("under light 2"), "{undone}");
+    assert!(o.report.found && o.report.correct == Some(true), "{}\n{ev:#?}", o.report.reason);
+}

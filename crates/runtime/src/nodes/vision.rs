@@ -61,6 +61,8 @@ pub struct VisionNode {
     revised_capture: Option<u64>,
     /// Revisions of the object models so far.
     object_revisions: usize,
+    /// Revisions of the colour models undone so far ([`ImageAnalyser::revise_target`]).
+    declined: u32,
     /// The capture whose undeclared ROI the object models last judged for region matching.
     judged_capture: Option<u64>,
     /// Where the robot is (`tf`, `odom`), and whether the base stands still.
@@ -141,6 +143,7 @@ impl VisionNode {
             lights: Vec::new(),
             revised_capture: None,
             object_revisions: 0,
+            declined: 0,
             judged_capture: None,
             pose: Localiser::default(),
             still: false,
@@ -193,6 +196,7 @@ impl VisionNode {
             revise_at: (revision.enabled && self.analyser.hierarchy().is_some())
                 .then_some(revision.threshold),
             revisions: self.revisions.clone(),
+            declined: self.declined,
             lights: self.lights.iter().map(|(_, l)| l.clone()).collect(),
             candidates: self.candidates.iter().map(|(c, _, _)| c.clone()).collect(),
         }
@@ -420,16 +424,29 @@ impl VisionNode {
             ));
         }
         if self.analyser.colour_fit(frame, blob) > min_misfit {
-            let pixels: Vec<[u8; 3]> = blob.pixels.iter().map(|&p| frame.pixels[p]).collect();
-            self.analyser.revise_target(&pixels)?;
+            let revised = self.analyser.revise_target(frame, blob)?;
+            let pixels = revised.pixels;
+            // Once per capture, accepted or not (each try costs a new look-up table).
             self.revised_capture = Some(img.capture_id);
-            self.revisions.push(revision("recognition", probability, pixels.len()));
-            said.push(format!(
-                "revised the {class}'s colour models under {light} from image {} ({} pixels recognised at {probability:.2}, threshold {threshold:.2}); revision {}",
-                img.id,
-                pixels.len(),
-                self.revisions.len()
-            ));
+            if revised.accepted {
+                self.revisions.push(revision("recognition", probability, pixels));
+                said.push(format!(
+                    "revised the {class}'s colour models under {light} from image {} ({pixels} pixels recognised at {probability:.2}, threshold {threshold:.2}; colour fit {:.2} -> {:.2}); revision {}",
+                    img.id,
+                    revised.before,
+                    revised.after,
+                    self.revisions.len()
+                ));
+            } else {
+                self.declined += 1;
+                said.push(format!(
+                    "undid a revision of the {class}'s colour models under {light} from image {} ({pixels} pixels recognised at {probability:.2}): the revised models fit them {:.2} (before {:.2}, 1 is the edge of near) and the pixels it knew the {class} by {:.2}",
+                    img.id,
+                    revised.after,
+                    revised.before,
+                    revised.known_fit
+                ));
+            }
         }
         Ok((!said.is_empty()).then(|| said.join("; ")))
     }

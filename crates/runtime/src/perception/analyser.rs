@@ -476,11 +476,19 @@ impl ImageAnalyser {
         }
     }
 
-    /// Revises the target's colour models under the light in use with `pixels` of it (the bootstrap step):
-    /// they take [`RevisionParams::share`] of the target's stored samples, the rest are kept (evenly
-    /// thinned, at most [`RevisionParams::max_samples`] in all); the light's models are refitted, its
-    /// look-up table rebuilt and the `colour` operator's reference recomputed.
-    pub fn revise_target(&mut self, pixels: &[[u8; 3]]) -> Result<()> {
+    /// Revises the target's colour models under the light in use with the pixels of `recognised`, where
+    /// `frame` shows the target (the bootstrap step): they take [`RevisionParams::share`] of the target's
+    /// stored samples, the rest are kept (evenly thinned, at most [`RevisionParams::max_samples`] in all);
+    /// the light's models are refitted, its look-up table rebuilt and the `colour` operator's reference
+    /// recomputed. The revision is undone, and the result says so, when the revised models fit the
+    /// recognised target worse than before or outside `near` ([`ImageAnalyser::colour_fit`] above 1: a
+    /// refit whose mixture gave a part to colours the target does not show here, such as stored pixels
+    /// carried by gains to a lamp they do not carry to), or when the target's stored pixels are no longer
+    /// `near` ([`ColourReference::fit`] above 1: pixels that were not all the target's).
+    pub fn revise_target(&mut self, frame: &Frame, recognised: &Blob) -> Result<Revised> {
+        let pixels: Vec<[u8; 3]> =
+            recognised.pixels.iter().filter_map(|&i| frame.pixels.get(i).copied()).collect();
+        let before = self.colour_fit(frame, recognised);
         let k = self.current;
         let r = &self.params.revision;
         let mut samples = self.lights.lights[k].samples.clone();
@@ -490,12 +498,36 @@ impl ImageAnalyser {
                 format!("{} has no samples of the target", self.lights.lights[k].name),
             ));
         };
+        let known = std::mem::take(&mut slot.1);
         let new = ((r.share * r.max_samples as f64).round() as usize).min(pixels.len());
-        let old = (r.max_samples - new).min(slot.1.len());
-        let mut pooled = thin(&slot.1, old);
-        pooled.extend(thin(pixels, new));
+        let old = (r.max_samples - new).min(known.len());
+        let mut pooled = thin(&known, old);
+        pooled.extend(thin(&pixels, new));
         slot.1 = pooled;
-        self.refit_light(k, samples)
+        let kept = self.kept_light(k);
+        self.refit_light(k, samples)?;
+        let after = self.colour_fit(frame, recognised);
+        let known_fit = self.references[k].fit(&known);
+        let accepted = after <= before && after <= 1.0 && known_fit <= 1.0;
+        if !accepted {
+            self.restore_light(k, kept);
+        }
+        Ok(Revised { accepted, pixels: pixels.len(), before, after, known_fit })
+    }
+
+    /// Light `k`'s models, look-up table, `colour` reference and novelty floors, to restore.
+    fn kept_light(&self, k: usize) -> KeptLight {
+        KeptLight {
+            light: self.lights.lights[k].clone(),
+            lut: self.luts[k].clone(),
+            reference: self.references[k].clone(),
+            floors: self.floors[k].clone(),
+        }
+    }
+
+    fn restore_light(&mut self, k: usize, kept: KeptLight) {
+        (self.lights.lights[k], self.luts[k], self.references[k], self.floors[k]) =
+            (kept.light, kept.lut, kept.reference, kept.floors);
     }
 
     /// Revises the target's object models with `area` of `frame` (a recognition; the frame as the models
@@ -603,16 +635,11 @@ impl ImageAnalyser {
         // within `near` (the matched segments can be parts of the scene the assignment had to give some
         // part; a refit that leaves the target's colours outside `near` has not found them).
         let before = self.colour_fit(frame, recognised);
-        let kept = (
-            self.lights.lights[k].clone(),
-            self.luts[k].clone(),
-            self.references[k].clone(),
-            self.floors[k].clone(),
-        );
+        let kept = self.kept_light(k);
         self.refit_light(k, samples)?;
         let after = self.colour_fit(frame, recognised);
         if after > before || after > 1.0 {
-            (self.lights.lights[k], self.luts[k], self.references[k], self.floors[k]) = kept;
+            self.restore_light(k, kept);
             return Ok(None);
         }
         let g = m.diagnostics.gains;
@@ -631,13 +658,7 @@ impl ImageAnalyser {
             .filter_map(|i| frame.pixels.get(i).copied())
             .filter(|p| lut.label(*p) == OBJECT)
             .collect();
-        if px.is_empty() {
-            return f64::INFINITY;
-        }
-        let r = &self.references[self.current];
-        let m = roi_analysis::mean_chromaticity(px.iter().copied());
-        let d = (m[0] - r.chromaticity[0]).hypot(m[1] - r.chromaticity[1]);
-        (d / 0.05).max(r.share_distance(px.into_iter()) / 0.12)
+        self.references[self.current].fit(&px)
     }
 
     /// Refits light `k`'s models on `samples` (its look-up table and `colour` reference with them).
@@ -834,6 +855,30 @@ impl ImageAnalyser {
         let target = report.declared.map(|(i, _)| i);
         Ok(ImageAnalysis { detection, rois, report: Some(report), summary: Some(line), areas, target })
     }
+}
+
+/// A light's models as they were, to put back.
+#[derive(Clone, Debug)]
+struct KeptLight {
+    light: Illumination,
+    lut: LookupTable,
+    reference: ColourReference,
+    floors: Vec<f64>,
+}
+
+/// What [`ImageAnalyser::revise_target`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Revised {
+    /// The revision stands (otherwise it was undone).
+    pub accepted: bool,
+    /// The recognised pixels it was made from.
+    pub pixels: usize,
+    /// [`ImageAnalyser::colour_fit`] of the recognised target before...
+    pub before: f64,
+    /// ... and under the revised models.
+    pub after: f64,
+    /// [`ColourReference::fit`] of the target's pixels stored before it, under the revised models.
+    pub known_fit: f64,
 }
 
 /// What [`ImageAnalyser::match_target`] matched.

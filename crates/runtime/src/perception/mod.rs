@@ -26,8 +26,8 @@ pub mod scene_sensor;
 pub mod teach;
 
 pub use analyser::{
-    ImageAnalyser, ImageAnalysis, LightAdaptationMethod, MatchedTarget, RevisionParams, VisionParams,
-    best_detection, place_of, seen_at,
+    ImageAnalyser, ImageAnalysis, LightAdaptationMethod, MatchedTarget, Revised, RevisionParams,
+    VisionParams, best_detection, place_of, seen_at,
 };
 pub use novelty::{NovelRegion, WatchParams};
 pub use roi_analysis::TargetShape;

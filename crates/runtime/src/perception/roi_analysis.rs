@@ -64,6 +64,10 @@ pub struct TargetShape {
 pub const OPERATORS: [&str; 2] = ["colour", "size"];
 /// Outcomes of the `colour` operator.
 pub const COLOUR_OUTCOMES: [&str; 3] = ["close", "near", "far"];
+/// The `colour` operator's bounds for `close`: mean chromaticity distance and share distance.
+const CLOSE: [f64; 2] = [0.02, 0.06];
+/// Its bounds for `near`.
+const NEAR: [f64; 2] = [0.05, 0.12];
 /// Outcomes of the `size` operator.
 pub const SIZE_OUTCOMES: [&str; 4] = ["match", "near", "off", "cut"];
 /// Each operator's outcomes, in [`OPERATORS`] order.
@@ -234,6 +238,18 @@ impl ColourReference {
         counts
     }
 
+    /// How far some pixels are from the reference: the larger of their mean chromaticity's distance and
+    /// their share distance, each over its bound for the `colour` operator's `near` (0.05 and 0.12), so 1 is
+    /// the edge of `near`; infinite for no pixels.
+    pub fn fit(&self, pixels: &[[u8; 3]]) -> f64 {
+        if pixels.is_empty() {
+            return f64::INFINITY;
+        }
+        let m = mean_chromaticity(pixels.iter().copied());
+        let d = (m[0] - self.chromaticity[0]).hypot(m[1] - self.chromaticity[1]);
+        (d / NEAR[0]).max(self.share_distance(pixels.iter().copied()) / NEAR[1])
+    }
+
     /// The total variation distance (0 to 1) between some pixels' shares and the target's.
     pub fn share_distance(&self, pixels: impl Iterator<Item = [u8; 3]>) -> f64 {
         let shares = self.shares_of(pixels);
@@ -329,9 +345,9 @@ impl OperatorContext<'_> {
                 let r = self.reference;
                 let d = (m[0] - r.chromaticity[0]).hypot(m[1] - r.chromaticity[1]);
                 let shares = r.share_distance(px());
-                if d <= 0.02 && shares <= 0.06 {
+                if d <= CLOSE[0] && shares <= CLOSE[1] {
                     0
-                } else if d <= 0.05 && shares <= 0.12 {
+                } else if d <= NEAR[0] && shares <= NEAR[1] {
                     1
                 } else {
                     2
