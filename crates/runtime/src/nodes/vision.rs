@@ -335,7 +335,7 @@ impl VisionNode {
     /// [`RevisionParams::max_object_revisions`]: crate::perception::RevisionParams::max_object_revisions
     ///
     /// `regions`: the frame's regions no colour model explains, once computed (see
-    /// [`VisionNode::judged_by_models`]).
+    /// [`VisionNode::judged_by_models`]); dropped when the colour models change.
     fn learn_from(
         &mut self,
         frame: &Frame,
@@ -394,6 +394,8 @@ impl VisionNode {
                     .filter(|(_, idx): &(u8, Vec<usize>)| !idx.is_empty())
                     .collect();
                 if let Some(m) = self.analyser.match_target(frame, &known, &blob)? {
+                    // What the refitted models do not explain may differ.
+                    *regions = None;
                     self.lights[i].1.method = "matching".into();
                     self.revisions.push(revision("matching", probability, m.pixels));
                     return Ok(Some(format!(
@@ -429,6 +431,7 @@ impl VisionNode {
             // Once per capture, accepted or not (each try costs a new look-up table).
             self.revised_capture = Some(img.capture_id);
             if revised.accepted {
+                *regions = None;
                 self.revisions.push(revision("recognition", probability, pixels));
                 said.push(format!(
                     "revised the {class}'s colour models under {light} from image {} ({pixels} pixels recognised at {probability:.2}, threshold {threshold:.2}; colour fit {:.2} -> {:.2}); revision {}",
@@ -824,8 +827,6 @@ impl Node for VisionNode {
         {
             ctx.log(what);
             ctx.publish("vision/status", Message::Vision(self.status()))?;
-            // The models changed: what they do not explain may have too.
-            regions = None;
         }
         let ImageAnalysis { detection, rois, .. } = analysis;
         let pack = VPack {
