@@ -401,8 +401,8 @@ pub struct VisionStatus {
     /// The revisions so far.
     #[serde(default)]
     pub revisions: Vec<ModelRevision>,
-    /// Revisions of the colour models undone so far: after them the target's known pixels were no longer
-    /// near the revised models.
+    /// Revisions of the colour models undone so far: the revised models fitted the recognised target worse
+    /// than before or outside `near`, or no longer kept the target's stored pixels `near`.
     #[serde(default)]
     pub declined: u32,
     /// The new lights so far and how the models were carried to each.

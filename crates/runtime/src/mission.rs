@@ -196,7 +196,8 @@ pub struct VisionLearning {
     pub threshold: Option<f64>,
     /// The revisions.
     pub revisions: Vec<ModelRevision>,
-    /// Revisions of the colour models undone (the target's known pixels no longer near the revised models).
+    /// Revisions of the colour models undone (the revised models fitted the recognised target worse than
+    /// before or outside `near`, or no longer kept its stored pixels `near`).
     #[serde(default)]
     pub declined: u32,
     /// The new lights.
