@@ -13,6 +13,7 @@
 //!     texture: textures/blue-box.png          # optional: its surface (PNG or JPEG, relative to this
 //!                                             #   file), wrapped once round it, top row at the top
 //!     place: {rooms: [room 1, room 2]}        # a free cell in one of these rooms, drawn from the seed
+//!                                             #   (`weights: [3, 1]`: how often in each, its habits)
 //!   - class: red cup                          #   (or {room: room 3}, or {x: 3.0, y: 4.5})
 //!     colour: [200, 40, 40]
 //!     radius: 0.12
@@ -60,6 +61,11 @@ pub struct Place {
     /// One of these rooms, drawn from the seed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rooms: Option<Vec<String>>,
+    /// With `rooms`: how often the object is in each (its habits, which a person of the office knows and
+    /// the robot does not), relative weights in the order of `rooms`; the room is drawn with them from
+    /// the rooms no earlier object was given. Without: each equally often.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weights: Option<Vec<f64>>,
     /// Metres (map frame, or from the room's corner with `room`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub x: Option<f64>,
@@ -307,6 +313,9 @@ pub struct WorldObject {
     pub speed: f64,
     /// Times (seconds, increasing) a person put it down somewhere else, and where.
     pub moved: Vec<(f64, (f64, f64))>,
+    /// How often it is in each room (its habits, summing to 1), when the world file gives `weights`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub habits: Vec<(String, f64)>,
 }
 
 impl WorldObject {
@@ -476,6 +485,7 @@ impl World {
                 path: o.path.iter().map(|p| (p[0], p[1])).collect(),
                 speed,
                 moved: Vec::new(),
+                habits: habits_of(&o.place),
             });
         }
         let mut doors = Vec::new();
@@ -617,6 +627,12 @@ impl World {
         self.map.world_to_cell(x, y).and_then(|c| self.layout.room_of(c)).map(|r| r.name.as_str())
     }
 
+    /// How often the target is in each room, as a person of the office knows (the world file's
+    /// `weights`; empty when it gives none).
+    pub fn target_habits(&self) -> &[(String, f64)] {
+        &self.objects[self.target].habits
+    }
+
     /// The room the target is in at `t`.
     pub fn target_room(&self, t: f64) -> Option<&str> {
         let (x, y) = self.objects[self.target].position_at(t);
@@ -631,6 +647,13 @@ impl World {
             .rfind(|l| l.room == room && l.from_s <= t)
             .map_or(Light::REFERENCE, |l| Light::mixed(l.gains, l.mix.unwrap_or(Light::REFERENCE.matrix)))
     }
+}
+
+/// The habits a place's `rooms` and `weights` give, normalised (checked by [`resolve`] first).
+fn habits_of(place: &Place) -> Vec<(String, f64)> {
+    let (Some(rooms), Some(w)) = (&place.rooms, &place.weights) else { return Vec::new() };
+    let total: f64 = w.iter().sum();
+    rooms.iter().cloned().zip(w.iter().map(|v| v / total)).collect()
 }
 
 /// A place to coordinates; `used` collects the rooms given out by room lists.
@@ -651,7 +674,37 @@ fn resolve(
                 return Err(field(path, format!("{at}.rooms"), "an empty list; name at least one room"));
             }
             let free: Vec<&String> = list.iter().filter(|r| !used.contains(r)).collect();
-            let pick = if free.is_empty() {
+            let pick = if let Some(w) = &place.weights {
+                if w.len() != list.len()
+                    || w.iter().any(|v| !(v.is_finite() && *v >= 0.0))
+                    || w.iter().sum::<f64>() <= 0.0
+                {
+                    return Err(field(
+                        path,
+                        format!("{at}.weights"),
+                        format!(
+                            "{w:?}: give one non-negative weight per room of `rooms` ({}), not all 0",
+                            list.len()
+                        ),
+                    ));
+                }
+                // The rooms still free, by their weights; when none is (or none weighs), all of them.
+                let pool: Vec<(usize, f64)> = (0..list.len()).map(|i| (i, w[i])).collect();
+                let free_pool: Vec<(usize, f64)> =
+                    pool.iter().copied().filter(|&(i, v)| v > 0.0 && !used.contains(&list[i])).collect();
+                let pool = if free_pool.is_empty() { pool } else { free_pool };
+                let total: f64 = pool.iter().map(|p| p.1).sum();
+                let mut u = rng.random::<f64>() * total;
+                let mut pick = pool.last().map_or(0, |p| p.0);
+                for &(i, v) in &pool {
+                    if u < v {
+                        pick = i;
+                        break;
+                    }
+                    u -= v;
+                }
+                list[pick].clone()
+            } else if free.is_empty() {
                 list[rng.random_range(0..list.len())].clone()
             } else {
                 free[rng.random_range(0..free.len())].clone()
@@ -667,6 +720,9 @@ fn resolve(
             _ => Err(field(path, at, format!("({x:.2}, {y:.2}) is not a free map cell"))),
         }
     };
+    if place.weights.is_some() && place.rooms.is_none() {
+        return Err(field(path, format!("{at}.weights"), "weights go with a `rooms` list"));
+    }
     match (room, place.x, place.y) {
         (None, Some(x), Some(y)) => point(x, y),
         (None, _, _) => Err(field(path, at, "give `room`, `rooms`, or both `x` and `y`")),

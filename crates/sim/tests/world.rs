@@ -153,6 +153,30 @@ fn every_shipped_world_loads() {
 }
 
 #[test]
+fn an_object_with_habits_goes_to_its_rooms_as_often_as_they_say() {
+    let path = root().join("worlds/office-habits.yaml");
+    let mut counts = std::collections::BTreeMap::<String, usize>::new();
+    for seed in 0..600 {
+        let w = World::read(&path, seed).unwrap();
+        *counts.entry(w.target_room(0.0).unwrap().to_string()).or_default() += 1;
+        let habits = w.target_habits();
+        assert_eq!(habits.len(), 5);
+        assert!((habits.iter().map(|h| h.1).sum::<f64>() - 1.0).abs() < 1e-12);
+        assert_eq!(habits[1], ("room 2".to_string(), 0.5));
+    }
+    // Room 2 half the time, room 5 a quarter, the others one time in twelve (50 of 600): within 4.5
+    // standard deviations of a binomial count.
+    for (room, share) in [("room 1", 1.0f64 / 12.0), ("room 2", 0.5), ("room 5", 0.25)] {
+        let (n, mean) = (counts[room] as f64, 600.0 * share);
+        let sd = (600.0 * share * (1.0 - share)).sqrt();
+        assert!((n - mean).abs() < 4.5 * sd, "{room}: {n} of 600, expected about {mean}");
+    }
+    // Objects without weights have no habits, and the office's own placement is unchanged by them.
+    let office = World::read(root().join("worlds/office.yaml"), 1).unwrap();
+    assert!(office.target_habits().is_empty());
+}
+
+#[test]
 fn bad_world_files_name_the_file_and_the_field() {
     let (file, path) = office_file();
     type Edit = Box<dyn Fn(&mut WorldFile)>;
@@ -160,6 +184,12 @@ fn bad_world_files_name_the_file_and_the_field() {
         (Box::new(|f| f.target = "golden egg".into()), "field `target`: no object of class `golden egg`"),
         (Box::new(|f| f.objects[0].place.rooms = Some(vec!["attic".into()])), "objects[0].place.room"),
         (Box::new(|f| f.doors[0].door = "door 9".into()), "doors[0].door"),
+        (Box::new(|f| f.objects[0].place.weights = Some(vec![1.0, 2.0])), "objects[0].place.weights"),
+        (
+            Box::new(|f| f.objects[0].place.weights = Some(vec![1.0, -1.0, 1.0, 1.0, 1.0])),
+            "objects[0].place.weights",
+        ),
+        (Box::new(|f| f.objects[0].place.weights = Some(vec![0.0; 5])), "not all 0"),
         (Box::new(|f| f.people[0].reliability = 1.5), "people[0].reliability"),
         (Box::new(|f| f.lights[0].room = "cellar".into()), "lights[0].room"),
         (
