@@ -166,5 +166,6 @@ impl Recording {
 
 /// Writes one record as a line (for streaming a run to a file as it goes).
 pub fn write_record(w: &mut dyn Write, r: &Record) -> std::io::Result<()> {
-    writeln!(w, "{}", serde_json::to_string(&Line::Record(Box::new(r.clone())))?)
+    // `Line` is untagged: its `Record` line is the record itself, written here without a copy.
+    writeln!(w, "{}", serde_json::to_string(r)?)
 }
