@@ -14,8 +14,8 @@ use hri_runtime::mission::{MissionOutcome, mission_nodes};
 use hri_runtime::nodes::Person;
 
 use crate::run_cmd::{
-    BusKind, RunArgs, STATUS_TO_STDERR, Verdict, WorldArgs, load_world, params_for, print_json, print_log,
-    say, with_hl_sensor, write_hl_sensor, write_report,
+    BusKind, RunArgs, STATUS_TO_STDERR, Verdict, WORLD_FLAGS_CHECKED, WorldArgs, load_world, params_for,
+    print_json, print_log, say, with_hl_sensor, write_hl_sensor, write_report,
 };
 
 fn now_unix_ms() -> u64 {
@@ -70,7 +70,9 @@ pub fn node(args: &NodeArgs) -> Result<()> {
     params.planner.declare_at = args.declare_at;
     let mut params = with_hl_sensor(&args.world, params, &world)?;
     params.executor.epoch_unix_ms = Some(args.epoch.unwrap_or_else(now_unix_ms));
-    params.check().context("--realtime, --declare-at, --max-seconds")?;
+    params
+        .check()
+        .with_context(|| format!("--realtime, --declare-at, --max-seconds, {WORLD_FLAGS_CHECKED}"))?;
     let seed = args.world.seed;
     let nodes = mission_nodes(&world, &params, seed, Person::simulated(&world, seed ^ 0x9e0))?;
     let chosen = launch::select_nodes(nodes, &name)?;
@@ -179,7 +181,7 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     params.planner.declare_at = args.declare_at;
     params
         .check()
-        .context("--robots, --declare-at, --max-seconds, --realtime, --target-moves-per-hour, --revise-at, --light-threshold")?;
+        .with_context(|| format!("--declare-at, --max-seconds, --realtime, {WORLD_FLAGS_CHECKED}"))?;
     let seed = args.world.seed;
     // One HL sensor measurement, here, for every process (they read it from the report folder).
     let mut params = with_hl_sensor(&args.world, params, &world)?;

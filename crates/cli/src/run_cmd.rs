@@ -195,6 +195,11 @@ pub enum LightArg {
     Gains,
 }
 
+/// The flags of [`WorldArgs`] whose values `MissionParams::check` checks: every command's error context
+/// names them, after the command's own.
+pub(crate) const WORLD_FLAGS_CHECKED: &str =
+    "--robots, --target-moves-per-hour, --revise-at, --light-threshold";
+
 /// Arguments of `hri run`.
 #[derive(Args, Debug, Clone)]
 pub struct RunArgs {
@@ -489,7 +494,7 @@ fn mission_setup(args: &RunArgs) -> Result<(World, MissionParams)> {
     }
     params
         .check()
-        .context("--robots, --declare-at, --max-seconds, --target-moves-per-hour, --person, --revise-at, --light-threshold")?;
+        .with_context(|| format!("--declare-at, --max-seconds, --person, {WORLD_FLAGS_CHECKED}"))?;
     let params = with_hl_sensor(&args.world, params, &world)?;
     Ok((world, params))
 }
