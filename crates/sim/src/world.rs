@@ -43,6 +43,8 @@
 use std::path::{Path, PathBuf};
 
 use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
+use rand::distr::Distribution;
+use rand::distr::weighted::WeightedIndex;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -693,17 +695,9 @@ fn resolve(
                 let free_pool: Vec<(usize, f64)> =
                     pool.iter().copied().filter(|&(i, v)| v > 0.0 && !used.contains(&list[i])).collect();
                 let pool = if free_pool.is_empty() { pool } else { free_pool };
-                let total: f64 = pool.iter().map(|p| p.1).sum();
-                let mut u = rng.random::<f64>() * total;
-                let mut pick = pool.last().map_or(0, |p| p.0);
-                for &(i, v) in &pool {
-                    if u < v {
-                        pick = i;
-                        break;
-                    }
-                    u -= v;
-                }
-                list[pick].clone()
+                let draw = WeightedIndex::new(pool.iter().map(|p| p.1))
+                    .map_err(|e| field(path, format!("{at}.weights"), e.to_string()))?;
+                list[pool[draw.sample(rng)].0].clone()
             } else if free.is_empty() {
                 list[rng.random_range(0..list.len())].clone()
             } else {
