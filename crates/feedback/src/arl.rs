@@ -163,7 +163,7 @@ pub(crate) fn kappa(agreement: f64, chance: f64) -> f64 {
 /// been fair (the slow mean at kappa 0.2) there is no evidence against H, so it counts as reliable: before
 /// R has learned anything the two agree only by chance, and an R that disagrees with the teacher from the
 /// start may be the one that is wrong (then only the measured contribution moves the weights).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct AgreementReliability {
     fast: f64,
     slow: f64,

@@ -8,7 +8,8 @@
 //! [`credit`] assignment with a delay model fitted to the teacher's reaction times, the ARL [`Merge`] with TAMER+RL and
 //! Policy Shaping baselines on Keepaway ([`train_keepaway_arl`]) and on Tetris with a policy-gradient player
 //! ([`train_tetris_arl`]; any [`Teacher`], a person at a terminal included, through [`train_tetris_with`]),
-//! and [`HumanQuery`] for deciding when to ask a person.
+//! [`HumanQuery`] for deciding when to ask a person, and the robot's [`SearchLearner`] (which room to
+//! examine next, from the search's reward and a person's yes/no judgements of its moves).
 //!
 //! ```
 //! use hri_feedback::{Dellacherie, Env, Tetris, check_env, play};
@@ -27,6 +28,7 @@ pub mod experiments;
 pub mod keepaway;
 pub mod learn;
 pub mod query;
+pub mod search;
 pub mod teacher;
 pub mod tetris;
 pub mod tetris_arl;
@@ -37,6 +39,7 @@ pub use error::{Error, Result};
 pub use keepaway::{Field, Keepaway, KeepawayObs, Vec2, hand_coded, play_keepaway, train_keepaway};
 pub use learn::{FeedbackModel, SarsaLambda, SarsaParams, TileCoder};
 pub use query::{HumanQuery, QueryDecision, Question};
+pub use search::{MoveFeatures, SearchChoice, SearchLearner, SearchParams};
 pub use teacher::{
     Decision, Feedback, GammaDelay, SimulatedTeacher, Teacher, TeacherAction, TeacherPanel, TeacherParams,
     credit,
