@@ -12,7 +12,7 @@
 //! information.
 
 use hri_bus::msg::Time;
-use hri_feedback::{HumanQuery as QueryModel, Question};
+use hri_feedback::{HumanQuery as QueryModel, MoveFeatures, Question};
 use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
 use hri_search::{
     ConvolutionalPolicy, GreedyInfoGain, GridBelief, KernelFitParams, KernelRegion, LearnedKernel,
@@ -516,12 +516,37 @@ pub fn scene_cell(map: &OccupancyGrid, scene: &SceneMap, block: usize, x: f64, y
     scene.grid().checked_cell((c.x / block) as i64, (c.y / block) as i64)
 }
 
+/// One room's move for a search learner ([`hri_feedback::SearchLearner`]): the room's best viewpoint
+/// (the scene policy's travel-discounted choice among the room's candidate cells) and what the learner
+/// reads of it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoomMove {
+    /// The scene cell to look from.
+    pub look: Cell,
+    /// Where to stand.
+    pub goal: Cell,
+    /// The room's belief mass and the scene policy's preference for the move.
+    pub features: MoveFeatures,
+}
+
 /// The planner's next decision (see the module's documentation for the order of the choice).
 pub fn decide(state: &SearchState<'_>, inputs: &DecisionInputs<'_>) -> Result<Decision> {
+    Ok(decide_with_moves(state, inputs, false)?.0)
+}
+
+/// [`decide`], and when it goes to a viewpoint and `moves` is set, each room's move
+/// ([`SearchState::rooms`] order; `None` where the room has no candidate viewpoint) for a learner to
+/// choose among instead.
+pub fn decide_with_moves(
+    state: &SearchState<'_>,
+    inputs: &DecisionInputs<'_>,
+    moves: bool,
+) -> Result<(Decision, Vec<Option<RoomMove>>)> {
+    let decision = |d: Decision| Ok((d, Vec::new()));
     let SearchState { params, belief, scene, inflated, .. } = *state;
     let (best, p) = belief.best();
     if p >= params.declare_at {
-        return Ok(Decision::Declare { cell: best, probability: p });
+        return decision(Decision::Declare { cell: best, probability: p });
     }
     if state.speaks && state.asked.len() < params.max_questions {
         // A person asked the same thing twice answers the same way: each room is asked about once.
@@ -531,18 +556,18 @@ pub fn decide(state: &SearchState<'_>, inputs: &DecisionInputs<'_>) -> Result<De
         if let Some(d) = state.query.best_question(belief.probs(), &qs)?
             && d.ask
         {
-            return Ok(Decision::Ask { room: open[d.question], gain: d.gain });
+            return decision(Decision::Ask { room: open[d.question], gain: d.gain });
         }
     }
     let pose = inputs.pose;
     let Some(here) = scene_cell(state.map, scene, params.scene_block, pose.x, pose.y) else {
-        return Ok(Decision::GiveUp(GiveUp::OffMap));
+        return decision(Decision::GiveUp(GiveUp::OffMap));
     };
     // Where the robot can drive, on the fine map inflated by its radius: a viewpoint is a scene cell
     // with a reachable map cell, and the goal is its reachable cell nearest the cell's centre.
     let start = inflated.world_to_cell(pose.x, pose.y).and_then(|c| hri_nav::nearest_free(inflated, c, 20));
     let Some(start) = start else {
-        return Ok(Decision::GiveUp(GiveUp::Stuck));
+        return decision(Decision::GiveUp(GiveUp::Stuck));
     };
     let fine = hri_nav::DistanceField::new(inflated, start);
     let b = params.scene_block;
@@ -556,7 +581,7 @@ pub fn decide(state: &SearchState<'_>, inputs: &DecisionInputs<'_>) -> Result<De
     if reachable_mass < params.min_reachable_mass {
         let since = state.out_of_reach_since.unwrap_or(inputs.now);
         if inputs.now.secs() - since.secs() >= params.wait_for_reach_s {
-            return Ok(Decision::GiveUp(GiveUp::OutOfReach { mass: reachable_mass }));
+            return decision(Decision::GiveUp(GiveUp::OutOfReach { mass: reachable_mass }));
         }
         let reach = OutOfReach { since, mass: reachable_mass };
         // Ask for help with a door that is closed now and open on the map as built, once per door.
@@ -566,10 +591,10 @@ pub fn decide(state: &SearchState<'_>, inputs: &DecisionInputs<'_>) -> Result<De
                     && d.cells.cells().any(|c| built.is_free(c) && !state.map.is_free(c))
             });
             if let Some(door) = closed.map(|d| d.name.clone()) {
-                return Ok(Decision::AskToOpen { door, reach });
+                return decision(Decision::AskToOpen { door, reach });
             }
         }
-        return Ok(Decision::Wait { reach });
+        return decision(Decision::Wait { reach });
     }
     let distances = scene.distances_from(here);
     let ctx_s = SceneContext { scene, belief, distances: &distances };
@@ -582,7 +607,7 @@ pub fn decide(state: &SearchState<'_>, inputs: &DecisionInputs<'_>) -> Result<De
     let scores = state.policy.scores(&ctx_s);
     let chosen = state.policy.travel().argmax(&ctx_s, |i| if candidate(i) { scores[i] } else { f64::NAN });
     let (Some(look), Some(goal)) = (chosen, chosen.and_then(|c| goals[scene.grid().index(c)])) else {
-        return Ok(Decision::GiveUp(GiveUp::NoViewpoint));
+        return decision(Decision::GiveUp(GiveUp::NoViewpoint));
     };
     // Whatever the policy, the search ends when no candidate viewpoint would teach anything.
     let sum = belief.sum_xlogx();
@@ -594,9 +619,39 @@ pub fn decide(state: &SearchState<'_>, inputs: &DecisionInputs<'_>) -> Result<De
         })
         .fold(0.0, f64::max);
     if best_gain < params.min_gain {
-        return Ok(Decision::GiveUp(GiveUp::NothingToLearn { best_gain }));
+        return decision(Decision::GiveUp(GiveUp::NothingToLearn { best_gain }));
     }
-    Ok(Decision::GoTo { look, goal })
+    let grid = scene.grid();
+    let room_moves = if moves {
+        let weighted = |i: usize| {
+            let d = distances.distance_at(i);
+            let lowest = (0..grid.len())
+                .filter(|&j| candidate(j) && scores[j].is_finite())
+                .map(|j| scores[j])
+                .fold(f64::INFINITY, f64::min);
+            (scores[i] - lowest) / (1.0 + d / state.policy.travel().scale)
+        };
+        let best = weighted(grid.index(look)).max(1e-300);
+        state
+            .rooms
+            .iter()
+            .map(|room| {
+                let cells = room.cells();
+                let c = state.policy.travel().argmax(&ctx_s, |i| {
+                    if candidate(i) && cells.contains(&i) { scores[i] } else { f64::NAN }
+                })?;
+                let i = grid.index(c);
+                let features = MoveFeatures {
+                    mass: room.mass(belief.probs()),
+                    preference: (weighted(i) / best).clamp(0.0, 1.0),
+                };
+                Some(RoomMove { look: c, goal: goals[i]?, features })
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    Ok((Decision::GoTo { look, goal }, room_moves))
 }
 
 /// Where the robot stands to look from scene cell `c` (blocks of `block` cells of `grid`): the cell of the

@@ -62,6 +62,10 @@ pub struct MissionParams {
     /// How the object models are learned and read.
     #[serde(default)]
     pub appearance: AppearanceParams,
+    /// The search learner that chooses which room to examine next (`None`: the scene policy alone), shared
+    /// with the caller, who keeps it across missions (one robot only).
+    #[serde(skip)]
+    pub learner: Option<crate::nodes::SharedLearner>,
 }
 
 fn yes() -> bool {
@@ -103,6 +107,7 @@ impl Default for MissionParams {
             teach: TeachParams::default(),
             object_models: true,
             appearance: AppearanceParams::default(),
+            learner: None,
         }
     }
 }
@@ -123,6 +128,9 @@ impl MissionParams {
         self.vision_params.check()?;
         if !(1..=8).contains(&self.robots) {
             return Err(crate::param("robots", format!("{}: use 1 to 8 robots", self.robots)));
+        }
+        if self.learner.is_some() && self.robots > 1 {
+            return Err(crate::param("learner", "a search learner runs on one robot; leave out --robots"));
         }
         if !(self.analysis_seconds > 0.0 && self.analysis_seconds < 60.0) {
             return Err(crate::param(
@@ -166,6 +174,9 @@ pub struct MissionReport {
     pub analyses: usize,
     /// Questions asked with the answers (`None`: no answer).
     pub questions: Vec<(String, Option<bool>)>,
+    /// The moves a search learner said aloud (`hri run --learner`: the room) with the person's judgement
+    /// (`Some(true)`: yes; `None`: none came).
+    pub moves_said: Vec<(String, Option<bool>)>,
     /// Navigation goals and how they ended.
     pub goals: Vec<MoveResult>,
     /// Largest localisation error seen, metres.
@@ -563,7 +574,10 @@ fn build_nodes(
             Box::new(AmclNode::new(params.amcl.clone(), initial, s ^ 0xa3c1)?),
             Box::new(MoveBaseNode::new(params.move_base.clone())?),
             Box::new({
-                let p = Planner::new(planner.clone(), world.layout.clone(), &name)?.in_team(k, n);
+                let mut p = Planner::new(planner.clone(), world.layout.clone(), &name)?.in_team(k, n);
+                if let Some(l) = &params.learner {
+                    p = p.with_learner(l.clone(), s ^ 0x1ea4);
+                }
                 match &kernel {
                     Some(kernel) => p.with_kernel(kernel.clone()),
                     None => p,
@@ -655,6 +669,7 @@ pub fn report_of(world: &World, params: &MissionParams, recording: &Recording) -
         distance_m: 0.0,
         analyses: 0,
         questions: Vec::new(),
+        moves_said: Vec::new(),
         goals: Vec::new(),
         max_localisation_error_m: 0.0,
         reason: "the run ended without the planner's verdict".into(),
@@ -672,6 +687,8 @@ pub fn report_of(world: &World, params: &MissionParams, recording: &Recording) -
     let ns_of = |topic: &str, leaf: &str| topic.strip_suffix(leaf).unwrap_or("").to_string();
     let mut last_path_t = -1.0;
     let mut queries: Vec<(u64, String)> = Vec::new();
+    // The moves said aloud: query id, index into `moves_said`.
+    let mut said: Vec<(u64, usize)> = Vec::new();
     let mut seen: Vec<Candidate> = Vec::new();
     let mut end_t = 0.0;
     for rec in &recording.records {
@@ -695,11 +712,18 @@ pub fn report_of(world: &World, params: &MissionParams, recording: &Recording) -
             Message::GoalResult(g) => r.goals.push(g.result.clone()),
             // The room questions (the names of things are the candidates').
             Message::HumanQuery(q) if !q.subject.starts_with(crate::nodes::WHAT_IS_AT) => {
-                queries.push((q.id, q.subject.clone()))
+                if let Some(room) = q.subject.strip_prefix(crate::nodes::HEADING_TO) {
+                    said.push((q.id, r.moves_said.len()));
+                    r.moves_said.push((room.to_string(), None));
+                } else {
+                    queries.push((q.id, q.subject.clone()))
+                }
             }
             Message::HumanAnswer(a) => {
                 if let Some((_, subject)) = queries.iter().find(|(id, _)| *id == a.id) {
                     r.questions.push((subject.clone(), a.choice.map(|c| c == 0)));
+                } else if let Some(&(_, k)) = said.iter().find(|(id, _)| *id == a.id) {
+                    r.moves_said[k].1 = a.choice.map(|c| c == 0);
                 }
             }
             Message::Belief(b) => r.belief = Some((b.width, b.probs.clone())),

@@ -34,7 +34,7 @@ pub fn write_report(
     write("events.jsonl", &events)?;
     let summary = serde_json::json!({
         "found": r.found, "correct": r.correct, "sim_time_s": r.seconds, "distance_m": r.distance_m,
-        "questions": r.questions, "events": r.events.len(),
+        "questions": r.questions, "moves_said": r.moves_said, "events": r.events.len(),
         "world": world_name, "seed": seed, "target": params.planner.target,
         "target_room": world.target_room(r.seconds), "declared": r.declared, "declared_point": r.declared_point.map(|(p, _)| p),
         "declared_error_m": r.declared_point.map(|(_, e)| e), "target_scene_cell": r.target_scene_cell,

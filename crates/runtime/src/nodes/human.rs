@@ -12,6 +12,8 @@ use hri_bus::msg::{DoorMsg, Goal, HumanAnswer, Message, Time};
 pub const WALK_SECONDS: f64 = 20.0;
 use hri_bus::{Context, HandlerResult, Interface, Node};
 
+use super::planner::HEADING_TO;
+
 /// Who answers.
 pub enum Person {
     /// A simulated person who knows which room the target is in (at the time of the question) and what
@@ -78,6 +80,36 @@ fn name_at(
     Some(others[rng.random_range(0..others.len())].clone())
 }
 
+/// How often a simulated person judges a move the robot says aloud ("I'm heading to room 3").
+pub const JUDGES_MOVES: f64 = 0.6;
+
+/// A simulated person's judgement of the robot's move to `room` at `t`, or none (they judge
+/// [`JUDGES_MOVES`] of the moves), by what a person of the office knows and sees: the target's habits,
+/// and the rooms the robot has been heading to before (`left`: those it went on from). "Yes" when the
+/// room is the one the target is most often in of those the robot has not left; going back to a room it
+/// left, "no". In a world without habits, "yes" when the target is in that room now. Wrong with
+/// probability `1 - reliability`.
+fn judge_move(
+    world: &World,
+    t: f64,
+    room: &str,
+    left: &[String],
+    reliability: f64,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Option<bool> {
+    if rng.random::<f64>() >= JUDGES_MOVES {
+        return None;
+    }
+    let habits = world.target_habits();
+    let right = if habits.is_empty() {
+        world.target_room(t) == Some(room)
+    } else {
+        let best = habits.iter().filter(|(r, _)| !left.contains(r)).map(|(_, p)| *p).fold(0.0, f64::max);
+        !left.iter().any(|r| r == room) && habits.iter().any(|(r, p)| r == room && *p >= best)
+    };
+    Some(if rng.random::<f64>() < reliability { right } else { !right })
+}
+
 /// A thing asked about by its place is the world's object nearest it within this many metres (the simulated
 /// person's answer, and the report's truth).
 pub const NAMED_WITHIN_M: f64 = 1.0;
@@ -94,6 +126,10 @@ pub const CALL_IDS: u64 = 1 << 60;
 /// here", the world file's `calls`) as goals on `navigation_goals`.
 pub struct HumanNode {
     person: Person,
+    /// The moves the robot said aloud, in order, and the rooms it went on from (a simulated person
+    /// judges by them).
+    heading: Vec<String>,
+    left: Vec<String>,
     /// A simulated person's name and calls.
     calls: Option<(String, Vec<Call>)>,
     calls_topic: String,
@@ -108,7 +144,13 @@ impl HumanNode {
             }
             Person::Terminal { .. } => None,
         };
-        HumanNode { person, calls, calls_topic: "navigation_goals".into() }
+        HumanNode {
+            person,
+            calls,
+            calls_topic: "navigation_goals".into(),
+            heading: Vec::new(),
+            left: Vec::new(),
+        }
     }
 
     /// Sends the calls to this topic instead (a team's first robot: `robot1/navigation_goals`).
@@ -141,11 +183,30 @@ impl Node for HumanNode {
         // "open door k": a request to act in the world. A simulated person agrees and opens it after
         // walking there (WALK_SECONDS); a person at the terminal who says yes opens the simulated door.
         let door = q.subject.strip_prefix("open ").map(str::to_string);
+        let heading = q.subject.strip_prefix(HEADING_TO).map(str::to_string);
         let thing = q.subject.strip_prefix(WHAT_IS_AT).and_then(|at| {
             let mut xy = at.split_whitespace().map(str::parse::<f64>);
             Some((xy.next()?.ok()?, xy.next()?.ok()?))
         });
         match &mut self.person {
+            Person::Simulated { world, reliability, answer_seconds, rng } if heading.is_some() => {
+                let room = heading.unwrap_or_default();
+                // The rooms the robot went on from: every one said before but the latest, unless it is
+                // this one again.
+                if self.heading.last().is_some_and(|r| *r != room) {
+                    let last = self.heading.last().cloned().unwrap_or_default();
+                    if !self.left.contains(&last) {
+                        self.left.push(last);
+                    }
+                }
+                self.heading.push(room.clone());
+                let judged = judge_move(world, ctx.now().secs(), &room, &self.left, *reliability, rng);
+                let Some(yes) = judged else { return Ok(()) };
+                // Late, by a gamma delay of mean `answer_seconds`.
+                let delay = hri_feedback::GammaDelay { shape: 2, scale: *answer_seconds / 2.0 }.sample(rng);
+                let answer = HumanAnswer::choice(q.id, Some(if yes { 0 } else { 1 }));
+                Ok(ctx.publish_after(Time::from_secs(delay), "human/answer", Message::HumanAnswer(answer))?)
+            }
             Person::Simulated { world, reliability, answer_seconds, rng } if thing.is_some() => {
                 let (x, y) = thing.unwrap_or_default();
                 let text = name_at(world, ctx.now().secs(), (x, y), *reliability, rng);

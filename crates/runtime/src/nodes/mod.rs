@@ -26,7 +26,7 @@ pub use detector::DetectorModel;
 pub use human::{HumanNode, NAMED_WITHIN_M, Person, WHAT_IS_AT};
 pub use map_server::MapServer;
 pub use move_base::MoveBaseNode;
-pub use planner::Planner;
+pub use planner::{HEADING_TO, Planner, SharedLearner};
 pub use simulator::Simulator;
 pub use vision::{NAMING_IDS, VisionNode, WATCH_IDS};
 

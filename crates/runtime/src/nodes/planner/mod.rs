@@ -3,15 +3,19 @@ use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
 use hri_search::{BeliefExchange, EvidenceMessage, GridBelief, LearnedKernel, SceneMap, ScenePolicy};
 
 mod evidence;
+mod learner;
 mod person;
 mod team;
+
+use learner::PlannerLearner;
+pub use learner::{HEADING_TO, SharedLearner};
 
 use person::Answer;
 
 use super::localiser::{CYCLE, Localiser};
 use crate::decision::{
     Decision, DecisionInputs, HlPolicy, OutOfReach, PersonRecord, PlannerParams, RECHECK_REACH_S, Room,
-    SearchState, decide, learn_kernel, scene_cell, scene_policy,
+    SearchState, decide_with_moves, learn_kernel, scene_cell, scene_policy,
 };
 use crate::{Result, param};
 use hri_bus::msg::{Capture, Goal, HumanQuery, Message, MissionStatus, Time, VPack};
@@ -96,6 +100,8 @@ pub struct Planner {
     /// The forward view asked for while driving (its capture id and the robot's pose then) and when the
     /// last one was asked for.
     glance: (Option<(u64, Pose2)>, Time),
+    /// The search learner that chooses the rooms, when there is one (`hri run --learner`).
+    learner: Option<PlannerLearner>,
 }
 
 /// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
@@ -156,7 +162,16 @@ impl Planner {
             spread_at: None,
             pending_question: None,
             glance: (None, Time::ZERO),
+            learner: None,
         })
+    }
+
+    /// Lets `learner` choose which room's viewpoint to go to (its exploration drawn from `seed`).
+    pub fn with_learner(mut self, learner: SharedLearner, seed: u64) -> Planner {
+        use rand::SeedableRng;
+        self.learner =
+            Some(PlannerLearner::new(learner, rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed)));
+        self
     }
 
     /// The convolutional policy's kernel (learned once for every robot of a mission); without it a
@@ -196,6 +211,7 @@ impl Planner {
     fn end(&mut self, ctx: &mut Context, declared: Option<(Cell, f64)>, reason: &str) -> Result<()> {
         self.state = State::Done;
         self.settle(ctx)?;
+        self.learner_end(ctx.now().secs(), declared.map(|(c, _)| c));
         let point = declared.map(|(c, _)| {
             let near: Vec<(f64, f64)> = self
                 .detections
@@ -255,7 +271,9 @@ impl Planner {
             // In a team one robot speaks to the person (its questions' answers count for all).
             speaks: self.team.as_ref().is_none_or(|t| t.index == 0),
         };
-        let decision = decide(&state, &DecisionInputs { now: ctx.now(), pose, teammates: &teammates })?;
+        let inputs = DecisionInputs { now: ctx.now(), pose, teammates: &teammates };
+        let (decision, moves) = decide_with_moves(&state, &inputs, self.learner.is_some())?;
+        let decision = self.learned_move(ctx, decision, &moves)?;
         self.act(ctx, decision)
     }
 
@@ -452,6 +470,7 @@ impl Node for Planner {
                     }
                 }
             }
+            Message::HumanAnswer(a) if self.judged(ctx, a) => {}
             Message::HumanAnswer(a)
                 if self.team.as_ref().is_some_and(|t| t.queries.iter().any(|(id, _)| *id == a.id))
                     && !matches!(self.state, State::Asking { id, .. } if id == a.id) =>
