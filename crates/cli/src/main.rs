@@ -4,6 +4,7 @@ mod bench;
 mod data;
 mod experiment;
 mod feedback_cmd;
+mod learner;
 mod plot;
 mod pomdp_cmd;
 mod process_cmd;

@@ -14,6 +14,8 @@ use hri_runtime::mission::{
     HlSensorSource, MissionOutcome, MissionParams, measure_hl_sensor, mission_nodes, run_mission_with,
 };
 use hri_runtime::nodes::Person;
+
+use crate::learner::{self, LearnerKind};
 use hri_runtime::perception::{LightAdaptationMethod, TeachMethod};
 use hri_sim::World;
 
@@ -245,6 +247,18 @@ pub struct RunArgs {
     /// `--seeds`, the runs learn one after the other, like a working week of missions.
     #[arg(long, value_name = "FILE", conflicts_with = "processes")]
     pub person: Option<PathBuf>,
+    /// Which search learner chooses the room to examine next: `none` (the scene policy alone), `arl` (the
+    /// search's reward merged with the person's yes/no judgements of the moves it says aloud), or one of
+    /// the baselines. With `--seeds`, the runs learn one after the other.
+    #[arg(long, value_enum, default_value_t = LearnerKind::None, conflicts_with = "processes")]
+    pub learner: LearnerKind,
+    /// The most "is it in room k?" questions the robot asks in a mission (0: none).
+    #[arg(long, default_value_t = 3)]
+    pub max_questions: usize,
+    /// The learner's policy file (JSON): read at the start when it exists, so the robot begins from what
+    /// earlier missions taught it; written at the end.
+    #[arg(long, value_name = "FILE", conflicts_with = "processes")]
+    pub policy: Option<PathBuf>,
 }
 
 /// How a run ended, and the exit status `hri run` gives it: 0 found, 3 not found (time limit or gave up),
@@ -403,7 +417,9 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     if args.processes {
         return crate::process_cmd::run_processes(args);
     }
-    let (world, params) = mission_setup(args)?;
+    let (world, mut params) = mission_setup(args)?;
+    params.learner = learner::load(args.learner, args.policy.as_deref(), &world)?;
+    params.check().context("--learner with --robots")?;
     let target_room = world.target_room(0.0).unwrap_or("?").to_string();
     say(format_args!(
         "world {} (seed {}): looking for the {} (it is in {target_room}); {} doors scheduled; {} answers",
@@ -448,6 +464,9 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     let outcome = run_mission_with(&world, &params, args.world.seed, person, extra, &mut print)?;
     // The report first: a closed pipe (`| head`) must not lose it.
     let summary = write_report(&dir, args, &world, &params, &outcome)?;
+    if let Some(l) = &params.learner {
+        say(format_args!("{}", learner::save(l, args.policy.as_deref())?));
+    }
     if let Some(file) = &args.person {
         let after = write_person(file, &params, &outcome)?;
         say(format_args!(
@@ -489,6 +508,7 @@ fn mission_setup(args: &RunArgs) -> Result<(World, MissionParams)> {
     let world = load_world(&args.world)?;
     let mut params = params_for(&args.world, args.max_seconds, args.realtime, &world);
     params.planner.declare_at = args.declare_at;
+    params.planner.max_questions = args.max_questions;
     if let Some(file) = &args.person {
         params.planner.person_record = read_person(file)?;
     }
@@ -581,11 +601,18 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
     let (mut found, mut cell, mut secs, mut found_secs) = (0, 0, Vec::new(), Vec::new());
     let mut worst = Verdict::Found;
     let t0 = std::time::Instant::now();
+    // One learner for the whole sweep: the runs learn one after the other.
+    let mut shared = None;
     for &seed in seeds {
         let mut one = args.clone();
         one.seeds = None;
         one.world.seed = seed;
-        let (world, params) = mission_setup(&one)?;
+        let (world, mut params) = mission_setup(&one)?;
+        if shared.is_none() {
+            shared = learner::load(args.learner, args.policy.as_deref(), &world)?;
+        }
+        params.learner = shared.clone();
+        params.check().context("--learner with --robots")?;
         let dir = base.join(format!("seed-{seed}"));
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         one.out = Some(dir.clone());
@@ -595,6 +622,10 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         let summary = write_report(&dir, &one, &world, &params, &outcome)?;
         if let Some(file) = &args.person {
             write_person(file, &params, &outcome)?;
+        }
+        if let Some(l) = &shared {
+            // Saved after every run: a sweep cut short keeps what it learned.
+            learner::save(l, args.policy.as_deref())?;
         }
         let r = &outcome.report;
         let verdict = Verdict::of(r);
@@ -634,6 +665,9 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         t0.elapsed().as_secs_f64(),
         base.display()
     ));
+    if let Some(l) = &shared {
+        say(format_args!("{}", learner::save(l, args.policy.as_deref())?));
+    }
     if let Some(record) = args.person.as_deref().map(read_person).transpose()?.flatten() {
         say(format_args!(
             "the person's record {}: reliability {:.3} after {} missions",

@@ -496,3 +496,35 @@ fn a_team_of_robot_processes_copes_with_lost_beliefs_and_a_robot_killed_and_rest
         assert!(!ok && text.contains(expected), "{args:?}: {text}");
     }
 }
+
+#[test]
+fn a_search_learner_keeps_its_policy_file_across_missions_and_bad_ones_are_named() {
+    let dir = tempdir("learner");
+    let policy = dir.join("policy.json");
+    let (p, out) = (policy.display().to_string(), dir.join("runs").display().to_string());
+    let base = ["run", "--world", "worlds/office-habits.yaml", "--analysis", "hl-model", "--learner", "arl"];
+    fn args<'a>(base: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+        base.iter().chain(extra).copied().collect()
+    }
+    let (code, text) = hri_status(&args(&base, &["--seeds", "1-3", "--policy", &p, "--out", &out]));
+    assert!(code.is_some_and(|c| c == 0 || c == 3 || c == 4), "{text}");
+    assert!(
+        text.contains("the learner (arl_gamma) chooses") || text.contains("3 missions learned"),
+        "{text}"
+    );
+    let saved: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&policy).unwrap()).unwrap();
+    assert_eq!(saved["missions"], 3, "{saved}");
+    assert_eq!(saved["rooms"].as_array().map(Vec::len), Some(5), "{saved}");
+    // The next run begins from it, and the robot said its moves aloud for the person to judge.
+    let (_, text) = hri_status(&args(&base, &["--seed", "4", "--policy", &p, "--out", &out]));
+    assert!(text.contains("4 missions learned"), "{text}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("runs/summary.json")).unwrap()).unwrap();
+    assert!(summary["moves_said"].as_array().is_some_and(|m| !m.is_empty()), "{summary}");
+    // A file that is not a policy, and a policy without a learner, are refused with what to do.
+    std::fs::write(&policy, "{\"x\": 1}").unwrap();
+    let (ok, text) = hri(&args(&base, &["--policy", &p, "--out", &out]));
+    assert!(!ok && text.contains("not a search policy") && text.contains("policy.json"), "{text}");
+    let (ok, text) = hri(&["run", "--analysis", "hl-model", "--policy", &p, "--out", &out]);
+    assert!(!ok && text.contains("needs a learner"), "{text}");
+}
