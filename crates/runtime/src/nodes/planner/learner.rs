@@ -1,7 +1,8 @@
-//! The planner's search learner (`hri run --learner`): when the search would go on to another room (and
-//! at the start), the learner ([`hri_feedback::SearchLearner`]) chooses which room's best viewpoint to go
-//! to instead of the scene policy alone, from what it learned over earlier missions (within the room it
-//! chose, the scene policy's moves are followed); the planner says each move aloud ("I'm heading to
+//! The planner's search learner (`hri run --learner`): whenever the scene policy would go into a room
+//! other than the one the learner chose last (the first time, into any room), the learner
+//! ([`hri_feedback::SearchLearner`]) chooses which room's best viewpoint to go to, from what it learned
+//! over earlier missions (within the room it chose and through the corridor, the scene policy's moves
+//! are followed); the planner says each move aloud ("I'm heading to
 //! room 3") so that the person can judge it yes or no, late or not at all, and passes their judgements on.
 //! The learner is shared ([`SharedLearner`]): the mission's caller keeps it across missions and writes it
 //! to a policy file.
