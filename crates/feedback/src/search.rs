@@ -317,19 +317,10 @@ impl SearchLearner {
         // target was in the room; H, the feedback model. A move's score is the scene policy's preference
         // times (1 + LEARNED_WEIGHT x signal): the learned signals re-rank the moves the policy finds
         // worth making and never revive one it finds worth nothing (a room searched through).
-        let only = |v: &[f64]| open.iter().map(|&a| v[a]).collect::<Vec<f64>>();
-        let spread = |v: Vec<f64>| {
-            let mut out = vec![f64::NAN; n];
-            for (k, &a) in open.iter().enumerate() {
-                out[a] = v[k];
-            }
-            out
-        };
-        let r_raw: Vec<f64> = habits.iter().map(|p| p * n as f64 - 1.0).collect();
-        let h_raw: Vec<f64> =
+        let r_sig: Vec<f64> = habits.iter().map(|p| (p * n as f64 - 1.0).clamp(-1.0, 1.0)).collect();
+        // NaN where a room has no move (never scored: its score is NaN too).
+        let h_sig: Vec<f64> =
             xs.iter().map(|x| x.as_ref().map_or(f64::NAN, |x| dot(&self.h, x).clamp(-1.0, 1.0))).collect();
-        let r_sig: Vec<f64> = r_raw.iter().map(|v| v.clamp(-1.0, 1.0)).collect();
-        let h_sig = spread(only(&h_raw));
         let score = |signal: &dyn Fn(usize) -> f64| -> Vec<f64> {
             (0..n)
                 .map(|a| {

@@ -623,14 +623,12 @@ pub fn decide_with_moves(
     }
     let grid = scene.grid();
     let room_moves = if moves {
-        let weighted = |i: usize| {
-            let d = distances.distance_at(i);
-            let lowest = (0..grid.len())
-                .filter(|&j| candidate(j) && scores[j].is_finite())
-                .map(|j| scores[j])
-                .fold(f64::INFINITY, f64::min);
-            (scores[i] - lowest) / (1.0 + d / state.policy.travel().scale)
-        };
+        let lowest = (0..grid.len())
+            .filter(|&j| candidate(j) && scores[j].is_finite())
+            .map(|j| scores[j])
+            .fold(f64::INFINITY, f64::min);
+        let weighted =
+            |i: usize| (scores[i] - lowest) / (1.0 + distances.distance_at(i) / state.policy.travel().scale);
         let best = weighted(grid.index(look)).max(1e-300);
         state
             .rooms
