@@ -163,21 +163,47 @@ pub(crate) fn kappa(agreement: f64, chance: f64) -> f64 {
 /// been fair (the slow mean at kappa 0.2) there is no evidence against H, so it counts as reliable: before
 /// R has learned anything the two agree only by chance, and an R that disagrees with the teacher from the
 /// start may be the one that is wrong (then only the measured contribution moves the weights).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AgreementReliability {
     fast: f64,
     slow: f64,
     best: f64,
+    /// The running means' steps per episode (0.1 and 0.02 by default: episodes by the thousand).
+    #[serde(default = "default_fast_rate")]
+    fast_rate: f64,
+    #[serde(default = "default_slow_rate")]
+    slow_rate: f64,
+}
+
+fn default_fast_rate() -> f64 {
+    0.1
+}
+
+fn default_slow_rate() -> f64 {
+    0.02
+}
+
+impl Default for AgreementReliability {
+    fn default() -> Self {
+        Self::with_rates(default_fast_rate(), default_slow_rate())
+    }
 }
 
 impl AgreementReliability {
+    /// A record whose fast and slow running means take these steps per episode (clamped to (0, 1]):
+    /// larger where episodes are few (a robot's missions in a week).
+    pub fn with_rates(fast: f64, slow: f64) -> Self {
+        let step = |r: f64| if r.is_finite() { r.clamp(1e-6, 1.0) } else { 0.1 };
+        AgreementReliability { fast: 0.0, slow: 0.0, best: 0.0, fast_rate: step(fast), slow_rate: step(slow) }
+    }
+
     /// Folds in one episode's agreement (fraction of decisions where both preferred the same action;
     /// `chance` is the fraction expected of unrelated choices) and returns the reliability in [0, 1].
     pub fn observe(&mut self, agreement: f64, chance: f64) -> f64 {
         let kappa = kappa(agreement, chance).clamp(-1.0, 1.0);
         // Both means start at chance level (kappa 0), so a first episode's lucky agreement is no record.
-        let fast = 0.9 * self.fast + 0.1 * kappa;
-        let slow = 0.98 * self.slow + 0.02 * kappa;
+        let fast = (1.0 - self.fast_rate) * self.fast + self.fast_rate * kappa;
+        let slow = (1.0 - self.slow_rate) * self.slow + self.slow_rate * kappa;
         (self.fast, self.slow) = (fast, slow);
         self.best = self.best.max(slow);
         // Agreement that has never been established is no evidence either way: H may disagree with an R

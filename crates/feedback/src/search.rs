@@ -3,27 +3,36 @@
 //!
 //! The learner knows nothing of nodes or maps: the planner describes each candidate move (a room, to be
 //! examined from its best viewpoint: the belief mass in it and the scene policy's preference for it) and
-//! asks [`SearchLearner::choose`] for one. A move's score is the policy's preference times
-//! `1 + 0.9 s`, with `s` in [-1, 1] a learned signal: the learned signals re-rank the moves the policy
-//! finds worth making and never revive one it finds worth nothing (a room searched through).
+//! asks [`SearchLearner::choose`] for one. A move's score is the policy's preference times a learned
+//! factor per signal, each raised to the signal's weight (`score = preference × R^w_r × H^w_h`, a product
+//! of experts): the learned factors re-rank the moves the policy finds worth making and never revive one
+//! it finds worth nothing (a room searched through).
 //!
 //! - **R**, the search's own outcome: each mission ends with the target declared in some room, and the
 //!   learner counts where (a Dirichlet over the rooms, [`SearchParams::prior_count`] pseudo-missions per
-//!   room); R's signal is how much more often than an even share the target was in the room. Before any
-//!   mission it is 0 for every room and the learner moves as the planner does. (Model-free action values
-//!   linear in the moves' features, learned by Q-learning or from Monte Carlo returns of information per
-//!   second, were tried first: they diverged, or drifted from the planner within a few missions, and the
-//!   robot ran out of time; the figures are in issue 23's notes.)
+//!   room spread as the planner's prior spreads them). The planner's belief came from its own prior; with
+//!   the learned habits as the prior instead, Bayes gives each room's probability now (its mass times
+//!   the habit over the planner's prior share, normalised). R's factor is that probability over the
+//!   planner's: a habitual room is preferred while its mass lasts, and no longer once the robot has
+//!   searched through it. Before any mission it is 1 for every room and the learner moves as the
+//!   planner does. (Model-free action values linear in the moves' features, learned by Q-learning or
+//!   from Monte Carlo returns of information per second, were tried first: they diverged, or drifted
+//!   from the planner within a few missions, and the robot ran out of time; a bounded factor
+//!   `1 + 0.9 s` on a signal clamped to [-1, 1] came next, and it sent the robot back to a habitual room
+//!   it had searched through while the belief pointed elsewhere; the figures are in issue 23's notes.)
 //! - **H**, a person's judgements of the moves the robot says aloud ("I'm heading to room 3" - "no"),
-//!   late and not every time: the feedback model `Ĥ(s, a)`, linear in the room's belief mass (a weight
-//!   per room) and the policy's preference, learned towards +1 for yes and -1 for no, credited to the
-//!   decision current when the answer came (`arl`) or spread over the mission's decisions by the gamma
-//!   delay model (`arl_gamma`, `tamer_rl`, `h_only`; [`crate::credit`]).
-//! - **The merge** is [`crate::Merge`]'s weights: `s = w_r n(R) + w_h Ĥ`, revised after each mission
-//!   towards H's reliability (its agreement with R, [`crate::AgreementReliability`]: a person who turns
-//!   wrong after agreeing loses weight) tilted by its
-//!   measured contribution (missions shorter than the running mean while the robot followed H where the
-//!   two disagreed). `tamer_rl` adds an annealed β times Ĥ instead; `r_only` and `h_only` use one signal.
+//!   late and not every time: the feedback model `Ĥ(s, a)` in [-1, 1], linear in the room's belief mass
+//!   (a weight per room) and the policy's preference, learned towards +1 for yes and -1 for no,
+//!   credited to the decision current when the answer came (`arl`) or spread over the mission's
+//!   decisions by the gamma delay model (`arl_gamma`, `tamer_rl`, `h_only`; [`crate::credit`]). H's
+//!   factor is `1 + 0.9 Ĥ`.
+//! - **The merge** is [`crate::Merge`]'s weights `w_r` (on R's prior) and `w_h` (on H's factor),
+//!   revised after each mission with judgements towards H's reliability (the person's agreement with R:
+//!   a yes to a move into a room R finds likelier than the planner's prior does, or a no to one it finds
+//!   less likely; [`crate::AgreementReliability`]: a person who turns wrong after agreeing loses weight)
+//!   tilted by its measured contribution (missions shorter than the running mean while the robot
+//!   followed H where the two disagreed). `tamer_rl` uses `w_r = 1` and an annealed β as `w_h`;
+//!   `r_only` and `h_only` use one signal.
 //!
 //! A learner is plain data ([`SearchLearner::to_json`], [`SearchLearner::from_json`]): a robot keeps it
 //! in a policy file and improves over a working week of missions.
@@ -93,7 +102,8 @@ impl Default for SearchParams {
             min_epsilon: 0.0,
             h_step: 0.3,
             prior_count: 1.0,
-            merge: Merge::default(),
+            // A step of 0.2 a mission: the weights follow the person within a few missions.
+            merge: Merge { eta: 0.2, ..Merge::default() },
             bias_decay: 0.95,
             delay: GammaDelay { shape: 2, scale: 4.0 },
         }
@@ -148,7 +158,19 @@ struct Made {
     t: f64,
     x: Vec<f64>,
     room: usize,
+    /// What R made of the room then: likelier than the planner's prior makes it (`true`), less likely
+    /// (`false`), or about as likely (`None`: no opinion to agree with).
+    #[serde(default)]
+    r_good: Option<bool>,
 }
+
+/// The steps of the person's agreement record per mission (fast, slow): missions come by the dozen, not
+/// by the thousand as Keepaway's episodes do, so that a person who turns wrong loses weight within a few
+/// missions.
+const RELIABILITY_RATES: (f64, f64) = (0.5, 0.2);
+
+/// How far from 1 a room's learned lift must be for R to have an opinion of a move there.
+const OPINION: f64 = 1.1;
 
 /// The search learner: action values and a feedback model per room, the merge, and what it has seen.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -179,11 +201,17 @@ pub struct SearchLearner {
     made: Vec<Made>,
     #[serde(skip)]
     counts: MissionCounts,
+    /// The current mission's lift per room (learned habit over the planner's prior share), from
+    /// [`SearchLearner::prior_factors`].
+    #[serde(skip)]
+    lifts: Vec<f64>,
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
 struct MissionCounts {
     decisions: usize,
+    /// Judgements of moves R had an opinion of, and those that agreed with it.
+    judged: usize,
     agree: usize,
     /// Decisions where R and H disagreed, and which one the move followed.
     disagreed: usize,
@@ -218,7 +246,7 @@ impl SearchLearner {
             merge: params.merge.clone(),
             h: vec![0.0; n + 1],
             params,
-            reliability: AgreementReliability::default(),
+            reliability: AgreementReliability::with_rates(RELIABILITY_RATES.0, RELIABILITY_RATES.1),
             missions: 0,
             judgements: 0,
             beta: 1.0,
@@ -226,6 +254,7 @@ impl SearchLearner {
             contribution: 0.0,
             made: Vec::new(),
             counts: MissionCounts::default(),
+            lifts: Vec::new(),
         })
     }
 
@@ -278,6 +307,45 @@ impl SearchLearner {
         self.found.iter().map(|f| (f + c) / total).collect()
     }
 
+    /// R's weight now: 1 for `r_only` and `tamer_rl`, 0 for `h_only`, the merge's `w_r` for ARL.
+    fn w_r(&self) -> f64 {
+        match self.params.method {
+            Method::ROnly | Method::TamerRl => 1.0,
+            Method::HOnly => 0.0,
+            _ => self.merge.w_r,
+        }
+    }
+
+    /// What R knows, as a prior for the planner's belief: a factor per room by which to multiply the
+    /// planner's own prior there, `priors` (each room's share of it). The factor is the learned habit
+    /// over that share (how much likelier the room is than the planner's prior makes it) raised to R's
+    /// weight. The habits' pseudo-counts are spread by `priors`, so before any mission every factor is
+    /// one. The lifts are kept for the mission (R's opinion of each move, which the person's judgements
+    /// agree with or not). An error when `priors` is not one per room.
+    pub fn prior_factors(&mut self, priors: &[f64]) -> Result<Vec<f64>> {
+        if priors.len() != self.rooms.len() {
+            return Err(param(
+                "priors",
+                format!("{} prior shares for {} rooms: give one per room", priors.len(), self.rooms.len()),
+            ));
+        }
+        let n = self.rooms.len() as f64;
+        let share = |p: f64| if p > 0.0 && p.is_finite() { p } else { 1.0 / n };
+        let sum: f64 = priors.iter().map(|&p| share(p)).sum();
+        let c = self.params.prior_count * n;
+        let total = self.found.iter().sum::<f64>() + c;
+        let w = self.w_r();
+        self.lifts = priors
+            .iter()
+            .zip(&self.found)
+            .map(|(&p, &f)| {
+                let p = share(p) / sum;
+                (f + c * p) / total / p
+            })
+            .collect();
+        Ok(self.lifts.iter().map(|l| l.powf(w)).collect())
+    }
+
     /// The feedback model's features of a move to `room`: its belief mass on the room's own weight, and
     /// the scene policy's preference.
     fn h_features(&self, room: usize, m: &MoveFeatures) -> Vec<f64> {
@@ -310,50 +378,49 @@ impl SearchLearner {
         if open.is_empty() {
             return Err(param("candidates", "no room has a move to choose"));
         }
-        let habits = self.habits();
         let xs: Vec<Option<Vec<f64>>> =
             candidates.iter().enumerate().map(|(a, c)| c.as_ref().map(|m| self.h_features(a, m))).collect();
-        // The signals, each in [-1, 1] over the open rooms: R, how much more often than an even share the
-        // target was in the room; H, the feedback model. A move's score is the scene policy's preference
-        // times (1 + LEARNED_WEIGHT x signal): the learned signals re-rank the moves the policy finds
-        // worth making and never revive one it finds worth nothing (a room searched through).
-        let r_sig: Vec<f64> = habits.iter().map(|p| (p * n as f64 - 1.0).clamp(-1.0, 1.0)).collect();
-        // NaN where a room has no move (never scored: its score is NaN too).
-        let h_sig: Vec<f64> =
-            xs.iter().map(|x| x.as_ref().map_or(f64::NAN, |x| dot(&self.h, x).clamp(-1.0, 1.0))).collect();
-        let score = |signal: &dyn Fn(usize) -> f64| -> Vec<f64> {
-            (0..n)
-                .map(|a| {
-                    candidates[a].map_or(f64::NAN, |m| {
-                        m.preference * (1.0 + LEARNED_WEIGHT * signal(a).clamp(-1.0, 1.0))
-                    })
-                })
-                .collect()
+        // R is in the scene policy's preference already (its habits are the planner's prior:
+        // `prior_factors`); H's factor is `1 + LEARNED_WEIGHT x Ĥ`, with the feedback model Ĥ in [-1, 1],
+        // raised to H's weight: it re-ranks the moves the policy finds worth making and never revives one
+        // it finds worth nothing (a room searched through). NaN where a room has no move.
+        let h_factor: Vec<f64> = xs
+            .iter()
+            .map(|x| x.as_ref().map_or(f64::NAN, |x| 1.0 + LEARNED_WEIGHT * dot(&self.h, x).clamp(-1.0, 1.0)))
+            .collect();
+        let score = |w_h: f64| -> Vec<f64> {
+            (0..n).map(|a| candidates[a].map_or(f64::NAN, |m| m.preference * h_factor[a].powf(w_h))).collect()
         };
         let pick = |v: &[f64]| {
             open.iter().copied().max_by(|&a, &b| v[a].total_cmp(&v[b]).then(b.cmp(&a))).unwrap_or(open[0])
         };
-        let q = score(&|a| r_sig[a]);
-        let h = score(&|a| h_sig[a]);
-        let (best_r, best_h) = (pick(&q), pick(&h));
-        let (w_r, w_h) = match self.params.method {
-            Method::ROnly => (1.0, 0.0),
-            Method::HOnly => (0.0, 1.0),
-            Method::TamerRl => (1.0, self.beta),
-            _ => (self.merge.w_r, self.merge.w_h),
+        let (best_r, best_h) = (pick(&score(0.0)), pick(&score(1.0)));
+        let w_h = match self.params.method {
+            Method::ROnly => 0.0,
+            Method::HOnly => 1.0,
+            Method::TamerRl => self.beta,
+            _ => self.merge.w_h,
         };
-        let greedy = pick(&score(&|a| w_r * r_sig[a] + w_h * h_sig[a]));
+        let greedy = pick(&score(w_h));
         let explored = rng.random::<f64>() < self.epsilon();
         let room = if explored { open[rng.random_range(0..open.len())] } else { greedy };
         let c = &mut self.counts;
         c.decisions += 1;
-        c.agree += usize::from(best_r == best_h);
         if best_r != best_h {
             c.disagreed += 1;
             c.followed_h += usize::from(room == best_h);
         }
         let x = xs[room].clone().unwrap_or_default();
-        self.made.push(Made { t, x, room });
+        let r_good = self.lifts.get(room).and_then(|&l| {
+            if l > OPINION {
+                Some(true)
+            } else if l < 1.0 / OPINION {
+                Some(false)
+            } else {
+                None
+            }
+        });
+        self.made.push(Made { t, x, room, r_good });
         Ok(SearchChoice { room, best_r, best_h, explored })
     }
 
@@ -364,6 +431,11 @@ impl SearchLearner {
             return;
         }
         self.judgements += 1;
+        // The person's agreement with R, on the move current when the judgement came.
+        if let Some(good) = self.made.last().and_then(|m| m.r_good) {
+            self.counts.judged += 1;
+            self.counts.agree += usize::from(yes == good);
+        }
         let times: Vec<f64> = self.made.iter().map(|m| m.t).collect();
         let delay = match self.params.method {
             Method::Arl | Method::ROnly => None,
@@ -394,10 +466,12 @@ impl SearchLearner {
             *f += 1.0;
         }
         let c = std::mem::take(&mut self.counts);
-        if c.decisions > 0 {
-            // H's reliability from its agreement with R (chance: one room in as many as there are).
-            let chance = 1.0 / self.rooms.len() as f64;
-            let rho = self.reliability.observe(c.agree as f64 / c.decisions as f64, chance);
+        // Revised only after a mission with judgements that R had an opinion of: a person who said
+        // nothing is no evidence either way.
+        if c.judged > 0 {
+            // H's reliability from the person's agreement with R: a yes to a move into a room R finds
+            // likelier than the planner's prior does, or a no to one it finds less likely (chance: half).
+            let rho = self.reliability.observe(c.agree as f64 / c.judged as f64, 0.5);
             // Its contribution: shorter missions than usual while following H where the two disagreed.
             let mean = *self.mean_duration.get_or_insert(t);
             if c.disagreed > 0 && mean > 0.0 {
@@ -462,15 +536,20 @@ mod tests {
         (1..=n).map(|k| format!("room {k}")).collect()
     }
 
-    /// A toy search: the target is in room 1 with probability 0.8, else room 0 (ties go to room 0); each
-    /// room takes 20 s to look in and finds the target if it is there; the moves look alike. A person
-    /// of `judge` reliability says yes to room 1 and no to room 0, 8 s after each move.
+    /// A toy search: the target is in room 1 with probability 0.8, else room 0; each room takes 20 s to
+    /// look in and finds the target if it is there. The toy planner's belief starts from an even prior
+    /// times the learner's prior factors, and its preference is the belief mass (ties go to room 0). A
+    /// person of `judge` reliability says yes to room 1 and no to room 0, 8 s after each move.
     fn mission(l: &mut SearchLearner, rng: &mut Xoshiro256PlusPlus, judge: Option<f64>) -> f64 {
         let target = usize::from(rng.random::<f64>() < 0.8);
-        let m = MoveFeatures { mass: 0.5, preference: 0.5 };
+        let factors = l.prior_factors(&[0.5, 0.5]).unwrap();
         let (mut t, mut open) = (0.0, [true, true]);
         loop {
-            let cands: Vec<Option<MoveFeatures>> = open.iter().map(|&o| o.then_some(m)).collect();
+            let mass: Vec<f64> = (0..2).map(|k| if open[k] { factors[k] } else { 0.0 }).collect();
+            let (z, top) = (mass.iter().sum::<f64>(), mass.iter().cloned().fold(0.0, f64::max));
+            let cands: Vec<Option<MoveFeatures>> = (0..2)
+                .map(|k| open[k].then_some(MoveFeatures { mass: mass[k] / z, preference: mass[k] / top }))
+                .collect();
             let c = l.choose(t, &cands, rng).unwrap();
             if let Some(reliability) = judge {
                 let right = c.room == 1;
@@ -496,6 +575,34 @@ mod tests {
         // Room 1 first takes 20 s 80% of the time and 40 s otherwise (24 s on average); a coin, 30 s.
         assert!(late < 27.0, "mean of the last 100 missions {late:.1} s");
         assert_eq!(l.missions(), 300);
+    }
+
+    #[test]
+    fn the_learned_habits_become_the_planner_s_prior_at_r_s_weight() {
+        let new = |method: Method| {
+            SearchLearner::new(rooms(3), SearchParams { method, ..SearchParams::default() }).unwrap()
+        };
+        // Rooms 1 and 2 each a quarter of the planner's prior, room 3 half.
+        let priors = [0.25, 0.25, 0.5];
+        let mut r = new(Method::ROnly);
+        assert_eq!(r.prior_factors(&priors).unwrap(), vec![1.0; 3], "no missions: the planner's own prior");
+        // Half the time in room 1, a quarter in each of the others.
+        let (mut h, mut a) = (new(Method::HOnly), new(Method::ArlGamma));
+        for k in [0, 1, 0, 2].repeat(10) {
+            for l in [&mut r, &mut h, &mut a] {
+                l.end(30.0, Some(Some(k)));
+            }
+        }
+        let f = r.prior_factors(&priors).unwrap();
+        assert!(f[0] > 1.5 && f[1] < 1.1 && f[2] < 0.6, "room 1 likelier, room 3 less: {f:?}");
+        // The factors times the prior are the habits (the pseudo-counts spread by the prior).
+        let habits: Vec<f64> = f.iter().zip(priors).map(|(f, p)| f * p).collect();
+        assert!((habits[0] - 20.75 / 43.0).abs() < 1e-9, "{habits:?}");
+        assert_eq!(h.prior_factors(&priors).unwrap(), vec![1.0; 3], "H only leaves R out");
+        let g = a.prior_factors(&priors).unwrap();
+        assert!(g[0] > 1.0 && g[0] < f[0], "ARL at w_r {:.2}: {g:?}", a.merge().w_r);
+        let e = r.prior_factors(&[0.5, 0.5]).unwrap_err().to_string();
+        assert!(e.contains("2 prior shares for 3 rooms"), "{e}");
     }
 
     #[test]
