@@ -578,21 +578,23 @@ pub fn decide_with_moves(
         scene.view(scene.grid().cell(i)).iter().for_each(|&j| seen[j as usize] = true);
     }
     let reachable_mass: f64 = belief.probs().iter().zip(&seen).filter(|(_, s)| **s).map(|(p, _)| p).sum();
+    // A door that is closed now and open on the map as built, not asked about yet (each door once).
+    let closed_door = || {
+        let built = state.built.filter(|_| params.ask_for_help)?;
+        let door = state.layout.doors.iter().find(|d| {
+            !state.asked_doors.contains(&d.name)
+                && d.cells.cells().any(|c| built.is_free(c) && !state.map.is_free(c))
+        })?;
+        Some(door.name.clone())
+    };
     if reachable_mass < params.min_reachable_mass {
         let since = state.out_of_reach_since.unwrap_or(inputs.now);
         if inputs.now.secs() - since.secs() >= params.wait_for_reach_s {
             return decision(Decision::GiveUp(GiveUp::OutOfReach { mass: reachable_mass }));
         }
         let reach = OutOfReach { since, mass: reachable_mass };
-        // Ask for help with a door that is closed now and open on the map as built, once per door.
-        if let (true, Some(built)) = (params.ask_for_help, state.built) {
-            let closed = state.layout.doors.iter().find(|d| {
-                !state.asked_doors.contains(&d.name)
-                    && d.cells.cells().any(|c| built.is_free(c) && !state.map.is_free(c))
-            });
-            if let Some(door) = closed.map(|d| d.name.clone()) {
-                return decision(Decision::AskToOpen { door, reach });
-            }
+        if let Some(door) = closed_door() {
+            return decision(Decision::AskToOpen { door, reach });
         }
         return decision(Decision::Wait { reach });
     }
@@ -649,6 +651,19 @@ pub fn decide_with_moves(
     } else {
         Vec::new()
     };
+    // With a learner, opening a door is one of its moves: asked for as soon as more of the belief lies
+    // out of reach than in the likeliest room within reach (its prior may put the target there), rather
+    // than once the reachable belief has run out.
+    if moves && state.speaks {
+        let best_room = room_moves.iter().flatten().map(|m| m.features.mass).fold(0.0, f64::max);
+        if 1.0 - reachable_mass > best_room
+            && let Some(door) = closed_door()
+        {
+            let reach =
+                OutOfReach { since: state.out_of_reach_since.unwrap_or(inputs.now), mass: reachable_mass };
+            return Ok((Decision::AskToOpen { door, reach }, Vec::new()));
+        }
+    }
     Ok((Decision::GoTo { look, goal }, room_moves))
 }
 

@@ -6,8 +6,8 @@ use hri_bus::msg::Time;
 use hri_feedback::HumanQuery;
 use hri_nav::{Cell, CellRect, Door, MapLayout, OCCUPIED, OccupancyGrid, Pose2, inflate};
 use hri_runtime::decision::{
-    Decision, DecisionInputs, GiveUp, HlPolicy, PlannerParams, Room, SearchState, decide, scene_policy,
-    stand_cell,
+    Decision, DecisionInputs, GiveUp, HlPolicy, PlannerParams, Room, SearchState, decide, decide_with_moves,
+    scene_policy, stand_cell,
 };
 use hri_search::{GridBelief, PolicyKernel, SceneMap, SensorModel};
 
@@ -98,6 +98,22 @@ impl<'a> Case<'a> {
     }
 
     fn decide_on(&self, o: &Office, scene: &SceneMap, inflated: &OccupancyGrid, now: f64) -> Decision {
+        self.decide_as(o, scene, inflated, now, false)
+    }
+
+    /// As a planner with a search learner decides (`decide_with_moves`).
+    fn decide_with_learner(&self, o: &Office, scene: &SceneMap, now: f64) -> Decision {
+        self.decide_as(o, scene, &inflate(self.map, o.params.robot_radius), now, true)
+    }
+
+    fn decide_as(
+        &self,
+        o: &Office,
+        scene: &SceneMap,
+        inflated: &OccupancyGrid,
+        now: f64,
+        learner: bool,
+    ) -> Decision {
         let rooms = rooms(o, scene);
         // A kernel of the sensor's shape (learning one is `hri-search`'s to test).
         let kernel = PolicyKernel::from_orbit_weights(1, &[0.9, 0.6, 0.6]).unwrap();
@@ -121,7 +137,11 @@ impl<'a> Case<'a> {
         };
         let inputs =
             DecisionInputs { now: Time::from_secs(now), pose: self.pose, teammates: &self.teammates };
-        decide(&state, &inputs).unwrap()
+        if learner {
+            decide_with_moves(&state, &inputs, true).unwrap().0
+        } else {
+            decide(&state, &inputs).unwrap()
+        }
     }
 }
 
@@ -248,6 +268,33 @@ fn a_belief_behind_a_closed_door_asks_for_the_door_then_waits_then_gives_up() {
     let b = belief(&open, &right_room(&o, &open), 0.999);
     let case = Case { speaks: false, ..Case::new(&o.map, &b) };
     assert!(matches!(case.decide(&o, &open, 60.0), Decision::GoTo { .. }));
+}
+
+#[test]
+fn with_a_learner_the_door_is_asked_for_once_more_belief_lies_behind_it_than_in_any_room_within_reach() {
+    let o = office();
+    let scene = scene_of(&o, &o.closed);
+    // 60% behind the closed door: the planner alone goes on looking where it can (40% is within reach);
+    // with a learner, opening the door is worth more than any room's move.
+    let b = belief(&scene, &right_room(&o, &scene), 0.6);
+    // Both rooms asked about already: no room question comes first.
+    let asked = vec!["left".to_string(), "right".to_string()];
+    let case = Case { asked: asked.clone(), ..Case::new(&o.closed, &b) };
+    assert!(matches!(case.decide(&o, &scene, 30.0), Decision::GoTo { .. }));
+    let Decision::AskToOpen { door, reach } = case.decide_with_learner(&o, &scene, 30.0) else {
+        panic!("expected the learner's request to open the door")
+    };
+    assert_eq!(door, "door 1");
+    assert!((reach.mass - 0.4).abs() < 0.05, "{}", reach.mass);
+    // Once asked, or with a third behind the door (less than the left room holds), it goes to look.
+    let door_asked = Case { asked_doors: vec![door], ..case };
+    assert!(matches!(door_asked.decide_with_learner(&o, &scene, 40.0), Decision::GoTo { .. }));
+    let third = belief(&scene, &right_room(&o, &scene), 0.3);
+    let case = Case { asked: asked.clone(), ..Case::new(&o.closed, &third) };
+    assert!(matches!(case.decide_with_learner(&o, &scene, 30.0), Decision::GoTo { .. }));
+    // A robot that does not speak to the person does not ask.
+    let quiet = Case { speaks: false, ..Case::new(&o.closed, &b) };
+    assert!(matches!(quiet.decide_with_learner(&o, &scene, 30.0), Decision::GoTo { .. }));
 }
 
 #[test]

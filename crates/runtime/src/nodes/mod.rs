@@ -23,10 +23,10 @@ pub(crate) mod vision;
 
 pub use amcl::AmclNode;
 pub use detector::DetectorModel;
-pub use human::{HumanNode, NAMED_WITHIN_M, Person, WHAT_IS_AT};
+pub use human::{HumanNode, JUDGES_MOVES, NAMED_WITHIN_M, Person, WHAT_IS_AT};
 pub use map_server::MapServer;
 pub use move_base::MoveBaseNode;
-pub use planner::{HEADING_TO, Planner, SharedLearner};
+pub use planner::{HEADING_TO, Planner, SharedLearner, learner_rooms};
 pub use simulator::Simulator;
 pub use vision::{NAMING_IDS, VisionNode, WATCH_IDS};
 

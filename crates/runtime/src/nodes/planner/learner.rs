@@ -1,11 +1,14 @@
-//! The planner's search learner (`hri run --learner`): whenever the scene policy would go into a room
-//! other than the one the learner chose last (the first time, into any room), the learner
-//! ([`hri_feedback::SearchLearner`]) chooses which room's best viewpoint to go to, from what it learned
-//! over earlier missions (within the room it chose and through the corridor, the scene policy's moves
-//! are followed); the planner says each move aloud ("I'm heading to
-//! room 3") so that the person can judge it yes or no, late or not at all, and passes their judgements on.
-//! The learner is shared ([`SharedLearner`]): the mission's caller keeps it across missions and writes it
-//! to a policy file.
+//! The planner's search learner (`hri run --learner`). What it learned of where the target usually is
+//! (R) becomes the planner's prior: its belief starts from the uniform prior times the learner's factor
+//! per room ([`hri_feedback::SearchLearner::prior_factors`], at R's weight), so the scene policy itself
+//! goes first where the target usually is and moves on once it has searched there. Whenever the scene
+//! policy would go into a room other than the one the learner chose last (the first time, into any
+//! room), the learner ([`hri_feedback::SearchLearner`]) chooses which room's best viewpoint to go to,
+//! re-ranking the policy's moves by what the person's judgements taught it (H; within the room it chose
+//! and through the corridor, the scene policy's moves are followed); the planner says each move aloud
+//! ("I'm heading to room 3") so that the person can judge it yes or no, late or not at all, and passes
+//! their judgements on. The learner is shared ([`SharedLearner`]): the mission's caller keeps it across
+//! missions and writes it to a policy file.
 
 use std::sync::{Arc, Mutex};
 
@@ -21,6 +24,12 @@ use crate::{Result, param};
 
 /// How a move is said aloud to the person: the subject of its `human/query`, then the room's name.
 pub const HEADING_TO: &str = "heading to ";
+
+/// The rooms a search learner chooses among in `layout`, in the planner's order: the layout's rooms but
+/// the corridor.
+pub fn learner_rooms(layout: &hri_nav::MapLayout) -> Vec<String> {
+    layout.rooms.iter().map(|r| r.name.clone()).filter(|n| n != "corridor").collect()
+}
 
 /// A search learner shared between the missions that use it (and the caller that saves it).
 #[derive(Clone, Debug)]
@@ -56,15 +65,43 @@ pub(super) struct PlannerLearner {
     said: Vec<u64>,
     /// The room the learner chose last: the planner's own moves within it are followed.
     room: Option<usize>,
+    /// The learner's prior factor per room, said with the first move.
+    factors: Vec<f64>,
 }
 
 impl PlannerLearner {
     pub(super) fn new(learner: SharedLearner, rng: Xoshiro256PlusPlus) -> Self {
-        PlannerLearner { learner, rng, said: Vec::new(), room: None }
+        PlannerLearner { learner, rng, said: Vec::new(), room: None, factors: Vec::new() }
     }
 }
 
 impl Planner {
+    /// With a learner, its prior for the belief over `grid`: a factor per scene cell, the rooms'
+    /// factors ([`SearchLearner::prior_factors`], each room's share of `uniform` its prior share) shared
+    /// out by how much of the cell lies in each room (1 for the rest of the cell: the corridor). Kept
+    /// for rebuilding the belief.
+    pub(super) fn learned_prior(
+        &mut self,
+        grid: &hri_nav::OccupancyGrid,
+        uniform: &hri_search::GridBelief,
+    ) -> Result<Option<Vec<f64>>> {
+        let Some(l) = &mut self.learner else { return Ok(None) };
+        let shares: Vec<f64> = self.rooms.iter().map(|r| r.mass(uniform.probs())).collect();
+        let factors =
+            l.learner.with(|s| s.prior_factors(&shares)).map_err(|e| param("learner", e.to_string()))?;
+        let mut cells = vec![1.0; grid.len()];
+        for (room, f) in self.rooms.iter().zip(&factors) {
+            for &(i, share) in &room.shares {
+                if let Some(c) = cells.get_mut(i) {
+                    *c += share * (f - 1.0);
+                }
+            }
+        }
+        l.factors = factors;
+        self.prior = Some(cells.clone());
+        Ok(Some(cells))
+    }
+
     /// Chooses the move with the learner, when there is one and the decision goes to a viewpoint: one of
     /// `moves` (a room's best viewpoint each); says it aloud when the learner listens to the person.
     pub(super) fn learned_move(
@@ -99,6 +136,11 @@ impl Planner {
         });
         let choice = choice.map_err(|e| param("learner", e.to_string()))?;
         let Some(m) = moves.get(choice.room).copied().flatten() else { return Ok(decision) };
+        if l.room.is_none() && l.factors.iter().any(|f| (f - 1.0).abs() > 1e-9) {
+            let said: Vec<String> =
+                self.rooms.iter().zip(&l.factors).map(|(r, f)| format!("{} x{f:.2}", r.name)).collect();
+            ctx.log(format!("the learner's prior on the rooms: {}", said.join(", ")));
+        }
         l.room = Some(choice.room);
         let room = self.rooms[choice.room].name.clone();
         ctx.log(format!(

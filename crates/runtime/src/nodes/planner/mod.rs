@@ -8,7 +8,7 @@ mod person;
 mod team;
 
 use learner::PlannerLearner;
-pub use learner::{HEADING_TO, SharedLearner};
+pub use learner::{HEADING_TO, SharedLearner, learner_rooms};
 
 use person::Answer;
 
@@ -102,6 +102,15 @@ pub struct Planner {
     glance: (Option<(u64, Pose2)>, Time),
     /// The search learner that chooses the rooms, when there is one (`hri run --learner`).
     learner: Option<PlannerLearner>,
+    /// The learner's prior: a factor per scene cell on the planner's own (uniform) prior.
+    prior: Option<Vec<f64>>,
+}
+
+/// `probs` times `factors`, cell by cell, normalised (`probs` itself when that leaves nothing).
+fn weigh(probs: &[f64], factors: &[f64]) -> Vec<f64> {
+    let w: Vec<f64> = probs.iter().zip(factors).map(|(p, f)| p * f).collect();
+    let z: f64 = w.iter().sum();
+    if z > 0.0 && z.is_finite() { w.iter().map(|x| x / z).collect() } else { probs.to_vec() }
 }
 
 /// A planner's side of the team: its index, the evidence exchange, and every answer the person gave anyone.
@@ -163,6 +172,7 @@ impl Planner {
             pending_question: None,
             glance: (None, Time::ZERO),
             learner: None,
+            prior: None,
         })
     }
 
@@ -320,7 +330,14 @@ impl Planner {
                 Ok(())
             }
             Decision::AskToOpen { door, reach } => {
-                self.out_of_reach(ctx, reach);
+                if reach.mass < self.params.min_reachable_mass {
+                    self.out_of_reach(ctx, reach);
+                } else {
+                    ctx.log(format!(
+                        "{:.0}% of the belief lies behind closed doors, more than in any room within reach",
+                        100.0 * (1.0 - reach.mass)
+                    ));
+                }
                 let id = self.id();
                 ctx.log(format!("asks for help: \"could you open {door}?\""));
                 let q = HumanQuery {
@@ -377,6 +394,10 @@ impl Planner {
             self.rooms = Room::of_layout(&self.layout, &map, &scene, self.params.scene_block);
             let uniform = GridBelief::uniform(scene.grid())?;
             let mut belief = uniform.clone();
+            // What the search learner knows of where the target usually is, as the belief's prior.
+            if let Some(factors) = self.learned_prior(scene.grid(), &uniform)? {
+                belief.set_probs(scene.grid(), &weigh(uniform.probs(), &factors))?;
+            }
             if let Some(room) = &self.params.told_room {
                 let Some(k) = self.rooms.iter().position(|r| r.name == *room) else {
                     let known: Vec<&str> = self.rooms.iter().map(|r| r.name.as_str()).collect();

@@ -58,7 +58,10 @@ impl Planner {
     /// model; with one, the answers are in the running belief already and are not re-weighed).
     pub(super) fn rebuild(&mut self) -> Result<()> {
         let (Some(sensed), Some(scene)) = (self.sensed()?, &self.scene) else { return Ok(()) };
-        let mut probs = sensed.probs().to_vec();
+        let mut probs = match &self.prior {
+            Some(factors) => super::weigh(sensed.probs(), factors),
+            None => sensed.probs().to_vec(),
+        };
         if self.params.target_moves_per_hour <= 0.0 {
             for a in &self.answers {
                 let q = self.rooms[a.room].question();
