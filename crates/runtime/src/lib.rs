@@ -8,7 +8,8 @@
 //! human interface — and [`mission`] assembles them into the robot looking for an object in the simulated
 //! office. [`perception`] is what sees (the `ImageAnalyser` that the vision node, the HL sensor
 //! measurement and the tests share), [`decision`] the planner's choice as a function of what it knows,
-//! and [`report`] writes a mission's report folder.
+//! and [`report`] writes a mission's report folder. [`experiments`] runs the search learner over
+//! sequences of missions (`hri feedback experiment search`).
 //!
 //! ```
 //! use hri_runtime::mission::{MissionParams, run_mission};
@@ -24,6 +25,7 @@
 //! ```
 
 pub mod decision;
+pub mod experiments;
 pub mod mission;
 pub mod nodes;
 pub mod perception;
