@@ -1,6 +1,6 @@
 //! `hri feedback ...`: environments and (as issue 4 grows) the ARL experiments.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -15,6 +15,7 @@ use hri_feedback::{
     play_keepaway,
 };
 use hri_pomdp::MeanCi;
+use hri_runtime::experiments::{SERIES as SEARCH_SERIES, SearchExperiment};
 use rayon::prelude::*;
 
 /// Reinforcement learning with human feedback: environments and baselines.
@@ -48,6 +49,12 @@ pub enum ExperimentName {
     TeacherLeaves,
     /// Tetris 10x10: lines per game for R only, H only, ARL and the baselines, beside random and Dellacherie.
     Tetris,
+    /// The robot's search over a sequence of missions in the office where the box has habits: virtual
+    /// seconds to declare for the planner alone and its search learner by R only, H only, ARL, ARL + gamma
+    /// credit and TAMER+RL.
+    Search,
+    /// The same with a person who says the opposite in the middle third of the missions.
+    SearchWrongPerson,
 }
 
 /// Arguments of `hri feedback experiment`.
@@ -57,12 +64,21 @@ pub struct ExperimentArgs {
     pub name: ExperimentName,
     #[command(flatten)]
     pub output: OutputArgs,
-    /// Independent learners per method (default 30 for Keepaway, 200 for Tetris; 3 with --quick).
+    /// Independent learners per method (default 30 for Keepaway, 200 for Tetris, 10 sequences for the
+    /// search; 3 with --quick).
     #[arg(long)]
     pub seeds: Option<usize>,
-    /// Training episodes (games) per learner (Keepaway 3000, Tetris 400; fewer with --quick).
+    /// Training episodes (games, missions) per learner (Keepaway 3000, Tetris 400, search 30; fewer with
+    /// --quick).
     #[arg(long)]
     pub episodes: Option<usize>,
+    /// The search's world file (its target's habits are what the person knows).
+    #[arg(long, value_name = "FILE", default_value = "worlds/office-habits.yaml")]
+    pub world: PathBuf,
+    /// The search: the planner's own room questions per mission (0 by default, so that the series differ
+    /// only in how the rooms are chosen).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub max_questions: usize,
     /// The simulated teacher's feedback rate L: the probability of judging a decision (Keepaway 0.3, Tetris
     /// 0.1 per placement).
     #[arg(long, value_name = "L")]
@@ -125,8 +141,10 @@ pub fn run(command: FeedbackCommand) -> Result<()> {
 }
 
 fn experiment(args: &ExperimentArgs) -> Result<()> {
-    if matches!(args.name, ExperimentName::Tetris) {
-        return experiment_tetris(args);
+    match args.name {
+        ExperimentName::Tetris => return experiment_tetris(args),
+        ExperimentName::Search | ExperimentName::SearchWrongPerson => return experiment_search(args),
+        _ => {}
     }
     let mut config =
         if args.output.quick { KeepawayExperiment::quick() } else { KeepawayExperiment::default() };
@@ -140,7 +158,10 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
     }
     args.apply_to(&mut config.arl.teacher, &mut config.arl.merge);
     let name = match args.name {
-        ExperimentName::Keepaway | ExperimentName::Tetris => "keepaway",
+        ExperimentName::Keepaway
+        | ExperimentName::Tetris
+        | ExperimentName::Search
+        | ExperimentName::SearchWrongPerson => "keepaway",
         ExperimentName::WrongTeacher => {
             config.arl.teacher.wrong_from = Some(config.episodes / 3);
             config.arl.teacher.wrong_until = Some(2 * config.episodes / 3);
@@ -224,6 +245,94 @@ fn experiment_tetris(args: &ExperimentArgs) -> Result<()> {
     finish(&out, &args.output.dir("feedback", "tetris"), |out, path| {
         plot_curves(out, path, &title, "training game", &panel, "lines per game", &series)
     })
+}
+
+fn experiment_search(args: &ExperimentArgs) -> Result<()> {
+    let mut config = if args.output.quick { SearchExperiment::quick() } else { SearchExperiment::default() };
+    config.seed = args.output.seed;
+    config.world = args.world.display().to_string();
+    config.max_questions = args.max_questions;
+    config.wrong_person = matches!(args.name, ExperimentName::SearchWrongPerson);
+    if let Some(n) = args.seeds {
+        config.sequences = n;
+    }
+    if let Some(n) = args.episodes {
+        config.missions = n;
+        config.block = config.block.min(n);
+    }
+    if args.feedback_rate.is_some() {
+        bail!(
+            "--feedback-rate is for Keepaway and Tetris: in the search the simulated person judges {:.0}% of the moves the robot says aloud",
+            100.0 * hri_runtime::nodes::JUDGES_MOVES
+        );
+    }
+    if let Some(w) = args.fixed_weights {
+        config.learner.merge = Merge::fixed(w);
+    }
+    config.check().context("--seeds, --episodes, --fixed-weights")?;
+    // Each mission places the objects by its own seed; a bad file is named before the work starts.
+    let world = |seed: u64| Ok(hri_sim::World::read(&args.world, seed)?);
+    world(config.seed).with_context(|| {
+        format!(
+            "loading the world {} (--world; run from the repository, or give the file)",
+            args.world.display()
+        )
+    })?;
+    let wrong = if config.wrong_person {
+        format!(", the person wrong in missions {}..{}", config.missions / 3 + 1, 2 * config.missions / 3)
+    } else {
+        String::new()
+    };
+    println!(
+        "{} sequences of {} missions in {} per series (planner, R only, H only, ARL, ARL + gamma credit, TAMER+RL), {} room questions a mission{wrong}...",
+        config.sequences, config.missions, config.world, config.max_questions
+    );
+    let bar = progress_bar(SEARCH_SERIES.len() * config.sequences, "sequences");
+    let out = config.run(&world, &|done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    print_search(&out);
+    let series = [
+        ("planner", "planner (no learning)"),
+        ("r_only", "R only"),
+        ("h_only", "H only (TAMER)"),
+        ("arl", "ARL"),
+        ("arl_gamma", "ARL + gamma credit"),
+        ("tamer_rl", "TAMER+RL"),
+    ];
+    let title = if config.wrong_person {
+        format!(
+            "The robot's search: the person is wrong in missions {}..{}",
+            config.missions / 3 + 1,
+            2 * config.missions / 3
+        )
+    } else {
+        "The robot's search: reward, a person's judgements and their merge".to_string()
+    };
+    let panel = format!(
+        "mean over {} sequences, blocks of {} missions, 95% intervals",
+        config.sequences, config.block
+    );
+    finish(&out, &args.output.dir("feedback", &out.name), |out, path| {
+        plot_curves(out, path, &title, "mission", &panel, "virtual seconds to declare", &series)
+    })
+}
+
+/// The search's curves as a table: a row per block, a column per series and `w_h`.
+fn print_search(out: &ExperimentOutput) {
+    let names: Vec<&str> = SEARCH_SERIES.iter().map(|(n, _)| *n).chain(["w_h"]).collect();
+    print!("{:>8}", "missions");
+    for n in &names {
+        print!(" {n:>20}");
+    }
+    println!();
+    let columns: Vec<Vec<&Row>> = names.iter().map(|n| out.series(n)).collect();
+    for i in 0..columns[0].len() {
+        print!("{:>8}", columns[0][i].x);
+        for c in &columns {
+            print!(" {:>20}", format!("{:.1} [{:.1}, {:.1}]", c[i].mean, c[i].ci_low, c[i].ci_high));
+        }
+        println!();
+    }
 }
 
 /// Prints the learning curves of every method and `w_h` as a table, then the flat baselines.

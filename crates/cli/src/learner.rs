@@ -41,12 +41,6 @@ impl LearnerKind {
     }
 }
 
-/// The rooms a learner chooses among in `world`: the layout's rooms but the corridor, in its order (the
-/// planner's rooms).
-pub fn rooms_of(world: &World) -> Vec<String> {
-    world.layout.rooms.iter().map(|r| r.name.clone()).filter(|n| n != "corridor").collect()
-}
-
 /// The learner of `kind` for `world`: read from `policy` when that file exists (its weights kept, the
 /// method set to `kind`'s), else a new one.
 pub fn load(kind: LearnerKind, policy: Option<&Path>, world: &World) -> Result<Option<SharedLearner>> {
@@ -56,7 +50,7 @@ pub fn load(kind: LearnerKind, policy: Option<&Path>, world: &World) -> Result<O
         }
         return Ok(None);
     };
-    let rooms = rooms_of(world);
+    let rooms = hri_runtime::nodes::learner_rooms(&world.layout);
     let params = SearchParams { method, ..SearchParams::default() };
     let learner = match policy.filter(|p| p.exists()) {
         Some(p) => {
@@ -69,21 +63,27 @@ pub fn load(kind: LearnerKind, policy: Option<&Path>, world: &World) -> Result<O
     Ok(Some(SharedLearner::new(learner)))
 }
 
-/// Writes the learner to `policy` (a temporary file renamed over it, so a failed write loses nothing);
-/// the line that says what it holds.
-pub fn save(learner: &SharedLearner, policy: Option<&Path>) -> Result<String> {
+/// What `learner` holds, in a line.
+pub fn describe(learner: &SharedLearner) -> String {
     let l = learner.snapshot();
-    let mut line = format!(
+    format!(
         "the search learner ({}): {} missions learned, {} judgements of its moves, merge weights w_r {:.2} w_h {:.2}",
         l.params().method.name(),
         l.missions(),
         l.judgements(),
         l.merge().w_r,
         l.merge().w_h
-    );
+    )
+}
+
+/// Writes the learner to `policy` (a temporary file renamed over it, so a failed write loses nothing);
+/// the line that says what it holds.
+pub fn save(learner: &SharedLearner, policy: Option<&Path>) -> Result<String> {
+    let mut line = describe(learner);
     if let Some(p) = policy {
         let tmp = p.with_extension("json.tmp");
-        std::fs::write(&tmp, l.to_json()? + "\n").with_context(|| format!("writing {}", tmp.display()))?;
+        let json = learner.snapshot().to_json()?;
+        std::fs::write(&tmp, json + "\n").with_context(|| format!("writing {}", tmp.display()))?;
         std::fs::rename(&tmp, p).with_context(|| format!("replacing the policy {}", p.display()))?;
         line += &format!("; saved to {}", p.display());
     }

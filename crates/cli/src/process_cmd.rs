@@ -49,6 +49,9 @@ pub struct NodeArgs {
     /// Declare the target's cell when its probability reaches this.
     #[arg(long, default_value_t = 0.95)]
     pub declare_at: f64,
+    /// The most "is it in room k?" questions the robot asks in a mission (0: none).
+    #[arg(long, default_value_t = 3)]
+    pub max_questions: usize,
     /// Drop this fraction of the outgoing `belief` messages (injected loss).
     #[arg(long)]
     pub loss: Option<f64>,
@@ -68,6 +71,7 @@ pub fn node(args: &NodeArgs) -> Result<()> {
     let world = load_world(&args.world)?;
     let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime), &world);
     params.planner.declare_at = args.declare_at;
+    params.planner.max_questions = args.max_questions;
     let mut params = with_hl_sensor(&args.world, params, &world)?;
     params.executor.epoch_unix_ms = Some(args.epoch.unwrap_or_else(now_unix_ms));
     params
@@ -124,6 +128,7 @@ fn node_command(
     cmd.args(["--domain", &args.domain.to_string(), "--epoch", &epoch.to_string()]);
     cmd.args(["--realtime", &args.realtime.unwrap_or(1.0).to_string()]);
     cmd.args(["--max-seconds", &args.max_seconds.to_string(), "--declare-at", &args.declare_at.to_string()]);
+    cmd.args(["--max-questions", &args.max_questions.to_string()]);
     if let Some(a) = args.world.analysis.to_possible_value() {
         cmd.args(["--analysis", a.get_name()]);
     }
@@ -179,6 +184,7 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     let speed = args.realtime.unwrap_or(1.0);
     let mut params = params_for(&args.world, args.max_seconds, Some(speed), &world);
     params.planner.declare_at = args.declare_at;
+    params.planner.max_questions = args.max_questions;
     params
         .check()
         .with_context(|| format!("--declare-at, --max-seconds, --realtime, {WORLD_FLAGS_CHECKED}"))?;

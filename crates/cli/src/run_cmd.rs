@@ -666,7 +666,9 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         base.display()
     ));
     if let Some(l) = &shared {
-        say(format_args!("{}", learner::save(l, args.policy.as_deref())?));
+        // Saved after the last run already.
+        let saved = args.policy.as_deref().map(|p| format!("; saved to {}", p.display())).unwrap_or_default();
+        say(format_args!("{}{saved}", learner::describe(l)));
     }
     if let Some(record) = args.person.as_deref().map(read_person).transpose()?.flatten() {
         say(format_args!(

@@ -99,3 +99,35 @@ fn the_merge_weights_can_be_held_fixed_as_an_ablation() {
     let text = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && text.contains("merge.w_h"), "{text}");
 }
+
+#[test]
+fn the_search_experiment_writes_its_table_plot_and_config_and_names_bad_input() {
+    let dir = tempdir("search");
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let out = hri()
+        .current_dir(root)
+        .args(["feedback", "experiment", "search", "--seeds", "1", "--episodes", "3", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("targets for arl_gamma") && text.contains("through the real nodes"), "{text}");
+    let csv = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    for series in
+        ["planner", "r_only", "h_only", "arl", "arl_gamma", "tamer_rl", "w_h", "arl_gamma_last_third"]
+    {
+        assert!(csv.lines().any(|l| l.starts_with(&format!("{series},"))), "{series} missing");
+    }
+    assert!(dir.join("plot.png").exists());
+    let config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).unwrap()).unwrap();
+    assert_eq!((config["missions"].as_u64(), config["max_questions"].as_u64()), (Some(3), Some(0)));
+    // The teacher's rate is Keepaway's and Tetris's; a world that is not there is named before any work.
+    let out = hri().args(["feedback", "experiment", "search", "--feedback-rate", "0.5"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && text.contains("judges 60% of the moves"), "{text}");
+    let out = hri().args(["feedback", "experiment", "search", "--world", "nowhere.yaml"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && text.contains("nowhere.yaml") && text.contains("--world"), "{text}");
+}

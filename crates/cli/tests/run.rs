@@ -196,9 +196,16 @@ fn the_graph_is_printed_as_text_dot_and_svg() {
 /// `hri run --seed SEED --human terminal --out DIR` with `lines` typed in: whether it succeeded, and what
 /// it printed.
 fn at_the_terminal(seed: &str, dir: &Path, lines: &[&str]) -> (bool, String) {
+    at_the_terminal_with(&["--seed", seed], dir, lines)
+}
+
+/// The same with `args` (`--seed` among them).
+fn at_the_terminal_with(args: &[&str], dir: &Path, lines: &[&str]) -> (bool, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_hri"))
         .current_dir(root())
-        .args(["run", "--seed", seed, "--human", "terminal", "--out", &dir.display().to_string()])
+        .arg("run")
+        .args(args)
+        .args(["--human", "terminal", "--out", &dir.display().to_string()])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .spawn()
@@ -221,6 +228,19 @@ fn a_person_at_the_terminal_answers_the_questions() {
     assert!(ok, "{text}");
     assert!(text.contains(">>> the robot asks: Is the blue box in"), "{text}");
     assert!(text.contains("the person says no"), "{text}");
+}
+
+#[test]
+fn a_person_at_the_terminal_judges_the_learner_s_moves_and_it_keeps_the_judgements() {
+    let dir = tempdir("terminal-learner");
+    let policy = dir.join("week.json").display().to_string();
+    let args = ["--world", "worlds/office-habits.yaml", "--analysis", "hl-model", "--seed", "2"];
+    let learner = ["--learner", "arl", "--policy", &policy, "--max-questions", "0"];
+    let (_, text) = at_the_terminal_with(&[&args[..], &learner[..]].concat(), &dir, &["n"; 40]);
+    assert!(text.contains("I'm heading to room") && text.contains("good idea?"), "{text}");
+    assert!(text.contains("the person says no to the move"), "{text}");
+    let saved: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&policy).unwrap()).unwrap();
+    assert!(saved["judgements"].as_u64().is_some_and(|j| j >= 1), "{saved}");
 }
 
 #[test]
