@@ -320,16 +320,22 @@ fn experiment_search(args: &ExperimentArgs) -> Result<()> {
 /// The search's curves as a table: a row per block, a column per series and `w_h`.
 fn print_search(out: &ExperimentOutput) {
     let names: Vec<&str> = SEARCH_SERIES.iter().map(|(n, _)| *n).chain(["w_h"]).collect();
-    print!("{:>8}", "missions");
-    for n in &names {
+    print_table(out, "missions", &names, 1);
+}
+
+/// A row per x of the `names` series, each mean with its interval to `decimals` places.
+fn print_table(out: &ExperimentOutput, x_name: &str, names: &[&str], decimals: usize) {
+    print!("{x_name:>9}");
+    for n in names {
         print!(" {n:>20}");
     }
     println!();
     let columns: Vec<Vec<&Row>> = names.iter().map(|n| out.series(n)).collect();
-    for i in 0..columns[0].len() {
-        print!("{:>8}", columns[0][i].x);
+    for i in 0..columns.first().map_or(0, Vec::len) {
+        print!("{:>9}", columns[0][i].x);
         for c in &columns {
-            print!(" {:>20}", format!("{:.1} [{:.1}, {:.1}]", c[i].mean, c[i].ci_low, c[i].ci_high));
+            let (m, lo, hi, d) = (c[i].mean, c[i].ci_low, c[i].ci_high, decimals);
+            print!(" {:>20}", format!("{m:.d$} [{lo:.d$}, {hi:.d$}]"));
         }
         println!();
     }
@@ -338,19 +344,7 @@ fn print_search(out: &ExperimentOutput) {
 /// Prints the learning curves of every method and `w_h` as a table, then the flat baselines.
 fn print_curves(out: &ExperimentOutput, x_name: &str, baselines: &[&str], unit: &str) {
     let names = ["r_only", "h_only", "arl", "arl_gamma", "tamer_rl", "policy_shaping", "w_h"];
-    print!("{x_name:>9}");
-    for n in names {
-        print!(" {n:>20}");
-    }
-    println!();
-    let columns: Vec<Vec<&Row>> = names.iter().map(|n| out.series(n)).collect();
-    for i in 0..columns[0].len() {
-        print!("{:>9}", columns[0][i].x);
-        for c in &columns {
-            print!(" {:>20}", format!("{:.2} [{:.2}, {:.2}]", c[i].mean, c[i].ci_low, c[i].ci_high));
-        }
-        println!();
-    }
+    print_table(out, x_name, &names, 2);
     for name in baselines {
         if let Some(r) = out.series(name).first() {
             println!(
