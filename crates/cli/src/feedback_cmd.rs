@@ -284,8 +284,12 @@ fn experiment_search(args: &ExperimentArgs) -> Result<()> {
         String::new()
     };
     println!(
-        "{} sequences of {} missions in {} per series (planner, R only, H only, ARL, ARL + gamma credit, TAMER+RL), {} room questions a mission{wrong}...",
-        config.sequences, config.missions, config.world, config.max_questions
+        "{} sequence{} of {} missions in {} per series (planner, R only, H only, ARL, ARL + gamma credit, TAMER+RL), {} room questions a mission{wrong}...",
+        config.sequences,
+        if config.sequences == 1 { "" } else { "s" },
+        config.missions,
+        config.world,
+        config.max_questions
     );
     let bar = progress_bar(SEARCH_SERIES.len() * config.sequences, "sequences");
     let out = config.run(&world, &|done, _| bar.set_position(done as u64))?;
@@ -309,8 +313,10 @@ fn experiment_search(args: &ExperimentArgs) -> Result<()> {
         "The robot's search: reward, a person's judgements and their merge".to_string()
     };
     let panel = format!(
-        "mean over {} sequences, blocks of {} missions, 95% intervals",
-        config.sequences, config.block
+        "mean over {} sequence{}, blocks of {} missions, 95% intervals",
+        config.sequences,
+        if config.sequences == 1 { "" } else { "s" },
+        config.block
     );
     finish(&out, &args.output.dir("feedback", &out.name), |out, path| {
         plot_curves(out, path, &title, "mission", &panel, "virtual seconds to declare", &series)

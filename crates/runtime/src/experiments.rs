@@ -314,9 +314,10 @@ impl SearchExperiment {
             .collect();
         let m = self.missions;
         notes.push(format!(
-            "last third (missions {}..{m}), mean virtual seconds to declare over {} sequences, 95% intervals: {}",
+            "last third (missions {}..{m}), mean virtual seconds to declare over {} sequence{}, 95% intervals: {}",
             m - m / 3 + 1,
             self.sequences,
+            if self.sequences == 1 { "" } else { "s" },
             last.join(", ")
         ));
         let all: Vec<String> = SERIES
