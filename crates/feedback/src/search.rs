@@ -3,19 +3,20 @@
 //!
 //! The learner knows nothing of nodes or maps: the planner describes each candidate move (a room, to be
 //! examined from its best viewpoint: the belief mass in it and the scene policy's preference for it) and
-//! asks [`SearchLearner::choose`] for one. A move's score is the policy's preference times a learned
-//! factor per signal, each raised to the signal's weight (`score = preference × R^w_r × H^w_h`, a product
-//! of experts): the learned factors re-rank the moves the policy finds worth making and never revive one
-//! it finds worth nothing (a room searched through).
+//! asks [`SearchLearner::choose`] for one. R reaches the planner as its prior
+//! ([`SearchLearner::prior_factors`], each room's factor raised to R's weight `w_r`), so the policy's
+//! preference holds it already; a move's score is that preference times H's factor raised to `w_h`: H
+//! re-ranks the moves the policy finds worth making and never revives one it finds worth nothing (a room
+//! searched through).
 //!
 //! - **R**, the search's own outcome: each mission ends with the target declared in some room, and the
 //!   learner counts where (a Dirichlet over the rooms, [`SearchParams::prior_count`] pseudo-missions per
 //!   room spread as the planner's prior spreads them). The planner's belief came from its own prior; with
 //!   the learned habits as the prior instead, Bayes gives each room's probability now (its mass times
-//!   the habit over the planner's prior share, normalised). R's factor is that probability over the
-//!   planner's: a habitual room is preferred while its mass lasts, and no longer once the robot has
-//!   searched through it. Before any mission it is 1 for every room and the learner moves as the
-//!   planner does. (Model-free action values linear in the moves' features, learned by Q-learning or
+//!   the habit over the planner's prior share, normalised): R's factor per room is that habit over
+//!   the share, and the planner starts its belief from it, so a habitual room is preferred while its
+//!   mass lasts and no longer once the robot has searched through it. Before any mission every factor
+//!   is 1 and the robot moves as the planner does. (Model-free action values linear in the moves' features, learned by Q-learning or
 //!   from Monte Carlo returns of information per second, were tried first: they diverged, or drifted
 //!   from the planner within a few missions, and the robot ran out of time; a bounded factor
 //!   `1 + 0.9 s` on a signal clamped to [-1, 1] came next, and it sent the robot back to a habitual room
@@ -209,7 +210,6 @@ pub struct SearchLearner {
 
 #[derive(Clone, Debug, Default, PartialEq)]
 struct MissionCounts {
-    decisions: usize,
     /// Judgements of moves R had an opinion of, and those that agreed with it.
     judged: usize,
     agree: usize,
@@ -298,13 +298,6 @@ impl SearchLearner {
         }
         self.params = params;
         Ok(self)
-    }
-
-    /// How often the target was in each room, as learned (an even prior before any mission).
-    pub fn habits(&self) -> Vec<f64> {
-        let c = self.params.prior_count;
-        let total: f64 = self.found.iter().sum::<f64>() + c * self.found.len() as f64;
-        self.found.iter().map(|f| (f + c) / total).collect()
     }
 
     /// R's weight now: 1 for `r_only` and `tamer_rl`, 0 for `h_only`, the merge's `w_r` for ARL.
@@ -405,7 +398,6 @@ impl SearchLearner {
         let explored = rng.random::<f64>() < self.epsilon();
         let room = if explored { open[rng.random_range(0..open.len())] } else { greedy };
         let c = &mut self.counts;
-        c.decisions += 1;
         if best_r != best_h {
             c.disagreed += 1;
             c.followed_h += usize::from(room == best_h);

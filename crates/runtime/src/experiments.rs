@@ -53,6 +53,11 @@ pub const SERIES: [(&str, Option<Method>); 6] = [
     ("tamer_rl", Some(Method::TamerRl)),
 ];
 
+/// The index of series `name` in [`SERIES`] (0 for a name that is none of them).
+fn series_index(name: &str) -> usize {
+    SERIES.iter().position(|(n, _)| *n == name).unwrap_or(0)
+}
+
 /// The series `arl_gamma` is compared with, paired by sequence (`arl_gamma_minus_<name>` rows).
 const PAIRED: [&str; 3] = ["planner", "r_only", "h_only"];
 
@@ -180,7 +185,8 @@ impl SearchExperiment {
         let mut notes = self.notes(&rows);
         let all: Vec<&MissionResult> = results.iter().flatten().collect();
         let computing = all.iter().map(|r| r.computing).sum::<f64>() / all.len().max(1) as f64;
-        let judged = of(4).iter().flatten().map(|r| r.judgements).sum::<usize>() as f64
+        let judged = of(series_index("arl_gamma")).iter().flatten().map(|r| r.judgements).sum::<usize>()
+            as f64
             / (self.sequences * self.missions) as f64;
         notes.push(format!(
             "every mission through the real nodes, the scene analyses drawn by the HL detector model: {computing:.2} s of computing a mission on average; the person judged {judged:.1} of arl_gamma's moves a mission"
@@ -257,7 +263,7 @@ impl SearchExperiment {
             of(s).iter().map(|seq| mean(&seq[range.clone()], f)).collect::<Vec<f64>>()
         };
         let secs = |r: &MissionResult| r.seconds;
-        let gamma = SERIES.iter().position(|(n, _)| *n == "arl_gamma").unwrap_or(0);
+        let gamma = series_index("arl_gamma");
         let mut rows = Vec::new();
         for b in 0..self.missions / self.block {
             let range = b * self.block..(b + 1) * self.block;
@@ -266,7 +272,7 @@ impl SearchExperiment {
                 rows.push(Row::of(*name, x, &per_sequence(s, range.clone(), &secs)));
             }
             for other in PAIRED {
-                let o = SERIES.iter().position(|(n, _)| *n == other).unwrap_or(0);
+                let o = series_index(other);
                 let (g, h) =
                     (per_sequence(gamma, range.clone(), &secs), per_sequence(o, range.clone(), &secs));
                 let diff: Vec<f64> = g.iter().zip(&h).map(|(a, b)| a - b).collect();
