@@ -16,7 +16,7 @@ use hri_runtime::mission::{
 use hri_runtime::nodes::Person;
 
 use crate::learner::{self, LearnerKind};
-use hri_runtime::perception::{LightAdaptationMethod, TeachMethod};
+use hri_runtime::perception::{LightAdaptationMethod, RoiSource, TeachMethod};
 use hri_sim::World;
 
 /// Who answers the robot's questions.
@@ -102,6 +102,15 @@ pub enum OperatorsArg {
     ColourSize,
 }
 
+/// How the IL's ROIs are made (with camera images).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RoisArg {
+    /// The target-coloured blobs grown into objects by the target's learned size.
+    Objects,
+    /// Each target-coloured blob alone.
+    Blobs,
+}
+
 /// Where the nodes' messages go.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum BusKind {
@@ -160,6 +169,11 @@ pub struct WorldArgs {
     /// With camera images, the LL's visual operators.
     #[arg(long, value_enum, default_value_t = OperatorsArg::All)]
     pub operators: OperatorsArg,
+    /// With camera images, how the IL's ROIs are made: `objects` (the target-coloured blobs grown into
+    /// the window the target's learned size would fill where each stands, so that a target broken into
+    /// pieces by a lamp or its own bands of colour is one ROI) or `blobs` (each blob alone).
+    #[arg(long, value_enum, default_value_t = RoisArg::Objects)]
+    pub rois: RoisArg,
     /// With camera images, how the colour models are carried to a new light: per-channel gains, then
     /// region matching as soon as an image shows the target (`matching`), or the gains alone.
     #[arg(long, value_enum, default_value_t = LightArg::Matching)]
@@ -352,6 +366,10 @@ pub(crate) fn params_for(
     p.planner.hl_policy = args.hl_policy.policy();
     p.teach.method = args.teach.method();
     p.object_models = args.operators == OperatorsArg::All;
+    p.vision_params.hierarchy.rois = match args.rois {
+        RoisArg::Objects => RoiSource::Objects,
+        RoisArg::Blobs => RoiSource::Blobs,
+    };
     p.vision_params.light_adaptation = match args.light_adaptation {
         LightArg::Matching => LightAdaptationMethod::Matching,
         LightArg::Gains => LightAdaptationMethod::Gains,
@@ -687,6 +705,10 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         Some(v) if args.world.analysis == Analysis::Vision => v.get_name().to_string(),
         _ => "-".to_string(),
     };
+    let rois = match args.world.rois.to_possible_value() {
+        Some(v) if args.world.analysis == Analysis::Vision => v.get_name().to_string(),
+        _ => "-".to_string(),
+    };
     let light = match args.world.light_adaptation.to_possible_value() {
         Some(v) if args.world.analysis != Analysis::HlModel => v.get_name().to_string(),
         _ => "-".to_string(),
@@ -728,18 +750,18 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         format!("{:.2}", ious.iter().sum::<f64>() / ious.len() as f64)
     };
     say(format_args!(
-        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | `--operators` | `--light-adaptation` | `--revise-at` | revisions: recognition / matching / object models | new things: watched / moved / named | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
+        "| `--analysis` | HL sensor | `--hl-policy` | `--teach` | `--operators` | `--rois` | `--light-adaptation` | `--revise-at` | revisions: recognition / matching / object models | new things: watched / moved / named | mask IoU | robots | found | cell | median s | mean s | range, found runs |"
     ));
-    say(format_args!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"));
+    say(format_args!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"));
     say(format_args!(
-        "| `{analysis}` | {hl} | `{policy}` | `{teach}` | `{operators}` | `{light}` | {revise} | {revisions} | {watched} | {iou} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
+        "| `{analysis}` | {hl} | `{policy}` | `{teach}` | `{operators}` | `{rois}` | `{light}` | {revise} | {revisions} | {watched} | {iou} | {} | {found}/{n} | {cell}/{n} | {median:.1} | {mean:.1} | {} |",
         args.world.robots,
         range.map_or("-".to_string(), |(lo, hi)| format!("{lo:.0}–{hi:.0}"))
     ));
     print_json(
         args,
         &serde_json::json!({
-            "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "hl_policy": policy, "teach": teach, "operators": operators,
+            "seeds": seeds, "analysis": analysis, "hl_sensor": hl, "hl_policy": policy, "teach": teach, "operators": operators, "rois": rois,
             "light_adaptation": light, "revise_at": revise, "revisions_by_recognition": count("recognition"),
             "revisions_by_matching": count("matching"), "revisions_of_object_models": count("object models"),
             "new_things": watched,

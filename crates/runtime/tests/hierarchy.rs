@@ -1,13 +1,15 @@
-//! The IL and LL inside `vs_vision`: ROIs are connected target-coloured blobs; operator models measured on
-//! rendered views tell the target from a look-alike of its colour; the measurement is deterministic.
+//! The IL and LL inside `vs_vision`: ROIs are connected target-coloured blobs grown by the target's learned
+//! size; operator models measured on rendered views tell the target from a look-alike of its colour; the
+//! measurement is deterministic.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::Path;
 
 use hri_bus::msg::ImageMsg;
 use hri_nav::Pose2;
+use hri_runtime::perception::TargetShape;
 use hri_runtime::perception::appearance::AppearanceParams;
-use hri_runtime::perception::roi_analysis::{Blob, HierarchyParams, blobs};
+use hri_runtime::perception::roi_analysis::{Blob, HierarchyParams, RoiSource, blobs, object_rois};
 use hri_runtime::perception::{ImageAnalyser, TeachParams, VisionParams, teach};
 use hri_sim::World;
 use hri_sim::camera::{SceneObject, render};
@@ -56,6 +58,52 @@ fn blobs_are_the_eight_connected_areas_largest_first() {
     assert_eq!((b[1].x0, b[1].x1, b[1].y0, b[1].y1), (4, 5, 1, 2));
     assert_eq!(b[2].pixels, vec![21]);
     assert_eq!(blobs(&mask, 6, 4, 2).len(), 2);
+}
+
+#[test]
+fn a_target_broken_into_bands_is_one_roi_and_a_strip_of_wall_beside_it_is_not_joined() {
+    let cam = VisionParams::default().camera;
+    let (w, h) = (cam.width, cam.height);
+    let box_ = TargetShape { class: "blue box".into(), radius: 0.2, height: 0.5 };
+    // 2 m away the 0.4 m by 0.5 m box is about 55 by 69 pixels, its foot on row 175 (320x240, 60°, the eye
+    // 0.4 m up): three bands of it with gaps of three rows, as a lamp or its yellow tape leaves it.
+    let mut mask = vec![false; w * h];
+    let mut fill = |x0: usize, x1: usize, y0: usize, y1: usize| {
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                mask[y * w + x] = true;
+            }
+        }
+    };
+    for (y0, y1) in [(107, 130), (134, 155), (159, 175)] {
+        fill(100, 150, y0, y1);
+    }
+    // A strip of wall at the horizon to its left, and another box-sized thing far to the right.
+    fill(10, 90, 112, 118);
+    fill(250, 300, 107, 175);
+    let pieces = object_rois(&mask, &cam, &box_, 8, RoiSource::Blobs);
+    assert_eq!((pieces.rois.len(), pieces.pieces), (5, 5));
+    let grown = object_rois(&mask, &cam, &box_, 8, RoiSource::Objects);
+    assert_eq!(
+        (grown.rois.len(), grown.pieces),
+        (3, 5),
+        "{:?}",
+        grown.rois.iter().map(|b| (b.x0, b.x1, b.y0, b.y1)).collect::<Vec<_>>()
+    );
+    // Largest first: the other thing (51 by 69), the box's three bands, the strip.
+    let boxes: Vec<_> = grown.rois.iter().map(|b| (b.x0, b.x1, b.y0, b.y1, b.pixels.len())).collect();
+    assert_eq!(
+        boxes,
+        [
+            (250, 300, 107, 175, 51 * 69),
+            (100, 150, 107, 175, 51 * (24 + 22 + 17)),
+            (10, 90, 112, 118, 81 * 7)
+        ]
+    );
+    assert!(grown.rois[1].pixels.windows(2).all(|p| p[0] < p[1]), "the joined pixels stay sorted");
+    // The same bands 4 m away would make a thing twice the box's size there: left apart.
+    let far = TargetShape { radius: 0.1, height: 0.25, ..box_ };
+    assert_eq!(object_rois(&mask, &cam, &far, 8, RoiSource::Objects).rois.len(), 5);
 }
 
 #[test]

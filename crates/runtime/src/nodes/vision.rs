@@ -380,8 +380,12 @@ impl VisionNode {
                 // The walls, floor and ceiling as the current models see them, off the target.
                 let lut = self.analyser.lut();
                 let mut on_target = vec![false; frame.pixels.len()];
-                for &p in &blob.pixels {
-                    on_target[p] = true;
+                for y in blob.y0..=blob.y1 {
+                    for x in blob.x0..=blob.x1 {
+                        if let Some(p) = on_target.get_mut(y * frame.width + x) {
+                            *p = true;
+                        }
+                    }
                 }
                 let known: Vec<(u8, Vec<usize>)> = [WALL, FLOOR, CEILING]
                     .iter()

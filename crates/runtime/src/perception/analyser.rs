@@ -821,7 +821,10 @@ impl ImageAnalyser {
             let detection = self.locate(&all, yaw_offset, n / (n + self.params.min_target_pixels as f64));
             return Ok(ImageAnalysis { detection, rois: vec![roi_of(&all)], ..none });
         }
-        let areas = roi_analysis::blobs(&mask, w, h, self.params.hierarchy.min_pixels);
+        let hp = &self.params.hierarchy;
+        let grown =
+            roi_analysis::object_rois(&mask, &self.params.camera, &self.target, hp.min_pixels, hp.rois);
+        let (areas, pieces) = (grown.rois, grown.pieces);
         if areas.is_empty() {
             return Ok(none);
         }
@@ -838,6 +841,9 @@ impl ImageAnalyser {
         let report = hierarchy.analyse(&ctx, frame, &areas)?;
         let rois: Vec<Roi> = report.analysed.iter().map(|r| roi_of(&areas[r.roi])).collect();
         let mut line = format!("image {id}: {} ROI(s)", areas.len());
+        if pieces > areas.len() {
+            line += &format!(" (grown from {pieces} blobs by the {}'s size)", self.target.class);
+        }
         for r in &report.analysed {
             let ran: Vec<String> = r.ran.iter().map(|(op, o)| format!("{op} {o}")).collect();
             line += &format!("; ROI {}: {} -> {}", r.roi + 1, ran.join(", "), r.declared);

@@ -14,7 +14,8 @@
 //! - [`scene_sensor`] measures the HL sensor model through the analyser.
 //! - [`best_detection`] and [`seen_at`] read a capture's detections as the planner does.
 //!
-//! The data flow: `camera/image` → [`ImageAnalyser::analyse_frame`] (look-up table → target-coloured blobs →
+//! The data flow: `camera/image` → [`ImageAnalyser::analyse_frame`] (look-up table → target-coloured blobs
+//! grown into ROIs by the target's learned size →
 //! IL policy over the blobs, LL policy over the operators → the declared ROI → [`ImageAnalyser::locate`]) →
 //! a `v_pack` detection → the planner's scene observation.
 
@@ -30,6 +31,6 @@ pub use analyser::{
     VisionParams, best_detection, place_of, seen_at,
 };
 pub use novelty::{NovelRegion, WatchParams};
-pub use roi_analysis::TargetShape;
+pub use roi_analysis::{RoiSource, TargetShape};
 pub use scene_sensor::{SceneSensorCalibration, SceneSensorParams, measure_scene_sensor};
 pub use teach::{Taught, TeachMethod, TeachParams, ThingSize, teach};

@@ -1,7 +1,9 @@
 //! The intermediate and low levels of the hierarchy (IL and LL), run inside `vs_vision` where the pixels are.
 //!
-//! An image's regions of interest are the connected blobs of pixels the colour look-up table labels as the
-//! target ([`blobs`]). Up to six visual operators examine one ROI:
+//! An image's regions of interest come from the target's learned models ([`object_rois`]): the connected
+//! blobs of pixels its colour look-up table labels as the target ([`blobs`]), grown into the window its
+//! learned size would fill where each stands, so that a target broken into pieces (by a lamp, by its own
+//! bands of colour) is one ROI. Up to six visual operators examine one ROI:
 //!
 //! - `colour`: how the blob's colours differ from the target's under the light in use (from the pixels it was
 //!   taught from, carried to the light): the distance of its mean `(r, g)` chromaticity and how differently
@@ -107,6 +109,9 @@ pub struct HierarchyParams {
     pub max_rois: usize,
     /// Pixels a blob needs to be a ROI.
     pub min_pixels: usize,
+    /// How the ROIs are made from the colour models' pixels ([`object_rois`]).
+    #[serde(default)]
+    pub rois: RoiSource,
     /// Rendered views the operator models are measured on.
     pub calibration_views: usize,
     /// Seed of the calibration views.
@@ -125,6 +130,7 @@ impl Default for HierarchyParams {
             precision: 0.01,
             max_rois: 6,
             min_pixels: 8,
+            rois: RoiSource::Objects,
             calibration_views: 400,
             seed: 7,
         }
@@ -178,6 +184,139 @@ pub fn floor_depth(cam: &Camera, blob: &Blob) -> Option<f64> {
     let mid = cam.height as f64 / 2.0;
     (blob.y1 + 1 < cam.height && blob.y1 as f64 + 0.5 > mid)
         .then(|| cam.eye_height * camera::focal(cam) / (blob.y1 as f64 + 0.5 - mid))
+}
+
+/// How an image's ROIs are made from the colour models' pixels.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RoiSource {
+    /// Each connected blob of target-coloured pixels is a ROI.
+    Blobs,
+    /// The blobs grown into the window the target would fill where each stands ([`object_rois`]).
+    #[default]
+    Objects,
+}
+
+impl RoiSource {
+    /// Its name on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            RoiSource::Blobs => "blobs",
+            RoiSource::Objects => "objects",
+        }
+    }
+}
+
+impl std::str::FromStr for RoiSource {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "blobs" => Ok(RoiSource::Blobs),
+            "objects" => Ok(RoiSource::Objects),
+            other => Err(format!("unknown ROI source `{other}`: use blobs or objects")),
+        }
+    }
+}
+
+/// How much larger than the target's learned size (seen at the depth where it meets the floor) a grown
+/// ROI may be: the size from teaching is within a few per cent, the floor line within a row or two.
+const GROWN_SLACK: f64 = 1.25;
+/// The widest gap between a piece and the group it joins, as a share of the target's height (width) there.
+const MAX_GAP: f64 = 0.2;
+
+/// An image's ROIs ([`object_rois`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Rois {
+    /// The ROIs, largest first.
+    pub rois: Vec<Blob>,
+    /// The connected blobs they were made of.
+    pub pieces: usize,
+}
+
+/// An image's ROIs under `source`, largest first: the connected blobs of `mask` of at least `min_pixels`
+/// pixels ([`blobs`]), or ([`RoiSource::Objects`]) those blobs grown into objects by the target's learned
+/// shape. Starting from the lowest blob not yet taken, the window the target would fill if it stood
+/// where the group meets the floor (its radius and height at that depth, [`floor_depth`]) takes in every
+/// other blob inside it, so long as the group still fits the target's size ([`GROWN_SLACK`]) at the
+/// group's foot. A target that a lamp or its own bands
+/// of colour break into pieces is then one ROI, as its operators (its box, its size, its texture) need it
+/// whole; a blob of no thing's size (a strip of wall, one at the horizon) stays as it is.
+pub fn object_rois(
+    mask: &[bool],
+    cam: &Camera,
+    target: &TargetShape,
+    min_pixels: usize,
+    source: RoiSource,
+) -> Rois {
+    let mut pieces = blobs(mask, cam.width, cam.height, min_pixels);
+    if source == RoiSource::Blobs || pieces.len() < 2 {
+        return Rois { pieces: pieces.len(), rois: pieces };
+    }
+    // A group grows from its lowest piece, whose foot fixes the depth, upwards (of equal feet, the
+    // largest first).
+    pieces.sort_by_key(|b| (std::cmp::Reverse(b.y1), std::cmp::Reverse(b.pixels.len())));
+    let f = camera::focal(cam);
+    // The target's extent in pixels (width, height) if its foot were on row `bottom`.
+    let extent = |bottom: usize| {
+        let probe = Blob { pixels: Vec::new(), x0: 0, x1: 0, y0: bottom, y1: bottom };
+        floor_depth(cam, &probe).map(|d| (2.0 * target.radius * f / d, target.height * f / d))
+    };
+    let mut taken = vec![false; pieces.len()];
+    let mut out: Vec<Blob> = Vec::with_capacity(pieces.len());
+    for i in 0..pieces.len() {
+        if taken[i] {
+            continue;
+        }
+        taken[i] = true;
+        let mut group = vec![i];
+        let (mut x0, mut x1, mut y0, mut y1) = (pieces[i].x0, pieces[i].x1, pieces[i].y0, pieces[i].y1);
+        loop {
+            let mut grew = false;
+            for j in 0..pieces.len() {
+                if taken[j] {
+                    continue;
+                }
+                let b = &pieces[j];
+                let (nx0, nx1, ny0, ny1) = (x0.min(b.x0), x1.max(b.x1), y0.min(b.y0), y1.max(b.y1));
+                let Some((w, h)) = extent(ny1) else { continue };
+                let fits = ((nx1 + 1 - nx0) as f64) <= GROWN_SLACK * w.max(1.0)
+                    && ((ny1 + 1 - ny0) as f64) <= GROWN_SLACK * h.max(1.0);
+                // A piece of the same thing lies mostly above or below the lowest piece (a band), or
+                // beside the group and narrow (a side in shadow): not a strip of wall that the window
+                // only crosses.
+                let shared = |a0: usize, a1: usize, b0: usize, b1: usize| {
+                    (a1.min(b1) + 1).saturating_sub(a0.max(b0)) as f64 / (b1 + 1 - b0) as f64
+                };
+                // The rows (columns) between the piece and the group: a band's gap is thin.
+                let gap = |a0: usize, a1: usize, b0: usize, b1: usize| {
+                    b0.saturating_sub(a1).max(a0.saturating_sub(b1)) as f64
+                };
+                let (c0, c1) = (pieces[i].x0, pieces[i].x1);
+                let stacked = shared(c0, c1, b.x0, b.x1) >= 0.5 && gap(y0, y1, b.y0, b.y1) <= MAX_GAP * h;
+                let beside = shared(y0, y1, b.y0, b.y1) >= 0.5
+                    && ((b.x1 + 1 - b.x0) as f64) <= 0.5 * w
+                    && gap(x0, x1, b.x0, b.x1) <= MAX_GAP * w;
+                if fits && (stacked || beside) {
+                    taken[j] = true;
+                    group.push(j);
+                    (x0, x1, y0, y1) = (nx0, nx1, ny0, ny1);
+                    grew = true;
+                }
+            }
+            if !grew {
+                break;
+            }
+        }
+        if group.len() == 1 {
+            out.push(pieces[i].clone());
+            continue;
+        }
+        let mut pixels: Vec<usize> = group.iter().flat_map(|&k| pieces[k].pixels.iter().copied()).collect();
+        pixels.sort_unstable();
+        out.push(Blob { pixels, x0, x1, y0, y1 });
+    }
+    out.sort_by_key(|b| std::cmp::Reverse(b.pixels.len()));
+    Rois { rois: out, pieces: pieces.len() }
 }
 
 /// The `colour` operator's reference under one light: the target's mean `(r, g)` chromaticity, the parts of
@@ -462,7 +601,9 @@ pub fn calibrate(
         // The target's label, when it found a place in view.
         let target_label = objects.iter().position(|o| o.class == t.class).map(|k| OBJECT + k as u8);
         // The largest `max_rois` blobs, as an image's analysis takes them.
-        for blob in blobs(&mask, cam.width, cam.height, params.min_pixels).into_iter().take(params.max_rois) {
+        for blob in
+            object_rois(&mask, cam, t, params.min_pixels, params.rois).rois.into_iter().take(params.max_rois)
+        {
             let mut votes = [0usize; 3];
             for &i in &blob.pixels {
                 let l = truth[i];
