@@ -158,6 +158,9 @@ fn node_command(
     if let Some(p) = args.world.operators.to_possible_value() {
         cmd.args(["--operators", p.get_name()]);
     }
+    if let Some(p) = args.world.rois.to_possible_value() {
+        cmd.args(["--rois", p.get_name()]);
+    }
     if let Some(p) = args.world.light_adaptation.to_possible_value() {
         cmd.args(["--light-adaptation", p.get_name()]);
     }
@@ -169,6 +172,12 @@ fn node_command(
     cmd.args(["--object-revisions", &args.world.object_revisions.to_string()]);
     if args.world.no_watch {
         cmd.arg("--no-watch");
+    }
+    if args.world.which_room {
+        cmd.arg("--which-room");
+    }
+    if let Some(p) = args.world.ask_by.to_possible_value() {
+        cmd.args(["--ask-by", p.get_name()]);
     }
     if let Some(p) = loss {
         cmd.args(["--loss", &p.to_string()]);

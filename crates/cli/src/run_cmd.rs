@@ -9,6 +9,7 @@ use clap::{Args, ValueEnum};
 use hri_bus::msg::Message;
 use hri_bus::{Executor, ExecutorParams, Record, Recording};
 use hri_ros2::launch;
+use hri_runtime::asking::AskBy;
 use hri_runtime::decision::{HlPolicy, PersonRecord};
 use hri_runtime::mission::{
     HlSensorSource, MissionOutcome, MissionParams, measure_hl_sensor, mission_nodes, run_mission_with,
@@ -102,6 +103,15 @@ pub enum OperatorsArg {
     ColourSize,
 }
 
+/// How the planner values a question.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum AskByArg {
+    /// Expected information (nats) against a fixed cost.
+    Information,
+    /// Expected search seconds saved against the seconds an answer takes.
+    Time,
+}
+
 /// How the IL's ROIs are made (with camera images).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum RoisArg {
@@ -160,6 +170,16 @@ pub struct WorldArgs {
     /// (0: it stays put). Searched rooms come back into play as time passes.
     #[arg(long, default_value_t = 0.0, value_name = "RATE")]
     pub target_moves_per_hour: f64,
+    /// Also ask the person "which room is it in?" (a choice among every room, once a mission, by a robot
+    /// alone) where it is expected to bring more than any "is it in room k?"; it counts as one of
+    /// `--max-questions`.
+    #[arg(long)]
+    pub which_room: bool,
+    /// How the planner values a question to the person: by its expected `information` (nats, against a
+    /// fixed cost), or by the search `time` it is expected to save against the seconds its answer takes
+    /// (learned from the answers), from a model of the search over the rooms' masses and distances.
+    #[arg(long, value_enum, default_value_t = AskByArg::Information)]
+    pub ask_by: AskByArg,
     /// The planner's scene policy: which viewpoint to look from next.
     #[arg(long, value_enum, default_value_t = HlPolicyArg::GreedyInfoGain)]
     pub hl_policy: HlPolicyArg,
@@ -364,6 +384,11 @@ pub(crate) fn params_for(
     p.planner.told_room = args.told.clone();
     p.planner.target_moves_per_hour = args.target_moves_per_hour;
     p.planner.hl_policy = args.hl_policy.policy();
+    p.planner.which_room = args.which_room;
+    p.planner.ask.by = match args.ask_by {
+        AskByArg::Information => AskBy::Information,
+        AskByArg::Time => AskBy::Time,
+    };
     p.teach.method = args.teach.method();
     p.object_models = args.operators == OperatorsArg::All;
     p.vision_params.hierarchy.rois = match args.rois {

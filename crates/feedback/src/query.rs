@@ -33,6 +33,15 @@ pub enum Question {
         /// The options' state sets.
         options: Vec<Vec<usize>>,
     },
+    /// "Which of these is it?" when states lie only partly in the options (a coarse grid cell across two
+    /// rooms' wall): state `s` is in option `k` with the share listed there; the rest of a state's
+    /// probability lies in none of them (a corridor), where a person's answer says nothing.
+    ChoiceShare {
+        /// What is asked.
+        text: String,
+        /// Each option's `(state, share)`.
+        options: Vec<Vec<(usize, f64)>>,
+    },
 }
 
 impl Question {
@@ -41,6 +50,7 @@ impl Question {
         match self {
             Question::YesNo { .. } | Question::YesNoShare { .. } => 2,
             Question::Choice { options, .. } => options.len(),
+            Question::ChoiceShare { options, .. } => options.len(),
         }
     }
 
@@ -72,13 +82,34 @@ impl Question {
                 }
                 t
             }
+            Question::ChoiceShare { options, .. } => {
+                let mut t = vec![Vec::new(); n];
+                for (k, o) in options.iter().enumerate() {
+                    for &(s, f) in o.iter().filter(|(s, _)| *s < n) {
+                        let f = if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 };
+                        if t[s].is_empty() {
+                            t[s] = vec![0.0; options.len()];
+                        }
+                        t[s][k] += f;
+                    }
+                }
+                // Shares over 1 (overlapping options) are scaled back to 1.
+                for ts in t.iter_mut().filter(|ts| ts.iter().sum::<f64>() > 1.0) {
+                    let z: f64 = ts.iter().sum();
+                    ts.iter_mut().for_each(|x| *x /= z);
+                }
+                t
+            }
         }
     }
 
     /// The probability that the state is in the question's region (`YesNo`, `YesNoShare`) or in one of
     /// its options (`Choice`), for each of `n` states.
     pub fn region_share(&self, n: usize) -> Vec<f64> {
-        self.truth(n).iter().map(|t| if t.is_empty() { 0.0 } else { t[1..].iter().sum() }).collect()
+        let choice = matches!(self, Question::Choice { .. } | Question::ChoiceShare { .. });
+        // A yes/no question's answer 0 is "no"; every option of a choice is in its region.
+        let from = usize::from(!choice);
+        self.truth(n).iter().map(|t| t.iter().skip(from).sum()).collect()
     }
 }
 
@@ -141,8 +172,15 @@ impl HumanQuery {
         if truth.is_empty() {
             return 1.0 / k;
         }
-        // The true answer drawn from its distribution, then said rightly with probability C.
-        truth.iter().enumerate().map(|(t, p)| p * if t == answer { c } else { (1.0 - c) / (k - 1.0) }).sum()
+        // The true answer drawn from its distribution, then said rightly with probability C; where the
+        // state is in no option (the rest of a share), every answer alike.
+        let rest = (1.0 - truth.iter().sum::<f64>()).max(0.0);
+        truth
+            .iter()
+            .enumerate()
+            .map(|(t, p)| p * if t == answer { c } else { (1.0 - c) / (k - 1.0) })
+            .sum::<f64>()
+            + rest / k
     }
 
     /// Expected reduction of the belief's entropy (nats) from asking `q`.
@@ -160,6 +198,15 @@ impl HumanQuery {
             }
         }
         Ok((h0 - expected).max(0.0))
+    }
+
+    /// How likely each of `q`'s answers is under `belief` and the estimated reliability.
+    pub fn answer_probabilities(&self, belief: &[f64], q: &Question) -> Result<Vec<f64>> {
+        check_belief(belief)?;
+        let truth = q.truth(belief.len());
+        Ok((0..q.answers())
+            .map(|a| belief.iter().zip(&truth).map(|(p, t)| p * self.likelihood(q, t, a)).sum())
+            .collect())
     }
 
     /// The candidate with the largest gain, and whether it is worth its cost.

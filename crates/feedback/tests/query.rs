@@ -82,3 +82,41 @@ fn a_question_about_states_partly_in_the_region_weighs_each_by_its_share() {
     let odd = Question::YesNoShare { text: "?".into(), shares: vec![(0, f64::NAN), (1, 7.0)] };
     assert_eq!(odd.region_share(3), vec![0.0, 1.0, 0.0]);
 }
+
+#[test]
+fn a_choice_among_rooms_with_shares_weighs_each_answer_by_the_reliability() {
+    let person = HumanQuery::new(0.0, 0.8, 100.0).unwrap();
+    // Whole rooms: the same as the plain choice, to the last bit.
+    let plain = Question::Choice {
+        text: "which room?".into(),
+        options: (0..4).map(|r| (r * 10..r * 10 + 10).collect()).collect(),
+    };
+    let shared = Question::ChoiceShare {
+        text: "which room?".into(),
+        options: (0..4).map(|r| (r * 10..r * 10 + 10).map(|s| (s, 1.0)).collect()).collect(),
+    };
+    let (mut a, mut b) = (belief([0.4, 0.3, 0.2, 0.1]), belief([0.4, 0.3, 0.2, 0.1]));
+    person.update(&mut a, &plain, 2).unwrap();
+    person.update(&mut b, &shared, 2).unwrap();
+    assert_eq!(a, b);
+    // "Room 2": its states 0.8 / (0.2 / 3) = 12 times as likely as before against the others'.
+    let before = belief([0.4, 0.3, 0.2, 0.1]);
+    assert!(((a[25] / before[25]) / (a[5] / before[5]) - 12.0).abs() < 1e-9);
+    // A state half in option 0 and half in no option (a corridor): answer 0 has likelihood
+    // 0.5 * 0.8 + 0.5 / 3, answer 1 0.5 * 0.2 / 2 + 0.5 / 3; a state in no option, 1/3 for each.
+    let q = Question::ChoiceShare {
+        text: "which room?".into(),
+        options: vec![vec![(0, 1.0), (1, 0.5)], vec![(3, 1.0)], vec![(4, 1.0)]],
+    };
+    let mut p = vec![0.2; 5];
+    person.update(&mut p, &q, 0).unwrap();
+    let l1 = 0.5 * 0.8 + 0.5 / 3.0;
+    assert!((p[1] / p[2] - l1 / (1.0 / 3.0)).abs() < 1e-9, "{p:?}");
+    assert!((p[0] / p[3] - 0.8 / 0.1).abs() < 1e-9, "{p:?}");
+    assert_eq!(q.region_share(5), vec![1.0, 0.5, 0.0, 1.0, 1.0]);
+    assert!(
+        person.information_gain(&belief([0.25; 4]), &shared).unwrap()
+            > person.information_gain(&belief([0.25; 4]), &room(0)).unwrap()
+    );
+    assert!(person.update(&mut p, &q, 3).is_err(), "three options: no answer 3");
+}

@@ -13,6 +13,8 @@
 
 use hri_bus::msg::Time;
 use hri_feedback::{HumanQuery as QueryModel, MoveFeatures, Question};
+
+use crate::asking::{AskBy, AskParams, SearchModel};
 use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
 use hri_search::{
     ConvolutionalPolicy, GreedyInfoGain, GridBelief, KernelFitParams, KernelRegion, LearnedKernel,
@@ -143,6 +145,14 @@ pub struct PlannerParams {
     pub person_record: Option<PersonRecord>,
     /// Questions at most.
     pub max_questions: usize,
+    /// Also ask "which room is it in?" (a choice among every room, once a mission, by a robot alone)
+    /// where it is worth more than any "is it in room k?".
+    #[serde(default)]
+    pub which_room: bool,
+    /// How questions are valued: by information, or by the search seconds they save
+    /// ([`crate::asking`]).
+    #[serde(default)]
+    pub ask: AskParams,
     /// Seconds to wait for an answer.
     pub question_timeout_s: f64,
     /// Give up after this many virtual seconds.
@@ -226,6 +236,8 @@ impl Default for PlannerParams {
             person_prior: 0.8,
             person_record: None,
             max_questions: 3,
+            which_room: false,
+            ask: AskParams::default(),
             question_timeout_s: 30.0,
             max_seconds: 900.0,
             views: 1,
@@ -291,6 +303,7 @@ impl PlannerParams {
         if let Some(r) = &self.person_record {
             r.check()?;
         }
+        self.ask.check()?;
         if !(self.settle_at > 0.5 && self.settle_at <= 1.0) {
             return Err(param("settle_at", format!("{} must be in (0.5, 1] (1: never)", self.settle_at)));
         }
@@ -366,6 +379,19 @@ impl Room {
     }
 }
 
+/// The subject of the question "which room is it in?" (what [`SearchState::asked`] holds once it was
+/// asked, and the `human/query`'s subject).
+pub const WHICH_ROOM: &str = "which room";
+
+/// The question "which room is it in?": a choice among `rooms` (in their order), each option its scene
+/// cells with their shares; the corridor's mass is in none of them.
+pub fn which_room(rooms: &[Room]) -> Question {
+    Question::ChoiceShare {
+        text: "which room is it in?".into(),
+        options: rooms.iter().map(|r| r.shares.clone()).collect(),
+    }
+}
+
 /// What the planner knows when it decides.
 #[derive(Clone, Copy)]
 pub struct SearchState<'a> {
@@ -399,6 +425,10 @@ pub struct SearchState<'a> {
     pub out_of_reach_since: Option<Time>,
     /// Whether this robot speaks to the person (alone, or the first of a team).
     pub speaks: bool,
+    /// A robot alone, not in a team (which asks "which room?" too, [`PlannerParams::which_room`]).
+    pub alone: bool,
+    /// The seconds the person's next answer is expected to take (learned: [`crate::asking::AnswerTimes`]).
+    pub answer_s: f64,
 }
 
 /// The moment of a decision.
@@ -486,6 +516,15 @@ pub enum Decision {
         room: usize,
         /// The question's expected information, nats.
         gain: f64,
+        /// With [`AskBy::Time`], the search seconds it is expected to save beyond its answer's.
+        saves_s: Option<f64>,
+    },
+    /// Ask the person "which room is it in?", a choice among every room ([`which_room`]).
+    AskWhich {
+        /// The question's expected information, nats.
+        gain: f64,
+        /// With [`AskBy::Time`], the search seconds it is expected to save beyond its answer's.
+        saves_s: Option<f64>,
     },
     /// Drive to map cell `goal` to look from scene cell `look`.
     GoTo {
@@ -552,11 +591,46 @@ pub fn decide_with_moves(
         // A person asked the same thing twice answers the same way: each room is asked about once.
         let open: Vec<usize> =
             (0..state.rooms.len()).filter(|&i| !state.asked.contains(&state.rooms[i].name)).collect();
-        let qs: Vec<Question> = open.iter().map(|&i| state.rooms[i].question()).collect();
-        if let Some(d) = state.query.best_question(belief.probs(), &qs)?
-            && d.ask
-        {
-            return decision(Decision::Ask { room: open[d.question], gain: d.gain });
+        let mut qs: Vec<Question> = open.iter().map(|&i| state.rooms[i].question()).collect();
+        // "Which room?", once, by a robot alone (a team's answers are about one room each).
+        let which = params.which_room
+            && state.alone
+            && state.rooms.len() > 2
+            && !state.asked.iter().any(|a| a == WHICH_ROOM);
+        if which {
+            qs.push(which_room(state.rooms));
+        }
+        let chosen = match params.ask.by {
+            AskBy::Information => state
+                .query
+                .best_question(belief.probs(), &qs)?
+                .filter(|d| d.ask)
+                .map(|d| (d.question, d.gain, None)),
+            AskBy::Time => {
+                let model = SearchModel {
+                    params: &params.ask,
+                    scene: scene.grid(),
+                    rooms: state.rooms,
+                    from: (inputs.pose.x, inputs.pose.y),
+                };
+                let mut best: Option<(usize, f64)> = None;
+                for (k, q) in qs.iter().enumerate() {
+                    let v = model.question_value_s(state.query, belief.probs(), q, state.answer_s)?;
+                    if best.is_none_or(|(_, b)| v > b) {
+                        best = Some((k, v));
+                    }
+                }
+                match best.filter(|(_, v)| *v > 0.0) {
+                    Some((k, v)) => Some((k, state.query.information_gain(belief.probs(), &qs[k])?, Some(v))),
+                    None => None,
+                }
+            }
+        };
+        if let Some((k, gain, saves_s)) = chosen {
+            if k == open.len() {
+                return decision(Decision::AskWhich { gain, saves_s });
+            }
+            return decision(Decision::Ask { room: open[k], gain, saves_s });
         }
     }
     let pose = inputs.pose;

@@ -8,7 +8,7 @@
 //! human interface — and [`mission`] assembles them into the robot looking for an object in the simulated
 //! office. [`perception`] is what sees (the `ImageAnalyser` that the vision node, the HL sensor
 //! measurement and the tests share), [`decision`] the planner's choice as a function of what it knows,
-//! and [`report`] writes a mission's report folder. [`experiments`] runs the search learner over
+//! [`asking`] what a question is worth in seconds of search, and [`report`] writes a mission's report folder. [`experiments`] runs the search learner over
 //! sequences of missions (`hri feedback experiment search`).
 //!
 //! ```
@@ -24,6 +24,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod asking;
 pub mod decision;
 pub mod experiments;
 pub mod mission;

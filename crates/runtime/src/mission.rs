@@ -172,7 +172,8 @@ pub struct MissionReport {
     pub distance_m: f64,
     /// Scene analyses.
     pub analyses: usize,
-    /// Questions asked with the answers (`None`: no answer).
+    /// Questions asked with the answers (`None`: no answer); "which room?" as `which room: ROOM`, the
+    /// room the answer named, with `Some(true)`.
     pub questions: Vec<(String, Option<bool>)>,
     /// The moves a search learner said aloud (`hri run --learner`: the room) with the person's judgement
     /// (`Some(true)`: yes; `None`: none came).
@@ -687,6 +688,7 @@ pub fn report_of(world: &World, params: &MissionParams, recording: &Recording) -
     let ns_of = |topic: &str, leaf: &str| topic.strip_suffix(leaf).unwrap_or("").to_string();
     let mut last_path_t = -1.0;
     let mut queries: Vec<(u64, String)> = Vec::new();
+    let mut which: Vec<(u64, Vec<String>)> = Vec::new();
     // The moves said aloud: query id, index into `moves_said`.
     let mut said: Vec<(u64, usize)> = Vec::new();
     let mut seen: Vec<Candidate> = Vec::new();
@@ -715,12 +717,19 @@ pub fn report_of(world: &World, params: &MissionParams, recording: &Recording) -
                 if let Some(room) = q.subject.strip_prefix(crate::nodes::HEADING_TO) {
                     said.push((q.id, r.moves_said.len()));
                     r.moves_said.push((room.to_string(), None));
+                } else if q.subject == crate::decision::WHICH_ROOM {
+                    // "Which room?": recorded as the room the answer names.
+                    which.push((q.id, q.choices.clone()));
                 } else {
                     queries.push((q.id, q.subject.clone()))
                 }
             }
             Message::HumanAnswer(a) => {
-                if let Some((_, subject)) = queries.iter().find(|(id, _)| *id == a.id) {
+                if let Some((_, choices)) = which.iter().find(|(id, _)| *id == a.id) {
+                    let named = a.choice.and_then(|c| choices.get(c)).map_or("no answer", |n| n.as_str());
+                    r.questions
+                        .push((format!("{}: {named}", crate::decision::WHICH_ROOM), a.choice.map(|_| true)));
+                } else if let Some((_, subject)) = queries.iter().find(|(id, _)| *id == a.id) {
                     r.questions.push((subject.clone(), a.choice.map(|c| c == 0)));
                 } else if let Some(&(_, k)) = said.iter().find(|(id, _)| *id == a.id) {
                     r.moves_said[k].1 = a.choice.map(|c| c == 0);

@@ -71,6 +71,7 @@ struct Case<'a> {
     unreachable: Vec<usize>,
     out_of_reach_since: Option<Time>,
     speaks: bool,
+    answer_s: f64,
     pose: Pose2,
     teammates: Vec<Cell>,
     policy: HlPolicy,
@@ -86,6 +87,7 @@ impl<'a> Case<'a> {
             unreachable: Vec::new(),
             out_of_reach_since: None,
             speaks: true,
+            answer_s: 8.0,
             // In the left room, two scene cells from the wall.
             pose: Pose2 { x: 1.0, y: 1.2, yaw: 0.0 },
             teammates: Vec::new(),
@@ -134,6 +136,8 @@ impl<'a> Case<'a> {
             unreachable: &self.unreachable,
             out_of_reach_since: self.out_of_reach_since,
             speaks: self.speaks,
+            alone: true,
+            answer_s: self.answer_s,
         };
         let inputs =
             DecisionInputs { now: Time::from_secs(now), pose: self.pose, teammates: &self.teammates };
@@ -178,7 +182,9 @@ fn a_room_is_asked_about_when_the_answer_is_worth_it_and_only_once() {
     let scene = scene_of(&o, &o.map);
     let b = GridBelief::uniform(scene.grid()).unwrap();
     let case = Case::new(&o.map, &b);
-    let Decision::Ask { room, gain } = case.decide(&o, &scene, 0.0) else { panic!("expected a question") };
+    let Decision::Ask { room, gain, .. } = case.decide(&o, &scene, 0.0) else {
+        panic!("expected a question")
+    };
     // Half the belief in each room: ln 2 - H(0.8) = 0.19 nats from a person right 80% of the time.
     assert!((gain - (2f64.ln() - (-(0.8f64 * 0.8f64.ln() + 0.2 * 0.2f64.ln())))).abs() < 0.02, "{gain}");
     let name = rooms(&o, &scene)[room].name.clone();
@@ -196,6 +202,28 @@ fn a_room_is_asked_about_when_the_answer_is_worth_it_and_only_once() {
     // A question worth less than its cost is not asked: nearly all the belief in one room.
     let sure = belief(&scene, &right_room(&o, &scene), 0.999);
     assert!(!matches!(Case::new(&o.map, &sure).decide(&o, &scene, 0.0), Decision::Ask { .. }));
+}
+
+#[test]
+fn by_time_a_question_is_asked_when_it_saves_more_search_than_its_answer_takes() {
+    let mut o = office();
+    o.params.ask.by = hri_runtime::asking::AskBy::Time;
+    let scene = scene_of(&o, &o.map);
+    let b = GridBelief::uniform(scene.grid()).unwrap();
+    // Half the belief in each room and the robot in the doorway between them: told which, it does not
+    // look in the wrong one first. (From inside the left room it would look there first anyway.)
+    let door = Pose2 { x: 3.6, y: 1.2, yaw: 0.0 };
+    let quick = Case { answer_s: 1.0, pose: door, ..Case::new(&o.map, &b) };
+    match quick.decide(&o, &scene, 0.0) {
+        Decision::Ask { saves_s: Some(s), .. } => assert!(s > 0.0, "{s}"),
+        d => panic!("expected a question valued by time, got {d:?}"),
+    }
+    // An answer that takes longer than any search it could save is not waited for.
+    let slow = Case { answer_s: 600.0, pose: door, ..Case::new(&o.map, &b) };
+    assert!(matches!(slow.decide(&o, &scene, 0.0), Decision::GoTo { .. }));
+    // By information (the default) the time an answer takes does not count.
+    o.params.ask.by = hri_runtime::asking::AskBy::Information;
+    assert!(matches!(slow.decide(&o, &scene, 0.0), Decision::Ask { saves_s: None, .. }));
 }
 
 #[test]

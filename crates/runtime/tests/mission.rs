@@ -436,3 +436,35 @@ fn a_person_whose_answers_prove_wrong_loses_the_robots_trust_and_one_always_righ
     let person = o.report.person.unwrap();
     assert_eq!((person.learned, person.right, person.wrong), (prior, 0, 0));
 }
+
+#[test]
+fn asked_which_room_the_person_names_one_and_the_answer_is_weighed_and_settled() {
+    let (mut file, path) = office();
+    file.doors.clear();
+    let mut params = MissionParams::default();
+    params.planner.which_room = true;
+    let mut named = 0;
+    for seed in 1..=3 {
+        let (world, o) = run(&file, &path, &params, seed);
+        let ev = events(&o);
+        // The choice among every room brings more than any yes/no when nothing is known: asked first.
+        let first = o.report.events.iter().find(|e| e.what.starts_with("asks")).unwrap();
+        assert!(first.what.starts_with("asks \"which room is the blue box in?\""), "{ev:#?}");
+        let (q, _) = &o.report.questions[0];
+        let room = q.strip_prefix("which room: ").expect("recorded as the room named");
+        named += usize::from(Some(room) == world.target_room(0.0));
+        assert!(
+            ev.iter().any(|e| e.contains(&format!("the person says the blue box is in {room}"))),
+            "{ev:#?}"
+        );
+        // Asked once; yes/no questions may follow.
+        assert_eq!(o.report.questions.iter().filter(|(q, _)| q.starts_with("which room")).count(), 1);
+        assert!(o.report.found, "{ev:#?}");
+        if let Some(e) = ev.iter().find(|e| e.contains("to \"which room?\" proved")) {
+            assert!(e.contains(&format!("\"{room}\"")), "{e}");
+        }
+        let (_, again) = run(&file, &path, &params, seed);
+        assert_eq!(again.report.events, o.report.events, "the same seed, the same run");
+    }
+    assert!(named >= 2, "a person right 85% of the time names the right room: {named} of 3");
+}

@@ -13,6 +13,7 @@ pub const WALK_SECONDS: f64 = 20.0;
 use hri_bus::{Context, HandlerResult, Interface, Node};
 
 use super::planner::HEADING_TO;
+use crate::decision::WHICH_ROOM;
 
 /// Who answers.
 pub enum Person {
@@ -211,6 +212,27 @@ impl Node for HumanNode {
                 let (x, y) = thing.unwrap_or_default();
                 let text = name_at(world, ctx.now().secs(), (x, y), *reliability, rng);
                 let answer = HumanAnswer { id: q.id, choice: None, text };
+                Ok(ctx.publish_after(
+                    Time::from_secs(*answer_seconds),
+                    "human/answer",
+                    Message::HumanAnswer(answer),
+                )?)
+            }
+            Person::Simulated { world, reliability, answer_seconds, rng } if q.subject == WHICH_ROOM => {
+                // The room it is in with the person's reliability, otherwise another (any, when it is in
+                // none of them).
+                let n = q.choices.len();
+                if n == 0 {
+                    return Ok(());
+                }
+                let truth =
+                    world.target_room(ctx.now().secs()).and_then(|r| q.choices.iter().position(|c| c == r));
+                let choice = match truth {
+                    Some(t) if n == 1 || rng.random::<f64>() < *reliability => t,
+                    Some(t) => (t + 1 + rng.random_range(0..n - 1)) % n,
+                    None => rng.random_range(0..n),
+                };
+                let answer = HumanAnswer::choice(q.id, Some(choice));
                 Ok(ctx.publish_after(
                     Time::from_secs(*answer_seconds),
                     "human/answer",

@@ -13,9 +13,10 @@ pub use learner::{HEADING_TO, SharedLearner, learner_rooms};
 use person::Answer;
 
 use super::localiser::{CYCLE, Localiser};
+use crate::asking::AnswerTimes;
 use crate::decision::{
     Decision, DecisionInputs, HlPolicy, OutOfReach, PersonRecord, PlannerParams, RECHECK_REACH_S, Room,
-    SearchState, decide_with_moves, learn_kernel, scene_cell, scene_policy,
+    SearchState, WHICH_ROOM, decide_with_moves, learn_kernel, scene_cell, scene_policy, which_room,
 };
 use crate::{Result, param};
 use hri_bus::msg::{Capture, Goal, HumanQuery, Message, MissionStatus, Time, VPack};
@@ -29,7 +30,8 @@ enum State {
     },
     Asking {
         id: u64,
-        room: usize,
+        /// The room asked about; `None`: "which room?".
+        room: Option<usize>,
         deadline: Time,
     },
     AskingHelp {
@@ -96,7 +98,9 @@ pub struct Planner {
     /// When the motion model last spread the belief.
     spread_at: Option<Time>,
     /// A question whose answer is still to come after a person's call interrupted the wait (id, room).
-    pending_question: Option<(u64, usize)>,
+    pending_question: Option<(u64, Option<usize>)>,
+    /// How long the person's answers took.
+    answer_times: AnswerTimes,
     /// The forward view asked for while driving (its capture id and the robot's pose then) and when the
     /// last one was asked for.
     glance: (Option<(u64, Pose2)>, Time),
@@ -170,6 +174,7 @@ impl Planner {
             heard_team: false,
             spread_at: None,
             pending_question: None,
+            answer_times: AnswerTimes::default(),
             glance: (None, Time::ZERO),
             learner: None,
             prior: None,
@@ -280,11 +285,23 @@ impl Planner {
             out_of_reach_since: self.out_of_reach_since,
             // In a team one robot speaks to the person (its questions' answers count for all).
             speaks: self.team.as_ref().is_none_or(|t| t.index == 0),
+            alone: self.team.is_none(),
+            answer_s: self.answer_times.expected(&self.params.ask),
         };
         let inputs = DecisionInputs { now: ctx.now(), pose, teammates: &teammates };
         let (decision, moves) = decide_with_moves(&state, &inputs, self.learner.is_some())?;
         let decision = self.learned_move(ctx, decision, &moves)?;
         self.act(ctx, decision)
+    }
+
+    /// What a question valued by time is expected to save, for its log line.
+    fn saves(&self, saves_s: Option<f64>) -> String {
+        saves_s.map_or_else(String::new, |s| {
+            format!(
+                "; expected to save {s:.1} s of search beyond the {:.1} s an answer takes",
+                self.answer_times.expected(&self.params.ask)
+            )
+        })
     }
 
     /// Turns a decision into publications and the next state.
@@ -298,12 +315,13 @@ impl Planner {
                 ));
                 self.end(ctx, Some((cell, p)), "declared")
             }
-            Decision::Ask { room, gain } => {
+            Decision::Ask { room, gain, saves_s } => {
                 let id = self.id();
                 let name = self.rooms[room].name.clone();
                 ctx.log(format!(
-                    "asks \"is the {} in {name}?\" (expected gain {gain:.2} nats)",
-                    self.params.target
+                    "asks \"is the {} in {name}?\" (expected gain {gain:.2} nats{})",
+                    self.params.target,
+                    self.saves(saves_s)
                 ));
                 let q = HumanQuery {
                     id,
@@ -315,7 +333,27 @@ impl Planner {
                 ctx.publish("human/query", Message::HumanQuery(q))?;
                 self.asked.push(name);
                 let deadline = now.after(Time::from_secs(self.params.question_timeout_s));
-                self.state = State::Asking { id, room, deadline };
+                self.state = State::Asking { id, room: Some(room), deadline };
+                Ok(())
+            }
+            Decision::AskWhich { gain, saves_s } => {
+                let id = self.id();
+                let target = &self.params.target;
+                let saves = self.saves(saves_s);
+                ctx.log(format!(
+                    "asks \"which room is the {target} in?\" (expected gain {gain:.2} nats{saves})"
+                ));
+                let q = HumanQuery {
+                    id,
+                    text: format!("Which room is the {target} in?"),
+                    subject: WHICH_ROOM.into(),
+                    choices: self.rooms.iter().map(|r| r.name.clone()).collect(),
+                    timeout_s: self.params.question_timeout_s,
+                };
+                ctx.publish("human/query", Message::HumanQuery(q))?;
+                self.asked.push(WHICH_ROOM.into());
+                let deadline = now.after(Time::from_secs(self.params.question_timeout_s));
+                self.state = State::Asking { id, room: None, deadline };
                 Ok(())
             }
             Decision::GiveUp(why) => {
@@ -413,7 +451,7 @@ impl Planner {
                 self.query.update(&mut probs, &q, 1)?;
                 belief.set_probs(scene.grid(), &probs)?;
                 self.asked.push(room.clone());
-                self.answers.push(Answer { room: k, yes: true, told: true, settled: None });
+                self.answers.push(Answer { room: k, yes: true, told: true, which: false, settled: None });
             }
             if let Some(t) = &mut self.team {
                 // The exchange holds what the robots saw (a uniform prior); the answers stay apart.
@@ -543,13 +581,38 @@ impl Node for Planner {
                 if a.id != id {
                     return Ok(());
                 }
-                if matches!(self.state, State::Asking { .. }) {
+                if let State::Asking { deadline, .. } = self.state {
+                    // How long the answer took (none: the person did not answer in time).
+                    if a.choice.is_some() {
+                        let asked = deadline.secs() - self.params.question_timeout_s;
+                        self.answer_times.seen.push((ctx.now().secs() - asked).max(0.0));
+                    }
                     self.state = State::Idle;
                 }
                 self.pending_question = None;
                 let Some(choice) = a.choice else {
                     ctx.log("no answer");
                     return Ok(());
+                };
+                let Some(room) = room else {
+                    // "Which room?": the answer names one.
+                    let (Some(name), Some(b), Some(scene)) =
+                        (self.rooms.get(choice).map(|r| r.name.clone()), &mut self.belief, &self.scene)
+                    else {
+                        return Ok(());
+                    };
+                    let mut probs = b.probs().to_vec();
+                    self.query.update(&mut probs, &which_room(&self.rooms), choice)?;
+                    b.set_probs(scene.grid(), &probs)?;
+                    self.answers.push(Answer {
+                        room: choice,
+                        yes: true,
+                        told: false,
+                        which: true,
+                        settled: None,
+                    });
+                    ctx.log(format!("the person says the {} is in {name}", self.params.target));
+                    return Ok(self.publish_belief(ctx)?);
                 };
                 let name = self.rooms[room].name.clone();
                 // The choices are ["yes", "no"]; the question model's answer 1 is "yes".
@@ -561,7 +624,13 @@ impl Node for Planner {
                     let mut probs = b.probs().to_vec();
                     self.query.update(&mut probs, &q, usize::from(choice == 0))?;
                     b.set_probs(scene.grid(), &probs)?;
-                    self.answers.push(Answer { room, yes: choice == 0, told: false, settled: None });
+                    self.answers.push(Answer {
+                        room,
+                        yes: choice == 0,
+                        told: false,
+                        which: false,
+                        settled: None,
+                    });
                 }
                 ctx.log(format!("the person says {} to {name}", if choice == 0 { "yes" } else { "no" }));
                 self.publish_belief(ctx)?;

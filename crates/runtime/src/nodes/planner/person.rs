@@ -20,6 +20,8 @@ pub(super) struct Answer {
     pub yes: bool,
     /// Told before the start rather than asked.
     pub told: bool,
+    /// The answer to "which room?" (naming `room`), rather than a yes or no about it.
+    pub which: bool,
     /// Whether it proved right, once settled.
     pub settled: Option<bool>,
 }
@@ -64,8 +66,12 @@ impl Planner {
         };
         if self.params.target_moves_per_hour <= 0.0 {
             for a in &self.answers {
-                let q = self.rooms[a.room].question();
-                self.query.update(&mut probs, &q, a.index())?;
+                if a.which {
+                    self.query.update(&mut probs, &super::which_room(&self.rooms), a.room)?;
+                } else {
+                    let q = self.rooms[a.room].question();
+                    self.query.update(&mut probs, &q, a.index())?;
+                }
             }
         }
         let mut b = sensed;
@@ -102,14 +108,19 @@ impl Planner {
             let right = truth == a.yes;
             let before = self.query.reliability();
             self.query.record_outcome(right);
-            let a = &mut self.answers[k];
-            a.settled = Some(right);
+            self.answers[k].settled = Some(right);
             changed = true;
+            let a = &self.answers[k];
+            let name = &self.rooms[a.room].name;
+            let (said, about) = match (a.which, a.told, a.yes) {
+                (true, ..) => (format!("\"{name}\""), "to \"which room?\"".to_string()),
+                (false, told, yes) => (
+                    format!("\"{}\"", if yes { "yes" } else { "no" }),
+                    format!("{} {name}", if told { "told before the start about" } else { "to" }),
+                ),
+            };
             ctx.log(format!(
-                "the person's \"{}\" {} {} proved {}: what the robot saw puts the {} there with probability {p:.3} (prior {p0:.3}); the person's reliability {before:.3} -> {:.3}",
-                if a.yes { "yes" } else { "no" },
-                if a.told { "told before the start about" } else { "to" },
-                self.rooms[a.room].name,
+                "the person's {said} {about} proved {}: what the robot saw puts the {} there with probability {p:.3} (prior {p0:.3}); the person's reliability {before:.3} -> {:.3}",
                 if right { "right" } else { "wrong" },
                 self.params.target,
                 self.query.reliability()

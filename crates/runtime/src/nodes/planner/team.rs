@@ -63,7 +63,7 @@ impl Planner {
         if let Some(probs) = t.exchange.as_mut().and_then(|ex| ex.running_mut()) {
             self.query.update(probs, &q, answer)?;
         }
-        self.answers.push(Answer { room, yes: answer == 1, told: false, settled: None });
+        self.answers.push(Answer { room, yes: answer == 1, told: false, which: false, settled: None });
         self.rebuild()
     }
 
