@@ -6,6 +6,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 
 use crate::experiment::{OutputArgs, finish, progress_bar};
+use crate::run_cmd::AskByArg;
 use clap::{Args, Subcommand, ValueEnum};
 use hri_feedback::experiments::keepaway::KeepawayExperiment;
 use hri_feedback::experiments::tetris::TetrisExperiment;
@@ -15,6 +16,7 @@ use hri_feedback::{
     play_keepaway,
 };
 use hri_pomdp::MeanCi;
+use hri_runtime::asking::AskBy;
 use hri_runtime::experiments::{SERIES as SEARCH_SERIES, SearchExperiment};
 use rayon::prelude::*;
 
@@ -79,6 +81,12 @@ pub struct ExperimentArgs {
     /// only in how the rooms are chosen).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub max_questions: usize,
+    /// The search: the planner also asks "which room is it in?" (as `hri run --which-room`).
+    #[arg(long)]
+    pub which_room: bool,
+    /// The search: how the planner values its questions (as `hri run --ask-by`).
+    #[arg(long, value_enum, default_value_t = AskByArg::Information)]
+    pub ask_by: AskByArg,
     /// The simulated teacher's feedback rate L: the probability of judging a decision (Keepaway 0.3, Tetris
     /// 0.1 per placement).
     #[arg(long, value_name = "L")]
@@ -90,14 +98,21 @@ pub struct ExperimentArgs {
 }
 
 impl ExperimentArgs {
-    /// The teacher's rate and the merge weights the options ask for, alike in every experiment.
-    fn apply_to(&self, teacher: &mut TeacherParams, merge: &mut Merge) {
+    /// The teacher's rate and the merge weights the options ask for, alike in Keepaway and Tetris; the
+    /// search's own options refused there.
+    fn apply_to(&self, teacher: &mut TeacherParams, merge: &mut Merge) -> Result<()> {
+        if self.which_room || self.ask_by != AskByArg::Information || self.max_questions > 0 {
+            bail!(
+                "--max-questions, --which-room and --ask-by are the search's: use them with `hri feedback experiment search`"
+            );
+        }
         if let Some(l) = self.feedback_rate {
             teacher.rate = l;
         }
         if let Some(w) = self.fixed_weights {
             *merge = Merge::fixed(w);
         }
+        Ok(())
     }
 }
 
@@ -156,7 +171,7 @@ fn experiment(args: &ExperimentArgs) -> Result<()> {
         config.episodes = n;
         config.block = config.block.min(n);
     }
-    args.apply_to(&mut config.arl.teacher, &mut config.arl.merge);
+    args.apply_to(&mut config.arl.teacher, &mut config.arl.merge)?;
     let name = match args.name {
         ExperimentName::Keepaway
         | ExperimentName::Tetris
@@ -219,7 +234,7 @@ fn experiment_tetris(args: &ExperimentArgs) -> Result<()> {
         config.games = n;
         config.block = config.block.min(n);
     }
-    args.apply_to(&mut config.arl.teacher, &mut config.arl.merge);
+    args.apply_to(&mut config.arl.teacher, &mut config.arl.merge)?;
     config.check()?;
     println!(
         "Tetris {}x{}: {} players per method (R only, H only, ARL, ARL + gamma credit, TAMER+RL, Policy Shaping) for {} games each, games cut at {} placements...",
@@ -252,6 +267,8 @@ fn experiment_search(args: &ExperimentArgs) -> Result<()> {
     config.seed = args.output.seed;
     config.world = args.world.display().to_string();
     config.max_questions = args.max_questions;
+    config.which_room = args.which_room;
+    config.ask_by = args.ask_by.by();
     config.wrong_person = matches!(args.name, ExperimentName::SearchWrongPerson);
     if let Some(n) = args.seeds {
         config.sequences = n;
@@ -283,8 +300,14 @@ fn experiment_search(args: &ExperimentArgs) -> Result<()> {
     } else {
         String::new()
     };
+    let asking = match (config.which_room, config.ask_by) {
+        (false, AskBy::Information) => String::new(),
+        (which, by) => {
+            format!(" ({}valued by {})", if which { "\"which room?\" among them, " } else { "" }, by.name())
+        }
+    };
     println!(
-        "{} sequence{} of {} missions in {} per series (planner, R only, H only, ARL, ARL + gamma credit, TAMER+RL), {} room questions a mission{wrong}...",
+        "{} sequence{} of {} missions in {} per series (planner, R only, H only, ARL, ARL + gamma credit, TAMER+RL), {} room questions a mission{asking}{wrong}...",
         config.sequences,
         if config.sequences == 1 { "" } else { "s" },
         config.missions,

@@ -112,6 +112,16 @@ pub enum AskByArg {
     Time,
 }
 
+impl AskByArg {
+    /// The planner's setting.
+    pub fn by(self) -> AskBy {
+        match self {
+            AskByArg::Information => AskBy::Information,
+            AskByArg::Time => AskBy::Time,
+        }
+    }
+}
+
 /// How the IL's ROIs are made (with camera images).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum RoisArg {
@@ -385,10 +395,7 @@ pub(crate) fn params_for(
     p.planner.target_moves_per_hour = args.target_moves_per_hour;
     p.planner.hl_policy = args.hl_policy.policy();
     p.planner.which_room = args.which_room;
-    p.planner.ask.by = match args.ask_by {
-        AskByArg::Information => AskBy::Information,
-        AskByArg::Time => AskBy::Time,
-    };
+    p.planner.ask.by = args.ask_by.by();
     p.teach.method = args.teach.method();
     p.object_models = args.operators == OperatorsArg::All;
     p.vision_params.hierarchy.rois = match args.rois {

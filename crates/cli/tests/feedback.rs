@@ -130,4 +130,27 @@ fn the_search_experiment_writes_its_table_plot_and_config_and_names_bad_input() 
     let out = hri().args(["feedback", "experiment", "search", "--world", "nowhere.yaml"]).output().unwrap();
     let text = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && text.contains("nowhere.yaml") && text.contains("--world"), "{text}");
+    // The search's questions are its own: refused for Keepaway before any work.
+    let out = hri().args(["feedback", "experiment", "keepaway", "--which-room"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && text.contains("experiment search"), "{text}");
+}
+
+#[test]
+fn the_search_experiment_asks_which_room_by_time_when_told_to() {
+    let dir = tempdir("search-asking");
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let out = hri()
+        .current_dir(root)
+        .args(["feedback", "experiment", "search", "--seeds", "1", "--episodes", "3", "--max-questions", "2"])
+        .args(["--which-room", "--ask-by", "time", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("2 room questions a mission (\"which room?\" among them, valued by time)"), "{text}");
+    let config: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).unwrap()).unwrap();
+    assert_eq!((config["which_room"].as_bool(), config["ask_by"].as_str()), (Some(true), Some("time")));
 }

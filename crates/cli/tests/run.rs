@@ -99,7 +99,7 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
     let table = String::from_utf8_lossy(&out.stderr);
     assert!(
         table.contains(
-            "| `hl-model` | (its own) | `greedy-info-gain` | `-` | `-` | `-` | - | - | - | - | 1 |"
+            "| `hl-model` | (its own) | `greedy-info-gain` | `-` | `-` | `-` | `-` | - | - | - | - | 1 |"
         ) && table.contains("seed   2:"),
         "{table}"
     );
@@ -228,6 +228,21 @@ fn a_person_at_the_terminal_answers_the_questions() {
     assert!(ok, "{text}");
     assert!(text.contains(">>> the robot asks: Is the blue box in"), "{text}");
     assert!(text.contains("the person says no"), "{text}");
+}
+
+#[test]
+fn a_person_at_the_terminal_names_the_room_and_the_question_is_valued_by_time() {
+    // Seed 2's box is in room 2: asked which room first (nothing is known), the person says 2.
+    let dir = tempdir("terminal-which");
+    let args = ["--seed", "2", "--analysis", "hl-model", "--which-room", "--ask-by", "time"];
+    let (ok, text) = at_the_terminal_with(&args, &dir, &["2", "n", "n"]);
+    assert!(ok, "{text}");
+    assert!(text.contains(">>> the robot asks: Which room is the blue box in? [room 1/room 2/"), "{text}");
+    assert!(text.contains("the person says the blue box is in room 2"), "{text}");
+    assert!(text.contains("expected to save"), "{text}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["questions"][0][0], "which room: room 2", "{summary}");
 }
 
 #[test]

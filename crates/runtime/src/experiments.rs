@@ -39,6 +39,7 @@ use hri_sim::World;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::asking::AskBy;
 use crate::mission::{MissionParams, run_mission_with};
 use crate::nodes::{Person, SharedLearner, learner_rooms};
 use crate::{Result, param};
@@ -75,6 +76,12 @@ pub struct SearchExperiment {
     /// The planner's own room questions per mission (0: the learner's room choice and the person's
     /// judgements of the moves are the only difference between the series).
     pub max_questions: usize,
+    /// The planner also asks "which room is it in?" (`PlannerParams::which_room`).
+    #[serde(default)]
+    pub which_room: bool,
+    /// How the planner values its questions (`PlannerParams::ask`).
+    #[serde(default)]
+    pub ask_by: AskBy,
     /// A mission gives up after this many virtual seconds (and counts them as its time).
     pub max_seconds: f64,
     /// The person says the opposite in the middle third of each sequence.
@@ -93,6 +100,8 @@ impl Default for SearchExperiment {
             missions: 30,
             block: 5,
             max_questions: 0,
+            which_room: false,
+            ask_by: AskBy::Information,
             max_seconds: 900.0,
             wrong_person: false,
             learner: SearchParams::default(),
@@ -222,6 +231,8 @@ impl SearchExperiment {
             params.planner.max_seconds = self.max_seconds;
             params.planner.target = w.target_object().class.clone();
             params.planner.max_questions = self.max_questions;
+            params.planner.which_room = self.which_room;
+            params.planner.ask.by = self.ask_by;
             params.learner = learner.clone();
             params.check()?;
             // The person's draws as `hri run --seeds` makes them.
