@@ -149,7 +149,10 @@ fn the_search_experiment_asks_which_room_by_time_when_told_to() {
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
-    assert!(text.contains("2 room questions a mission (\"which room?\" among them, valued by time)"), "{text}");
+    assert!(
+        text.contains("2 room questions a mission (\"which room?\" among them, valued by time)"),
+        "{text}"
+    );
     let config: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).unwrap()).unwrap();
     assert_eq!((config["which_room"].as_bool(), config["ask_by"].as_str()), (Some(true), Some("time")));
