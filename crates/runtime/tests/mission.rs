@@ -166,6 +166,10 @@ fn bad_parameters_are_named() {
     p.planner.told_room = Some("attic".into());
     let e = run_mission(&world, &p, 1, &mut |_| {}).unwrap_err().to_string();
     assert!(e.contains("told_room") && e.contains("room 3"), "{e}");
+    let mut p = MissionParams { robots: 2, ..MissionParams::default() };
+    p.planner.which_room = true;
+    let e = run_mission(&world, &p, 1, &mut |_| {}).unwrap_err().to_string();
+    assert!(e.contains("planner.which_room") && e.contains("--robots"), "{e}");
 }
 
 #[test]
