@@ -237,7 +237,7 @@ pub struct Rois {
 /// pixels ([`blobs`]), or ([`RoiSource::Objects`]) those blobs grown into objects by the target's learned
 /// shape. Starting from the lowest blob not yet taken, the window the target would fill if it stood
 /// where the group meets the floor (its radius and height at that depth, [`floor_depth`]) takes in every
-/// other blob inside it, so long as the group still fits the target's size ([`GROWN_SLACK`]) at the
+/// other blob inside it, so long as the group still fits 1.25 times the target's size at the
 /// group's foot. A target that a lamp or its own bands
 /// of colour break into pieces is then one ROI, as its operators (its box, its size, its texture) need it
 /// whole; a blob of no thing's size (a strip of wall, one at the horizon) stays as it is.
