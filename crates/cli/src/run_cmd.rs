@@ -180,8 +180,8 @@ pub struct WorldArgs {
     /// (0: it stays put). Searched rooms come back into play as time passes.
     #[arg(long, default_value_t = 0.0, value_name = "RATE")]
     pub target_moves_per_hour: f64,
-    /// Also ask the person "which room is it in?" (a choice among every room, once a mission, by a robot
-    /// alone) where it is worth more (by `--ask-by`) than any "is it in room k?"; it counts as one of
+    /// Also ask the person "which room is it in?" (a choice among every room, once a mission; in a team
+    /// the first robot asks) where it is worth more (by `--ask-by`) than any "is it in room k?"; it counts as one of
     /// `--max-questions`. With `--ask-by time` the fastest way to ask measured (docs/RESULTS.md).
     #[arg(long)]
     pub which_room: bool,

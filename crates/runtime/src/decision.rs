@@ -145,8 +145,8 @@ pub struct PlannerParams {
     pub person_record: Option<PersonRecord>,
     /// Questions at most.
     pub max_questions: usize,
-    /// Also ask "which room is it in?" (a choice among every room, once a mission, by a robot alone)
-    /// where it is worth more than any "is it in room k?".
+    /// Also ask "which room is it in?" (a choice among every room, once a mission) where it is worth
+    /// more than any "is it in room k?".
     #[serde(default)]
     pub which_room: bool,
     /// How questions are valued: by information, or by the search seconds they save
@@ -425,8 +425,6 @@ pub struct SearchState<'a> {
     pub out_of_reach_since: Option<Time>,
     /// Whether this robot speaks to the person (alone, or the first of a team).
     pub speaks: bool,
-    /// A robot alone, not in a team (which asks "which room?" too, [`PlannerParams::which_room`]).
-    pub alone: bool,
     /// The seconds the person's next answer is expected to take (learned: [`crate::asking::AnswerTimes`]).
     pub answer_s: f64,
 }
@@ -592,11 +590,9 @@ pub fn decide_with_moves(
         let open: Vec<usize> =
             (0..state.rooms.len()).filter(|&i| !state.asked.contains(&state.rooms[i].name)).collect();
         let mut qs: Vec<Question> = open.iter().map(|&i| state.rooms[i].question()).collect();
-        // "Which room?", once, by a robot alone (a team's answers are about one room each).
-        let which = params.which_room
-            && state.alone
-            && state.rooms.len() > 2
-            && !state.asked.iter().any(|a| a == WHICH_ROOM);
+        // "Which room?", once a mission (by anyone in a team).
+        let which =
+            params.which_room && state.rooms.len() > 2 && !state.asked.iter().any(|a| a == WHICH_ROOM);
         if which {
             qs.push(which_room(state.rooms));
         }

@@ -129,12 +129,6 @@ impl MissionParams {
         if !(1..=8).contains(&self.robots) {
             return Err(crate::param("robots", format!("{}: use 1 to 8 robots", self.robots)));
         }
-        if self.planner.which_room && self.robots > 1 {
-            return Err(crate::param(
-                "planner.which_room",
-                "\"which room?\" is asked by a robot alone (a team's answers are about one room each); leave out --which-room or --robots",
-            ));
-        }
         if self.learner.is_some() && self.robots > 1 {
             return Err(crate::param("learner", "a search learner runs on one robot; leave out --robots"));
         }

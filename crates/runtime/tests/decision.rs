@@ -136,7 +136,6 @@ impl<'a> Case<'a> {
             unreachable: &self.unreachable,
             out_of_reach_since: self.out_of_reach_since,
             speaks: self.speaks,
-            alone: true,
             answer_s: self.answer_s,
         };
         let inputs =

@@ -166,10 +166,6 @@ fn bad_parameters_are_named() {
     p.planner.told_room = Some("attic".into());
     let e = run_mission(&world, &p, 1, &mut |_| {}).unwrap_err().to_string();
     assert!(e.contains("told_room") && e.contains("room 3"), "{e}");
-    let mut p = MissionParams { robots: 2, ..MissionParams::default() };
-    p.planner.which_room = true;
-    let e = run_mission(&world, &p, 1, &mut |_| {}).unwrap_err().to_string();
-    assert!(e.contains("planner.which_room") && e.contains("--robots"), "{e}");
 }
 
 #[test]
@@ -471,4 +467,11 @@ fn asked_which_room_the_person_names_one_and_the_answer_is_weighed_and_settled()
         assert_eq!(again.report.events, o.report.events, "the same seed, the same run");
     }
     assert!(named >= 2, "a person right 85% of the time names the right room: {named} of 3");
+    // In a team the first robot asks, once, and the answer counts for both.
+    let team = MissionParams { robots: 2, ..params };
+    let (_, o) = run(&file, &path, &team, 1);
+    let ev = events(&o);
+    assert_eq!(ev.iter().filter(|e| e.contains("asks \"which room")).count(), 1, "{ev:#?}");
+    assert!(o.report.questions.iter().any(|(q, _)| q.starts_with("which room: ")), "{ev:#?}");
+    assert!(o.report.found, "{ev:#?}");
 }

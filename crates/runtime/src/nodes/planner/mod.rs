@@ -122,8 +122,8 @@ struct Team {
     index: usize,
     size: usize,
     exchange: Option<BeliefExchange>,
-    /// Questions anyone asked: id and room.
-    queries: Vec<(u64, usize)>,
+    /// Questions anyone asked: id and room (`None`: "which room?").
+    queries: Vec<(u64, Option<usize>)>,
     /// Where the robot is going (told to teammates).
     heading_for: Option<Cell>,
 }
@@ -285,13 +285,21 @@ impl Planner {
             out_of_reach_since: self.out_of_reach_since,
             // In a team one robot speaks to the person (its questions' answers count for all).
             speaks: self.team.as_ref().is_none_or(|t| t.index == 0),
-            alone: self.team.is_none(),
             answer_s: self.answer_times.expected(&self.params.ask),
         };
         let inputs = DecisionInputs { now: ctx.now(), pose, teammates: &teammates };
         let (decision, moves) = decide_with_moves(&state, &inputs, self.learner.is_some())?;
         let decision = self.learned_move(ctx, decision, &moves)?;
         self.act(ctx, decision)
+    }
+
+    /// The person's answer `choice` to the question about `room` (`None`: "which room?"), for the log.
+    fn said(&self, room: Option<usize>, choice: usize) -> String {
+        let name = |k: usize| self.rooms.get(k).map_or("?", |r| r.name.as_str());
+        match room {
+            None => format!("the person says the {} is in {}", self.params.target, name(choice)),
+            Some(r) => format!("the person says {} to {}", if choice == 0 { "yes" } else { "no" }, name(r)),
+        }
     }
 
     /// What a question valued by time is expected to save, for its log line.
@@ -520,7 +528,8 @@ impl Node for Planner {
             Message::Map(m) => self.set_map(m.to_grid()?)?,
             // A teammate's question: its room is asked; its answer will count for everyone.
             Message::HumanQuery(q) if self.team.is_some() => {
-                if let Some(room) = self.rooms.iter().position(|r| r.name == q.subject) {
+                let room = self.rooms.iter().position(|r| r.name == q.subject);
+                if room.is_some() || q.subject == WHICH_ROOM {
                     if let Some(t) = &mut self.team {
                         t.queries.push((q.id, room));
                     }
@@ -537,7 +546,7 @@ impl Node for Planner {
                 if let (Some(t), Some(choice)) = (&self.team, a.choice)
                     && let Some(&(_, room)) = t.queries.iter().find(|(id, _)| *id == a.id)
                 {
-                    self.team_answer(room, usize::from(choice == 0))?;
+                    self.team_answer(room, choice)?;
                 }
             }
             Message::Belief(b) if b.sender != self.robot => {
@@ -594,45 +603,22 @@ impl Node for Planner {
                     ctx.log("no answer");
                     return Ok(());
                 };
-                let Some(room) = room else {
-                    // "Which room?": the answer names one.
-                    let (Some(name), Some(b), Some(scene)) =
-                        (self.rooms.get(choice).map(|r| r.name.clone()), &mut self.belief, &self.scene)
-                    else {
-                        return Ok(());
-                    };
-                    let mut probs = b.probs().to_vec();
-                    self.query.update(&mut probs, &which_room(&self.rooms), choice)?;
-                    b.set_probs(scene.grid(), &probs)?;
-                    self.answers.push(Answer {
-                        room: choice,
-                        yes: true,
-                        told: false,
-                        which: true,
-                        settled: None,
-                    });
-                    ctx.log(format!("the person says the {} is in {name}", self.params.target));
-                    return Ok(self.publish_belief(ctx)?);
-                };
-                let name = self.rooms[room].name.clone();
-                // The choices are ["yes", "no"]; the question model's answer 1 is "yes".
                 if self.team.is_some() {
-                    self.team_answer(room, usize::from(choice == 0))?;
-                } else if let (q, Some(b), Some(scene)) =
-                    (self.rooms[room].question(), &mut self.belief, &self.scene)
-                {
-                    let mut probs = b.probs().to_vec();
-                    self.query.update(&mut probs, &q, usize::from(choice == 0))?;
-                    b.set_probs(scene.grid(), &probs)?;
-                    self.answers.push(Answer {
-                        room,
-                        yes: choice == 0,
-                        told: false,
-                        which: false,
-                        settled: None,
-                    });
+                    self.team_answer(room, choice)?;
+                    ctx.log(self.said(room, choice));
+                    return Ok(self.publish_belief(ctx)?);
                 }
-                ctx.log(format!("the person says {} to {name}", if choice == 0 { "yes" } else { "no" }));
+                // The choices of a yes/no are ["yes", "no"]; the question model's answer 1 is "yes".
+                let (Some((q, answer, kept)), Some(b), Some(scene)) =
+                    (self.answered(room, choice), &mut self.belief, &self.scene)
+                else {
+                    return Ok(());
+                };
+                let mut probs = b.probs().to_vec();
+                self.query.update(&mut probs, &q, answer)?;
+                b.set_probs(scene.grid(), &probs)?;
+                self.answers.push(kept);
+                ctx.log(self.said(room, choice));
                 self.publish_belief(ctx)?;
             }
             // A person calls the robot over: move_base takes their goal (cancelling ours) and the search

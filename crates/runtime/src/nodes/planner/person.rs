@@ -6,6 +6,7 @@
 
 use hri_bus::Context;
 use hri_bus::msg::PersonReliability;
+use hri_feedback::Question;
 use hri_search::GridBelief;
 
 use super::Planner;
@@ -38,6 +39,26 @@ fn odds(p: f64) -> f64 {
 }
 
 impl Planner {
+    /// The person's answer `choice` to the question about `room` (`None`: "which room?"): the question,
+    /// the question model's answer (a yes/no's 1 is "yes", its choice 0), and the answer to keep; `None`
+    /// for a room or choice the planner does not have.
+    pub(super) fn answered(&self, room: Option<usize>, choice: usize) -> Option<(Question, usize, Answer)> {
+        let n = self.rooms.len();
+        match room {
+            Some(r) if r < n => Some((
+                self.rooms[r].question(),
+                usize::from(choice == 0),
+                Answer { room: r, yes: choice == 0, told: false, which: false, settled: None },
+            )),
+            None if choice < n => Some((
+                super::which_room(&self.rooms),
+                choice,
+                Answer { room: choice, yes: true, told: false, which: true, settled: None },
+            )),
+            _ => None,
+        }
+    }
+
     /// Whether answers can be settled and re-weighed: not with a motion model (the target may have moved
     /// since the answer, and old answers fade with the belief).
     fn settles(&self) -> bool {

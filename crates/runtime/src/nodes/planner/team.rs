@@ -5,7 +5,7 @@ use hri_bus::Context;
 use hri_bus::msg::{BeliefMsg, Message, Time};
 use hri_search::GridBelief;
 
-use super::{Answer, Planner, Team};
+use super::{Planner, Team};
 use crate::Result;
 
 impl Planner {
@@ -54,16 +54,17 @@ impl Planner {
         self
     }
 
-    /// A person's answer about `room` (1: yes) in team mode: kept to apply on top of the team's evidence,
-    /// or, with a motion model, applied once to the exchange's running belief as well (so that it fades as
-    /// the belief spreads); then the belief is recomputed.
-    pub(super) fn team_answer(&mut self, room: usize, answer: usize) -> Result<()> {
-        let q = self.rooms[room].question();
+    /// A person's answer `choice` about `room` ("yes" 0, "no" 1) or to "which room?" (`room` `None`:
+    /// the room named) in team mode: kept to apply on top of the team's evidence, or, with a motion
+    /// model, applied once to the exchange's running belief as well (so that it fades as the belief
+    /// spreads); then the belief is recomputed.
+    pub(super) fn team_answer(&mut self, room: Option<usize>, choice: usize) -> Result<()> {
+        let Some((q, answer, a)) = self.answered(room, choice) else { return Ok(()) };
         let Some(t) = &mut self.team else { return Ok(()) };
         if let Some(probs) = t.exchange.as_mut().and_then(|ex| ex.running_mut()) {
             self.query.update(probs, &q, answer)?;
         }
-        self.answers.push(Answer { room, yes: answer == 1, told: false, which: false, settled: None });
+        self.answers.push(a);
         self.rebuild()
     }
 
