@@ -1,20 +1,20 @@
 //! The planner's decisions, as library code: [`decide`] takes what the planner knows ([`SearchState`]: the
 //! HL belief, the maps, the rooms and what was asked) and the moment ([`DecisionInputs`]: the time, the
 //! robot's pose, where teammates are) and returns the next [`Decision`]: declare the target, ask the person
-//! about a room, go to a viewpoint, ask for a door to be opened, wait for the map to change, or give up.
-//! `vs_planner` turns messages into a state and decisions into publications; nothing here knows the bus.
+//! about a room or which room it is in, go to a viewpoint, ask for a door to be opened, wait for the map to
+//! change, or give up. `vs_planner` turns messages into a state and decisions into publications; nothing
+//! here knows the bus.
 //!
-//! The order of the choice: declare when the best scene cell is sure enough; else ask about the room whose
-//! answer is worth most, when it is worth the question (each room once, only the robot that speaks to the
-//! person); else, when the viewpoints the robot can reach see too little of the belief, wait (asking for a
+//! The order of the choice: declare when the best scene cell is sure enough; else ask the question worth
+//! most ("is it in room k?", each room once, and with [`PlannerParams::which_room`] "which room?", once),
+//! when it is worth asking (by its information against a cost, or by the search seconds it saves against
+//! the answer's: [`crate::asking`]; only the robot that speaks to the person); else, when the viewpoints the robot can reach see too little of the belief, wait (asking for a
 //! closed door to be opened, once per door) and give up after a while; else go to the reachable viewpoint
 //! the scene policy ([`HlPolicy`]) scores best, or give up when none is left or none would bring
 //! information.
 
 use hri_bus::msg::Time;
 use hri_feedback::{HumanQuery as QueryModel, MoveFeatures, Question};
-
-use crate::asking::{AskBy, AskParams, SearchModel};
 use hri_nav::{Cell, MapLayout, OccupancyGrid, Pose2};
 use hri_search::{
     ConvolutionalPolicy, GreedyInfoGain, GridBelief, KernelFitParams, KernelRegion, LearnedKernel,
@@ -22,6 +22,7 @@ use hri_search::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::asking::{AskBy, AskParams, SearchModel};
 use crate::{Result, param};
 
 /// Which scene policy chooses the next viewpoint (`hri run --hl-policy`).
