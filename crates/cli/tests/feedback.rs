@@ -100,18 +100,27 @@ fn the_merge_weights_can_be_held_fixed_as_an_ablation() {
     assert!(!out.status.success() && text.contains("merge.w_h"), "{text}");
 }
 
-#[test]
-fn the_search_experiment_writes_its_table_plot_and_config_and_names_bad_input() {
-    let dir = tempdir("search");
+/// `hri feedback experiment search` on one sequence of 3 missions with `args`, its report in `dir`, from
+/// the repository (where its world file is): its standard output, after checking that it succeeded.
+fn short_search(dir: &std::path::Path, args: &[&str]) -> String {
     let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
     let out = hri()
         .current_dir(root)
-        .args(["feedback", "experiment", "search", "--seeds", "1", "--episodes", "3", "--out"])
-        .arg(&dir)
+        .args(["feedback", "experiment", "search", "--seeds", "1", "--episodes", "3"])
+        .args(args)
+        .arg("--out")
+        .arg(dir)
         .output()
         .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    text
+}
+
+#[test]
+fn the_search_experiment_writes_its_table_plot_and_config_and_names_bad_input() {
+    let dir = tempdir("search");
+    let text = short_search(&dir, &[]);
     assert!(text.contains("targets for arl_gamma") && text.contains("through the real nodes"), "{text}");
     let csv = std::fs::read_to_string(dir.join("results.csv")).unwrap();
     for series in
@@ -139,16 +148,7 @@ fn the_search_experiment_writes_its_table_plot_and_config_and_names_bad_input() 
 #[test]
 fn the_search_experiment_asks_which_room_by_time_when_told_to() {
     let dir = tempdir("search-asking");
-    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
-    let out = hri()
-        .current_dir(root)
-        .args(["feedback", "experiment", "search", "--seeds", "1", "--episodes", "3", "--max-questions", "2"])
-        .args(["--which-room", "--ask-by", "time", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    let text = short_search(&dir, &["--max-questions", "2", "--which-room", "--ask-by", "time"]);
     assert!(
         text.contains("2 room questions a mission (\"which room?\" among them, valued by time)"),
         "{text}"

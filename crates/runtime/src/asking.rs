@@ -214,6 +214,31 @@ impl SearchModel<'_> {
         q: &Question,
         answer_s: f64,
     ) -> Result<f64> {
+        Ok(self.expected_s(probs) - self.expected_after_s(query, probs, q)? - answer_s)
+    }
+
+    /// The candidate worth most ([`SearchModel::question_value_s`]: index and seconds), the search time
+    /// now computed once for all of them; `None` when there is none.
+    pub fn best_question(
+        &self,
+        query: &HumanQuery,
+        probs: &[f64],
+        candidates: &[Question],
+        answer_s: f64,
+    ) -> Result<Option<(usize, f64)>> {
+        let now = self.expected_s(probs);
+        let mut best: Option<(usize, f64)> = None;
+        for (k, q) in candidates.iter().enumerate() {
+            let v = now - self.expected_after_s(query, probs, q)? - answer_s;
+            if best.is_none_or(|(_, b)| v > b) {
+                best = Some((k, v));
+            }
+        }
+        Ok(best)
+    }
+
+    /// The expected search seconds once `q` is answered: over its answers, by their probabilities.
+    fn expected_after_s(&self, query: &HumanQuery, probs: &[f64], q: &Question) -> Result<f64> {
         let chances = query.answer_probabilities(probs, q)?;
         let mut after = 0.0;
         for (a, chance) in chances.iter().enumerate().filter(|(_, c)| **c > 1e-12) {
@@ -221,6 +246,6 @@ impl SearchModel<'_> {
             query.update(&mut b, q, a)?;
             after += chance * self.expected_s(&b);
         }
-        Ok(self.expected_s(probs) - after - answer_s)
+        Ok(after)
     }
 }

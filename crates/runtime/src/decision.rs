@@ -610,13 +610,7 @@ pub fn decide_with_moves(
                     rooms: state.rooms,
                     from: (inputs.pose.x, inputs.pose.y),
                 };
-                let mut best: Option<(usize, f64)> = None;
-                for (k, q) in qs.iter().enumerate() {
-                    let v = model.question_value_s(state.query, belief.probs(), q, state.answer_s)?;
-                    if best.is_none_or(|(_, b)| v > b) {
-                        best = Some((k, v));
-                    }
-                }
+                let best = model.best_question(state.query, belief.probs(), &qs, state.answer_s)?;
                 match best.filter(|(_, v)| *v > 0.0) {
                     Some((k, v)) => Some((k, state.query.information_gain(belief.probs(), &qs[k])?, Some(v))),
                     None => None,

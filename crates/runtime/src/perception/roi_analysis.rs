@@ -197,27 +197,6 @@ pub enum RoiSource {
     Objects,
 }
 
-impl RoiSource {
-    /// Its name on the command line and in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            RoiSource::Blobs => "blobs",
-            RoiSource::Objects => "objects",
-        }
-    }
-}
-
-impl std::str::FromStr for RoiSource {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "blobs" => Ok(RoiSource::Blobs),
-            "objects" => Ok(RoiSource::Objects),
-            other => Err(format!("unknown ROI source `{other}`: use blobs or objects")),
-        }
-    }
-}
-
 /// How much larger than the target's learned size (seen at the depth where it meets the floor) a grown
 /// ROI may be: the size from teaching is within a few per cent, the floor line within a row or two.
 const GROWN_SLACK: f64 = 1.25;
