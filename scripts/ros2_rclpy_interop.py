@@ -1,12 +1,13 @@
 """The other side of hri-ros2's ROS 2 test: a real ROS 2 node (rclpy on rmw_fastrtps_cpp, eProsima Fast DDS,
 installed from the ROS 2 wheels by scripts/ros2-venv), a third implementation beside rustdds and Cyclone.
 
-Usage: ros2_rclpy_interop.py SECONDS [--goal X Y]. On loopback only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; the tests
+Usage: ros2_rclpy_interop.py SECONDS [--goal X Y] [--belief-grid]. On loopback only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; the tests
 also run in a private network namespace), the node `hri_interop_check`:
 - subscribes, with ROS 2's usual QoS for each, to /cmd_vel (geometry_msgs/Twist), /map
   (nav_msgs/OccupancyGrid, reliable + transient local: the map must arrive although it was published
   before this node started), /scan (sensor_msgs/LaserScan, best effort) and /amcl_pose
-  (geometry_msgs/PoseWithCovarianceStamped): what hri-ros2 publishes;
+  (geometry_msgs/PoseWithCovarianceStamped): what hri-ros2 publishes; with --belief-grid, /belief_grid too
+  (nav_msgs/OccupancyGrid, the HL belief as a map, transient local as RViz's map display asks);
 - publishes the samples below on /test/cmd_vel, /test/map and /test/amcl_pose every 0.2 s;
 - with --goal, sends one goal on /goal_pose (geometry_msgs/PoseStamped in frame map, as RViz's "2D Goal
   Pose" does) once the robot runs (its /amcl_pose arrives) and the subscriber has matched;
@@ -77,6 +78,8 @@ def qos_text(q):
 def main():
     limit = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
     goal = [float(v) for v in sys.argv[sys.argv.index("--goal") + 1:][:2]] if "--goal" in sys.argv else None
+    if "--belief-grid" in sys.argv:
+        OURS["/belief_grid"] = (OccupancyGrid, LATCHED)
     rclpy.init()
     node = Node("hri_interop_check")
     got = {}

@@ -256,7 +256,13 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let summary = write_report(&dir, args, &world, &params, &o)?;
-    say(format_args!("report: {}/summary.json (recorded from DDS)", dir.display()));
+    // Recorded from DDS into memory (every record is needed for the report), then written.
+    let mut recorder = crate::run_cmd::RunRecorder::start(&dir, args.record, &mut params)?;
+    for r in &o.recording.records {
+        recorder.see(r);
+    }
+    let recorded = recorder.finish(&o.recording)?;
+    say(format_args!("report: {}/summary.json, {recorded} (recorded from DDS)", dir.display()));
     print_json(args, &summary)?;
     Ok(verdict)
 }

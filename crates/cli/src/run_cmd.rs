@@ -143,6 +143,89 @@ pub enum BusKind {
     Ros2,
 }
 
+/// How `hri run` keeps the run's messages in its report folder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RecordFormat {
+    /// `run.mcap`, written as the run goes: the bridged topics as ROS 2 messages (what rosbag2 writes;
+    /// Foxglove and `ros2 bag` open it), `/belief_grid`, and every bus message for `hri replay`.
+    Mcap,
+    /// `recording.jsonl`: every bus message as a JSON line (images in base64), written at the end.
+    Jsonl,
+    /// Both.
+    Both,
+    /// Neither: the report alone (for sweeps, where a recording per run would fill the disk).
+    None,
+}
+
+/// The recording of one run into its report folder: `run.mcap` streamed as the messages come, and
+/// `recording.jsonl` at the end when asked for.
+pub(crate) struct RunRecorder {
+    dir: PathBuf,
+    format: RecordFormat,
+    mcap: Option<hri_ros2::mcap_file::McapRecorder>,
+    /// The first error while streaming: the run goes on, the recording is reported broken at the end.
+    failed: Option<hri_ros2::Error>,
+}
+
+impl RunRecorder {
+    /// Starts the recording in `dir`; with MCAP alone, the run keeps no pixels in memory.
+    pub(crate) fn start(dir: &Path, format: RecordFormat, params: &mut MissionParams) -> Result<RunRecorder> {
+        let mcap = match format {
+            RecordFormat::Jsonl | RecordFormat::None => None,
+            RecordFormat::Mcap | RecordFormat::Both => {
+                let path = dir.join("run.mcap");
+                let p = hri_ros2::mcap_file::McapParams { scene_block: Some(params.planner.scene_block) };
+                Some(hri_ros2::mcap_file::McapRecorder::create(&path, p)?)
+            }
+        };
+        params.recording_pixels = matches!(format, RecordFormat::Jsonl | RecordFormat::Both);
+        Ok(RunRecorder { dir: dir.to_path_buf(), format, mcap, failed: None })
+    }
+
+    /// Records one publication.
+    pub(crate) fn see(&mut self, r: &Record) {
+        if self.failed.is_some() {
+            return;
+        }
+        if let Some(m) = &mut self.mcap
+            && let Err(e) = m.record(r)
+        {
+            self.failed = Some(e);
+        }
+    }
+
+    /// Closes the recording (the stop, the summary; `recording.jsonl` if asked for); says what it wrote.
+    pub(crate) fn finish(self, recording: &Recording) -> Result<String> {
+        if let Some(e) = self.failed {
+            return Err(anyhow::Error::new(e).context("recording the run to run.mcap"));
+        }
+        let mut said = Vec::new();
+        if let Some(m) = self.mcap {
+            let s = m.finish(recording.stop.as_ref())?;
+            said.push(format!(
+                "{} ({} messages, {} as ROS 2 messages, {:.1} MB; `hri replay {}` checks it)",
+                s.path.display(),
+                s.records,
+                s.ros_messages,
+                s.bytes as f64 / 1e6,
+                s.path.display()
+            ));
+        }
+        if matches!(self.format, RecordFormat::Jsonl | RecordFormat::Both) {
+            let path = self.dir.join("recording.jsonl");
+            recording.write(&path)?;
+            said.push(format!("{} ({} messages)", path.display(), recording.records.len()));
+        }
+        if said.is_empty() {
+            said.push(format!(
+                "no recording ({} messages; --record mcap keeps them)",
+                recording.records.len()
+            ));
+        }
+        Ok(said.join(", "))
+    }
+}
+
 /// Arguments shared by the commands that build the robot.
 #[derive(Args, Debug, Clone)]
 pub struct WorldArgs {
@@ -276,6 +359,10 @@ pub struct RunArgs {
     /// Output folder (default results/run; with `--seeds`, a `seed-K` folder per run inside it).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// How the report folder keeps the run's messages: `run.mcap` (ROS 2 bag format, streamed as the run
+    /// goes), `recording.jsonl`, both, or none. `hri replay` reads either file.
+    #[arg(long, value_enum, default_value_t = RecordFormat::Mcap)]
+    pub record: RecordFormat,
     /// Print the summary (what `summary.json` holds; with `--seeds`, the sweep's table) as one JSON object
     /// on stdout and nothing else there: the event and status lines go to stderr.
     #[arg(long)]
@@ -494,8 +581,10 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
             output: if args.json { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) },
         },
     };
+    let mut recorder = RunRecorder::start(&dir, args.record, &mut params)?;
     let t0 = std::time::Instant::now();
     let mut print = |r: &Record| {
+        recorder.see(r);
         if let Message::Log(l) = &r.msg {
             print_log(r.t, l);
         }
@@ -504,7 +593,7 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     if args.bus == BusKind::Ros2 {
         let b = ros2_bridge(&world, &params, args.world.seed, args.domain)?;
         say(format_args!(
-            "ROS 2 over DDS (domain {}, loopback): {} topics published as rt/<topic>, {} taken from DDS (and goal_pose: geometry_msgs/PoseStamped goals, as RViz sends)",
+            "ROS 2 over DDS (domain {}, loopback): {} topics published as rt/<topic> (and, for RViz, the HL belief on belief_grid and the detections on detection_markers), {} taken from DDS (and goal_pose: geometry_msgs/PoseStamped goals, as RViz sends)",
             args.domain,
             b.topics.outgoing.len(),
             b.topics.incoming.join(", ")
@@ -514,6 +603,7 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     let outcome = run_mission_with(&world, &params, args.world.seed, person, extra, &mut print)?;
     // The report first: a closed pipe (`| head`) must not lose it.
     let summary = write_report(&dir, args, &world, &params, &outcome)?;
+    let recorded = recorder.finish(&outcome.recording)?;
     if let Some(l) = &params.learner {
         say(format_args!("{}", learner::save(l, args.policy.as_deref())?));
     }
@@ -544,9 +634,8 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
         say(format_args!("computing: {}", outcome.computing.summary()));
     }
     say(format_args!(
-        "report: {0}/summary.json, {0}/map.png, {0}/events.jsonl, {0}/recording.jsonl ({1} messages; `hri replay {0}/recording.jsonl` checks it), {0}/graph.svg",
-        dir.display(),
-        outcome.recording.records.len()
+        "report: {0}/summary.json, {0}/map.png, {0}/events.jsonl, {0}/graph.svg, {recorded}",
+        dir.display()
     ));
     print_json(args, &summary)?;
     Ok(verdict)
@@ -668,8 +757,11 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
         one.out = Some(dir.clone());
         write_hl_sensor(&dir, &params)?;
         let person = Person::simulated(&world, seed ^ 0x9e0);
-        let outcome = run_mission_with(&world, &params, seed, person, Vec::new(), &mut |_: &Record| {})?;
+        let mut recorder = RunRecorder::start(&dir, args.record, &mut params)?;
+        let outcome =
+            run_mission_with(&world, &params, seed, person, Vec::new(), &mut |r: &Record| recorder.see(r))?;
         let summary = write_report(&dir, &one, &world, &params, &outcome)?;
+        recorder.finish(&outcome.recording)?;
         if let Some(file) = &args.person {
             write_person(file, &params, &outcome)?;
         }
@@ -811,7 +903,9 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
 fn ros2_bridge(world: &World, params: &MissionParams, seed: u64, domain: u16) -> Result<launch::Bridged> {
     let nodes = mission_nodes(world, params, seed, Person::simulated(world, 0))?;
     let dds = hri_ros2::dds::DdsParams { domain, loopback_only: true };
-    launch::robot_bridge(&dds, &nodes).context("starting the ROS 2 bridge")
+    let mut b = launch::robot_bridge(&dds, &nodes).context("starting the ROS 2 bridge")?;
+    b.bridge = b.bridge.with_displays(params.planner.scene_block)?;
+    Ok(b)
 }
 
 /// Writes the report folder; returns the summary (`summary.json`'s object).
@@ -880,7 +974,7 @@ pub fn graph(args: &GraphArgs) -> Result<()> {
 /// Arguments of `hri replay`.
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
-    /// The recording (`recording.jsonl` from `hri run`).
+    /// The recording: `run.mcap` or `recording.jsonl` from `hri run`.
     pub recording: PathBuf,
     /// The world and options the run was made with (the nodes are rebuilt from them).
     #[command(flatten)]
@@ -891,7 +985,11 @@ pub struct ReplayArgs {
 }
 
 pub fn replay(args: &ReplayArgs) -> Result<()> {
-    let rec = Recording::read(&args.recording)?;
+    let rec = if args.recording.extension().is_some_and(|e| e == "mcap") {
+        hri_ros2::mcap_file::read_mcap(&args.recording)?
+    } else {
+        Recording::read(&args.recording)?
+    };
     let world = load_world(&args.world)?;
     let params = params_for(&args.world, 900.0, None, &world);
     // Rebuild the nodes as the run built them; the time limit is the planner's, read from the recording's

@@ -15,6 +15,14 @@ fn tempdir(tag: &str) -> PathBuf {
     dir
 }
 
+/// The interpreter of `.venv-ros2` (the Python MCAP readers among its packages), made by
+/// `scripts/ros2-venv` if needed.
+fn python() -> PathBuf {
+    let out = Command::new(root().join("scripts/ros2-venv")).output().unwrap();
+    assert!(out.status.success(), "scripts/ros2-venv failed: {}", String::from_utf8_lossy(&out.stderr));
+    PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
+}
+
 fn hri(args: &[&str]) -> (bool, String) {
     let (code, text) = hri_status(args);
     (code == Some(0), text)
@@ -40,12 +48,36 @@ fn the_main_job_runs_writes_its_report_and_replays() {
         assert!(summary.get(key).is_some(), "summary.json lacks `{key}`: {summary}");
     }
     assert_eq!(summary["found"], true);
-    for f in ["map.png", "recording.jsonl", "events.jsonl", "graph.svg", "graph.dot"] {
+    for f in ["map.png", "run.mcap", "events.jsonl", "graph.svg", "graph.dot"] {
         assert!(dir.join(f).exists(), "{f} missing");
     }
+    assert!(!dir.join("recording.jsonl").exists(), "JSON lines only with --record jsonl");
     let png = image::open(dir.join("map.png")).unwrap();
     assert_eq!((png.width(), png.height()), (720, 480));
-    let rec = dir.join("recording.jsonl").display().to_string();
+    // The Python MCAP reader with its ROS 2 decoder decodes every ROS message from the file's schemas.
+    let out = Command::new(python())
+        .arg(root().join("scripts/mcap_interop.py"))
+        .arg(dir.join("run.mcap"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let channels = v["channels"].as_object().unwrap();
+    for (topic, schema) in [
+        ("/map", "nav_msgs/msg/OccupancyGrid"),
+        ("/belief_grid", "nav_msgs/msg/OccupancyGrid"),
+        ("/camera/image", "sensor_msgs/msg/Image"),
+        ("/amcl_pose", "geometry_msgs/msg/PoseWithCovarianceStamped"),
+        ("/detection_markers", "visualization_msgs/msg/MarkerArray"),
+    ] {
+        assert_eq!(channels[topic]["schema"], schema, "{topic}: {v}");
+        assert!(channels[topic]["messages"].as_u64().unwrap() > 0, "{topic}: {v}");
+    }
+    let ros: u64 =
+        channels.values().filter(|c| c["encoding"] == "cdr").map(|c| c["messages"].as_u64().unwrap()).sum();
+    assert_eq!(v["decoded"].as_u64(), Some(ros), "every ROS 2 message decodes: {v}");
+    assert!(text.contains("as ROS 2 messages"), "{text}");
+    let rec = dir.join("run.mcap").display().to_string();
     let (ok, text) = hri(&["replay", &rec, "--seed", "2"]);
     assert!(ok && text.contains("every node replayed exactly"), "{text}");
     // Replayed with the wrong seed, the nodes are not the ones that made the recording.
@@ -165,8 +197,10 @@ fn from_an_empty_folder_the_run_finds_the_target_and_its_exit_status_says_so() {
 #[test]
 fn a_team_of_three_runs_and_its_recording_replays() {
     let dir = tempdir("team");
-    let (ok, text) = hri(&["run", "--seed", "3", "--robots", "3", "--out", &dir.display().to_string()]);
+    let out = dir.display().to_string();
+    let (ok, text) = hri(&["run", "--seed", "3", "--robots", "3", "--out", &out, "--record", "jsonl"]);
     assert!(ok && text.contains("FOUND") && text.contains("robot3/vs_planner"), "{text}");
+    assert!(!dir.join("run.mcap").exists());
     let rec = dir.join("recording.jsonl").display().to_string();
     let (ok, text) = hri(&["replay", &rec, "--seed", "3", "--robots", "3"]);
     assert!(ok && text.contains("every node replayed exactly") && text.contains("robot2/amcl"), "{text}");
@@ -411,7 +445,7 @@ fn a_ros_2_node_lists_the_robots_nodes_receives_its_topics_and_sends_it_a_goal()
     let robot = std::thread::spawn(move || robot.wait_with_output());
     let watcher = Command::new(python)
         .arg(root().join("scripts/ros2_rclpy_interop.py"))
-        .args(["40", "--goal", "2.0", "3.0"])
+        .args(["40", "--goal", "2.0", "3.0", "--belief-grid"])
         .env("ROS_DOMAIN_ID", "18")
         .stdin(Stdio::null())
         .output()
@@ -426,6 +460,15 @@ fn a_ros_2_node_lists_the_robots_nodes_receives_its_topics_and_sends_it_a_goal()
     let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     let map = &lines.iter().find(|v| v["topic"] == "/map").unwrap()["value"];
     assert_eq!((map["info"]["width"].as_u64(), map["info"]["height"].as_u64()), (Some(240), Some(160)));
+    // The HL belief as a map over the same ground: scene cells of 12 map cells, the most probable 100.
+    let grid = &lines.iter().find(|v| v["topic"] == "/belief_grid").unwrap()["value"];
+    assert_eq!(
+        (grid["info"]["width"].as_u64(), grid["info"]["height"].as_u64()),
+        (Some(20), Some(14)),
+        "{grid}"
+    );
+    let cells: Vec<i64> = grid["data"].as_array().unwrap().iter().map(|v| v.as_i64().unwrap()).collect();
+    assert!(cells.iter().all(|v| (0..=100).contains(v)) && cells.contains(&100), "{grid}");
     let graph = &lines.iter().find(|v| v.get("graph").is_some()).unwrap()["graph"];
     let nodes = graph["nodes"].as_array().unwrap();
     for n in ["/vs_planner", "/vs_vision", "/amcl", "/move_base", "/map_server", "/sim", "/human"] {

@@ -59,8 +59,12 @@ fn not_bridged(topic: &str) -> Error {
     Error::NotBridged(topic.to_string(), BRIDGED.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "))
 }
 
-/// The DDS topic, type name and QoS of a runtime topic.
+/// The DDS topic, type name and QoS of a runtime topic, or of a display topic made from bus messages
+/// ([`crate::display`]: `belief_grid`, `detection_markers`, maybe namespaced).
 pub fn ros_topic(topic: &str) -> Result<RosTopic> {
+    if let Some(t) = crate::display::display_topic(topic) {
+        return Ok(t);
+    }
     let (name, type_name) = base(topic)?;
     let qos = msg::topic_spec(name).map_err(|_| not_bridged(topic))?.qos;
     Ok(RosTopic { runtime: topic.to_string(), dds_name: format!("rt/{topic}"), type_name, qos })
@@ -69,15 +73,15 @@ pub fn ros_topic(topic: &str) -> Result<RosTopic> {
 /// Where (x, y, yaw) sit in ROS's 6x6 pose covariance over (x, y, z, roll, pitch, yaw).
 const POSE_AXES: [usize; 3] = [0, 1, 5];
 
-fn stamp(t: Time) -> ros::Time {
+pub(crate) fn stamp(t: Time) -> ros::Time {
     ros::Time { sec: (t.0 / 1_000_000) as i32, nanosec: ((t.0 % 1_000_000) * 1000) as u32 }
 }
 
-fn header(t: Time, frame: &str) -> ros::Header {
+pub(crate) fn header(t: Time, frame: &str) -> ros::Header {
     ros::Header { stamp: stamp(t), frame_id: frame.to_string() }
 }
 
-fn pose(p: Pose2) -> ros::Pose {
+pub(crate) fn pose(p: Pose2) -> ros::Pose {
     let (s, c) = (p.yaw / 2.0).sin_cos();
     ros::Pose {
         position: ros::Point { x: p.x, y: p.y, z: 0.0 },
@@ -98,7 +102,7 @@ fn twist(t: hri_nav::Twist) -> ros::Twist {
     }
 }
 
-fn cdr<T: Serialize>(topic: &str, type_name: &'static str, value: &T) -> Result<Vec<u8>> {
+pub(crate) fn cdr<T: Serialize>(topic: &str, type_name: &'static str, value: &T) -> Result<Vec<u8>> {
     cdr::serialize::<_, _, cdr::CdrLe>(value, cdr::Infinite).map_err(|e| Error::Cdr {
         topic: topic.into(),
         type_name,

@@ -355,6 +355,8 @@ pub struct DdsBridge {
     sent: std::collections::VecDeque<(String, u64)>,
     /// Messages this bridge brought onto the bus (they are not sent out again).
     injected: std::collections::VecDeque<(String, u64)>,
+    /// With [`DdsBridge::with_displays`]: the display topics made from what goes out.
+    displays: Option<crate::Displays>,
 }
 
 fn digest(bytes: &[u8]) -> u64 {
@@ -401,7 +403,17 @@ impl DdsBridge {
             failing: Vec::new(),
             sent: Default::default(),
             injected: Default::default(),
+            displays: None,
         })
+    }
+
+    /// Also publishes the display topics ([`crate::display`]) made from what goes out: each `belief` as
+    /// an `nav_msgs/OccupancyGrid` on `belief_grid`, each `v_pack`'s detections as markers on
+    /// `detection_markers` (in their namespaces), for RViz and Foxglove. `scene_block`: map cells per scene
+    /// cell (the planner's).
+    pub fn with_displays(mut self, scene_block: usize) -> Result<DdsBridge> {
+        self.displays = Some(crate::Displays::new(scene_block)?);
+        Ok(self)
     }
 
     /// Drops each outgoing message on topics ending with `suffix` with probability `p` (seeded): injected
@@ -495,6 +507,14 @@ impl Node for DdsBridge {
         }
         let bytes = crate::encode(topic, msg, ctx.now()).map_err(bridge_err)?;
         remember(&mut self.sent, (topic.to_string(), digest(&bytes)));
+        let display = self.displays.as_mut().map(|d| d.of(topic, msg, ctx.now())).transpose();
+        if let Some(d) = display.map_err(bridge_err)?.flatten()
+            && let Err(e) = self.dds.publish_bytes(&d.topic, d.bytes)
+            && !self.failing.contains(&d.topic)
+        {
+            ctx.log(format!("could not send on {} ({e}); dropping what cannot be sent", d.topic));
+            self.failing.push(d.topic);
+        }
         // A reader that went away (a killed process) can make a reliable write block until DDS declares it
         // lost: the sample is dropped, said once per topic, and the bridge goes on.
         if let Err(e) = self.dds.publish_bytes(topic, bytes)

@@ -8,9 +8,12 @@
 //! `HumanQuery`, `HumanAnswer`, `MoveResult`, `Goal`, whose `.msg` files are in `hri_msgs/msg/`), the mapping
 //! of each runtime topic to its DDS topic, type name and QoS ([`ros_topic`]), and the conversion of a runtime
 //! [`hri_bus::msg::Message`] to the CDR bytes a ROS 2 node would send and back ([`encode`], [`decode`]).
-//! With the `dds` feature (on by default), `dds` puts them on DDS with `rustdds`, and `launch` runs the
-//! robot's nodes as ROS 2 processes: the bridge of each, starting, watching and faulting them on one
-//! clock, recording what crosses DDS.
+//! [`display`] makes, from bus messages, what standard tools draw (the HL belief as an
+//! `nav_msgs/OccupancyGrid`, detections as `visualization_msgs/MarkerArray`); [`schema`] has each type's
+//! `ros2msg` text. With the `dds` feature (on by default), `dds` puts them on DDS with `rustdds`, and
+//! `launch` runs the robot's nodes as ROS 2 processes: the bridge of each, starting, watching and faulting
+//! them on one clock, recording what crosses DDS. With the `mcap` feature (on by default), `mcap_file`
+//! streams a run to an MCAP file (a ROS 2 bag) and reads it back for replay.
 //!
 //! ```
 //! use hri_bus::msg::{Message, Time};
@@ -30,11 +33,16 @@ pub mod bench;
 mod convert;
 #[cfg(feature = "dds")]
 pub mod dds;
+pub mod display;
 #[cfg(feature = "dds")]
 pub mod launch;
+#[cfg(feature = "mcap")]
+pub mod mcap_file;
+pub mod schema;
 pub mod types;
 
 pub use convert::{BRIDGED, RosTopic, decode, encode, ros_topic};
+pub use display::{BELIEF_GRID, DETECTION_MARKERS, Displays, belief_grid, detection_markers};
 
 /// Everything that can fail in `hri-ros2`.
 #[derive(Debug, thiserror::Error)]
@@ -95,6 +103,14 @@ pub enum Error {
     /// A bus problem while running a process's nodes: a node failed, a topic is undeclared.
     #[error(transparent)]
     Bus(#[from] hri_bus::Error),
+    /// An MCAP file that could not be written or read.
+    #[error("{}: {message}", path.display())]
+    Mcap {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What went wrong, and what was expected.
+        message: String,
+    },
     /// A parameter is out of range; the message names the field.
     #[error("invalid parameter `{field}`: {message}")]
     Param {

@@ -401,3 +401,78 @@ pub struct ParticipantEntitiesInfo {
     pub gid: Gid,
     pub node_entities_info_seq: Vec<NodeEntitiesInfo>,
 }
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Duration {
+    pub sec: i32,
+    pub nanosec: u32,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ColorRGBA {
+    pub r: f32,
+    pub g: f32,
+    pub b: f32,
+    pub a: f32,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CompressedImage {
+    pub header: Header,
+    #[serde(deserialize_with = "cdr_string")]
+    pub format: String,
+    pub data: Vec<u8>,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct UVCoordinate {
+    pub u: f32,
+    pub v: f32,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MeshFile {
+    #[serde(deserialize_with = "cdr_string")]
+    pub filename: String,
+    pub data: Vec<u8>,
+}
+
+/// `visualization_msgs/Marker` as ROS 2 Jazzy and later define it (with the texture and mesh fields).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Marker {
+    pub header: Header,
+    #[serde(deserialize_with = "cdr_string")]
+    pub ns: String,
+    pub id: i32,
+    #[serde(rename = "type")]
+    pub kind: i32,
+    pub action: i32,
+    pub pose: Pose,
+    pub scale: Vector3,
+    pub color: ColorRGBA,
+    pub lifetime: Duration,
+    pub frame_locked: bool,
+    pub points: Vec<Point>,
+    pub colors: Vec<ColorRGBA>,
+    #[serde(deserialize_with = "cdr_string")]
+    pub texture_resource: String,
+    pub texture: CompressedImage,
+    pub uv_coordinates: Vec<UVCoordinate>,
+    #[serde(deserialize_with = "cdr_string")]
+    pub text: String,
+    #[serde(deserialize_with = "cdr_string")]
+    pub mesh_resource: String,
+    pub mesh_file: MeshFile,
+    pub mesh_use_embedded_materials: bool,
+}
+
+impl Marker {
+    pub const SPHERE: i32 = 2;
+    pub const TEXT_VIEW_FACING: i32 = 9;
+    pub const ADD: i32 = 0;
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MarkerArray {
+    pub markers: Vec<Marker>,
+}

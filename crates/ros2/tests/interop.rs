@@ -1,6 +1,8 @@
 //! The CDR of every bridged topic against an independent implementation: Eclipse Cyclone DDS's Python
 //! binding (installed by `scripts/ros2-venv`, which `.ci/run` runs) decodes our bytes field by field and
-//! encodes the same values, which must be our bytes exactly; our decoder reads its bytes back.
+//! encodes the same values, which must be our bytes exactly; our decoder reads its bytes back. And the
+//! MCAP file of the same messages, read by the Python `mcap` library with `mcap-ros2-support`'s decoder,
+//! which knows the types only from the schemas in the file.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
@@ -189,6 +191,7 @@ fn value_of(type_name: &str, bytes: &[u8]) -> serde_json::Value {
         "hri_msgs::msg::dds_::Capture_" => json_of::<ros::Capture>(bytes),
         "hri_msgs::msg::dds_::Door_" => json_of::<ros::Door>(bytes),
         "hri_msgs::msg::dds_::MissionStatus_" => json_of::<ros::MissionStatus>(bytes),
+        "visualization_msgs::msg::dds_::MarkerArray_" => json_of::<ros::MarkerArray>(bytes),
         other => panic!("no sample type for {other}"),
     }
 }
@@ -219,6 +222,74 @@ fn cyclone_dds_reads_our_cdr_field_by_field_and_writes_the_same_bytes() {
         let back = hri_ros2::decode(topic, &theirs).unwrap();
         same(topic, &back, &msg);
     }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn mcap_ros2_support_decodes_every_channel_of_our_mcap_from_its_schemas_alone() {
+    use hri_bus::Record;
+    use hri_ros2::mcap_file::{McapParams, McapRecorder, read_mcap};
+    let dir = std::env::temp_dir().join(format!("hri-ros2-mcap-interop-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.mcap");
+    let mut rec = McapRecorder::create(&path, McapParams { scene_block: Some(2) }).unwrap();
+    let mut spec: std::collections::BTreeMap<String, Vec<serde_json::Value>> = Default::default();
+    let mut records = Vec::new();
+    let mut displays = hri_ros2::Displays::new(2).unwrap();
+    for (i, (topic, msg)) in samples().into_iter().enumerate() {
+        let t = Time(1_000_000 + 250_000 * i as u64);
+        let r = Record { t, seq: i as u64, node: "test".into(), topic: topic.into(), msg };
+        rec.record(&r).unwrap();
+        let ros = hri_ros2::ros_topic(topic).unwrap();
+        let bytes = hri_ros2::encode(topic, &r.msg, t).unwrap();
+        spec.entry(format!("/{topic}")).or_default().push(value_of(ros.type_name, &bytes));
+        if let Some(d) = displays.of(topic, &r.msg, t).unwrap() {
+            let ty = hri_ros2::ros_topic(&d.topic).unwrap().type_name;
+            spec.entry(format!("/{}", d.topic)).or_default().push(value_of(ty, &d.bytes));
+        }
+        records.push(r);
+    }
+    // A bus message no ROS topic carries goes to the JSON channels only.
+    let extra = Record {
+        t: Time(9_000_000),
+        seq: records.len() as u64,
+        node: "test".into(),
+        topic: "teleop/twist".into(),
+        msg: Message::Twist(Twist { linear: 0.1, angular: 0.0 }),
+    };
+    rec.record(&extra).unwrap();
+    records.push(extra);
+    let written = rec.finish(None).unwrap();
+    assert_eq!(written.records as usize, records.len());
+    std::fs::write(dir.join("spec.json"), serde_json::to_string(&spec).unwrap()).unwrap();
+    let out = Command::new(python())
+        .arg(root().join("scripts/mcap_interop.py"))
+        .arg(&path)
+        .arg(dir.join("spec.json"))
+        .output()
+        .unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "the Python MCAP reader disagreed:\n{text}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["decoded"].as_u64().unwrap() as usize, spec.values().map(Vec::len).sum::<usize>(), "{v}");
+    assert_eq!(v["channels"]["/map"]["schema"], "nav_msgs/msg/OccupancyGrid", "{v}");
+    assert_eq!(v["channels"]["/belief_grid"]["schema"], "nav_msgs/msg/OccupancyGrid", "{v}");
+    assert_eq!(v["channels"]["/camera/image"]["schema"], "sensor_msgs/msg/Image", "{v}");
+    assert_eq!(v["channels"]["/detection_markers"]["schema"], "visualization_msgs/msg/MarkerArray", "{v}");
+    // The belief's grid: the most probable cell is 100; the resolution is two map cells'.
+    let grid = &spec["/belief_grid"][0];
+    assert_eq!(grid["data"], serde_json::json!([25, 50, 75, 100]), "{grid}");
+    let markers = &spec["/detection_markers"][0]["markers"];
+    assert_eq!(
+        markers.as_array().map(Vec::len),
+        Some(4),
+        "two detections, each a sphere and its label: {markers}"
+    );
+    assert_eq!(v["channels"]["/hri/bus/teleop/twist"]["encoding"], "json", "{v}");
+    // And ours reads the recording back, the image's pixels from its ROS channel.
+    let back = read_mcap(&path).unwrap();
+    assert_eq!(back.records, records);
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -66,6 +66,11 @@ pub struct MissionParams {
     /// with the caller, who keeps it across missions (one robot only).
     #[serde(skip)]
     pub learner: Option<crate::nodes::SharedLearner>,
+    /// Keep the camera images' pixels in the outcome's recording. False when the run streams to a file
+    /// that keeps them (`run.mcap`): the recording in memory then holds every record, each image with its
+    /// size but no pixels, so a long run's images are not held in memory.
+    #[serde(skip, default = "yes")]
+    pub recording_pixels: bool,
 }
 
 fn yes() -> bool {
@@ -108,6 +113,7 @@ impl Default for MissionParams {
             object_models: true,
             appearance: AppearanceParams::default(),
             learner: None,
+            recording_pixels: true,
         }
     }
 }
@@ -635,9 +641,27 @@ pub fn run_mission_with<'a>(
     }
     let graph = ex.graph();
     let rec = &records;
+    let pixels = params.recording_pixels;
     ex.observe(Box::new(move |r: &Record| {
         on_record(r);
-        rec.borrow_mut().push(r.clone());
+        let kept = match &r.msg {
+            Message::Image(i) if !pixels => Record {
+                t: r.t,
+                seq: r.seq,
+                node: r.node.clone(),
+                topic: r.topic.clone(),
+                msg: Message::Image(hri_bus::msg::ImageMsg {
+                    id: i.id,
+                    capture_id: i.capture_id,
+                    yaw_offset: i.yaw_offset,
+                    width: i.width,
+                    height: i.height,
+                    rgb: Vec::new(),
+                }),
+            },
+            _ => r.clone(),
+        };
+        rec.borrow_mut().push(kept);
     }));
     // The planner stops the run by its time limit; the executor's limit is a backstop.
     let summary = ex.run(Time::from_secs(params.planner.max_seconds + 60.0), None)?;

@@ -1,4 +1,4 @@
-//! The report folder of a mission: `summary.json`, `events.jsonl`, `recording.jsonl`, the node graph
+//! The report folder of a mission: `summary.json`, `events.jsonl`, the node graph
 //! (`graph.dot`, `graph.svg`) and `map.png`, the map with the final belief, the path, the detections, the
 //! target and the declared cell.
 
@@ -53,7 +53,6 @@ pub fn write_report(
     let pretty =
         serde_json::to_string_pretty(&summary).map_err(|e| io_error(&dir.join("summary.json"), e))?;
     write("summary.json", &pretty)?;
-    o.recording.write(dir.join("recording.jsonl"))?;
     write("graph.dot", &o.graph.to_dot())?;
     write("graph.svg", &o.graph.to_svg())?;
     draw_map(&dir.join("map.png"), world, params.planner.scene_block, o)?;
