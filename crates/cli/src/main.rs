@@ -14,6 +14,7 @@ mod search_cmd;
 mod sys;
 mod teach;
 mod vision_cmd;
+mod web;
 
 use clap::{Parser, Subcommand};
 
@@ -47,6 +48,8 @@ enum Command {
     Team(process_cmd::TeamArgs),
     /// Replays a recorded run node by node and checks that every node publishes exactly what it did.
     Replay(run_cmd::ReplayArgs),
+    /// Opens a finished run's recording in the web view, with a time slider (no robot runs).
+    View(run_cmd::ViewArgs),
     /// ROS 2 over DDS: benchmarks.
     Ros2 {
         #[command(subcommand)]
@@ -89,6 +92,7 @@ fn main() {
         Command::Team(args) => process_cmd::team(&args).map(run_cmd::Verdict::exit_code),
         Command::Graph(args) => ok(run_cmd::graph(&args)),
         Command::Replay(args) => ok(run_cmd::replay(&args)),
+        Command::View(args) => ok(run_cmd::view(&args)),
         Command::Node(args) => ok(process_cmd::node(&args)),
         Command::Pomdp { command } => ok(pomdp_cmd::run(command)),
         Command::Ros2 { command } => ok(ros2_cmd::run(command)),

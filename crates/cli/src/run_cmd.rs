@@ -27,6 +27,9 @@ pub enum HumanKind {
     Simulated,
     /// You: questions appear in the terminal; answer y or n.
     Terminal,
+    /// You, in the web view (`--serve`, started at 127.0.0.1:8080 if not given): the questions appear
+    /// on the page with their answers as buttons, and `POST /api/answer` takes them from scripts.
+    Web,
 }
 
 /// How a scene is analysed.
@@ -343,6 +346,10 @@ pub struct RunArgs {
     /// Pace the run by the wall clock (optionally faster: `--realtime 4` runs four virtual seconds per second).
     #[arg(long, num_args = 0..=1, default_missing_value = "1")]
     pub realtime: Option<f64>,
+    /// Serve the live web view of the run at this address (default 127.0.0.1:8080; port 0: any free one):
+    /// the map with the belief, the robots, the camera, the events and the questions.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8080", conflicts_with = "processes")]
+    pub serve: Option<String>,
     /// Where the messages go.
     #[arg(long, value_enum, default_value_t = BusKind::Inproc)]
     pub bus: BusKind,
@@ -371,7 +378,7 @@ pub struct RunArgs {
     /// and mean of the virtual seconds each run took (to its declaration, or to the time limit) and their
     /// range over the runs that found the target. One line per run, no event lines. The exit status is the
     /// worst run's: 4 if any declared a wrong place, else 3 if any did not find the target, else 0.
-    #[arg(long, value_name = "LIST", conflicts_with_all = ["processes", "human", "bus", "realtime", "seed"])]
+    #[arg(long, value_name = "LIST", conflicts_with_all = ["processes", "human", "bus", "realtime", "seed", "serve"])]
     pub seeds: Option<String>,
     /// The person's record (JSON): read at the start when the file exists, so the planner begins from the
     /// reliability earlier runs learned; written at the end with this run's settled answers added. With
@@ -569,22 +576,42 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
                 format!("{} (right {:.0}% of the time)", p.name, 100.0 * p.reliability)
             }),
             HumanKind::Terminal => "you, in this terminal".to_string(),
+            HumanKind::Web => "you, in the web view".to_string(),
         }
     ));
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     write_hl_sensor(&dir, &params)?;
+    let desk: Option<hri_runtime::nodes::SharedDesk> = (args.human == HumanKind::Web).then(Default::default);
     let person = match args.human {
         HumanKind::Simulated => Person::simulated(&world, args.world.seed ^ 0x9e0),
         HumanKind::Terminal => Person::Terminal {
             input: Box::new(std::io::BufReader::new(std::io::stdin())),
             output: if args.json { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) },
         },
+        HumanKind::Web => Person::Remote { desk: desk.clone().unwrap_or_default() },
+    };
+    let view = match (&args.serve, &desk) {
+        (None, None) => None,
+        (addr, desk) => {
+            let addr = addr.as_deref().unwrap_or("127.0.0.1:8080");
+            let map = hri_bus::msg::MapMsg::from_grid(&world.map);
+            let v = crate::web::WebView::live(addr, map, desk.clone())?;
+            say(format_args!(
+                "the live view: http://{} ({})",
+                v.addr,
+                if desk.is_some() { "answer the robot's questions there" } else { "watch the run there" }
+            ));
+            Some(v)
+        }
     };
     let mut recorder = RunRecorder::start(&dir, args.record, &mut params)?;
     let t0 = std::time::Instant::now();
     let mut print = |r: &Record| {
         recorder.see(r);
+        if let Some(v) = &view {
+            v.see(r);
+        }
         if let Message::Log(l) = &r.msg {
             print_log(r.t, l);
         }
@@ -601,6 +628,10 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
         extra.push(Box::new(b.bridge));
     }
     let outcome = run_mission_with(&world, &params, args.world.seed, person, extra, &mut print)?;
+    if view.is_some() {
+        // The page's last state (the verdict) goes out at most 0.2 s after it changed.
+        std::thread::sleep(std::time::Duration::from_millis(400));
+    }
     // The report first: a closed pipe (`| head`) must not lose it.
     let summary = write_report(&dir, args, &world, &params, &outcome)?;
     let recorded = recorder.finish(&outcome.recording)?;
@@ -645,7 +676,9 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
 /// as the run would.
 fn mission_setup(args: &RunArgs) -> Result<(World, MissionParams)> {
     let world = load_world(&args.world)?;
-    let mut params = params_for(&args.world, args.max_seconds, args.realtime, &world);
+    // A person at a web page answers in wall-clock time: the run is paced by the wall clock.
+    let realtime = args.realtime.or((args.human == HumanKind::Web).then_some(1.0));
+    let mut params = params_for(&args.world, args.max_seconds, realtime, &world);
     params.planner.declare_at = args.declare_at;
     params.planner.max_questions = args.max_questions;
     if let Some(file) = &args.person {
@@ -1036,6 +1069,48 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
     }
     println!("{} messages; every node replayed exactly", rec.records.len());
     Ok(())
+}
+
+/// Arguments of `hri view`.
+#[derive(Args, Debug)]
+pub struct ViewArgs {
+    /// The run: its report folder (`run.mcap` or `recording.jsonl` in it) or the recording itself.
+    pub run: PathBuf,
+    /// Where to serve the page (port 0: any free one).
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    pub serve: String,
+}
+
+/// `hri view DIR`: serves the run's recording in the web view until interrupted.
+pub fn view(args: &ViewArgs) -> Result<()> {
+    let path = if args.run.is_dir() {
+        ["run.mcap", "recording.jsonl"].iter().map(|f| args.run.join(f)).find(|p| p.exists()).with_context(
+            || {
+                format!(
+                    "{} holds neither run.mcap nor recording.jsonl (`hri run --out DIR` writes them)",
+                    args.run.display()
+                )
+            },
+        )?
+    } else {
+        args.run.clone()
+    };
+    let rec = if path.extension().is_some_and(|e| e == "mcap") {
+        hri_ros2::mcap_file::read_mcap(&path)?
+    } else {
+        Recording::read(&path)?
+    };
+    let end = rec.records.iter().map(|r| r.t.secs()).fold(0.0, f64::max);
+    let n = rec.records.len();
+    let v = crate::web::WebView::replay(&args.serve, rec)?;
+    say(format_args!(
+        "the run in {} ({n} messages, {end:.1} virtual s): http://{} (Ctrl-C ends it)",
+        path.display(),
+        v.addr
+    ));
+    loop {
+        std::thread::park();
+    }
 }
 
 /// Prints a line; a closed pipe (`| head`) ends the printing, not the command.

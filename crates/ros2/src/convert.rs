@@ -226,14 +226,26 @@ pub fn encode(topic: &str, msg: &Message, t: Time) -> Result<Vec<u8>> {
         ("camera/image", Message::Image(i)) => {
             // The capture id and the camera's heading offset ride in the frame id ("camera capture=3 yaw=1.047").
             let frame = format!("camera capture={} yaw={:?} id={}", i.capture_id, i.yaw_offset, i.id);
-            let img = ros::Image {
+            // `sensor_msgs/Image`'s fields, the pixels borrowed rather than copied (a slice serialises as
+            // the same CDR sequence as the `Vec` of `ros::Image`).
+            #[derive(Serialize)]
+            struct ImageRef<'a> {
+                header: ros::Header,
+                height: u32,
+                width: u32,
+                encoding: &'a str,
+                is_bigendian: u8,
+                step: u32,
+                data: &'a [u8],
+            }
+            let img = ImageRef {
                 header: header(t, &frame),
                 height: i.height,
                 width: i.width,
-                encoding: "rgb8".into(),
+                encoding: "rgb8",
                 is_bigendian: 0,
                 step: i.width * 3,
-                data: i.rgb.clone(),
+                data: &i.rgb,
             };
             cdr(topic, ty, &img)
         }

@@ -30,6 +30,12 @@ pub enum Person {
         /// Draws the mistakes.
         rng: Xoshiro256PlusPlus,
     },
+    /// A person outside the run (a web page, a script): questions go on the desk, answers come off it at
+    /// the node's ticks, as they are given; a question the robot stops waiting for leaves the desk.
+    Remote {
+        /// Shared with the person's interface.
+        desk: super::SharedDesk,
+    },
     /// A real person at a terminal: the question is written to `output`, a line is read from `input`
     /// (`y`/`yes`, `n`/`no`, or the choice's number; anything else, or end of input, is no answer).
     Terminal {
@@ -143,7 +149,7 @@ impl HumanNode {
             Person::Simulated { world, .. } => {
                 world.people.first().map(|p| (p.name.clone(), p.calls.clone()))
             }
-            Person::Terminal { .. } => None,
+            Person::Terminal { .. } | Person::Remote { .. } => None,
         };
         HumanNode {
             person,
@@ -167,7 +173,20 @@ impl Node for HumanNode {
     }
 
     fn interface(&self) -> Interface {
-        Interface::new(&["human/query"], &["human/answer", "world/door_commands", &self.calls_topic], None)
+        // A remote person's answers are taken off the desk every tenth of a second.
+        let period = matches!(self.person, Person::Remote { .. }).then_some(Time(100_000));
+        Interface::new(&["human/query"], &["human/answer", "world/door_commands", &self.calls_topic], period)
+    }
+
+    fn on_tick(&mut self, ctx: &mut Context) -> HandlerResult {
+        let Person::Remote { desk } = &self.person else { return Ok(()) };
+        // A poisoned lock (the interface's thread panicked) still holds the desk as it was.
+        let mut desk = desk.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        desk.expire(ctx.now().secs());
+        for a in desk.take_answers() {
+            ctx.publish("human/answer", Message::HumanAnswer(a))?;
+        }
+        Ok(())
     }
 
     fn on_start(&mut self, ctx: &mut Context) -> HandlerResult {
@@ -255,6 +274,19 @@ impl Node for HumanNode {
                     "human/answer",
                     Message::HumanAnswer(answer),
                 )?)
+            }
+            Person::Remote { desk } => {
+                let choices: Vec<&str> = q.choices.iter().map(String::as_str).collect();
+                let open = super::OpenQuestion::new(
+                    q.id,
+                    &q.text,
+                    &q.subject,
+                    &choices,
+                    ctx.now().secs(),
+                    q.timeout_s,
+                );
+                desk.lock().unwrap_or_else(std::sync::PoisonError::into_inner).ask(open);
+                Ok(())
             }
             Person::Terminal { input, output } => {
                 let write = |o: &mut Box<dyn Write>| -> std::io::Result<()> {

@@ -12,6 +12,7 @@
 //! | [`HumanNode`] (`human`) | `human/query` | `human/answer`, `world/door_commands` |
 
 mod amcl;
+mod desk;
 mod detector;
 mod human;
 mod localiser;
@@ -22,6 +23,7 @@ mod simulator;
 pub(crate) mod vision;
 
 pub use amcl::AmclNode;
+pub use desk::{Desk, OpenQuestion, Refusal, SharedDesk};
 pub use detector::DetectorModel;
 pub use human::{HumanNode, JUDGES_MOVES, NAMED_WITHIN_M, Person, WHAT_IS_AT};
 pub use map_server::MapServer;

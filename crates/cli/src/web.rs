@@ -1,0 +1,462 @@
+//! The web view: `hri run --serve [ADDR]` (live) and `hri view DIR` (a finished run, with a time slider).
+//!
+//! Served by this binary (axum on a tokio runtime of its own thread; the page is embedded, no build step):
+//! - `GET /`: the page (`assets/view.html`): the map with the HL belief as a heat map, each robot's pose,
+//!   path and goal, the detections; the latest camera image with its ROIs and detections; the questions
+//!   open now with their answers as buttons (`--human web`); the event log.
+//! - `GET /api/state[?t=SECONDS]`: the state as JSON (`t`, `robots`, `questions`, `asked`, `events`,
+//!   `image`, `verdict`; `t` picks the moment in a replay).
+//! - `GET /api/info`: `{"mode": "live" | "replay", "end_s", "map": {...}, "answers": bool}`.
+//! - `GET /api/map.png`, `GET /api/image.png[?t=SECONDS]`: the map (one pixel per cell) and the latest
+//!   camera image.
+//! - `GET /api/stream`: server-sent events, one `state` event (the state's JSON) whenever it changed, at
+//!   most five a second.
+//! - `POST /api/answer` with `{"id": N, "answer": "yes" | 1 | "a purple bag"}` (a choice by name or by
+//!   its number from 1, or words): 200 with the answer taken; 400 for a body that is not that JSON, 404
+//!   for a question that is not open, 409 for one answered already or closed, 422 for an answer that is
+//!   none of the choices; the desk is unchanged by a refused answer.
+//!
+//! The state is folded from the bus's records as they are published ([`ViewState::see`]); the
+//! run's thread only locks it for that, so a page that never connects, or closes, costs the run nothing
+//! more.
+
+use std::collections::{BTreeMap, VecDeque};
+use std::net::SocketAddr;
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+
+use anyhow::{Context, Result};
+use axum::Router;
+use axum::body::Bytes;
+use axum::extract::{Query, State};
+use axum::http::{StatusCode, header};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{Html, IntoResponse, Response};
+use axum::routing::{get, post};
+use hri_bus::msg::{ImageMsg, MapMsg, Message, VPack};
+use hri_bus::{Record, Recording};
+use hri_nav::Pose2;
+use hri_runtime::nodes::{Refusal, SharedDesk};
+use serde::Deserialize;
+use serde_json::{Value, json};
+
+const PAGE: &str = include_str!("../assets/view.html");
+/// Events kept for the page.
+const EVENTS: usize = 200;
+/// Detections kept per robot.
+const DETECTIONS: usize = 300;
+
+/// One robot as the page draws it.
+#[derive(Clone, Debug, Default)]
+struct RobotView {
+    pose: Option<Pose2>,
+    estimate: Option<Pose2>,
+    path: Vec<[f64; 2]>,
+    goal: Option<Pose2>,
+    belief: Option<(usize, usize, Vec<f64>)>,
+    detections: VecDeque<Value>,
+}
+
+/// What the page shows, folded from the run's records.
+#[derive(Clone, Debug, Default)]
+pub struct ViewState {
+    t: f64,
+    messages: u64,
+    map: Option<MapMsg>,
+    robots: BTreeMap<String, RobotView>,
+    image: Option<(String, ImageMsg)>,
+    image_pack: Option<VPack>,
+    events: VecDeque<Value>,
+    asked: Vec<Value>,
+    verdict: Option<Value>,
+}
+
+/// The namespace of a (maybe namespaced) topic whose last part is `leaf`: "" or "robot2/".
+fn ns<'a>(topic: &'a str, leaf: &str) -> Option<&'a str> {
+    topic.strip_suffix(leaf).filter(|p| p.is_empty() || p.ends_with('/'))
+}
+
+fn pose_json(p: &Pose2) -> Value {
+    json!({"x": p.x, "y": p.y, "yaw": p.yaw})
+}
+
+impl ViewState {
+    /// Takes in one record.
+    pub fn see(&mut self, r: &Record) {
+        self.t = self.t.max(r.t.secs());
+        self.messages += 1;
+        let topic = r.topic.as_str();
+        match &r.msg {
+            Message::Map(m) if topic == "map" => self.map = Some(m.clone()),
+            Message::Pose(p) => {
+                if let Some(n) = ns(topic, "base_pose_ground_truth") {
+                    let robot = self.robots.entry(n.to_string()).or_default();
+                    robot.pose = Some(*p);
+                    let far = robot.path.last().is_none_or(|q| (q[0] - p.x).hypot(q[1] - p.y) >= 0.25);
+                    if far {
+                        robot.path.push([p.x, p.y]);
+                    }
+                }
+            }
+            Message::PoseEstimate(e) => {
+                if let Some(n) = ns(topic, "amcl_pose") {
+                    self.robots.entry(n.to_string()).or_default().estimate = Some(e.pose);
+                }
+            }
+            Message::Goal(g) => {
+                if let Some(n) = ns(topic, "move_base/goal") {
+                    self.robots.entry(n.to_string()).or_default().goal = Some(g.pose);
+                }
+            }
+            Message::Belief(b) => {
+                if let Some(n) = ns(topic, "belief") {
+                    self.robots.entry(n.to_string()).or_default().belief =
+                        Some((b.width, b.height, b.probs.clone()));
+                }
+            }
+            Message::Image(i) => {
+                if let Some(n) = ns(topic, "camera/image") {
+                    self.image = Some((n.to_string(), i.clone()));
+                    self.image_pack = None;
+                }
+            }
+            Message::VPack(v) => {
+                if let Some(n) = ns(topic, "v_pack") {
+                    let robot = self.robots.entry(n.to_string()).or_default();
+                    if let Some(p) = robot.estimate.or(robot.pose) {
+                        for d in &v.detections {
+                            let a = p.yaw + d.bearing;
+                            let (x, y) = (p.x + d.distance * a.cos(), p.y + d.distance * a.sin());
+                            robot
+                                .detections
+                                .push_back(json!({"x": x, "y": y, "class": d.class, "p": d.probability}));
+                            if robot.detections.len() > DETECTIONS {
+                                robot.detections.pop_front();
+                            }
+                        }
+                    }
+                    if self.image.as_ref().is_some_and(|(m, i)| m == n && i.id == v.image_id) {
+                        self.image_pack = Some(v.clone());
+                    }
+                }
+            }
+            Message::Log(l) => {
+                self.events.push_back(json!({"t": r.t.secs(), "node": l.node, "text": l.text}));
+                if self.events.len() > EVENTS {
+                    self.events.pop_front();
+                }
+            }
+            Message::HumanQuery(q) => {
+                self.asked.push(json!({"id": q.id, "t": r.t.secs(), "text": q.text, "subject": q.subject,
+                    "choices": q.choices, "answer": null, "until": r.t.secs() + q.timeout_s}));
+                if self.asked.len() > 20 {
+                    self.asked.remove(0);
+                }
+            }
+            Message::HumanAnswer(a) => {
+                if let Some(q) = self.asked.iter_mut().rev().find(|q| q["id"] == a.id) {
+                    let said = match (&a.text, a.choice) {
+                        (Some(t), _) => json!(t),
+                        (None, Some(c)) => q["choices"].get(c).cloned().unwrap_or(json!(c)),
+                        (None, None) => json!("(no answer)"),
+                    };
+                    q["answer"] = said;
+                }
+            }
+            Message::Status(s) => {
+                self.verdict = Some(
+                    json!({"t": r.t.secs(), "declared": s.declared.map(|(c, p)| json!({"x": c.x, "y": c.y, "p": p})),
+                    "point": s.point.map(|(x, y)| json!({"x": x, "y": y})), "reason": s.reason}),
+                );
+            }
+            _ => {}
+        }
+    }
+
+    /// The state as the page reads it; `open`: the questions waiting for the person at this interface.
+    fn json(&self, open: Value) -> Value {
+        let robots: Vec<Value> = self
+            .robots
+            .iter()
+            .map(|(n, r)| {
+                json!({
+                    "name": if n.is_empty() { "robot".to_string() } else { n.trim_end_matches('/').to_string() },
+                    "pose": r.pose.as_ref().map(pose_json),
+                    "estimate": r.estimate.as_ref().map(pose_json),
+                    "path": r.path,
+                    "goal": r.goal.as_ref().map(pose_json),
+                    "belief": r.belief.as_ref().map(|(w, h, p)| json!({"width": w, "height": h, "probs": p})),
+                    "detections": r.detections,
+                })
+            })
+            .collect();
+        let image = self.image.as_ref().map(|(n, i)| {
+            let pack = self.image_pack.as_ref();
+            json!({
+                "robot": n.trim_end_matches('/'),
+                "id": i.id, "width": i.width, "height": i.height,
+                "rois": pack.map(|v| v.rois.iter().map(|r| json!({"x": r.x, "y": r.y, "w": r.w, "h": r.h})).collect::<Vec<_>>()),
+                "detections": pack.map(|v| v.detections.iter().map(|d| json!({"class": d.class, "p": d.probability, "distance": d.distance})).collect::<Vec<_>>()),
+            })
+        });
+        // A question whose time ran out without an answer says so.
+        let asked: Vec<Value> = self
+            .asked
+            .iter()
+            .map(|q| {
+                let mut q = q.clone();
+                if q["answer"].is_null() && q["until"].as_f64().is_some_and(|u| u < self.t) {
+                    q["answer"] = json!("(no answer in time)");
+                }
+                q
+            })
+            .collect();
+        json!({
+            "t": self.t, "messages": self.messages, "robots": robots, "questions": open,
+            "asked": asked, "events": self.events, "image": image, "verdict": self.verdict,
+        })
+    }
+
+    fn map_json(&self) -> Value {
+        self.map.as_ref().map_or(Value::Null, |m| {
+            json!({"width": m.width, "height": m.height, "resolution": m.resolution,
+                "origin": pose_json(&m.origin)})
+        })
+    }
+}
+
+/// The map, one pixel per cell (row 0 at the bottom, as in the map), free white, occupied black,
+/// unknown grey.
+fn map_png(m: &MapMsg) -> Result<Vec<u8>> {
+    let mut img = image::GrayImage::new(m.width as u32, m.height as u32);
+    for (i, &v) in m.data.iter().enumerate() {
+        let (x, y) = ((i % m.width) as u32, (m.height - 1 - i / m.width) as u32);
+        let g = if v < 0 { 200 } else { 255 - (f64::from(v.min(100)) * 2.55) as u8 };
+        img.put_pixel(x, y, image::Luma([g]));
+    }
+    png(image::DynamicImage::ImageLuma8(img))
+}
+
+fn png(img: image::DynamicImage) -> Result<Vec<u8>> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)?;
+    Ok(out.into_inner())
+}
+
+/// What the server and the run share.
+struct Shared {
+    view: Mutex<ViewState>,
+    desk: Option<SharedDesk>,
+    /// A finished run's recording (`hri view`).
+    replay: Option<Recording>,
+    changed: tokio::sync::watch::Sender<u64>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+impl Shared {
+    /// The state at `t` (a replay) or now.
+    fn state_at(&self, t: Option<f64>) -> ViewState {
+        match (&self.replay, t) {
+            (Some(rec), t) => {
+                let end = t.unwrap_or(f64::INFINITY);
+                let mut v = ViewState::default();
+                for r in rec.records.iter().filter(|r| r.t.secs() <= end) {
+                    v.see(r);
+                }
+                v
+            }
+            (None, _) => lock(&self.view).clone(),
+        }
+    }
+
+    fn open_questions(&self) -> Value {
+        self.desk.as_ref().map_or(json!([]), |d| json!(lock(d).open()))
+    }
+}
+
+/// A running web view.
+pub struct WebView {
+    /// Where it listens.
+    pub addr: SocketAddr,
+    shared: Arc<Shared>,
+}
+
+impl WebView {
+    /// Serves the live view of a run in `map` on `addr` (port 0: any free one); `desk`: where the page's
+    /// answers go (`--human web`).
+    pub fn live(addr: &str, map: MapMsg, desk: Option<SharedDesk>) -> Result<WebView> {
+        let v = Self::start(addr, desk, None)?;
+        lock(&v.shared.view).map = Some(map);
+        Ok(v)
+    }
+
+    /// Serves a finished run's recording with a time slider.
+    pub fn replay(addr: &str, recording: Recording) -> Result<WebView> {
+        Self::start(addr, None, Some(recording))
+    }
+
+    fn start(addr: &str, desk: Option<SharedDesk>, replay: Option<Recording>) -> Result<WebView> {
+        let listener = std::net::TcpListener::bind(addr)
+            .with_context(|| format!("serving the web view on {addr} (is another program using that port? --serve 127.0.0.1:0 takes any free one)"))?;
+        listener.set_nonblocking(true)?;
+        let local = listener.local_addr()?;
+        let (changed, _) = tokio::sync::watch::channel(0);
+        let mut view = ViewState::default();
+        if let Some(rec) = &replay {
+            // The map and the end for the page's first look.
+            for r in &rec.records {
+                view.see(r);
+            }
+        }
+        let shared = Arc::new(Shared { view: Mutex::new(view), desk, replay, changed });
+        let app = router(shared.clone());
+        let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
+        std::thread::Builder::new().name("web-view".into()).spawn(move || {
+            rt.block_on(async move {
+                match tokio::net::TcpListener::from_std(listener) {
+                    Ok(l) => {
+                        if let Err(e) = axum::serve(l, app).await {
+                            eprintln!("the web view stopped: {e}");
+                        }
+                    }
+                    Err(e) => eprintln!("the web view could not listen: {e}"),
+                }
+            })
+        })?;
+        Ok(WebView { addr: local, shared })
+    }
+
+    /// Takes in one of the run's records.
+    pub fn see(&self, r: &Record) {
+        lock(&self.shared.view).see(r);
+        self.shared.changed.send_modify(|v| *v += 1);
+    }
+}
+
+#[derive(Deserialize)]
+struct At {
+    t: Option<f64>,
+}
+
+fn router(shared: Arc<Shared>) -> Router {
+    Router::new()
+        .route("/", get(|| async { Html(PAGE) }))
+        .route("/api/info", get(info))
+        .route("/api/state", get(state))
+        .route("/api/map.png", get(map_image))
+        .route("/api/image.png", get(camera_image))
+        .route("/api/stream", get(stream))
+        .route("/api/answer", post(answer))
+        .with_state(shared)
+}
+
+fn problem(status: StatusCode, message: impl Into<String>) -> Response {
+    (status, axum::Json(json!({"error": message.into()}))).into_response()
+}
+
+async fn info(State(s): State<Arc<Shared>>) -> Response {
+    let v = s.state_at(None);
+    axum::Json(json!({
+        "mode": if s.replay.is_some() { "replay" } else { "live" },
+        "end_s": v.t, "map": v.map_json(), "answers": s.desk.is_some(),
+    }))
+    .into_response()
+}
+
+async fn state(State(s): State<Arc<Shared>>, Query(at): Query<At>) -> Response {
+    axum::Json(s.state_at(at.t).json(s.open_questions())).into_response()
+}
+
+async fn map_image(State(s): State<Arc<Shared>>) -> Response {
+    let map = lock(&s.view).map.clone();
+    match map.map(|m| map_png(&m)) {
+        Some(Ok(bytes)) => ([(header::CONTENT_TYPE, "image/png")], bytes).into_response(),
+        Some(Err(e)) => problem(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
+        None => problem(StatusCode::NOT_FOUND, "no map yet: map_server publishes it at the start"),
+    }
+}
+
+async fn camera_image(State(s): State<Arc<Shared>>, Query(at): Query<At>) -> Response {
+    let image = match (&s.replay, at.t) {
+        (Some(_), _) => s.state_at(at.t).image,
+        (None, _) => lock(&s.view).image.clone(),
+    };
+    let Some((_, i)) = image else {
+        return problem(StatusCode::NOT_FOUND, "no camera image yet");
+    };
+    match image::RgbImage::from_raw(i.width, i.height, i.rgb) {
+        Some(img) => match png(image::DynamicImage::ImageRgb8(img)) {
+            Ok(bytes) => ([(header::CONTENT_TYPE, "image/png")], bytes).into_response(),
+            Err(e) => problem(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
+        },
+        None => problem(StatusCode::NOT_FOUND, "the latest image has no pixels in this recording"),
+    }
+}
+
+async fn stream(
+    State(s): State<Arc<Shared>>,
+) -> Sse<impl futures_util::Stream<Item = Result<Event, std::convert::Infallible>>> {
+    let rx = s.changed.subscribe();
+    let events = futures_util::stream::unfold((s, rx, true), |(s, mut rx, first)| async move {
+        if !first {
+            rx.changed().await.ok()?;
+            tokio::time::sleep(std::time::Duration::from_millis(200)).await;
+        }
+        rx.borrow_and_update();
+        let data = s.state_at(None).json(s.open_questions()).to_string();
+        Some((Ok(Event::default().event("state").data(data)), (s, rx, false)))
+    });
+    Sse::new(events).keep_alive(KeepAlive::default())
+}
+
+#[derive(Deserialize)]
+struct AnswerBody {
+    id: u64,
+    answer: Value,
+}
+
+async fn answer(State(s): State<Arc<Shared>>, body: Bytes) -> Response {
+    let Some(desk) = &s.desk else {
+        return problem(
+            StatusCode::CONFLICT,
+            "this run's questions are answered by a simulated person; start it with --human web to answer here",
+        );
+    };
+    let body: AnswerBody = match serde_json::from_slice(&body) {
+        Ok(b) => b,
+        Err(e) => {
+            return problem(
+                StatusCode::BAD_REQUEST,
+                format!("{e}; expected {{\"id\": N, \"answer\": \"yes\" | 1 | \"words\"}}"),
+            );
+        }
+    };
+    let text = match &body.answer {
+        Value::String(t) => t.clone(),
+        Value::Number(n) => n.to_string(),
+        other => {
+            return problem(
+                StatusCode::BAD_REQUEST,
+                format!("answer {other}: expected a string or a number"),
+            );
+        }
+    };
+    let mut d = lock(desk);
+    match d.answer(body.id, &text) {
+        Ok(()) => {
+            drop(d);
+            s.changed.send_modify(|v| *v += 1);
+            axum::Json(json!({"ok": true, "id": body.id, "answer": text})).into_response()
+        }
+        Err(r) => {
+            let status = match r {
+                Refusal::NoSuchQuestion { .. } => StatusCode::NOT_FOUND,
+                Refusal::AlreadyAnswered { .. } | Refusal::TooLate { .. } => StatusCode::CONFLICT,
+                Refusal::NotAChoice { .. } | Refusal::Empty { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+            };
+            problem(status, r.to_string())
+        }
+    }
+}

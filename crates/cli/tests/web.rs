@@ -1,0 +1,234 @@
+//! The web view as a person and a script use it: `hri run --serve --human web` puts the robot's
+//! questions on the page and takes the answers from `POST /api/answer`; bad answers are refused with a
+//! 4xx and change nothing; `hri view DIR` serves a finished run with its time slider.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tempdir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hri-cli-web-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// One HTTP/1.1 request on loopback: the status and the body.
+fn http(addr: &str, method: &str, path: &str, body: &str) -> (u16, String) {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    write!(
+        s,
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+        body.len()
+    )
+    .unwrap();
+    let mut text = Vec::new();
+    s.read_to_end(&mut text).unwrap();
+    let text = String::from_utf8_lossy(&text).to_string();
+    let status = text.split_whitespace().nth(1).unwrap().parse().unwrap();
+    let (head, body) = text.split_once("\r\n\r\n").unwrap();
+    // Chunked bodies (axum's default for streamed ones) are not used by these endpoints.
+    assert!(!head.to_lowercase().contains("transfer-encoding: chunked"), "{head}");
+    (status, body.to_string())
+}
+
+fn json(addr: &str, path: &str) -> serde_json::Value {
+    let (status, body) = http(addr, "GET", path, "");
+    assert_eq!(status, 200, "{path}: {body}");
+    serde_json::from_str(&body).unwrap()
+}
+
+/// Starts `hri` with `args`; returns it, the address it serves on (from its "http://" line) and the
+/// lines it printed so far and prints later.
+fn serving(args: &[&str]) -> (Child, String, mpsc::Receiver<String>) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let out = child.stdout.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(out).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(120) {
+        if let Ok(line) = rx.recv_timeout(Duration::from_secs(1))
+            && let Some(at) = line.find("http://")
+        {
+            let addr = line[at + 7..].split([' ', '/']).next().unwrap().to_string();
+            return (child, addr, rx);
+        }
+    }
+    child.kill().ok();
+    child.wait().ok();
+    panic!("no address printed in 120 s");
+}
+
+#[test]
+fn a_person_answers_the_robots_question_from_the_web_page() {
+    let dir = tempdir("answer");
+    let out = dir.display().to_string();
+    let (mut child, addr, lines) = serving(&[
+        "run",
+        "--seed",
+        "2",
+        "--serve",
+        "127.0.0.1:0",
+        "--human",
+        "web",
+        "--realtime",
+        "8",
+        "--out",
+        &out,
+    ]);
+    let (status, page) = http(&addr, "GET", "/", "");
+    assert!(status == 200 && page.contains("<canvas id=\"map\"") && page.contains("/api/answer"), "{page}");
+    let info = json(&addr, "/api/info");
+    assert_eq!((info["mode"].as_str(), info["answers"].as_bool()), (Some("live"), Some(true)), "{info}");
+    assert_eq!(info["map"]["width"], 240, "{info}");
+    let (status, png) = http(&addr, "GET", "/api/map.png", "");
+    assert!(status == 200 && png.starts_with("\u{fffd}PNG"), "{status}");
+    // The robot's first question appears on the page with the robot's pose.
+    let start = Instant::now();
+    let (state, q) = loop {
+        let state = json(&addr, "/api/state");
+        if let Some(q) = state["questions"].as_array().and_then(|q| q.first()).cloned() {
+            break (state, q);
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "no question in 60 s: {state}");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(state["robots"][0]["pose"]["x"].is_number(), "{state}");
+    assert_eq!(q["choices"], serde_json::json!(["yes", "no"]), "{q}");
+    let id = q["id"].as_u64().unwrap();
+    // Refused, and nothing changes: not JSON, a question that is not open, an answer that is no choice.
+    let answer = |body: String| http(&addr, "POST", "/api/answer", &body);
+    let (status, body) = answer("yes please".into());
+    assert!(status == 400 && body.contains("expected {"), "{status} {body}");
+    let (status, body) = answer(format!("{{\"id\": {}, \"answer\": \"yes\"}}", id + 1000));
+    assert!(status == 404 && body.contains(&format!("open now: {id}")), "{status} {body}");
+    let (status, body) = answer(format!("{{\"id\": {id}, \"answer\": \"maybe\"}}"));
+    assert!(status == 422 && body.contains("give one of yes, no"), "{status} {body}");
+    let still = json(&addr, "/api/state");
+    assert_eq!(still["questions"][0]["id"], id, "a refused answer leaves the question open: {still}");
+    // Answered, once.
+    let (status, body) = answer(format!("{{\"id\": {id}, \"answer\": \"yes\"}}"));
+    assert_eq!(status, 200, "{body}");
+    let (status, body) = answer(format!("{{\"id\": {id}, \"answer\": \"no\"}}"));
+    assert!(status == 409 && body.contains("answered already"), "{status} {body}");
+    let code = child.wait().unwrap().code();
+    let printed: Vec<String> = lines.try_iter().collect();
+    assert!(matches!(code, Some(0) | Some(3)), "exit {code:?}: {printed:?}");
+    let subject = q["subject"].as_str().unwrap();
+    assert!(
+        printed.iter().any(|l| l.contains(&format!("the person says yes to {subject}"))),
+        "the planner heard the answer: {printed:?}"
+    );
+    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    assert!(events.contains(&format!("the person says yes to {subject}")), "{events}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["questions"][0], serde_json::json!([subject, true]), "{summary}");
+}
+
+#[test]
+fn a_finished_run_opens_in_the_view_with_its_time_slider() {
+    let dir = tempdir("replay");
+    let out = dir.display().to_string();
+    let run = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(["run", "--seed", "2", "--out", &out])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stdout));
+    let (mut child, addr, _) = serving(&["view", &out, "--serve", "127.0.0.1:0"]);
+    let info = json(&addr, "/api/info");
+    assert_eq!(info["mode"], "replay", "{info}");
+    let end = info["end_s"].as_f64().unwrap();
+    assert!(end > 1.0, "{info}");
+    // Early in the run the robot is near its start and nothing is declared; at the end it is.
+    let early = json(&addr, "/api/state?t=1");
+    let late = json(&addr, &format!("/api/state?t={end}"));
+    assert!(early["verdict"].is_null() && late["verdict"]["declared"].is_object(), "{early} {late}");
+    assert!(
+        early["t"].as_f64().unwrap() <= 1.0
+            && late["events"].as_array().unwrap().len() > early["events"].as_array().unwrap().len()
+    );
+    let (status, png) = http(&addr, "GET", &format!("/api/image.png?t={end}"), "");
+    assert!(status == 200 && png.starts_with("\u{fffd}PNG"), "{status}");
+    // A replay takes no answers.
+    let (status, body) = http(&addr, "POST", "/api/answer", "{\"id\": 1, \"answer\": \"yes\"}");
+    assert!(status == 409 && body.contains("--human web"), "{status} {body}");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let e = Command::new(env!("CARGO_BIN_EXE_hri")).args(["view", "/no/such/run"]).output().unwrap();
+    assert!(!e.status.success() && String::from_utf8_lossy(&e.stderr).contains("/no/such/run"));
+}
+
+/// In a real browser: Debian's Chromium (driven by playwright-core: `scripts/web/check.mjs`, set up by
+/// `scripts/web-env`, which `.ci/run` runs) loads the page during a run, finds the map drawn and the
+/// robot's question, clicks "yes", and the run's events show the person's answer from the web. With
+/// `HRI_WEB_SCREENSHOT=FILE` the screenshot is kept there (the README's picture).
+#[test]
+fn in_chromium_the_page_shows_the_map_and_the_question_and_a_click_answers_it() {
+    let env = Command::new(root().join("scripts/web-env")).output().unwrap();
+    assert!(env.status.success(), "scripts/web-env: {}", String::from_utf8_lossy(&env.stderr));
+    let dir = tempdir("chromium");
+    let out = dir.display().to_string();
+    let (mut child, addr, lines) = serving(&[
+        "run",
+        "--seed",
+        "2",
+        "--serve",
+        "127.0.0.1:0",
+        "--human",
+        "web",
+        "--realtime",
+        "8",
+        "--out",
+        &out,
+    ]);
+    let shot = dir.join("view.png");
+    let check = Command::new("node")
+        .arg(root().join("scripts/web/check.mjs"))
+        .arg(format!("http://{addr}/"))
+        .arg(&shot)
+        .arg("2")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&check.stdout).to_string();
+    assert!(check.status.success(), "the browser: {text}{}", String::from_utf8_lossy(&check.stderr));
+    let v: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
+    assert!(v["question"].as_str().unwrap().starts_with("Is the blue box in room"), "{v}");
+    assert!(
+        v["map"]["painted"].as_u64().unwrap() > 100_000 && v["map"]["robotPixels"].as_u64().unwrap() > 20,
+        "{v}"
+    );
+    assert!(v["reply"].as_str().unwrap().starts_with("you said “yes”"), "{v}");
+    assert!(v["events"].as_u64().unwrap() > 0, "{v}");
+    let code = child.wait().unwrap().code();
+    let printed: Vec<String> = lines.try_iter().collect();
+    assert!(matches!(code, Some(0) | Some(3)), "exit {code:?}: {printed:?}");
+    assert!(printed.iter().any(|l| l.contains("the person says yes to room")), "{printed:?}");
+    let png = image::open(&shot).unwrap();
+    assert_eq!((png.width(), png.height()), (1280, 860));
+    if let Ok(keep) = std::env::var("HRI_WEB_SCREENSHOT") {
+        std::fs::copy(&shot, keep).unwrap();
+    }
+}
