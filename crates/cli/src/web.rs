@@ -107,11 +107,9 @@ impl ViewState {
                     self.robots.entry(n.to_string()).or_default().goal = Some(g.pose);
                 }
             }
-            Message::Belief(b) => {
-                if let Some(n) = ns(topic, "belief") {
-                    self.robots.entry(n.to_string()).or_default().belief =
-                        Some((b.width, b.height, b.probs.clone()));
-                }
+            Message::Belief(b) if ns(topic, "belief").is_some() => {
+                let n = hri_ros2::display::belief_namespace(topic, &b.sender);
+                self.robots.entry(n).or_default().belief = Some((b.width, b.height, b.probs.clone()));
             }
             Message::Image(i) => {
                 if let Some(n) = ns(topic, "camera/image") {
@@ -458,5 +456,71 @@ async fn answer(State(s): State<Arc<Shared>>, body: Bytes) -> Response {
             };
             problem(status, r.to_string())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hri_bus::msg::{BeliefMsg, HumanAnswer, HumanQuery, Time};
+
+    fn record(t: f64, topic: &str, msg: Message) -> Record {
+        Record { t: Time::from_secs(t), seq: 0, node: "test".into(), topic: topic.into(), msg }
+    }
+
+    #[test]
+    fn a_teams_robots_each_have_their_pose_and_belief_and_the_questions_their_answers() {
+        let mut v = ViewState::default();
+        let belief = |sender: &str| {
+            Message::Belief(BeliefMsg {
+                sender: sender.into(),
+                seq: 1,
+                width: 1,
+                height: 2,
+                probs: vec![0.4, 0.6],
+                index: 1,
+                evidence: vec![],
+                position: None,
+            })
+        };
+        v.see(&record(
+            1.0,
+            "robot1/base_pose_ground_truth",
+            Message::Pose(Pose2 { x: 1.0, y: 2.0, yaw: 0.0 }),
+        ));
+        v.see(&record(
+            1.5,
+            "robot2/base_pose_ground_truth",
+            Message::Pose(Pose2 { x: 3.0, y: 2.0, yaw: 0.0 }),
+        ));
+        // A team's beliefs share one topic: each goes to its sender.
+        v.see(&record(2.0, "belief", belief("robot2")));
+        let q = HumanQuery {
+            id: 7,
+            text: "Is it in room 2?".into(),
+            subject: "room 2".into(),
+            choices: vec!["yes".into(), "no".into()],
+            timeout_s: 30.0,
+        };
+        v.see(&record(2.0, "human/query", Message::HumanQuery(q.clone())));
+        v.see(&record(5.0, "human/answer", Message::HumanAnswer(HumanAnswer::choice(7, Some(1)))));
+        v.see(&record(6.0, "human/query", Message::HumanQuery(HumanQuery { id: 8, ..q })));
+        v.see(&record(
+            40.0,
+            "robot1/base_pose_ground_truth",
+            Message::Pose(Pose2 { x: 1.0, y: 2.1, yaw: 0.0 }),
+        ));
+        let s = v.json(json!([]));
+        let robots = s["robots"].as_array().unwrap();
+        assert_eq!(robots.len(), 2, "{s}");
+        assert_eq!(
+            (robots[0]["name"].as_str(), robots[1]["name"].as_str()),
+            (Some("robot1"), Some("robot2"))
+        );
+        assert!(robots[0]["belief"].is_null() && robots[1]["belief"]["probs"][1] == 0.6, "{s}");
+        // A move under 0.25 m adds no point to the path.
+        assert_eq!(robots[0]["path"].as_array().unwrap().len(), 1, "{s}");
+        assert_eq!(s["asked"][0]["answer"], "no", "{s}");
+        assert_eq!(s["asked"][1]["answer"], "(no answer in time)", "{s}");
     }
 }

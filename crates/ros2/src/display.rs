@@ -9,7 +9,8 @@
 //!   with the class name above it ([`detection_markers`]). Markers are kept (no lifetime), so the display
 //!   shows every detection of the run, as `map.png` does.
 //!
-//! Both are in the namespace of the message they come from (`robot2/belief_grid`).
+//! Both are in the namespace of the robot they come from (`robot2/belief_grid`; a team's beliefs share one
+//! topic, and go by their sender).
 
 use std::collections::BTreeMap;
 
@@ -104,6 +105,16 @@ pub fn detection_markers(v: &VPack, robot: Pose2, t: Time) -> Result<Vec<u8>> {
     cdr(DETECTION_MARKERS, MARKERS_TYPE, &ros::MarkerArray { markers })
 }
 
+/// The namespace a belief's grid goes to: its topic's, or, on a team's shared `belief` topic, its
+/// sender's (`robot2/`; a robot alone is `robot`, with no namespace).
+pub fn belief_namespace(topic: &str, sender: &str) -> String {
+    match topic.strip_suffix("belief").filter(|p| !p.is_empty()) {
+        Some(ns) => ns.to_string(),
+        None if sender.is_empty() || sender == "robot" => String::new(),
+        None => format!("{sender}/"),
+    }
+}
+
 /// Makes the display messages from the bus messages that pass (see the module's documentation).
 #[derive(Clone, Debug, Default)]
 pub struct Displays {
@@ -148,7 +159,7 @@ impl Displays {
             }
             Message::Belief(b) => match &self.map {
                 Some(map) => Some(DisplayMessage {
-                    topic: format!("{}{BELIEF_GRID}", ns("belief")),
+                    topic: format!("{}{BELIEF_GRID}", belief_namespace(topic, &b.sender)),
                     bytes: belief_grid(b, map, self.block, t)?,
                 }),
                 None => None,
@@ -165,5 +176,18 @@ impl Displays {
             }
             _ => None,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_belief_goes_to_its_robots_namespace() {
+        assert_eq!(belief_namespace("belief", "robot"), "");
+        assert_eq!(belief_namespace("belief", "robot2"), "robot2/");
+        assert_eq!(belief_namespace("robot3/belief", "robot2"), "robot3/");
+        assert!(display_topic("robot2/belief_grid").is_some() && display_topic("belief").is_none());
     }
 }

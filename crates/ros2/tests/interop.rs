@@ -274,11 +274,11 @@ fn mcap_ros2_support_decodes_every_channel_of_our_mcap_from_its_schemas_alone() 
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["decoded"].as_u64().unwrap() as usize, spec.values().map(Vec::len).sum::<usize>(), "{v}");
     assert_eq!(v["channels"]["/map"]["schema"], "nav_msgs/msg/OccupancyGrid", "{v}");
-    assert_eq!(v["channels"]["/belief_grid"]["schema"], "nav_msgs/msg/OccupancyGrid", "{v}");
+    assert_eq!(v["channels"]["/robot2/belief_grid"]["schema"], "nav_msgs/msg/OccupancyGrid", "{v}");
     assert_eq!(v["channels"]["/camera/image"]["schema"], "sensor_msgs/msg/Image", "{v}");
     assert_eq!(v["channels"]["/detection_markers"]["schema"], "visualization_msgs/msg/MarkerArray", "{v}");
     // The belief's grid: the most probable cell is 100; the resolution is two map cells'.
-    let grid = &spec["/belief_grid"][0];
+    let grid = &spec["/robot2/belief_grid"][0];
     assert_eq!(grid["data"], serde_json::json!([25, 50, 75, 100]), "{grid}");
     let markers = &spec["/detection_markers"][0]["markers"];
     assert_eq!(
