@@ -566,17 +566,18 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     params.check().context("--learner with --robots")?;
     let target_room = world.target_room(0.0).unwrap_or("?").to_string();
     say(format_args!(
-        "world {} (seed {}): looking for the {} (it is in {target_room}); {} doors scheduled; {} answers",
+        "world {} (seed {}): looking for the {} (it is in {target_room}); {} doors scheduled; {}",
         world_name(&args.world),
         args.world.seed,
         params.planner.target,
         world.doors.len(),
         match args.human {
-            HumanKind::Simulated => world.people.first().map_or("a simulated person".to_string(), |p| {
-                format!("{} (right {:.0}% of the time)", p.name, 100.0 * p.reliability)
-            }),
-            HumanKind::Terminal => "you, in this terminal".to_string(),
-            HumanKind::Web => "you, in the web view".to_string(),
+            HumanKind::Simulated =>
+                world.people.first().map_or("a simulated person answers".to_string(), |p| {
+                    format!("{} (right {:.0}% of the time) answers", p.name, 100.0 * p.reliability)
+                }),
+            HumanKind::Terminal => "you answer, in this terminal".to_string(),
+            HumanKind::Web => "you answer, in the web view".to_string(),
         }
     ));
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));

@@ -80,23 +80,28 @@ fn serving(args: &[&str]) -> (Child, String, mpsc::Receiver<String>) {
     panic!("no address printed in 120 s");
 }
 
+/// `hri run --seed 2 --serve 127.0.0.1:0 --human web --realtime 8` into a fresh report folder: the folder,
+/// the run, its address and its lines.
+fn web_run(tag: &str) -> (PathBuf, Child, String, mpsc::Receiver<String>) {
+    let dir = tempdir(tag);
+    let out = dir.display().to_string();
+    let args =
+        ["run", "--seed", "2", "--serve", "127.0.0.1:0", "--human", "web", "--realtime", "8", "--out", &out];
+    let (child, addr, lines) = serving(&args);
+    (dir, child, addr, lines)
+}
+
+/// Waits for the run to end (found or not: exit status 0 or 3); what it printed.
+fn finished(mut child: Child, lines: mpsc::Receiver<String>) -> Vec<String> {
+    let code = child.wait().unwrap().code();
+    let printed: Vec<String> = lines.try_iter().collect();
+    assert!(matches!(code, Some(0) | Some(3)), "exit {code:?}: {printed:?}");
+    printed
+}
+
 #[test]
 fn a_person_answers_the_robots_question_from_the_web_page() {
-    let dir = tempdir("answer");
-    let out = dir.display().to_string();
-    let (mut child, addr, lines) = serving(&[
-        "run",
-        "--seed",
-        "2",
-        "--serve",
-        "127.0.0.1:0",
-        "--human",
-        "web",
-        "--realtime",
-        "8",
-        "--out",
-        &out,
-    ]);
+    let (dir, child, addr, lines) = web_run("answer");
     let (status, page) = http(&addr, "GET", "/", "");
     assert!(status == 200 && page.contains("<canvas id=\"map\"") && page.contains("/api/answer"), "{page}");
     let info = json(&addr, "/api/info");
@@ -132,9 +137,7 @@ fn a_person_answers_the_robots_question_from_the_web_page() {
     assert_eq!(status, 200, "{body}");
     let (status, body) = answer(format!("{{\"id\": {id}, \"answer\": \"no\"}}"));
     assert!(status == 409 && body.contains("answered already"), "{status} {body}");
-    let code = child.wait().unwrap().code();
-    let printed: Vec<String> = lines.try_iter().collect();
-    assert!(matches!(code, Some(0) | Some(3)), "exit {code:?}: {printed:?}");
+    let printed = finished(child, lines);
     let subject = q["subject"].as_str().unwrap();
     assert!(
         printed.iter().any(|l| l.contains(&format!("the person says yes to {subject}"))),
@@ -189,21 +192,7 @@ fn a_finished_run_opens_in_the_view_with_its_time_slider() {
 fn in_chromium_the_page_shows_the_map_and_the_question_and_a_click_answers_it() {
     let env = Command::new(root().join("scripts/web-env")).output().unwrap();
     assert!(env.status.success(), "scripts/web-env: {}", String::from_utf8_lossy(&env.stderr));
-    let dir = tempdir("chromium");
-    let out = dir.display().to_string();
-    let (mut child, addr, lines) = serving(&[
-        "run",
-        "--seed",
-        "2",
-        "--serve",
-        "127.0.0.1:0",
-        "--human",
-        "web",
-        "--realtime",
-        "8",
-        "--out",
-        &out,
-    ]);
+    let (dir, child, addr, lines) = web_run("chromium");
     let shot = dir.join("view.png");
     let check = Command::new("node")
         .arg(root().join("scripts/web/check.mjs"))
@@ -222,9 +211,7 @@ fn in_chromium_the_page_shows_the_map_and_the_question_and_a_click_answers_it() 
     );
     assert!(v["reply"].as_str().unwrap().starts_with("you said “yes”"), "{v}");
     assert!(v["events"].as_u64().unwrap() > 0, "{v}");
-    let code = child.wait().unwrap().code();
-    let printed: Vec<String> = lines.try_iter().collect();
-    assert!(matches!(code, Some(0) | Some(3)), "exit {code:?}: {printed:?}");
+    let printed = finished(child, lines);
     assert!(printed.iter().any(|l| l.contains("the person says yes to room")), "{printed:?}");
     let png = image::open(&shot).unwrap();
     assert_eq!((png.width(), png.height()), (1280, 860));
