@@ -7,8 +7,8 @@
 //! - `GET /api/state[?t=SECONDS]`: the state as JSON (`t`, `robots`, `questions`, `asked`, `events`,
 //!   `image`, `verdict`; `t` picks the moment in a replay).
 //! - `GET /api/info`: `{"mode": "live" | "replay", "end_s", "map": {...}, "answers": bool}`.
-//! - `GET /api/map.png`, `GET /api/image.png[?t=SECONDS]`: the map (one pixel per cell) and the latest
-//!   camera image.
+//! - `GET /api/map.png[?t=SECONDS]`, `GET /api/image.png[?t=SECONDS]`: the map as it is (one pixel per
+//!   cell; doors change it) and the latest camera image.
 //! - `GET /api/stream`: server-sent events, one `state` event (the state's JSON) whenever it changed, at
 //!   most five a second.
 //! - `POST /api/answer` with `{"id": N, "answer": "yes" | 1 | "a purple bag"}` (a choice by name or by
@@ -62,6 +62,8 @@ pub struct ViewState {
     t: f64,
     messages: u64,
     map: Option<MapMsg>,
+    /// Maps seen (the map changes when a door opens or closes): the page reloads the map's image.
+    maps: u64,
     robots: BTreeMap<String, RobotView>,
     image: Option<(String, ImageMsg)>,
     image_pack: Option<VPack>,
@@ -86,7 +88,10 @@ impl ViewState {
         self.messages += 1;
         let topic = r.topic.as_str();
         match &r.msg {
-            Message::Map(m) if topic == "map" => self.map = Some(m.clone()),
+            Message::Map(m) if topic == "map" => {
+                self.map = Some(m.clone());
+                self.maps += 1;
+            }
             Message::Pose(p) => {
                 if let Some(n) = ns(topic, "base_pose_ground_truth") {
                     let robot = self.robots.entry(n.to_string()).or_default();
@@ -209,7 +214,7 @@ impl ViewState {
             })
             .collect();
         json!({
-            "t": self.t, "messages": self.messages, "robots": robots, "questions": open,
+            "t": self.t, "messages": self.messages, "maps": self.maps, "robots": robots, "questions": open,
             "asked": asked, "events": self.events, "image": image, "verdict": self.verdict,
         })
     }
@@ -367,8 +372,11 @@ async fn state(State(s): State<Arc<Shared>>, Query(at): Query<At>) -> Response {
     axum::Json(s.state_at(at.t).json(s.open_questions())).into_response()
 }
 
-async fn map_image(State(s): State<Arc<Shared>>) -> Response {
-    let map = lock(&s.view).map.clone();
+async fn map_image(State(s): State<Arc<Shared>>, Query(at): Query<At>) -> Response {
+    let map = match (&s.replay, at.t) {
+        (Some(_), Some(_)) => s.state_at(at.t).map,
+        _ => lock(&s.view).map.clone(),
+    };
     match map.map(|m| map_png(&m)) {
         Some(Ok(bytes)) => ([(header::CONTENT_TYPE, "image/png")], bytes).into_response(),
         Some(Err(e)) => problem(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
