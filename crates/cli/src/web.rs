@@ -264,10 +264,17 @@ impl Shared {
         match (&self.replay, t) {
             (Some(rec), t) => {
                 let end = t.unwrap_or(f64::INFINITY);
+                let upto: Vec<&Record> = rec.records.iter().filter(|r| r.t.secs() <= end).collect();
+                // Only the last image shows: the earlier ones' pixels are not copied on every request.
+                let is_image = |r: &Record| matches!(r.msg, Message::Image(_));
+                let last_image = upto.iter().rposition(|r| is_image(r));
                 let mut v = ViewState::default();
-                for r in rec.records.iter().filter(|r| r.t.secs() <= end) {
-                    v.see(r);
+                for (k, r) in upto.iter().enumerate() {
+                    if !is_image(r) || Some(k) == last_image {
+                        v.see(r);
+                    }
                 }
+                v.messages = upto.len() as u64;
                 v
             }
             (None, _) => lock(&self.view).clone(),
