@@ -1,7 +1,8 @@
 // The browser test of the web view (crates/cli/tests/web.rs): Debian's Chromium, driven by
-// playwright-core, loads the page of a run served by `hri run --serve --human web`, reads the map and the
-// robot's question from the DOM, clicks "yes" and waits for the page to say the answer was taken; then
-// it waits WAIT_S more seconds (the run going on) and takes a screenshot.
+// playwright-core, loads the page of a run served by `hri run --serve --human web`, shows the robot the
+// target ("show it", then "yes" to the image of what it learned), reads the map and the robot's question
+// from the DOM, clicks "yes" and waits for the page to say the answer was taken; then it waits WAIT_S
+// more seconds (the run going on) and takes a screenshot (and one of the showing: SCREENSHOT-teaching.png).
 // Usage: node check.mjs URL SCREENSHOT.png [WAIT_S]. Prints one JSON object; exits 1 on failure.
 import { chromium } from "playwright-core";
 
@@ -22,9 +23,25 @@ try {
   await page.waitForFunction(() => /virtual s/.test(document.getElementById("clock").textContent), null,
     { timeout: 10000 });
   const first_state_ms = Date.now() - t0;
-  const button = page.locator("#questions .q button", { hasText: "yes" }).first();
+  // The showing: "show it"; then "is this the ...?" with the image of what the robot learned: "yes".
+  await page.locator('#questions .q[data-subject="teach: show"] button').first().click({ timeout: 60000 });
+  const confirm = page.locator('#questions .q[data-subject="teach: confirm"]').first();
+  await confirm.waitFor({ timeout: 60000 });
+  await page.waitForFunction(() => {
+    const i = document.querySelector("#questions img.taught");
+    return i && i.complete && i.naturalWidth > 0;
+  }, null, { timeout: 10000 });
+  const teaching = {
+    question: await confirm.locator(".text").textContent(),
+    imageWidth: await page.evaluate(() => document.querySelector("#questions img.taught").naturalWidth),
+  };
+  await page.screenshot({ path: shot.replace(/\.png$/, "") + "-teaching.png" });
+  await confirm.locator("button", { hasText: "yes" }).click();
+  // The robot's own question.
+  const robots = page.locator('#questions .q:not([data-subject^="teach:"])').first();
+  const button = robots.locator("button", { hasText: "yes" });
   await button.waitFor({ timeout: 60000 });
-  const question = await page.locator("#questions .q .text").first().textContent();
+  const question = await robots.locator(".text").textContent();
   // The map canvas, drawn: its size and how many of its pixels are not blank.
   const map = await page.evaluate(() => {
     const c = document.getElementById("map");
@@ -44,7 +61,7 @@ try {
   await page.waitForTimeout(Number(wait) * 1000);
   const events = await page.locator("#events li").count();
   await page.screenshot({ path: shot });
-  console.log(JSON.stringify({ question, map, reply, events, errors, first_state_ms, answered_ms }));
+  console.log(JSON.stringify({ teaching, question, map, reply, events, errors, first_state_ms, answered_ms }));
   if (errors.length) process.exitCode = 1;
 } catch (e) {
   console.error(String(e));

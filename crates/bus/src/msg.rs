@@ -337,6 +337,10 @@ pub struct Teaching {
     pub distance_m: f64,
     /// How far the robot turned from its heading to face where it was shown, degrees (counter-clockwise).
     pub turn_deg: f64,
+    /// Which place it was shown at (0: the first; a person who says the robot learned the wrong thing
+    /// shows it again at the next).
+    #[serde(default)]
+    pub place: u32,
 }
 
 /// One visual operator as the LL-POMDP models it.

@@ -11,6 +11,7 @@ mod process_cmd;
 mod ros2_cmd;
 mod run_cmd;
 mod search_cmd;
+mod showing;
 mod sys;
 mod teach;
 mod vision_cmd;

@@ -561,9 +561,7 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     if args.processes {
         return crate::process_cmd::run_processes(args);
     }
-    let (world, mut params) = mission_setup(args)?;
-    params.learner = learner::load(args.learner, args.policy.as_deref(), &world)?;
-    params.check().context("--learner with --robots")?;
+    let (world, params) = mission_params(args)?;
     let target_room = world.target_room(0.0).unwrap_or("?").to_string();
     say(format_args!(
         "world {} (seed {}): looking for the {} (it is in {target_room}); {} doors scheduled; {}",
@@ -582,16 +580,7 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     ));
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    write_hl_sensor(&dir, &params)?;
     let desk: Option<hri_runtime::nodes::SharedDesk> = (args.human == HumanKind::Web).then(Default::default);
-    let person = match args.human {
-        HumanKind::Simulated => Person::simulated(&world, args.world.seed ^ 0x9e0),
-        HumanKind::Terminal => Person::Terminal {
-            input: Box::new(std::io::BufReader::new(std::io::stdin())),
-            output: if args.json { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) },
-        },
-        HumanKind::Web => Person::Remote { desk: desk.clone().unwrap_or_default() },
-    };
     let view = match (&args.serve, &desk) {
         (None, None) => None,
         (addr, desk) => {
@@ -605,6 +594,27 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
             ));
             Some(v)
         }
+    };
+    // A person at the page shows the robot the target there, before the HL sensor is measured through
+    // what the robot learned.
+    let mut params = params;
+    let shown = match (&desk, &view) {
+        (Some(desk), Some(view)) if params.vision && params.teach.method == TeachMethod::Motion => {
+            crate::showing::shown_on_the_page(&world, &mut params, args.world.seed, desk, view)?
+        }
+        _ => Vec::new(),
+    };
+    let mut params = with_hl_sensor(&args.world, params, &world)?;
+    params.learner = learner::load(args.learner, args.policy.as_deref(), &world)?;
+    params.check().context("--learner with --robots")?;
+    write_hl_sensor(&dir, &params)?;
+    let person = match args.human {
+        HumanKind::Simulated => Person::simulated(&world, args.world.seed ^ 0x9e0),
+        HumanKind::Terminal => Person::Terminal {
+            input: Box::new(std::io::BufReader::new(std::io::stdin())),
+            output: if args.json { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) },
+        },
+        HumanKind::Web => Person::Remote { desk: desk.clone().unwrap_or_default() },
     };
     let mut recorder = RunRecorder::start(&dir, args.record, &mut params)?;
     let t0 = std::time::Instant::now();
@@ -634,7 +644,19 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
         std::thread::sleep(std::time::Duration::from_millis(400));
     }
     // The report first: a closed pipe (`| head`) must not lose it.
-    let summary = write_report(&dir, args, &world, &params, &outcome)?;
+    let mut summary = write_report(&dir, args, &world, &params, &outcome)?;
+    if args.human != HumanKind::Simulated {
+        // Who answered (`hri replay` cannot re-simulate a real person), and their showings of the target
+        // before the run.
+        summary["human"] =
+            serde_json::to_value(args.human.to_possible_value().map(|v| v.get_name().to_string()))?;
+        if !shown.is_empty() {
+            summary["teaching"]["shown"] = serde_json::to_value(&shown)?;
+        }
+        let path = dir.join("summary.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
     let recorded = recorder.finish(&outcome.recording)?;
     if let Some(l) = &params.learner {
         say(format_args!("{}", learner::save(l, args.policy.as_deref())?));
@@ -676,6 +698,13 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
 /// The world and the checked mission parameters of an in-process run, the HL sensor measured (or read)
 /// as the run would.
 fn mission_setup(args: &RunArgs) -> Result<(World, MissionParams)> {
+    let (world, params) = mission_params(args)?;
+    let params = with_hl_sensor(&args.world, params, &world)?;
+    Ok((world, params))
+}
+
+/// [`mission_setup`] before the HL sensor is measured.
+fn mission_params(args: &RunArgs) -> Result<(World, MissionParams)> {
     let world = load_world(&args.world)?;
     // A person at a web page answers in wall-clock time: the run is paced by the wall clock.
     let realtime = args.realtime.or((args.human == HumanKind::Web).then_some(1.0));
@@ -688,7 +717,6 @@ fn mission_setup(args: &RunArgs) -> Result<(World, MissionParams)> {
     params
         .check()
         .with_context(|| format!("--declare-at, --max-seconds, --person, {WORLD_FLAGS_CHECKED}"))?;
-    let params = with_hl_sensor(&args.world, params, &world)?;
     Ok((world, params))
 }
 
@@ -1028,19 +1056,29 @@ pub fn replay(args: &ReplayArgs) -> Result<()> {
     let params = params_for(&args.world, 900.0, None, &world);
     // Rebuild the nodes as the run built them; the time limit is the planner's, read from the recording's
     // summary when it is beside it.
-    let params = match std::fs::read_to_string(args.recording.with_file_name("summary.json")) {
-        Ok(text) => serde_json::from_str::<serde_json::Value>(&text)
-            .ok()
-            .and_then(|v| serde_json::from_value::<MissionParams>(v["params"].clone()).ok())
-            .unwrap_or(params),
-        Err(_) => params,
-    };
+    let summary = std::fs::read_to_string(args.recording.with_file_name("summary.json"))
+        .ok()
+        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok());
+    let params = summary
+        .as_ref()
+        .and_then(|v| serde_json::from_value::<MissionParams>(v["params"].clone()).ok())
+        .unwrap_or(params);
+    // A real person (at the terminal or the web page) is not simulated again: their answers stay inputs.
+    let person = summary.as_ref().and_then(|v| v["human"].as_str().map(str::to_string));
     let nodes =
         mission_nodes(&world, &params, args.world.seed, Person::simulated(&world, args.world.seed ^ 0x9e0))?;
     let mut all_same = true;
     let mut replayed = 0;
     for n in nodes {
         if args.node.as_ref().is_some_and(|only| only != n.name()) {
+            continue;
+        }
+        if let Some(who) = person.as_deref().filter(|_| n.name() == "human") {
+            println!(
+                "{:<12} a person answered ({who}): their answers are the recording's, not replayed",
+                n.name()
+            );
+            replayed += 1;
             continue;
         }
         replayed += 1;

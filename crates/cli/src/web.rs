@@ -9,6 +9,9 @@
 //! - `GET /api/info`: `{"mode": "live" | "replay", "end_s", "map": {...}, "answers": bool}`.
 //! - `GET /api/map.png[?t=SECONDS]`, `GET /api/image.png[?t=SECONDS]`: the map as it is (one pixel per
 //!   cell; doors change it) and the latest camera image.
+//! - `GET /api/teaching.png`: what the robot learned when the person showed it the target (`--human web`:
+//!   the camera's last frame of the showing, the learned pixels tinted and outlined); `state`'s `teaching`
+//!   says which showing it is.
 //! - `GET /api/stream`: server-sent events, one `state` event (the state's JSON) whenever it changed, at
 //!   most five a second.
 //! - `POST /api/answer` with `{"id": N, "answer": "yes" | 1 | "a purple bag"}` (a choice by name or by
@@ -239,7 +242,7 @@ fn map_png(m: &MapMsg) -> Result<Vec<u8>> {
     png(image::DynamicImage::ImageLuma8(img))
 }
 
-fn png(img: image::DynamicImage) -> Result<Vec<u8>> {
+pub(crate) fn png(img: image::DynamicImage) -> Result<Vec<u8>> {
     let mut out = std::io::Cursor::new(Vec::new());
     img.write_to(&mut out, image::ImageFormat::Png)?;
     Ok(out.into_inner())
@@ -249,6 +252,9 @@ fn png(img: image::DynamicImage) -> Result<Vec<u8>> {
 struct Shared {
     view: Mutex<ViewState>,
     desk: Option<SharedDesk>,
+    /// The latest showing of the target before the run (`--human web`): what the state says of it, and
+    /// its image as PNG.
+    teaching: Mutex<Option<(Value, Vec<u8>)>>,
     /// A finished run's recording (`hri view`).
     replay: Option<Recording>,
     changed: tokio::sync::watch::Sender<u64>,
@@ -279,6 +285,19 @@ impl Shared {
             }
             (None, _) => lock(&self.view).clone(),
         }
+    }
+
+    /// The state's JSON at `t` (a replay) or now (serialised under the lock: the live state, with its
+    /// latest image, is never copied).
+    fn state_json(&self, t: Option<f64>) -> Value {
+        // One lock at a time: the run's thread locks the desk and then the view.
+        let open = self.open_questions();
+        let mut v = match &self.replay {
+            Some(_) => self.state_at(t).json(open),
+            None => lock(&self.view).json(open),
+        };
+        v["teaching"] = lock(&self.teaching).as_ref().map_or(Value::Null, |(about, _)| about.clone());
+        v
     }
 
     fn open_questions(&self) -> Value {
@@ -320,7 +339,8 @@ impl WebView {
                 view.see(r);
             }
         }
-        let shared = Arc::new(Shared { view: Mutex::new(view), desk, replay, changed });
+        let shared =
+            Arc::new(Shared { view: Mutex::new(view), desk, teaching: Mutex::new(None), replay, changed });
         let app = router(shared.clone());
         let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
         std::thread::Builder::new().name("web-view".into()).spawn(move || {
@@ -341,6 +361,28 @@ impl WebView {
     /// Takes in one of the run's records.
     pub fn see(&self, r: &Record) {
         lock(&self.shared.view).see(r);
+        self.changed();
+    }
+
+    /// Takes in a record of what happened before the run (the person showing the target), which the bus
+    /// never carried: shown like the run's own, not counted among its messages.
+    pub fn see_before_run(&self, r: &Record) {
+        let mut v = lock(&self.shared.view);
+        v.see(r);
+        v.messages -= 1;
+        drop(v);
+        self.changed();
+    }
+
+    /// Shows what the robot learned from a showing of the target: `about` in the state's `teaching`, the
+    /// image at `/api/teaching.png`.
+    pub fn show_teaching(&self, about: Value, png: Vec<u8>) {
+        *lock(&self.shared.teaching) = Some((about, png));
+        self.changed();
+    }
+
+    /// Tells the pages that the state changed (a question put on the desk).
+    pub fn changed(&self) {
         self.shared.changed.send_modify(|v| *v += 1);
     }
 }
@@ -357,6 +399,7 @@ fn router(shared: Arc<Shared>) -> Router {
         .route("/api/state", get(state))
         .route("/api/map.png", get(map_image))
         .route("/api/image.png", get(camera_image))
+        .route("/api/teaching.png", get(teaching_image))
         .route("/api/stream", get(stream))
         .route("/api/answer", post(answer))
         .with_state(shared)
@@ -367,7 +410,7 @@ fn problem(status: StatusCode, message: impl Into<String>) -> Response {
 }
 
 async fn info(State(s): State<Arc<Shared>>) -> Response {
-    let v = s.state_at(None);
+    let v = lock(&s.view);
     axum::Json(json!({
         "mode": if s.replay.is_some() { "replay" } else { "live" },
         "end_s": v.t, "map": v.map_json(), "answers": s.desk.is_some(),
@@ -376,7 +419,14 @@ async fn info(State(s): State<Arc<Shared>>) -> Response {
 }
 
 async fn state(State(s): State<Arc<Shared>>, Query(at): Query<At>) -> Response {
-    axum::Json(s.state_at(at.t).json(s.open_questions())).into_response()
+    axum::Json(s.state_json(at.t)).into_response()
+}
+
+async fn teaching_image(State(s): State<Arc<Shared>>) -> Response {
+    match lock(&s.teaching).as_ref() {
+        Some((_, png)) => ([(header::CONTENT_TYPE, "image/png")], png.clone()).into_response(),
+        None => problem(StatusCode::NOT_FOUND, "the robot has not been shown the target from this page"),
+    }
 }
 
 async fn map_image(State(s): State<Arc<Shared>>, Query(at): Query<At>) -> Response {
@@ -418,7 +468,7 @@ async fn stream(
             tokio::time::sleep(std::time::Duration::from_millis(200)).await;
         }
         rx.borrow_and_update();
-        let data = s.state_at(None).json(s.open_questions()).to_string();
+        let data = s.state_json(None).to_string();
         Some((Ok(Event::default().event("state").data(data)), (s, rx, false)))
     });
     Sse::new(events).keep_alive(KeepAlive::default())

@@ -1,6 +1,7 @@
-//! The web view as a person and a script use it: `hri run --serve --human web` puts the robot's
-//! questions on the page and takes the answers from `POST /api/answer`; bad answers are refused with a
-//! 4xx and change nothing; `hri view DIR` serves a finished run with its time slider.
+//! The web view as a person and a script use it: `hri run --serve --human web` has the person show the
+//! robot the target from the page, puts the robot's questions there and takes the answers from
+//! `POST /api/answer`; bad answers are refused with a 4xx and change nothing; `hri view DIR` serves a
+//! finished run with its time slider.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::io::{BufRead, BufReader, Read, Write};
@@ -109,21 +110,30 @@ fn a_person_answers_the_robots_question_from_the_web_page() {
     assert_eq!(info["map"]["width"], 240, "{info}");
     let (status, png) = http(&addr, "GET", "/api/map.png", "");
     assert!(status == 200 && png.starts_with("\u{fffd}PNG"), "{status}");
+    let answer = |body: String| http(&addr, "POST", "/api/answer", &body);
+    // The person shows the robot the target; says no to what it learned, shows it again elsewhere, and
+    // says yes.
+    for (place, said) in [(0, "no"), (1, "yes")] {
+        let (_, show) = question(&addr, "teach: show");
+        assert_eq!(show["choices"], serde_json::json!(["show it"]), "{show}");
+        assert_eq!(show["text"].as_str().unwrap().contains("again"), place > 0, "{show}");
+        let (status, body) = answer(format!("{{\"id\": {}, \"answer\": \"show it\"}}", show["id"]));
+        assert_eq!(status, 200, "{body}");
+        let (state, confirm) = question(&addr, "teach: confirm");
+        assert!(confirm["text"].as_str().unwrap().starts_with("Is this the blue box?"), "{confirm}");
+        assert_eq!(state["teaching"]["place"], place, "{state}");
+        assert!(state["teaching"]["mask_pixels"].as_u64().unwrap() > 1000, "{state}");
+        let (status, png) = http(&addr, "GET", "/api/teaching.png", "");
+        assert!(status == 200 && png.starts_with("\u{fffd}PNG"), "{status}");
+        let (status, body) = answer(format!("{{\"id\": {}, \"answer\": \"{said}\"}}", confirm["id"]));
+        assert_eq!(status, 200, "{body}");
+    }
     // The robot's first question appears on the page with the robot's pose.
-    let start = Instant::now();
-    let (state, q) = loop {
-        let state = json(&addr, "/api/state");
-        if let Some(q) = state["questions"].as_array().and_then(|q| q.first()).cloned() {
-            break (state, q);
-        }
-        assert!(start.elapsed() < Duration::from_secs(60), "no question in 60 s: {state}");
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let (state, q) = question(&addr, "");
     assert!(state["robots"][0]["pose"]["x"].is_number(), "{state}");
     assert_eq!(q["choices"], serde_json::json!(["yes", "no"]), "{q}");
     let id = q["id"].as_u64().unwrap();
     // Refused, and nothing changes: not JSON, a question that is not open, an answer that is no choice.
-    let answer = |body: String| http(&addr, "POST", "/api/answer", &body);
     let (status, body) = answer("yes please".into());
     assert!(status == 400 && body.contains("expected {"), "{status} {body}");
     let (status, body) = answer(format!("{{\"id\": {}, \"answer\": \"yes\"}}", id + 1000));
@@ -148,6 +158,39 @@ fn a_person_answers_the_robots_question_from_the_web_page() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["questions"][0], serde_json::json!([subject, true]), "{summary}");
+    // The showings are recorded; the robot searched with what it learned at the second place.
+    let t = &summary["teaching"];
+    assert_eq!((t["place"].as_u64(), summary["human"].as_str()), (Some(1), Some("web")), "{summary}");
+    let said: Vec<_> = t["shown"].as_array().unwrap().iter().map(|s| s["confirmed"].as_bool()).collect();
+    assert_eq!(said, [Some(false), Some(true)], "{summary}");
+    // The run replays exactly from its recording, the person's answers as they were given.
+    let replay = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(["replay", &dir.join("run.mcap").display().to_string(), "--seed", "2"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&replay.stdout);
+    assert!(replay.status.success() && text.contains("every node replayed exactly"), "{text}");
+    assert!(text.contains("a person answered (web)"), "{text}");
+}
+
+/// Waits (60 s at most) for an open question whose subject starts with `subject` ("": the robot's, not
+/// the showing's): the state then and the question.
+fn question(addr: &str, subject: &str) -> (serde_json::Value, serde_json::Value) {
+    let start = Instant::now();
+    loop {
+        let state = json(addr, "/api/state");
+        let open = state["questions"].as_array().cloned().unwrap_or_default();
+        let found = open.into_iter().find(|q| {
+            let s = q["subject"].as_str().unwrap_or("");
+            if subject.is_empty() { !s.starts_with("teach:") } else { s.starts_with(subject) }
+        });
+        if let Some(q) = found {
+            return (state, q);
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "no `{subject}` question in 60 s: {state}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }
 
 #[test]
@@ -185,9 +228,11 @@ fn a_finished_run_opens_in_the_view_with_its_time_slider() {
 }
 
 /// In a real browser: Debian's Chromium (driven by playwright-core: `scripts/web/check.mjs`, set up by
-/// `scripts/web-env`, which `.ci/run` runs) loads the page during a run, finds the map drawn and the
-/// robot's question, clicks "yes", and the run's events show the person's answer from the web. With
-/// `HRI_WEB_SCREENSHOT=FILE` the screenshot is kept there (the README's picture).
+/// `scripts/web-env`, which `.ci/run` runs) loads the page during a run, shows the robot the target and
+/// sees what it learned, finds the map drawn and the robot's question, clicks "yes", and the run's
+/// events show the person's answer from the web. With
+/// `HRI_WEB_SCREENSHOT=FILE` the screenshot is kept there (the README's picture), and the showing's
+/// beside it (`FILE` with `-teaching` before `.png`).
 #[test]
 fn in_chromium_the_page_shows_the_map_and_the_question_and_a_click_answers_it() {
     let env = Command::new(root().join("scripts/web-env")).output().unwrap();
@@ -204,6 +249,8 @@ fn in_chromium_the_page_shows_the_map_and_the_question_and_a_click_answers_it() 
     let text = String::from_utf8_lossy(&check.stdout).to_string();
     assert!(check.status.success(), "the browser: {text}{}", String::from_utf8_lossy(&check.stderr));
     let v: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
+    assert!(v["teaching"]["question"].as_str().unwrap().starts_with("Is this the blue box?"), "{v}");
+    assert_eq!(v["teaching"]["imageWidth"], 320, "the image of what the robot learned: {v}");
     assert!(v["question"].as_str().unwrap().starts_with("Is the blue box in room"), "{v}");
     assert!(
         v["map"]["painted"].as_u64().unwrap() > 100_000 && v["map"]["robotPixels"].as_u64().unwrap() > 20,
@@ -215,7 +262,10 @@ fn in_chromium_the_page_shows_the_map_and_the_question_and_a_click_answers_it() 
     assert!(printed.iter().any(|l| l.contains("the person says yes to room")), "{printed:?}");
     let png = image::open(&shot).unwrap();
     assert_eq!((png.width(), png.height()), (1280, 860));
+    let teaching = dir.join("view-teaching.png");
+    assert_eq!(image::open(&teaching).unwrap().width(), 1280);
     if let Ok(keep) = std::env::var("HRI_WEB_SCREENSHOT") {
-        std::fs::copy(&shot, keep).unwrap();
+        std::fs::copy(&shot, &keep).unwrap();
+        std::fs::copy(&teaching, keep.replace(".png", "-teaching.png")).unwrap();
     }
 }

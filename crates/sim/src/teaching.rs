@@ -40,6 +40,10 @@ pub struct TeachingParams {
     pub headings: usize,
     /// Free floor kept around the object's footprint, metres (room for the person's hands).
     pub clearance_m: f64,
+    /// Which of the places where it can be shown (in [`plan_pass`]'s order, from 0; past the last, round
+    /// again): a person told that the robot learned the wrong thing shows it again at the next one.
+    #[serde(default)]
+    pub place: usize,
 }
 
 impl Default for TeachingParams {
@@ -50,6 +54,7 @@ impl Default for TeachingParams {
             distances_m: vec![1.6, 1.4, 1.9, 1.2, 2.3],
             headings: 24,
             clearance_m: 0.1,
+            place: 0,
         }
     }
 }
@@ -109,9 +114,9 @@ fn disc_free(map: &OccupancyGrid, x: f64, y: f64, radius: f64) -> bool {
     true
 }
 
-/// Finds a pass for `object` in view of `camera` from the robot at `from`: the first heading (the robot's
-/// own, then alternately left and right) and distance (in `params.distances_m`'s order) where the whole
-/// sweep is on free floor, in sight and in the image.
+/// Finds a pass for `object` in view of `camera` from the robot at `from`: the headings (the robot's own,
+/// then alternately left and right) and distances (in `params.distances_m`'s order) where the whole sweep
+/// is on free floor, in sight and in the image, the first of them, or the one `params.place` names.
 pub fn plan_pass(
     map: &OccupancyGrid,
     from: Pose2,
@@ -120,6 +125,38 @@ pub fn plan_pass(
     params: &TeachingParams,
 ) -> Result<TeachingPass> {
     params.check()?;
+    let mut found = 0;
+    if let Some(p) = nth_pass(map, from, object, camera, params, params.place, &mut found) {
+        return Ok(p);
+    }
+    if found > 0 {
+        // Round again: the places repeat.
+        if let Some(p) = nth_pass(map, from, object, camera, params, params.place % found, &mut 0) {
+            return Ok(p);
+        }
+    }
+    Err(param(
+        "teaching",
+        format!(
+            "no free floor within {:.1} m of the robot to push the {} ({:.2} m across) {:.1} m sideways through the camera's view; start the robot in more open space or teach it with a labelled view",
+            params.distances_m.iter().cloned().fold(0.0, f64::max),
+            object.class,
+            2.0 * object.radius,
+            params.sweep_m
+        ),
+    ))
+}
+
+/// The `n`-th place a pass fits (from 0), counting in `found` the places seen.
+fn nth_pass(
+    map: &OccupancyGrid,
+    from: Pose2,
+    object: &SceneObject,
+    camera: &Camera,
+    params: &TeachingParams,
+    n: usize,
+    found: &mut usize,
+) -> Option<TeachingPass> {
     let f = focal(camera);
     let half_fov = camera.fov / 2.0;
     // The base is in the image when the front surface is farther than this.
@@ -160,20 +197,14 @@ pub fn plan_pass(
                     })
             });
             if clear {
-                return Ok(TeachingPass { pose: Pose2 { yaw, ..from }, distance: d, points });
+                if *found == n {
+                    return Some(TeachingPass { pose: Pose2 { yaw, ..from }, distance: d, points });
+                }
+                *found += 1;
             }
         }
     }
-    Err(param(
-        "teaching",
-        format!(
-            "no free floor within {:.1} m of the robot to push the {} ({:.2} m across) {:.1} m sideways through the camera's view; start the robot in more open space or teach it with a labelled view",
-            params.distances_m.iter().cloned().fold(0.0, f64::max),
-            object.class,
-            2.0 * object.radius,
-            params.sweep_m
-        ),
-    ))
+    None
 }
 
 /// The camera's frames of a teaching pass.
@@ -240,6 +271,29 @@ mod tests {
         assert!(e.contains("frames"), "{e}");
         let e = TeachingParams { distances_m: vec![], ..TeachingParams::default() }.check().unwrap_err();
         assert!(e.to_string().contains("distances_m"), "{e}");
+    }
+
+    #[test]
+    fn shown_again_the_object_is_at_the_next_place_and_the_places_repeat() {
+        let world = World::office(2).unwrap();
+        let (cam, obj) = (Camera::default(), world.target_object().clone());
+        let at = |place| {
+            let params = TeachingParams { place, ..TeachingParams::default() };
+            plan_pass(&world.map, world.start, &obj, &cam, &params).unwrap()
+        };
+        let (first, second) = (at(0), at(1));
+        assert_ne!((first.pose.yaw, first.distance), (second.pose.yaw, second.distance));
+        for (&(x, y), &(u, v)) in second.points.iter().zip(&first.points) {
+            assert!(disc_free(&world.map, x, y, obj.radius) && (x - u).hypot(y - v) > 1e-6);
+        }
+        // Past the last place, round again.
+        let mut count = 0;
+        assert!(
+            nth_pass(&world.map, world.start, &obj, &cam, &TeachingParams::default(), usize::MAX, &mut count)
+                .is_none()
+        );
+        assert!(count > 2, "{count} places");
+        assert_eq!(at(count + 1), second);
     }
 
     #[test]

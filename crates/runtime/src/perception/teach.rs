@@ -188,6 +188,7 @@ fn labelled_view(world: &World, camera: &Camera, object: &SceneObject, seed: u64
         height_m: object.height,
         distance_m: 1.0 - object.radius,
         turn_deg: 0.0,
+        place: 0,
     };
     let examples = (vec![view.clone()], vec![box_of(&mine, view.width)]);
     Taught { view, labels, target, surface, examples, report }
@@ -251,6 +252,7 @@ fn by_motion(
         height_m: height,
         distance_m: distance,
         turn_deg: hri_nav::wrap_angle(shown.pass.pose.yaw - world.start.yaw).to_degrees(),
+        place: params.pass.place as u32,
     };
     let target = TargetShape { class: object.class.clone(), radius, height };
     let surface = unwrap_surface(last, &blob.pixels);
