@@ -33,6 +33,12 @@ pub enum PomdpCommand {
     Simulate(SimulateArgs),
     /// Run the solver on every model of a folder and compare with SARSOP's reference values.
     Bench(crate::bench::BenchArgs),
+    /// Print a built-in problem's map in DESPOT's map format (`rock_sample -m FILE`, `lasertag -m FILE`),
+    /// so that DESPOT runs exactly our instance: `rocksample:N,K`, `tag`, `laser-tag`.
+    DespotMap {
+        /// The built-in problem.
+        problem: String,
+    },
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -100,6 +106,8 @@ pub enum RolloutKind {
     /// RockSample only: checks the rock it aims at until it is likely good or bad, then samples the good
     /// ones on the way (acts on per-rock probabilities revised by the checks it sees).
     Rocks,
+    /// Tag and LaserTag only: the shortest path to the simulated opponent, and a tag on its cell.
+    Chase,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -120,7 +128,8 @@ pub enum BeliefKind {
 
 #[derive(Args, Debug, Clone)]
 pub struct SimulateArgs {
-    /// A `.pomdp` file.
+    /// A `.pomdp` file, or a built-in generative problem: `rocksample:7,8`, `rocksample:11,11`,
+    /// `rocksample:15,15` (DESPOT's rules), `tag`, `laser-tag` (online planners only).
     pub model: PathBuf,
     /// A policy file (SARSOP `.policy` XML or our JSON).
     #[arg(long, conflicts_with = "planner", required_unless_present = "planner")]
@@ -147,9 +156,10 @@ pub struct SimulateArgs {
     /// recommends; RockSample does better near 20, the value of pomdp_py's example).
     #[arg(long)]
     pub exploration: Option<f64>,
-    /// POMCP: rollout policy.
-    #[arg(long, value_enum, default_value = "blind")]
-    pub rollout: RolloutKind,
+    /// POMCP: rollout policy (default: `blind` for a model file, `rocks` for RockSample, `chase` for Tag
+    /// and LaserTag).
+    #[arg(long, value_enum)]
+    pub rollout: Option<RolloutKind>,
     /// POMCP: particles in the belief.
     #[arg(long, default_value_t = 1000)]
     pub particles: usize,
@@ -191,6 +201,21 @@ pub fn run(cmd: PomdpCommand) -> Result<()> {
         PomdpCommand::Solve(args) => solve(&args),
         PomdpCommand::Simulate(args) => simulate(&args),
         PomdpCommand::Bench(args) => crate::bench::run(&args),
+        PomdpCommand::DespotMap { problem } => {
+            use hri_pomdp::problems::BuiltIn;
+            let Some(p) = BuiltIn::parse(&problem) else {
+                bail!("`{problem}` is no built-in problem: give one of {}", BuiltIn::NAMES);
+            };
+            print!(
+                "{}",
+                match p? {
+                    BuiltIn::RockSample(m) => m.to_despot_map(),
+                    BuiltIn::Tag(m) => m.floor().to_despot_map(),
+                    BuiltIn::LaserTag(m) => m.floor().to_despot_map(),
+                }
+            );
+            Ok(())
+        }
     }
 }
 
@@ -374,18 +399,16 @@ pub fn solve(args: &SolveArgs) -> Result<()> {
 }
 
 pub fn simulate(args: &SimulateArgs) -> Result<()> {
+    if let Some(problem) = hri_pomdp::problems::BuiltIn::parse(&args.model.to_string_lossy()) {
+        return simulate_built_in(args, problem?);
+    }
     let (model, _) = load_and_warn(&args.model, args.strict)?;
+    let rollout_kind = args.rollout.unwrap_or(RolloutKind::Blind);
     let sim = match args.max_steps {
         Some(n) => Simulation { max_steps: n, record_history: false },
         None => Simulation::for_model(&model, 1e-3)?,
     };
-    let bar = indicatif::ProgressBar::new(args.episodes as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({eta} left)",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let bar = progress_bar(args.episodes);
     let tick = |_done: usize| bar.inc(1);
     let parallel = !args.serial;
     let t0 = Instant::now();
@@ -406,23 +429,7 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
             tick,
         )?
     } else {
-        let (lo, hi) = model.reward_range();
-        let params = PomcpParams {
-            simulations: args.sims.unwrap_or(if args.time_per_step.is_some() { usize::MAX } else { 1000 }),
-            time_per_step: args.time_per_step.map(|t| seconds("--time-per-step", t)).transpose()?,
-            exploration: args.exploration.unwrap_or((hi - lo).max(1e-6)),
-            max_depth: args.max_depth,
-            backup: match args.backup {
-                Some(BackupKind::Mean) => hri_pomdp::Backup::Mean,
-                Some(BackupKind::Max) => hri_pomdp::Backup::Max,
-                None if args.rollout == RolloutKind::Rocks => hri_pomdp::Backup::Mean,
-                None => hri_pomdp::Backup::Max,
-            },
-            reuse_tree: !args.no_tree_reuse,
-            max_backup_visits: args.max_backup_visits,
-            ..PomcpParams::default()
-        };
-        params.check()?;
+        let params = pomcp_params(args, model.reward_range(), rollout_kind)?;
         let updater = ParticleUpdater {
             n_particles: args.particles,
             max_attempts: args.particles.saturating_mul(1000),
@@ -433,7 +440,8 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
         };
         let counter = std::sync::atomic::AtomicU64::new(0);
         let plan_time = std::sync::Mutex::new(0.0f64);
-        let eval = match args.rollout {
+        let eval = match rollout_kind {
+            RolloutKind::Chase => bail!("`--rollout chase` is for the built-in tag and laser-tag"),
             RolloutKind::Mdp => {
                 let rollout = MdpRollout::new(&model)?;
                 run_pomcp(
@@ -484,6 +492,38 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
         eval
     };
     bar.finish_and_clear();
+    report_simulation(args, &eval, t0, sims_per_s);
+    Ok(())
+}
+
+/// The POMCP parameters of `hri pomdp simulate`'s flags, for a model whose rewards span `(lo, hi)`.
+fn pomcp_params(args: &SimulateArgs, (lo, hi): (f64, f64), rollout: RolloutKind) -> Result<PomcpParams> {
+    let params = PomcpParams {
+        simulations: args.sims.unwrap_or(if args.time_per_step.is_some() { usize::MAX } else { 1000 }),
+        time_per_step: args.time_per_step.map(|t| seconds("--time-per-step", t)).transpose()?,
+        exploration: args.exploration.unwrap_or((hi - lo).max(1e-6)),
+        max_depth: args.max_depth,
+        backup: match args.backup {
+            Some(BackupKind::Mean) => hri_pomdp::Backup::Mean,
+            Some(BackupKind::Max) => hri_pomdp::Backup::Max,
+            None if rollout == RolloutKind::Rocks => hri_pomdp::Backup::Mean,
+            None => hri_pomdp::Backup::Max,
+        },
+        reuse_tree: !args.no_tree_reuse,
+        max_backup_visits: args.max_backup_visits,
+        ..PomcpParams::default()
+    };
+    params.check()?;
+    Ok(params)
+}
+
+/// The summary line (and with `--json` the object) of a simulation.
+fn report_simulation(
+    args: &SimulateArgs,
+    eval: &hri_pomdp::Evaluation,
+    t0: Instant,
+    sims_per_s: Option<f64>,
+) {
     let r = &eval.discounted_return;
     let line = format!(
         "{} episodes in {:.1} s: discounted return {:.4} [95% CI {:.4}, {:.4}], mean {:.1} steps{}",
@@ -497,17 +537,134 @@ pub fn simulate(args: &SimulateArgs) -> Result<()> {
     );
     if args.json {
         eprintln!("{line}");
-    } else {
-        println!("{line}");
-    }
-    if args.json {
         println!(
             "{}",
             json!({"mean": r.mean, "ci_low": r.ci_low, "ci_high": r.ci_high, "episodes": r.n, "std_dev": r.std_dev,
                    "mean_steps": eval.mean_steps, "simulations_per_s": sims_per_s, "time_s": t0.elapsed().as_secs_f64()})
         );
+    } else {
+        println!("{line}");
     }
+}
+
+/// `hri pomdp simulate` on a built-in generative problem: POMCP with a particle filter.
+fn simulate_built_in(args: &SimulateArgs, problem: hri_pomdp::problems::BuiltIn) -> Result<()> {
+    use hri_pomdp::problems::{BuiltIn, ChaseRollout, RockRollout};
+    if args.policy.is_some() || args.planner.is_none() {
+        bail!(
+            "{} is a generative problem, with no explicit model for a policy file: simulate it with --planner pomcp",
+            args.model.display()
+        );
+    }
+    if args.belief == BeliefKind::Exact {
+        bail!("--belief exact needs an explicit model file; a built-in problem keeps particles");
+    }
+    let (range, max_reward, default_rollout) = match &problem {
+        BuiltIn::RockSample(_) => ((-100.0, 10.0), 100.0, RolloutKind::Rocks),
+        BuiltIn::Tag(_) | BuiltIn::LaserTag(_) => ((-10.0, 10.0), 10.0, RolloutKind::Chase),
+    };
+    let kind = args.rollout.unwrap_or(default_rollout);
+    let params = pomcp_params(args, range, kind)?;
+    let updater =
+        ParticleUpdater { n_particles: args.particles, max_attempts: args.particles.saturating_mul(1000) };
+    let discount = match &problem {
+        BuiltIn::RockSample(m) => m.discount,
+        BuiltIn::Tag(m) => hri_pomdp::Generative::discount(m),
+        BuiltIn::LaserTag(m) => hri_pomdp::Generative::discount(m.as_ref()),
+    };
+    let sim = Simulation {
+        max_steps: args
+            .max_steps
+            .unwrap_or_else(|| hri_pomdp::simulation::horizon(discount, max_reward, 1e-3)),
+        record_history: false,
+    };
+    let wrong = |name: &str| {
+        anyhow::anyhow!(
+            "`--rollout {name}` does not fit {}: use random, or {} (its default)",
+            args.model.display(),
+            default_rollout.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default()
+        )
+    };
+    let name = kind.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
+    let t0 = Instant::now();
+    let run = Generic { sim: &sim, params, args };
+    // LaserTag's readings are too many to match by rejection: its particles are weighted.
+    let weighted = || hri_pomdp::WeightedTracker::new(args.particles);
+    let random = hri_pomdp::RandomRollout;
+    let (eval, sims_per_s) = match (&problem, kind) {
+        (BuiltIn::RockSample(m), RolloutKind::Rocks) => {
+            run.pomcp(m, RockRollout::new(m)?, hri_pomdp::ParticleTracker::new(updater)?)?
+        }
+        (BuiltIn::RockSample(m), RolloutKind::Random) => {
+            run.pomcp(m, random, hri_pomdp::ParticleTracker::new(updater)?)?
+        }
+        (BuiltIn::Tag(m), RolloutKind::Chase) => {
+            run.pomcp(m, ChaseRollout, hri_pomdp::ParticleTracker::new(updater)?)?
+        }
+        (BuiltIn::Tag(m), RolloutKind::Random) => {
+            run.pomcp(m, random, hri_pomdp::ParticleTracker::new(updater)?)?
+        }
+        (BuiltIn::LaserTag(m), RolloutKind::Chase) => run.pomcp(m.as_ref(), ChaseRollout, weighted()?)?,
+        (BuiltIn::LaserTag(m), RolloutKind::Random) => run.pomcp(m.as_ref(), random, weighted()?)?,
+        _ => return Err(wrong(&name)),
+    };
+    report_simulation(args, &eval, t0, sims_per_s);
     Ok(())
+}
+
+/// What POMCP on a generative problem needs besides the problem and its rollout.
+struct Generic<'a> {
+    sim: &'a Simulation,
+    params: PomcpParams,
+    args: &'a SimulateArgs,
+}
+
+impl Generic<'_> {
+    /// The evaluation, and the simulations per second of planning per thread.
+    fn pomcp<M, P, T>(
+        &self,
+        model: &M,
+        rollout: P,
+        tracker: T,
+    ) -> Result<(hri_pomdp::Evaluation, Option<f64>)>
+    where
+        M: hri_pomdp::Generative + Sync,
+        P: hri_pomdp::Rollout<M> + Clone + Sync,
+        T: hri_pomdp::BeliefTracker<M> + Clone + Sync,
+        PomcpAgent<M, P, T>: Clone + Sync,
+    {
+        let bar = progress_bar(self.args.episodes);
+        let tick = |_done: usize| bar.inc(1);
+        let counter = std::sync::atomic::AtomicU64::new(0);
+        let plan_time = std::sync::Mutex::new(0.0f64);
+        let eval = run_pomcp(
+            self.sim,
+            model,
+            self.params,
+            rollout,
+            tracker,
+            self.args,
+            !self.args.serial,
+            &tick,
+            &counter,
+            &plan_time,
+        )?;
+        bar.finish_and_clear();
+        let secs = plan_time.lock().map(|t| *t).unwrap_or(0.0);
+        let sims = counter.load(std::sync::atomic::Ordering::Relaxed) as f64;
+        Ok((eval, (secs > 0.0).then(|| sims / secs)))
+    }
+}
+
+fn progress_bar(episodes: usize) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(episodes as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} episodes ({eta} left)",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
 }
 
 /// The rock-aware rollout for a model that is one of the RockSample instances we can generate.
@@ -561,12 +718,12 @@ impl hri_pomdp::BeliefTracker<Pomdp> for Tracker {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn run_pomcp<P>(
+fn run_pomcp<M, P, T>(
     sim: &Simulation,
-    model: &Pomdp,
+    model: &M,
     params: PomcpParams,
     rollout: P,
-    tracker: Tracker,
+    tracker: T,
     args: &SimulateArgs,
     parallel: bool,
     tick: &(dyn Fn(usize) + Sync),
@@ -574,15 +731,20 @@ fn run_pomcp<P>(
     plan_time: &std::sync::Mutex<f64>,
 ) -> Result<hri_pomdp::Evaluation>
 where
-    P: hri_pomdp::Rollout<Pomdp> + Clone + Sync,
+    M: hri_pomdp::Generative + Sync,
+    P: hri_pomdp::Rollout<M> + Clone + Sync,
+    T: hri_pomdp::BeliefTracker<M> + Clone + Sync,
+    PomcpAgent<M, P, T>: Clone + Sync,
 {
     // The agent records its decisions; an adapter sums them when the episode is dropped.
-    struct Counting<'a, P: hri_pomdp::Rollout<Pomdp>> {
-        inner: PomcpAgent<Pomdp, P, Tracker>,
+    struct Counting<'a, M: hri_pomdp::Generative, P: hri_pomdp::Rollout<M>, T: hri_pomdp::BeliefTracker<M>> {
+        inner: PomcpAgent<M, P, T>,
         counter: &'a std::sync::atomic::AtomicU64,
         plan_time: &'a std::sync::Mutex<f64>,
     }
-    impl<P: hri_pomdp::Rollout<Pomdp>> Drop for Counting<'_, P> {
+    impl<M: hri_pomdp::Generative, P: hri_pomdp::Rollout<M>, T: hri_pomdp::BeliefTracker<M>> Drop
+        for Counting<'_, M, P, T>
+    {
         fn drop(&mut self) {
             let sims: usize = self.inner.decisions.iter().map(|d| d.simulations).sum();
             let t: f64 = self.inner.decisions.iter().map(|d| d.time_s).sum();
@@ -592,18 +754,20 @@ where
             }
         }
     }
-    impl<P: hri_pomdp::Rollout<Pomdp>> hri_pomdp::Agent<Pomdp> for Counting<'_, P> {
-        fn reset<R: rand::Rng + ?Sized>(&mut self, m: &Pomdp, rng: &mut R) -> hri_pomdp::Result<()> {
+    impl<M: hri_pomdp::Generative, P: hri_pomdp::Rollout<M>, T: hri_pomdp::BeliefTracker<M>>
+        hri_pomdp::Agent<M> for Counting<'_, M, P, T>
+    {
+        fn reset<R: rand::Rng + ?Sized>(&mut self, m: &M, rng: &mut R) -> hri_pomdp::Result<()> {
             self.inner.reset(m, rng)
         }
-        fn act<R: rand::Rng + ?Sized>(&mut self, m: &Pomdp, rng: &mut R) -> hri_pomdp::Result<usize> {
+        fn act<R: rand::Rng + ?Sized>(&mut self, m: &M, rng: &mut R) -> hri_pomdp::Result<usize> {
             self.inner.act(m, rng)
         }
         fn observe<R: rand::Rng + ?Sized>(
             &mut self,
-            m: &Pomdp,
+            m: &M,
             a: usize,
-            o: &usize,
+            o: &M::Obs,
             rng: &mut R,
         ) -> hri_pomdp::Result<()> {
             self.inner.observe(m, a, o, rng)

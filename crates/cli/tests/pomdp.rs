@@ -71,6 +71,54 @@ fn the_rock_rollout_refuses_a_model_that_is_not_rocksample() {
     );
 }
 
+/// The built-in generative problems run wherever a model file does: POMCP on `rocksample:N,K`, `tag`
+/// and `laser-tag` (with its weighted particle filter), the same seed giving the same returns; DESPOT's
+/// map of each; clear errors for what does not fit.
+#[test]
+fn built_in_problems_simulate_by_name() {
+    let run = |p: &str| {
+        hri_json(&[
+            "pomdp",
+            "simulate",
+            p,
+            "--planner",
+            "pomcp",
+            "--sims",
+            "300",
+            "--episodes",
+            "3",
+            "--max-steps",
+            "40",
+        ])
+    };
+    for p in ["rocksample:7,8", "rocksample:11,11", "tag", "laser-tag"] {
+        let v = run(p);
+        assert_eq!(v["episodes"], 3, "{p}: {v}");
+        assert!(
+            v["mean"].as_f64().unwrap().is_finite() && v["mean_steps"].as_f64().unwrap() <= 40.0,
+            "{p}: {v}"
+        );
+        assert_eq!(run(p)["mean"], v["mean"], "{p}: the same seed, the same returns");
+    }
+    // RockSample(7,8) with its rock rollout: above going straight to the exit (10 x 0.95^6 = 7.35).
+    assert!(run("rocksample:7,8")["mean"].as_f64().unwrap() > 8.0);
+    let (ok, map) = hri(&["pomdp", "despot-map", "rocksample:15,15"]);
+    assert!(ok && map.starts_with("map size 15 15\n") && map.matches('-').count() == 15, "{map}");
+    let (ok, map) = hri(&["pomdp", "despot-map", "laser-tag"]);
+    assert!(ok && map.starts_with("mapSize = 7 11\n"), "{map}");
+    for (args, says) in [
+        (vec!["rocksample:9,9", "--planner", "pomcp"], "built in are (7,8), (11,11) and (15,15)"),
+        (vec!["tag", "--planner", "pomcp", "--rollout", "rocks"], "does not fit tag"),
+        (vec!["tag", "--policy", "x.policy"], "no explicit model for a policy file"),
+        (vec!["tag", "--planner", "pomcp", "--belief", "exact"], "needs an explicit model file"),
+    ] {
+        let mut all = vec!["pomdp", "simulate"];
+        all.extend(args);
+        let (ok, text) = hri(&all);
+        assert!(!ok && text.contains(says), "{all:?}: {text}");
+    }
+}
+
 #[test]
 fn info_and_solve_with_json_print_one_object_and_nothing_else() {
     let v = hri_json(&["pomdp", "info", "models/tiger.pomdp"]);

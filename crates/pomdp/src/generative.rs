@@ -80,3 +80,11 @@ fn sample_row<R: Rng + ?Sized>(row: crate::sparse::RowView<'_>, rng: &mut R) -> 
         _ => row.sample_with(rng.random::<f64>()),
     }
 }
+
+/// A generative model that can also say how likely an observation is: what a weighting particle filter
+/// ([`WeightedTracker`](crate::WeightedTracker)) needs where observations are too many to match by
+/// rejection (LaserTag's eight readings).
+pub trait ObservationModel: Generative {
+    /// `P(o | a, next)`: the probability of observing `o` on arriving in `next` by action `a`.
+    fn observation_probability(&self, next: &Self::State, a: usize, o: &Self::Obs) -> f64;
+}

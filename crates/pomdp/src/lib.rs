@@ -11,7 +11,10 @@
 //!   [`BlindSolver`]; they return an [`AlphaVectorPolicy`], which reads and writes SARSOP's `.policy` XML and
 //!   a JSON form.
 //! - Online planner: [`Pomcp`] (Monte-Carlo tree search over a [`Generative`] model), one decision per call
-//!   with [`SearchStats`].
+//!   with [`SearchStats`], from a [`ParticleTracker`] (rejection) or a [`WeightedTracker`] (for an
+//!   [`ObservationModel`]).
+//! - Problems ([`problems`]): RockSample (ZMDP's and DESPOT's instances), Tag and LaserTag as typed
+//!   generative models, each with its explicit form where it is small enough.
 //! - [`Simulation`]: seeded episodes, and evaluation with a 95% interval, serial or parallel with the same
 //!   result.
 //!
@@ -66,12 +69,14 @@ pub use belief::{Belief, Branch, DiscreteUpdater, ParticleBelief, ParticleUpdate
 pub use check::{Finding, FindingKind, MAX_FINDINGS, ModelReport, Severity, check_model, check_model_with};
 pub use error::{Error, Location, ParseError, Result};
 pub use format::{Loaded, ParseOptions, load_pomdp_path, read_pomdp_str};
-pub use generative::{Generative, Step};
+pub use generative::{Generative, ObservationModel, Step};
 pub use hri_report::MeanCi;
 pub use model::{Pomdp, PomdpBuilder};
 pub use policy::{AlphaVector, AlphaVectorPolicy, Policy};
 pub use simulation::{Agent, EpisodeResult, Evaluation, PolicyAgent, Simulation, StepRecord, episode_rng};
-pub use solvers::pomcp::{Backup, BeliefTracker, Choice, Decision, ExactTracker, ParticleTracker, Planner};
+pub use solvers::pomcp::{
+    Backup, BeliefTracker, Choice, Decision, ExactTracker, ParticleTracker, Planner, WeightedTracker,
+};
 pub use solvers::{
     BlindRollout, BlindSolver, BoundParams, FibSolver, MdpRollout, Pomcp, PomcpAgent, PomcpParams,
     QmdpRollout, QmdpSolver, RandomRollout, Rollout, Sarsop, SarsopInfo, SarsopParams, SearchStats,

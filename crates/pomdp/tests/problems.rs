@@ -50,6 +50,51 @@ fn the_typed_model_steps_like_the_explicit_one() {
     }
 }
 
+/// DESPOT's instances: under its rules a move into the edge or a sample off a rock costs 100 and stays;
+/// the explicit form of (7,8) steps as the typed one; the names parse.
+#[test]
+fn despots_rocksample_stays_put_where_zmdps_crashes() {
+    use hri_pomdp::problems::{BuiltIn, RockState, Rules};
+    let rs = RockSample::despot(7, 8).unwrap();
+    assert_eq!((rs.rules, rs.rocks.clone(), rs.start), (Rules::Despot, RockSample::rs_7_8().rocks, (0, 3)));
+    let mut rng = hri_pomdp::episode_rng(1, 0);
+    let edge = RockState { x: 0, y: 3, good: 0, terminal: false };
+    let west = rs.step(&edge, 3, &mut rng);
+    assert_eq!((west.next_state, west.reward), (edge, -100.0));
+    let zmdp = RockSample::rs_7_8().step(&edge, 3, &mut rng);
+    assert!(zmdp.next_state.terminal && zmdp.reward == -100.0);
+    // Leaving to the east ends it under either rules.
+    let east = rs.step(&RockState { x: 6, ..edge }, 1, &mut rng);
+    assert!(east.next_state.terminal && east.reward == 10.0);
+    let explicit = rs.to_pomdp().unwrap();
+    for _ in 0..100 {
+        let s = rs.initial_state(&mut rng);
+        for a in 0..rs.n_actions() {
+            let step = rs.step(&s, a, &mut rng);
+            let i = rs.state_index(&s);
+            assert_eq!(explicit.transition_row(a, i).idx, &[rs.state_index(&step.next_state) as u32]);
+            assert_eq!(explicit.reward(a, i), step.reward);
+        }
+    }
+    for (n, k) in [(11, 11), (15, 15)] {
+        let big = RockSample::despot(n, k).unwrap();
+        big.check().unwrap();
+        let map = big.to_despot_map();
+        assert_eq!(map.lines().count(), n + 1);
+        assert_eq!(map.matches('-').count(), k, "{map}");
+        assert_eq!(map.lines().nth(n - big.start.1).unwrap().find('R'), Some(big.start.0));
+    }
+    assert!(RockSample::despot(9, 9).is_none());
+    assert!(
+        matches!(BuiltIn::parse("rocksample:11,11"), Some(Ok(BuiltIn::RockSample(r))) if r.rocks.len() == 11)
+    );
+    assert!(matches!(BuiltIn::parse("tag"), Some(Ok(BuiltIn::Tag(_)))));
+    assert!(matches!(BuiltIn::parse("laser-tag"), Some(Ok(BuiltIn::LaserTag(_)))));
+    let e = BuiltIn::parse("rocksample:9,9").unwrap().unwrap_err().to_string();
+    assert!(e.contains("(11,11)"), "{e}");
+    assert!(BuiltIn::parse("RockSample_7_8.pomdp").is_none());
+}
+
 #[test]
 fn pomcp_plans_on_the_typed_model() {
     let rs = RockSample::rs_4_4();
@@ -95,4 +140,43 @@ fn the_rock_rollout_alone_is_a_sensible_policy() {
     // Straight east from (0, 3): 10 γ^6 = 7.35.
     println!("rock rollout alone: mean discounted return {mean:.2}");
     assert!(mean > 10.0, "{mean}");
+}
+
+/// The weighting particle filter keeps only what explains the observation (Tag's is exact: the robot's
+/// cell), and LaserTag's readings, which rejection cannot match, keep particles alive.
+#[test]
+fn the_weighted_filter_follows_the_observations() {
+    use hri_pomdp::problems::{LaserTag, Tag};
+    use hri_pomdp::{BeliefTracker, WeightedTracker};
+    let tag = Tag::standard();
+    let mut rng = hri_pomdp::episode_rng(9, 0);
+    let mut t = WeightedTracker::new(500).unwrap();
+    BeliefTracker::<Tag>::reset(&mut t, &tag, &mut rng).unwrap();
+    let mut s = tag.initial_state(&mut rng);
+    for a in [0, 1, 1, 2] {
+        let step = tag.step(&s, a, &mut rng);
+        if step.next_state.terminal {
+            break;
+        }
+        t.update(&tag, a, &step.obs, &mut rng).unwrap();
+        let p = BeliefTracker::<Tag>::particles(&t).unwrap();
+        assert_eq!(p.len(), 500);
+        assert!(p.particles().iter().all(|q| tag.observation(q) == step.obs));
+        s = step.next_state;
+    }
+    let lt = LaserTag::standard();
+    let mut t = WeightedTracker::new(300).unwrap();
+    BeliefTracker::<LaserTag>::reset(&mut t, &lt, &mut rng).unwrap();
+    let mut s = lt.initial_state(&mut rng);
+    for a in [1, 1, 0, 3, 2] {
+        let step = lt.step(&s, a, &mut rng);
+        if step.next_state.terminal {
+            break;
+        }
+        t.update(&lt, a, &step.obs, &mut rng).unwrap();
+        let p = BeliefTracker::<LaserTag>::particles(&t).unwrap();
+        assert!(p.particles().iter().all(|q| lt.observation_probability(q, step.obs) > 0.0));
+        s = step.next_state;
+    }
+    assert!(WeightedTracker::<u8>::new(0).is_err());
 }

@@ -20,11 +20,15 @@
 //! The rover at [`RockSample::start`]; each rock good with probability 1/2, independently.
 //!
 //! ## Episode end
-//! Leaving the grid (east: the exit; elsewhere: a crash) or sampling off a rock reaches the terminal state.
+//! Leaving the grid to the east reaches the terminal state. Under ZMDP's rules ([`Rules::Zmdp`], the files'),
+//! so do a move off the grid elsewhere and a sample off a rock (a crash); under DESPOT's
+//! ([`Rules::Despot`], the online planners' benchmark: `rocksample:N,K` in `hri pomdp simulate`) the rover
+//! stays where it is, with the same -100.
 //!
 //! ## Arguments
-//! Grid size, rock positions, start, sensor. [`RockSample::rs_7_8`] and [`RockSample::rs_4_4`] are the
-//! instances of ZMDP's generators (the files `RockSample_7_8.pomdp` and `RockSample_4_4.pomdp`), and
+//! Grid size, rock positions, start, sensor, rules. [`RockSample::rs_7_8`] and [`RockSample::rs_4_4`] are the
+//! instances of ZMDP's generators (the files `RockSample_7_8.pomdp` and `RockSample_4_4.pomdp`);
+//! [`RockSample::despot`] gives DESPOT's instances (7,8), (11,11) and our fixed (15,15) layout; and
 //! [`RockSample::to_pomdp`] writes the same explicit model with the same state numbering: state
 //! `(x * n + y) * 2^k + bits` (rock `i` good when bit `k - 1 - i` is set), then the terminal state.
 
@@ -68,6 +72,19 @@ pub struct RockSample {
     pub sensor: Sensor,
     /// Discount factor.
     pub discount: f64,
+    /// What a move off the grid (not east) and a sample off a rock do.
+    pub rules: Rules,
+}
+
+/// What a move off the grid (other than east, the exit) and a sample where there is no rock do: both cost
+/// 100 under either rules.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Rules {
+    /// The episode ends (ZMDP's generator, so the `.pomdp` files).
+    #[default]
+    Zmdp,
+    /// The rover stays where it is (DESPOT's `RockSample`, the online planners' benchmark).
+    Despot,
 }
 
 /// A state: the rover's cell and which rocks are good (bit `i` for rock `i`), or the terminal state.
@@ -93,6 +110,7 @@ impl RockSample {
             start: (0, 3),
             sensor: Sensor::HalfDistance(20.0),
             discount: 0.95,
+            rules: Rules::Zmdp,
         }
     }
 
@@ -104,7 +122,72 @@ impl RockSample {
             start: (0, 2),
             sensor: Sensor::Exponential,
             discount: 0.95,
+            rules: Rules::Zmdp,
         }
+    }
+
+    /// RockSample(`n`, `k`) as the online planners are compared on it, under DESPOT's rules, `η =
+    /// 2^(-d/20)`, discount 0.95: (7,8) with ZMDP's layout (DESPOT's too), (11,11) with DESPOT's layout
+    /// (rocks at (0,3) (0,7) (1,8) (2,4) (3,3) (3,8) (4,3) (5,8) (6,1) (9,3) (9,9), start (0,5)), and
+    /// (15,15) with a layout of our own, fixed (DESPOT draws its (15,15) rocks anew with each seed; its
+    /// runs here read this one from [`to_despot_map`](Self::to_despot_map)'s file). `None` for other sizes.
+    pub fn despot(n: usize, k: usize) -> Option<Self> {
+        let (rocks, start) = match (n, k) {
+            (7, 8) => (Self::rs_7_8().rocks, (0, 3)),
+            (11, 11) => (
+                vec![(0, 3), (0, 7), (1, 8), (2, 4), (3, 3), (3, 8), (4, 3), (5, 8), (6, 1), (9, 3), (9, 9)],
+                (0, 5),
+            ),
+            (15, 15) => (
+                vec![
+                    (13, 12),
+                    (14, 6),
+                    (12, 7),
+                    (5, 6),
+                    (1, 4),
+                    (9, 1),
+                    (9, 13),
+                    (7, 11),
+                    (10, 10),
+                    (14, 4),
+                    (6, 2),
+                    (6, 14),
+                    (11, 2),
+                    (0, 8),
+                    (12, 13),
+                ],
+                (0, 7),
+            ),
+            _ => return None,
+        };
+        Some(RockSample {
+            size: n,
+            rocks,
+            start,
+            sensor: Sensor::HalfDistance(20.0),
+            discount: 0.95,
+            rules: Rules::Despot,
+        })
+    }
+
+    /// The instance as a DESPOT map file (`rock_sample -m FILE`): `map size N N`, then the rows from the
+    /// top (`y = N - 1`), `R` the start, `-` a rock, `.` free. DESPOT numbers the rocks in that reading
+    /// order, so its rock numbers differ from ours; the problem is the same.
+    pub fn to_despot_map(&self) -> String {
+        let mut out = format!("map size {} {}\n", self.size, self.size);
+        for y in (0..self.size).rev() {
+            for x in 0..self.size {
+                out.push(if (x, y) == self.start {
+                    'R'
+                } else if self.rocks.contains(&(x, y)) {
+                    '-'
+                } else {
+                    '.'
+                });
+            }
+            out.push('\n');
+        }
+        out
     }
 
     /// Validates, naming the bad field.
@@ -183,13 +266,16 @@ impl RockSample {
             return (*s, 0.0);
         }
         let n = self.size as i32;
-        let crash = RockState { terminal: true, ..*s };
+        let crash = match self.rules {
+            Rules::Zmdp => RockState { terminal: true, ..*s },
+            Rules::Despot => *s,
+        };
         let (x, y) = (s.x as i32, s.y as i32);
         let moved = |nx: i32, ny: i32| RockState { x: nx as u8, y: ny as u8, ..*s };
         match a {
             0 if y + 1 < n => (moved(x, y + 1), 0.0),
             1 if x + 1 < n => (moved(x + 1, y), 0.0),
-            1 => (crash, 10.0),
+            1 => (RockState { terminal: true, ..*s }, 10.0),
             2 if y > 0 => (moved(x, y - 1), 0.0),
             3 if x > 0 => (moved(x - 1, y), 0.0),
             0..=3 => (crash, -100.0),

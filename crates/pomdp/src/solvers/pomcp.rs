@@ -549,6 +549,71 @@ impl<M: Generative> BeliefTracker<M> for ParticleTracker<M::State> {
     }
 }
 
+/// A particle filter that weights each propagated particle by the observation's probability and
+/// resamples ([`ObservationModel`](crate::generative::ObservationModel)); for models whose observations
+/// are too many for [`ParticleTracker`]'s rejection (DESPOT's filter does the same).
+#[derive(Clone, Debug)]
+pub struct WeightedTracker<S> {
+    n_particles: usize,
+    belief: Option<ParticleBelief<S>>,
+}
+
+impl<S> WeightedTracker<S> {
+    /// A tracker of `n_particles` (at least 1).
+    pub fn new(n_particles: usize) -> Result<Self> {
+        if n_particles == 0 {
+            return Err(Error::param("n_particles", "must be at least 1"));
+        }
+        Ok(WeightedTracker { n_particles, belief: None })
+    }
+}
+
+impl<M: crate::generative::ObservationModel> BeliefTracker<M> for WeightedTracker<M::State> {
+    fn reset<R: Rng + ?Sized>(&mut self, model: &M, rng: &mut R) -> Result<()> {
+        self.belief = Some(ParticleBelief::from_initial(model, self.n_particles, rng)?);
+        Ok(())
+    }
+    fn particles(&self) -> Option<&ParticleBelief<M::State>> {
+        self.belief.as_ref()
+    }
+    fn update<R: Rng + ?Sized>(&mut self, model: &M, a: usize, o: &M::Obs, rng: &mut R) -> Result<()> {
+        let Some(b) = self.belief.as_ref() else {
+            return Err(Error::param("belief", "the tracker was not reset"));
+        };
+        let mut next = Vec::with_capacity(b.len());
+        let mut weights = Vec::with_capacity(b.len());
+        for s in b.particles() {
+            let t = model.step(s, a, rng).next_state;
+            weights.push(model.observation_probability(&t, a, o));
+            next.push(t);
+        }
+        let total: f64 = weights.iter().sum();
+        if total.is_nan() || total <= 0.0 {
+            return Err(Error::ParticleDepletion {
+                action: a,
+                observation: format!("{o:?}"),
+                attempts: b.len(),
+            });
+        }
+        // Systematic resampling: one uniform draw, n evenly spaced pointers.
+        let n = self.n_particles;
+        let step = total / n as f64;
+        let mut u = rand::RngExt::random::<f64>(rng) * step;
+        let (mut k, mut cum) = (0, weights[0]);
+        let mut out = Vec::with_capacity(n);
+        for _ in 0..n {
+            while cum < u && k + 1 < next.len() {
+                k += 1;
+                cum += weights[k];
+            }
+            out.push(next[k].clone());
+            u += step;
+        }
+        self.belief = Some(ParticleBelief::new(out)?);
+        Ok(())
+    }
+}
+
 /// The exact Bayes filter of an explicit model ([`DiscreteUpdater`](crate::DiscreteUpdater)), from which
 /// `n_particles` are drawn afresh after every step: no state the history allows is ever lost. The
 /// planner still sees particles and the generative model only.
