@@ -60,7 +60,8 @@ pub struct SolveArgs {
     /// Which solver.
     #[arg(long, value_enum, default_value = "sarsop")]
     pub solver: SolverKind,
-    /// Stop after this many seconds (default: no limit).
+    /// Stop after this many seconds, counted from the start of the command: loading the model is part of
+    /// it (default: no limit).
     #[arg(long)]
     pub timeout: Option<f64>,
     /// Stop when the gap between the bounds at the initial belief is at most this (the solver then refines
@@ -314,7 +315,12 @@ pub fn solve(args: &SolveArgs) -> Result<()> {
         SolverKind::Sarsop => {
             let params = SarsopParams {
                 precision: args.precision,
-                timeout: args.timeout.map(|t| seconds("--timeout", t)).transpose()?,
+                // The user's limit covers the whole command: what loading took is spent already.
+                timeout: args
+                    .timeout
+                    .map(|t| seconds("--timeout", t))
+                    .transpose()?
+                    .map(|t| t.saturating_sub(std::time::Duration::from_secs_f64(load_s))),
                 progress_interval: seconds("--progress-every", args.progress_every.max(0.01))?,
                 ..SarsopParams::default()
             };

@@ -192,10 +192,10 @@ impl Sarsop {
         let last = state.report();
         progress(&last);
         state.history.push(last);
-        let mut policy =
-            AlphaVectorPolicy::new(model.n_states(), model.n_actions(), state.alphas.to_vectors())?;
-        policy.model = None;
         let memory = state.memory_use();
+        let mut policy =
+            AlphaVectorPolicy::new(model.n_states(), model.n_actions(), state.alphas.take_vectors())?;
+        policy.model = None;
         Ok(Solved { policy, info: SarsopInfo { last, stop, init_time_s, history: state.history, memory } })
     }
 }
@@ -303,9 +303,16 @@ impl Alphas {
     fn bytes(&self) -> usize {
         self.values.iter().map(|v| v.len() * 8).sum::<usize>() + self.action.capacity() * 8
     }
-    fn to_vectors(&self) -> Vec<AlphaVector> {
-        (0..self.len())
-            .map(|k| AlphaVector { action: self.action[k] as usize, values: self.get(k).to_vec() })
+    /// The vectors, moved out (not copied: a copy of a large model's vectors at the end of a solve was
+    /// its peak memory, and seconds past its time limit).
+    fn take_vectors(&mut self) -> Vec<AlphaVector> {
+        let values = std::mem::take(&mut self.values);
+        let actions = std::mem::take(&mut self.action);
+        self.serial.clear();
+        values
+            .into_iter()
+            .zip(actions)
+            .map(|(v, a)| AlphaVector { action: a as usize, values: v.into_vec() })
             .collect()
     }
 }
@@ -614,7 +621,9 @@ impl<'m> State<'m> {
             }
             self.trial();
             self.trials += 1;
-            if self.alphas.len() as f64 > self.last_prune as f64 * self.params.prune_growth + 8.0 {
+            if self.alphas.len() as f64 > self.last_prune as f64 * self.params.prune_growth + 8.0
+                && !self.timed_out()
+            {
                 self.prune();
             }
             if self.elapsed() >= next_report {
@@ -994,6 +1003,11 @@ impl<'m> State<'m> {
         }
         path.push(id);
         for &n in path.iter().rev() {
+            // Past the time limit the rest of the path keeps the bounds it has (valid, only less tight):
+            // a long path of large beliefs would otherwise run the limit over by seconds.
+            if self.timed_out() {
+                break;
+            }
             self.backup(n);
         }
     }
@@ -1010,6 +1024,11 @@ impl<'m> State<'m> {
         self.visit_mark[0] = self.visit_epoch;
         let na = self.model.n_actions();
         while let Some(id) = stack.pop() {
+            // Past the time limit, give up this pruning and keep every vector (each is a valid bound):
+            // over a large tree it takes longer than the 1% a limit may be overrun by.
+            if self.timed_out() {
+                return;
+            }
             self.refresh(id);
             let node = &self.nodes[id as usize];
             if node.lb_alpha != NONE {
