@@ -35,13 +35,17 @@ fn instance_is_the_file(rs: RockSample, file: &str) {
 
 #[test]
 fn the_typed_model_steps_like_the_explicit_one() {
-    let rs = RockSample::rs_4_4();
+    steps_like_its_explicit_form(&RockSample::rs_4_4(), 200, &mut hri_pomdp::episode_rng(4, 0));
+}
+
+/// From `starts` start states, every action of `rs` steps as its explicit form says: the same next
+/// state and reward, an observation the explicit model allows.
+fn steps_like_its_explicit_form(rs: &RockSample, starts: usize, rng: &mut impl rand::Rng) {
     let explicit = rs.to_pomdp().unwrap();
-    let mut rng = hri_pomdp::episode_rng(4, 0);
-    for _ in 0..200 {
-        let s = rs.initial_state(&mut rng);
+    for _ in 0..starts {
+        let s = rs.initial_state(rng);
         for a in 0..rs.n_actions() {
-            let step = rs.step(&s, a, &mut rng);
+            let step = rs.step(&s, a, rng);
             let i = rs.state_index(&s);
             assert_eq!(explicit.transition_row(a, i).idx, &[rs.state_index(&step.next_state) as u32]);
             assert_eq!(explicit.reward(a, i), step.reward);
@@ -66,16 +70,7 @@ fn despots_rocksample_stays_put_where_zmdps_crashes() {
     // Leaving to the east ends it under either rules.
     let east = rs.step(&RockState { x: 6, ..edge }, 1, &mut rng);
     assert!(east.next_state.terminal && east.reward == 10.0);
-    let explicit = rs.to_pomdp().unwrap();
-    for _ in 0..100 {
-        let s = rs.initial_state(&mut rng);
-        for a in 0..rs.n_actions() {
-            let step = rs.step(&s, a, &mut rng);
-            let i = rs.state_index(&s);
-            assert_eq!(explicit.transition_row(a, i).idx, &[rs.state_index(&step.next_state) as u32]);
-            assert_eq!(explicit.reward(a, i), step.reward);
-        }
-    }
+    steps_like_its_explicit_form(&rs, 100, &mut rng);
     for (n, k) in [(11, 11), (15, 15)] {
         let big = RockSample::despot(n, k).unwrap();
         big.check().unwrap();
