@@ -3,7 +3,7 @@
 //! The page asks "show the robot the lamp"; when the person presses "show it" the target crosses the
 //! camera's view (in the simulation the simulated body pushes it, where [`hri_sim::teaching`] finds free
 //! floor; on a real robot the person moves it) and the robot learns it from its motion
-//! ([`hri_runtime::perception::teach`]). The page then shows the camera's last frame with the pixels the
+//! ([`hri_runtime::perception::teach()`]). The page then shows the camera's last frame with the pixels the
 //! robot took for the target tinted and outlined, and asks "is this the lamp?". "No" and the person shows
 //! it again at the next place ([`hri_sim::teaching::TeachingParams::place`]); "yes" and the search starts
 //! with what was learned there. Every showing and answer goes to `summary.json` (`teaching.shown`).
