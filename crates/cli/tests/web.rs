@@ -203,6 +203,7 @@ fn a_finished_run_opens_in_the_view_with_its_time_slider() {
         .output()
         .unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stdout));
+    foxglove_opens(&dir.join("run.mcap"));
     let (mut child, addr, _) = serving(&["view", &out, "--serve", "127.0.0.1:0"]);
     let info = json(&addr, "/api/info");
     assert_eq!(info["mode"], "replay", "{info}");
@@ -225,6 +226,36 @@ fn a_finished_run_opens_in_the_view_with_its_time_slider() {
     child.wait().unwrap();
     let e = Command::new(env!("CARGO_BIN_EXE_hri")).args(["view", "/no/such/run"]).output().unwrap();
     assert!(!e.status.success() && String::from_utf8_lossy(&e.stderr).contains("/no/such/run"));
+}
+
+/// The run's MCAP file opens with the libraries Foxglove reads ROS 2 bags with (`scripts/web/mcap-check.mjs`:
+/// @mcap/core's indexed reader, @foxglove/rosmsg's schema parser, @foxglove/rosmsg2-serialization's CDR
+/// reader), every message decoded.
+fn foxglove_opens(file: &std::path::Path) {
+    let env = Command::new(root().join("scripts/web-env")).output().unwrap();
+    assert!(env.status.success(), "scripts/web-env: {}", String::from_utf8_lossy(&env.stderr));
+    let check =
+        Command::new("node").arg(root().join("scripts/web/mcap-check.mjs")).arg(file).output().unwrap();
+    let text = String::from_utf8_lossy(&check.stdout).to_string();
+    assert!(check.status.success(), "{text}{}", String::from_utf8_lossy(&check.stderr));
+    let v: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
+    assert_eq!(v["profile"], "ros2", "{v}");
+    for (topic, schema) in [
+        ("/map", "nav_msgs/msg/OccupancyGrid"),
+        ("/belief_grid", "nav_msgs/msg/OccupancyGrid"),
+        ("/camera/image", "sensor_msgs/msg/Image"),
+        ("/amcl_pose", "geometry_msgs/msg/PoseWithCovarianceStamped"),
+        ("/detection_markers", "visualization_msgs/msg/MarkerArray"),
+    ] {
+        let t = &v["topics"][topic];
+        assert_eq!(
+            (t["schema"].as_str(), t["encoding"].as_str()),
+            (Some(schema), Some("cdr")),
+            "{topic}: {v}"
+        );
+        assert!(t["messages"].as_u64().unwrap() > 0, "{topic}: {v}");
+    }
+    assert_eq!(v["topics"]["/map"]["fields"], serde_json::json!(["data", "header", "info"]), "{v}");
 }
 
 /// In a real browser: Debian's Chromium (driven by playwright-core: `scripts/web/check.mjs`, set up by
