@@ -84,12 +84,67 @@ fn serving(args: &[&str]) -> (Child, String, mpsc::Receiver<String>) {
 /// `hri run --seed 2 --serve 127.0.0.1:0 --human web --realtime 8` into a fresh report folder: the folder,
 /// the run, its address and its lines.
 fn web_run(tag: &str) -> (PathBuf, Child, String, mpsc::Receiver<String>) {
+    web_run_with(tag, &[])
+}
+
+/// [`web_run`] with more arguments.
+fn web_run_with(tag: &str, more: &[&str]) -> (PathBuf, Child, String, mpsc::Receiver<String>) {
     let dir = tempdir(tag);
     let out = dir.display().to_string();
-    let args =
-        ["run", "--seed", "2", "--serve", "127.0.0.1:0", "--human", "web", "--realtime", "8", "--out", &out];
+    let mut args = vec![
+        "run",
+        "--seed",
+        "2",
+        "--serve",
+        "127.0.0.1:0",
+        "--human",
+        "web",
+        "--realtime",
+        "8",
+        "--out",
+        &out,
+    ];
+    args.extend(more);
     let (child, addr, lines) = serving(&args);
     (dir, child, addr, lines)
+}
+
+/// Shows the robot the target from the page and says yes to what it learned.
+fn show_the_target(addr: &str) {
+    for (subject, said) in [("teach: show", "show it"), ("teach: confirm", "yes")] {
+        let (_, q) = question(addr, subject);
+        let (status, body) =
+            http(addr, "POST", "/api/answer", &format!("{{\"id\": {}, \"answer\": \"{said}\"}}", q["id"]));
+        assert_eq!(status, 200, "{body}");
+    }
+}
+
+/// With the search learner, the moves the robot says aloud ("I'm heading to room 1 ...: good idea?") are
+/// yes/no advice on the page, and the person's "no" reaches the learner as a judgement of the move.
+#[test]
+fn the_robots_moves_said_aloud_take_the_persons_advice() {
+    let (_dir, child, addr, lines) = web_run_with("advice", &["--learner", "arl"]);
+    show_the_target(&addr);
+    let start = Instant::now();
+    let q = loop {
+        let state = json(&addr, "/api/state");
+        let open = state["questions"].as_array().cloned().unwrap_or_default();
+        if let Some(q) =
+            open.into_iter().find(|q| q["subject"].as_str().unwrap_or("").starts_with("heading to "))
+        {
+            break q;
+        }
+        assert!(start.elapsed() < Duration::from_secs(90), "no move said aloud in 90 s: {state}");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(q["text"].as_str().unwrap().contains("good idea?"), "{q}");
+    assert_eq!(q["choices"], serde_json::json!(["yes", "no"]), "{q}");
+    let (status, body) =
+        http(&addr, "POST", "/api/answer", &format!("{{\"id\": {}, \"answer\": \"no\"}}", q["id"]));
+    assert_eq!(status, 200, "{body}");
+    let printed = finished(child, lines);
+    assert!(printed.iter().any(|l| l.contains("the person says no to the move")), "{printed:?}");
+    assert!(printed.iter().any(|l| l.contains("1 judgements of its moves")), "{printed:?}");
 }
 
 /// Waits for the run to end (found or not: exit status 0 or 3); what it printed.
