@@ -228,7 +228,10 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
         executor: params.executor.clone(),
         end: hri_bus::msg::Time::from_secs(args.max_seconds + 60.0),
     };
+    // Streamed to run.mcap as the records arrive (and kept in memory too: the report reads every one).
+    let mut recorder = crate::run_cmd::RunRecorder::start(&dir, args.record, &mut params)?;
     let recording = launch::record(&topics, &session, |r: &Record| {
+        recorder.see(r);
         if let Message::Log(l) = &r.msg {
             print_log(r.t, l);
         }
@@ -253,14 +256,7 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
         r.questions.len(),
         r.goals.len()
     ));
-    let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let summary = write_report(&dir, args, &world, &params, &o)?;
-    // Recorded from DDS into memory (every record is needed for the report), then written.
-    let mut recorder = crate::run_cmd::RunRecorder::start(&dir, args.record, &mut params)?;
-    for r in &o.recording.records {
-        recorder.see(r);
-    }
     let recorded = recorder.finish(&o.recording)?;
     say(format_args!("report: {}/summary.json, {recorded} (recorded from DDS)", dir.display()));
     print_json(args, &summary)?;

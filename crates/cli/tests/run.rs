@@ -504,6 +504,8 @@ fn every_node_in_its_own_process_over_dds_finds_the_target() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["found"], true, "{summary}");
+    // The bag was streamed to the file from DDS as the records came.
+    assert!(text.contains("run.mcap (") && dir.join("run.mcap").metadata().unwrap().len() > 1000, "{text}");
     let (ok, text) = hri(&["node", "nobody"]);
     assert!(!ok && text.contains("no node `nobody`") && text.contains("vs_planner"), "{text}");
     let (ok, text) = hri(&["run", "--processes"]);
