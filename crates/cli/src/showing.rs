@@ -21,7 +21,7 @@ use hri_sim::camera::OBJECT;
 use serde::Serialize;
 use serde_json::json;
 
-use crate::web::WebView;
+use crate::web::{WebView, lock};
 
 /// The showings' question ids: the planner numbers its questions from 1, a team's robot `k` from
 /// `k << 32`; these stay below 2^53, where the page's JavaScript numbers are exact.
@@ -126,10 +126,6 @@ fn wait(desk: &SharedDesk, view: &WebView, id: u64) -> Option<usize> {
 
 fn record(topic: &str, msg: Message) -> Record {
     Record { t: Time::from_secs(0.0), seq: 0, node: "human".into(), topic: topic.into(), msg }
-}
-
-fn lock(desk: &SharedDesk) -> std::sync::MutexGuard<'_, hri_runtime::nodes::Desk> {
-    desk.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// The showing's last frame with the learned pixels tinted orange and their border drawn.

@@ -260,7 +260,8 @@ struct Shared {
     changed: tokio::sync::watch::Sender<u64>,
 }
 
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+/// A lock that a panicked holder did not poison for the rest (the data is as it was left).
+pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
