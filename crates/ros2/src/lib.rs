@@ -38,6 +38,8 @@ pub mod display;
 pub mod launch;
 #[cfg(feature = "mcap")]
 pub mod mcap_file;
+#[cfg(feature = "dds")]
+pub mod nav2;
 pub mod schema;
 pub mod types;
 

@@ -10,7 +10,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 /// corrupt length is checked against the payload's size byte by byte: the `cdr` crate's own string reader
 /// allocates the announced length first (4 GiB for a length of 0xFFFFFFFF; found by `cargo fuzz run
 /// decode_ros2`).
-fn cdr_string<'de, D: Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+pub(crate) fn cdr_string<'de, D: Deserializer<'de>>(d: D) -> Result<String, D::Error> {
     let mut bytes: Vec<u8> = Vec::deserialize(d)?;
     if bytes.pop() != Some(0) {
         return Err(serde::de::Error::custom("a CDR string must end with NUL"));

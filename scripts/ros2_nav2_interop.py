@@ -1,0 +1,162 @@
+"""The rclpy side of hri-ros2's navigate_to_pose tests: Nav2's NavigateToPose action between a real ROS 2
+client library (rclpy on rmw_fastrtps_cpp, from the ROS 2 wheels; nav2_msgs built from crates/ros2/nav2_msgs
+by scripts/ros2-venv) and ours.
+
+Usage:
+  ros2_nav2_interop.py client SECONDS [X Y]
+      An rclpy ActionClient of /navigate_to_pose. Waits for the server, sends a goal to (X, Y) (default
+      2.0, -1.5) in frame map and waits for its result, printing each feedback; then sends a goal to (5, 5)
+      and cancels it once accepted (after its first feedback, if one comes within 2 s). Prints one JSON line
+      per goal ({"goal", "accepted", "feedback", "status", "error_code", "error_msg", "remaining"}) and one
+      with the action as the ROS graph lists it ({"actions": [[name, [types]]]}).
+  ros2_nav2_interop.py server SECONDS
+      A fake Nav2: an rclpy ActionServer of /navigate_to_pose over a base that moves 1 m/s in a straight
+      line, publishing feedback every 0.1 s (current_pose, distance_remaining, navigation_time) and
+      succeeding on arrival; a cancel stops it (CANCELED). Prints one JSON line per goal when it ends
+      ({"goal": {"x", "y"}, "status", "feedback"}). Stops after SECONDS or when a line arrives on stdin.
+
+On loopback only (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST; the tests also run in a private network
+namespace). Exits 1 when the server is not found or a goal does not end as expected.
+"""
+import json
+import math
+import os
+import select
+import sys
+import threading
+import time
+
+os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+
+import rclpy  # noqa: E402
+from action_msgs.msg import GoalStatus  # noqa: E402
+from nav2_msgs.action import NavigateToPose  # noqa: E402
+from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse  # noqa: E402
+from rclpy.callback_groups import ReentrantCallbackGroup  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+
+ACTION = "navigate_to_pose"
+
+
+def emit(obj):
+    print(json.dumps(obj), flush=True)
+
+
+def client(seconds, x, y):
+    node = rclpy.create_node("hri_nav2_check_client")
+    ac = ActionClient(node, NavigateToPose, ACTION)
+    deadline = time.time() + seconds
+    if not ac.wait_for_server(timeout_sec=max(1.0, deadline - time.time())):
+        print("the navigate_to_pose server was not found", file=sys.stderr)
+        return 1
+
+    def run_goal(gx, gy, cancel):
+        feedback = []
+        goal = NavigateToPose.Goal()
+        goal.pose.header.frame_id = "map"
+        goal.pose.pose.position.x = gx
+        goal.pose.pose.position.y = gy
+        sent = ac.send_goal_async(goal, feedback_callback=lambda m: feedback.append(m.feedback))
+        rclpy.spin_until_future_complete(node, sent, timeout_sec=max(0.1, deadline - time.time()))
+        handle = sent.result()
+        out = {"goal": [gx, gy], "accepted": bool(handle and handle.accepted)}
+        if not out["accepted"]:
+            return out
+        result = handle.get_result_async()
+        if cancel:
+            t0 = time.time()
+            while not feedback and time.time() - t0 < 2.0:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            cancelled = handle.cancel_goal_async()
+            rclpy.spin_until_future_complete(node, cancelled, timeout_sec=max(0.1, deadline - time.time()))
+            out["goals_canceling"] = len(cancelled.result().goals_canceling) if cancelled.result() else None
+        rclpy.spin_until_future_complete(node, result, timeout_sec=max(0.1, deadline - time.time()))
+        r = result.result()
+        out.update({
+            "feedback": len(feedback),
+            "remaining": [round(f.distance_remaining, 3) for f in feedback],
+            "status": r.status if r else None,
+            "error_code": r.result.error_code if r else None,
+            "error_msg": r.result.error_msg if r else None,
+        })
+        return out
+
+    first = run_goal(x, y, False)
+    emit(first)
+    second = run_goal(5.0, 5.0, True)
+    emit(second)
+    actions = rclpy.action.get_action_names_and_types(node)
+    emit({"actions": [[n, list(t)] for n, t in actions]})
+    ac.destroy()
+    node.destroy_node()
+    ok = first.get("status") == GoalStatus.STATUS_SUCCEEDED and second.get("status") == GoalStatus.STATUS_CANCELED
+    return 0 if ok else 1
+
+
+def server(seconds):
+    node = rclpy.create_node("hri_nav2_check_server")
+    stop = threading.Event()
+
+    def execute(handle):
+        g = handle.request.pose.pose.position
+        x, y, t0, n = 0.0, 0.0, time.time(), 0
+        feedback = NavigateToPose.Feedback()
+        while True:
+            if handle.is_cancel_requested:
+                handle.canceled()
+                emit({"goal": {"x": g.x, "y": g.y}, "status": GoalStatus.STATUS_CANCELED, "feedback": n})
+                return NavigateToPose.Result(error_code=NavigateToPose.Result.NONE, error_msg="canceled")
+            dx, dy = g.x - x, g.y - y
+            d = math.hypot(dx, dy)
+            if d < 1e-6:
+                break
+            step = min(d, 0.1)
+            x, y = x + dx / d * step, y + dy / d * step
+            feedback.current_pose.header.frame_id = "map"
+            feedback.current_pose.pose.position.x = x
+            feedback.current_pose.pose.position.y = y
+            feedback.distance_remaining = float(max(0.0, d - step))
+            elapsed = time.time() - t0
+            feedback.navigation_time.sec = int(elapsed)
+            feedback.navigation_time.nanosec = int((elapsed % 1) * 1e9)
+            handle.publish_feedback(feedback)
+            n += 1
+            time.sleep(0.1)
+        handle.succeed()
+        emit({"goal": {"x": g.x, "y": g.y}, "status": GoalStatus.STATUS_SUCCEEDED, "feedback": n})
+        return NavigateToPose.Result(error_code=NavigateToPose.Result.NONE, error_msg="")
+
+    ActionServer(node, NavigateToPose, ACTION, execute_callback=execute,
+                 goal_callback=lambda _: GoalResponse.ACCEPT, cancel_callback=lambda _: CancelResponse.ACCEPT,
+                 callback_group=ReentrantCallbackGroup())
+    executor = MultiThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=lambda: executor.spin(), daemon=True)
+    spinner.start()
+    deadline = time.time() + seconds
+    while time.time() < deadline and not stop.is_set():
+        ready, _, _ = select.select([sys.stdin], [], [], 0.1)
+        if ready and sys.stdin.readline():
+            break
+    executor.shutdown()
+    node.destroy_node()
+    return 0
+
+
+def main():
+    if len(sys.argv) < 3 or sys.argv[1] not in ("client", "server"):
+        print(__doc__, file=sys.stderr)
+        return 2
+    rclpy.init()
+    try:
+        if sys.argv[1] == "client":
+            x, y = (float(sys.argv[3]), float(sys.argv[4])) if len(sys.argv) >= 5 else (2.0, -1.5)
+            return client(float(sys.argv[2]), x, y)
+        return server(float(sys.argv[2]))
+    finally:
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
