@@ -9,6 +9,11 @@ Usage:
       and cancels it once accepted (after its first feedback, if one comes within 2 s). Prints one JSON line
       per goal ({"goal", "accepted", "feedback", "status", "error_code", "error_msg", "remaining"}) and one
       with the action as the ROS graph lists it ({"actions": [[name, [types]]]}).
+  ros2_nav2_interop.py sim SECONDS X Y
+      What a Nav2 user's node sees of `hri sim --ros2`: subscribes to /map, /tf, /tf_static, /odom, /scan,
+      /camera/image_raw, /camera/camera_info and /clock with the QoS such a node uses, prints one JSON line
+      describing what arrived ({"topics": {...}}: sizes, frames, the camera's intrinsics, the transforms'
+      frame pairs, the clock), then runs the client's two goals as above, the second to (X + 8, Y).
   ros2_nav2_interop.py server SECONDS
       A fake Nav2: an rclpy ActionServer of /navigate_to_pose over a base that moves 1 m/s in a straight
       line, publishing feedback every 0.1 s (current_pose, distance_remaining, navigation_time) and
@@ -43,7 +48,7 @@ def emit(obj):
     print(json.dumps(obj), flush=True)
 
 
-def client(seconds, x, y):
+def client(seconds, x, y, far=(5.0, 5.0)):
     node = rclpy.create_node("hri_nav2_check_client")
     ac = ActionClient(node, NavigateToPose, ACTION)
     deadline = time.time() + seconds
@@ -84,7 +89,7 @@ def client(seconds, x, y):
 
     first = run_goal(x, y, False)
     emit(first)
-    second = run_goal(5.0, 5.0, True)
+    second = run_goal(far[0], far[1], True)
     emit(second)
     actions = rclpy.action.get_action_names_and_types(node)
     emit({"actions": [[n, list(t)] for n, t in actions]})
@@ -92,6 +97,57 @@ def client(seconds, x, y):
     node.destroy_node()
     ok = first.get("status") == GoalStatus.STATUS_SUCCEEDED and second.get("status") == GoalStatus.STATUS_CANCELED
     return 0 if ok else 1
+
+
+def sim(seconds, x, y):
+    from nav_msgs.msg import OccupancyGrid, Odometry
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import CameraInfo, Image, LaserScan
+    from tf2_msgs.msg import TFMessage
+
+    node = rclpy.create_node("hri_nav2_check_sim")
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    got = {}
+    pairs = {"/tf": set(), "/tf_static": set()}
+
+    def keep(topic, summary):
+        def on(msg):
+            got[topic] = summary(msg)
+        return on
+
+    def frames(topic):
+        def on(msg):
+            for t in msg.transforms:
+                pairs[topic].add((t.header.frame_id, t.child_frame_id))
+            got[topic] = sorted(pairs[topic])
+        return on
+
+    node.create_subscription(OccupancyGrid, "/map", keep("/map", lambda m: {
+        "width": m.info.width, "height": m.info.height, "resolution": round(m.info.resolution, 4),
+        "frame": m.header.frame_id}), latched)
+    node.create_subscription(TFMessage, "/tf", frames("/tf"), 100)
+    node.create_subscription(TFMessage, "/tf_static", frames("/tf_static"), latched)
+    node.create_subscription(Odometry, "/odom", keep("/odom", lambda m: {
+        "frame": m.header.frame_id, "child": m.child_frame_id,
+        "x": round(m.pose.pose.position.x, 3)}), qos_profile_sensor_data)
+    node.create_subscription(LaserScan, "/scan", keep("/scan", lambda m: {
+        "frame": m.header.frame_id, "ranges": len(m.ranges)}), qos_profile_sensor_data)
+    node.create_subscription(Image, "/camera/image_raw", keep("/camera/image_raw", lambda m: {
+        "width": m.width, "height": m.height, "encoding": m.encoding, "step": m.step, "bytes": len(m.data),
+        "frame": m.header.frame_id}), qos_profile_sensor_data)
+    node.create_subscription(CameraInfo, "/camera/camera_info", keep("/camera/camera_info", lambda m: {
+        "width": m.width, "height": m.height, "k": [round(v, 3) for v in m.k], "frame": m.header.frame_id}),
+        qos_profile_sensor_data)
+    node.create_subscription(Clock, "/clock", keep("/clock", lambda m: {"sec": m.clock.sec}),
+                             QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+    wanted = ["/map", "/tf", "/tf_static", "/odom", "/scan", "/camera/image_raw", "/camera/camera_info", "/clock"]
+    deadline = time.time() + min(seconds / 2, 20.0)
+    while time.time() < deadline and (any(t not in got for t in wanted) or len(pairs["/tf"]) < 2):
+        rclpy.spin_once(node, timeout_sec=0.05)
+    emit({"topics": got})
+    node.destroy_node()
+    return client(seconds, x, y, far=(x + 8.0, y))
 
 
 def server(seconds):
@@ -145,14 +201,15 @@ def server(seconds):
 
 
 def main():
-    if len(sys.argv) < 3 or sys.argv[1] not in ("client", "server"):
+    if len(sys.argv) < 3 or sys.argv[1] not in ("client", "server", "sim"):
         print(__doc__, file=sys.stderr)
         return 2
     rclpy.init()
     try:
-        if sys.argv[1] == "client":
+        if sys.argv[1] in ("client", "sim"):
             x, y = (float(sys.argv[3]), float(sys.argv[4])) if len(sys.argv) >= 5 else (2.0, -1.5)
-            return client(float(sys.argv[2]), x, y)
+            run = client if sys.argv[1] == "client" else sim
+            return run(float(sys.argv[2]), x, y)
         return server(float(sys.argv[2]))
     finally:
         rclpy.try_shutdown()

@@ -601,6 +601,9 @@ pub const TOPICS: &[TopicSpec] = &[
     TopicSpec { name: "cmd_vel", kind: MessageKind::Twist, qos: Qos::DEFAULT },
     TopicSpec { name: "move_base/goal", kind: MessageKind::Goal, qos: Qos::DEFAULT },
     TopicSpec { name: "move_base/result", kind: MessageKind::GoalResult, qos: Qos::DEFAULT },
+    // The goal to cancel, by its id (the pose is not read): how a navigation action's cancel reaches
+    // move_base.
+    TopicSpec { name: "move_base/cancel", kind: MessageKind::Goal, qos: Qos::DEFAULT },
     TopicSpec { name: "navigation_goals", kind: MessageKind::Goal, qos: Qos::DEFAULT },
     // A goal from a ROS 2 tool (RViz's "2D Goal Pose", Nav2's convention); bridges bring it in as
     // `navigation_goals`.

@@ -12,6 +12,7 @@ mod ros2_cmd;
 mod run_cmd;
 mod search_cmd;
 mod showing;
+mod sim_cmd;
 mod sys;
 mod teach;
 mod vision_cmd;
@@ -45,6 +46,9 @@ enum Command {
     /// One of the robot's nodes (or a team robot's nodes, or the shared world) in its own process, its topics
     /// on ROS 2 over DDS.
     Node(process_cmd::NodeArgs),
+    /// The simulated robot alone as a ROS 2 robot running Nav2 (standard topics, `navigate_to_pose`), for a
+    /// brain elsewhere to drive.
+    Sim(sim_cmd::SimArgs),
     /// A team of robot processes and a world process over DDS, with injected belief loss and process faults.
     Team(process_cmd::TeamArgs),
     /// Replays a recorded run node by node and checks that every node publishes exactly what it did.
@@ -95,6 +99,7 @@ fn main() {
         Command::Replay(args) => ok(run_cmd::replay(&args)),
         Command::View(args) => ok(run_cmd::view(&args)),
         Command::Node(args) => ok(process_cmd::node(&args)),
+        Command::Sim(args) => ok(sim_cmd::sim(&args)),
         Command::Pomdp { command } => ok(pomdp_cmd::run(command)),
         Command::Ros2 { command } => ok(ros2_cmd::run(command)),
         Command::Search { command } => ok(search_cmd::run(command)),

@@ -89,7 +89,7 @@ pub(crate) fn pose(p: Pose2) -> ros::Pose {
     }
 }
 
-fn pose2(p: &ros::Pose) -> Pose2 {
+pub(crate) fn pose2(p: &ros::Pose) -> Pose2 {
     let q = p.orientation;
     let yaw = (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z));
     Pose2 { x: p.position.x, y: p.position.y, yaw: wrap_angle(yaw) }

@@ -100,7 +100,11 @@ fn dds_err(what: &str, e: impl std::fmt::Debug) -> Error {
 
 /// The QoS ROS 2 gives a runtime topic.
 fn qos_of(topic: &str) -> Result<QosPolicies> {
-    let q = ros_topic(topic)?.qos;
+    Ok(dds_qos(ros_topic(topic)?.qos))
+}
+
+/// A runtime QoS as DDS policies.
+fn dds_qos(q: hri_bus::msg::Qos) -> QosPolicies {
     let reliability = match q.reliability {
         RtReliability::Reliable => {
             Reliability::Reliable { max_blocking_time: rustdds::Duration::from_millis(0) }
@@ -111,11 +115,11 @@ fn qos_of(topic: &str) -> Result<QosPolicies> {
         RtDurability::Volatile => Durability::Volatile,
         RtDurability::TransientLocal => Durability::TransientLocal,
     };
-    Ok(QosPolicyBuilder::new()
+    QosPolicyBuilder::new()
         .reliability(reliability)
         .durability(durability)
         .history(History::KeepLast { depth: q.depth as i32 })
-        .build())
+        .build()
 }
 
 /// A runtime node as ROS 2 tools see it: its name (`robot2/vs_planner` is node `vs_planner` in namespace
@@ -276,6 +280,32 @@ impl Dds {
             .create_topic(t.dds_name.clone(), t.type_name.to_string(), &qos, TopicKind::NoKey)
             .map_err(|e| dds_err(&format!("creating topic {}", t.dds_name), e))?;
         Ok((dds, qos))
+    }
+
+    /// Starts writing a DDS topic of our own choosing under the key `key` (idempotent): `dds_name` with the
+    /// `rt/` prefix, its ROS 2 type name and QoS. How a robot's standard topics (`rt/camera/image_raw`,
+    /// `rt/tf_static`) go out under their conventional names; [`Dds::publish_bytes`] with `key` writes.
+    pub fn advertise_as(
+        &mut self,
+        key: &str,
+        dds_name: &str,
+        type_name: &str,
+        qos: hri_bus::msg::Qos,
+    ) -> Result<()> {
+        if self.writers.contains_key(key) {
+            return Ok(());
+        }
+        let q = dds_qos(qos);
+        let t = self
+            .participant
+            .create_topic(dds_name.to_string(), type_name.to_string(), &q, TopicKind::NoKey)
+            .map_err(|e| dds_err(&format!("creating topic {dds_name}"), e))?;
+        let w = self
+            .publisher
+            .create_datawriter_no_key::<Payload, RawCdr>(&t, Some(q))
+            .map_err(|e| dds_err(&format!("creating a writer for {dds_name}"), e))?;
+        self.writers.insert(key.to_string(), w);
+        self.publish_graph()
     }
 
     /// Starts writing `topic` (idempotent).

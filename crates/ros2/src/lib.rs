@@ -30,6 +30,8 @@
 
 #[cfg(feature = "dds")]
 pub mod bench;
+#[cfg(feature = "dds")]
+pub mod body;
 mod convert;
 #[cfg(feature = "dds")]
 pub mod dds;

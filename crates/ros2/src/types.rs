@@ -221,6 +221,30 @@ pub struct RegionOfInterest {
     pub do_rectify: bool,
 }
 
+/// `sensor_msgs/CameraInfo`: a pinhole camera's intrinsics (`k`, row-major 3x3), rectification (`r`) and
+/// projection (`p`, 3x4), with the distortion model's coefficients (`d`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CameraInfo {
+    pub header: Header,
+    pub height: u32,
+    pub width: u32,
+    #[serde(deserialize_with = "cdr_string")]
+    pub distortion_model: String,
+    pub d: Vec<f64>,
+    pub k: [f64; 9],
+    pub r: [f64; 9],
+    pub p: [f64; 12],
+    pub binning_x: u32,
+    pub binning_y: u32,
+    pub roi: RegionOfInterest,
+}
+
+/// `rosgraph_msgs/Clock` (topic `/clock`: simulated time, for nodes with `use_sim_time`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Clock {
+    pub clock: Time,
+}
+
 /// `hri_msgs/Detection`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Detection {

@@ -566,31 +566,18 @@ fn build_nodes(
             y: world.start.y + 0.6 * k as f64 * world.start.yaw.sin(),
             yaw: world.start.yaw,
         };
-        let initial =
-            PoseEstimate { pose: start, covariance: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.005]] };
-        let camera = params.vision.then(|| params.vision_params.camera.clone());
-        let mut sim =
-            Simulator::new(world.clone(), params.body.clone(), camera, params.analysis_seconds, s ^ 0x51)?
-                .starting_at(start)?;
-        if k > 0 {
-            sim = sim.following_doors();
-        }
         let name = if n == 1 { "robot".to_string() } else { format!("robot{}", k + 1) };
-        let mut robot: Vec<Box<dyn Node>> = vec![
-            Box::new(sim),
-            Box::new(AmclNode::new(params.amcl.clone(), initial, s ^ 0xa3c1)?),
-            Box::new(MoveBaseNode::new(params.move_base.clone())?),
-            Box::new({
-                let mut p = Planner::new(planner.clone(), world.layout.clone(), &name)?.in_team(k, n);
-                if let Some(l) = &params.learner {
-                    p = p.with_learner(l.clone(), s ^ 0x1ea4);
-                }
-                match &kernel {
-                    Some(kernel) => p.with_kernel(kernel.clone()),
-                    None => p,
-                }
-            }),
-        ];
+        let mut robot = robot_body(world, params, s, start, params.vision, k > 0)?;
+        robot.extend([Box::new({
+            let mut p = Planner::new(planner.clone(), world.layout.clone(), &name)?.in_team(k, n);
+            if let Some(l) = &params.learner {
+                p = p.with_learner(l.clone(), s ^ 0x1ea4);
+            }
+            match &kernel {
+                Some(kernel) => p.with_kernel(kernel.clone()),
+                None => p,
+            }
+        }) as Box<dyn Node>]);
         if let Some(vision) = &vision {
             robot.push(Box::new(vision.clone().in_team(k, n)));
         } else {
@@ -609,6 +596,43 @@ fn build_nodes(
         }
     }
     Ok((nodes, computing))
+}
+
+/// A robot's body: `sim` (the world, the base, the laser and, with `camera`, the camera), `amcl` and
+/// `move_base`, from `start`; `follower`: the doors are another simulator's (a team's later robots).
+fn robot_body(
+    world: &World,
+    params: &MissionParams,
+    seed: u64,
+    start: Pose2,
+    camera: bool,
+    follower: bool,
+) -> Result<Vec<Box<dyn Node>>> {
+    let initial =
+        PoseEstimate { pose: start, covariance: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.005]] };
+    let camera = camera.then(|| params.vision_params.camera.clone());
+    let mut sim =
+        Simulator::new(world.clone(), params.body.clone(), camera, params.analysis_seconds, seed ^ 0x51)?
+            .starting_at(start)?;
+    if follower {
+        sim = sim.following_doors();
+    }
+    Ok(vec![
+        Box::new(sim),
+        Box::new(AmclNode::new(params.amcl.clone(), initial, seed ^ 0xa3c1)?),
+        Box::new(MoveBaseNode::new(params.move_base.clone())?),
+    ])
+}
+
+/// The robot's body alone, as a robot's own computer runs it (`hri sim --ros2`): `map_server` and
+/// [`robot_body`]'s `sim` (with its camera), `amcl` and `move_base`, seeded as the mission's single robot
+/// is, so that a brain elsewhere meets the same world.
+pub fn body_nodes(world: &World, params: &MissionParams, seed: u64) -> Result<Vec<Box<dyn Node>>> {
+    params.check()?;
+    let mut nodes: Vec<Box<dyn Node>> =
+        vec![Box::new(MapServer::new(world.map.clone(), world.layout.clone()))];
+    nodes.extend(robot_body(world, params, seed, world.start, true, false)?);
+    Ok(nodes)
 }
 
 /// Runs the mission on `world` from `seed` with a simulated person; `on_record` sees every message as it is

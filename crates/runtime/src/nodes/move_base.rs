@@ -7,7 +7,8 @@ use hri_bus::{Context, HandlerResult, Interface, Node};
 
 /// `move_base`: goals from `move_base/goal` (the planner) or `navigation_goals` (people) to `cmd_vel` at
 /// 10 Hz on the latest `map`, localised by `tf` and `odom`, replanning around what `scan` shows; each goal ends with
-/// a `move_base/result` carrying its id (a new goal cancels the old one).
+/// a `move_base/result` carrying its id (a new goal cancels the old one, and so does a `move_base/cancel`
+/// naming it).
 pub struct MoveBaseNode {
     params: MoveBaseParams,
     planner: Option<MoveBase>,
@@ -39,7 +40,7 @@ impl Node for MoveBaseNode {
 
     fn interface(&self) -> Interface {
         Interface::new(
-            &["map", "tf", "odom", "scan", "move_base/goal", "navigation_goals"],
+            &["map", "tf", "odom", "scan", "move_base/goal", "move_base/cancel", "navigation_goals"],
             &["cmd_vel", "move_base/result"],
             Some(CYCLE),
         )
@@ -58,6 +59,13 @@ impl Node for MoveBaseNode {
                 }
             }
             Message::Scan(s) => self.scan = Some(s.clone()),
+            Message::Goal(g) if topic.ends_with("move_base/cancel") => {
+                if self.goal == Some(g.id)
+                    && let Some(result) = self.planner.as_mut().and_then(MoveBase::cancel)
+                {
+                    self.finish(ctx, result)?;
+                }
+            }
             Message::Goal(g) => {
                 let Some(planner) = &mut self.planner else {
                     let id = g.id;

@@ -1,0 +1,116 @@
+//! `hri sim --ros2` as a Nav2 user's ROS 2 node sees it: a real rclpy node (Fast DDS, from
+//! `scripts/ros2-venv`, with the nav2_msgs and tf2_msgs stand-ins built there) reads the robot's standard
+//! topics and drives it with Nav2's `navigate_to_pose` action: one goal to SUCCEEDED, one cancelled.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn python() -> PathBuf {
+    let out = Command::new(root().join("scripts/ros2-venv")).output().unwrap();
+    assert!(out.status.success(), "scripts/ros2-venv failed: {}", String::from_utf8_lossy(&out.stderr));
+    PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
+}
+
+#[test]
+fn an_rclpy_node_reads_hri_sims_topics_and_drives_it_with_navigate_to_pose() {
+    let python = python();
+    let mut sim = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(["sim", "--ros2", "--domain", "64", "--realtime", "2", "--max-seconds", "240"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The office's start is at (0.5, 4.0) in the corridor: a goal 1.5 m east, then one 8 m further that
+    // the node cancels.
+    let out = Command::new(python)
+        .arg(root().join("scripts/ros2_nav2_interop.py"))
+        .args(["sim", "60", "2.0", "4.0"])
+        .env("ROS_DOMAIN_ID", "64")
+        .output()
+        .unwrap();
+    sim.kill().unwrap();
+    let sim_out = sim.wait_with_output().unwrap();
+    let log =
+        format!("{}{}", String::from_utf8_lossy(&sim_out.stdout), String::from_utf8_lossy(&sim_out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<serde_json::Value> =
+        String::from_utf8_lossy(&out.stdout).lines().filter_map(|l| serde_json::from_str(l).ok()).collect();
+    assert!(out.status.success(), "the rclpy node failed: {lines:?}\n{stderr}\nhri sim said:\n{log}");
+    assert_eq!(lines.len(), 4, "{lines:?}");
+
+    let topics = &lines[0]["topics"];
+    assert_eq!(
+        topics["/map"],
+        serde_json::json!({"width": 240, "height": 160, "resolution": 0.05, "frame": "map"})
+    );
+    assert_eq!(topics["/tf"], serde_json::json!([["map", "odom"], ["odom", "base_link"]]), "{topics}");
+    assert_eq!(
+        topics["/tf_static"],
+        serde_json::json!([
+            ["base_link", "base_laser"],
+            ["base_link", "camera_link"],
+            ["camera_link", "camera_optical_frame"]
+        ])
+    );
+    assert_eq!(
+        (topics["/odom"]["frame"].as_str(), topics["/odom"]["child"].as_str()),
+        (Some("odom"), Some("base_link"))
+    );
+    assert_eq!(topics["/scan"]["frame"].as_str(), Some("base_laser"));
+    let image = &topics["/camera/image_raw"];
+    assert_eq!(
+        (
+            image["width"].as_u64(),
+            image["height"].as_u64(),
+            image["encoding"].as_str(),
+            image["bytes"].as_u64()
+        ),
+        (Some(320), Some(240), Some("rgb8"), Some(320 * 240 * 3))
+    );
+    // The renderer's pinhole: 60° across 320 pixels, square pixels, the centre in the middle.
+    let k: Vec<f64> =
+        topics["/camera/camera_info"]["k"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!((k[0] - 160.0 / 30f64.to_radians().tan()).abs() < 0.01 && k[0] == k[4], "{k:?}");
+    assert_eq!((k[2], k[5]), (160.0, 120.0));
+    assert!(topics["/clock"]["sec"].is_u64());
+
+    let (first, second) = (&lines[1], &lines[2]);
+    assert_eq!((first["status"].as_i64(), first["error_code"].as_i64()), (Some(4), Some(0)), "{first}");
+    let remaining: Vec<f64> =
+        first["remaining"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!(remaining.len() >= 5, "feedback while driving: {remaining:?}");
+    assert!(
+        remaining[0] > 1.0 && *remaining.last().unwrap() < 0.5,
+        "the distance left shrinks: {remaining:?}"
+    );
+    assert_eq!(
+        (second["status"].as_i64(), second["goals_canceling"].as_i64()),
+        (Some(5), Some(1)),
+        "{second}"
+    );
+    assert_eq!(
+        lines[3]["actions"][0],
+        serde_json::json!(["/navigate_to_pose", ["nav2_msgs/action/NavigateToPose"]])
+    );
+    assert!(log.contains("navigate_to_pose goal"), "{log}");
+}
+
+#[test]
+fn hri_sim_says_what_it_needs() {
+    let out = Command::new(env!("CARGO_BIN_EXE_hri")).args(["sim"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("add --ros2"));
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_hri")).args(["sim", "--ros2", "--camera-hz", "0"]).output().unwrap();
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("--camera-hz 0"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
