@@ -49,6 +49,9 @@ enum Command {
     /// The simulated robot alone as a ROS 2 robot running Nav2 (standard topics, `navigate_to_pose`), for a
     /// brain elsewhere to drive.
     Sim(sim_cmd::SimArgs),
+    /// The brain alone (vs_planner, vs_vision, the person) on a robot running Nav2, reached over standard
+    /// ROS 2 interfaces (/map, /tf, /odom, the camera, navigate_to_pose).
+    Robot(sim_cmd::RobotArgs),
     /// A team of robot processes and a world process over DDS, with injected belief loss and process faults.
     Team(process_cmd::TeamArgs),
     /// Replays a recorded run node by node and checks that every node publishes exactly what it did.
@@ -100,6 +103,7 @@ fn main() {
         Command::View(args) => ok(run_cmd::view(&args)),
         Command::Node(args) => ok(process_cmd::node(&args)),
         Command::Sim(args) => ok(sim_cmd::sim(&args)),
+        Command::Robot(args) => sim_cmd::robot(&args).map(run_cmd::Verdict::exit_code),
         Command::Pomdp { command } => ok(pomdp_cmd::run(command)),
         Command::Ros2 { command } => ok(ros2_cmd::run(command)),
         Command::Search { command } => ok(search_cmd::run(command)),

@@ -89,3 +89,138 @@ pub fn sim(args: &SimArgs) -> Result<()> {
     say(format_args!("hri sim: stopped at {:.1} s", summary.end.secs()));
     Ok(())
 }
+
+/// Arguments of `hri robot`.
+#[derive(Args, Debug)]
+pub struct RobotArgs {
+    /// Reach the robot over ROS 2 (DDS; the only way this command talks).
+    #[arg(long)]
+    pub ros2: bool,
+    /// What the brain knows of the place (the rooms and doors of the robot's map, the target, what is
+    /// shown to it when it is taught): a world file, or the built-in office.
+    #[command(flatten)]
+    pub world: WorldArgs,
+    /// The DDS domain (ROS 2's `ROS_DOMAIN_ID`).
+    #[arg(long, default_value_t = 0)]
+    pub domain: u16,
+    /// Take the time from the robot's `/clock` (a simulated robot): wait for it, then run on it at
+    /// `--realtime`.
+    #[arg(long)]
+    pub use_sim_time: bool,
+    /// Speed of the clock against the wall clock (the robot's, with --use-sim-time).
+    #[arg(long, default_value_t = 1.0)]
+    pub realtime: f64,
+    /// Give up after this many seconds of the clock.
+    #[arg(long, default_value_t = 900.0)]
+    pub max_seconds: f64,
+    /// Who answers the robot's questions.
+    #[arg(long, value_enum, default_value_t = crate::run_cmd::HumanKind::Simulated)]
+    pub human: crate::run_cmd::HumanKind,
+    /// The navigation action's name.
+    #[arg(long, default_value = hri_ros2::nav2::ACTION_NAME)]
+    pub action: String,
+    /// The camera's image topic (`sensor_msgs/Image`, rgb8, the size the vision is taught at).
+    #[arg(long, default_value = "camera/image_raw")]
+    pub image_topic: String,
+}
+
+/// Waits up to `within` for the robot's `/clock`; its reading in seconds.
+fn robot_clock(dds: &DdsParams, within: std::time::Duration) -> Result<f64> {
+    match hri_ros2::brain::wait_for_clock(dds, within)? {
+        Some(t) => Ok(t),
+        None => bail!(
+            "no /clock from the robot on domain {} within {} s: is it running (hri sim --ros2), on the same \
+             domain? Leave out --use-sim-time for a robot on the wall clock",
+            dds.domain,
+            within.as_secs()
+        ),
+    }
+}
+
+/// `hri robot --ros2`: the brain (vs_planner, vs_vision, the person) on a robot reached over standard ROS 2.
+pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
+    use crate::run_cmd::{HumanKind, Verdict};
+    if !args.ros2 {
+        bail!("`hri robot` runs the brain on a robot reached over ROS 2 only: add --ros2");
+    }
+    if !(args.realtime > 0.0 && args.realtime.is_finite()) {
+        bail!("--realtime {}: give a positive speed", args.realtime);
+    }
+    let person = match args.human {
+        HumanKind::Simulated => None,
+        HumanKind::Terminal => Some(hri_runtime::nodes::Person::Terminal {
+            input: Box::new(std::io::BufReader::new(std::io::stdin())),
+            output: Box::new(std::io::stdout()),
+        }),
+        HumanKind::Web => bail!("--human web is not offered by `hri robot` yet: use simulated or terminal"),
+    };
+    let world = load_world(&args.world)?;
+    let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime), &world);
+    params.planner.max_seconds = args.max_seconds;
+    let params = crate::run_cmd::with_hl_sensor(&args.world, params, &world)?;
+    let seed = args.world.seed;
+    let person = person.unwrap_or_else(|| hri_runtime::nodes::Person::simulated(&world, seed ^ 0x9e0));
+    let brain_nodes = ["vs_planner", "vs_vision", "human"];
+    let nodes: Vec<_> = hri_runtime::mission::mission_nodes(&world, &params, seed, person)?
+        .into_iter()
+        .filter(|n| brain_nodes.contains(&n.name()))
+        .collect();
+    let dds = DdsParams { domain: args.domain, loopback_only: true };
+    let brain = hri_ros2::brain::BrainParams {
+        action: args.action.clone(),
+        image_topic: args.image_topic.clone(),
+        ..Default::default()
+    };
+    let bridge = hri_ros2::brain::Nav2Brain::new(&dds, brain).context("reaching the robot over DDS")?;
+    let mut executor = params.executor.clone();
+    let started_at = if args.use_sim_time {
+        say(format_args!("hri robot: ready; waiting for the robot's /clock on domain {}", args.domain));
+        let clock = robot_clock(&dds, std::time::Duration::from_secs(30))?;
+        let now_ms = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH)?.as_millis() as f64;
+        executor.epoch_unix_ms = Some((now_ms - clock * 1000.0 / args.realtime).max(0.0) as u64);
+        clock
+    } else {
+        0.0
+    };
+    say(format_args!(
+        "hri robot: looking for the {} on the robot on domain {} (action /{}, camera /{}){}",
+        params.planner.target,
+        args.domain,
+        args.action,
+        args.image_topic,
+        if args.use_sim_time { format!(", on its clock from {started_at:.1} s") } else { String::new() }
+    ));
+    let mut ex = Executor::new(executor)?;
+    for n in nodes {
+        ex.add(n)?;
+    }
+    ex.add(Box::new(bridge))?;
+    let records = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+    {
+        let records = std::rc::Rc::clone(&records);
+        ex.observe(Box::new(move |r: &hri_bus::Record| {
+            if let hri_bus::msg::Message::Log(l) = &r.msg {
+                print_log(r.t, l);
+            }
+            // The images stay out of the recording the report is made from.
+            if !matches!(r.msg, hri_bus::msg::Message::Image(_)) {
+                records.borrow_mut().push(r.clone());
+            }
+        }));
+    }
+    let summary = ex.run(Time::from_secs(args.max_seconds + 60.0), None).context("running the brain")?;
+    drop(ex);
+    let recording = hri_bus::Recording { records: records.take(), stop: summary.stopped };
+    let report = hri_runtime::mission::report_of(&world, &params, &recording);
+    let took = report.seconds - started_at;
+    match report.declared_point {
+        Some(((x, y), e)) => say(format_args!(
+            "hri robot: declared the {} at ({x:.2}, {y:.2}) after {took:.1} s ({} analyses); the world file puts it {e:.2} m from there: {}",
+            params.planner.target,
+            report.analyses,
+            if report.found { "found" } else { "a wrong place" }
+        )),
+        None => say(format_args!("hri robot: no declaration after {took:.1} s: {}", report.reason)),
+    }
+    Ok(Verdict::of(&report))
+}

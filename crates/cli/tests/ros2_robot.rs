@@ -114,3 +114,100 @@ fn hri_sim_says_what_it_needs() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// Spawns `hri` with `args`, its stdout lines sent to the returned channel as they come.
+fn spawn_hri(args: &[&str]) -> (std::process::Child, std::sync::mpsc::Receiver<String>) {
+    use std::io::BufRead;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let stdout = child.stdout.take().unwrap();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stdout).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    (child, rx)
+}
+
+#[test]
+fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target() {
+    use std::time::{Duration, Instant};
+    // The brain first (teaching, calibration); the body once the brain waits for its clock, so that the
+    // world's clock starts with the mission as in `hri run`.
+    let (mut brain, lines) = spawn_hri(&[
+        "robot",
+        "--ros2",
+        "--seed",
+        "2",
+        "--domain",
+        "65",
+        "--use-sim-time",
+        "--realtime",
+        "2",
+        "--max-seconds",
+        "300",
+    ]);
+    let mut said = Vec::new();
+    let start = Instant::now();
+    while !said.iter().any(|l: &String| l.contains("waiting for the robot's /clock")) {
+        assert!(start.elapsed() < Duration::from_secs(120), "the brain never got ready: {said:?}");
+        if let Ok(l) = lines.recv_timeout(Duration::from_millis(200)) {
+            said.push(l);
+        }
+    }
+    let (mut body, _) = spawn_hri(&[
+        "sim",
+        "--ros2",
+        "--seed",
+        "2",
+        "--domain",
+        "65",
+        "--realtime",
+        "2",
+        "--camera-hz",
+        "4",
+        "--max-seconds",
+        "600",
+    ]);
+    let status = loop {
+        while let Ok(l) = lines.try_recv() {
+            said.push(l);
+        }
+        if let Some(s) = brain.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > Duration::from_secs(400) {
+            brain.kill().unwrap();
+            body.kill().unwrap();
+            panic!("the split mission did not end: {said:#?}");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    body.kill().unwrap();
+    body.wait().unwrap();
+    while let Ok(l) = lines.recv_timeout(Duration::from_millis(500)) {
+        said.push(l);
+    }
+    let text = said.join("\n");
+    assert_eq!(status.code(), Some(0), "the brain did not find the target:\n{text}");
+    let verdict = said.iter().rev().find(|l| l.starts_with("hri robot: declared")).expect("a declaration");
+    assert!(verdict.ends_with(": found"), "{verdict}");
+    // It went there by navigate_to_pose and looked round by turning the body.
+    assert!(text.contains("navigation: Arrived"), "{text}");
+    assert!(text.contains("analyses the scene"), "{text}");
+    // The same mission in one process finds it too.
+    let run = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(["run", "--seed", "2"])
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stdout));
+}

@@ -13,6 +13,7 @@
 //! | `/scan` | `sensor_msgs/LaserScan` | `scan` |
 //! | `/camera/image_raw`, `/camera/camera_info` | `sensor_msgs/Image` (rgb8), `sensor_msgs/CameraInfo` | `camera/image`, one still every [`BodyParams::camera_period`] |
 //! | `/clock` | `rosgraph_msgs/Clock` | the virtual clock, for `use_sim_time` |
+//! | `/cmd_vel` (in) | `geometry_msgs/Twist` | to `cmd_vel` while no goal is being carried out |
 //! | `navigate_to_pose` | `nav2_msgs/action/NavigateToPose` ([`crate::nav2`]) | `move_base/goal`, `move_base/cancel`, `move_base/result` |
 //!
 //! A goal is carried out by `move_base` (localised by `amcl`); a newer goal preempts it (it ends
@@ -175,6 +176,7 @@ impl Nav2Body {
         for t in ["map", "scan", "odom", "tf"] {
             topics.advertise(t)?;
         }
+        topics.subscribe("cmd_vel")?;
         topics.advertise_as("tf_static", "rt/tf_static", "tf2_msgs::msg::dds_::TFMessage_", latched)?;
         let image = format!("rt/{}", params.image_topic.trim_matches('/'));
         let info = format!("rt/{}", params.info_topic.trim_matches('/'));
@@ -191,7 +193,7 @@ impl Nav2Body {
             publishes: ["map", "scan", "odom", "tf", "tf_static", "image", "camera_info", "clock"]
                 .map(String::from)
                 .to_vec(),
-            subscribes: Vec::new(),
+            subscribes: vec!["cmd_vel".into()],
         }])?;
         let server = NavigateServer::new(dds, "bt_navigator", &params.action)?;
         Ok(Nav2Body {
@@ -295,7 +297,7 @@ impl Node for Nav2Body {
     fn interface(&self) -> Interface {
         Interface::new(
             &["map", "scan", "odom", "tf", "camera/image", "move_base/result"],
-            &["move_base/goal", "move_base/cancel", "camera/capture"],
+            &["move_base/goal", "move_base/cancel", "camera/capture", "cmd_vel"],
             Some(Time::from_secs(0.1)),
         )
     }
@@ -369,6 +371,15 @@ impl Node for Nav2Body {
         }
         let bytes = cdr("/clock", &ros::Clock { clock: stamp(t) })?;
         self.send("clock", bytes)?;
+        // Velocity commands from outside (a brain turning the robot to look round, a teleop) drive the
+        // base while no navigation goal does.
+        for bytes in self.dds.take_bytes("cmd_vel").map_err(err)? {
+            match crate::decode("cmd_vel", &bytes) {
+                Ok(m) if self.active.is_none() => ctx.publish("cmd_vel", m)?,
+                Ok(_) => {}
+                Err(e) => ctx.log(format!("dropped a /cmd_vel sample: {e}")),
+            }
+        }
         for event in self.server.poll().map_err(err)? {
             match event {
                 ServerEvent::Goal { goal, request } => self.on_goal(ctx, goal, request)?,

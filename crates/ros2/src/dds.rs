@@ -308,6 +308,31 @@ impl Dds {
         self.publish_graph()
     }
 
+    /// Starts reading a DDS topic of our own choosing under the key `key` (idempotent), as
+    /// [`Dds::advertise_as`] writes one; [`Dds::take_bytes`] with `key` reads.
+    pub fn subscribe_as(
+        &mut self,
+        key: &str,
+        dds_name: &str,
+        type_name: &str,
+        qos: hri_bus::msg::Qos,
+    ) -> Result<()> {
+        if self.readers.contains_key(key) {
+            return Ok(());
+        }
+        let q = dds_qos(qos);
+        let t = self
+            .participant
+            .create_topic(dds_name.to_string(), type_name.to_string(), &q, TopicKind::NoKey)
+            .map_err(|e| dds_err(&format!("creating topic {dds_name}"), e))?;
+        let r = self
+            .subscriber
+            .create_datareader_no_key::<Payload, RawCdr>(&t, Some(q))
+            .map_err(|e| dds_err(&format!("creating a reader for {dds_name}"), e))?;
+        self.readers.insert(key.to_string(), r);
+        self.publish_graph()
+    }
+
     /// Starts writing `topic` (idempotent).
     pub fn advertise(&mut self, topic: &str) -> Result<()> {
         if !self.writers.contains_key(topic) {

@@ -32,6 +32,8 @@
 pub mod bench;
 #[cfg(feature = "dds")]
 pub mod body;
+#[cfg(feature = "dds")]
+pub mod brain;
 mod convert;
 #[cfg(feature = "dds")]
 pub mod dds;

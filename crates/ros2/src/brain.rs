@@ -1,0 +1,447 @@
+//! # The brain on a Nav2 robot: the planner's and the vision's topics from standard ROS 2 interfaces
+//!
+//! [`Nav2Brain`] is a runtime node beside `vs_planner`, `vs_vision` and `human` that takes what those
+//! nodes need from any robot running Nav2, and gives the robot what they ask, over standard ROS 2 only:
+//!
+//! | the brain's topic | from the robot |
+//! |---|---|
+//! | `map` | `/map` (`nav_msgs/OccupancyGrid`, transient local; re-read when it changes) |
+//! | `tf` (map → odom), `odom` | `/tf` (`tf2_msgs/TFMessage`, the `map → odom` transform), `/odom` (`nav_msgs/Odometry`) |
+//! | `move_base/goal` → `move_base/result` | Nav2's `navigate_to_pose` action ([`crate::nav2::NavigateClient`]): `SUCCEEDED` is `Arrived`, `CANCELED` `Canceled`, `ABORTED` or rejected `NotArrived` with the navigator's message |
+//! | `camera/capture` → `camera/image` | `/camera/image_raw` (`sensor_msgs/Image`, rgb8), and `/cmd_vel` to turn |
+//!
+//! A capture of several views (a look round from a viewpoint) turns the robot on the spot with `/cmd_vel`
+//! (at most [`BrainParams::max_turn`]), stops at each view's heading, takes the first image stamped after
+//! it stopped (by `/clock`, or by the image stamps themselves), and, back at the first heading, hands the
+//! images on with the heading each was taken at (from `/odom`) relative to that first one, so the
+//! planner's analysis of the whole look, made from where the robot then stands, places what it saw
+//! correctly. A single forward view while driving (a glance) takes the next image without turning.
+//! Images are not reshaped: the camera must give the size the vision was taught at.
+
+use std::collections::VecDeque;
+use std::f64::consts::TAU;
+
+use hri_bus::msg::{Capture, GoalResult, ImageMsg, Message, Qos, Time};
+use hri_bus::{Context, HandlerResult, Interface, Node};
+use hri_nav::{MoveResult, wrap_angle};
+
+use crate::convert::{pose, stamp};
+use crate::dds::{Dds, DdsParams, RosNode};
+use crate::nav2::{ClientEvent, GoalKey, GoalState, NavigateClient, NavigateToPoseGoal, Outcome};
+use crate::types as ros;
+use crate::{Error, Result};
+
+/// How [`Nav2Brain`] reaches the robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BrainParams {
+    /// The navigation action's name.
+    pub action: String,
+    /// The camera's image topic.
+    pub image_topic: String,
+    /// Fastest turn on the spot, radians per second.
+    pub max_turn: f64,
+    /// Turning speed per radian of heading still to turn (the turn slows as the view nears).
+    pub turn_gain: f64,
+    /// Close enough to a view's heading, radians.
+    pub heading_tolerance: f64,
+    /// Give a capture up after this many seconds without its images.
+    pub capture_timeout_s: f64,
+}
+
+impl Default for BrainParams {
+    fn default() -> Self {
+        BrainParams {
+            action: crate::nav2::ACTION_NAME.into(),
+            image_topic: "camera/image_raw".into(),
+            max_turn: 1.5,
+            turn_gain: 4.0,
+            heading_tolerance: 0.05,
+            capture_timeout_s: 30.0,
+        }
+    }
+}
+
+impl BrainParams {
+    /// Checks every field; the error names the bad one.
+    pub fn check(&self) -> Result<()> {
+        let bad = |field, message: &str| Err(Error::Param { field, message: message.into() });
+        let name_ok =
+            |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_/".contains(c));
+        if !name_ok(&self.action) {
+            return bad("action", "a ROS 2 name: letters, digits, `_` and `/`");
+        }
+        if !name_ok(&self.image_topic) {
+            return bad("image_topic", "a ROS 2 name: letters, digits, `_` and `/`");
+        }
+        if !(self.max_turn > 0.0 && self.max_turn <= 10.0) {
+            return bad("max_turn", "radians per second in (0, 10]");
+        }
+        if !(self.turn_gain > 0.0 && self.turn_gain <= 20.0) {
+            return bad("turn_gain", "per second, in (0, 20]");
+        }
+        if !(self.heading_tolerance > 0.0 && self.heading_tolerance < 0.5) {
+            return bad("heading_tolerance", "radians in (0, 0.5)");
+        }
+        if !(self.capture_timeout_s > 0.0 && self.capture_timeout_s.is_finite()) {
+            return bad("capture_timeout_s", "must be positive");
+        }
+        Ok(())
+    }
+}
+
+/// A capture being taken.
+struct Pan {
+    capture: Capture,
+    /// The heading (odometry) the first view is measured from.
+    start: f64,
+    /// The headings still to visit, relative to `start`, and how many images each.
+    views: VecDeque<f64>,
+    /// The view under way: its relative heading, whether the robot has stopped there, at what stamp.
+    at: Option<(f64, Option<f64>)>,
+    /// Images taken (relative heading, image), handed on at the end.
+    taken: Vec<(f64, ros::Image)>,
+    /// Images still to take at the current view.
+    frames_left: u32,
+    since: Time,
+    /// A glance: no turning, handed on at once.
+    glance: bool,
+}
+
+/// The node (see the module's overview).
+pub struct Nav2Brain {
+    params: BrainParams,
+    dds: Dds,
+    client: NavigateClient,
+    ready: Option<Time>,
+    /// Goals from the planner not sent yet (the action server not discovered yet).
+    waiting: Vec<hri_bus::msg::Goal>,
+    /// The action goal carrying out the planner's current goal.
+    current: Option<(GoalKey, u64)>,
+    heading: Option<f64>,
+    /// The robot's clock (`/clock`), seconds.
+    clock: Option<f64>,
+    /// The latest image's stamp, seconds.
+    latest: Option<(f64, ros::Image)>,
+    pans: VecDeque<Capture>,
+    pan: Option<Pan>,
+    images: u64,
+    map_bytes: Option<Vec<u8>>,
+}
+
+/// The robot's `/clock` (seconds) once one arrives, waiting at most `within`; `None` if none came.
+pub fn wait_for_clock(dds: &DdsParams, within: std::time::Duration) -> Result<Option<f64>> {
+    let mut d = Dds::new(dds)?;
+    d.subscribe_as("clock", "rt/clock", "rosgraph_msgs::msg::dds_::Clock_", Qos { depth: 1, ..Qos::SENSOR })?;
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < within {
+        if let Some(b) = d.take_bytes("clock")?.last() {
+            let c: ros::Clock = cdr::deserialize(b).map_err(|e| Error::Cdr {
+                topic: "clock".into(),
+                type_name: "rosgraph_msgs::msg::dds_::Clock_",
+                message: e.to_string(),
+            })?;
+            return Ok(Some(secs(c.clock)));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    Ok(None)
+}
+
+fn err(e: Error) -> hri_bus::Error {
+    hri_bus::Error::Param { field: "nav2_brain", message: e.to_string() }
+}
+
+fn secs(t: ros::Time) -> f64 {
+    f64::from(t.sec) + f64::from(t.nanosec) * 1e-9
+}
+
+impl Nav2Brain {
+    /// Reads and drives the robot where `dds` says, as ROS 2 node `hri_brain` (and an action client node
+    /// `vs_planner_nav`).
+    pub fn new(dds: &DdsParams, params: BrainParams) -> Result<Nav2Brain> {
+        params.check()?;
+        let mut topics = Dds::new(dds)?;
+        for t in ["map", "odom", "tf"] {
+            topics.subscribe(t)?;
+        }
+        topics.advertise("cmd_vel")?;
+        let image = format!("rt/{}", params.image_topic.trim_matches('/'));
+        topics.subscribe_as("image", &image, "sensor_msgs::msg::dds_::Image_", Qos::SENSOR)?;
+        topics.subscribe_as(
+            "clock",
+            "rt/clock",
+            "rosgraph_msgs::msg::dds_::Clock_",
+            Qos { depth: 1, ..Qos::SENSOR },
+        )?;
+        topics.announce(vec![RosNode {
+            name: "hri_brain".into(),
+            publishes: vec!["cmd_vel".into()],
+            subscribes: ["map", "odom", "tf", "image", "clock"].map(String::from).to_vec(),
+        }])?;
+        let client = NavigateClient::new(dds, "vs_planner_nav", &params.action)?;
+        Ok(Nav2Brain {
+            params,
+            dds: topics,
+            client,
+            ready: None,
+            waiting: Vec::new(),
+            current: None,
+            heading: None,
+            clock: None,
+            latest: None,
+            pans: VecDeque::new(),
+            pan: None,
+            images: 0,
+            map_bytes: None,
+        })
+    }
+
+    fn turn(&mut self, angular: f64) -> hri_bus::Result<()> {
+        let twist = Message::Twist(hri_nav::Twist { linear: 0.0, angular });
+        let bytes = crate::encode("cmd_vel", &twist, Time::ZERO).map_err(err)?;
+        self.dds.publish_bytes("cmd_vel", bytes).map_err(err)
+    }
+
+    fn send_goal(&mut self, ctx: &mut Context, g: &hri_bus::msg::Goal) -> hri_bus::Result<()> {
+        let goal = NavigateToPoseGoal {
+            pose: ros::PoseStamped {
+                header: ros::Header { stamp: stamp(ctx.now()), frame_id: "map".into() },
+                pose: pose(g.pose),
+            },
+            behavior_tree: String::new(),
+        };
+        let key = self.client.send(goal).map_err(err)?;
+        // Nav2 preempts the goal it was carrying out; the planner hears of it as move_base says it.
+        if let Some((_, old)) = self.current.replace((key, g.id)) {
+            let result = GoalResult { id: old, result: MoveResult::Canceled };
+            ctx.publish("move_base/result", Message::GoalResult(result))?;
+        }
+        Ok(())
+    }
+
+    fn take_robot(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
+        for bytes in self.dds.take_bytes("map").map_err(err)? {
+            // Re-read only when it changed (a transient-local map can come again on a new match).
+            if self.map_bytes.as_ref() != Some(&bytes) {
+                match crate::decode("map", &bytes) {
+                    Ok(m) => ctx.publish("map", m)?,
+                    Err(e) => ctx.log(format!("dropped a /map sample: {e}")),
+                }
+                self.map_bytes = Some(bytes);
+            }
+        }
+        for bytes in self.dds.take_bytes("odom").map_err(err)? {
+            if let Ok(Message::Odometry(o)) = crate::decode("odom", &bytes) {
+                self.heading = Some(o.pose.yaw);
+                ctx.publish("odom", Message::Odometry(o))?;
+            }
+        }
+        for bytes in self.dds.take_bytes("tf").map_err(err)? {
+            // Only the map → odom transform is the brain's; odom → base_link and the rest are not.
+            if let Ok(m) = crate::decode("tf", &bytes) {
+                ctx.publish("tf", m)?;
+            }
+        }
+        for bytes in self.dds.take_bytes("clock").map_err(err)? {
+            if let Ok(c) = cdr::deserialize::<ros::Clock>(&bytes) {
+                self.clock = Some(secs(c.clock));
+            }
+        }
+        for bytes in self.dds.take_bytes("image").map_err(err)? {
+            match cdr::deserialize::<ros::Image>(&bytes) {
+                Ok(i)
+                    if i.encoding == "rgb8"
+                        && i.data.len() as u64 == u64::from(i.width) * u64::from(i.height) * 3 =>
+                {
+                    self.latest = Some((secs(i.header.stamp), i));
+                }
+                Ok(i) => {
+                    ctx.log(format!("dropped a {}x{} {} image: rgb8 only", i.width, i.height, i.encoding))
+                }
+                Err(e) => ctx.log(format!("dropped an image that does not decode: {e}")),
+            }
+        }
+        Ok(())
+    }
+
+    fn navigation(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
+        if self.ready.is_none() && self.client.server_ready() {
+            // A few hundred milliseconds for the match, as for any reliable volatile topic.
+            self.ready = Some(Time(ctx.now().0 + 300_000));
+        }
+        if self.ready.is_some_and(|t| ctx.now() >= t) {
+            for g in std::mem::take(&mut self.waiting) {
+                self.send_goal(ctx, &g)?;
+            }
+        }
+        for event in self.client.poll().map_err(err)? {
+            let (goal, result) = match event {
+                ClientEvent::Finished { goal, state, result } => {
+                    let r = match state {
+                        GoalState::Ended(Outcome::Succeeded) => MoveResult::Arrived,
+                        GoalState::Ended(Outcome::Canceled) => MoveResult::Canceled,
+                        _ if !result.error_msg.is_empty() => {
+                            MoveResult::NotArrived { reason: result.error_msg }
+                        }
+                        s => MoveResult::NotArrived { reason: format!("navigate_to_pose ended {s:?}") },
+                    };
+                    (goal, r)
+                }
+                ClientEvent::Rejected { goal } => {
+                    (goal, MoveResult::NotArrived { reason: "the navigator rejected the goal".into() })
+                }
+                _ => continue,
+            };
+            if let Some((key, id)) = self.current
+                && key == goal
+            {
+                self.current = None;
+                ctx.publish("move_base/result", Message::GoalResult(GoalResult { id, result }))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn start_pan(&mut self, now: Time) {
+        let Some(c) = self.pans.pop_front() else { return };
+        let n = c.views.max(1);
+        let glance = n == 1 && c.yaw_offset.abs() < self.params.heading_tolerance && self.current.is_some();
+        let views = (0..n).map(|k| c.yaw_offset + TAU * f64::from(k) / f64::from(n)).collect();
+        self.pan = Some(Pan {
+            frames_left: c.frames.clamp(1, 32),
+            capture: c,
+            start: self.heading.unwrap_or(0.0),
+            views,
+            at: None,
+            taken: Vec::new(),
+            since: now,
+            glance,
+        });
+    }
+
+    /// One step of the capture under way: turn toward the view, stop, take its images; at the end turn
+    /// back and hand them on.
+    fn pan_step(&mut self, ctx: &mut Context) -> hri_bus::HandlerResult {
+        if self.pan.is_none() {
+            self.start_pan(ctx.now());
+        }
+        let (Some(mut pan), Some(heading)) = (self.pan.take(), self.heading) else { return Ok(()) };
+        if ctx.now().secs() - pan.since.secs() > self.params.capture_timeout_s {
+            ctx.log(format!("capture {} given up: its images did not come from the robot", pan.capture.id));
+            if !pan.glance {
+                self.turn(0.0)?;
+            }
+            return Ok(());
+        }
+        let here = wrap_angle(heading - pan.start);
+        if pan.at.is_none() {
+            match pan.views.pop_front() {
+                Some(v) => pan.at = Some((v, None)),
+                None => {
+                    // Back to the first heading, then the images go to the vision.
+                    let back = wrap_angle(-here);
+                    if back.abs() > self.params.heading_tolerance {
+                        self.turn(
+                            (self.params.turn_gain * back).clamp(-self.params.max_turn, self.params.max_turn),
+                        )?;
+                        self.pan = Some(pan);
+                        return Ok(());
+                    }
+                    self.turn(0.0)?;
+                    return self.hand_on(ctx, pan);
+                }
+            }
+        }
+        let Some((view, stopped)) = pan.at else { return Ok(()) };
+        let error = wrap_angle(view - here);
+        match stopped {
+            None if pan.glance || error.abs() <= self.params.heading_tolerance => {
+                if !pan.glance {
+                    self.turn(0.0)?;
+                }
+                // Images stamped from now on were taken here (the robot's clock, else the newest image's).
+                let now = self.clock.or(self.latest.as_ref().map(|(t, _)| *t)).unwrap_or(f64::NEG_INFINITY);
+                pan.at = Some((view, Some(now)));
+            }
+            None => {
+                // The shorter way to the view (the views go round counter-clockwise), slowing near it.
+                self.turn(
+                    (self.params.turn_gain * error).clamp(-self.params.max_turn, self.params.max_turn),
+                )?;
+            }
+            Some(after) => {
+                if let Some((t, image)) = &self.latest
+                    && *t > after
+                {
+                    let offset = if pan.glance { 0.0 } else { here };
+                    pan.taken.push((offset, image.clone()));
+                    pan.frames_left -= 1;
+                    if pan.frames_left == 0 {
+                        pan.frames_left = pan.capture.frames.clamp(1, 32);
+                        pan.at = None;
+                    } else {
+                        pan.at = Some((view, Some(*t)));
+                    }
+                    if pan.glance && pan.at.is_none() && pan.views.is_empty() {
+                        return self.hand_on(ctx, pan);
+                    }
+                }
+            }
+        }
+        self.pan = Some(pan);
+        Ok(())
+    }
+
+    fn hand_on(&mut self, ctx: &mut Context, pan: Pan) -> hri_bus::HandlerResult {
+        for (offset, image) in pan.taken {
+            self.images += 1;
+            let msg = ImageMsg {
+                id: self.images,
+                capture_id: pan.capture.id,
+                yaw_offset: offset,
+                width: image.width,
+                height: image.height,
+                rgb: image.data,
+            };
+            ctx.publish("camera/image", Message::Image(msg))?;
+        }
+        Ok(())
+    }
+}
+
+impl Node for Nav2Brain {
+    fn name(&self) -> &str {
+        "nav2_brain"
+    }
+
+    fn interface(&self) -> Interface {
+        Interface::new(
+            &["move_base/goal", "camera/capture"],
+            &["map", "tf", "odom", "move_base/result", "camera/image"],
+            Some(Time::from_secs(0.05)),
+        )
+    }
+
+    fn on_message(&mut self, ctx: &mut Context, _topic: &str, msg: &Message) -> HandlerResult {
+        match msg {
+            Message::Goal(g) if self.ready.is_some_and(|t| ctx.now() >= t) => self.send_goal(ctx, g)?,
+            Message::Goal(g) => self.waiting.push(g.clone()),
+            Message::Capture(c) => self.pans.push_back(*c),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn on_tick(&mut self, ctx: &mut Context) -> HandlerResult {
+        self.take_robot(ctx)?;
+        self.navigation(ctx)?;
+        self.pan_step(ctx)
+    }
+
+    fn on_stop(&mut self, _ctx: &mut Context) -> HandlerResult {
+        if self.pan.is_some() {
+            self.turn(0.0)?;
+        }
+        Ok(())
+    }
+}
