@@ -14,6 +14,12 @@ Usage:
       /camera/image_raw, /camera/camera_info and /clock with the QoS such a node uses, prints one JSON line
       describing what arrived ({"topics": {...}}: sizes, frames, the camera's intrinsics, the transforms'
       frame pairs, the clock), then runs the client's two goals as above, the second to (X + 8, Y).
+  ros2_nav2_interop.py robot SECONDS MAP_PGM RESOLUTION X Y
+      A fake Nav2 robot written with rclpy, for `hri robot --ros2` to drive: /map (the PGM, latched),
+      /tf (map -> odom, identity), /odom (its base), /camera/image_raw (320x240 rgb8, grey, 4 a second),
+      /cmd_vel obeyed while no goal runs, and navigate_to_pose over a base that moves 1 m/s in a straight
+      line from (X, Y). Prints one JSON line per goal when it ends and, at the end, {"robot": {"images",
+      "turns", "goals"}}. Stops after SECONDS or when a line arrives on stdin.
   ros2_nav2_interop.py server SECONDS
       A fake Nav2: an rclpy ActionServer of /navigate_to_pose over a base that moves 1 m/s in a straight
       line, publishing feedback every 0.1 s (current_pose, distance_remaining, navigation_time) and
@@ -150,6 +156,145 @@ def sim(seconds, x, y):
     return client(seconds, x, y, far=(x + 8.0, y))
 
 
+def read_pgm(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    fields, pos = [], 0
+    while len(fields) < 4:
+        while data[pos:pos + 1].isspace():
+            pos += 1
+        if data[pos:pos + 1] == b"#":
+            pos = data.index(b"\n", pos) + 1
+            continue
+        end = pos
+        while not data[end:end + 1].isspace():
+            end += 1
+        fields.append(data[pos:end])
+        pos = end
+    assert fields[0] == b"P5", "a binary PGM"
+    width, height = int(fields[1]), int(fields[2])
+    return width, height, data[pos + 1:pos + 1 + width * height]
+
+
+def robot(seconds, pgm, resolution, x0, y0):
+    from geometry_msgs.msg import TransformStamped, Twist
+    from nav_msgs.msg import OccupancyGrid, Odometry
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+    from sensor_msgs.msg import Image
+    from tf2_msgs.msg import TFMessage
+
+    node = rclpy.create_node("fake_nav2_robot")
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    width, height, pixels = read_pgm(pgm)
+    grid = OccupancyGrid()
+    grid.header.frame_id = "map"
+    grid.info.resolution = resolution
+    grid.info.width, grid.info.height = width, height
+    # map_server's trinary reading: dark is occupied, light free, the rest unknown; rows from the bottom.
+    cells = []
+    for row in range(height - 1, -1, -1):
+        for col in range(width):
+            v = pixels[row * width + col]
+            p = (255 - v) / 255.0
+            cells.append(100 if p > 0.65 else 0 if p < 0.196 else -1)
+    grid.data = cells
+    node.create_publisher(OccupancyGrid, "/map", latched).publish(grid)
+    tf_pub = node.create_publisher(TFMessage, "/tf", 100)
+    odom_pub = node.create_publisher(Odometry, "/odom", 10)
+    image_pub = node.create_publisher(Image, "/camera/image_raw", qos_profile_sensor_data)
+    state = {"x": x0, "y": y0, "yaw": 0.0, "turn": 0.0, "busy": False, "images": 0, "turns": 0, "goals": 0}
+    lock = threading.Lock()
+
+    def on_twist(t):
+        with lock:
+            if not state["busy"]:
+                state["turn"] = t.angular.z
+                if abs(t.angular.z) > 1e-6:
+                    state["turns"] += 1
+
+    node.create_subscription(Twist, "/cmd_vel", on_twist, 10)
+
+    def tick():
+        with lock:
+            state["yaw"] = math.atan2(math.sin(state["yaw"] + state["turn"] * 0.1),
+                                      math.cos(state["yaw"] + state["turn"] * 0.1))
+            x, y, yaw = state["x"], state["y"], state["yaw"]
+        now = node.get_clock().now().to_msg()
+        t = TransformStamped()
+        t.header.stamp, t.header.frame_id, t.child_frame_id = now, "map", "odom"
+        t.transform.rotation.w = 1.0
+        tf_pub.publish(TFMessage(transforms=[t]))
+        o = Odometry()
+        o.header.stamp, o.header.frame_id, o.child_frame_id = now, "odom", "base_link"
+        o.pose.pose.position.x, o.pose.pose.position.y = x, y
+        o.pose.pose.orientation.z, o.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+        odom_pub.publish(o)
+
+    def still():
+        i = Image()
+        i.header.stamp, i.header.frame_id = node.get_clock().now().to_msg(), "camera_optical_frame"
+        i.width, i.height, i.encoding, i.step = 320, 240, "rgb8", 960
+        i.data = bytes([128]) * (320 * 240 * 3)
+        image_pub.publish(i)
+        with lock:
+            state["images"] += 1
+
+    node.create_timer(0.1, tick)
+    node.create_timer(0.25, still)
+
+    def execute(handle):
+        g = handle.request.pose.pose.position
+        with lock:
+            state["busy"], state["turn"], state["goals"] = True, 0.0, state["goals"] + 1
+        feedback = NavigateToPose.Feedback()
+        n = 0
+        while True:
+            if handle.is_cancel_requested:
+                handle.canceled()
+                status = GoalStatus.STATUS_CANCELED
+                break
+            with lock:
+                dx, dy = g.x - state["x"], g.y - state["y"]
+                d = math.hypot(dx, dy)
+                if d < 1e-6:
+                    status = None
+                else:
+                    step = min(d, 0.1)
+                    state["x"] += dx / d * step
+                    state["y"] += dy / d * step
+                    state["yaw"] = math.atan2(dy, dx)
+            if d < 1e-6:
+                handle.succeed()
+                status = GoalStatus.STATUS_SUCCEEDED
+                break
+            feedback.distance_remaining = float(d)
+            handle.publish_feedback(feedback)
+            n += 1
+            time.sleep(0.1)
+        with lock:
+            state["busy"] = False
+        emit({"goal": {"x": round(g.x, 3), "y": round(g.y, 3), "frame": handle.request.pose.header.frame_id},
+              "status": status, "feedback": n})
+        return NavigateToPose.Result(error_code=NavigateToPose.Result.NONE, error_msg="")
+
+    ActionServer(node, NavigateToPose, ACTION, execute_callback=execute,
+                 goal_callback=lambda _: GoalResponse.ACCEPT, cancel_callback=lambda _: CancelResponse.ACCEPT,
+                 callback_group=ReentrantCallbackGroup())
+    executor = MultiThreadedExecutor()
+    executor.add_node(node)
+    threading.Thread(target=lambda: executor.spin(), daemon=True).start()
+    deadline = time.time() + seconds
+    while time.time() < deadline:
+        ready, _, _ = select.select([sys.stdin], [], [], 0.1)
+        if ready and sys.stdin.readline():
+            break
+    with lock:
+        emit({"robot": {"images": state["images"], "turns": state["turns"], "goals": state["goals"]}})
+    executor.shutdown()
+    node.destroy_node()
+    return 0
+
+
 def server(seconds):
     node = rclpy.create_node("hri_nav2_check_server")
     stop = threading.Event()
@@ -201,7 +346,7 @@ def server(seconds):
 
 
 def main():
-    if len(sys.argv) < 3 or sys.argv[1] not in ("client", "server", "sim"):
+    if len(sys.argv) < 3 or sys.argv[1] not in ("client", "server", "sim", "robot"):
         print(__doc__, file=sys.stderr)
         return 2
     rclpy.init()
@@ -210,6 +355,9 @@ def main():
             x, y = (float(sys.argv[3]), float(sys.argv[4])) if len(sys.argv) >= 5 else (2.0, -1.5)
             run = client if sys.argv[1] == "client" else sim
             return run(float(sys.argv[2]), x, y)
+        if sys.argv[1] == "robot":
+            pgm, res, x, y = sys.argv[3], float(sys.argv[4]), float(sys.argv[5]), float(sys.argv[6])
+            return robot(float(sys.argv[2]), pgm, res, x, y)
         return server(float(sys.argv[2]))
     finally:
         rclpy.try_shutdown()

@@ -113,6 +113,12 @@ pub struct RobotArgs {
     /// Give up after this many seconds of the clock.
     #[arg(long, default_value_t = 900.0)]
     pub max_seconds: f64,
+    /// Declare the target's cell when its probability reaches this.
+    #[arg(long, default_value_t = 0.95)]
+    pub declare_at: f64,
+    /// The most "is it in room k?" questions the robot asks in a mission (0: none).
+    #[arg(long, default_value_t = 3)]
+    pub max_questions: usize,
     /// Who answers the robot's questions.
     #[arg(long, value_enum, default_value_t = crate::run_cmd::HumanKind::Simulated)]
     pub human: crate::run_cmd::HumanKind,
@@ -146,6 +152,9 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     if !(args.realtime > 0.0 && args.realtime.is_finite()) {
         bail!("--realtime {}: give a positive speed", args.realtime);
     }
+    if !args.use_sim_time && args.realtime != 1.0 {
+        bail!("--realtime {} needs --use-sim-time: a robot on the wall clock runs at 1", args.realtime);
+    }
     let person = match args.human {
         HumanKind::Simulated => None,
         HumanKind::Terminal => Some(hri_runtime::nodes::Person::Terminal {
@@ -157,6 +166,11 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     let world = load_world(&args.world)?;
     let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime), &world);
     params.planner.max_seconds = args.max_seconds;
+    params.planner.declare_at = args.declare_at;
+    params.planner.max_questions = args.max_questions;
+    params
+        .check()
+        .with_context(|| format!("--declare-at, --max-seconds, {}", crate::run_cmd::WORLD_FLAGS_CHECKED))?;
     let params = crate::run_cmd::with_hl_sensor(&args.world, params, &world)?;
     let seed = args.world.seed;
     let person = person.unwrap_or_else(|| hri_runtime::nodes::Person::simulated(&world, seed ^ 0x9e0));

@@ -211,3 +211,55 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
         .unwrap();
     assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stdout));
 }
+
+/// `hri robot --ros2` drives a fake Nav2 robot written with rclpy (`scripts/ros2_nav2_interop.py robot`:
+/// the office's map, tf, odometry, a grey camera, `/cmd_vel`, and a navigate_to_pose ActionServer over a
+/// base that moves in straight lines): its goals reach the rclpy server, it turns the robot to look round
+/// and analyses the rclpy camera's images. There is nothing to find in grey images: the run ends unfound.
+#[test]
+fn the_brain_drives_a_fake_nav2_robot_written_with_rclpy() {
+    use std::io::Write;
+    let mut fake = Command::new(python())
+        .arg(root().join("scripts/ros2_nav2_interop.py"))
+        .args(["robot", "120"])
+        .arg(root().join("maps/office/office.pgm"))
+        .args(["0.05", "0.5", "4.0"])
+        .env("ROS_DOMAIN_ID", "66")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let brain = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .current_dir(root())
+        .args(["robot", "--ros2", "--domain", "66", "--max-seconds", "25", "--max-questions", "0"])
+        .args(["--hl-sensor", "hand-set"])
+        .output()
+        .unwrap();
+    fake.stdin.take().unwrap().write_all(b"done\n").unwrap();
+    let fake_out = fake.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&brain.stdout);
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&fake_out.stdout)
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    let context = format!(
+        "the brain said:\n{said}{}\nthe fake robot said: {lines:?}\n{}",
+        String::from_utf8_lossy(&brain.stderr),
+        String::from_utf8_lossy(&fake_out.stderr)
+    );
+    assert_eq!(brain.status.code(), Some(3), "nothing to find in grey images: {context}");
+    assert!(said.contains("the robot's camera: 320x240 rgb8 images"), "{context}");
+    assert!(said.contains("navigation: Arrived") && said.contains("analyses the scene"), "{context}");
+    let goals: Vec<&serde_json::Value> = lines.iter().filter(|l| l.get("goal").is_some()).collect();
+    assert!(!goals.is_empty(), "{context}");
+    for g in &goals {
+        let (x, y) = (g["goal"]["x"].as_f64().unwrap(), g["goal"]["y"].as_f64().unwrap());
+        assert_eq!(g["goal"]["frame"].as_str(), Some("map"));
+        assert!((0.0..12.0).contains(&x) && (0.0..8.0).contains(&y), "a goal inside the office: {g}");
+    }
+    assert_eq!(goals[0]["status"].as_i64(), Some(4), "{context}");
+    let robot = &lines.last().unwrap()["robot"];
+    assert!(robot["turns"].as_u64().unwrap() > 0, "it turned the robot to look round: {context}");
+    assert!(robot["images"].as_u64().unwrap() > 0);
+}

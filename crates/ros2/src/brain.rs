@@ -253,6 +253,9 @@ impl Nav2Brain {
                     if i.encoding == "rgb8"
                         && i.data.len() as u64 == u64::from(i.width) * u64::from(i.height) * 3 =>
                 {
+                    if self.latest.is_none() {
+                        ctx.log(format!("the robot's camera: {}x{} rgb8 images", i.width, i.height));
+                    }
                     self.latest = Some((secs(i.header.stamp), i));
                 }
                 Ok(i) => {
@@ -325,9 +328,22 @@ impl Nav2Brain {
         if self.pan.is_none() {
             self.start_pan(ctx.now());
         }
-        let (Some(mut pan), Some(heading)) = (self.pan.take(), self.heading) else { return Ok(()) };
+        // Nothing to do without a capture, or before the robot's odometry says where it points.
+        let Some(heading) = self.heading else { return Ok(()) };
+        let Some(mut pan) = self.pan.take() else { return Ok(()) };
         if ctx.now().secs() - pan.since.secs() > self.params.capture_timeout_s {
-            ctx.log(format!("capture {} given up: its images did not come from the robot", pan.capture.id));
+            let why = match (&self.latest, pan.at) {
+                (None, _) => "no image has come from the robot's camera".to_string(),
+                (_, Some((view, None))) => {
+                    format!(
+                        "the robot did not turn to the view ({:.2} rad, at {:.2})",
+                        view,
+                        wrap_angle(heading - pan.start)
+                    )
+                }
+                _ => "no new image came from the robot's camera".to_string(),
+            };
+            ctx.log(format!("capture {} given up: {why}", pan.capture.id));
             if !pan.glance {
                 self.turn(0.0)?;
             }
