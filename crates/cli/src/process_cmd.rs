@@ -81,7 +81,7 @@ pub fn node(args: &NodeArgs) -> Result<()> {
     let nodes = mission_nodes(&world, &params, seed, Person::simulated(&world, seed ^ 0x9e0))?;
     let chosen = launch::select_nodes(nodes, &name)?;
     let session = launch::SessionParams {
-        dds: hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true },
+        dds: hri_ros2::dds::DdsParams::loopback(args.domain),
         executor: params.executor.clone(),
         end: hri_bus::msg::Time::from_secs(args.max_seconds + 60.0),
     };
@@ -224,7 +224,7 @@ fn run_distributed(args: &RunArgs, units: &[String], loss: Option<f64>, faults: 
         topics.len()
     ));
     let session = launch::SessionParams {
-        dds: hri_ros2::dds::DdsParams { domain: args.domain, loopback_only: true },
+        dds: hri_ros2::dds::DdsParams::loopback(args.domain),
         executor: params.executor.clone(),
         end: hri_bus::msg::Time::from_secs(args.max_seconds + 60.0),
     };

@@ -964,7 +964,7 @@ fn run_seeds(args: &RunArgs, seeds: &[u64]) -> Result<Verdict> {
 /// (each robot's) comes in.
 fn ros2_bridge(world: &World, params: &MissionParams, seed: u64, domain: u16) -> Result<launch::Bridged> {
     let nodes = mission_nodes(world, params, seed, Person::simulated(world, 0))?;
-    let dds = hri_ros2::dds::DdsParams { domain, loopback_only: true };
+    let dds = hri_ros2::dds::DdsParams::loopback(domain);
     let mut b = launch::robot_bridge(&dds, &nodes).context("starting the ROS 2 bridge")?;
     b.bridge = b.bridge.with_displays(params.planner.scene_block)?;
     Ok(b)

@@ -23,6 +23,10 @@ pub struct SimArgs {
     /// The DDS domain (ROS 2's `ROS_DOMAIN_ID`).
     #[arg(long, default_value_t = 0)]
     pub domain: u16,
+    /// The network interface DDS talks on (a name such as `wlan0`, or its address); default loopback
+    /// only, or what ROS 2's `ROS_AUTOMATIC_DISCOVERY_RANGE` says (`SUBNET`: every interface).
+    #[arg(long, value_name = "NAME")]
+    pub dds_interface: Option<String>,
     /// Speed of the clock against the wall clock (`/clock` says the virtual time).
     #[arg(long, default_value_t = 1.0)]
     pub realtime: f64,
@@ -35,6 +39,24 @@ pub struct SimArgs {
     /// The navigation action's name.
     #[arg(long, default_value = hri_ros2::nav2::ACTION_NAME)]
     pub action: String,
+}
+
+/// The participant's domain and network: `--dds-interface`, else ROS 2's variables, else loopback.
+fn dds_params(domain: u16, interface: Option<&str>) -> Result<DdsParams> {
+    let network = hri_ros2::dds::DdsNetwork::choose(interface, |k| std::env::var(k).ok())
+        .context("--dds-interface (or ROS_AUTOMATIC_DISCOVERY_RANGE / ROS_STATIC_PEERS)")?;
+    Ok(DdsParams { domain, network })
+}
+
+/// Where the participant talks, for a person.
+fn network_words(dds: &DdsParams) -> String {
+    match &dds.network {
+        hri_ros2::dds::DdsNetwork::Loopback => "loopback".into(),
+        hri_ros2::dds::DdsNetwork::Interfaces(ips) => {
+            ips.iter().map(|ip| ip.to_string()).collect::<Vec<_>>().join(", ")
+        }
+        hri_ros2::dds::DdsNetwork::All => "every interface".into(),
+    }
 }
 
 /// `hri sim --ros2`: runs the body until `--max-seconds` (or Ctrl-C).
@@ -62,7 +84,7 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         },
         ..BodyParams::default()
     };
-    let dds = DdsParams { domain: args.domain, loopback_only: true };
+    let dds = dds_params(args.domain, args.dds_interface.as_deref())?;
     let nav2 = Nav2Body::new(&dds, body.clone()).context("putting the robot's interfaces on DDS")?;
     let mut ex = Executor::new(params.executor.clone())?;
     for n in hri_runtime::mission::body_nodes(&world, &params, args.world.seed)? {
@@ -75,10 +97,11 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         }
     }));
     say(format_args!(
-        "hri sim: {} as a ROS 2 robot on domain {} (loopback): /map /tf /tf_static /odom /scan /{} /{} /clock, \
+        "hri sim: {} as a ROS 2 robot on domain {} ({}): /map /tf /tf_static /odom /scan /{} /{} /clock, \
          action /{} (nav2_msgs/action/NavigateToPose); {} x real time, until {} s",
         args.world.world.as_ref().map_or("the office".into(), |p| p.display().to_string()),
         args.domain,
+        network_words(&dds),
         body.image_topic,
         body.info_topic,
         body.action,
@@ -103,6 +126,10 @@ pub struct RobotArgs {
     /// The DDS domain (ROS 2's `ROS_DOMAIN_ID`).
     #[arg(long, default_value_t = 0)]
     pub domain: u16,
+    /// The network interface DDS talks on (a name such as `wlan0`, or its address); default loopback
+    /// only, or what ROS 2's `ROS_AUTOMATIC_DISCOVERY_RANGE` says (`SUBNET`: every interface).
+    #[arg(long, value_name = "NAME")]
+    pub dds_interface: Option<String>,
     /// Take the time from the robot's `/clock` (a simulated robot): wait for it, then run on it at
     /// `--realtime`.
     #[arg(long)]
@@ -179,7 +206,7 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
         .into_iter()
         .filter(|n| brain_nodes.contains(&n.name()))
         .collect();
-    let dds = DdsParams { domain: args.domain, loopback_only: true };
+    let dds = dds_params(args.domain, args.dds_interface.as_deref())?;
     let brain = hri_ros2::brain::BrainParams {
         action: args.action.clone(),
         image_topic: args.image_topic.clone(),
@@ -197,9 +224,10 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
         0.0
     };
     say(format_args!(
-        "hri robot: looking for the {} on the robot on domain {} (action /{}, camera /{}){}",
+        "hri robot: looking for the {} on the robot on domain {} ({}; action /{}, camera /{}){}",
         params.planner.target,
         args.domain,
+        network_words(&dds),
         args.action,
         args.image_topic,
         if args.use_sim_time { format!(", on its clock from {started_at:.1} s") } else { String::new() }

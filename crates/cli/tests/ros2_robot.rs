@@ -263,3 +263,65 @@ fn the_brain_drives_a_fake_nav2_robot_written_with_rclpy() {
     assert!(robot["turns"].as_u64().unwrap() > 0, "it turned the robot to look round: {context}");
     assert!(robot["images"].as_u64().unwrap() > 0);
 }
+
+/// The brain and the body in two network namespaces joined by a veth pair (private addresses inside a
+/// user and network namespace this test creates: nothing leaves it), each on its own interface
+/// (`--dds-interface`): the same mission, over a real link rather than loopback.
+#[test]
+fn the_brain_and_the_body_in_two_network_namespaces_joined_by_a_veth_pair() {
+    let can = Command::new("unshare")
+        .args(["-rn", "sh", "-c", "ip link add name hri-a type veth peer name hri-b"])
+        .output();
+    if !can.is_ok_and(|o| o.status.success()) {
+        eprintln!(
+            "skipped: this machine allows no user and network namespaces with a veth pair (unshare -rn)"
+        );
+        return;
+    }
+    let script = r#"
+set -e
+hri=$1; log=$2
+ip link set lo up
+ip link add name hri-brain type veth peer name hri-body
+unshare -n sleep 600 & ns=$!
+sleep 0.3
+ip link set hri-body netns $ns
+ip addr add 10.77.0.1/24 dev hri-brain
+ip link set hri-brain up
+nsenter --net=/proc/$ns/ns/net sh -c "ip link set lo up; ip addr add 10.77.0.2/24 dev hri-body; ip link set hri-body up"
+"$hri" robot --ros2 --seed 2 --domain 71 --dds-interface hri-brain --use-sim-time --realtime 2 --max-seconds 300 > "$log/brain.log" 2>&1 &
+brain=$!
+n=0
+until grep -q "waiting for the robot" "$log/brain.log"; do sleep 0.2; n=$((n + 1)); [ $n -lt 600 ]; done
+nsenter --net=/proc/$ns/ns/net "$hri" sim --ros2 --seed 2 --domain 71 --dds-interface hri-body --realtime 2 --camera-hz 4 --max-seconds 700 > "$log/body.log" 2>&1 &
+body=$!
+set +e
+wait $brain
+echo "brain exit $?"
+echo "rx_bytes $(awk '/hri-brain:/ {print $2}' /proc/net/dev)"
+kill $body $ns
+"#;
+    let dir = std::env::temp_dir().join(format!("hri-veth-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = Command::new("unshare")
+        .args(["-rn", "sh", "-c", script, "sh", env!("CARGO_BIN_EXE_hri")])
+        .arg(&dir)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&out.stdout);
+    let brain = std::fs::read_to_string(dir.join("brain.log")).unwrap_or_default();
+    let body = std::fs::read_to_string(dir.join("body.log")).unwrap_or_default();
+    let context = format!("{said}{}\nbrain:\n{brain}\nbody:\n{body}", String::from_utf8_lossy(&out.stderr));
+    assert!(said.contains("brain exit 0"), "{context}");
+    assert!(
+        brain.contains("(10.77.0.1;") && body.contains("(10.77.0.2)"),
+        "each on its interface: {context}"
+    );
+    let verdict = brain.lines().rev().find(|l| l.starts_with("hri robot: declared")).expect("a declaration");
+    assert!(verdict.ends_with(": found"), "{verdict}");
+    // The map, the images and the rest crossed the veth link (a still alone is 230 KB).
+    let rx: u64 = said.lines().find_map(|l| l.strip_prefix("rx_bytes ")).unwrap().trim().parse().unwrap();
+    assert!(rx > 2_000_000, "{rx} bytes came over the link: {context}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -364,7 +364,7 @@ fn bad_input_gets_an_error_naming_the_file_and_the_field() {
 fn with_bus_ros2_a_dds_participant_sees_the_robot_and_the_run_is_the_same() {
     use hri_bus::msg::Message;
     // A ROS 2 observer (our DDS participant, domain 17 on loopback) listening while the robot runs.
-    let params = hri_ros2::dds::DdsParams { domain: 17, loopback_only: true };
+    let params = hri_ros2::dds::DdsParams::loopback(17);
     let mut dds = hri_ros2::dds::Dds::new(&params).unwrap();
     for t in ["amcl_pose", "rosout", "map"] {
         dds.subscribe(t).unwrap();

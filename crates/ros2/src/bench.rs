@@ -166,7 +166,7 @@ pub fn bench_dds(
     timeout: Duration,
 ) -> Result<BenchRow> {
     let bytes = crate::encode(topic, msg, Time::ZERO)?.len();
-    let params = DdsParams { domain, loopback_only: true };
+    let params = DdsParams::loopback(domain);
     let (ping, pong) = (format!("ping/{topic}"), format!("pong/{topic}"));
     let mut a = Dds::new(&params)?;
     a.advertise(&ping)?;
@@ -360,7 +360,7 @@ pub fn stream_dds(
     let encoded = crate::encode(topic, msg, Time::ZERO)?;
     let bytes = encoded.len();
     let window = window.max(1);
-    let params = DdsParams { domain, loopback_only: true };
+    let params = DdsParams::loopback(domain);
     let data = format!("stream/{topic}");
     let mut a = Dds::new(&params)?;
     a.advertise(&data)?;

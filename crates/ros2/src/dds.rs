@@ -79,18 +79,87 @@ impl DefaultDecoder<Payload> for RawCdr {
     const DECODER: RawDecoder = RawDecoder;
 }
 
-/// Where the participant talks.
-#[derive(Clone, Debug, PartialEq)]
+/// Which network interfaces a participant talks on.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum DdsNetwork {
+    /// 127.0.0.1 only: the default, and the tests' setting (ROS 2's `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`).
+    #[default]
+    Loopback,
+    /// The interfaces with these addresses: discovery by multicast on them, data by unicast to what is
+    /// discovered (the brain on a laptop, the body on the robot).
+    Interfaces(Vec<IpAddr>),
+    /// Every interface (`ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`).
+    All,
+}
+
+impl DdsNetwork {
+    /// The network a command asked for: `interface` (`--dds-interface`: an interface's name or an IP
+    /// address) or, without it, ROS 2's `ROS_AUTOMATIC_DISCOVERY_RANGE` as `env` gives it (`LOCALHOST`, the
+    /// default, `SUBNET` or `SYSTEM_DEFAULT`: every interface). `ROS_STATIC_PEERS` is refused: rustdds keeps
+    /// no list of static peers.
+    pub fn choose(interface: Option<&str>, env: impl Fn(&str) -> Option<String>) -> Result<DdsNetwork> {
+        let param = |message: String| Error::Param { field: "dds_interface", message };
+        if let Some(name) = interface {
+            if let Ok(ip) = name.parse::<IpAddr>() {
+                return Ok(DdsNetwork::Interfaces(vec![ip]));
+            }
+            let all = netdev::get_interfaces();
+            let Some(found) = all.iter().find(|i| i.name == name) else {
+                let names: Vec<&str> = all.iter().map(|i| i.name.as_str()).collect();
+                return Err(param(format!(
+                    "no network interface `{name}` here; there are {}",
+                    names.join(", ")
+                )));
+            };
+            let ips: Vec<IpAddr> = found.ipv4.iter().map(|n| IpAddr::V4(n.addr())).collect();
+            if ips.is_empty() {
+                return Err(param(format!(
+                    "the interface `{name}` has no IPv4 address; give it one, or name another"
+                )));
+            }
+            return Ok(DdsNetwork::Interfaces(ips));
+        }
+        if env("ROS_STATIC_PEERS").is_some_and(|p| !p.trim().is_empty()) {
+            return Err(param(
+                "ROS_STATIC_PEERS is set, but our DDS (rustdds) keeps no list of static peers: unset it and put \
+                 both sides on one network with --dds-interface NAME (discovery by multicast there)"
+                    .into(),
+            ));
+        }
+        match env("ROS_AUTOMATIC_DISCOVERY_RANGE").as_deref().map(str::trim) {
+            None | Some("") | Some("LOCALHOST") => Ok(DdsNetwork::Loopback),
+            Some("SUBNET") | Some("SYSTEM_DEFAULT") => Ok(DdsNetwork::All),
+            Some(other) => Err(param(format!(
+                "ROS_AUTOMATIC_DISCOVERY_RANGE={other}: use LOCALHOST (the default), SUBNET or SYSTEM_DEFAULT"
+            ))),
+        }
+    }
+}
+
+/// Where a participant talks.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct DdsParams {
     /// The DDS domain (ROS 2's `ROS_DOMAIN_ID`; ports 7400 + 250·domain).
     pub domain: u16,
-    /// Discovery and data on 127.0.0.1 only (the tests' setting; a robot on a network turns it off).
-    pub loopback_only: bool,
+    /// Its network interfaces.
+    pub network: DdsNetwork,
 }
 
-impl Default for DdsParams {
-    fn default() -> Self {
-        DdsParams { domain: 0, loopback_only: true }
+impl DdsParams {
+    /// Domain `domain` on loopback only.
+    pub fn loopback(domain: u16) -> DdsParams {
+        DdsParams { domain, network: DdsNetwork::Loopback }
+    }
+
+    /// A participant where these parameters say.
+    pub(crate) fn participant(&self) -> Result<DomainParticipant> {
+        let b = DomainParticipantBuilder::new(self.domain);
+        let b = match &self.network {
+            DdsNetwork::Loopback => b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]),
+            DdsNetwork::Interfaces(ips) => b.with_only_networks(ips.clone()),
+            DdsNetwork::All => b,
+        };
+        b.build().map_err(|e| dds_err("creating the DDS participant", e))
     }
 }
 
@@ -183,11 +252,7 @@ pub struct Dds {
 impl Dds {
     /// A participant in `params.domain`.
     pub fn new(params: &DdsParams) -> Result<Dds> {
-        let mut b = DomainParticipantBuilder::new(params.domain);
-        if params.loopback_only {
-            b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
-        }
-        let participant = b.build().map_err(|e| dds_err("creating the DDS participant", e))?;
+        let participant = params.participant()?;
         let qos = QosPolicyBuilder::new().build();
         let publisher = participant.create_publisher(&qos).map_err(|e| dds_err("creating a publisher", e))?;
         let subscriber =
@@ -657,6 +722,32 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_network_comes_from_the_interface_flag_or_ros_2_s_variables() {
+        let none = |_: &str| None;
+        assert_eq!(DdsNetwork::choose(None, none).unwrap(), DdsNetwork::Loopback);
+        let ip: IpAddr = "10.77.0.1".parse().unwrap();
+        assert_eq!(DdsNetwork::choose(Some("10.77.0.1"), none).unwrap(), DdsNetwork::Interfaces(vec![ip]));
+        let lo = DdsNetwork::choose(Some("lo"), none).unwrap();
+        assert_eq!(lo, DdsNetwork::Interfaces(vec![IpAddr::V4(Ipv4Addr::LOCALHOST)]));
+        let e = DdsNetwork::choose(Some("no-such-if"), none).unwrap_err().to_string();
+        assert!(e.contains("no network interface `no-such-if`") && e.contains("lo"), "{e}");
+        let range =
+            |v: &'static str| move |k: &str| (k == "ROS_AUTOMATIC_DISCOVERY_RANGE").then(|| v.to_string());
+        assert_eq!(DdsNetwork::choose(None, range("LOCALHOST")).unwrap(), DdsNetwork::Loopback);
+        assert_eq!(DdsNetwork::choose(None, range("SUBNET")).unwrap(), DdsNetwork::All);
+        assert!(
+            DdsNetwork::choose(None, range("OFF"))
+                .unwrap_err()
+                .to_string()
+                .contains("LOCALHOST (the default)")
+        );
+        let peers = |k: &str| (k == "ROS_STATIC_PEERS").then(|| "192.168.1.5".to_string());
+        assert!(DdsNetwork::choose(None, peers).unwrap_err().to_string().contains("--dds-interface"));
+        // The flag wins over the variables.
+        assert_eq!(DdsNetwork::choose(Some("10.77.0.1"), peers).unwrap(), DdsNetwork::Interfaces(vec![ip]));
+    }
+
+    #[test]
     fn node_names_split_into_a_ros_namespace_and_a_clean_name() {
         let name = |n: &str| RosNode { name: n.into(), ..RosNode::default() }.ros_name();
         assert_eq!(name("amcl"), ("/".into(), "amcl".into()));
@@ -667,7 +758,7 @@ mod tests {
 
     #[test]
     fn the_announced_graph_lists_each_nodes_writers_and_readers_by_guid() {
-        let mut dds = Dds::new(&DdsParams { domain: 41, loopback_only: true }).unwrap();
+        let mut dds = Dds::new(&DdsParams::loopback(41)).unwrap();
         dds.advertise("cmd_vel").unwrap();
         dds.subscribe("scan").unwrap();
         let iface = Interface {

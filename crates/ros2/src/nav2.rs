@@ -39,7 +39,6 @@
 
 use std::collections::BTreeMap;
 use std::fmt;
-use std::net::{IpAddr, Ipv4Addr};
 
 use ros2_client::action::{
     ActionClient, ActionClientQosPolicies, ActionServer, ActionServerQosPolicies, CancelGoalRequest,
@@ -51,7 +50,7 @@ use ros2_client::qos::{Durability, History, QosProfile};
 use ros2_client::{
     ActionTypeName, Context, Message, Name, Node, NodeName, NodeOptions, RmwRequestId, ServiceMapping,
 };
-use rustdds::{DomainParticipant, DomainParticipantBuilder};
+use rustdds::DomainParticipant;
 use serde::{Deserialize, Serialize};
 
 use crate::dds::DdsParams;
@@ -197,11 +196,7 @@ fn qos() -> (QosProfile, QosProfile, QosProfile) {
 
 /// A ROS 2 node on its own participant (so its `ros_discovery_info` is its own), where `params` say.
 fn ros_node(params: &DdsParams, name: &str) -> Result<(Node, DomainParticipant)> {
-    let mut b = DomainParticipantBuilder::new(params.domain);
-    if params.loopback_only {
-        b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
-    }
-    let participant = b.build().map_err(|e| dds_err("creating the DDS participant", e))?;
+    let participant = params.participant()?;
     let context = Context::from_domain_participant(participant.clone())
         .map_err(|e| dds_err("creating the ROS 2 context", e))?;
     let node_name = NodeName::new("/", name).map_err(|e| Error::Param {
