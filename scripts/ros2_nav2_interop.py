@@ -16,7 +16,9 @@ Usage:
       frame pairs, the clock), then runs the client's two goals as above, the second to (X + 8, Y).
   ros2_nav2_interop.py robot SECONDS MAP_PGM RESOLUTION X Y
       A fake Nav2 robot written with rclpy, for `hri robot --ros2` to drive: /map (the PGM, latched),
-      /tf (map -> odom, identity), /odom (its base), /camera/image_raw (320x240 rgb8, grey, 4 a second),
+      /tf (map -> odom, identity), /odom (its base), /camera/image_raw (320x240 rgb8, grey, 4 a second)
+      with /camera/camera_info (fx = fy = 200: 77.3 degrees across) and /tf_static (the camera 0.55 m
+      above base_link, its optical frame as REP 103 turns it),
       /cmd_vel obeyed while no goal runs, and navigate_to_pose over a base that moves 1 m/s in a straight
       line from (X, Y). Prints one JSON line per goal when it ends and, at the end, {"robot": {"images",
       "turns", "goals"}}. Stops after SECONDS or when a line arrives on stdin.
@@ -180,7 +182,7 @@ def robot(seconds, pgm, resolution, x0, y0):
     from geometry_msgs.msg import TransformStamped, Twist
     from nav_msgs.msg import OccupancyGrid, Odometry
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-    from sensor_msgs.msg import Image
+    from sensor_msgs.msg import CameraInfo, Image
     from tf2_msgs.msg import TFMessage
 
     node = rclpy.create_node("fake_nav2_robot")
@@ -202,6 +204,15 @@ def robot(seconds, pgm, resolution, x0, y0):
     tf_pub = node.create_publisher(TFMessage, "/tf", 100)
     odom_pub = node.create_publisher(Odometry, "/odom", 10)
     image_pub = node.create_publisher(Image, "/camera/image_raw", qos_profile_sensor_data)
+    info_pub = node.create_publisher(CameraInfo, "/camera/camera_info", qos_profile_sensor_data)
+    mount = TransformStamped()
+    mount.header.frame_id, mount.child_frame_id = "base_link", "camera_link"
+    mount.transform.translation.z, mount.transform.rotation.w = 0.55, 1.0
+    optical = TransformStamped()
+    optical.header.frame_id, optical.child_frame_id = "camera_link", "camera_optical_frame"
+    r = optical.transform.rotation
+    r.x, r.y, r.z, r.w = -0.5, 0.5, -0.5, 0.5
+    node.create_publisher(TFMessage, "/tf_static", latched).publish(TFMessage(transforms=[mount, optical]))
     state = {"x": x0, "y": y0, "yaw": 0.0, "turn": 0.0, "busy": False, "images": 0, "turns": 0, "goals": 0}
     lock = threading.Lock()
 
@@ -236,6 +247,12 @@ def robot(seconds, pgm, resolution, x0, y0):
         i.width, i.height, i.encoding, i.step = 320, 240, "rgb8", 960
         i.data = bytes([128]) * (320 * 240 * 3)
         image_pub.publish(i)
+        c = CameraInfo()
+        c.header = i.header
+        c.width, c.height, c.distortion_model = 320, 240, "plumb_bob"
+        c.k = [200.0, 0.0, 160.0, 0.0, 200.0, 120.0, 0.0, 0.0, 1.0]
+        c.p = [200.0, 0.0, 160.0, 0.0, 0.0, 200.0, 120.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+        info_pub.publish(c)
         with lock:
             state["images"] += 1
 

@@ -152,9 +152,16 @@ pub struct RobotArgs {
     /// The navigation action's name.
     #[arg(long, default_value = hri_ros2::nav2::ACTION_NAME)]
     pub action: String,
-    /// The camera's image topic (`sensor_msgs/Image`, rgb8, the size the vision is taught at).
+    /// The camera's image topic (`sensor_msgs/Image`, rgb8).
     #[arg(long, default_value = "camera/image_raw")]
     pub image_topic: String,
+    /// The camera's info topic (`sensor_msgs/CameraInfo`): its size and focal length, and with
+    /// `/tf_static` its height, are the vision's camera model.
+    #[arg(long, default_value = "camera/camera_info")]
+    pub camera_info_topic: String,
+    /// Seconds to wait for the camera info (and its `/tf_static` link) before assuming the world file's.
+    #[arg(long, default_value_t = 8.0)]
+    pub camera_wait: f64,
 }
 
 /// Waits up to `within` for the robot's `/clock`; its reading in seconds.
@@ -182,14 +189,12 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     if !args.use_sim_time && args.realtime != 1.0 {
         bail!("--realtime {} needs --use-sim-time: a robot on the wall clock runs at 1", args.realtime);
     }
-    let person = match args.human {
-        HumanKind::Simulated => None,
-        HumanKind::Terminal => Some(hri_runtime::nodes::Person::Terminal {
-            input: Box::new(std::io::BufReader::new(std::io::stdin())),
-            output: Box::new(std::io::stdout()),
-        }),
-        HumanKind::Web => bail!("--human web is not offered by `hri robot` yet: use simulated or terminal"),
-    };
+    if !(args.camera_wait > 0.0 && args.camera_wait <= 600.0) {
+        bail!("--camera-wait {}: give seconds in (0, 600]", args.camera_wait);
+    }
+    if args.human == HumanKind::Web {
+        bail!("--human web is not offered by `hri robot` yet: use simulated or terminal");
+    }
     let world = load_world(&args.world)?;
     let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime), &world);
     params.planner.max_seconds = args.max_seconds;
@@ -198,14 +203,25 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     params
         .check()
         .with_context(|| format!("--declare-at, --max-seconds, {}", crate::run_cmd::WORLD_FLAGS_CHECKED))?;
-    let params = crate::run_cmd::with_hl_sensor(&args.world, params, &world)?;
     let seed = args.world.seed;
-    let person = person.unwrap_or_else(|| hri_runtime::nodes::Person::simulated(&world, seed ^ 0x9e0));
-    let brain_nodes = ["vs_planner", "vs_vision", "human"];
-    let nodes: Vec<_> = hri_runtime::mission::mission_nodes(&world, &params, seed, person)?
-        .into_iter()
-        .filter(|n| brain_nodes.contains(&n.name()))
-        .collect();
+    // The brain's nodes for a camera model: teaching, calibration and the HL sensor depend on it.
+    let build = |params: hri_runtime::MissionParams| -> Result<(hri_runtime::MissionParams, Vec<Box<dyn hri_bus::Node>>)> {
+        let params = crate::run_cmd::with_hl_sensor(&args.world, params, &world)?;
+        let person = match args.human {
+            HumanKind::Terminal => hri_runtime::nodes::Person::Terminal {
+                input: Box::new(std::io::BufReader::new(std::io::stdin())),
+                output: Box::new(std::io::stdout()),
+            },
+            _ => hri_runtime::nodes::Person::simulated(&world, seed ^ 0x9e0),
+        };
+        let brain_nodes = ["vs_planner", "vs_vision", "human"];
+        let nodes = hri_runtime::mission::mission_nodes(&world, &params, seed, person)?
+            .into_iter()
+            .filter(|n| brain_nodes.contains(&n.name()))
+            .collect();
+        Ok((params, nodes))
+    };
+    let (mut params, mut nodes) = build(params)?;
     let dds = dds_params(args.domain, args.dds_interface.as_deref())?;
     let brain = hri_ros2::brain::BrainParams {
         action: args.action.clone(),
@@ -223,6 +239,64 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     } else {
         0.0
     };
+    // The robot's camera, as its camera info and static transforms describe it: the vision is taught
+    // again when it is not the model the brain was taught with.
+    let taught = params.vision_params.camera.clone();
+    let wait = std::time::Duration::from_secs_f64(args.camera_wait);
+    match hri_ros2::brain::wait_for_camera(&dds, &args.camera_info_topic, wait)? {
+        Some(c) => {
+            let robot = hri_sim::camera::Camera {
+                width: c.width as usize,
+                height: c.height as usize,
+                fov: c.fov(),
+                eye_height: c.height_m.unwrap_or(taught.eye_height),
+                ..taught.clone()
+            };
+            say(format_args!(
+                "hri robot: the robot's camera: {}x{}, {:.1}° across, {} (/{} and /tf_static)",
+                c.width,
+                c.height,
+                robot.fov.to_degrees(),
+                match c.height_m {
+                    Some(h) => format!("{h:.2} m above base_link"),
+                    None => format!(
+                        "no /tf_static link from base_link to {}: {:.2} m up assumed",
+                        c.frame, taught.eye_height
+                    ),
+                },
+                args.camera_info_topic
+            ));
+            if (c.fx - c.fy).abs() > 0.01 * c.fx
+                || (c.cx - f64::from(c.width) / 2.0).abs() > 2.0
+                || (c.cy - f64::from(c.height) / 2.0).abs() > 2.0
+            {
+                say(format_args!(
+                    "hri robot: the vision models a pinhole with square pixels and the principal point in the middle; \
+                     this camera has fx {:.1}, fy {:.1}, cx {:.1}, cy {:.1}: taken as such",
+                    c.fx, c.fy, c.cx, c.cy
+                ));
+            }
+            let same = robot.width == taught.width
+                && robot.height == taught.height
+                && (robot.fov - taught.fov).abs() < 0.5f64.to_radians()
+                && (robot.eye_height - taught.eye_height).abs() < 0.01;
+            if !same {
+                say(format_args!("hri robot: teaching the vision again for the robot's camera"));
+                let mut p = params.clone();
+                p.vision_params.camera = robot;
+                (params, nodes) = build(p)?;
+            }
+        }
+        None => say(format_args!(
+            "hri robot: no camera info on /{} within {:.0} s: the vision assumes the world's camera ({}x{}, {:.1}° across, {:.2} m up)",
+            args.camera_info_topic,
+            args.camera_wait,
+            taught.width,
+            taught.height,
+            taught.fov.to_degrees(),
+            taught.eye_height
+        )),
+    }
     say(format_args!(
         "hri robot: looking for the {} on the robot on domain {} ({}; action /{}, camera /{}){}",
         params.planner.target,

@@ -214,8 +214,9 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
 
 /// `hri robot --ros2` drives a fake Nav2 robot written with rclpy (`scripts/ros2_nav2_interop.py robot`:
 /// the office's map, tf, odometry, a grey camera, `/cmd_vel`, and a navigate_to_pose ActionServer over a
-/// base that moves in straight lines): its goals reach the rclpy server, it turns the robot to look round
-/// and analyses the rclpy camera's images. There is nothing to find in grey images: the run ends unfound.
+/// base that moves in straight lines, a camera wider and higher than the simulated one): the brain takes
+/// the camera's model from its camera info and `/tf_static`, its goals reach the rclpy server, it turns the
+/// robot to look round and analyses the rclpy camera's images. There is nothing to find in grey images: the run ends unfound.
 #[test]
 fn the_brain_drives_a_fake_nav2_robot_written_with_rclpy() {
     use std::io::Write;
@@ -250,6 +251,9 @@ fn the_brain_drives_a_fake_nav2_robot_written_with_rclpy() {
     );
     assert_eq!(brain.status.code(), Some(3), "nothing to find in grey images: {context}");
     assert!(said.contains("the robot's camera: 320x240 rgb8 images"), "{context}");
+    // Its camera info and static transforms are the vision's camera model, taught again for them.
+    assert!(said.contains("the robot's camera: 320x240, 77.3° across, 0.55 m above base_link"), "{context}");
+    assert!(said.contains("teaching the vision again for the robot's camera"), "{context}");
     assert!(said.contains("navigation: Arrived") && said.contains("analyses the scene"), "{context}");
     let goals: Vec<&serde_json::Value> = lines.iter().filter(|l| l.get("goal").is_some()).collect();
     assert!(!goals.is_empty(), "{context}");

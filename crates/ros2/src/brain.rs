@@ -461,3 +461,144 @@ impl Node for Nav2Brain {
         Ok(())
     }
 }
+
+/// The robot's camera as its `camera_info` and `/tf_static` describe it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotCamera {
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Focal lengths in pixels (`K[0]`, `K[4]`).
+    pub fx: f64,
+    /// See `fx`.
+    pub fy: f64,
+    /// The principal point (`K[2]`, `K[5]`).
+    pub cx: f64,
+    /// See `cx`.
+    pub cy: f64,
+    /// The image's frame (`header.frame_id`).
+    pub frame: String,
+    /// How high the lens is above `base_link`, metres, when `/tf_static` links the two.
+    pub height_m: Option<f64>,
+}
+
+impl RobotCamera {
+    /// The horizontal field of view, radians.
+    pub fn fov(&self) -> f64 {
+        2.0 * (f64::from(self.width) / 2.0 / self.fx).atan()
+    }
+}
+
+/// Rotates `v` by the unit quaternion `q`.
+fn rotate(q: ros::Quaternion, v: [f64; 3]) -> [f64; 3] {
+    let (w, x, y, z) = (q.w, q.x, q.y, q.z);
+    let (vx, vy, vz) = (v[0], v[1], v[2]);
+    // t = 2 q_vec × v; v' = v + w t + q_vec × t
+    let t = [2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)];
+    [
+        vx + w * t[0] + (y * t[2] - z * t[1]),
+        vy + w * t[1] + (z * t[0] - x * t[2]),
+        vz + w * t[2] + (x * t[1] - y * t[0]),
+    ]
+}
+
+fn compose(q1: ros::Quaternion, q2: ros::Quaternion) -> ros::Quaternion {
+    ros::Quaternion {
+        w: q1.w * q2.w - q1.x * q2.x - q1.y * q2.y - q1.z * q2.z,
+        x: q1.w * q2.x + q1.x * q2.w + q1.y * q2.z - q1.z * q2.y,
+        y: q1.w * q2.y - q1.x * q2.z + q1.y * q2.w + q1.z * q2.x,
+        z: q1.w * q2.z + q1.x * q2.y - q1.y * q2.x + q1.z * q2.w,
+    }
+}
+
+/// Where `frame` is in `base`'s frame (its translation), by the chain of parent links in `transforms`.
+fn position_in(transforms: &[ros::TransformStamped], base: &str, frame: &str) -> Option<[f64; 3]> {
+    // Walk up from the frame to the base, then compose from the base down.
+    let mut chain = Vec::new();
+    let mut at = frame.trim_start_matches('/');
+    while at != base {
+        let t = transforms.iter().find(|t| t.child_frame_id.trim_start_matches('/') == at)?;
+        chain.push(t);
+        at = t.header.frame_id.trim_start_matches('/');
+        if chain.len() > 32 {
+            return None;
+        }
+    }
+    let (mut p, mut q) = ([0.0; 3], ros::Quaternion::default());
+    for t in chain.iter().rev() {
+        let tr = t.transform.translation;
+        let d = rotate(q, [tr.x, tr.y, tr.z]);
+        p = [p[0] + d[0], p[1] + d[1], p[2] + d[2]];
+        q = compose(q, t.transform.rotation);
+    }
+    Some(p)
+}
+
+/// The robot's camera from `info_topic` (`sensor_msgs/CameraInfo`) and `/tf_static`, waiting at most
+/// `within`; `None` if no camera info came.
+pub fn wait_for_camera(
+    dds: &DdsParams,
+    info_topic: &str,
+    within: std::time::Duration,
+) -> Result<Option<RobotCamera>> {
+    let mut d = Dds::new(dds)?;
+    let info = format!("rt/{}", info_topic.trim_matches('/'));
+    d.subscribe_as("info", &info, "sensor_msgs::msg::dds_::CameraInfo_", Qos::SENSOR)?;
+    d.subscribe_as(
+        "tf_static",
+        "rt/tf_static",
+        "tf2_msgs::msg::dds_::TFMessage_",
+        Qos { depth: 1, ..Qos::LATCHED },
+    )?;
+    let t0 = std::time::Instant::now();
+    let mut transforms: Vec<ros::TransformStamped> = Vec::new();
+    let mut camera: Option<RobotCamera> = None;
+    let decode_err = |what: &'static str, e: cdr::Error| Error::Cdr {
+        topic: info_topic.into(),
+        type_name: what,
+        message: e.to_string(),
+    };
+    while t0.elapsed() < within {
+        for b in d.take_bytes("tf_static")? {
+            let m: ros::TFMessage =
+                cdr::deserialize(&b).map_err(|e| decode_err("tf2_msgs::msg::dds_::TFMessage_", e))?;
+            transforms.extend(m.transforms);
+        }
+        if let Some(b) = d.take_bytes("info")?.last() {
+            let c: ros::CameraInfo =
+                cdr::deserialize(b).map_err(|e| decode_err("sensor_msgs::msg::dds_::CameraInfo_", e))?;
+            camera = Some(RobotCamera {
+                width: c.width,
+                height: c.height,
+                fx: c.k[0],
+                fy: c.k[4],
+                cx: c.k[2],
+                cy: c.k[5],
+                frame: c.header.frame_id,
+                height_m: None,
+            });
+        }
+        if let Some(c) = &mut camera {
+            c.height_m = position_in(&transforms, "base_link", &c.frame).map(|p| p[2]);
+            // The static transforms come once, transient local, after the writer's first heartbeat
+            // (Fast DDS: up to 3 s): waited for until `within`.
+            if c.height_m.is_some() {
+                break;
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    if let Some(c) = &camera
+        && !(c.width > 0 && c.height > 0 && c.fx > 0.0 && c.fy > 0.0)
+    {
+        return Err(Error::Value {
+            topic: info_topic.into(),
+            message: format!(
+                "a camera info of {}x{} with focal lengths {} and {}: not a calibrated camera",
+                c.width, c.height, c.fx, c.fy
+            ),
+        });
+    }
+    Ok(camera)
+}

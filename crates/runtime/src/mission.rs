@@ -625,7 +625,7 @@ fn robot_body(
 }
 
 /// The robot's body alone, as a robot's own computer runs it (`hri sim --ros2`): `map_server` and
-/// [`robot_body`]'s `sim` (with its camera), `amcl` and `move_base`, seeded as the mission's single robot
+/// the body's `sim` (with its camera), `amcl` and `move_base`, seeded as the mission's single robot
 /// is, so that a brain elsewhere meets the same world.
 pub fn body_nodes(world: &World, params: &MissionParams, seed: u64) -> Result<Vec<Box<dyn Node>>> {
     params.check()?;
