@@ -158,6 +158,25 @@ def sim(seconds, x, y):
     return client(seconds, x, y, far=(x + 8.0, y))
 
 
+def serve(node, execute, seconds):
+    """Serves navigate_to_pose on `node` with `execute` (every goal and cancel accepted), spinning in a
+    thread, until SECONDS pass or a line arrives on stdin; returns the executor, still spinning."""
+    ActionServer(node, NavigateToPose, ACTION, execute_callback=execute,
+                 goal_callback=lambda _: GoalResponse.ACCEPT, cancel_callback=lambda _: CancelResponse.ACCEPT,
+                 callback_group=ReentrantCallbackGroup())
+    executor = MultiThreadedExecutor()
+    executor.add_node(node)
+    threading.Thread(target=lambda: executor.spin(), daemon=True).start()
+    deadline = time.time() + seconds
+    while time.time() < deadline:
+        ready, _, _ = select.select([sys.stdin], [], [], 0.1)
+        if ready:
+            if sys.stdin.readline():
+                break
+            time.sleep(0.1)  # stdin at its end: only the deadline stops us
+    return executor
+
+
 def read_pgm(path):
     with open(path, "rb") as f:
         data = f.read()
@@ -294,17 +313,7 @@ def robot(seconds, pgm, resolution, x0, y0):
               "status": status, "feedback": n})
         return NavigateToPose.Result(error_code=NavigateToPose.Result.NONE, error_msg="")
 
-    ActionServer(node, NavigateToPose, ACTION, execute_callback=execute,
-                 goal_callback=lambda _: GoalResponse.ACCEPT, cancel_callback=lambda _: CancelResponse.ACCEPT,
-                 callback_group=ReentrantCallbackGroup())
-    executor = MultiThreadedExecutor()
-    executor.add_node(node)
-    threading.Thread(target=lambda: executor.spin(), daemon=True).start()
-    deadline = time.time() + seconds
-    while time.time() < deadline:
-        ready, _, _ = select.select([sys.stdin], [], [], 0.1)
-        if ready and sys.stdin.readline():
-            break
+    executor = serve(node, execute, seconds)
     with lock:
         emit({"robot": {"images": state["images"], "turns": state["turns"], "goals": state["goals"]}})
     executor.shutdown()
@@ -314,7 +323,6 @@ def robot(seconds, pgm, resolution, x0, y0):
 
 def server(seconds):
     node = rclpy.create_node("hri_nav2_check_server")
-    stop = threading.Event()
 
     def execute(handle):
         g = handle.request.pose.pose.position
@@ -345,18 +353,7 @@ def server(seconds):
         emit({"goal": {"x": g.x, "y": g.y}, "status": GoalStatus.STATUS_SUCCEEDED, "feedback": n})
         return NavigateToPose.Result(error_code=NavigateToPose.Result.NONE, error_msg="")
 
-    ActionServer(node, NavigateToPose, ACTION, execute_callback=execute,
-                 goal_callback=lambda _: GoalResponse.ACCEPT, cancel_callback=lambda _: CancelResponse.ACCEPT,
-                 callback_group=ReentrantCallbackGroup())
-    executor = MultiThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=lambda: executor.spin(), daemon=True)
-    spinner.start()
-    deadline = time.time() + seconds
-    while time.time() < deadline and not stop.is_set():
-        ready, _, _ = select.select([sys.stdin], [], [], 0.1)
-        if ready and sys.stdin.readline():
-            break
+    executor = serve(node, execute, seconds)
     executor.shutdown()
     node.destroy_node()
     return 0

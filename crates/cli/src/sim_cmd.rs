@@ -12,14 +12,12 @@ use hri_ros2::dds::DdsParams;
 
 use crate::run_cmd::{WorldArgs, load_world, params_for, print_log, say};
 
-/// Arguments of `hri sim`.
+/// How `hri sim` and `hri robot` reach ROS 2.
 #[derive(Args, Debug)]
-pub struct SimArgs {
-    /// Speak ROS 2 over DDS (the only way this command talks; required so that the choice is explicit).
+pub struct Ros2Args {
+    /// Speak ROS 2 over DDS (the only way these commands talk; required so that the choice is explicit).
     #[arg(long)]
     pub ros2: bool,
-    #[command(flatten)]
-    pub world: WorldArgs,
     /// The DDS domain (ROS 2's `ROS_DOMAIN_ID`).
     #[arg(long, default_value_t = 0)]
     pub domain: u16,
@@ -27,6 +25,29 @@ pub struct SimArgs {
     /// only, or what ROS 2's `ROS_AUTOMATIC_DISCOVERY_RANGE` says (`SUBNET`: every interface).
     #[arg(long, value_name = "NAME")]
     pub dds_interface: Option<String>,
+}
+
+impl Ros2Args {
+    /// The participant's domain and network: `--dds-interface`, else ROS 2's variables, else loopback;
+    /// `what` says what the command is, for the error without `--ros2`.
+    fn dds(&self, what: &str) -> Result<DdsParams> {
+        if !self.ros2 {
+            bail!("{what}: add --ros2");
+        }
+        let network =
+            hri_ros2::dds::DdsNetwork::choose(self.dds_interface.as_deref(), |k| std::env::var(k).ok())
+                .context("--dds-interface (or ROS_AUTOMATIC_DISCOVERY_RANGE / ROS_STATIC_PEERS)")?;
+        Ok(DdsParams { domain: self.domain, network })
+    }
+}
+
+/// Arguments of `hri sim`.
+#[derive(Args, Debug)]
+pub struct SimArgs {
+    #[command(flatten)]
+    pub ros: Ros2Args,
+    #[command(flatten)]
+    pub world: WorldArgs,
     /// Speed of the clock against the wall clock (`/clock` says the virtual time).
     #[arg(long, default_value_t = 1.0)]
     pub realtime: f64,
@@ -39,13 +60,6 @@ pub struct SimArgs {
     /// The navigation action's name.
     #[arg(long, default_value = hri_ros2::nav2::ACTION_NAME)]
     pub action: String,
-}
-
-/// The participant's domain and network: `--dds-interface`, else ROS 2's variables, else loopback.
-fn dds_params(domain: u16, interface: Option<&str>) -> Result<DdsParams> {
-    let network = hri_ros2::dds::DdsNetwork::choose(interface, |k| std::env::var(k).ok())
-        .context("--dds-interface (or ROS_AUTOMATIC_DISCOVERY_RANGE / ROS_STATIC_PEERS)")?;
-    Ok(DdsParams { domain, network })
 }
 
 /// Where the participant talks, for a person.
@@ -61,9 +75,7 @@ fn network_words(dds: &DdsParams) -> String {
 
 /// `hri sim --ros2`: runs the body until `--max-seconds` (or Ctrl-C).
 pub fn sim(args: &SimArgs) -> Result<()> {
-    if !args.ros2 {
-        bail!("`hri sim` runs the simulated robot for a brain elsewhere, over ROS 2 only: add --ros2");
-    }
+    let dds = args.ros.dds("`hri sim` runs the simulated robot for a brain elsewhere, over ROS 2 only")?;
     if !(args.camera_hz > 0.0 && args.camera_hz <= 30.0) {
         bail!("--camera-hz {}: give stills per second in (0, 30]", args.camera_hz);
     }
@@ -84,7 +96,6 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         },
         ..BodyParams::default()
     };
-    let dds = dds_params(args.domain, args.dds_interface.as_deref())?;
     let nav2 = Nav2Body::new(&dds, body.clone()).context("putting the robot's interfaces on DDS")?;
     let mut ex = Executor::new(params.executor.clone())?;
     for n in hri_runtime::mission::body_nodes(&world, &params, args.world.seed)? {
@@ -100,7 +111,7 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         "hri sim: {} as a ROS 2 robot on domain {} ({}): /map /tf /tf_static /odom /scan /{} /{} /clock, \
          action /{} (nav2_msgs/action/NavigateToPose); {} x real time, until {} s",
         args.world.world.as_ref().map_or("the office".into(), |p| p.display().to_string()),
-        args.domain,
+        args.ros.domain,
         network_words(&dds),
         body.image_topic,
         body.info_topic,
@@ -116,20 +127,12 @@ pub fn sim(args: &SimArgs) -> Result<()> {
 /// Arguments of `hri robot`.
 #[derive(Args, Debug)]
 pub struct RobotArgs {
-    /// Reach the robot over ROS 2 (DDS; the only way this command talks).
-    #[arg(long)]
-    pub ros2: bool,
+    #[command(flatten)]
+    pub ros: Ros2Args,
     /// What the brain knows of the place (the rooms and doors of the robot's map, the target, what is
     /// shown to it when it is taught): a world file, or the built-in office.
     #[command(flatten)]
     pub world: WorldArgs,
-    /// The DDS domain (ROS 2's `ROS_DOMAIN_ID`).
-    #[arg(long, default_value_t = 0)]
-    pub domain: u16,
-    /// The network interface DDS talks on (a name such as `wlan0`, or its address); default loopback
-    /// only, or what ROS 2's `ROS_AUTOMATIC_DISCOVERY_RANGE` says (`SUBNET`: every interface).
-    #[arg(long, value_name = "NAME")]
-    pub dds_interface: Option<String>,
     /// Take the time from the robot's `/clock` (a simulated robot): wait for it, then run on it at
     /// `--realtime`.
     #[arg(long)]
@@ -180,9 +183,7 @@ fn robot_clock(dds: &DdsParams, within: std::time::Duration) -> Result<f64> {
 /// `hri robot --ros2`: the brain (vs_planner, vs_vision, the person) on a robot reached over standard ROS 2.
 pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     use crate::run_cmd::{HumanKind, Verdict};
-    if !args.ros2 {
-        bail!("`hri robot` runs the brain on a robot reached over ROS 2 only: add --ros2");
-    }
+    let dds = args.ros.dds("`hri robot` runs the brain on a robot reached over ROS 2 only")?;
     if !(args.realtime > 0.0 && args.realtime.is_finite()) {
         bail!("--realtime {}: give a positive speed", args.realtime);
     }
@@ -222,7 +223,6 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
         Ok((params, nodes))
     };
     let (mut params, mut nodes) = build(params)?;
-    let dds = dds_params(args.domain, args.dds_interface.as_deref())?;
     let brain = hri_ros2::brain::BrainParams {
         action: args.action.clone(),
         image_topic: args.image_topic.clone(),
@@ -231,7 +231,7 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     let bridge = hri_ros2::brain::Nav2Brain::new(&dds, brain).context("reaching the robot over DDS")?;
     let mut executor = params.executor.clone();
     let started_at = if args.use_sim_time {
-        say(format_args!("hri robot: ready; waiting for the robot's /clock on domain {}", args.domain));
+        say(format_args!("hri robot: ready; waiting for the robot's /clock on domain {}", args.ros.domain));
         let clock = robot_clock(&dds, std::time::Duration::from_secs(30))?;
         let now_ms = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH)?.as_millis() as f64;
         executor.epoch_unix_ms = Some((now_ms - clock * 1000.0 / args.realtime).max(0.0) as u64);
@@ -300,7 +300,7 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     say(format_args!(
         "hri robot: looking for the {} on the robot on domain {} ({}; action /{}, camera /{}){}",
         params.planner.target,
-        args.domain,
+        args.ros.domain,
         network_words(&dds),
         args.action,
         args.image_topic,

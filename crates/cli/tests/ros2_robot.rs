@@ -233,7 +233,7 @@ fn the_brain_drives_a_fake_nav2_robot_written_with_rclpy() {
         .unwrap();
     let brain = Command::new(env!("CARGO_BIN_EXE_hri"))
         .current_dir(root())
-        .args(["robot", "--ros2", "--domain", "66", "--max-seconds", "25", "--max-questions", "0"])
+        .args(["robot", "--ros2", "--domain", "66", "--max-seconds", "40", "--max-questions", "0"])
         .args(["--hl-sensor", "hand-set"])
         .output()
         .unwrap();

@@ -30,6 +30,7 @@ use crate::convert::{pose, pose2, stamp};
 use crate::dds::{Dds, DdsParams, RosNode};
 use crate::nav2::{
     GoalKey, NavigateServer, NavigateToPoseFeedback, NavigateToPoseResult, Outcome, ServerEvent,
+    check_ros_name,
 };
 use crate::types as ros;
 use crate::{Error, Result};
@@ -86,14 +87,9 @@ impl BodyParams {
     /// Checks every field; the error names the bad one.
     pub fn check(&self) -> Result<()> {
         let bad = |field, message: &str| Err(Error::Param { field, message: message.into() });
-        let name_ok =
-            |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_/".contains(c));
-        if !name_ok(&self.action) {
-            return bad("action", "a ROS 2 name: letters, digits, `_` and `/`");
-        }
-        if !name_ok(&self.image_topic) || !name_ok(&self.info_topic) {
-            return bad("image_topic", "ROS 2 names: letters, digits, `_` and `/`");
-        }
+        check_ros_name("action", &self.action)?;
+        check_ros_name("image_topic", &self.image_topic)?;
+        check_ros_name("info_topic", &self.info_topic)?;
         if self.camera_period <= Time::ZERO {
             return bad("camera_period", "must be positive");
         }

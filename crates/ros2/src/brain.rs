@@ -65,14 +65,8 @@ impl BrainParams {
     /// Checks every field; the error names the bad one.
     pub fn check(&self) -> Result<()> {
         let bad = |field, message: &str| Err(Error::Param { field, message: message.into() });
-        let name_ok =
-            |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_/".contains(c));
-        if !name_ok(&self.action) {
-            return bad("action", "a ROS 2 name: letters, digits, `_` and `/`");
-        }
-        if !name_ok(&self.image_topic) {
-            return bad("image_topic", "a ROS 2 name: letters, digits, `_` and `/`");
-        }
+        crate::nav2::check_ros_name("action", &self.action)?;
+        crate::nav2::check_ros_name("image_topic", &self.image_topic)?;
         if !(self.max_turn > 0.0 && self.max_turn <= 10.0) {
             return bad("max_turn", "radians per second in (0, 10]");
         }

@@ -347,6 +347,21 @@ impl Dds {
         Ok((dds, qos))
     }
 
+    /// A DDS topic of our own choosing: its name (with the `rt/` prefix), its ROS 2 type name and QoS.
+    fn named_topic(
+        &self,
+        dds_name: &str,
+        type_name: &str,
+        qos: hri_bus::msg::Qos,
+    ) -> Result<(rustdds::Topic, QosPolicies)> {
+        let q = dds_qos(qos);
+        let t = self
+            .participant
+            .create_topic(dds_name.to_string(), type_name.to_string(), &q, TopicKind::NoKey)
+            .map_err(|e| dds_err(&format!("creating topic {dds_name}"), e))?;
+        Ok((t, q))
+    }
+
     /// Starts writing a DDS topic of our own choosing under the key `key` (idempotent): `dds_name` with the
     /// `rt/` prefix, its ROS 2 type name and QoS. How a robot's standard topics (`rt/camera/image_raw`,
     /// `rt/tf_static`) go out under their conventional names; [`Dds::publish_bytes`] with `key` writes.
@@ -360,11 +375,7 @@ impl Dds {
         if self.writers.contains_key(key) {
             return Ok(());
         }
-        let q = dds_qos(qos);
-        let t = self
-            .participant
-            .create_topic(dds_name.to_string(), type_name.to_string(), &q, TopicKind::NoKey)
-            .map_err(|e| dds_err(&format!("creating topic {dds_name}"), e))?;
+        let (t, q) = self.named_topic(dds_name, type_name, qos)?;
         let w = self
             .publisher
             .create_datawriter_no_key::<Payload, RawCdr>(&t, Some(q))
@@ -385,11 +396,7 @@ impl Dds {
         if self.readers.contains_key(key) {
             return Ok(());
         }
-        let q = dds_qos(qos);
-        let t = self
-            .participant
-            .create_topic(dds_name.to_string(), type_name.to_string(), &q, TopicKind::NoKey)
-            .map_err(|e| dds_err(&format!("creating topic {dds_name}"), e))?;
+        let (t, q) = self.named_topic(dds_name, type_name, qos)?;
         let r = self
             .subscriber
             .create_datareader_no_key::<Payload, RawCdr>(&t, Some(q))

@@ -209,6 +209,19 @@ fn ros_node(params: &DdsParams, name: &str) -> Result<(Node, DomainParticipant)>
     Ok((node, participant))
 }
 
+/// Checks that `name` can be a ROS 2 topic or action name (letters, digits, `_` and `/`); the error names
+/// `field`.
+pub(crate) fn check_ros_name(field: &'static str, name: &str) -> Result<()> {
+    if !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || "_/".contains(c)) {
+        Ok(())
+    } else {
+        Err(Error::Param {
+            field,
+            message: format!("`{name}` is not a ROS 2 name: letters, digits, `_` and `/`"),
+        })
+    }
+}
+
 fn action_name(action: &str) -> Result<Name> {
     let full = if action.starts_with('/') { action.to_string() } else { format!("/{action}") };
     Name::parse(&full).map_err(|e| Error::Param {
