@@ -5,6 +5,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
 use hri_report::Row;
+use plotters::coord::Shift;
 use plotters::coord::combinators::IntoLogRange;
 use plotters::prelude::*;
 
@@ -42,12 +43,45 @@ const COLOURS: [RGBColor; 10] = [
     RGBColor(227, 119, 194),
 ];
 
+/// Draws a `size` picture with `draw` into memory and writes it to `path` as a PNG. The PNG is written with
+/// `image` rather than plotters' own encoder, which would build a second, older `image` into the binary.
+fn write_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+) -> Result<()> {
+    register_font()?;
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        draw(&root)?;
+        root.present().map_err(|e| anyhow!("drawing {}: {e}", path.display()))?;
+    }
+    image::save_buffer_with_format(
+        path,
+        &rgb,
+        size.0,
+        size.1,
+        image::ColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .with_context(|| format!("writing {}", path.display()))
+}
+
 /// Draws the panels side by side into a PNG: each series as a line with its 95% intervals as error bars.
 pub fn write_plot(path: &Path, title: &str, x_label: &str, panels: &[Panel<'_>]) -> Result<()> {
-    register_font()?;
     let width = 640 * panels.len().max(1) as u32;
-    let root = BitMapBackend::new(path, (width, 520)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    write_png(path, (width, 520), |root| draw_plot(root, path, title, x_label, panels))
+}
+
+fn draw_plot(
+    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    panels: &[Panel<'_>],
+) -> Result<()> {
     let root = root.titled(title, ("sans-serif", 24)).map_err(|e| anyhow!("{e}"))?;
     let areas = root.split_evenly((1, panels.len().max(1)));
     for (panel, area) in panels.iter().zip(areas.iter()) {
@@ -139,7 +173,6 @@ pub fn write_plot(path: &Path, title: &str, x_label: &str, panels: &[Panel<'_>])
             draw!(builder.build_cartesian_2d((x0 - pad_x)..(x1 + pad_x), y0..y1).map_err(|e| draw_err(&e))?);
         }
     }
-    root.present().with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
 
@@ -151,12 +184,19 @@ pub fn write_bars(
     categories: &[String],
     series: &[(String, Vec<f64>)],
 ) -> Result<()> {
-    register_font()?;
-    let root = BitMapBackend::new(path, (1100, 520)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    write_png(path, (1100, 520), |root| draw_bars(root, path, title, categories, series))
+}
+
+fn draw_bars(
+    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    path: &Path,
+    title: &str,
+    categories: &[String],
+    series: &[(String, Vec<f64>)],
+) -> Result<()> {
     let draw_err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
     let n = categories.len().max(1);
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 22))
         .margin(14)
         .x_label_area_size(60)
@@ -200,6 +240,5 @@ pub fn write_bars(
         .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(|e| draw_err(&e))?;
-    root.present().with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }

@@ -263,9 +263,10 @@ fn the_brain_drives_a_fake_nav2_robot_written_with_rclpy() {
         assert!((0.0..12.0).contains(&x) && (0.0..8.0).contains(&y), "a goal inside the office: {g}");
     }
     assert_eq!(goals[0]["status"].as_i64(), Some(4), "{context}");
-    let robot = &lines.last().unwrap()["robot"];
+    // A goal still running when the fake robot is told to stop may print its line after the summary.
+    let robot = lines.iter().find_map(|l| l.get("robot")).unwrap_or_else(|| panic!("no summary: {context}"));
     assert!(robot["turns"].as_u64().unwrap() > 0, "it turned the robot to look round: {context}");
-    assert!(robot["images"].as_u64().unwrap() > 0);
+    assert!(robot["images"].as_u64().unwrap() > 0, "{context}");
 }
 
 /// The brain and the body in two network namespaces joined by a veth pair (private addresses inside a
