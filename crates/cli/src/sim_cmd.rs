@@ -25,6 +25,10 @@ pub struct Ros2Args {
     /// only, or what ROS 2's `ROS_AUTOMATIC_DISCOVERY_RANGE` says (`SUBNET`: every interface).
     #[arg(long, value_name = "NAME")]
     pub dds_interface: Option<String>,
+    /// Use topic or action `FROM` under the name `TO` (as ROS 2's `--ros-args -r FROM:=TO`), e.g.
+    /// `--remap /camera/image_raw:=/oakd/rgb/preview/image_raw`; repeat for more.
+    #[arg(long, value_name = "FROM:=TO")]
+    pub remap: Vec<String>,
 }
 
 impl Ros2Args {
@@ -37,7 +41,8 @@ impl Ros2Args {
         let network =
             hri_ros2::dds::DdsNetwork::choose(self.dds_interface.as_deref(), |k| std::env::var(k).ok())
                 .context("--dds-interface (or ROS_AUTOMATIC_DISCOVERY_RANGE / ROS_STATIC_PEERS)")?;
-        Ok(DdsParams { domain: self.domain, network })
+        let remap = hri_ros2::dds::Remap::parse(&self.remap).context("--remap")?;
+        Ok(DdsParams { domain: self.domain, network, remap })
     }
 }
 
@@ -63,14 +68,21 @@ pub struct SimArgs {
 }
 
 /// Where the participant talks, for a person.
+/// Where the participant talks, and its remappings, in words.
 fn network_words(dds: &DdsParams) -> String {
-    match &dds.network {
+    let net = match &dds.network {
         hri_ros2::dds::DdsNetwork::Loopback => "loopback".into(),
         hri_ros2::dds::DdsNetwork::Interfaces(ips) => {
             ips.iter().map(|ip| ip.to_string()).collect::<Vec<_>>().join(", ")
         }
         hri_ros2::dds::DdsNetwork::All => "every interface".into(),
-    }
+    };
+    if dds.remap.is_empty() { net } else { format!("{net}; remapped {}", dds.remap.rules().join(" ")) }
+}
+
+/// The ROS 2 names `names` as used (remapped), each with its leading `/`, joined by spaces.
+fn ros_names(dds: &DdsParams, names: &[&str]) -> String {
+    names.iter().map(|n| format!("/{}", dds.remap.name(n))).collect::<Vec<_>>().join(" ")
 }
 
 /// `hri sim --ros2`: runs the body until `--max-seconds` (or Ctrl-C).
@@ -108,14 +120,26 @@ pub fn sim(args: &SimArgs) -> Result<()> {
         }
     }));
     say(format_args!(
-        "hri sim: {} as a ROS 2 robot on domain {} ({}): /map /tf /tf_static /odom /scan /{} /{} /clock, \
-         action /{} (nav2_msgs/action/NavigateToPose); {} x real time, until {} s",
+        "hri sim: {} as a ROS 2 robot on domain {} ({}): {}, action {} (nav2_msgs/action/NavigateToPose); \
+         {} x real time, until {} s",
         args.world.world.as_ref().map_or("the office".into(), |p| p.display().to_string()),
         args.ros.domain,
         network_words(&dds),
-        body.image_topic,
-        body.info_topic,
-        body.action,
+        ros_names(
+            &dds,
+            &[
+                "map",
+                "tf",
+                "tf_static",
+                "odom",
+                "scan",
+                &body.image_topic,
+                &body.info_topic,
+                "clock",
+                "cmd_vel"
+            ]
+        ),
+        ros_names(&dds, &[&body.action]),
         args.realtime,
         args.max_seconds
     ));
@@ -253,7 +277,7 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
                 ..taught.clone()
             };
             say(format_args!(
-                "hri robot: the robot's camera: {}x{}, {:.1}° across, {} (/{} and /tf_static)",
+                "hri robot: the robot's camera: {}x{}, {:.1}° across, {} ({})",
                 c.width,
                 c.height,
                 robot.fov.to_degrees(),
@@ -264,7 +288,7 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
                         c.frame, taught.eye_height
                     ),
                 },
-                args.camera_info_topic
+                ros_names(&dds, &[&args.camera_info_topic, "tf_static"])
             ));
             if (c.fx - c.fy).abs() > 0.01 * c.fx
                 || (c.cx - f64::from(c.width) / 2.0).abs() > 2.0
@@ -288,8 +312,8 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
             }
         }
         None => say(format_args!(
-            "hri robot: no camera info on /{} within {:.0} s: the vision assumes the world's camera ({}x{}, {:.1}° across, {:.2} m up)",
-            args.camera_info_topic,
+            "hri robot: no camera info on {} within {:.0} s: the vision assumes the world's camera ({}x{}, {:.1}° across, {:.2} m up)",
+            ros_names(&dds, &[&args.camera_info_topic]),
             args.camera_wait,
             taught.width,
             taught.height,
@@ -298,12 +322,12 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
         )),
     }
     say(format_args!(
-        "hri robot: looking for the {} on the robot on domain {} ({}; action /{}, camera /{}){}",
+        "hri robot: looking for the {} on the robot on domain {} ({}; action {}, camera {}){}",
         params.planner.target,
         args.ros.domain,
         network_words(&dds),
-        args.action,
-        args.image_topic,
+        ros_names(&dds, &[&args.action]),
+        ros_names(&dds, &[&args.image_topic]),
         if args.use_sim_time { format!(", on its clock from {started_at:.1} s") } else { String::new() }
     ));
     let mut ex = Executor::new(executor)?;

@@ -113,6 +113,15 @@ fn hri_sim_says_what_it_needs() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // A remapping that is not FROM:=TO, or names something that is no ROS 2 name, is refused by name.
+    for (rule, says) in [("odom", "FROM:=TO"), ("odom:=~/odom", "not a ROS 2 name")] {
+        let out = Command::new(env!("CARGO_BIN_EXE_hri"))
+            .args(["robot", "--ros2", "--remap", rule])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains("--remap") && err.contains(says), "{rule}: {err}");
+    }
 }
 
 /// Spawns `hri` with `args`, its stdout lines sent to the returned channel as they come.
@@ -154,6 +163,12 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
         "2",
         "--max-seconds",
         "300",
+        // A robot whose camera and navigator live under other names, remapped on both sides as ROS 2
+        // nodes are (`--ros-args -r`): the leading `/` is optional.
+        "--remap",
+        "camera/image_raw:=oakd/rgb/image_raw",
+        "--remap",
+        "/navigate_to_pose:=robot7/navigate_to_pose",
     ]);
     let mut said = Vec::new();
     let start = Instant::now();
@@ -176,6 +191,10 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
         "4",
         "--max-seconds",
         "600",
+        "--remap",
+        "/camera/image_raw:=/oakd/rgb/image_raw",
+        "--remap",
+        "navigate_to_pose:=/robot7/navigate_to_pose",
     ]);
     let status = loop {
         while let Ok(l) = lines.try_recv() {
@@ -198,6 +217,7 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
     }
     let text = said.join("\n");
     assert_eq!(status.code(), Some(0), "the brain did not find the target:\n{text}");
+    assert!(text.contains("action /robot7/navigate_to_pose, camera /oakd/rgb/image_raw"), "{text}");
     let verdict = said.iter().rev().find(|l| l.starts_with("hri robot: declared")).expect("a declaration");
     assert!(verdict.ends_with(": found"), "{verdict}");
     // It went there by navigate_to_pose and looked round by turning the body.

@@ -136,6 +136,83 @@ impl DdsNetwork {
     }
 }
 
+/// ROS 2 name remappings, as `--ros-args -r FROM:=TO` gives a ROS 2 node: each topic or action named
+/// `FROM` is used as `TO` instead. Names are taken in the root namespace, with or without their leading
+/// `/` (`camera/image_raw` and `/camera/image_raw` are one name); a rule applies to the whole name, not to
+/// a part of it (`camera:=cam` leaves `camera/image_raw` as it is), as in ROS 2.
+///
+/// ```
+/// use hri_ros2::dds::Remap;
+/// let r = Remap::parse(&["/camera/image_raw:=/oakd/rgb/image_raw".to_string()]).unwrap();
+/// assert_eq!(r.name("camera/image_raw"), "oakd/rgb/image_raw");
+/// assert_eq!(r.name("/odom"), "odom");
+/// assert!(Remap::parse(&["odom".to_string()]).is_err());
+/// ```
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Remap {
+    /// From each name (without its leading `/`) to its replacement.
+    rules: BTreeMap<String, String>,
+}
+
+impl Remap {
+    /// The rules `FROM:=TO`; an error names the rule that is not one, or a name that is not a ROS 2 name
+    /// (letters, digits, `_` and `/`: private `~` names and node-specific `node:` rules are not taken).
+    pub fn parse(rules: &[String]) -> Result<Remap> {
+        let mut out = BTreeMap::new();
+        for rule in rules {
+            let bad = |why: String| Error::Param { field: "remap", message: format!("`{rule}`: {why}") };
+            let Some((from, to)) = rule.split_once(":=") else {
+                return Err(bad(
+                    "a remapping is FROM:=TO, as in `camera/image_raw:=/oakd/rgb/image_raw`".into()
+                ));
+            };
+            for name in [from, to] {
+                if crate::nav2::check_ros_name("remap", name).is_err() {
+                    return Err(bad(format!(
+                        "`{name}` is not a ROS 2 name: letters, digits, `_` and `/` (private `~` names and \
+                         node-specific rules are not taken)"
+                    )));
+                }
+            }
+            let (from, to) = (from.trim_matches('/'), to.trim_matches('/'));
+            if from.is_empty() || to.is_empty() {
+                return Err(bad("`/` alone is not a topic or action name".into()));
+            }
+            if let Some(before) = out.insert(from.to_string(), to.to_string())
+                && before != to
+            {
+                return Err(bad(format!("`{from}` is remapped twice (to `{before}` and to `{to}`)")));
+            }
+        }
+        Ok(Remap { rules: out })
+    }
+
+    /// No rules.
+    pub fn is_empty(&self) -> bool {
+        self.rules.is_empty()
+    }
+
+    /// The name used for `name` (a topic or an action, with or without its leading `/`), without the
+    /// leading `/`.
+    pub fn name(&self, name: &str) -> String {
+        let bare = name.trim_start_matches('/');
+        self.rules.get(bare).cloned().unwrap_or_else(|| bare.to_string())
+    }
+
+    /// The DDS topic name used for `dds_name` (`rt/` or another ROS 2 prefix and a name).
+    fn dds_name(&self, dds_name: &str) -> String {
+        match dds_name.split_once('/') {
+            Some((prefix, name)) if !self.rules.is_empty() => format!("{prefix}/{}", self.name(name)),
+            _ => dds_name.to_string(),
+        }
+    }
+
+    /// The rules as `FROM:=TO`, each name with its leading `/`, for messages.
+    pub fn rules(&self) -> Vec<String> {
+        self.rules.iter().map(|(f, t)| format!("/{f}:=/{t}")).collect()
+    }
+}
+
 /// Where a participant talks.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DdsParams {
@@ -143,12 +220,14 @@ pub struct DdsParams {
     pub domain: u16,
     /// Its network interfaces.
     pub network: DdsNetwork,
+    /// The names its topics and actions go under.
+    pub remap: Remap,
 }
 
 impl DdsParams {
     /// Domain `domain` on loopback only.
     pub fn loopback(domain: u16) -> DdsParams {
-        DdsParams { domain, network: DdsNetwork::Loopback }
+        DdsParams { domain, network: DdsNetwork::Loopback, remap: Remap::default() }
     }
 
     /// A participant where these parameters say.
@@ -247,6 +326,7 @@ pub struct Dds {
     readers: BTreeMap<String, DataReader<Payload, RawCdr>>,
     /// The `ros_discovery_info` writer and the nodes it announces, once [`Dds::announce`] was called.
     graph: Option<(DataWriter<Payload, RawCdr>, Vec<RosNode>)>,
+    remap: Remap,
 }
 
 impl Dds {
@@ -264,6 +344,7 @@ impl Dds {
             writers: BTreeMap::new(),
             readers: BTreeMap::new(),
             graph: None,
+            remap: params.remap.clone(),
         })
     }
 
@@ -340,10 +421,11 @@ impl Dds {
     fn topic(&self, topic: &str) -> Result<(rustdds::Topic, QosPolicies)> {
         let t = ros_topic(topic)?;
         let qos = qos_of(topic)?;
+        let name = self.remap.dds_name(&t.dds_name);
         let dds = self
             .participant
-            .create_topic(t.dds_name.clone(), t.type_name.to_string(), &qos, TopicKind::NoKey)
-            .map_err(|e| dds_err(&format!("creating topic {}", t.dds_name), e))?;
+            .create_topic(name.clone(), t.type_name.to_string(), &qos, TopicKind::NoKey)
+            .map_err(|e| dds_err(&format!("creating topic {name}"), e))?;
         Ok((dds, qos))
     }
 
@@ -355,9 +437,10 @@ impl Dds {
         qos: hri_bus::msg::Qos,
     ) -> Result<(rustdds::Topic, QosPolicies)> {
         let q = dds_qos(qos);
+        let dds_name = self.remap.dds_name(dds_name);
         let t = self
             .participant
-            .create_topic(dds_name.to_string(), type_name.to_string(), &q, TopicKind::NoKey)
+            .create_topic(dds_name.clone(), type_name.to_string(), &q, TopicKind::NoKey)
             .map_err(|e| dds_err(&format!("creating topic {dds_name}"), e))?;
         Ok((t, q))
     }

@@ -293,7 +293,7 @@ impl NavigateServer {
         let server = ros
             .create_action_server(
                 ServiceMapping::Enhanced,
-                &action_name(action)?,
+                &action_name(&params.remap.name(action))?,
                 &ActionTypeName::new(ACTION_TYPE.0, ACTION_TYPE.1),
                 policies,
             )
@@ -496,7 +496,8 @@ impl NavigateClient {
             feedback_subscription: feedback,
             status_subscription: status,
         };
-        let name = action_name(action)?;
+        let action = params.remap.name(action);
+        let name = action_name(&action)?;
         let base = format!("{}/_action/", action.trim_matches('/'));
         let client = ros
             .create_action_client(

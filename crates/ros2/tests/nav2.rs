@@ -168,6 +168,38 @@ fn goals_succeed_with_feedback_are_cancelled_and_preempted() {
     assert!(server.finish(first, Outcome::Succeeded, NavigateToPoseResult::default()).is_err());
 }
 
+/// A server whose action is remapped (`--remap navigate_to_pose:=/robot7/navigate_to_pose`) is found under
+/// the new name by a client that asks for it by that name, and not under the old one.
+#[test]
+fn a_remapped_action_is_served_under_its_new_name() {
+    use hri_ros2::dds::Remap;
+    let remap = Remap::parse(&["navigate_to_pose:=/robot7/navigate_to_pose".to_string()]).unwrap();
+    let served = DdsParams { domain: 67, remap, ..Default::default() };
+    let plain = DdsParams { domain: 67, ..Default::default() };
+    let mut server = NavigateServer::new(&served, "bt_navigator", "navigate_to_pose").unwrap();
+    let old_name = NavigateClient::new(&plain, "old_client", "navigate_to_pose").unwrap();
+    let mut client = NavigateClient::new(&plain, "new_client", "/robot7/navigate_to_pose").unwrap();
+    let start = Instant::now();
+    while !client.server_ready() {
+        assert!(start.elapsed() < Duration::from_secs(20), "the remapped server was never discovered");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(!old_name.server_ready(), "nothing serves the old name");
+    std::thread::sleep(Duration::from_millis(300));
+    let goal = client.send(goal_at(1.0, 2.0)).unwrap();
+    let events = run_until(
+        &mut server,
+        &mut client,
+        |s, e| {
+            if let ServerEvent::Goal { goal, .. } = e {
+                s.finish(goal, Outcome::Succeeded, NavigateToPoseResult::default()).unwrap();
+            }
+        },
+        |_, seen| finished(seen, goal).is_some(),
+    );
+    assert_eq!(finished(&events, goal).unwrap().0, GoalState::Ended(Outcome::Succeeded));
+}
+
 /// The JSON lines a peer script printed.
 fn json_lines(out: &[u8]) -> Vec<serde_json::Value> {
     String::from_utf8_lossy(out).lines().filter_map(|l| serde_json::from_str(l).ok()).collect()
