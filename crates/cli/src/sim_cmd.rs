@@ -176,6 +176,11 @@ pub struct RobotArgs {
     /// Who answers the robot's questions.
     #[arg(long, value_enum, default_value_t = crate::run_cmd::HumanKind::Simulated)]
     pub human: crate::run_cmd::HumanKind,
+    /// Serve the live web view at this address (default 127.0.0.1:8080; port 0: any free one): the
+    /// robot's map with the belief, its pose from `/tf` and `/odom`, the camera, the events and, with
+    /// `--human web`, the questions.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8080")]
+    pub serve: Option<String>,
     /// The navigation action's name.
     #[arg(long, default_value = hri_ros2::nav2::ACTION_NAME)]
     pub action: String,
@@ -217,10 +222,24 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     if !(args.camera_wait > 0.0 && args.camera_wait <= 600.0) {
         bail!("--camera-wait {}: give seconds in (0, 600]", args.camera_wait);
     }
-    if args.human == HumanKind::Web {
-        bail!("--human web is not offered by `hri robot` yet: use simulated or terminal");
-    }
     let world = load_world(&args.world)?;
+    // A person at the web page: the questions go to its desk (the page's buttons, `POST /api/answer`).
+    let desk: Option<hri_runtime::nodes::SharedDesk> = (args.human == HumanKind::Web).then(Default::default);
+    let view = match (&args.serve, &desk) {
+        (None, None) => None,
+        (addr, desk) => {
+            let addr = addr.as_deref().unwrap_or("127.0.0.1:8080");
+            // The world file's map until the robot's /map comes.
+            let map = hri_bus::msg::MapMsg::from_grid(&world.map);
+            let v = crate::web::WebView::live(addr, map, desk.clone())?;
+            say(format_args!(
+                "hri robot: the live view: http://{} ({})",
+                v.addr,
+                if desk.is_some() { "answer the robot's questions there" } else { "watch the brain there" }
+            ));
+            Some(v)
+        }
+    };
     let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime), &world);
     params.planner.max_seconds = args.max_seconds;
     params.planner.declare_at = args.declare_at;
@@ -237,7 +256,8 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
                 input: Box::new(std::io::BufReader::new(std::io::stdin())),
                 output: Box::new(std::io::stdout()),
             },
-            _ => hri_runtime::nodes::Person::simulated(&world, seed ^ 0x9e0),
+            HumanKind::Web => hri_runtime::nodes::Person::Remote { desk: desk.clone().unwrap_or_default() },
+            HumanKind::Simulated => hri_runtime::nodes::Person::simulated(&world, seed ^ 0x9e0),
         };
         let brain_nodes = ["vs_planner", "vs_vision", "human"];
         let nodes = hri_runtime::mission::mission_nodes(&world, &params, seed, person)?
@@ -338,7 +358,11 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     let records = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
     {
         let records = std::rc::Rc::clone(&records);
+        let view = view.as_ref();
         ex.observe(Box::new(move |r: &hri_bus::Record| {
+            if let Some(v) = view {
+                v.see(r);
+            }
             if let hri_bus::msg::Message::Log(l) = &r.msg {
                 print_log(r.t, l);
             }
@@ -350,6 +374,10 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     }
     let summary = ex.run(Time::from_secs(args.max_seconds + 60.0), None).context("running the brain")?;
     drop(ex);
+    if view.is_some() {
+        // The page's last state (the verdict) goes out at most 0.2 s after it changed.
+        std::thread::sleep(std::time::Duration::from_millis(400));
+    }
     let recording = hri_bus::Recording { records: records.take(), stop: summary.stopped };
     let report = hri_runtime::mission::report_of(&world, &params, &recording);
     let took = report.seconds - started_at;

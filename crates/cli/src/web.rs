@@ -53,6 +53,10 @@ const DETECTIONS: usize = 300;
 struct RobotView {
     pose: Option<Pose2>,
     estimate: Option<Pose2>,
+    /// `tf` (map → odom) and `odom`, which give the estimate where no `amcl_pose` comes (the brain alone
+    /// on a Nav2 robot, `hri robot --ros2`).
+    tf_odom: (Option<Pose2>, Option<Pose2>),
+    amcl: bool,
     path: Vec<[f64; 2]>,
     goal: Option<Pose2>,
     belief: Option<(usize, usize, Vec<f64>)>,
@@ -85,6 +89,17 @@ fn pose_json(p: &Pose2) -> Value {
 }
 
 impl ViewState {
+    /// Takes `tf` or `odom` into the robot of namespace `n` (`set`), and its estimate from the two where
+    /// no `amcl_pose` comes.
+    fn localise(&mut self, n: Option<&str>, set: impl FnOnce(&mut RobotView)) {
+        let Some(n) = n else { return };
+        let robot = self.robots.entry(n.to_string()).or_default();
+        set(robot);
+        if let (false, (Some(tf), Some(odom))) = (robot.amcl, robot.tf_odom) {
+            robot.estimate = Some(hri_bus::msg::localise(tf, odom));
+        }
+    }
+
     /// Takes in one record.
     pub fn see(&mut self, r: &Record) {
         self.t = self.t.max(r.t.secs());
@@ -107,9 +122,13 @@ impl ViewState {
             }
             Message::PoseEstimate(e) => {
                 if let Some(n) = ns(topic, "amcl_pose") {
-                    self.robots.entry(n.to_string()).or_default().estimate = Some(e.pose);
+                    let robot = self.robots.entry(n.to_string()).or_default();
+                    robot.estimate = Some(e.pose);
+                    robot.amcl = true;
                 }
             }
+            Message::Transform(t) => self.localise(ns(topic, "tf"), |r| r.tf_odom.0 = Some(*t)),
+            Message::Odometry(o) => self.localise(ns(topic, "odom"), |r| r.tf_odom.1 = Some(o.pose)),
             Message::Goal(g) => {
                 if let Some(n) = ns(topic, "move_base/goal") {
                     self.robots.entry(n.to_string()).or_default().goal = Some(g.pose);

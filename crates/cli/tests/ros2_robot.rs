@@ -3,6 +3,8 @@
 //! topics and drives it with Nav2's `navigate_to_pose` action: one goal to SUCCEEDED, one cancelled.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
@@ -146,6 +148,12 @@ fn spawn_hri(args: &[&str]) -> (std::process::Child, std::sync::mpsc::Receiver<S
     (child, rx)
 }
 
+/// The web view's state, when it answers (it may be between two states of the run).
+fn page_state(addr: &str) -> Option<serde_json::Value> {
+    let (status, body) = common::http(addr, "GET", "/api/state", "");
+    if status == 200 { serde_json::from_str(&body).ok() } else { None }
+}
+
 #[test]
 fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target() {
     use std::time::{Duration, Instant};
@@ -169,6 +177,11 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
         "camera/image_raw:=oakd/rgb/image_raw",
         "--remap",
         "/navigate_to_pose:=robot7/navigate_to_pose",
+        // The person answers on the web page (this test, truthfully: seed 2's box is in room 1).
+        "--human",
+        "web",
+        "--serve",
+        "127.0.0.1:0",
     ]);
     let mut said = Vec::new();
     let start = Instant::now();
@@ -178,6 +191,13 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
             said.push(l);
         }
     }
+    let addr = said
+        .iter()
+        .find_map(|l| l.split("the live view: http://").nth(1))
+        .and_then(|rest| rest.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no live view: {said:?}"))
+        .to_string();
+    let (mut answered, mut seen_pose) = (Vec::new(), false);
     let (mut body, _) = spawn_hri(&[
         "sim",
         "--ros2",
@@ -208,6 +228,25 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
             body.kill().unwrap();
             panic!("the split mission did not end: {said:#?}");
         }
+        // The page's state: the robot's pose (from /tf and /odom) and the questions open now.
+        if let Some(state) = page_state(&addr) {
+            seen_pose |= state["robots"][0]["estimate"]["x"].is_number();
+            for q in state["questions"].as_array().into_iter().flatten() {
+                let subject = q["subject"].as_str().unwrap_or("").to_string();
+                let yes_no = q["choices"] == serde_json::json!(["yes", "no"]);
+                let reply = if !yes_no {
+                    "I don't know"
+                } else if subject == "room 1" {
+                    "yes"
+                } else {
+                    "no"
+                };
+                let body = format!("{{\"id\": {}, \"answer\": \"{reply}\"}}", q["id"]);
+                if common::http(&addr, "POST", "/api/answer", &body).0 == 200 && yes_no {
+                    answered.push(format!("{reply} to {subject}"));
+                }
+            }
+        }
         std::thread::sleep(Duration::from_millis(100));
     };
     body.kill().unwrap();
@@ -218,6 +257,12 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
     let text = said.join("\n");
     assert_eq!(status.code(), Some(0), "the brain did not find the target:\n{text}");
     assert!(text.contains("action /robot7/navigate_to_pose, camera /oakd/rgb/image_raw"), "{text}");
+    // The person answered on the page, the brain heard it, and the page showed where the robot was.
+    assert!(!answered.is_empty(), "no yes/no question on the page:\n{text}");
+    for a in &answered {
+        assert!(text.contains(&format!("the person says {a}")), "{a}:\n{text}");
+    }
+    assert!(seen_pose, "the page never showed the robot's pose");
     let verdict = said.iter().rev().find(|l| l.starts_with("hri robot: declared")).expect("a declaration");
     assert!(verdict.ends_with(": found"), "{verdict}");
     // It went there by navigate_to_pose and looked round by turning the body.

@@ -4,8 +4,10 @@
 //! finished run with its time slider.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::TcpStream;
+mod common;
+use common::{http, json};
+
+use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
@@ -20,32 +22,6 @@ fn tempdir(tag: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-/// One HTTP/1.1 request on loopback: the status and the body.
-fn http(addr: &str, method: &str, path: &str, body: &str) -> (u16, String) {
-    let mut s = TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    write!(
-        s,
-        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
-        body.len()
-    )
-    .unwrap();
-    let mut text = Vec::new();
-    s.read_to_end(&mut text).unwrap();
-    let text = String::from_utf8_lossy(&text).to_string();
-    let status = text.split_whitespace().nth(1).unwrap().parse().unwrap();
-    let (head, body) = text.split_once("\r\n\r\n").unwrap();
-    // Chunked bodies (axum's default for streamed ones) are not used by these endpoints.
-    assert!(!head.to_lowercase().contains("transfer-encoding: chunked"), "{head}");
-    (status, body.to_string())
-}
-
-fn json(addr: &str, path: &str) -> serde_json::Value {
-    let (status, body) = http(addr, "GET", path, "");
-    assert_eq!(status, 200, "{path}: {body}");
-    serde_json::from_str(&body).unwrap()
 }
 
 /// Starts `hri` with `args`; returns it, the address it serves on (from its "http://" line) and the
