@@ -1009,7 +1009,10 @@ pub struct GraphArgs {
 
 pub fn graph(args: &GraphArgs) -> Result<()> {
     let world = load_world(&args.world)?;
-    let params = params_for(&args.world, 900.0, None, &world);
+    let mut params = params_for(&args.world, 900.0, None, &world);
+    // The nodes and topics do not depend on the HL sensor's rates: the graph skips measuring them (300
+    // rendered captures, most of the start-up).
+    params.hl_sensor = HlSensorSource::HandSet;
     let mut ex = Executor::new(params.executor.clone())?;
     for n in mission_nodes(&world, &params, args.world.seed, Person::simulated(&world, 0))? {
         ex.add(n)?;
