@@ -48,6 +48,8 @@ pub struct BenchArgs {
 #[derive(Clone, Debug, Default, Serialize)]
 struct Reference {
     stop_precision: bool,
+    /// SARSOP's solver seconds (its CPU time when it stopped).
+    cpu_s: f64,
     lb: f64,
     ub: f64,
     /// Half a unit of the last digit REFERENCE.md prints for `ub`.
@@ -77,11 +79,59 @@ struct Row {
     sim_n: usize,
     load_s: f64,
     load_rss_mb: f64,
+    /// Seconds (the model's load included) until our lower bound first reached SARSOP's final one, our
+    /// upper bound SARSOP's, and both; `None` when the solve never did.
+    to_ref_lb_s: Option<f64>,
+    to_ref_ub_s: Option<f64>,
+    to_ref_s: Option<f64>,
     reference: Option<Reference>,
     lb_ok: Option<bool>,
     ub_ok: Option<bool>,
     closed_ok: Option<bool>,
     sim_ok: Option<bool>,
+    /// SARSOP's bounds within a tenth ([`TO_REFERENCE_SHARE`]) of its time: of the seconds it ran to its
+    /// limit (60 s; network 30 s), or of `--timeout` where it closed the gap.
+    fast_ok: Option<bool>,
+    /// Peak memory at most SARSOP's.
+    memory_ok: Option<bool>,
+    /// The solve ended within 1% of `--timeout` (load included).
+    limit_ok: bool,
+}
+
+/// The share of SARSOP's time in which our solver is to reach SARSOP's bounds (the target: SARSOP's 60 s
+/// bounds in 6 s).
+const TO_REFERENCE_SHARE: f64 = 0.1;
+
+/// The seconds our solver has to reach `r`'s bounds: a tenth of what SARSOP ran to its limit, or of
+/// `timeout` where SARSOP closed the gap.
+fn fast_limit_s(r: &Reference, timeout: f64) -> f64 {
+    let sarsop_s = if r.stop_precision || !r.cpu_s.is_finite() { timeout } else { r.cpu_s };
+    TO_REFERENCE_SHARE * sarsop_s
+}
+
+/// When a solve's progress (`history` of `hri pomdp solve --json`, seconds from the solver's start) first
+/// reached `reference`'s lower bound, its upper bound, and both, `load_s` added. The reference prints six
+/// significant digits: a bound within half a unit of its last digit has reached it.
+fn time_to_reference(solved: &Value, reference: &Reference, load_s: f64) -> [Option<f64>; 3] {
+    let history = solved.get("history").and_then(Value::as_array).cloned().unwrap_or_default();
+    let first = |reached: &dyn Fn(f64, f64) -> bool| {
+        history
+            .iter()
+            .find(|p| reached(f(p, "lower_bound"), f(p, "upper_bound")))
+            .map(|p| f(p, "time_s") + load_s)
+    };
+    let lb_tol = print_tolerance_of(reference.lb);
+    let lb = |l: f64, _: f64| l >= reference.lb - lb_tol;
+    let ub = |_: f64, u: f64| u <= reference.ub + reference.ub_print_tolerance;
+    [first(&lb), first(&ub), first(&|l, u| lb(l, u) && ub(l, u))]
+}
+
+/// Half a unit of the sixth significant digit of `v`, REFERENCE.md's precision for the lower bounds.
+fn print_tolerance_of(v: f64) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return 0.0;
+    }
+    0.5 * 10f64.powi(v.abs().log10().floor() as i32 - 5)
 }
 
 fn num(s: &str) -> Option<f64> {
@@ -102,6 +152,7 @@ fn read_reference(path: &Path) -> Result<BTreeMap<String, Reference>> {
                 cells[0].to_string(),
                 Reference {
                     stop_precision: cells[1].starts_with("precision"),
+                    cpu_s: num(cells[2]).unwrap_or(f64::NAN),
                     lb: num(cells[3]).unwrap_or(f64::NAN),
                     ub: num(cells[4]).unwrap_or(f64::NAN),
                     ub_print_tolerance: print_tolerance(cells[4]),
@@ -180,7 +231,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let mut rows = Vec::new();
     if !args.no_solver {
         println!(
-            "{:<16} {:>15} {:>7} {:>7} {:>11} {:>11} {:>11} {:>11} {:>9} {:>6} {:>6} {:>22} {:>22} {:>6} {:>6} {:>7} {:>7}  verdict",
+            "{:<16} {:>15} {:>7} {:>7} {:>11} {:>11} {:>11} {:>11} {:>9} {:>6} {:>6} {:>22} {:>22} {:>6} {:>6} {:>7} {:>7} {:>7} {:>7} {:>8}  verdict",
             "model",
             "S/A/O",
             "time_s",
@@ -197,7 +248,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             "MB",
             "ref_MB",
             "load_s",
-            "load_MB"
+            "load_MB",
+            "to_lb_s",
+            "to_ub_s",
+            "to_ref_s"
         );
     }
     for file in files.iter().filter(|_| !args.no_solver) {
@@ -217,6 +271,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             args.timeout.to_string(),
             "--quiet".into(),
             "--json".into(),
+            // Progress every 0.05 s: the times to SARSOP's bounds come from it.
+            "--progress-every".into(),
+            "0.05".into(),
             "-o".into(),
             policy.display().to_string(),
         ])?;
@@ -237,6 +294,14 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let (lower, upper) = (f(&solved, "lower_bound"), f(&solved, "upper_bound"));
         let time_s = f(&solved, "time_s") + f(&solved, "load_time_s");
         let gap = upper - lower;
+        let [to_ref_lb_s, to_ref_ub_s, to_ref_s] = reference
+            .as_ref()
+            .map_or([None; 3], |r| time_to_reference(&solved, r, f(&solved, "load_time_s")));
+        let rss_mb = f(&solved, "peak_rss_mb");
+        let fast_ok =
+            reference.as_ref().map(|r| to_ref_s.is_some_and(|t| t <= fast_limit_s(r, args.timeout)));
+        let memory_ok = reference.as_ref().filter(|r| r.rss_mb.is_finite()).map(|r| rss_mb <= r.rss_mb);
+        let limit_ok = time_s <= 1.01 * args.timeout;
         let (lb_ok, ub_ok, closed_ok, sim_ok) = match &reference {
             Some(r) => (
                 Some(lower >= r.lb - 0.005 * r.lb.abs()),
@@ -255,18 +320,24 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             upper,
             gap,
             alphas: f(&solved, "alpha_vectors") as usize,
-            rss_mb: f(&solved, "peak_rss_mb"),
+            rss_mb,
             sim_mean: f(&sim, "mean"),
             sim_low: f(&sim, "ci_low"),
             sim_high: f(&sim, "ci_high"),
             sim_n: episodes,
             load_s: f(&info, "load_time_s"),
             load_rss_mb: f(&info, "peak_rss_mb"),
+            to_ref_lb_s,
+            to_ref_ub_s,
+            to_ref_s,
             reference,
             lb_ok,
             ub_ok,
             closed_ok,
             sim_ok,
+            fast_ok,
+            memory_ok,
+            limit_ok,
         };
         print_row(&row);
         rows.push(row);
@@ -288,6 +359,21 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 }
                 if r.sim_ok == Some(false) {
                     v.push(format!("{}: simulated return below the reference interval", r.model));
+                }
+                if r.fast_ok == Some(false) {
+                    let limit = r.reference.as_ref().map_or(f64::NAN, |x| fast_limit_s(x, args.timeout));
+                    v.push(format!(
+                        "{}: SARSOP's bounds {} (the target {limit:.2} s)",
+                        r.model,
+                        r.to_ref_s.map_or("never reached".into(), |t| format!("reached only at {t:.2} s"))
+                    ));
+                }
+                if r.memory_ok == Some(false) {
+                    let rf = r.reference.as_ref().map_or(f64::NAN, |x| x.rss_mb);
+                    v.push(format!("{}: {:.0} MB against SARSOP's {rf:.0}", r.model, r.rss_mb));
+                }
+                if !r.limit_ok {
+                    v.push(format!("{}: {:.2} s, past the time limit by over 1%", r.model, r.time_s));
                 }
                 v
             })
@@ -311,11 +397,19 @@ fn verdict(r: &Row) -> String {
         Some(false) => format!("{name}:MISS"),
         None => String::new(),
     };
-    [mark(r.lb_ok, "lb"), mark(r.ub_ok, "ub"), mark(r.closed_ok, "closed"), mark(r.sim_ok, "sim")]
-        .into_iter()
-        .filter(|s| !s.is_empty())
-        .collect::<Vec<_>>()
-        .join(" ")
+    [
+        mark(r.lb_ok, "lb"),
+        mark(r.ub_ok, "ub"),
+        mark(r.closed_ok, "closed"),
+        mark(r.sim_ok, "sim"),
+        mark(r.fast_ok, "fast"),
+        mark(r.memory_ok, "mem"),
+        mark(Some(r.limit_ok), "limit"),
+    ]
+    .into_iter()
+    .filter(|s| !s.is_empty())
+    .collect::<Vec<_>>()
+    .join(" ")
 }
 
 fn print_row(r: &Row) {
@@ -324,7 +418,7 @@ fn print_row(r: &Row) {
         x.filter(|v| v.is_finite()).map_or("-".to_string(), |v| format!("{v:.prec$}"))
     };
     println!(
-        "{:<16} {:>15} {:>7.2} {:>7} {:>11.5} {:>11} {:>11.5} {:>11} {:>9.5} {:>6} {:>6} {:>22} {:>22} {:>6.0} {:>6} {:>7.3} {:>7.0}  {}",
+        "{:<16} {:>15} {:>7.2} {:>7} {:>11.5} {:>11} {:>11.5} {:>11} {:>9.5} {:>6} {:>6} {:>22} {:>22} {:>6.0} {:>6} {:>7.3} {:>7.0} {:>7} {:>7} {:>8}  {}",
         r.model,
         r.sizes,
         r.time_s,
@@ -342,6 +436,9 @@ fn print_row(r: &Row) {
         opt(rf.map(|x| x.rss_mb), 0),
         r.load_s,
         r.load_rss_mb,
+        opt(r.to_ref_lb_s, 2),
+        opt(r.to_ref_ub_s, 2),
+        opt(r.to_ref_s, 2),
         verdict(r)
     );
 }
@@ -350,14 +447,14 @@ fn write_results(out: &Path, rows: &[Row]) -> Result<()> {
     let mut csv = std::fs::File::create(out.join("results.csv"))?;
     writeln!(
         csv,
-        "model,sizes,load_s,load_rss_mb,time_s,lower,upper,gap,alphas,rss_mb,sim_mean,sim_ci_low,sim_ci_high,sim_n,ref_wall_s,ref_lower,ref_upper,ref_sim_mean,ref_sim_ci_low,ref_sim_ci_high,ref_rss_mb,lb_ok,ub_ok,closed_ok,sim_ok"
+        "model,sizes,load_s,load_rss_mb,time_s,lower,upper,gap,alphas,rss_mb,sim_mean,sim_ci_low,sim_ci_high,sim_n,ref_wall_s,ref_lower,ref_upper,ref_sim_mean,ref_sim_ci_low,ref_sim_ci_high,ref_rss_mb,to_ref_lb_s,to_ref_ub_s,to_ref_s,lb_ok,ub_ok,closed_ok,sim_ok,fast_ok,memory_ok,limit_ok"
     )?;
     for r in rows {
         let rf = r.reference.clone().unwrap_or_default();
         let b = |x: Option<bool>| x.map_or(String::new(), |v| v.to_string());
         writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.model,
             r.sizes,
             r.load_s,
@@ -379,10 +476,16 @@ fn write_results(out: &Path, rows: &[Row]) -> Result<()> {
             rf.sim_low,
             rf.sim_high,
             rf.rss_mb,
+            r.to_ref_lb_s.map_or(String::new(), |t| t.to_string()),
+            r.to_ref_ub_s.map_or(String::new(), |t| t.to_string()),
+            r.to_ref_s.map_or(String::new(), |t| t.to_string()),
             b(r.lb_ok),
             b(r.ub_ok),
             b(r.closed_ok),
-            b(r.sim_ok)
+            b(r.sim_ok),
+            b(r.fast_ok),
+            b(r.memory_ok),
+            r.limit_ok
         )?;
     }
     std::fs::write(out.join("results.json"), serde_json::to_string_pretty(rows)?)?;

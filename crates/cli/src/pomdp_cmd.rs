@@ -349,11 +349,17 @@ pub fn solve(args: &SolveArgs) -> Result<()> {
             let solved = Sarsop::new(params).solve_with_progress(&model, &mut print)?;
             let i = &solved.info;
             let stop = serde_json::to_value(i.stop)?;
+            // The bounds at each progress line (`--progress-every`), for the time to reach a given bound.
+            let history: Vec<serde_json::Value> = i
+                .history
+                .iter()
+                .map(|p| json!({"time_s": p.time_s, "lower_bound": p.lower_bound, "upper_bound": p.upper_bound}))
+                .collect();
             (
                 solved.policy,
                 i.last.lower_bound,
                 Some(i.last.upper_bound),
-                json!({"stop": stop, "trials": i.last.trials, "backups": i.last.backups, "beliefs": i.last.beliefs, "upper_points": i.last.upper_points, "init_time_s": i.init_time_s, "memory_bytes": serde_json::to_value(i.memory)?}),
+                json!({"stop": stop, "trials": i.last.trials, "backups": i.last.backups, "beliefs": i.last.beliefs, "upper_points": i.last.upper_points, "init_time_s": i.init_time_s, "memory_bytes": serde_json::to_value(i.memory)?, "history": history}),
             )
         }
         SolverKind::Qmdp => {

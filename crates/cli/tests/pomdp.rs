@@ -146,3 +146,45 @@ fn info_and_solve_with_json_print_one_object_and_nothing_else() {
     let (ok, text) = hri(&["pomdp", "info", "--strict", &m]);
     assert!(!ok && text.contains("sums to 0.999996"), "{text}");
 }
+
+/// `hri pomdp bench` on two models SARSOP closes: beside the bounds, the seconds our solver took to reach
+/// SARSOP's (a tenth of the limit is the target), our memory against SARSOP's and the time limit, in the
+/// table, results.csv and the verdict.
+#[test]
+fn the_bench_reports_the_time_to_sarsops_bounds_memory_and_the_limit() {
+    let models = hri_data::test_file("pomdp-models");
+    let out = std::env::temp_dir().join(format!("hri-cli-bench-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let (models, dir) = (models.display().to_string(), out.display().to_string());
+    let (ok, text) = hri(&[
+        "pomdp",
+        "bench",
+        "--models",
+        &models,
+        "--only",
+        "tiger.95,shuttle.95",
+        "--timeout",
+        "5",
+        "--episodes",
+        "200",
+        "--out",
+        &dir,
+    ]);
+    assert!(ok, "{text}");
+    assert!(text.contains("to_ref_s"), "{text}");
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap_or_else(|| panic!("{name}: {csv}"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    for r in &rows {
+        // Both close in well under a tenth of the 5 s: SARSOP's bounds reached early, within the limit.
+        let t: f64 = r[col("to_ref_s")].parse().unwrap_or_else(|_| panic!("{csv}"));
+        assert!(t <= 0.5 && t >= r[col("to_ref_lb_s")].parse::<f64>().unwrap(), "{csv}");
+        assert_eq!((r[col("fast_ok")], r[col("limit_ok")]), ("true", "true"), "{csv}");
+        assert!(["true", "false"].contains(&r[col("memory_ok")]), "{csv}");
+    }
+    assert!(text.contains("fast:ok") && text.contains("limit:ok") && text.contains("mem:"), "{text}");
+    let _ = std::fs::remove_dir_all(&out);
+}
