@@ -181,6 +181,11 @@ pub struct RobotArgs {
     /// `--human web`, the questions.
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8080")]
     pub serve: Option<String>,
+    /// The rooms and doors of the robot's map (a layout file: `rooms` and `doors`, each a name and a cell
+    /// rectangle [x0, y0, x1, y1] of `/map`), or `none`: the whole map as one room. Default: the world
+    /// file's layout.
+    #[arg(long, value_name = "FILE|none")]
+    pub layout: Option<std::path::PathBuf>,
     /// The navigation action's name.
     #[arg(long, default_value = hri_ros2::nav2::ACTION_NAME)]
     pub action: String,
@@ -222,7 +227,29 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     if !(args.camera_wait > 0.0 && args.camera_wait <= 600.0) {
         bail!("--camera-wait {}: give seconds in (0, 600]", args.camera_wait);
     }
-    let world = load_world(&args.world)?;
+    let mut world = load_world(&args.world)?;
+    // The brain's rooms: the planner divides the robot's /map by them when it comes (and says there if
+    // they do not fit it).
+    match args.layout.as_deref() {
+        Some(p) if p == std::path::Path::new("none") => {
+            world.layout = hri_nav::MapLayout::default();
+            say(format_args!(
+                "hri robot: no layout: the whole of the robot's map is one room (`{}`)",
+                hri_runtime::nodes::WHOLE_MAP
+            ));
+        }
+        Some(p) => {
+            world.layout =
+                hri_nav::MapLayout::read(p).with_context(|| format!("--layout {}", p.display()))?;
+            say(format_args!(
+                "hri robot: the robot's map divided by {}: {} rooms, {} doors",
+                p.display(),
+                world.layout.rooms.len(),
+                world.layout.doors.len()
+            ));
+        }
+        None => {}
+    }
     // A person at the web page: the questions go to its desk (the page's buttons, `POST /api/answer`).
     let desk: Option<hri_runtime::nodes::SharedDesk> = (args.human == HumanKind::Web).then(Default::default);
     let view = match (&args.serve, &desk) {

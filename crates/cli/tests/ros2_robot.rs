@@ -115,6 +115,13 @@ fn hri_sim_says_what_it_needs() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // A layout file that is not there is named.
+    let out = Command::new(env!("CARGO_BIN_EXE_hri"))
+        .args(["robot", "--ros2", "--layout", "no/such.layout.yaml"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("--layout no/such.layout.yaml"), "{err}");
     // A remapping that is not FROM:=TO, or names something that is no ROS 2 name, is refused by name.
     for (rule, says) in [("odom", "FROM:=TO"), ("odom:=~/odom", "not a ROS 2 name")] {
         let out = Command::new(env!("CARGO_BIN_EXE_hri"))
@@ -177,6 +184,9 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
         "camera/image_raw:=oakd/rgb/image_raw",
         "--remap",
         "/navigate_to_pose:=robot7/navigate_to_pose",
+        // The rooms from a layout file beside the robot's map (here the world's own).
+        "--layout",
+        "maps/office/office.layout.yaml",
         // The person answers on the web page (this test, truthfully: seed 2's box is in room 1).
         "--human",
         "web",
@@ -257,6 +267,7 @@ fn the_brain_and_the_body_in_two_processes_over_standard_ros_2_find_the_target()
     let text = said.join("\n");
     assert_eq!(status.code(), Some(0), "the brain did not find the target:\n{text}");
     assert!(text.contains("action /robot7/navigate_to_pose, camera /oakd/rgb/image_raw"), "{text}");
+    assert!(text.contains("divided by maps/office/office.layout.yaml: 6 rooms"), "{text}");
     // The person answered on the page, the brain heard it, and the page showed where the robot was.
     assert!(!answered.is_empty(), "no yes/no question on the page:\n{text}");
     for a in &answered {
@@ -299,7 +310,8 @@ fn the_brain_drives_a_fake_nav2_robot_written_with_rclpy() {
     let brain = Command::new(env!("CARGO_BIN_EXE_hri"))
         .current_dir(root())
         .args(["robot", "--ros2", "--domain", "66", "--max-seconds", "40", "--max-questions", "0"])
-        .args(["--hl-sensor", "hand-set"])
+        // A robot with a map and no layout: the whole map is one room.
+        .args(["--hl-sensor", "hand-set", "--layout", "none"])
         .output()
         .unwrap();
     fake.stdin.take().unwrap().write_all(b"done\n").unwrap();
@@ -319,6 +331,7 @@ fn the_brain_drives_a_fake_nav2_robot_written_with_rclpy() {
     // Its camera info and static transforms are the vision's camera model, taught again for them.
     assert!(said.contains("the robot's camera: 320x240, 77.3° across, 0.55 m above base_link"), "{context}");
     assert!(said.contains("teaching the vision again for the robot's camera"), "{context}");
+    assert!(said.contains("the whole of the robot's map is one room"), "{context}");
     assert!(said.contains("navigation: Arrived") && said.contains("analyses the scene"), "{context}");
     let goals: Vec<&serde_json::Value> = lines.iter().filter(|l| l.get("goal").is_some()).collect();
     assert!(!goals.is_empty(), "{context}");

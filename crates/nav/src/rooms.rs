@@ -139,6 +139,17 @@ impl MapLayout {
         text
     }
 
+    /// The whole of `grid` as one room named `name`, without doors: the layout of a map nobody divided.
+    pub fn whole(grid: &OccupancyGrid, name: &str) -> MapLayout {
+        let cells = CellRect {
+            x0: 0,
+            y0: 0,
+            x1: grid.width().saturating_sub(1),
+            y1: grid.height().saturating_sub(1),
+        };
+        MapLayout { rooms: vec![Room { name: name.to_string(), cells }], doors: Vec::new() }
+    }
+
     /// Checks that every room and door lies inside the grid and that names are unique.
     pub fn check(&self, grid: &OccupancyGrid) -> Result<()> {
         let mut names = std::collections::HashSet::new();

@@ -28,7 +28,7 @@ pub use detector::DetectorModel;
 pub use human::{HumanNode, JUDGES_MOVES, NAMED_WITHIN_M, Person, WHAT_IS_AT};
 pub use map_server::MapServer;
 pub use move_base::MoveBaseNode;
-pub use planner::{HEADING_TO, Planner, SharedLearner, learner_rooms};
+pub use planner::{HEADING_TO, Planner, SharedLearner, WHOLE_MAP, learner_rooms};
 pub use simulator::Simulator;
 pub use vision::{NAMING_IDS, VisionNode, WATCH_IDS};
 

@@ -128,8 +128,12 @@ struct Team {
     heading_for: Option<Cell>,
 }
 
+/// The name of the one room of a layout without rooms: the whole map.
+pub const WHOLE_MAP: &str = "the whole map";
+
 impl Planner {
-    /// A planner for `robot` in the office of `layout` (its rooms are what questions are about).
+    /// A planner for `robot` in the office of `layout` (its rooms are what questions are about; a layout
+    /// without rooms makes the whole map, when it comes, one room named [`WHOLE_MAP`]).
     pub fn new(params: PlannerParams, layout: MapLayout, robot: &str) -> Result<Planner> {
         params.check()?;
         if let Some(room) = &params.told_room
@@ -437,6 +441,16 @@ impl Planner {
     fn set_map(&mut self, map: OccupancyGrid) -> Result<()> {
         let scene = SceneMap::from_map(&map, self.params.scene_block, self.params.sensor.clone())?;
         if self.belief.is_none() {
+            // A layout without rooms (a robot's map nobody divided): the whole map is one room.
+            if self.layout.rooms.is_empty() {
+                self.layout = MapLayout::whole(&map, WHOLE_MAP);
+            }
+            self.layout.check(&map).map_err(|e| {
+                param(
+                    "layout",
+                    format!("{e}: the layout does not fit the robot's map; is it this map's layout?"),
+                )
+            })?;
             self.rooms = Room::of_layout(&self.layout, &map, &scene, self.params.scene_block);
             let uniform = GridBelief::uniform(scene.grid())?;
             let mut belief = uniform.clone();
