@@ -581,20 +581,7 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     let dir = args.out.clone().unwrap_or_else(|| PathBuf::from("results/run"));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let desk: Option<hri_runtime::nodes::SharedDesk> = (args.human == HumanKind::Web).then(Default::default);
-    let view = match (&args.serve, &desk) {
-        (None, None) => None,
-        (addr, desk) => {
-            let addr = addr.as_deref().unwrap_or("127.0.0.1:8080");
-            let map = hri_bus::msg::MapMsg::from_grid(&world.map);
-            let v = crate::web::WebView::live(addr, map, desk.clone())?;
-            say(format_args!(
-                "the live view: http://{} ({})",
-                v.addr,
-                if desk.is_some() { "answer the robot's questions there" } else { "watch the run there" }
-            ));
-            Some(v)
-        }
-    };
+    let view = crate::web::WebView::for_run(args.serve.as_deref(), desk.as_ref(), &world.map, "")?;
     // A person at the page shows the robot the target there, before the HL sensor is measured through
     // what the robot learned.
     let mut params = params;

@@ -252,21 +252,8 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     }
     // A person at the web page: the questions go to its desk (the page's buttons, `POST /api/answer`).
     let desk: Option<hri_runtime::nodes::SharedDesk> = (args.human == HumanKind::Web).then(Default::default);
-    let view = match (&args.serve, &desk) {
-        (None, None) => None,
-        (addr, desk) => {
-            let addr = addr.as_deref().unwrap_or("127.0.0.1:8080");
-            // The world file's map until the robot's /map comes.
-            let map = hri_bus::msg::MapMsg::from_grid(&world.map);
-            let v = crate::web::WebView::live(addr, map, desk.clone())?;
-            say(format_args!(
-                "hri robot: the live view: http://{} ({})",
-                v.addr,
-                if desk.is_some() { "answer the robot's questions there" } else { "watch the brain there" }
-            ));
-            Some(v)
-        }
-    };
+    // The world file's map until the robot's /map comes.
+    let view = crate::web::WebView::for_run(args.serve.as_deref(), desk.as_ref(), &world.map, "hri robot: ")?;
     let mut params = params_for(&args.world, args.max_seconds, Some(args.realtime), &world);
     params.planner.max_seconds = args.max_seconds;
     params.planner.declare_at = args.declare_at;

@@ -341,6 +341,27 @@ impl WebView {
         Ok(v)
     }
 
+    /// The live view a run's flags ask for: at `serve` (127.0.0.1:8080 when only `--human web` asks for
+    /// it), with the questions of `desk`'s person when there is one; `None` when neither asks. Says where,
+    /// prefixed by `who`.
+    pub fn for_run(
+        serve: Option<&str>,
+        desk: Option<&SharedDesk>,
+        map: &hri_nav::OccupancyGrid,
+        who: &str,
+    ) -> Result<Option<WebView>> {
+        if serve.is_none() && desk.is_none() {
+            return Ok(None);
+        }
+        let v = Self::live(serve.unwrap_or("127.0.0.1:8080"), MapMsg::from_grid(map), desk.cloned())?;
+        crate::run_cmd::say(format_args!(
+            "{who}the live view: http://{} ({})",
+            v.addr,
+            if desk.is_some() { "answer the robot's questions there" } else { "watch the run there" }
+        ));
+        Ok(Some(v))
+    }
+
     /// Serves a finished run's recording with a time slider.
     pub fn replay(addr: &str, recording: Recording) -> Result<WebView> {
         Self::start(addr, None, Some(recording))
