@@ -122,10 +122,15 @@ pub struct Nav2Brain {
     map_bytes: Option<Vec<u8>>,
 }
 
+/// Starts reading the robot's `/clock` (`rosgraph_msgs/Clock`, the latest only) under the key `clock`.
+fn read_clock(d: &mut Dds) -> Result<()> {
+    d.subscribe_as("clock", "rt/clock", "rosgraph_msgs::msg::dds_::Clock_", Qos { depth: 1, ..Qos::SENSOR })
+}
+
 /// The robot's `/clock` (seconds) once one arrives, waiting at most `within`; `None` if none came.
 pub fn wait_for_clock(dds: &DdsParams, within: std::time::Duration) -> Result<Option<f64>> {
     let mut d = Dds::new(dds)?;
-    d.subscribe_as("clock", "rt/clock", "rosgraph_msgs::msg::dds_::Clock_", Qos { depth: 1, ..Qos::SENSOR })?;
+    read_clock(&mut d)?;
     let t0 = std::time::Instant::now();
     while t0.elapsed() < within {
         if let Some(b) = d.take_bytes("clock")?.last() {
@@ -161,12 +166,7 @@ impl Nav2Brain {
         topics.advertise("cmd_vel")?;
         let image = format!("rt/{}", params.image_topic.trim_matches('/'));
         topics.subscribe_as("image", &image, "sensor_msgs::msg::dds_::Image_", Qos::SENSOR)?;
-        topics.subscribe_as(
-            "clock",
-            "rt/clock",
-            "rosgraph_msgs::msg::dds_::Clock_",
-            Qos { depth: 1, ..Qos::SENSOR },
-        )?;
+        read_clock(&mut topics)?;
         topics.announce(vec![RosNode {
             name: "hri_brain".into(),
             publishes: vec!["cmd_vel".into()],
