@@ -431,5 +431,5 @@ impl<'a> Executor<'a> {
 }
 
 fn failed(node: &str, e: HandlerError) -> Error {
-    Error::NodeFailed { node: node.to_string(), source: e }
+    Error::NodeFailed { node: node.to_string(), error: e }
 }

@@ -84,12 +84,13 @@ pub enum Error {
     #[error("two nodes are named `{0}`; node names must be unique")]
     DuplicateNode(String),
     /// A node's handler failed.
-    #[error("node `{node}` failed: {source}")]
+    #[error("node `{node}` failed: {error}")]
     NodeFailed {
         /// The node.
         node: String,
-        /// What went wrong.
-        source: HandlerError,
+        /// What went wrong: in the message, and so not also the error's `source()` (an error chain
+        /// printed whole, as `{:#}` does, would say it twice).
+        error: HandlerError,
     },
     /// A recording file is malformed.
     #[error("{}:{line}:{column}: {message}", path.display())]

@@ -87,6 +87,9 @@ fn topics_are_typed_and_interfaces_are_enforced() {
     let e = ex.run(Time::from_secs(2.0), None).unwrap_err();
     assert!(matches!(&e, Error::NodeFailed { node, .. } if node == "liar"), "{e}");
     assert!(e.to_string().contains("carries Twist messages, not Log"), "{e}");
+    // The handler's error is in the message, and so not the source as well: a chain printed whole says it
+    // once.
+    assert!(std::error::Error::source(&e).is_none(), "{e}");
 
     let mut ex = Executor::new(ExecutorParams::default()).unwrap();
     ex.add(Box::new(Liar("scan", Message::Twist(Twist::default())))).unwrap();
