@@ -595,14 +595,7 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     params.learner = learner::load(args.learner, args.policy.as_deref(), &world)?;
     params.check().context("--learner with --robots")?;
     write_hl_sensor(&dir, &params)?;
-    let person = match args.human {
-        HumanKind::Simulated => Person::simulated(&world, args.world.seed ^ 0x9e0),
-        HumanKind::Terminal => Person::Terminal {
-            input: Box::new(std::io::BufReader::new(std::io::stdin())),
-            output: if args.json { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) },
-        },
-        HumanKind::Web => Person::Remote { desk: desk.clone().unwrap_or_default() },
-    };
+    let person = person_of(args.human, &world, args.world.seed, desk.as_ref(), args.json);
     let mut recorder = RunRecorder::start(&dir, args.record, &mut params)?;
     let t0 = std::time::Instant::now();
     let mut print = |r: &Record| {
@@ -680,6 +673,25 @@ pub fn run(args: &RunArgs) -> Result<Verdict> {
     ));
     print_json(args, &summary)?;
     Ok(verdict)
+}
+
+/// Who answers a run's questions: the world's simulated person (seeded from `seed`), you at this terminal
+/// (asked on stderr when stdout holds `--json`'s object), or you at the web page of `desk`.
+pub(crate) fn person_of(
+    kind: HumanKind,
+    world: &World,
+    seed: u64,
+    desk: Option<&hri_runtime::nodes::SharedDesk>,
+    json: bool,
+) -> Person {
+    match kind {
+        HumanKind::Simulated => Person::simulated(world, seed ^ 0x9e0),
+        HumanKind::Terminal => Person::Terminal {
+            input: Box::new(std::io::BufReader::new(std::io::stdin())),
+            output: if json { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) },
+        },
+        HumanKind::Web => Person::Remote { desk: desk.cloned().unwrap_or_default() },
+    }
 }
 
 /// The world and the checked mission parameters of an in-process run, the HL sensor measured (or read)

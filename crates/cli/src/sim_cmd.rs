@@ -67,7 +67,6 @@ pub struct SimArgs {
     pub action: String,
 }
 
-/// Where the participant talks, for a person.
 /// Where the participant talks, and its remappings, in words.
 fn network_words(dds: &DdsParams) -> String {
     let net = match &dds.network {
@@ -265,14 +264,7 @@ pub fn robot(args: &RobotArgs) -> Result<crate::run_cmd::Verdict> {
     // The brain's nodes for a camera model: teaching, calibration and the HL sensor depend on it.
     let build = |params: hri_runtime::MissionParams| -> Result<(hri_runtime::MissionParams, Vec<Box<dyn hri_bus::Node>>)> {
         let params = crate::run_cmd::with_hl_sensor(&args.world, params, &world)?;
-        let person = match args.human {
-            HumanKind::Terminal => hri_runtime::nodes::Person::Terminal {
-                input: Box::new(std::io::BufReader::new(std::io::stdin())),
-                output: Box::new(std::io::stdout()),
-            },
-            HumanKind::Web => hri_runtime::nodes::Person::Remote { desk: desk.clone().unwrap_or_default() },
-            HumanKind::Simulated => hri_runtime::nodes::Person::simulated(&world, seed ^ 0x9e0),
-        };
+        let person = crate::run_cmd::person_of(args.human, &world, seed, desk.as_ref(), false);
         let brain_nodes = ["vs_planner", "vs_vision", "human"];
         let nodes = hri_runtime::mission::mission_nodes(&world, &params, seed, person)?
             .into_iter()
